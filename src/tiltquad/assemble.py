@@ -1,0 +1,98 @@
+"""From a validated :class:`~tiltquad.config.Scenario` to the objects that run it.
+
+This is the one place that knows both the file schema and the library's
+classes; the simulator, controllers and models know nothing of files.
+"""
+
+import numpy as np
+
+from .config import BCConfig, BSTSMCConfig, HelixConfig, SetpointConfig, SinusoidWindConfig
+from .errors import ConfigError
+
+
+def make_controller(config, model):
+    """The controller named by ``config`` (a controller section), using ``model``."""
+    from .control import BacksteppingController, SuperTwistingController
+
+    try:
+        if isinstance(config, BCConfig):
+            return BacksteppingController(model, k1=config.k1, k2=config.k2)
+        if isinstance(config, BSTSMCConfig):
+            return SuperTwistingController(model, k1=config.k1, rho1=config.rho1, rho2=config.rho2)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    raise ConfigError(f"controller.kind: no controller for {config!r}")
+
+
+def make_wind(config):
+    """The wind model of a wind section."""
+    from .wind import NoWind, SinusoidalWind
+
+    if isinstance(config, SinusoidWindConfig):
+        return SinusoidalWind(config.amplitude, config.angular_frequency, config.t_on, config.t_off)
+    return NoWind()
+
+
+def make_reference(config, robot):
+    """The joint-space reference of a reference section for ``robot``."""
+    from .reference import HoverHelix, InverseKinematicsReference, Setpoint
+
+    if isinstance(config, SetpointConfig):
+        return Setpoint(config.xi)
+    if isinstance(config, HelixConfig):
+        from .kinematics import Kinematics, LevenbergMarquardtIK
+
+        trajectory = HoverHelix(center=config.center, radius=config.radius, z0=config.z0,
+                                climb_rate=config.climb_rate, angular_rate=config.angular_rate,
+                                attitude_amplitude=config.attitude_amplitude,
+                                attitude_rate=config.attitude_rate, t_start=config.t_start)
+        solver = LevenbergMarquardtIK(Kinematics(robot), damping=config.ik.damping, tol=config.ik.tol,
+                                      max_iterations=config.ik.max_iterations)
+        return InverseKinematicsReference(trajectory, solver)
+    raise ConfigError(f"reference.kind: no reference for {config!r}")
+
+
+def sample_times(scenario):
+    """The controller's sample times (s), shape (N,), of a scenario."""
+    n = int(round(scenario.duration / scenario.sample_time)) + 1
+    return np.arange(n) * scenario.sample_time
+
+
+def tabulate_reference(scenario, progress=None):
+    """The scenario's reference tabulated on its sample grid (a :class:`~tiltquad.reference.ReferenceTable`)."""
+    reference = make_reference(scenario.reference, scenario.robot)
+    t = sample_times(scenario)
+    if progress is not None and hasattr(reference, "solver"):
+        return reference.tabulate(t, np.array(scenario.initial.xi), progress=progress)
+    return reference.tabulate(t, np.array(scenario.initial.xi))
+
+
+def run_scenario(scenario, *, reference=None, controller=None, rng=None, progress=None):
+    """Simulate a scenario and return its :class:`~tiltquad.sim.SimResult`.
+
+    Parameters
+    ----------
+    scenario : tiltquad.config.Scenario
+    reference : ReferenceTable, optional
+        A reference already tabulated for this scenario (reused across runs).
+    controller : tiltquad.control.Controller, optional
+        Use this controller instead of the scenario's controller section.
+    rng : numpy.random.Generator, optional
+    progress : callable, optional
+        ``progress(k, n)`` during the run.
+    """
+    from .dynamics import Dynamics
+    from .sim import Plant, simulate
+
+    robot = scenario.robot
+    plant = Plant(robot, make_wind(scenario.wind))
+    if controller is None:
+        controller = make_controller(scenario.controller, Dynamics(robot))
+    if reference is None:
+        reference = tabulate_reference(scenario)
+    meta = {"scenario": scenario.name, "controller": getattr(scenario.controller, "kind", "custom"),
+            "wind": scenario.wind.kind}
+    return simulate(plant, controller, reference, xi0=scenario.initial.xi, dxi0=scenario.initial.dxi,
+                    duration=scenario.duration, sample_time=scenario.sample_time,
+                    integrator=scenario.integrator.method, substeps=scenario.integrator.substeps,
+                    rng=rng, progress=progress, meta=meta)

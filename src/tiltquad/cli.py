@@ -1,0 +1,133 @@
+"""The ``tiltquad`` command.
+
+Exit codes: 0 success; 1 a run did not complete (its partial results are
+saved); 2 bad input (one line on stderr, no traceback).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import UserError
+
+
+def _progress(label):
+    def report(k, n):
+        print(f"\r{label}: {100 * k / n:5.1f} %", end="", file=sys.stderr, flush=True)
+
+    return report
+
+
+def cmd_reproduce(args):
+    from .study import reproduce
+
+    doc = reproduce(args.out, jobs=args.jobs)
+    print(summary_table(doc))
+    print(f"\nreport: {Path(args.out) / 'report.html'}  (also report.md, results.json, runs/)")
+    return 0 if all(r["status"] == "ok" for r in doc["runs"]) else 1
+
+
+def summary_table(doc):
+    """A plain-text summary of a study's results.json document."""
+    from .sim.result import COORDS
+
+    lines = [f"{'run':28s} {'status':8s} {'wall s':>7s}  measures"]
+    for r in doc["runs"]:
+        status = "ok" if r["status"] == "ok" else "FAILED"
+        if "settling_time_s" in r:
+            st = r["settling_time_s"]
+            pos = [st[k] for k in "xyz"]
+            what = "settling x,y,z: " + ", ".join("n/a" if v is None else f"{v:.3f}" for v in pos) + " s"
+        elif "rms_e1" in r:
+            what = "  ".join(f"RMS {w}: max {max(v):.2e}" for w, v in r["rms_e1"].items())
+        else:
+            what = r.get("message", "")
+        lines.append(f"{r['id']:28s} {status:8s} {r.get('wall_s', 0):7.1f}  {what}")
+    runs = {(r["scenario"], r["controller"]): r for r in doc["runs"] if r["wind"]}
+    bc, st = runs.get(("tracking", "bc"), {}).get("rms_e1"), runs.get(("tracking", "bstsmc"), {}).get("rms_e1")
+    if bc and st:
+        lines.append("\nTable III (with wind), ours:")
+        lines.append(f"{'':12s}" + "".join(f"{f'{c} {w}':>22s}" for c in ("BC", "BSTSMC") for w in bc))
+        for i, name in enumerate(COORDS):
+            vals = [bc[w][i] for w in bc] + [st[w][i] for w in st]
+            lines.append(f"e1({i + 1}) {name:5s}" + "".join(f"{v:22.3e}" for v in vals))
+    return "\n".join(lines)
+
+
+def cmd_run(args):
+    from .assemble import run_scenario
+    from .config import load_scenario
+    from .metrics import rms, settling_time
+
+    scenario = load_scenario(args.file)
+    out = Path(args.out or f"out/{scenario.name}")
+    out.mkdir(parents=True, exist_ok=True)
+    result = run_scenario(scenario, progress=_progress(scenario.name))
+    print(file=sys.stderr)
+    result.save_npz(out / "result.npz")
+    result.save_csv(out / "result.csv")
+    print(f"{scenario.name}: {result.status}: {result.message}")
+    if result.samples > 1:
+        from .sim.result import COORDS
+
+        st = settling_time(result.t, result.e1)
+        print("settling time [s]: " + ", ".join(f"{c} {v:.3f}" for c, v in zip(COORDS, st)))
+        for a, b in scenario.rms_windows:
+            if result.ok:
+                print(f"RMS e1 {a:g}-{b:g} s: " + " ".join(f"{v:.3e}" for v in rms(result.t, result.e1, a, b)))
+    print(f"signals: {out / 'result.npz'}, {out / 'result.csv'}")
+    return 0 if result.ok else 1
+
+
+def cmd_scenario(args):
+    from . import scenarios
+
+    if args.action == "list":
+        from .config import scenario_from_dict
+        import tomllib
+
+        for name in scenarios.names():
+            sc = scenario_from_dict(tomllib.loads(scenarios.text(name)), name)
+            print(f"{name:24s} {sc.description}")
+        return 0
+    if not args.name:
+        raise UserError("scenario show: give a NAME (see 'tiltquad scenario list')")
+    print(scenarios.text(args.name), end="")
+    return 0
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog="tiltquad", description="Tilt-rotor quadrotor manipulator simulation.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("reproduce", help="re-do the paper's simulation study and write a report")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    p.set_defaults(func=cmd_reproduce)
+    p = sub.add_parser("run", help="run one scenario file")
+    p.add_argument("file", help="a TOML scenario file")
+    p.add_argument("--out", help="output folder (default out/NAME)")
+    p.set_defaults(func=cmd_run)
+    p = sub.add_parser("scenario", help="list or print the shipped scenario files")
+    p.add_argument("action", choices=["list", "show"])
+    p.add_argument("name", nargs="?")
+    p.set_defaults(func=cmd_scenario)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    if getattr(args, "jobs", 1) is not None and getattr(args, "jobs", 1) < 1:
+        print("error: --jobs: must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        return args.func(args)
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,199 @@
+"""Scenario files: the validated schema (pydantic) and its loading and saving.
+
+A scenario is a TOML file. Unknown keys are rejected, every number is
+checked, and an error names the field and the reason. Angles may be written
+as expressions of ``pi`` (``"3*pi/4"``).
+"""
+
+import math
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .errors import ConfigError
+from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8
+from .robot import Robot
+
+Gain = Union[PositiveReal, tuple[PositiveReal, PositiveReal, PositiveReal, PositiveReal,
+                                  PositiveReal, PositiveReal, PositiveReal, PositiveReal]]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class BCConfig(_Strict):
+    """Backstepping controller (Eq. 38): gains K1, K2 (1/s), scalars or 8 values."""
+
+    kind: Literal["bc"] = "bc"
+    k1: Gain = 8.0
+    k2: Gain = 2.0
+
+
+class BSTSMCConfig(_Strict):
+    """Super-twisting controller (Eqs. 21-26): K1 (1/s), rho1, rho2."""
+
+    kind: Literal["bstsmc"] = "bstsmc"
+    k1: Gain = 8.0
+    rho1: PositiveReal = 14.5
+    rho2: PositiveReal = 100.0
+
+
+ControllerConfig = Annotated[Union[BCConfig, BSTSMCConfig], Field(discriminator="kind")]
+
+
+class NoWindConfig(_Strict):
+    """No wind."""
+
+    kind: Literal["none"] = "none"
+
+
+class SinusoidWindConfig(_Strict):
+    """The paper's wind (Eq. 37): amplitude (N, per world axis), angular frequency (rad/s), window (s)."""
+
+    kind: Literal["sinusoid"] = "sinusoid"
+    amplitude: Vec3 = (1.5, 0.8, 0.5)
+    angular_frequency: PositiveReal = 4 * math.pi
+    t_on: Real = 0.0
+    t_off: Real = 12.5
+
+    @model_validator(mode="after")
+    def _window(self):
+        if self.t_off < self.t_on:
+            raise ValueError(f"t_off ({self.t_off}) is before t_on ({self.t_on})")
+        return self
+
+
+WindConfig = Annotated[Union[NoWindConfig, SinusoidWindConfig], Field(discriminator="kind")]
+
+
+class SetpointConfig(_Strict):
+    """A constant joint-space reference xi_d (8 values: m, rad)."""
+
+    kind: Literal["setpoint"] = "setpoint"
+    xi: Vec8
+
+
+class IKConfig(_Strict):
+    """Levenberg-Marquardt inverse kinematics (Eq. 9)."""
+
+    damping: PositiveReal = 1.0
+    tol: PositiveReal = 1e-12
+    max_iterations: Annotated[int, Field(ge=1)] = 2000
+
+
+class HelixConfig(_Strict):
+    """Table II's tool trajectory: hover, then a climbing helix (see tiltquad.reference.HoverHelix)."""
+
+    kind: Literal["helix"] = "helix"
+    center: tuple[Real, Real] = (0.0, 0.0)
+    radius: NonNegativeReal = 0.7
+    z0: Real = -8.5
+    climb_rate: Real = -0.2
+    angular_rate: Real = math.pi / 5
+    attitude_amplitude: Vec3 = (math.pi / 24, math.pi / 24, math.pi / 5)
+    attitude_rate: Real = math.pi / 5
+    t_start: NonNegativeReal = 2.5
+    ik: IKConfig = IKConfig()
+
+
+ReferenceConfig = Annotated[Union[SetpointConfig, HelixConfig], Field(discriminator="kind")]
+
+
+class InitialConfig(_Strict):
+    """Initial coordinates xi (m, rad) and rates dxi (m/s, rad/s), 8 values each."""
+
+    xi: Vec8
+    dxi: Vec8 = (0.0,) * 8
+
+
+class IntegratorConfig(_Strict):
+    """Plant integration: a fixed-step method and the number of steps per controller sample."""
+
+    method: Literal["rk4", "rk2", "euler"] = "rk4"
+    substeps: Annotated[int, Field(ge=1)] = 1
+
+
+class Scenario(_Strict):
+    """One simulation: robot, controller, reference, wind, initial state and timing."""
+
+    name: str = "scenario"
+    description: str = ""
+    duration: PositiveReal
+    sample_time: PositiveReal = 0.001
+    integrator: IntegratorConfig = IntegratorConfig()
+    robot: Robot = Field(default_factory=Robot)
+    controller: ControllerConfig = BSTSMCConfig()
+    wind: WindConfig = NoWindConfig()
+    reference: ReferenceConfig
+    initial: InitialConfig
+    #: RMS windows (s) reported for this scenario, as [start, end) pairs.
+    rms_windows: tuple[tuple[Real, Real], ...] = ()
+
+    @model_validator(mode="after")
+    def _timing(self):
+        if self.sample_time > self.duration:
+            raise ValueError(f"sample_time ({self.sample_time}) is longer than duration ({self.duration})")
+        return self
+
+
+def format_validation_error(error, source=""):
+    """One line per problem: ``source: field.path: reason``."""
+    lines = []
+    for item in error.errors():
+        loc = [str(p) for p in item["loc"] if not str(p).startswith("function-")]
+        # Drop union-branch tags pydantic adds (e.g. 'bstsmc', 'tuple[...]').
+        loc = [p for p in loc if not (p.startswith("tuple[") or p.endswith("]") and "[" in p)]
+        where = ".".join(loc) or "(top level)"
+        msg = item["msg"]
+        if item["type"] == "extra_forbidden":
+            msg = "unknown key"
+        elif item["type"] == "union_tag_invalid":
+            msg = f"unknown kind {item['input']!r}; expected one of {item['ctx']['expected_tags']}"
+        lines.append(f"{where}: {msg}")
+    # Deduplicate alternatives of a union that failed the same way.
+    seen = []
+    for line in lines:
+        if line not in seen:
+            seen.append(line)
+    prefix = f"{source}: " if source else ""
+    return "\n".join(prefix + line for line in seen)
+
+
+def scenario_from_dict(data, source=""):
+    """Validate a mapping into a :class:`Scenario`; raise :class:`ConfigError` naming each bad field."""
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, source)) from None
+
+
+def load_scenario(path):
+    """Read and validate a TOML scenario file."""
+    import tomllib
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read the scenario file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    return scenario_from_dict(data, str(path))
+
+
+def scenario_to_toml(scenario):
+    """The scenario as TOML text (every field written out, defaults included)."""
+    import tomli_w
+
+    return tomli_w.dumps(scenario.model_dump(mode="json"))
+
+
+def save_scenario(scenario, path):
+    """Write the scenario to a TOML file that :func:`load_scenario` reads back equal."""
+    from pathlib import Path
+
+    Path(path).write_text(scenario_to_toml(scenario))

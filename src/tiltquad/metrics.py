@@ -1,0 +1,132 @@
+"""Performance measures of a run: settling time, RMS error (Eq. 43), input chattering and effort.
+
+Every function takes arrays (a result's signals), never a simulator object.
+"""
+
+import numpy as np
+
+
+def settling_time(t, error, band=0.02):
+    """Settling time of each component of an error signal.
+
+    The band is ``band * |error[0]|`` per component; the settling time is the
+    first sample time after the last sample outside the band (0 if the error
+    never leaves it, ``inf`` if it is outside at the end).
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Sample times (s).
+    error : ndarray, shape (N, m)
+    band : float
+        Relative band, > 0 (0.02 for 2 %).
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        Seconds from ``t[0]``.
+    """
+    error = np.asarray(error, dtype=float)
+    limit = band * np.abs(error[0])
+    out = np.empty(error.shape[1])
+    for i in range(error.shape[1]):
+        outside = np.flatnonzero(np.abs(error[:, i]) > limit[i])
+        if outside.size == 0:
+            out[i] = 0.0
+        elif outside[-1] == len(t) - 1:
+            out[i] = np.inf
+        else:
+            out[i] = t[outside[-1] + 1] - t[0]
+    return out
+
+
+def window_mask(t, start, end):
+    """Boolean mask of the samples with ``start <= t < end`` (s); the last window of a run includes its end."""
+    t = np.asarray(t)
+    eps = 1e-9
+    mask = (t >= start - eps) & (t < end - eps)
+    if end >= t[-1] - eps:
+        mask |= np.abs(t - t[-1]) < eps
+    return mask
+
+
+def rms(t, signal, start, end):
+    """Root-mean-square of each column of ``signal`` (N, m) over ``start <= t < end`` (Eq. 43), shape (m,)."""
+    mask = window_mask(t, start, end)
+    if not mask.any():
+        raise ValueError(f"window [{start}, {end}) s holds no samples of this run (t = {t[0]} .. {t[-1]} s)")
+    return np.sqrt(np.mean(np.asarray(signal)[mask] ** 2, axis=0))
+
+
+def total_variation_rate(t, u):
+    """Total variation per second of each column of ``u`` (N, m): ``sum |u[k+1] - u[k]| / duration``."""
+    duration = t[-1] - t[0]
+    return np.sum(np.abs(np.diff(u, axis=0)), axis=0) / duration
+
+
+def high_frequency_share(t, u, cutoff=50.0):
+    """Share of each column's power above ``cutoff`` Hz, in [0, 1], shape (m,).
+
+    The mean and linear trend of each column are removed first; the power
+    spectrum is the periodogram with a Hann window. A constant input has share 0.
+    """
+    u = np.asarray(u, dtype=float)
+    n = u.shape[0]
+    dt = (t[-1] - t[0]) / (n - 1)
+    x = np.arange(n)
+    out = np.zeros(u.shape[1])
+    window = np.hanning(n)
+    for i in range(u.shape[1]):
+        col = u[:, i]
+        slope, intercept = np.polyfit(x, col, 1)
+        power = np.abs(np.fft.rfft((col - slope * x - intercept) * window)) ** 2
+        freqs = np.fft.rfftfreq(n, dt)
+        total = power[1:].sum()
+        out[i] = power[freqs > cutoff].sum() / total if total > 0 else 0.0
+    return out
+
+
+def sample_jitter(u, start_index=0):
+    """RMS of the sample-to-sample change ``u[k+1] - u[k]`` of each column from ``start_index`` on, shape (m,)."""
+    return np.sqrt(np.mean(np.diff(np.asarray(u)[start_index:], axis=0) ** 2, axis=0))
+
+
+def limit_cycle_amplitude(u, start_index=0):
+    """Peak-to-peak amplitude of the fast (sample-level) part of each column, shape (m,).
+
+    The slow part is a centred 21-sample moving average; what remains is the
+    limit cycle the digital super-twisting law keeps around the sliding surface.
+    """
+    u = np.asarray(u, dtype=float)[start_index:]
+    width = 21
+    kernel = np.ones(width) / width
+    out = np.empty(u.shape[1])
+    for i in range(u.shape[1]):
+        slow = np.convolve(u[:, i], kernel, mode="valid")
+        fast = u[width // 2: width // 2 + len(slow), i] - slow
+        out[i] = fast.max() - fast.min()
+    return out
+
+
+def input_metrics(t, u, steady_from=None):
+    """Chattering and effort measures of one input signal ``u`` (N, m).
+
+    Returns
+    -------
+    dict
+        ``peak`` (max |u|), ``tv_per_s``, ``hf_share`` (above 50 Hz), ``rms``,
+        and, from ``steady_from`` (s) on, ``jitter_rms`` (RMS sample-to-sample
+        change) and ``limit_cycle_pp`` (peak-to-peak of the fast part); each a
+        list of m floats.
+    """
+    t = np.asarray(t)
+    u = np.asarray(u, dtype=float)
+    start = 0 if steady_from is None else int(np.searchsorted(t, steady_from))
+    return {
+        "peak": np.max(np.abs(u), axis=0).tolist(),
+        "tv_per_s": total_variation_rate(t, u).tolist(),
+        "hf_share": high_frequency_share(t, u).tolist(),
+        "rms": np.sqrt(np.mean(u**2, axis=0)).tolist(),
+        "jitter_rms": sample_jitter(u, start).tolist(),
+        "limit_cycle_pp": limit_cycle_amplitude(u, start).tolist(),
+    }

@@ -1,0 +1,44 @@
+"""Numbers as written in scenario files: plain values or arithmetic of ``pi``.
+
+``Real`` is a float field that also accepts strings such as ``"3*pi/4"``.
+"""
+
+import ast
+import math
+import operator
+from typing import Annotated
+
+from pydantic import BeforeValidator, Field
+
+_OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
+        ast.Pow: operator.pow, ast.USub: operator.neg, ast.UAdd: operator.pos}
+
+
+def _evaluate(node):
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)) and not isinstance(node.value, bool):
+        return float(node.value)
+    if isinstance(node, ast.Name) and node.id == "pi":
+        return math.pi
+    if isinstance(node, ast.BinOp) and type(node.op) in _OPS:
+        return _OPS[type(node.op)](_evaluate(node.left), _evaluate(node.right))
+    if isinstance(node, ast.UnaryOp) and type(node.op) in _OPS:
+        return _OPS[type(node.op)](_evaluate(node.operand))
+    raise ValueError("only numbers, pi and + - * / ** are allowed")
+
+
+def parse_number(value):
+    """A number, or the value of an arithmetic expression of pi such as ``'3*pi/4'``."""
+    if isinstance(value, str):
+        try:
+            return _evaluate(ast.parse(value, mode="eval").body)
+        except (SyntaxError, ValueError, ZeroDivisionError) as exc:
+            raise ValueError(f"cannot read {value!r} as a number: {exc}") from None
+    return value
+
+
+Real = Annotated[float, BeforeValidator(parse_number)]
+PositiveReal = Annotated[float, BeforeValidator(parse_number), Field(gt=0.0)]
+NonNegativeReal = Annotated[float, BeforeValidator(parse_number), Field(ge=0.0)]
+Vec3 = tuple[Real, Real, Real]
+PositiveVec3 = tuple[PositiveReal, PositiveReal, PositiveReal]
+Vec8 = tuple[Real, Real, Real, Real, Real, Real, Real, Real]

@@ -1,0 +1,313 @@
+"""``report.md`` and ``report.html``: the study's tables and figures, side by side with the paper."""
+
+import html
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..sim.result import COORDS
+from . import figures
+
+LABEL = {"bc": "BC", "bstsmc": "BSTSMC"}
+
+
+@dataclass
+class Table:
+    """A table rendered both as Markdown and HTML."""
+
+    caption: str
+    header: list
+    rows: list
+    note: str = ""
+
+
+@dataclass
+class Section:
+    """A titled part of the report: paragraphs, tables and figures (file name, caption)."""
+
+    title: str
+    paragraphs: list = field(default_factory=list)
+    tables: list = field(default_factory=list)
+    figures: list = field(default_factory=list)
+
+
+def _fmt(v, digits=4):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "n/a"
+    if isinstance(v, str):
+        return v
+    if v == 0:
+        return "0"
+    if abs(v) >= 1e4 or abs(v) < 1e-2:
+        return f"{v:.{digits - 1}e}"
+    return f"{v:.{digits}g}"
+
+
+def _runs_by(doc):
+    return {(r["scenario"], r["controller"], r["wind"]): r for r in doc["runs"]}
+
+
+def _stabilization_section(doc, results, fig_dir):
+    from ..paper import SETTLING_TIME_POSITION
+
+    runs = _runs_by(doc)
+    sec = Section("Stabilization (paper Sec. IV-A, Figs. 2-7)")
+    sec.paragraphs.append(
+        "From hover at 8 m to xi_d = [0.6, 0.6, -9, pi/12, pi/12, pi/4, 3pi/5, 2pi/3] with the wind of Eq. (37) "
+        "on 0-12.5 s. Settling time: the first sample after the last one whose error lies outside 2 % of "
+        "its initial error. The paper reports about 1.7 s (BSTSMC) and 2.3 s (BC) for the position.")
+    header = ["coordinate"] + [f"{LABEL[c]} {'wind' if w else 'no wind'} [s]" for w in (True, False) for c in ("bc", "bstsmc")]
+    rows = []
+    for coord in COORDS:
+        row = [coord]
+        for w in (True, False):
+            for c in ("bc", "bstsmc"):
+                r = runs.get(("stabilization", c, w), {})
+                row.append(_fmt((r.get("settling_time_s") or {}).get(coord)))
+        rows.append(row)
+    pos = []
+    for w in (True, False):
+        for c in ("bc", "bstsmc"):
+            st = runs.get(("stabilization", c, w), {}).get("settling_time_s") or {}
+            vals = [st.get(k) for k in ("x", "y", "z")]
+            pos.append(_fmt(max(vals)) if all(v is not None for v in vals) else "n/a")
+    rows.append(["position (max of x, y, z)"] + pos)
+    rows.append(["paper, position"] + [_fmt(SETTLING_TIME_POSITION[c]) if w else "-" for w in (True, False) for c in ("bc", "bstsmc")])
+    sec.tables.append(Table("Settling times (2 % band)", header, rows))
+    wind_runs = {c: results.get(f"stabilization-{c}-wind") for c in ("bc", "bstsmc")}
+    wind_runs = {c: r for c, r in wind_runs.items() if r is not None and r.samples > 1}
+    if wind_runs:
+        items = [
+            ("fig02-stabilization-position.png", "Fig. 2: position", lambda p: figures.state_figure(wind_runs, "position", "Stabilization: position (wind 0-12.5 s)", p)),
+            ("fig03-stabilization-orientation.png", "Fig. 3: orientation", lambda p: figures.state_figure(wind_runs, "orientation", "Stabilization: orientation", p)),
+            ("fig04-stabilization-joints.png", "Fig. 4: joint angles", lambda p: figures.state_figure(wind_runs, "joints", "Stabilization: joint angles", p)),
+            ("fig05-stabilization-rotor-speed.png", "Fig. 5: rotor speeds", lambda p: figures.input_figure(wind_runs, "w", "rad/s", "Stabilization: rotor speeds", p)),
+            ("fig06-stabilization-tilt.png", "Fig. 6: tilt angles", lambda p: figures.input_figure(wind_runs, "alpha", "deg", "Stabilization: tilt angles", p, scale=180 / np.pi)),
+            ("fig07-stabilization-torque.png", "Fig. 7: joint torques", lambda p: figures.input_figure(wind_runs, "tau", "N m", "Stabilization: joint torques", p)),
+        ]
+        for name, caption, draw in items:
+            draw(fig_dir / name)
+            sec.figures.append((name, caption))
+    return sec
+
+
+def _tracking_section(doc, results, fig_dir):
+    from ..paper import TABLE_III
+
+    runs = _runs_by(doc)
+    sec = Section("Trajectory tracking (paper Sec. IV-B, Table III, Figs. 8-14)")
+    sec.paragraphs.append(
+        "The tool hovers at [0.7, 0, -8.5] for 2.5 s, then follows the helix of Table II (with tau = t - 2.5); "
+        "the joint-space reference comes from the LM inverse kinematics (Eq. 9, lambda = 1) iterated to "
+        "|eps| < 1e-12 at each 1 ms sample, warm-started. Wind on 0-12.5 s. RMS of e1 (Eq. 43) over each window. "
+        "Our geometry is not the authors' (theirs is unpublished), so equal numbers are not expected; the claims "
+        "are the orderings.")
+    ik = doc.get("reference") or {}
+    if ik.get("ik_wall_s") is not None:
+        sec.paragraphs.append(f"Inverse kinematics: {ik['ik_mean_iterations']:.1f} LM steps per sample on average, "
+                              f"{ik['ik_wall_s']:.1f} s in all.")
+    for window in ("2.5-12.5", "12.5-22.5"):
+        header = ["RMS", "BC ours", "BC paper", "ratio", "BSTSMC ours", "BSTSMC paper", "ratio", "BSTSMC < BC"]
+        rows = []
+        bc = (runs.get(("tracking", "bc", True), {}).get("rms_e1") or {}).get(window)
+        st = (runs.get(("tracking", "bstsmc", True), {}).get("rms_e1") or {}).get(window)
+        for i in range(8):
+            row = [f"e1({i + 1}) {COORDS[i]}"]
+            for c, ours in (("bc", bc), ("bstsmc", st)):
+                paper = TABLE_III[c][window][i]
+                v = ours[i] if ours else None
+                row += [_fmt(v), _fmt(paper), _fmt(v / paper if v is not None else None, 3)]
+            row.append("yes" if bc and st and st[i] < bc[i] else "NO")
+            rows.append(row)
+        wind = "with wind" if window == "2.5-12.5" else "wind off"
+        sec.tables.append(Table(f"Table III, {window} s ({wind}): ours beside the paper's, ratio = ours / paper", header, rows))
+    header = ["RMS"] + [f"{LABEL[c]} {w}" for c in ("bc", "bstsmc") for w in ("2.5-12.5", "12.5-22.5")]
+    rows = []
+    for i in range(8):
+        row = [f"e1({i + 1}) {COORDS[i]}"]
+        for c in ("bc", "bstsmc"):
+            r = runs.get(("tracking", c, False), {}).get("rms_e1") or {}
+            for w in ("2.5-12.5", "12.5-22.5"):
+                row.append(_fmt(r[w][i]) if w in r else "n/a")
+        rows.append(row)
+    sec.tables.append(Table("The same runs without any wind (not in the paper)", header, rows))
+    rows = []
+    for c in ("bc", "bstsmc"):
+        a = (runs.get(("tracking", c, True), {}).get("rms_e1") or {}).get("2.5-12.5")
+        b = (runs.get(("tracking", c, False), {}).get("rms_e1") or {}).get("2.5-12.5")
+        if a and b:
+            rows.append([LABEL[c]] + [_fmt(x / y, 3) for x, y in zip(a, b)])
+    if rows:
+        sec.tables.append(Table("How much the wind raises the RMS in 2.5-12.5 s: RMS(wind) / RMS(no wind)",
+                                ["controller"] + [f"e1({i + 1})" for i in range(8)], rows))
+    wind_runs = {c: results.get(f"tracking-{c}-wind") for c in ("bc", "bstsmc")}
+    wind_runs = {c: r for c, r in wind_runs.items() if r is not None and r.samples > 1}
+    if wind_runs:
+        target = next(iter(wind_runs.values())).xi_ed[:, :3]
+        paths = {c: r.xi_e[:, :3] for c, r in wind_runs.items()}
+        items = [
+            ("fig08-tracking-tool-path.png", "Fig. 8: tool path in 3-D", lambda p: figures.path_figure(wind_runs, paths, target, "Tracking: tool path", p)),
+            ("fig09-tracking-position.png", "Fig. 9: position", lambda p: figures.state_figure(wind_runs, "position", "Tracking: position (wind 0-12.5 s)", p)),
+            ("fig10-tracking-orientation.png", "Fig. 10: orientation", lambda p: figures.state_figure(wind_runs, "orientation", "Tracking: orientation", p)),
+            ("fig11-tracking-joints.png", "Fig. 11: joint angles", lambda p: figures.state_figure(wind_runs, "joints", "Tracking: joint angles", p)),
+            ("fig12-tracking-rotor-speed.png", "Fig. 12: rotor speeds", lambda p: figures.input_figure(wind_runs, "w", "rad/s", "Tracking: rotor speeds", p)),
+            ("fig13-tracking-tilt.png", "Fig. 13: tilt angles", lambda p: figures.input_figure(wind_runs, "alpha", "deg", "Tracking: tilt angles", p, scale=180 / np.pi)),
+            ("fig14-tracking-torque.png", "Fig. 14: joint torques", lambda p: figures.input_figure(wind_runs, "tau", "N m", "Tracking: joint torques", p)),
+            ("fig15-tracking-errors.png", "Tracking errors |e1| (log scale; the data of Table III)", lambda p: figures.error_figure(wind_runs, "Tracking: |e1|", p)),
+        ]
+        for name, caption, draw in items:
+            draw(fig_dir / name)
+            sec.figures.append((name, caption))
+    return sec
+
+
+def _inputs_section(doc):
+    sec = Section("Inputs: chattering, effort and the sampled limit cycle")
+    sec.paragraphs.append(
+        "Per actuator (rotors 1-4, tilts 1-4, joints 1-2): peak |u|; total variation per second; share of the "
+        "input's power above 50 Hz (mean and trend removed, Hann window, whole run). The digital super-twisting "
+        "law keeps a small limit cycle around S = 0 when sampled at 1 kHz; it is measured over the last 10 s "
+        "of each run as the RMS sample-to-sample change of the rotor speeds and as the peak-to-peak of their "
+        "fast part (the signal minus its 21-sample moving average), both relative to the hover rotor speed.")
+    header = ["run", "input", "peak", "TV per s", "share > 50 Hz"]
+    rows = []
+    units = {"w": "rad/s", "alpha": "rad", "tau": "N m"}
+    for r in doc["runs"]:
+        for name in ("w", "alpha", "tau"):
+            m = (r.get("inputs") or {}).get(name)
+            if not m:
+                continue
+            rows.append([r["id"], f"{name} [{units[name]}]", " ".join(_fmt(v, 3) for v in m["peak"]),
+                         " ".join(_fmt(v, 3) for v in m["tv_per_s"]), " ".join(_fmt(v, 2) for v in m["hf_share"])])
+    sec.tables.append(Table("Input measures, per actuator", header, rows))
+    header = ["run", "RMS sample-to-sample change of w / hover speed", "peak-to-peak of fast part / hover speed"]
+    rows = []
+    for r in doc["runs"]:
+        lc = r.get("limit_cycle")
+        if lc:
+            rows.append([r["id"], " ".join(f"{100 * v:.3f}%" for v in lc["w_jitter_rms_over_hover"]),
+                         " ".join(f"{100 * v:.3f}%" for v in lc["w_pp_over_hover"])])
+    if rows:
+        hover = doc["runs"][0].get("limit_cycle", {}).get("hover_rotor_speed", float("nan"))
+        sec.tables.append(Table(f"Rotor-speed limit cycle over the last 10 s (hover speed {hover:.1f} rad/s)", header, rows))
+    return sec
+
+
+def _claims_section(doc):
+    runs = _runs_by(doc)
+    sec = Section("The paper's claims, checked on our model")
+    items = []
+    s_bc = (runs.get(("stabilization", "bc", True), {}).get("settling_time_s") or {})
+    s_st = (runs.get(("stabilization", "bstsmc", True), {}).get("settling_time_s") or {})
+    pos_bc = [s_bc.get(k) for k in "xyz"]
+    pos_st = [s_st.get(k) for k in "xyz"]
+    if None not in pos_bc + pos_st and pos_bc and pos_st:
+        ok = max(pos_st) < max(pos_bc)
+        items.append(f"BSTSMC position settles faster than BC: {'yes' if ok else 'NO'} "
+                     f"({max(pos_st):.3f} s against {max(pos_bc):.3f} s; paper 1.7 s against 2.3 s).")
+    bc = runs.get(("tracking", "bc", True), {}).get("rms_e1") or {}
+    st = runs.get(("tracking", "bstsmc", True), {}).get("rms_e1") or {}
+    if bc and st:
+        wins = sum(st[w][i] < bc[w][i] for w in bc for i in range(8))
+        items.append(f"BSTSMC RMS below BC in every component and window: {'yes' if wins == 16 else 'NO'} ({wins} of 16).")
+    bcn = runs.get(("tracking", "bc", False), {}).get("rms_e1") or {}
+    stn = runs.get(("tracking", "bstsmc", False), {}).get("rms_e1") or {}
+    if bc and st and bcn and stn:
+        w = "2.5-12.5"
+        rise_bc = np.array(bc[w]) / np.array(bcn[w])
+        rise_st = np.array(st[w]) / np.array(stn[w])
+        items.append("Wind raises the RMS in 2.5-12.5 s by a factor (median over components) of "
+                     f"{np.median(rise_bc):.2f} for BC and {np.median(rise_st):.2f} for BSTSMC.")
+    bad = [r["id"] for r in doc["runs"] if r["status"] != "ok"]
+    items.append("All runs completed." if not bad else f"Runs that failed: {', '.join(bad)}.")
+    sec.paragraphs += items
+    return sec
+
+
+CONVENTIONS = [
+    "World frame z down, gravity +9.81 m/s^2 along z_W; Z-Y-X Euler angles R_WB = Rz(psi) Ry(theta) Rx(phi); "
+    "generalized force of a body torque T(eta)^T tau_B (exact, not the identity of Eq. 3).",
+    "Rotor i at L [cos g_i, sin g_i, 0], g_i = pi/4 + (i-1) pi/2; thrust along sin(a_i) t_i - cos(a_i) e_z; "
+    "drag torque s_i K_d w_i^2 n_i, s = (+1, -1, +1, -1); the resulting A_c equals Eq. (5).",
+    "Allocation F_w = pinv(A_c) F_Q; w_i^2 = hypot(F_w[2i-1], F_w[2i]), alpha_i = atan2(F_w[2i-1], F_w[2i]) (Eqs. 34-36 mended).",
+    "Arm base F_0 at the body centre, x0 = -z_B, y0 = x_B, z0 = -y_B; planar two-link arm, centres of mass at mid-link; "
+    "tool frame aligned with F_B at q1 + q2 = 5pi/4. L2 = 0.2 m (Table I's 'kg m^2' read as m).",
+    "Dynamics from Pinocchio (prismatic x, y, z; revolute psi, theta, phi; two arm joints), M and V dxi + G in the paper's order.",
+    "BC: F_QM = M (e1 + K1 e2 + K2 S + ddx1d) + h, K1 = 8, K2 = 2 (Eq. 38 with ddx1d). BSTSMC: F_QM = M (K1 e2 + ddx1d + "
+    "rho1 S/||S||^(1/2) + rho2 z) + h, z_{k+1} = z_k + T_s S_k/||S_k||, K1 = 8, rho1 = 14.5, rho2 = 100.",
+    "Digital control at T_s = 1 ms with zero-order hold of (w, alpha, tau); the plant rebuilds its wrench from (w, alpha) "
+    "and is integrated with classical RK4, one step per sample (halving the step changes the RMS table by far less than 1 %, "
+    "a test checks it). Wind F = [1.5, 0.8, 0.5] (sin 4 pi t + cos 4 pi t) N on x, y, z for 0 <= t < 12.5 s.",
+]
+
+
+def _sections(doc, results, fig_dir):
+    conv = Section("Conventions and integrator", paragraphs=list(CONVENTIONS))
+    runs = Section("Runs")
+    runs.tables.append(Table("Runs, status and cost", ["run", "status", "samples", "wall [s]", "real-time factor"],
+                             [[r["id"], r["status"], str(r["samples"]), _fmt(r.get("wall_s"), 3),
+                               _fmt(r.get("real_time_factor"), 3)] for r in doc["runs"]]))
+    runs.paragraphs.append("Every signal of every run is in runs/<run>.csv (one column per component) and "
+                           "runs/<run>.npz (numpy.load); results.json holds the measures.")
+    return [_claims_section(doc), _stabilization_section(doc, results, fig_dir),
+            _tracking_section(doc, results, fig_dir), _inputs_section(doc), conv, runs]
+
+
+def _markdown(title, sections):
+    out = [f"# {title}", ""]
+    for sec in sections:
+        out += [f"## {sec.title}", ""]
+        for p in sec.paragraphs:
+            out += [p, ""]
+        for tab in sec.tables:
+            out += [f"**{tab.caption}**", "", "| " + " | ".join(tab.header) + " |", "|" + "---|" * len(tab.header)]
+            out += ["| " + " | ".join(str(c) for c in row) + " |" for row in tab.rows]
+            out += [""] + ([tab.note, ""] if tab.note else [])
+        for name, caption in sec.figures:
+            out += [f"![{caption}](figures/{name})", "", f"*{caption}*", ""]
+    return "\n".join(out)
+
+
+def _html(title, sections):
+    e = html.escape
+    out = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">", f"<title>{e(title)}</title>",
+           "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.4}"
+           "table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.85em}th,td{border:1px solid #bbb;"
+           "padding:3px 7px;text-align:right}th{background:#eee}td:first-child{text-align:left}"
+           "figure{margin:1em 0}img{max-width:100%}figcaption{font-style:italic}</style></head><body>",
+           f"<h1>{e(title)}</h1>"]
+    for sec in sections:
+        out.append(f"<h2>{e(sec.title)}</h2>")
+        out += [f"<p>{e(p)}</p>" for p in sec.paragraphs]
+        for tab in sec.tables:
+            out.append(f"<table><caption>{e(tab.caption)}</caption><thead><tr>"
+                       + "".join(f"<th>{e(h)}</th>" for h in tab.header) + "</tr></thead><tbody>")
+            out += ["<tr>" + "".join(f"<td>{e(str(c))}</td>" for c in row) + "</tr>" for row in tab.rows]
+            out.append("</tbody></table>")
+        for name, caption in sec.figures:
+            out.append(f"<figure><img src=\"figures/{e(name)}\" alt=\"{e(caption)}\"><figcaption>{e(caption)}</figcaption></figure>")
+    out.append("</body></html>")
+    return "\n".join(out)
+
+
+def write_report(out_dir, doc, results):
+    """Draw the figures into ``out_dir/figures`` and write ``report.md`` and ``report.html``.
+
+    Parameters
+    ----------
+    out_dir : path
+    doc : dict
+        The ``results.json`` document.
+    results : dict of str to SimResult
+        The runs by id (for the figures).
+    """
+    out = Path(out_dir)
+    fig_dir = out / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    sections = _sections(doc, results, fig_dir)
+    title = "tiltquad: the BSTSMC paper's simulation study, re-done"
+    (out / "report.md").write_text(_markdown(title, sections))
+    (out / "report.html").write_text(_html(title, sections))
+    return out / "report.html"

@@ -1,0 +1,177 @@
+"""Robot description: frozen, validated dataclasses in SI units.
+
+The defaults are the paper's Table I with the geometry of MODEL.md. Every value
+can be changed, in code or in a scenario file (section ``[robot]``); nothing
+else in the package depends on these numbers being these numbers.
+
+Frames (Drake-style monogram notation): ``W`` world (z down), ``B`` body,
+``0`` arm base, ``1``/``2`` link ends, ``e`` tool.
+"""
+
+from dataclasses import field
+from math import pi, sqrt
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BeforeValidator, ConfigDict, Field, field_validator, model_validator
+from pydantic.dataclasses import dataclass
+
+from .numbers import PositiveReal as Positive
+from .numbers import PositiveVec3, Real, Vec3, parse_number
+
+_CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+#: Default R_B0 of MODEL.md: x0 = -z_B, y0 = +x_B, z0 = -y_B (rows of the matrix).
+DEFAULT_R_B0 = ((0.0, 1.0, 0.0), (0.0, 0.0, -1.0), (-1.0, 0.0, 0.0))
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class Body:
+    """The quadrotor's central body.
+
+    Attributes
+    ----------
+    mass : float
+        Mass m_B (kg), > 0.
+    inertia : tuple of 3 floats
+        Principal moments (I_xx, I_yy, I_zz) about the centre of mass in F_B
+        axes (kg m^2), each > 0.
+    """
+
+    mass: Positive = 1.2
+    inertia: PositiveVec3 = (0.0177, 0.0177, 0.0181)
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class Rotors:
+    """Tilting rotors in the body x-y plane (MODEL.md, "Rotors").
+
+    Attributes
+    ----------
+    arm_length : float
+        Distance L from the body centre to each rotor (m), > 0.
+    kf : float
+        Lift coefficient K_f (N s^2/rad^2), > 0.
+    kd : float
+        Drag-torque coefficient K_d (N m s^2/rad^2), > 0.
+    azimuth : tuple of n floats
+        Angle gamma_i of rotor i about z_B from x_B (rad), n >= 3.
+    spin : tuple of n ints (+1 or -1)
+        Sign s_i of the reaction torque s_i K_d w_i^2 n_i.
+    """
+
+    arm_length: Positive = 0.25
+    kf: Positive = 1.788e-5
+    kd: Positive = 4.136e-7
+    azimuth: tuple[Real, ...] = (pi / 4, 3 * pi / 4, 5 * pi / 4, 7 * pi / 4)
+    spin: tuple[Literal[-1, 1], ...] = (1, -1, 1, -1)
+
+    @model_validator(mode="after")
+    def _same_count(self):
+        if len(self.azimuth) < 3:
+            raise ValueError(f"azimuth: need at least 3 rotors for a full wrench, got {len(self.azimuth)}")
+        if len(self.spin) != len(self.azimuth):
+            raise ValueError(f"spin: {len(self.spin)} entries for {len(self.azimuth)} rotors in azimuth")
+        return self
+
+    @property
+    def count(self):
+        """Number of rotors n."""
+        return len(self.azimuth)
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class Link:
+    """One arm link, from its joint to the next frame F_i along x_i.
+
+    Attributes
+    ----------
+    length : float
+        Joint-to-tip length L_i (m), > 0.
+    mass : float
+        Mass m_i (kg), > 0.
+    inertia : tuple of 3 floats
+        Principal moments about the link's centre of mass in F_i axes, x along
+        the link (kg m^2), each > 0.
+    com_fraction : float
+        Centre of mass at ``com_fraction * length`` from the joint, in [0, 1]
+        (0.5: the middle, i.e. (-L_i/2, 0, 0) in F_i).
+    """
+
+    length: Positive
+    mass: Positive
+    inertia: PositiveVec3
+    com_fraction: Annotated[float, BeforeValidator(parse_number), Field(ge=0.0, le=1.0)] = 0.5
+
+
+def _link1():
+    return Link(length=0.2, mass=0.210, inertia=(1.430e-5, 1.505e-3, 1.505e-3))
+
+
+def _link2():
+    return Link(length=0.2, mass=0.255, inertia=(4.745e-5, 2.150e-3, 2.150e-3))
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class Arm:
+    """The planar two-link arm (MODEL.md, "Manipulator").
+
+    Attributes
+    ----------
+    base_position : tuple of 3 floats
+        Origin of F_0 in F_B (m).
+    base_rotation : 3x3 nested tuple
+        R_B0, the axes of F_0 in F_B (rows of a proper rotation matrix).
+    link1, link2 : Link
+        The two links; both joints turn about z of their frame.
+    tool_angle : float
+        Value of q1 + q2 (rad) at which the tool frame F_e is aligned with F_B.
+    """
+
+    base_position: Vec3 = (0.0, 0.0, 0.0)
+    base_rotation: tuple[Vec3, Vec3, Vec3] = DEFAULT_R_B0
+    link1: Link = field(default_factory=_link1)
+    link2: Link = field(default_factory=_link2)
+    tool_angle: Real = 5 * pi / 4
+
+    @field_validator("base_rotation")
+    @classmethod
+    def _proper_rotation(cls, value):
+        R = np.array(value, dtype=float)
+        if not np.allclose(R @ R.T, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
+            raise ValueError("must be a proper rotation matrix (R R^T = I, det R = +1)")
+        return value
+
+    @property
+    def R_B0(self):
+        """R_B0 as an array (3, 3)."""
+        return np.array(self.base_rotation, dtype=float)
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class Robot:
+    """The whole robot: body, rotors, arm and gravity.
+
+    Attributes
+    ----------
+    body : Body
+    rotors : Rotors
+    arm : Arm
+    gravity : float
+        Gravitational acceleration g (m/s^2) along +z_W, > 0.
+    """
+
+    body: Body = field(default_factory=Body)
+    rotors: Rotors = field(default_factory=Rotors)
+    arm: Arm = field(default_factory=Arm)
+    gravity: Positive = 9.81
+
+    @property
+    def total_mass(self):
+        """Mass of body and both links (kg)."""
+        return self.body.mass + self.arm.link1.mass + self.arm.link2.mass
+
+    @property
+    def hover_rotor_speed(self):
+        """Rotor speed (rad/s) at which n untilted rotors carry the weight."""
+        return sqrt(self.total_mass * self.gravity / (self.rotors.count * self.rotors.kf))

@@ -1,0 +1,6 @@
+"""Closed-loop simulation: digital controller with zero-order hold, fixed-step plant integration."""
+
+from .loop import Plant, simulate
+from .result import SIGNALS, SimResult, load_result
+
+__all__ = ["Plant", "SIGNALS", "SimResult", "load_result", "simulate"]

@@ -1,0 +1,172 @@
+"""The closed loop: a digital controller at ``T_s`` with zero-order hold, the plant integrated between samples.
+
+At each sample ``t_k = k T_s`` the loop reads the state, asks the controller
+for ``F_QM``, maps it to the body wrench and joint torques, allocates the
+wrench to rotor speeds and tilts, logs everything, and then integrates the
+plant over ``[t_k, t_k+1]`` with those actuator commands held. The plant is
+driven by the actuators, not by ``F_QM``: it rebuilds the wrench from
+``(w, alpha)`` and maps it with its own state at every integrator stage.
+"""
+
+import numpy as np
+
+from ..actuation import Actuation
+from ..dynamics import Dynamics, body_wrench, generalized_force
+from ..kinematics import Kinematics
+from ..reference import ReferenceTable
+from ..wind import NoWind
+from .integrators import get_stepper
+from .result import STATUS_OK, SimResult
+
+#: Stop when ``|cos(theta)|`` falls below this (the Z-Y-X Euler chart ends at +-pi/2).
+SINGULARITY_COS = 1e-6
+#: Stop when any coordinate or rate exceeds this magnitude.
+DIVERGENCE_LIMIT = 1e6
+
+
+class Plant:
+    """The simulated robot: rigid-body dynamics driven by rotors, tilts and joint torques.
+
+    Parameters
+    ----------
+    robot : tiltquad.robot.Robot
+    wind : tiltquad.wind.WindModel, optional
+        External force on the translational coordinates (default: none).
+    """
+
+    def __init__(self, robot, wind=None):
+        self.robot = robot
+        self.dynamics = Dynamics(robot)
+        self.actuation = Actuation(robot.rotors)
+        self.kinematics = Kinematics(robot)
+        self.wind = wind if wind is not None else NoWind()
+
+    def derivative(self, t, y, wrench_B, tau):
+        """``d/dt [xi, dxi]`` (16,) with the body wrench ``wrench_B`` (6,) and joint torques ``tau`` (2,) held."""
+        xi, dxi = y[:8], y[8:]
+        force = generalized_force(xi, wrench_B, tau)
+        force[0:3] += self.wind.force(t, xi, dxi)
+        return np.concatenate([dxi, self.dynamics.forward(xi, dxi, force)])
+
+
+def _state_problem(xi, dxi):
+    if not (np.all(np.isfinite(xi)) and np.all(np.isfinite(dxi))):
+        return "diverged", "state is not finite (NaN or inf)"
+    if np.max(np.abs(xi)) > DIVERGENCE_LIMIT or np.max(np.abs(dxi)) > DIVERGENCE_LIMIT:
+        return "diverged", f"state magnitude exceeds {DIVERGENCE_LIMIT:g}"
+    if abs(np.cos(xi[4])) < SINGULARITY_COS:
+        return "singularity", f"pitch theta = {xi[4]:.6f} rad reached the Euler singularity +-pi/2"
+    return None
+
+
+def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_time, integrator="rk4",
+             substeps=1, rng=None, progress=None, meta=None):
+    """Run the closed loop and return a :class:`~tiltquad.sim.result.SimResult`.
+
+    Parameters
+    ----------
+    plant : Plant
+    controller : tiltquad.control.Controller
+    reference : tiltquad.reference.JointReference or ReferenceTable
+        A reference, or one already tabulated on this run's sample grid.
+    xi0, dxi0 : array_like, shape (8,)
+        Initial coordinates (m, rad) and rates (m/s, rad/s; default 0).
+    duration : float
+        Simulated time (s), > 0; samples at ``k T_s`` for ``k = 0 .. round(duration/T_s)``.
+    sample_time : float
+        Controller period T_s (s), > 0.
+    integrator : str
+        Fixed-step method for the plant: 'rk4' (default), 'rk2' or 'euler'.
+    substeps : int
+        Plant steps per sample (step ``T_s / substeps``), >= 1.
+    rng : numpy.random.Generator, optional
+        Passed to the wind model's ``reset``.
+    progress : callable, optional
+        ``progress(k, n)`` called every 1000 samples.
+    meta : dict, optional
+        Stored in the result.
+
+    Returns
+    -------
+    SimResult
+        Status 'ok', or the reason the run stopped, with every sample logged up to then.
+    """
+    if not (np.isfinite(sample_time) and sample_time > 0):
+        raise ValueError(f"sample_time: must be > 0, got {sample_time}")
+    if not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration: must be > 0, got {duration}")
+    if int(substeps) < 1:
+        raise ValueError(f"integrator.substeps: must be >= 1, got {substeps}")
+    step = get_stepper(integrator)
+    substeps = int(substeps)
+    n_steps = int(round(duration / sample_time))
+    n = n_steps + 1
+    t = np.arange(n) * sample_time
+    xi = np.array(xi0, dtype=float)
+    dxi = np.zeros(8) if dxi0 is None else np.array(dxi0, dtype=float)
+    if xi.shape != (8,) or dxi.shape != (8,):
+        raise ValueError(f"initial state: xi and dxi need 8 values, got {xi.shape} and {dxi.shape}")
+
+    table = reference if isinstance(reference, ReferenceTable) else reference.tabulate(t, xi)
+    if len(table.t) < n or not np.allclose(table.t[:n], t):
+        raise ValueError("reference: table is not on this run's sample grid")
+    plant.wind.reset(rng)
+    controller.reset(sample_time)
+    n_rotors = plant.actuation.rotors.count
+
+    log = {
+        "t": t,
+        **{name: np.full((n, 8), np.nan) for name in ("xi", "dxi", "x1d", "dx1d", "ddx1d", "e1", "s", "f_qm")},
+        "f_q": np.full((n, 6), np.nan),
+        "w": np.full((n, n_rotors), np.nan),
+        "alpha": np.full((n, n_rotors), np.nan),
+        "tau": np.full((n, 2), np.nan),
+        "wind": np.full((n, 3), np.nan),
+        "xi_e": np.full((n, 6), np.nan),
+        "xi_ed": np.full((n, 6), np.nan),
+    }
+    status, message = STATUS_OK, f"completed {duration:g} s ({n} samples)"
+    h = sample_time / substeps
+    y = np.concatenate([xi, dxi])
+    done = 0
+    for k in range(n):
+        xi, dxi = y[:8], y[8:]
+        problem = _state_problem(xi, dxi)
+        if problem is not None:
+            status, why = problem
+            message = f"stopped at t = {t[k]:.4f} s: {why}"
+            break
+        if k >= table.valid:
+            status, message = "unreachable_reference", f"stopped at t = {t[k]:.4f} s: {table.message}"
+            break
+        ref = table.sample(k)
+        out = controller.compute(t[k], xi.copy(), dxi.copy(), ref)
+        f_qm = np.asarray(out.f_qm, dtype=float)
+        if f_qm.shape != (8,) or not np.all(np.isfinite(f_qm)):
+            status, message = "control_failed", f"stopped at t = {t[k]:.4f} s: controller returned {f_qm!r}"
+            break
+        wrench, tau = body_wrench(xi, f_qm)
+        w, alpha = plant.actuation.allocate(wrench)
+        log["xi"][k], log["dxi"][k] = xi, dxi
+        log["x1d"][k], log["dx1d"][k], log["ddx1d"][k] = ref
+        log["e1"][k] = ref.x1d - xi
+        if out.s is not None:
+            log["s"][k] = out.s
+        log["f_qm"][k], log["f_q"][k], log["tau"][k] = f_qm, wrench, tau
+        log["w"][k], log["alpha"][k] = w, alpha
+        log["wind"][k] = plant.wind.force(t[k], xi, dxi)
+        log["xi_e"][k] = plant.kinematics.tool_coordinates(xi)
+        log["xi_ed"][k] = plant.kinematics.tool_coordinates(ref.x1d)
+        done = k + 1
+        if k == n_steps:
+            break
+        held = plant.actuation.wrench(w, alpha)
+        rhs = lambda tt, yy: plant.derivative(tt, yy, held, tau)  # noqa: E731
+        for j in range(substeps):
+            y = step(rhs, t[k] + j * h, y, h)
+        if progress is not None and k % 1000 == 0:
+            progress(k, n)
+    signals = {name: arr[:done] for name, arr in log.items()}
+    meta = dict(meta or {})
+    meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration)
+    return SimResult(status, message, signals, meta)

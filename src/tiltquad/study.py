@@ -1,0 +1,189 @@
+"""The paper's simulation study re-done: both scenarios, both controllers, with and without wind.
+
+:func:`reproduce` runs the eight runs (in worker processes), measures them,
+and writes ``results.json``, every signal (CSV and NPZ) and the report.
+"""
+
+import json
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .sim.result import COORDS
+
+CONTROLLERS = ("bc", "bstsmc")
+SCENARIOS = {"stabilization": "paper-stabilization", "tracking": "paper-tracking"}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of the study: scenario ('stabilization' or 'tracking'), controller, wind on or off."""
+
+    scenario: str
+    controller: str
+    wind: bool
+
+    @property
+    def run_id(self):
+        return f"{self.scenario}-{self.controller}-{'wind' if self.wind else 'nowind'}"
+
+
+def study_specs():
+    """The eight runs of the paper study, in report order."""
+    return [RunSpec(s, c, w) for s in SCENARIOS for w in (True, False) for c in CONTROLLERS]
+
+
+def scenario_for(spec, substeps=None):
+    """The validated scenario of a run: the shipped paper file with the run's controller and wind."""
+    from . import scenarios
+    from .config import BCConfig, BSTSMCConfig, IntegratorConfig, NoWindConfig
+
+    base = scenarios.load(SCENARIOS[spec.scenario])
+    update = {"name": spec.run_id, "controller": BCConfig() if spec.controller == "bc" else BSTSMCConfig()}
+    if not spec.wind:
+        update["wind"] = NoWindConfig()
+    if substeps is not None:
+        update["integrator"] = IntegratorConfig(method=base.integrator.method, substeps=substeps)
+    return base.model_copy(update=update)
+
+
+def run_metrics(spec, scenario, result):
+    """The measures of one run, as a JSON-ready dict in the shape of ``results.json``."""
+    from .metrics import input_metrics, rms, settling_time
+
+    entry = {"scenario": spec.scenario, "controller": spec.controller, "wind": spec.wind, "id": spec.run_id,
+             "status": result.status if result.ok else f"{result.status}: {result.message}",
+             "message": result.message, "samples": result.samples}
+    if result.samples < 2:
+        return entry
+    t = result.t
+    if spec.scenario == "stabilization":
+        st = settling_time(t, result.e1)
+        entry["settling_time_s"] = {c: (float(v) if np.isfinite(v) else None) for c, v in zip(COORDS, st)}
+    windows = scenario.rms_windows
+    if windows and result.ok:
+        entry["rms_e1"] = {f"{a:g}-{b:g}": rms(t, result.e1, a, b).tolist() for a, b in windows}
+    steady = max(0.0, scenario.duration - 10.0)
+    entry["inputs"] = {name: input_metrics(t, getattr(result, name), steady_from=steady) for name in ("w", "alpha", "tau")}
+    hover = scenario.robot.hover_rotor_speed
+    entry["limit_cycle"] = {
+        "from_s": steady,
+        "w_jitter_rms_over_hover": (np.array(entry["inputs"]["w"]["jitter_rms"]) / hover).tolist(),
+        "w_pp_over_hover": (np.array(entry["inputs"]["w"]["limit_cycle_pp"]) / hover).tolist(),
+        "hover_rotor_speed": hover,
+    }
+    return entry
+
+
+def _tabulate(scenario_name):
+    from . import scenarios
+    from .assemble import tabulate_reference
+
+    start = time.perf_counter()
+    table = tabulate_reference(scenarios.load(scenario_name))
+    return table, time.perf_counter() - start
+
+
+def _run(spec, table, runs_dir, substeps=None):
+    from .assemble import run_scenario
+
+    scenario = scenario_for(spec, substeps)
+    start = time.perf_counter()
+    result = run_scenario(scenario, reference=table)
+    wall = time.perf_counter() - start
+    result.meta["wall_s"] = wall
+    entry = run_metrics(spec, scenario, result)
+    entry["wall_s"] = wall
+    entry["real_time_factor"] = float(result.t[-1] / wall) if result.samples else 0.0
+    if runs_dir is not None:
+        result.save_npz(Path(runs_dir) / f"{spec.run_id}.npz")
+        result.save_csv(Path(runs_dir) / f"{spec.run_id}.csv")
+    return spec, entry, result
+
+
+def _say(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, say=_say):
+    """Run the study's runs in ``jobs`` processes.
+
+    Returns
+    -------
+    entries : list of dict
+        ``run_metrics`` of each run (in ``specs`` order), with wall time.
+    results : dict of str to SimResult
+        By run id.
+    reference : dict
+        The tracking reference's table and IK statistics (if a tracking run was asked for).
+    """
+    specs = study_specs() if specs is None else specs
+    start = time.perf_counter()
+    entries, results, reference = {}, {}, {}
+    total = len(specs) + any(s.scenario == "tracking" for s in specs)
+    done = 0
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        pending = {}
+        if any(s.scenario == "tracking" for s in specs):
+            pending[pool.submit(_tabulate, SCENARIOS["tracking"])] = "ik"
+            say(f"[{time.perf_counter() - start:6.1f} s] started: inverse kinematics of the tracking reference")
+        for spec in specs:
+            if spec.scenario != "tracking":
+                pending[pool.submit(_run, spec, None, runs_dir, substeps)] = spec
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                what = pending.pop(fut)
+                done += 1
+                stamp = f"[{time.perf_counter() - start:6.1f} s] {done}/{total}"
+                if what == "ik":
+                    table, wall = fut.result()
+                    reference = {"table": table, "wall_s": wall}
+                    it = table.iterations[: table.valid]
+                    say(f"{stamp} IK reference: {table.valid} samples, {it.mean():.1f} LM steps per sample, {wall:.1f} s"
+                        + ("" if table.complete else f" -- {table.message}"))
+                    for spec in specs:
+                        if spec.scenario == "tracking":
+                            pending[pool.submit(_run, spec, table, runs_dir, substeps)] = spec
+                    continue
+                spec, entry, result = fut.result()
+                entries[spec.run_id], results[spec.run_id] = entry, result
+                say(f"{stamp} {spec.run_id}: {result.status}, {entry['wall_s']:.1f} s wall, "
+                    f"{entry['real_time_factor']:.1f}x real time")
+    return [entries[s.run_id] for s in specs], results, reference
+
+
+def reproduce(out_dir, jobs=2, say=_say):
+    """Re-do the paper's study and write everything to ``out_dir``; returns the results.json dict."""
+    from .report import write_report
+
+    out = Path(out_dir)
+    runs_dir = out / "runs"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    entries, results, reference = run_study(jobs=jobs, runs_dir=runs_dir, say=say)
+    doc = {
+        "runs": entries,
+        "paper": _paper_numbers(),
+        "reference": {"ik_wall_s": reference.get("wall_s"),
+                      "ik_mean_iterations": float(np.mean(reference["table"].iterations)) if reference else None},
+        "conventions": "MODEL.md of the tiltquad project; see report.md",
+        "integrator": {"method": "rk4", "step_s": 0.001, "controller_sample_s": 0.001, "hold": "zero-order"},
+        "runs_wall_s": time.perf_counter() - start,
+    }
+    (out / "results.json").write_text(json.dumps(doc, indent=1))
+    say(f"[{time.perf_counter() - start:6.1f} s] writing report")
+    write_report(out, doc, results)
+    doc["total_wall_s"] = time.perf_counter() - start
+    (out / "results.json").write_text(json.dumps(doc, indent=1))
+    return doc
+
+
+def _paper_numbers():
+    from .paper import SETTLING_TIME_POSITION, TABLE_III
+
+    return {"table_iii": TABLE_III, "settling_time_position_s": SETTLING_TIME_POSITION}
