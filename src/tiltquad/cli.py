@@ -21,7 +21,7 @@ def _progress(label):
 def cmd_reproduce(args):
     from .study import reproduce
 
-    doc = reproduce(args.out, jobs=args.jobs)
+    doc = reproduce(args.out, jobs=args.jobs).doc
     print(summary_table(doc))
     print(f"\nreport: {Path(args.out) / 'report.html'}  (also report.md, results.json, runs/)")
     return 0 if all(r["status"] == "ok" for r in doc["runs"]) else 1

@@ -158,13 +158,13 @@ class Robot:
     rotors : Rotors
     arm : Arm
     gravity : float
-        Gravitational acceleration g (m/s^2) along +z_W, > 0.
+        Gravitational acceleration g (m/s^2) along +z_W, >= 0.
     """
 
     body: Body = field(default_factory=Body)
     rotors: Rotors = field(default_factory=Rotors)
     arm: Arm = field(default_factory=Arm)
-    gravity: Positive = 9.81
+    gravity: Annotated[float, BeforeValidator(parse_number), Field(ge=0.0)] = 9.81
 
     @property
     def total_mass(self):

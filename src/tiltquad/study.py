@@ -109,8 +109,12 @@ def _say(msg):
     print(msg, file=sys.stderr, flush=True)
 
 
-def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, say=_say):
+def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, reference_table=None, say=_say):
     """Run the study's runs in ``jobs`` processes.
+
+    ``reference_table`` reuses a tabulated tracking reference instead of
+    solving the inverse kinematics again; ``substeps`` overrides the plant
+    steps per sample.
 
     Returns
     -------
@@ -128,12 +132,16 @@ def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, say=_say):
     done = 0
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         pending = {}
-        if any(s.scenario == "tracking" for s in specs):
+        tracking = [s for s in specs if s.scenario == "tracking"]
+        if tracking and reference_table is None:
             pending[pool.submit(_tabulate, SCENARIOS["tracking"])] = "ik"
             say(f"[{time.perf_counter() - start:6.1f} s] started: inverse kinematics of the tracking reference")
+        elif tracking:
+            reference = {"table": reference_table, "wall_s": None}
+            total -= 1
         for spec in specs:
-            if spec.scenario != "tracking":
-                pending[pool.submit(_run, spec, None, runs_dir, substeps)] = spec
+            if spec.scenario != "tracking" or reference_table is not None:
+                pending[pool.submit(_run, spec, reference_table, runs_dir, substeps)] = spec
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
@@ -157,8 +165,17 @@ def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, say=_say):
     return [entries[s.run_id] for s in specs], results, reference
 
 
+@dataclass
+class Study:
+    """A finished study: the ``results.json`` document, the runs by id, the tracking reference table."""
+
+    doc: dict
+    results: dict
+    reference_table: object = None
+
+
 def reproduce(out_dir, jobs=2, say=_say):
-    """Re-do the paper's study and write everything to ``out_dir``; returns the results.json dict."""
+    """Re-do the paper's study and write everything to ``out_dir``; returns a :class:`Study`."""
     from .report import write_report
 
     out = Path(out_dir)
@@ -170,7 +187,8 @@ def reproduce(out_dir, jobs=2, say=_say):
         "runs": entries,
         "paper": _paper_numbers(),
         "reference": {"ik_wall_s": reference.get("wall_s"),
-                      "ik_mean_iterations": float(np.mean(reference["table"].iterations)) if reference else None},
+                      "ik_mean_iterations": float(np.mean(reference["table"].iterations)) if reference else None,
+                      "ik_max_iterations": int(np.max(reference["table"].iterations)) if reference else None},
         "conventions": "MODEL.md of the tiltquad project; see report.md",
         "integrator": {"method": "rk4", "step_s": 0.001, "controller_sample_s": 0.001, "hold": "zero-order"},
         "runs_wall_s": time.perf_counter() - start,
@@ -180,7 +198,7 @@ def reproduce(out_dir, jobs=2, say=_say):
     write_report(out, doc, results)
     doc["total_wall_s"] = time.perf_counter() - start
     (out / "results.json").write_text(json.dumps(doc, indent=1))
-    return doc
+    return Study(doc, results, reference.get("table"))
 
 
 def _paper_numbers():

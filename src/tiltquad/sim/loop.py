@@ -18,7 +18,7 @@ from ..wind import NoWind
 from .integrators import get_stepper
 from .result import STATUS_OK, SimResult
 
-#: Stop when ``|cos(theta)|`` falls below this (the Z-Y-X Euler chart ends at +-pi/2).
+#: Stop when ``cos(theta)`` falls below this: the Z-Y-X Euler chart is |theta| < pi/2.
 SINGULARITY_COS = 1e-6
 #: Stop when any coordinate or rate exceeds this magnitude.
 DIVERGENCE_LIMIT = 1e6
@@ -54,7 +54,7 @@ def _state_problem(xi, dxi):
         return "diverged", "state is not finite (NaN or inf)"
     if np.max(np.abs(xi)) > DIVERGENCE_LIMIT or np.max(np.abs(dxi)) > DIVERGENCE_LIMIT:
         return "diverged", f"state magnitude exceeds {DIVERGENCE_LIMIT:g}"
-    if abs(np.cos(xi[4])) < SINGULARITY_COS:
+    if np.cos(xi[4]) < SINGULARITY_COS:
         return "singularity", f"pitch theta = {xi[4]:.6f} rad reached the Euler singularity +-pi/2"
     return None
 

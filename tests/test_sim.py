@@ -1,0 +1,103 @@
+import numpy as np
+import pytest
+
+from tiltquad.control import BacksteppingController, ControlOutput, Controller, SuperTwistingController
+from tiltquad.dynamics import Dynamics
+from tiltquad.reference import Setpoint
+from tiltquad.sim import Plant, load_result, simulate
+from tiltquad.wind import NoWind, SinusoidalWind
+
+from conftest import XI0_STAB, XID_STAB
+
+
+# The BC is linear in the error: rounding stays rounding. The sampled super-twisting law amplifies
+# rounding near S = 0 (its gain rho1/sqrt(||S||) is unbounded) into its small limit cycle.
+@pytest.mark.parametrize("cls, tol, w_tol", [(BacksteppingController, 1e-12, 1e-9), (SuperTwistingController, 1e-6, 1e-2)])
+def test_a_robot_on_its_setpoint_stays_there(robot, cls, tol, w_tol):
+    res = simulate(Plant(robot), cls(Dynamics(robot)), Setpoint(XI0_STAB), xi0=XI0_STAB, duration=1.0, sample_time=1e-3)
+    assert res.ok and res.samples == 1001
+    assert np.max(np.abs(res.e1)) < tol
+    np.testing.assert_allclose(res.w[-1], res.w[0], rtol=w_tol)
+
+
+def test_paper_wind_is_eq_37_and_stops_at_12_5_s():
+    wind = SinusoidalWind()
+    for t in (0.0, 0.13, 5.0, 12.49):
+        np.testing.assert_allclose(wind.force(t, None, None), np.array([1.5, 0.8, 0.5]) * (np.sin(4 * np.pi * t) + np.cos(4 * np.pi * t)))
+    assert np.all(wind.force(12.5, None, None) == 0) and np.all(wind.force(20.0, None, None) == 0)
+
+
+def test_wind_enters_the_translational_coordinates_only(robot):
+    plant = Plant(robot, SinusoidalWind())
+    y = np.concatenate([XI0_STAB, np.zeros(8)])
+    held = plant.actuation.wrench(*plant.actuation.allocate(np.zeros(6)))
+    with_wind = plant.derivative(0.0, y, held, np.zeros(2))
+    plant.wind = NoWind()
+    without = plant.derivative(0.0, y, held, np.zeros(2))
+    M = plant.dynamics.mass_matrix(XI0_STAB)
+    expected = np.linalg.solve(M, np.concatenate([[1.5, 0.8, 0.5], np.zeros(5)]))
+    np.testing.assert_allclose(with_wind[8:] - without[8:], expected, rtol=1e-10, atol=1e-12)
+
+
+def test_actuator_loop_is_closed_plant_sees_rotor_wrench(robot):
+    """The logged rotor commands rebuild the demanded F_QM exactly at each sample."""
+    plant = Plant(robot)
+    res = simulate(plant, SuperTwistingController(Dynamics(robot)), Setpoint(XID_STAB), xi0=XI0_STAB, duration=0.05, sample_time=1e-3)
+    from tiltquad.dynamics import generalized_force
+
+    for k in range(0, res.samples, 7):
+        rebuilt = generalized_force(res.xi[k], plant.actuation.wrench(res.w[k], res.alpha[k]), res.tau[k])
+        np.testing.assert_allclose(rebuilt, res.f_qm[k], rtol=1e-9, atol=1e-8)
+
+
+def test_a_run_through_theta_pi_2_stops_with_a_status(robot, tmp_path):
+    target = XI0_STAB.copy()
+    target[4] = 2.0  # beyond pi/2: the controller drives the pitch through the singularity
+    res = simulate(Plant(robot), BacksteppingController(Dynamics(robot)), Setpoint(target), xi0=XI0_STAB, duration=5.0, sample_time=1e-3)
+    assert res.status == "singularity" and "theta" in res.message
+    assert 10 < res.samples < 5001
+    assert np.all(np.isfinite(res.xi)) and np.max(np.abs(res.xi[:, 4])) < np.pi / 2
+    res.save_npz(tmp_path / "partial.npz")
+    back = load_result(tmp_path / "partial.npz")
+    assert back.status == "singularity" and back.samples == res.samples
+    np.testing.assert_array_equal(back.xi, res.xi)
+
+
+def test_a_nan_state_stops_the_run(robot):
+    xi0 = XI0_STAB.copy()
+    xi0[0] = np.nan
+    res = simulate(Plant(robot), BacksteppingController(Dynamics(robot)), Setpoint(XI0_STAB), xi0=xi0, duration=1.0, sample_time=1e-3)
+    assert res.status == "diverged" and "NaN" in res.message and res.samples == 0
+
+
+class Exploding(Controller):
+    """A user controller that returns NaN after 10 samples."""
+
+    def compute(self, t, xi, dxi, ref):
+        M, h = self.model.mass_and_bias(xi, dxi)
+        return ControlOutput(h if t < 0.01 else np.full(8, np.nan))
+
+
+def test_a_controller_returning_nan_stops_the_run(robot):
+    res = simulate(Plant(robot), Exploding(Dynamics(robot)), Setpoint(XI0_STAB), xi0=XI0_STAB, duration=1.0, sample_time=1e-3)
+    assert res.status == "control_failed" and res.samples == 10
+
+
+@pytest.mark.parametrize("kwargs, field", [({"sample_time": 0.0}, "sample_time"), ({"sample_time": -1e-3}, "sample_time"),
+                                           ({"duration": 0.0}, "duration"), ({"substeps": 0}, "substeps"),
+                                           ({"integrator": "rk45"}, "integrator.method")])
+def test_bad_simulation_arguments_name_the_argument(robot, kwargs, field):
+    args = dict(xi0=XI0_STAB, duration=1.0, sample_time=1e-3) | kwargs
+    with pytest.raises(ValueError, match=field):
+        simulate(Plant(robot), BacksteppingController(Dynamics(robot)), Setpoint(XI0_STAB), **args)
+
+
+def test_plant_step_convergence_on_a_short_stabilization(robot):
+    """Halving the plant step (RK4 substeps) changes the run by far less than the errors measured."""
+    runs = []
+    for sub in (1, 2, 4):
+        runs.append(simulate(Plant(robot, SinusoidalWind()), SuperTwistingController(Dynamics(robot)), Setpoint(XID_STAB),
+                             xi0=XI0_STAB, duration=2.0, sample_time=1e-3, substeps=sub))
+    d12 = np.max(np.abs(runs[0].xi - runs[1].xi))
+    d24 = np.max(np.abs(runs[1].xi - runs[2].xi))
+    assert d12 < 1e-6 and d24 < d12
