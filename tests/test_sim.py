@@ -101,3 +101,15 @@ def test_plant_step_convergence_on_a_short_stabilization(robot):
     d12 = np.max(np.abs(runs[0].xi - runs[1].xi))
     d24 = np.max(np.abs(runs[1].xi - runs[2].xi))
     assert d12 < 1e-6 and d24 < d12
+
+
+def test_a_wind_that_stops_at_a_sample_time_is_integrated_consistently(robot):
+    """Each RK4 stage sees the wind from inside its step: refining the step converges (regression:
+    a last stage landing on t_off by rounding used to see the wind off, an O(h) kick)."""
+    finals = []
+    for sub in (1, 2, 3, 4):
+        res = simulate(Plant(robot, SinusoidalWind(t_off=0.05)), BacksteppingController(Dynamics(robot)), Setpoint(XID_STAB),
+                       xi0=XI0_STAB, duration=0.2, sample_time=1e-3, substeps=sub)
+        finals.append(res.xi[-1])
+    for a, b in zip(finals, finals[1:]):
+        assert np.max(np.abs(a - b)) < 1e-11

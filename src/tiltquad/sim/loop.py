@@ -49,6 +49,26 @@ class Plant:
         return np.concatenate([dxi, self.dynamics.forward(xi, dxi, force)])
 
 
+#: Stage times are kept this fraction of a step inside the step (see :func:`_held_rhs`).
+STAGE_INSET = 1e-9
+
+
+def _held_rhs(plant, held, tau, start, h):
+    """Plant right-hand side over the step ``[start, start + h]`` with the inputs held.
+
+    Stage times are kept ``STAGE_INSET * h`` inside the step, so a wind that
+    switches at a sample time (the paper's stops at 12.5 s) is seen from
+    inside the step at both ends, whatever the rounding of ``start + h``.
+    For a smooth wind the shift is negligible (1e-12 s at a 1 ms step).
+    """
+    lo, hi = start + STAGE_INSET * h, start + (1.0 - STAGE_INSET) * h
+
+    def rhs(t, y):
+        return plant.derivative(min(max(t, lo), hi), y, held, tau)
+
+    return rhs
+
+
 def _state_problem(xi, dxi):
     if not (np.all(np.isfinite(xi)) and np.all(np.isfinite(dxi))):
         return "diverged", "state is not finite (NaN or inf)"
@@ -161,9 +181,8 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         if k == n_steps:
             break
         held = plant.actuation.wrench(w, alpha)
-        rhs = lambda tt, yy: plant.derivative(tt, yy, held, tau)  # noqa: E731
         for j in range(substeps):
-            y = step(rhs, t[k] + j * h, y, h)
+            y = step(_held_rhs(plant, held, tau, t[k] + j * h, h), t[k] + j * h, y, h)
         if progress is not None and k % 1000 == 0:
             progress(k, n)
     signals = {name: arr[:done] for name, arr in log.items()}

@@ -1,0 +1,137 @@
+"""The paper's claims, as behaviour of the reproduced runs (the session's `study` fixture)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from tiltquad.sim import load_result
+from tiltquad.study import RunSpec, run_study
+
+pytestmark = pytest.mark.slow
+
+COORDS = ["x", "y", "z", "phi", "theta", "psi", "q1", "q2"]
+WINDOWS = ["2.5-12.5", "12.5-22.5"]
+
+
+def _runs(study):
+    return {(r["scenario"], r["controller"], r["wind"]): r for r in study.doc["runs"]}
+
+
+def test_every_run_completes(study):
+    assert len(study.doc["runs"]) == 8
+    assert all(r["status"] == "ok" for r in study.doc["runs"]), [r["message"] for r in study.doc["runs"]]
+
+
+def test_results_json_has_the_promised_shape(study):
+    doc = json.loads((study.out / "results.json").read_text())
+    assert set(doc) >= {"runs"}
+    seen = set()
+    for r in doc["runs"]:
+        assert r["scenario"] in ("stabilization", "tracking") and r["controller"] in ("bc", "bstsmc")
+        assert isinstance(r["wind"], bool) and r["status"] == "ok"
+        seen.add((r["scenario"], r["controller"], r["wind"]))
+        if r["scenario"] == "stabilization":
+            assert list(r["settling_time_s"]) == COORDS
+            assert all(isinstance(v, float) for v in r["settling_time_s"].values())
+        else:
+            assert list(r["rms_e1"]) == WINDOWS and all(len(r["rms_e1"][w]) == 8 for w in WINDOWS)
+        for name, n in (("w", 4), ("alpha", 4), ("tau", 2)):
+            m = r["inputs"][name]
+            assert {"peak", "tv_per_s", "hf_share"} <= set(m)
+            assert all(len(m[k]) == n for k in ("peak", "tv_per_s", "hf_share"))
+            assert all(0 <= v <= 1 for v in m["hf_share"])
+    assert len(seen) == 8
+
+
+def test_every_signal_is_saved_as_csv_and_npz(study):
+    for r in study.doc["runs"]:
+        res = load_result(study.out / "runs" / f"{r['id']}.npz")
+        assert res.ok and res.samples == r["samples"]
+        for name in ("t", "xi", "dxi", "x1d", "dx1d", "ddx1d", "e1", "s", "f_qm", "f_q", "w", "alpha", "tau", "wind"):
+            assert np.all(np.isfinite(getattr(res, name))), name
+        with open(study.out / "runs" / f"{r['id']}.csv") as fh:
+            header = fh.readline().strip().split(",")
+            first = np.array(fh.readline().split(","), dtype=float)
+        assert len(header) == len(first) and header[:2] == ["t", "xi_x"]
+        np.testing.assert_allclose(first[1:9], res.xi[0], rtol=1e-9)
+
+
+def test_report_shows_every_figure_and_the_paper_numbers(study):
+    html = (study.out / "report.html").read_text()
+    md = (study.out / "report.md").read_text()
+    import re
+
+    images = re.findall(r'<img src="([^"]+)"', html)
+    assert len(images) >= 13
+    for src in images:
+        assert (study.out / src).stat().st_size > 10_000
+    for text in (html, md):
+        assert "1.223e-02" in text and "2.441e-03" in text  # Table III's first row, beside ours
+        assert "2.3" in text and "1.7" in text
+        assert "limit cycle" in text and "RK4" in text
+
+
+def test_bstsmc_position_settles_faster_than_bc(study):
+    runs = _runs(study)
+    for wind in (True, False):
+        bc = runs[("stabilization", "bc", wind)]["settling_time_s"]
+        st = runs[("stabilization", "bstsmc", wind)]["settling_time_s"]
+        assert max(st[k] for k in "xyz") < max(bc[k] for k in "xyz")
+        assert all(st[k] < bc[k] for k in COORDS)
+
+
+def test_stabilization_reaches_the_setpoint(study):
+    for ctrl in ("bc", "bstsmc"):
+        res = study.results[f"stabilization-{ctrl}-wind"]
+        assert np.max(np.abs(res.e1[-1])) < 1e-4
+
+
+def test_bstsmc_rms_is_below_bc_in_every_component_and_window(study):
+    runs = _runs(study)
+    for wind in (True, False):
+        bc = runs[("tracking", "bc", wind)]["rms_e1"]
+        st = runs[("tracking", "bstsmc", wind)]["rms_e1"]
+        for w in WINDOWS:
+            assert all(s < b for s, b in zip(st[w], bc[w])), (wind, w, st[w], bc[w])
+
+
+def test_wind_raises_the_bc_rms_far_more_than_the_bstsmc_rms(study):
+    runs = _runs(study)
+    rise = {}
+    for c in ("bc", "bstsmc"):
+        with_wind = np.array(runs[("tracking", c, True)]["rms_e1"]["2.5-12.5"])
+        without = np.array(runs[("tracking", c, False)]["rms_e1"]["2.5-12.5"])
+        rise[c] = with_wind - without
+    # The wind adds at least 10 times more RMS error to the BC than to the BSTSMC, in every component.
+    assert np.all(rise["bc"] > 10 * np.abs(rise["bstsmc"])), rise
+    # Once the wind stops, both errors fall.
+    for c in ("bc", "bstsmc"):
+        r = runs[("tracking", c, True)]["rms_e1"]
+        assert np.all(np.array(r["12.5-22.5"]) < np.array(r["2.5-12.5"]))
+
+
+def test_inputs_show_no_chattering_at_the_scale_of_the_plots(study):
+    """The BSTSMC's sampled limit cycle is measured and small against each input's plotted range."""
+    for r in study.doc["runs"]:
+        for name in ("w", "alpha", "tau"):
+            m = r["inputs"][name]
+            share = np.array(m["limit_cycle_pp"]) / np.array(m["range"])
+            assert np.all(share < 0.05), (r["id"], name, share)
+        lc = np.array(r["limit_cycle"]["w_jitter_rms_over_hover"])
+        if r["controller"] == "bstsmc":
+            assert np.all((lc > 1e-4) & (lc < 1e-2)), (r["id"], lc)  # present, and about 0.1-0.3 % of hover speed
+        else:
+            assert np.all(lc < 1e-4), (r["id"], lc)
+
+
+def test_halving_the_plant_step_changes_the_rms_table_by_far_less_than_1_percent(study):
+    specs = [RunSpec("tracking", c, True) for c in ("bc", "bstsmc")]
+    entries, _, _ = run_study(specs, jobs=2, substeps=2, reference_table=study.reference_table, say=lambda m: None)
+    runs = _runs(study)
+    for spec, fine in zip(specs, entries):
+        coarse = runs[("tracking", spec.controller, True)]["rms_e1"]
+        for w in WINDOWS:
+            change = np.abs(np.array(fine["rms_e1"][w]) / np.array(coarse[w]) - 1)
+            assert np.all(change < 0.01), (spec, w, change)
+            assert np.all(change < 1e-6), (spec, w, change)  # measured: a few 1e-9
