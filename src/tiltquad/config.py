@@ -137,27 +137,33 @@ class Scenario(_Strict):
         return self
 
 
+_UNION_FIELDS = ("controller", "wind", "reference")
+
+
 def format_validation_error(error, source=""):
     """One line per problem: ``source: field.path: reason``."""
     lines = []
     for item in error.errors():
-        loc = [str(p) for p in item["loc"] if not str(p).startswith("function-")]
-        # Drop union-branch tags pydantic adds (e.g. 'bstsmc', 'tuple[...]').
-        loc = [p for p in loc if not (p.startswith("tuple[") or p.endswith("]") and "[" in p)]
-        where = ".".join(loc) or "(top level)"
-        msg = item["msg"]
-        if item["type"] == "extra_forbidden":
+        loc = [p for p in item["loc"] if not str(p).startswith("function-")]
+        # Drop the tags pydantic adds for the member of a tagged union ('controller.bstsmc.rho1').
+        loc = [p for i, p in enumerate(loc) if not (i > 0 and loc[i - 1] in _UNION_FIELDS and isinstance(p, str))]
+        loc = [p for p in loc if not (isinstance(p, str) and p.startswith("tuple["))]
+        kind, msg = item["type"], item["msg"]
+        if kind in ("extra_forbidden", "unexpected_keyword_argument"):
             msg = "unknown key"
-        elif item["type"] == "union_tag_invalid":
-            msg = f"unknown kind {item['input']!r}; expected one of {item['ctx']['expected_tags']}"
-        lines.append(f"{where}: {msg}")
-    # Deduplicate alternatives of a union that failed the same way.
-    seen = []
-    for line in lines:
-        if line not in seen:
-            seen.append(line)
+        elif kind == "union_tag_invalid":
+            msg = f"unknown kind {item['ctx']['tag']!r}; expected one of {item['ctx']['expected_tags']}"
+        elif kind == "missing" and loc and isinstance(loc[-1], int):
+            msg = f"too few values (no item {loc[-1]})"
+            loc = loc[:-1]
+        elif msg.startswith("Value error, "):
+            msg = msg[len("Value error, "):]
+        where = ".".join(str(p) for p in loc) or "(top level)"
+        line = f"{where}: {msg}"
+        if line not in lines:
+            lines.append(line)
     prefix = f"{source}: " if source else ""
-    return "\n".join(prefix + line for line in seen)
+    return "\n".join(prefix + line for line in lines)
 
 
 def scenario_from_dict(data, source=""):

@@ -64,26 +64,24 @@ def total_variation_rate(t, u):
     return np.sum(np.abs(np.diff(u, axis=0)), axis=0) / duration
 
 
-def high_frequency_share(t, u, cutoff=50.0):
+def high_frequency_share(t, u, cutoff=50.0, segment=1.0):
     """Share of each column's power above ``cutoff`` Hz, in [0, 1], shape (m,).
 
-    The mean and linear trend of each column are removed first; the power
-    spectrum is the periodogram with a Hann window. A constant input has share 0.
+    The power spectrum is Welch's estimate: Hann-windowed segments of
+    ``segment`` s (half overlapping), each with its linear trend removed, so
+    a sustained oscillation (chattering) counts in every segment while a
+    single transient counts in one. A constant input has share 0.
     """
+    from scipy.signal import welch
+
     u = np.asarray(u, dtype=float)
     n = u.shape[0]
-    dt = (t[-1] - t[0]) / (n - 1)
-    x = np.arange(n)
-    out = np.zeros(u.shape[1])
-    window = np.hanning(n)
-    for i in range(u.shape[1]):
-        col = u[:, i]
-        slope, intercept = np.polyfit(x, col, 1)
-        power = np.abs(np.fft.rfft((col - slope * x - intercept) * window)) ** 2
-        freqs = np.fft.rfftfreq(n, dt)
-        total = power[1:].sum()
-        out[i] = power[freqs > cutoff].sum() / total if total > 0 else 0.0
-    return out
+    fs = (n - 1) / (t[-1] - t[0])
+    nperseg = min(n, max(8, int(round(segment * fs))))
+    freqs, power = welch(u, fs=fs, nperseg=nperseg, detrend="linear", axis=0)
+    total = power[1:].sum(axis=0)
+    high = power[freqs > cutoff].sum(axis=0)
+    return np.divide(high, total, out=np.zeros_like(high), where=total > 0)
 
 
 def sample_jitter(u, start_index=0):
@@ -114,16 +112,18 @@ def input_metrics(t, u, steady_from=None):
     Returns
     -------
     dict
-        ``peak`` (max |u|), ``tv_per_s``, ``hf_share`` (above 50 Hz), ``rms``,
-        and, from ``steady_from`` (s) on, ``jitter_rms`` (RMS sample-to-sample
-        change) and ``limit_cycle_pp`` (peak-to-peak of the fast part); each a
-        list of m floats.
+        ``peak`` (max |u|), ``range`` (max - min, the scale of its plot),
+        ``tv_per_s``, ``hf_share`` (above 50 Hz), ``rms``, and, from
+        ``steady_from`` (s) on, ``jitter_rms`` (RMS sample-to-sample change)
+        and ``limit_cycle_pp`` (peak-to-peak of the fast part); each a list
+        of m floats.
     """
     t = np.asarray(t)
     u = np.asarray(u, dtype=float)
     start = 0 if steady_from is None else int(np.searchsorted(t, steady_from))
     return {
         "peak": np.max(np.abs(u), axis=0).tolist(),
+        "range": (np.max(u, axis=0) - np.min(u, axis=0)).tolist(),
         "tv_per_s": total_variation_rate(t, u).tolist(),
         "hf_share": high_frequency_share(t, u).tolist(),
         "rms": np.sqrt(np.mean(u**2, axis=0)).tolist(),

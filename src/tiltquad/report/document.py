@@ -40,7 +40,7 @@ def _fmt(v, digits=4):
         return v
     if v == 0:
         return "0"
-    if abs(v) >= 1e4 or abs(v) < 1e-2:
+    if abs(v) >= 1e4 or abs(v) < 0.1:
         return f"{v:.{digits - 1}e}"
     return f"{v:.{digits}g}"
 
@@ -167,7 +167,8 @@ def _inputs_section(doc):
     sec = Section("Inputs: chattering, effort and the sampled limit cycle")
     sec.paragraphs.append(
         "Per actuator (rotors 1-4, tilts 1-4, joints 1-2): peak |u|; total variation per second; share of the "
-        "input's power above 50 Hz (mean and trend removed, Hann window, whole run). The digital super-twisting "
+        "input's power above 50 Hz (Welch estimate over 1 s Hann segments with their trend removed, so a sustained "
+        "oscillation counts in every segment and a transient in one). The digital super-twisting "
         "law keeps a small limit cycle around S = 0 when sampled at 1 kHz; it is measured over the last 10 s "
         "of each run as the RMS sample-to-sample change of the rotor speeds and as the peak-to-peak of their "
         "fast part (the signal minus its 21-sample moving average), both relative to the hover rotor speed.")
@@ -182,13 +183,16 @@ def _inputs_section(doc):
             rows.append([r["id"], f"{name} [{units[name]}]", " ".join(_fmt(v, 3) for v in m["peak"]),
                          " ".join(_fmt(v, 3) for v in m["tv_per_s"]), " ".join(_fmt(v, 2) for v in m["hf_share"])])
     sec.tables.append(Table("Input measures, per actuator", header, rows))
-    header = ["run", "RMS sample-to-sample change of w / hover speed", "peak-to-peak of fast part / hover speed"]
+    header = ["run", "RMS sample-to-sample change of w / hover speed", "peak-to-peak of fast part / hover speed",
+              "fast part p-p / plotted range: w", "alpha", "tau"]
     rows = []
     for r in doc["runs"]:
         lc = r.get("limit_cycle")
         if lc:
+            share = [" ".join(f"{100 * p / max(g, 1e-300):.2f}%" for p, g in zip(r["inputs"][k]["limit_cycle_pp"], r["inputs"][k]["range"]))
+                     for k in ("w", "alpha", "tau")]
             rows.append([r["id"], " ".join(f"{100 * v:.3f}%" for v in lc["w_jitter_rms_over_hover"]),
-                         " ".join(f"{100 * v:.3f}%" for v in lc["w_pp_over_hover"])])
+                         " ".join(f"{100 * v:.3f}%" for v in lc["w_pp_over_hover"])] + share)
     if rows:
         hover = doc["runs"][0].get("limit_cycle", {}).get("hover_rotor_speed", float("nan"))
         sec.tables.append(Table(f"Rotor-speed limit cycle over the last 10 s (hover speed {hover:.1f} rad/s)", header, rows))

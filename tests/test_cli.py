@@ -1,0 +1,86 @@
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+
+from tiltquad import scenarios
+from tiltquad.sim import load_result
+
+
+def tiltquad(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "tiltquad", *args], capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+def _write(tmp_path, name, edit, base="paper-stabilization"):
+    import tomli_w
+
+    data = tomllib.loads(scenarios.text(base))
+    edit(data)
+    path = tmp_path / name
+    path.write_text(tomli_w.dumps(data))
+    return path
+
+
+def test_scenario_list_and_show():
+    out = tiltquad("scenario", "list")
+    assert out.returncode == 0 and "paper-stabilization" in out.stdout and "paper-tracking" in out.stdout
+    show = tiltquad("scenario", "show", "paper-tracking")
+    assert show.returncode == 0 and tomllib.loads(show.stdout)["reference"]["kind"] == "helix"
+    bad = tiltquad("scenario", "show", "nope")
+    assert bad.returncode == 2 and "no shipped scenario named 'nope'" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_run_a_short_scenario(tmp_path):
+    path = _write(tmp_path, "short.toml", lambda d: d.update(duration=0.5))
+    out = tiltquad("run", str(path), "--out", str(tmp_path / "o"))
+    assert out.returncode == 0, out.stderr
+    res = load_result(tmp_path / "o" / "result.npz")
+    assert res.ok and res.samples == 501
+    header = (tmp_path / "o" / "result.csv").read_text().splitlines()[0].split(",")
+    assert header[0] == "t" and "xi_theta" in header and "w_4" in header and "tau_tau2" in header
+
+
+def test_user_error_is_one_line_without_traceback(tmp_path):
+    path = _write(tmp_path, "neg.toml", lambda d: d.setdefault("robot", {}).setdefault("body", {}).update(mass=-1.0))
+    out = tiltquad("run", str(path), "--out", str(tmp_path / "o"))
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines() == [f"error: {path}: robot.body.mass: Input should be greater than 0"]
+    assert not (tmp_path / "o").exists()
+
+
+def test_singular_run_exits_nonzero_and_keeps_its_samples(tmp_path):
+    def edit(d):
+        d["controller"] = {"kind": "bc"}
+        d["reference"]["xi"][4] = 2.0
+        d["duration"] = 5.0
+
+    out = tiltquad("run", str(_write(tmp_path, "sing.toml", edit)), "--out", str(tmp_path / "o"))
+    assert out.returncode == 1 and "singularity" in out.stdout and "Traceback" not in out.stderr
+    res = load_result(tmp_path / "o" / "result.npz")
+    assert res.status == "singularity" and 10 < res.samples < 5001 and np.all(np.isfinite(res.xi))
+
+
+def test_unreachable_reference_exits_nonzero_and_keeps_its_samples(tmp_path):
+    def edit(d):
+        d["reference"]["attitude_amplitude"] = [0.0, 1.7, 0.0]
+        d["reference"]["attitude_rate"] = 50.0
+        d["reference"]["t_start"] = 0.0
+        d["duration"] = 0.2
+
+    out = tiltquad("run", str(_write(tmp_path, "unr.toml", edit, base="paper-tracking")), "--out", str(tmp_path / "o"))
+    assert out.returncode == 1 and "unreachable_reference" in out.stdout and "Euler chart" in out.stdout
+    res = load_result(tmp_path / "o" / "result.npz")
+    assert res.status == "unreachable_reference" and 0 < res.samples < 201
+
+
+def test_nan_in_a_file_is_rejected(tmp_path):
+    path = _write(tmp_path, "nan.toml", lambda d: d["controller"].update(rho1=float("nan")))
+    out = tiltquad("run", str(path))
+    assert out.returncode == 2 and "controller.rho1: Input should be a finite number" in out.stderr
+
+
+def test_import_tiltquad_stays_light():
+    code = "import sys, tiltquad; bad = [m for m in ('pinocchio', 'matplotlib', 'pydantic', 'scipy') if m in sys.modules]; print(bad)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.stdout.strip() == "[]"

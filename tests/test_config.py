@@ -1,0 +1,77 @@
+import math
+
+import numpy as np
+import pytest
+
+from tiltquad import scenarios
+from tiltquad.config import load_scenario, save_scenario, scenario_from_dict
+from tiltquad.errors import ConfigError
+from tiltquad.robot import Robot
+
+
+def _base():
+    import tomllib
+
+    return tomllib.loads(scenarios.text("paper-stabilization"))
+
+
+def test_shipped_scenarios_load_and_hold_the_paper_values():
+    assert {"paper-stabilization", "paper-tracking"} <= set(scenarios.names())
+    stab = scenarios.load("paper-stabilization")
+    np.testing.assert_allclose(stab.initial.xi, [0, 0, -8, 0, 0, 0, 3 * math.pi / 4, math.pi / 2])
+    np.testing.assert_allclose(stab.reference.xi, [0.6, 0.6, -9, math.pi / 12, math.pi / 12, math.pi / 4, 3 * math.pi / 5, 2 * math.pi / 3])
+    assert stab.robot == Robot() and stab.duration == 25.0 and stab.sample_time == 0.001
+    track = scenarios.load("paper-tracking")
+    assert track.reference.kind == "helix" and track.rms_windows == ((2.5, 12.5), (12.5, 22.5))
+    assert track.controller.rho1 == 14.5 and track.controller.rho2 == 100.0
+
+
+def test_save_and_load_round_trip(tmp_path):
+    sc = scenarios.load("paper-tracking").model_copy(update={"robot": Robot(body={"mass": 1.5})})
+    save_scenario(sc, tmp_path / "s.toml")
+    assert load_scenario(tmp_path / "s.toml") == sc
+
+
+def _error(data):
+    with pytest.raises(ConfigError) as info:
+        scenario_from_dict(data, "f.toml")
+    return str(info.value)
+
+
+@pytest.mark.parametrize("edit, expected", [
+    (lambda d: d.setdefault("robot", {}).setdefault("body", {}).update(mass=-1.0), "robot.body.mass: Input should be greater than 0"),
+    (lambda d: d["initial"].update(xi=[0.0] * 7), "initial.xi: too few values"),
+    (lambda d: d["initial"].update(dxi=[0.0] * 9), "initial.dxi: Tuple should have at most 8 items"),
+    (lambda d: d["controller"].update(kind="pid"), "controller: unknown kind 'pid'"),
+    (lambda d: d["controller"].update(rho3=1.0), "controller.rho3: unknown key"),
+    (lambda d: d.update(colour="red"), "colour: unknown key"),
+    (lambda d: d["controller"].update(rho1=float("nan")), "controller.rho1: Input should be a finite number"),
+    (lambda d: d["controller"].update(k1=[8.0, 8.0]), "controller.k1"),
+    (lambda d: d.update(sample_time=0.0), "sample_time: Input should be greater than 0"),
+    (lambda d: d.update(sample_time=-0.001), "sample_time: Input should be greater than 0"),
+    (lambda d: d["wind"].update(t_on=5.0, t_off=1.0), "wind: t_off (1.0) is before t_on (5.0)"),
+    (lambda d: d["reference"].update(xi=[0, 0, 0, 0, "2*pie", 0, 0, 0]), "reference.xi.4: cannot read '2*pie'"),
+    (lambda d: d.setdefault("robot", {}).setdefault("rotors", {}).update(spin=[1, -1]), "robot.rotors: spin: 2 entries for 4 rotors"),
+    (lambda d: d.setdefault("robot", {}).setdefault("arm", {}).update(base_rotation=[[1, 0, 0], [0, 1, 0], [0, 0, 2]]), "robot.arm.base_rotation: must be a proper rotation"),
+    (lambda d: d["integrator"].update(method="rk45"), "integrator.method"),
+])
+def test_bad_input_names_the_field_and_the_reason(edit, expected):
+    data = _base()
+    edit(data)
+    msg = _error(data)
+    assert msg.startswith("f.toml: ") and expected in msg, msg
+
+
+def test_expressions_of_pi_are_read():
+    data = _base()
+    data["reference"]["xi"] = ["-pi/2", "2*pi/3", 1, "1e-3", "-(pi)", "pi**2", 0, 0]
+    sc = scenario_from_dict(data)
+    np.testing.assert_allclose(sc.reference.xi, [-math.pi / 2, 2 * math.pi / 3, 1, 1e-3, -math.pi, math.pi**2, 0, 0])
+
+
+def test_missing_file_and_bad_toml(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_scenario(tmp_path / "nope.toml")
+    (tmp_path / "bad.toml").write_text("duration = = 3")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_scenario(tmp_path / "bad.toml")
