@@ -21,6 +21,16 @@ def _plt():
     return plt
 
 
+def _finish_panels(plt, fig, axes, title, path):
+    """Legend on the top panel, time label on the bottom one, title; save and close."""
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def state_figure(runs, kind, title, path):
     """Coordinates of ``kind`` ('position', 'orientation', 'joints') for each controller with the reference.
 
@@ -40,12 +50,7 @@ def state_figure(runs, kind, title, path):
                 ref_drawn = True
         ax.set_ylabel(labels[i])
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="best", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish_panels(plt, fig, axes, title, path)
 
 
 def input_figure(runs, signal, unit, title, path, scale=1.0):
@@ -59,12 +64,7 @@ def input_figure(runs, signal, unit, title, path, scale=1.0):
             ax.plot(res.t, getattr(res, signal)[:, i] * scale, color=COLORS[ctrl], lw=0.9, label=LABELS[ctrl])
         ax.set_ylabel(f"{signal}{i + 1} [{unit}]")
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="best", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish_panels(plt, fig, axes, title, path)
 
 
 def path_figure(runs, tool_paths, target_path, title, path):
