@@ -174,9 +174,42 @@ class InverseKinematicsReference(JointReference):
         self.solver = solver
         self.kinematics = solver.kinematics
 
-    def tabulate(self, t, xi0, progress=None):
-        """See :meth:`JointReference.tabulate`; ``progress(k, n)`` is called now and then."""
+    def tabulate(self, t, xi0, progress=None, backend="auto"):
+        """See :meth:`JointReference.tabulate`; ``progress(k, n)`` is called now and then (Python path).
+
+        ``backend``: 'compiled' solves a :class:`HoverHelix` in compiled code (Numba),
+        'python' step by step with Pinocchio, 'auto' (default) compiled where it can.
+        """
         t = np.asarray(t, dtype=float)
+        if backend not in ("auto", "compiled", "python"):
+            raise ValueError(f"backend: must be 'auto', 'compiled' or 'python', got {backend!r}")
+        can_compile = type(self.trajectory) is HoverHelix and _numba_available()
+        if backend == "compiled" and not can_compile:
+            raise ValueError("backend: the compiled IK handles HoverHelix trajectories only")
+        if backend != "python" and can_compile:
+            return self._tabulate_compiled(t, xi0)
+        return self._tabulate_python(t, xi0, progress)
+
+    def _tabulate_compiled(self, t, xi0):
+        from .fast import ik
+
+        s = self.solver
+        x1d, dx1d, ddx1d, iters, valid, code, residual = ik.tabulate(
+            self.kinematics.robot, self.trajectory, t, xi0, s.damping, s.tol, s.max_iterations)
+        message = ""
+        if code:
+            tk = t[valid]
+            target = self.trajectory.evaluate(tk)[0]
+            if code == 1:
+                message = f"reference: tool target at t = {tk:.4f} s is {target.tolist()}, outside the Euler chart (|theta_e| < pi/2)"
+            else:
+                why = (f"residual {residual:.3g} after {iters[valid]} LM steps" if code == 2
+                       else "the body pitch reaches the Euler singularity theta = +-pi/2")
+                message = f"reference: tool target at t = {tk:.4f} s is unreachable ({why})"
+            x1d[valid:] = dx1d[valid:] = ddx1d[valid:] = np.nan
+        return ReferenceTable(t, x1d, dx1d, ddx1d, valid=valid, message=message, iterations=iters)
+
+    def _tabulate_python(self, t, xi0, progress):
         n = len(t)
         x1d, dx1d, ddx1d = (np.full((n, 8), np.nan) for _ in range(3))
         iterations = np.zeros(n, dtype=int)
@@ -204,6 +237,14 @@ class InverseKinematicsReference(JointReference):
             if progress is not None and k % 500 == 0:
                 progress(k, n)
         return ReferenceTable(t, x1d, dx1d, ddx1d, valid=n, iterations=iterations)
+
+
+def _numba_available():
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def tool_error(kinematics, xi, target):

@@ -80,7 +80,7 @@ def _state_problem(xi, dxi):
 
 
 def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_time, integrator="rk4",
-             substeps=1, rng=None, progress=None, meta=None):
+             substeps=1, rng=None, progress=None, meta=None, backend="auto"):
     """Run the closed loop and return a :class:`~tiltquad.sim.result.SimResult`.
 
     Parameters
@@ -102,9 +102,14 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     rng : numpy.random.Generator, optional
         Passed to the wind model's ``reset``.
     progress : callable, optional
-        ``progress(k, n)`` called every 1000 samples.
+        ``progress(k, n)`` called every 1000 samples (Python backend only).
     meta : dict, optional
         Stored in the result.
+    backend : {'auto', 'compiled', 'python'}
+        'compiled' runs the whole loop in compiled code (Numba): built-in
+        controllers (BC, BSTSMC) and winds (none, sinusoid) only. 'python'
+        runs the loop step by step in Python with Pinocchio: any controller
+        and wind. 'auto' (default) takes the compiled path when it can.
 
     Returns
     -------
@@ -117,7 +122,9 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         raise ValueError(f"duration: must be > 0, got {duration}")
     if int(substeps) < 1:
         raise ValueError(f"integrator.substeps: must be >= 1, got {substeps}")
-    step = get_stepper(integrator)
+    if backend not in ("auto", "compiled", "python"):
+        raise ValueError(f"backend: must be 'auto', 'compiled' or 'python', got {backend!r}")
+    get_stepper(integrator)
     substeps = int(substeps)
     n_steps = int(round(duration / sample_time))
     n = n_steps + 1
@@ -133,7 +140,6 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     plant.wind.reset(rng)
     controller.reset(sample_time)
     n_rotors = plant.actuation.rotors.count
-
     log = {
         "t": t,
         **{name: np.full((n, 8), np.nan) for name in ("xi", "dxi", "x1d", "dx1d", "ddx1d", "e1", "s", "f_qm")},
@@ -145,7 +151,59 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         "xi_e": np.full((n, 6), np.nan),
         "xi_ed": np.full((n, 6), np.nan),
     }
-    status, message = STATUS_OK, f"completed {duration:g} s ({n} samples)"
+    compiled = compiled_path_available(plant, controller) if backend == "auto" else backend == "compiled"
+    if compiled and not compiled_path_available(plant, controller):
+        raise ValueError("backend: the compiled path runs only the built-in controllers (BC, BSTSMC) and "
+                         "winds (none, sinusoid); use backend='python' for this run")
+    args = (plant, controller, table, xi, dxi, n_steps, sample_time, integrator, substeps, log)
+    status, message, done = _compiled_loop(*args) if compiled else _python_loop(*args, progress)
+    signals = {name: arr[:done] for name, arr in log.items()}
+    meta = dict(meta or {})
+    meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration,
+                backend="compiled" if compiled else "python")
+    return SimResult(status, message, signals, meta)
+
+
+def compiled_path_available(plant, controller):
+    """Whether this plant and controller can run on the compiled loop (and Numba is installed)."""
+    from ..control import BacksteppingController, SuperTwistingController
+    from ..wind import NoWind, SinusoidalWind
+
+    if type(controller) not in (BacksteppingController, SuperTwistingController):
+        return False
+    if type(plant.wind) not in (NoWind, SinusoidalWind) or not isinstance(controller.model, Dynamics):
+        return False
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _compiled_loop(plant, controller, table, xi, dxi, n_steps, sample_time, integrator, substeps, log):
+    from ..fast import loop as fast_loop
+    from ..fast.model import pack
+
+    order = ("xi", "dxi", "x1d", "dx1d", "ddx1d", "e1", "s", "f_qm", "f_q", "w", "alpha", "tau", "wind", "xi_e", "xi_ed")
+    code, done, y = fast_loop.run(pack(plant.robot), pack(controller.model.robot), controller, plant.wind, table,
+                                  plant.actuation, xi, dxi, n_steps, sample_time, substeps, integrator,
+                                  tuple(log[name] for name in order))
+    t_stop = done * sample_time
+    if code == 0:
+        return STATUS_OK, f"completed {n_steps * sample_time:g} s ({done} samples)", done
+    if code in (1, 2, 3):
+        status, why = _state_problem(y[:8], y[8:])
+        return status, f"stopped at t = {t_stop:.4f} s: {why}", done
+    if code == 4:
+        return "unreachable_reference", f"stopped at t = {t_stop:.4f} s: {table.message}", done
+    return "control_failed", f"stopped at t = {t_stop:.4f} s: controller returned a non-finite F_QM", done
+
+
+def _python_loop(plant, controller, table, xi, dxi, n_steps, sample_time, integrator, substeps, log, progress):
+    step = get_stepper(integrator)
+    t = log["t"]
+    n = n_steps + 1
+    status, message = STATUS_OK, f"completed {n_steps * sample_time:g} s ({n} samples)"
     h = sample_time / substeps
     y = np.concatenate([xi, dxi])
     done = 0
@@ -185,7 +243,4 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
             y = step(_held_rhs(plant, held, tau, t[k] + j * h, h), t[k] + j * h, y, h)
         if progress is not None and k % 1000 == 0:
             progress(k, n)
-    signals = {name: arr[:done] for name, arr in log.items()}
-    meta = dict(meta or {})
-    meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration)
-    return SimResult(status, message, signals, meta)
+    return status, message, done

@@ -1,0 +1,321 @@
+"""The closed loop compiled whole (Numba): controller, allocation, plant integration and logging.
+
+It mirrors :func:`tiltquad.sim.loop.simulate` step for step (same sampling,
+zero-order hold, stage-time inset, checks and logs) for the built-in
+controllers (BC, BSTSMC) and winds (none, sinusoid); :func:`run` is called
+by ``simulate`` when a run can take this path.
+"""
+
+import numpy as np
+from numba import njit
+
+from ..multibody import PIN_ORDER
+from .model import cholesky_solve_into, forward_dynamics_ws, fk_into, mass_into, rnea_into, tool_coordinates_ws, workspace
+
+CONTROLLERS = {"bc": 0, "bstsmc": 1}
+WINDS = {"none": 0, "sinusoid": 1}
+METHODS = {"euler": 0, "rk2": 1, "rk4": 2}
+STAGE_INSET = 1e-9
+SINGULARITY_COS = 1e-6
+DIVERGENCE_LIMIT = 1e6
+
+
+@njit(cache=True)
+def _wind(wind, t, out):
+    kind, amp, omega, t_on, t_off = wind
+    if kind == 1 and t_on <= t < t_off:
+        s = np.sin(omega * t) + np.cos(omega * t)
+        for i in range(3):
+            out[i] = amp[i] * s
+    else:
+        for i in range(3):
+            out[i] = 0.0
+
+
+@njit(cache=True)
+def _euler_maps(xi, R, Tinv):
+    """R_WB (3,3) and T(eta)^-1 (3,3) of the Euler angles xi[3:6]."""
+    cf, sf = np.cos(xi[3]), np.sin(xi[3])
+    ct, st = np.cos(xi[4]), np.sin(xi[4])
+    cp, sp = np.cos(xi[5]), np.sin(xi[5])
+    R[0, 0], R[0, 1], R[0, 2] = cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf
+    R[1, 0], R[1, 1], R[1, 2] = sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf
+    R[2, 0], R[2, 1], R[2, 2] = -st, ct * sf, ct * cf
+    tt = st / ct
+    Tinv[0, 0], Tinv[0, 1], Tinv[0, 2] = 1.0, sf * tt, cf * tt
+    Tinv[1, 0], Tinv[1, 1], Tinv[1, 2] = 0.0, cf, -sf
+    Tinv[2, 0], Tinv[2, 1], Tinv[2, 2] = 0.0, sf / ct, cf / ct
+
+
+@njit(cache=True)
+def _generalized_force(xi, wrench, tau, out):
+    """F_QM = [R f, T^T tau_B, tau_link] (paper order)."""
+    cf, sf = np.cos(xi[3]), np.sin(xi[3])
+    ct, st = np.cos(xi[4]), np.sin(xi[4])
+    cp, sp = np.cos(xi[5]), np.sin(xi[5])
+    f0, f1, f2 = wrench[0], wrench[1], wrench[2]
+    out[0] = cp * ct * f0 + (cp * st * sf - sp * cf) * f1 + (cp * st * cf + sp * sf) * f2
+    out[1] = sp * ct * f0 + (sp * st * sf + cp * cf) * f1 + (sp * st * cf - cp * sf) * f2
+    out[2] = -st * f0 + ct * sf * f1 + ct * cf * f2
+    m0, m1, m2 = wrench[3], wrench[4], wrench[5]
+    # T = [[1, 0, -st], [0, cf, sf ct], [0, -sf, cf ct]]; T^T m
+    out[3] = m0
+    out[4] = cf * m1 - sf * m2
+    out[5] = -st * m0 + sf * ct * m1 + cf * ct * m2
+    out[6] = tau[0]
+    out[7] = tau[1]
+
+
+@njit(cache=True)
+def _rhs(plant, wind, t, y, held, tau, ws, buf, out):
+    """d/dt of the chain-order state ``y = [q, qd]`` (16,) with the body wrench and joint torques held."""
+    jtype, axis, R_pl, t_pl, mass, com, inertia, gravity = plant[:8]
+    q, qd = y[:8], y[8:]
+    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
+    mass_into(jtype, mass, com, ws)
+    R, a, h, zero = ws[0], ws[2], ws[12], ws[14]
+    zero[:] = 0.0
+    rnea_into(jtype, mass, com, gravity, qd, zero, True, ws, h)
+    fW, mW, wv, F = buf[0], buf[1], buf[2], buf[3]
+    # Body wrench to world axes with R_WB (the frame of the body joint, 5), then projected on each
+    # joint's world axis: force on the prismatic joints, torque on the Euler joints (= R f, T^T tau).
+    for i in range(3):
+        fW[i] = R[5, i, 0] * held[0] + R[5, i, 1] * held[1] + R[5, i, 2] * held[2]
+        mW[i] = R[5, i, 0] * held[3] + R[5, i, 1] * held[4] + R[5, i, 2] * held[5]
+    _wind(wind, t, wv)
+    for j in range(3):
+        F[j] = a[j, 0] * (fW[0] + wv[0]) + a[j, 1] * (fW[1] + wv[1]) + a[j, 2] * (fW[2] + wv[2]) - h[j]
+    for j in range(3, 6):
+        F[j] = a[j, 0] * mW[0] + a[j, 1] * mW[1] + a[j, 2] * mW[2] - h[j]
+    F[6] = tau[0] - h[6]
+    F[7] = tau[1] - h[7]
+    cholesky_solve_into(ws[11], F, ws[13], ws[14], buf[4])
+    for i in range(8):
+        out[i] = qd[i]
+        out[8 + i] = buf[4, i]
+
+
+@njit(cache=True)
+def _step(plant, wind, method, t0, h, y, held, tau, ws, buf, k):
+    lo, hi = t0 + STAGE_INSET * h, t0 + (1.0 - STAGE_INSET) * h
+    k1, k2, k3, k4, tmp = k[0], k[1], k[2], k[3], k[4]
+    _rhs(plant, wind, max(t0, lo), y, held, tau, ws, buf, k1)
+    if method == 0:
+        for i in range(16):
+            y[i] += h * k1[i]
+        return
+    if method == 1:
+        for i in range(16):
+            tmp[i] = y[i] + h * k1[i]
+        _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, buf, k2)
+        for i in range(16):
+            y[i] += 0.5 * h * (k1[i] + k2[i])
+        return
+    tm = min(max(t0 + 0.5 * h, lo), hi)
+    for i in range(16):
+        tmp[i] = y[i] + 0.5 * h * k1[i]
+    _rhs(plant, wind, tm, tmp, held, tau, ws, buf, k2)
+    for i in range(16):
+        tmp[i] = y[i] + 0.5 * h * k2[i]
+    _rhs(plant, wind, tm, tmp, held, tau, ws, buf, k3)
+    for i in range(16):
+        tmp[i] = y[i] + h * k3[i]
+    _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, buf, k4)
+    for i in range(16):
+        y[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True)
+def _wrench_of(Ac, w, alpha, out):
+    n = w.shape[0]
+    for r in range(6):
+        s = 0.0
+        for i in range(n):
+            w2 = w[i] * w[i]
+            s += Ac[r, 2 * i] * w2 * np.sin(alpha[i]) + Ac[r, 2 * i + 1] * w2 * np.cos(alpha[i])
+        out[r] = s
+
+
+@njit(cache=True)
+def run_loop(plant, cmodel, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps, Ts, substeps, method, logs):
+    """Run the closed loop; fills ``logs`` and returns ``(status code, samples done, final state)``.
+
+    The plant state is kept in chain order; the controller and the logs use the paper's order.
+    Codes: 0 ok, 1 not finite, 2 too large, 3 Euler singularity, 4 reference ends, 5 control not finite.
+    """
+    kind, k1, k2, rho1, rho2 = ctrl
+    x1d, dx1d, ddx1d, xi_ed, valid = ref
+    (L_xi, L_dxi, L_x1d, L_dx1d, L_ddx1d, L_e1, L_s, L_fqm, L_fq, L_w, L_alpha, L_tau, L_wind, L_xie, L_xied) = logs
+    cj, cax, cRp, ctp, cm, ccom, cI, cg = cmodel[:8]
+    pj, pax, pRp, ptp, pm, pcom, pI, pg, pRt, ptt = plant
+    ws = workspace()
+    cws = workspace()
+    buf = np.zeros((6, 8))
+    kbuf = np.zeros((5, 16))
+    y = np.empty(16)  # chain order
+    for i in range(8):
+        y[P[i]] = xi0[i]
+        y[8 + P[i]] = dxi0[i]
+    xi = np.zeros(8)
+    dxi = np.zeros(8)
+    z = np.zeros(8)
+    hc = np.zeros(8)
+    zero8 = np.zeros(8)
+    e1 = np.zeros(8)
+    e2 = np.zeros(8)
+    s = np.zeros(8)
+    v = np.zeros(8)
+    vc = np.zeros(8)
+    f_qm = np.zeros(8)
+    wrench = np.zeros(6)
+    held = np.zeros(6)
+    tau = np.zeros(2)
+    R = np.zeros((3, 3))
+    Tinv = np.zeros((3, 3))
+    n_rot = Ac.shape[1] // 2
+    w = np.zeros(n_rot)
+    alpha = np.zeros(n_rot)
+    fw = np.zeros(2 * n_rot)
+    h = Ts / substeps
+    n = n_steps + 1
+    done = 0
+    for k in range(n):
+        tk = k * Ts
+        for i in range(8):
+            xi[i] = y[P[i]]
+            dxi[i] = y[8 + P[i]]
+        finite = True
+        big = False
+        for i in range(16):
+            if not np.isfinite(y[i]):
+                finite = False
+            elif abs(y[i]) > DIVERGENCE_LIMIT:
+                big = True
+        if not finite:
+            return 1, done, y
+        if big:
+            return 2, done, y
+        if np.cos(xi[4]) < SINGULARITY_COS:
+            return 3, done, y
+        if k >= valid:
+            return 4, done, y
+        # --- controller, on its own model: F_QM = M v + h ---
+        fk_into(cj, cax, cRp, ctp, cm, cI, y[:8], cws)
+        mass_into(cj, cm, ccom, cws)
+        rnea_into(cj, cm, ccom, cg, y[8:], zero8, True, cws, hc)
+        Mc = cws[11]
+        norm2 = 0.0
+        for i in range(8):
+            e1[i] = x1d[k, i] - xi[i]
+            e2[i] = dx1d[k, i] - dxi[i]
+            s[i] = k1[i] * e1[i] + e2[i]
+            norm2 += s[i] * s[i]
+        norm = np.sqrt(norm2)
+        if kind == 0:
+            for i in range(8):
+                v[i] = e1[i] + k1[i] * e2[i] + k2[i] * s[i] + ddx1d[k, i]
+        else:
+            root = np.sqrt(norm)
+            for i in range(8):
+                v[i] = k1[i] * e2[i] + ddx1d[k, i] + rho2 * z[i]
+                if norm > 0.0:
+                    v[i] += rho1 * s[i] / root
+            if norm > 0.0:
+                for i in range(8):
+                    z[i] += Ts * s[i] / norm
+        for i in range(8):
+            vc[P[i]] = v[i]
+        for i in range(8):
+            acc_i = hc[i]
+            for j in range(8):
+                acc_i += Mc[i, j] * vc[j]
+            f_qm[P[i]] = acc_i
+        for i in range(8):
+            if not np.isfinite(f_qm[i]):
+                return 5, done, y
+        # --- body wrench and allocation ---
+        _euler_maps(xi, R, Tinv)
+        for i in range(3):
+            wrench[i] = R[0, i] * f_qm[0] + R[1, i] * f_qm[1] + R[2, i] * f_qm[2]
+            wrench[3 + i] = Tinv[0, i] * f_qm[3] + Tinv[1, i] * f_qm[4] + Tinv[2, i] * f_qm[5]
+        tau[0], tau[1] = f_qm[6], f_qm[7]
+        for r in range(2 * n_rot):
+            acc_r = 0.0
+            for c in range(6):
+                acc_r += Ac_pinv[r, c] * wrench[c]
+            fw[r] = acc_r
+        for i in range(n_rot):
+            w[i] = np.sqrt(np.hypot(fw[2 * i], fw[2 * i + 1]))
+            alpha[i] = np.arctan2(fw[2 * i], fw[2 * i + 1])
+        # --- log ---
+        for i in range(8):
+            L_xi[k, i] = xi[i]
+            L_dxi[k, i] = dxi[i]
+            L_x1d[k, i] = x1d[k, i]
+            L_dx1d[k, i] = dx1d[k, i]
+            L_ddx1d[k, i] = ddx1d[k, i]
+            L_e1[k, i] = e1[i]
+            L_s[k, i] = s[i]
+            L_fqm[k, i] = f_qm[i]
+        for i in range(6):
+            L_fq[k, i] = wrench[i]
+            L_xied[k, i] = xi_ed[k, i]
+        for i in range(n_rot):
+            L_w[k, i] = w[i]
+            L_alpha[k, i] = alpha[i]
+        L_tau[k, 0], L_tau[k, 1] = tau[0], tau[1]
+        _wind(wind, tk, L_wind[k])
+        tool_coordinates_ws(pj, pax, pRp, ptp, pm, pI, pRt, ptt, y[:8], ws, L_xie[k])
+        done = k + 1
+        if k == n_steps:
+            break
+        # --- plant over [t_k, t_k+1] with the actuators held ---
+        _wrench_of(Ac, w, alpha, held)
+        for j in range(substeps):
+            _step(plant, wind, method, tk + j * h, h, y, held, tau, ws, buf, kbuf)
+    return 0, done, y
+
+
+@njit(cache=True)
+def reference_tool_coordinates(plant, x1d, valid, P):
+    """Tool coordinates (N, 6) of the reference rows ``x1d`` (paper order) up to ``valid``."""
+    pj, pax, pRp, ptp, pm, pcom, pI, pg, pRt, ptt = plant
+    ws = workspace()
+    out = np.full((x1d.shape[0], 6), np.nan)
+    q = np.zeros(8)
+    for k in range(min(valid, x1d.shape[0])):
+        for i in range(8):
+            q[i] = x1d[k, P[i]]
+        tool_coordinates_ws(pj, pax, pRp, ptp, pm, pI, pRt, ptt, q, ws, out[k])
+    return out
+
+
+def chain_tuple(model):
+    """The arrays of a :class:`~tiltquad.fast.model.ChainModel` as the tuple the kernels take."""
+    return tuple(np.ascontiguousarray(a) for a in model)
+
+
+def run(plant_model, controller_model, controller, wind, table, actuation, xi0, dxi0, n_steps, sample_time,
+        substeps, method, logs):
+    """Python-side wrapper: pack arguments, run :func:`run_loop`; returns ``(code, samples, final state (16,))``."""
+    from ..control import BacksteppingController
+
+    if isinstance(controller, BacksteppingController):
+        ctrl = (0, controller.k1, controller.k2, 0.0, 0.0)
+    else:
+        ctrl = (1, controller.k1, np.zeros(8), controller.rho1, controller.rho2)
+    from ..wind import SinusoidalWind
+
+    if isinstance(wind, SinusoidalWind):
+        wind_t = (1, wind.amplitude.astype(float), wind.angular_frequency, wind.t_on, wind.t_off)
+    else:
+        wind_t = (0, np.zeros(3), 0.0, 0.0, 0.0)
+    P = PIN_ORDER.astype(np.int64)
+    plant_t = chain_tuple(plant_model)
+    x1d = np.ascontiguousarray(table.x1d)
+    ref = (x1d, np.ascontiguousarray(table.dx1d), np.ascontiguousarray(table.ddx1d),
+           reference_tool_coordinates(plant_t, x1d, int(table.valid), P), int(table.valid))
+    return run_loop(plant_t, chain_tuple(controller_model), ctrl, wind_t, ref,
+                          np.ascontiguousarray(actuation.A_c), np.ascontiguousarray(actuation.A_c_pinv),
+                          P, np.asarray(xi0, float), np.asarray(dxi0, float),
+                    int(n_steps), float(sample_time), int(substeps), METHODS[method], logs)

@@ -1,0 +1,472 @@
+"""Compiled rigid-body model of the robot's kinematic chain (Numba).
+
+The robot is a chain of eight one-degree-of-freedom joints in Pinocchio's
+order ``[x, y, z, psi, theta, phi, q1, q2]`` (see :mod:`tiltquad.multibody`),
+described by plain arrays (:class:`ChainModel`) packed from a
+:class:`~tiltquad.robot.Robot`, so any parameters read from a file run on
+the compiled path without code generation. Kernels use world-frame
+recursive Newton-Euler for ``h = V dxi + G``, body Jacobians for M, and the
+geometric tool Jacobian and its rate. Pinocchio stays the oracle: the tests
+compare every kernel with it.
+
+All kernels take and return chain order; :data:`~tiltquad.multibody.PIN_ORDER`
+converts to the paper's order.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from ..multibody import PIN_ORDER
+from ..rotations import rot_z
+
+PRISMATIC, REVOLUTE = 0, 1
+
+
+class ChainModel(NamedTuple):
+    """The robot as arrays for the compiled kernels (chain order, SI units).
+
+    Attributes
+    ----------
+    jtype : int64 (8,)
+        0 prismatic, 1 revolute.
+    axis : (8, 3)
+        Joint axis in the joint frame (unit).
+    R_pl, t_pl : (8, 3, 3), (8, 3)
+        Placement of each joint frame in its parent's frame (before the joint moves).
+    mass, com, inertia : (8,), (8, 3), (8, 3, 3)
+        Body carried by each joint: mass (kg), centre of mass in the joint frame (m),
+        inertia about the centre of mass in joint axes (kg m^2); zero for massless joints.
+    gravity : (3,)
+        Gravitational acceleration in F_W (m/s^2).
+    R_tool, t_tool : (3, 3), (3,)
+        Tool frame in the last joint's frame.
+    """
+
+    jtype: np.ndarray
+    axis: np.ndarray
+    R_pl: np.ndarray
+    t_pl: np.ndarray
+    mass: np.ndarray
+    com: np.ndarray
+    inertia: np.ndarray
+    gravity: np.ndarray
+    R_tool: np.ndarray
+    t_tool: np.ndarray
+
+
+def pack(robot):
+    """The :class:`ChainModel` of a :class:`~tiltquad.robot.Robot` (same chain as :class:`~tiltquad.multibody.MultibodyModel`)."""
+    e = np.eye(3)
+    jtype = np.array([0, 0, 0, 1, 1, 1, 1, 1], dtype=np.int64)
+    axis = np.array([e[0], e[1], e[2], e[2], e[1], e[0], e[2], e[2]])
+    R_pl = np.tile(np.eye(3), (8, 1, 1))
+    t_pl = np.zeros((8, 3))
+    mass = np.zeros(8)
+    com = np.zeros((8, 3))
+    inertia = np.zeros((8, 3, 3))
+    arm = robot.arm
+    R_pl[6] = arm.R_B0
+    t_pl[6] = arm.base_position
+    t_pl[7] = [arm.link1.length, 0.0, 0.0]
+    mass[5], inertia[5] = robot.body.mass, np.diag(robot.body.inertia)
+    for j, link in ((6, arm.link1), (7, arm.link2)):
+        mass[j] = link.mass
+        com[j] = [link.com_fraction * link.length, 0.0, 0.0]
+        inertia[j] = np.diag(link.inertia)
+    R_tool = rot_z(-arm.tool_angle) @ arm.R_B0.T
+    t_tool = np.array([arm.link2.length, 0.0, 0.0])
+    return ChainModel(jtype, axis, R_pl, t_pl, mass, com, inertia, np.array([0.0, 0.0, robot.gravity]),
+                      R_tool, t_tool)
+
+
+def to_chain(xi):
+    """Paper order -> chain order (a copy)."""
+    return np.ascontiguousarray(np.asarray(xi, dtype=float)[PIN_ORDER])
+
+
+# Small fixed-size helpers written out: Numba's ``@`` calls BLAS, far too slow for 3x3.
+
+@njit(cache=True, inline="always")
+def cross(a, b):
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+@njit(cache=True, inline="always")
+def mat3(A, B, C):
+    """C = A B for 3x3 arrays (C must not alias A or B)."""
+    for i in range(3):
+        for j in range(3):
+            C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@njit(cache=True, inline="always")
+def mat3_t(A, B, C):
+    """C = A B^T for 3x3 arrays."""
+    for i in range(3):
+        for j in range(3):
+            C[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
+
+
+@njit(cache=True, inline="always")
+def vec3(A, v, out):
+    """out = A v for a 3x3 A."""
+    for i in range(3):
+        out[i] = A[i, 0] * v[0] + A[i, 1] * v[1] + A[i, 2] * v[2]
+
+
+@njit(cache=True, inline="always")
+def cross_to(a, b, out):
+    """out = a x b (out must not alias a or b)."""
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@njit(cache=True)
+def axis_rotation(u, angle, out):
+    """out = rotation by ``angle`` about the unit axis ``u`` (Rodrigues)."""
+    c, s = np.cos(angle), np.sin(angle)
+    C = 1.0 - c
+    x, y, z = u[0], u[1], u[2]
+    out[0, 0], out[0, 1], out[0, 2] = c + x * x * C, x * y * C - z * s, x * z * C + y * s
+    out[1, 0], out[1, 1], out[1, 2] = y * x * C + z * s, c + y * y * C, y * z * C - x * s
+    out[2, 0], out[2, 1], out[2, 2] = z * x * C - y * s, z * y * C + x * s, c + z * z * C
+
+
+@njit(cache=True)
+def workspace():
+    """Scratch arrays for the kernels, allocated once per run.
+
+    ``(R (8,3,3), p (8,3), a (8,3), w (8,3), al (8,3), acc (8,3), I_w (8,3,3),
+    tmp (8,3), Jv (8,3), Jw (8,3), IJw (8,3), M (8,8), h (8,), L (8,8), y (8,), m33 (3,3))``
+    """
+    return (np.zeros((8, 3, 3)), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 3)),
+            np.zeros((8, 3)), np.zeros((8, 3, 3)), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 3)),
+            np.zeros((8, 3)), np.zeros((8, 8)), np.zeros(8), np.zeros((8, 8)), np.zeros(8), np.zeros((3, 3)))
+
+
+@njit(cache=True)
+def fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws):
+    """Joint frames (R, p, a) and world inertias I_w of every massive body, into ``ws``."""
+    R, p, a, I_w, tmp, m33 = ws[0], ws[1], ws[2], ws[6], ws[7], ws[15]
+    Rb = tmp[0:3]  # a 3x3 view of scratch rows
+    for j in range(8):
+        if j == 0:
+            for i in range(3):
+                for k in range(3):
+                    Rb[i, k] = R_pl[0, i, k]
+                tmp[3, i] = t_pl[0, i]
+        else:
+            for i in range(3):
+                for k in range(3):
+                    Rb[i, k] = R[j - 1, i, 0] * R_pl[j, 0, k] + R[j - 1, i, 1] * R_pl[j, 1, k] + R[j - 1, i, 2] * R_pl[j, 2, k]
+                tmp[3, i] = p[j - 1, i] + R[j - 1, i, 0] * t_pl[j, 0] + R[j - 1, i, 1] * t_pl[j, 1] + R[j - 1, i, 2] * t_pl[j, 2]
+        for i in range(3):
+            a[j, i] = Rb[i, 0] * axis[j, 0] + Rb[i, 1] * axis[j, 1] + Rb[i, 2] * axis[j, 2]
+        if jtype[j] == 0:
+            for i in range(3):
+                p[j, i] = tmp[3, i] + a[j, i] * q[j]
+                for k in range(3):
+                    R[j, i, k] = Rb[i, k]
+        else:
+            for i in range(3):
+                p[j, i] = tmp[3, i]
+            axis_rotation(axis[j], q[j], m33)
+            for i in range(3):
+                for k in range(3):
+                    R[j, i, k] = Rb[i, 0] * m33[0, k] + Rb[i, 1] * m33[1, k] + Rb[i, 2] * m33[2, k]
+        if mass[j] != 0.0:
+            for i in range(3):
+                for k in range(3):
+                    m33[i, k] = R[j, i, 0] * inertia[j, 0, k] + R[j, i, 1] * inertia[j, 1, k] + R[j, i, 2] * inertia[j, 2, k]
+            for i in range(3):
+                for k in range(3):
+                    I_w[j, i, k] = m33[i, 0] * R[j, k, 0] + m33[i, 1] * R[j, k, 1] + m33[i, 2] * R[j, k, 2]
+
+
+@njit(cache=True)
+def mass_into(jtype, mass, com, ws):
+    """M (8, 8) in chain order into ``ws`` (after :func:`fk_into`)."""
+    R, p, a, I_w, tmp, Jv, Jw, IJw, M = ws[0], ws[1], ws[2], ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
+    M[:, :] = 0.0
+    c = tmp[0]
+    for b in range(8):
+        m = mass[b]
+        if m == 0.0:
+            continue
+        for i in range(3):
+            c[i] = p[b, i] + R[b, i, 0] * com[b, 0] + R[b, i, 1] * com[b, 1] + R[b, i, 2] * com[b, 2]
+        n = b + 1
+        for k in range(n):
+            if jtype[k] == 0:
+                for i in range(3):
+                    Jv[k, i] = a[k, i]
+                    Jw[k, i] = 0.0
+                    IJw[k, i] = 0.0
+            else:
+                r0, r1, r2 = c[0] - p[k, 0], c[1] - p[k, 1], c[2] - p[k, 2]
+                Jv[k, 0] = a[k, 1] * r2 - a[k, 2] * r1
+                Jv[k, 1] = a[k, 2] * r0 - a[k, 0] * r2
+                Jv[k, 2] = a[k, 0] * r1 - a[k, 1] * r0
+                for i in range(3):
+                    Jw[k, i] = a[k, i]
+                for i in range(3):
+                    IJw[k, i] = I_w[b, i, 0] * a[k, 0] + I_w[b, i, 1] * a[k, 1] + I_w[b, i, 2] * a[k, 2]
+        for k in range(n):
+            for l in range(k, n):
+                M[k, l] += (m * (Jv[k, 0] * Jv[l, 0] + Jv[k, 1] * Jv[l, 1] + Jv[k, 2] * Jv[l, 2])
+                            + Jw[k, 0] * IJw[l, 0] + Jw[k, 1] * IJw[l, 1] + Jw[k, 2] * IJw[l, 2])
+    for k in range(8):
+        for l in range(k):
+            M[k, l] = M[l, k]
+
+
+@njit(cache=True, inline="always")
+def _cross_rows(A, i, B, j, out, k):
+    """out[k] = A[i] x B[j] (rows of (n, 3) arrays)."""
+    out[k, 0] = A[i, 1] * B[j, 2] - A[i, 2] * B[j, 1]
+    out[k, 1] = A[i, 2] * B[j, 0] - A[i, 0] * B[j, 2]
+    out[k, 2] = A[i, 0] * B[j, 1] - A[i, 1] * B[j, 0]
+
+
+@njit(cache=True)
+def rnea_into(jtype, mass, com, gravity, qd, qdd, with_gravity, ws, tau):
+    """``tau = M qdd + V qd (+ G)`` (8,) by world-frame recursive Newton-Euler (after :func:`fk_into`)."""
+    R, p, a, w, al, acc, I_w, t = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7]
+    # t rows: 0 parent w, 1 parent alpha, 2 parent acc, 3 d, 4-7 scratch
+    for i in range(3):
+        t[0, i] = 0.0
+        t[1, i] = 0.0
+        t[2, i] = -gravity[i] if with_gravity else 0.0
+    for j in range(8):
+        for i in range(3):
+            t[3, i] = p[j, i] - (p[j - 1, i] if j > 0 else 0.0)
+        _cross_rows(t, 1, t, 3, t, 4)   # alpha_p x d
+        _cross_rows(t, 0, t, 3, t, 5)   # w_p x d
+        _cross_rows(t, 0, t, 5, t, 6)   # w_p x (w_p x d)
+        _cross_rows(t, 0, a, j, t, 7)   # w_p x a
+        if jtype[j] == 0:
+            for i in range(3):
+                w[j, i] = t[0, i]
+                al[j, i] = t[1, i]
+                acc[j, i] = t[2, i] + t[4, i] + t[6, i] + 2.0 * qd[j] * t[7, i] + a[j, i] * qdd[j]
+        else:
+            for i in range(3):
+                w[j, i] = t[0, i] + a[j, i] * qd[j]
+                al[j, i] = t[1, i] + a[j, i] * qdd[j] + qd[j] * t[7, i]
+                acc[j, i] = t[2, i] + t[4, i] + t[6, i]
+        for i in range(3):
+            t[0, i], t[1, i], t[2, i] = w[j, i], al[j, i], acc[j, i]
+    # backward pass: t rows 0 F, 1 N, 2 r, 3 f, 4-7 scratch
+    for i in range(3):
+        t[0, i] = 0.0
+        t[1, i] = 0.0
+    for j in range(7, -1, -1):
+        if j < 7:
+            for i in range(3):
+                t[4, i] = p[j + 1, i] - p[j, i]
+            _cross_rows(t, 4, t, 0, t, 5)
+            for i in range(3):
+                t[1, i] += t[5, i]
+        m = mass[j]
+        if m != 0.0:
+            for i in range(3):
+                t[2, i] = R[j, i, 0] * com[j, 0] + R[j, i, 1] * com[j, 1] + R[j, i, 2] * com[j, 2]
+            _cross_rows(al, j, t, 2, t, 4)
+            _cross_rows(w, j, t, 2, t, 5)
+            _cross_rows(w, j, t, 5, t, 6)
+            for i in range(3):
+                t[3, i] = m * (acc[j, i] + t[4, i] + t[6, i])
+            # n = I al + w x (I w)
+            for i in range(3):
+                t[4, i] = I_w[j, i, 0] * al[j, 0] + I_w[j, i, 1] * al[j, 1] + I_w[j, i, 2] * al[j, 2]
+                t[5, i] = I_w[j, i, 0] * w[j, 0] + I_w[j, i, 1] * w[j, 1] + I_w[j, i, 2] * w[j, 2]
+            _cross_rows(w, j, t, 5, t, 6)
+            _cross_rows(t, 2, t, 3, t, 7)
+            for i in range(3):
+                t[0, i] += t[3, i]
+                t[1, i] += t[4, i] + t[6, i] + t[7, i]
+        if jtype[j] == 0:
+            tau[j] = a[j, 0] * t[0, 0] + a[j, 1] * t[0, 1] + a[j, 2] * t[0, 2]
+        else:
+            tau[j] = a[j, 0] * t[1, 0] + a[j, 1] * t[1, 1] + a[j, 2] * t[1, 2]
+
+
+@njit(cache=True)
+def cholesky_solve_into(M, b, L, y, x):
+    """Solve ``M x = b`` for symmetric positive definite M (n, n); L and y are scratch."""
+    n = M.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            s = M[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                L[i, i] = np.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * y[k]
+        y[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = y[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+
+
+@njit(cache=True)
+def forward_kinematics(jtype, axis, R_pl, t_pl, q):
+    """World rotation (8, 3, 3), origin (8, 3) and axis (8, 3) of every joint frame at ``q`` (8,)."""
+    ws = workspace()
+    fk_into(jtype, axis, R_pl, t_pl, np.zeros(8), ws[6], q, ws)
+    return ws[0], ws[1], ws[2]
+
+
+@njit(cache=True)
+def mass_and_bias(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd):
+    """``(M (8, 8), h (8,))`` at ``q, qd`` in chain order."""
+    ws = workspace()
+    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
+    mass_into(jtype, mass, com, ws)
+    h = np.zeros(8)
+    rnea_into(jtype, mass, com, gravity, qd, np.zeros(8), True, ws, h)
+    return ws[11].copy(), h
+
+
+@njit(cache=True)
+def forward_dynamics(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau):
+    """Accelerations ``M^-1 (tau - h)`` (8,) in chain order."""
+    ws = workspace()
+    return forward_dynamics_ws(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau, ws, np.zeros(8))
+
+
+@njit(cache=True)
+def forward_dynamics_ws(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau, ws, out):
+    """:func:`forward_dynamics` into ``out`` with a preallocated workspace; returns ``out``."""
+    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
+    mass_into(jtype, mass, com, ws)
+    h, zero = ws[12], ws[14]
+    zero[:] = 0.0  # qdd = 0 (ws[14] is Cholesky scratch, used only after this)
+    rnea_into(jtype, mass, com, gravity, qd, zero, True, ws, h)
+    for i in range(8):
+        h[i] = tau[i] - h[i]
+    cholesky_solve_into(ws[11], h, ws[13], ws[14], out)
+    return out
+
+
+@njit(cache=True)
+def matrix_to_euler(R):
+    s = -R[2, 0]
+    if s > 1.0:
+        s = 1.0
+    elif s < -1.0:
+        s = -1.0
+    return np.array([np.arctan2(R[2, 1], R[2, 2]), np.arcsin(s), np.arctan2(R[1, 0], R[0, 0])])
+
+
+@njit(cache=True)
+def world_rate_matrix(eta):
+    ct, st = np.cos(eta[1]), np.sin(eta[1])
+    cp, sp = np.cos(eta[2]), np.sin(eta[2])
+    return np.array([[cp * ct, -sp, 0.0], [sp * ct, cp, 0.0], [-st, 0.0, 1.0]])
+
+
+@njit(cache=True)
+def world_rate_matrix_dot(eta, deta):
+    ct, st = np.cos(eta[1]), np.sin(eta[1])
+    cp, sp = np.cos(eta[2]), np.sin(eta[2])
+    dth, dps = deta[1], deta[2]
+    return np.array([[-sp * ct * dps - cp * st * dth, -cp * dps, 0.0],
+                     [cp * ct * dps - sp * st * dth, -sp * dps, 0.0],
+                     [-ct * dth, 0.0, 0.0]])
+
+
+@njit(cache=True)
+def tool_coordinates(jtype, axis, R_pl, t_pl, R_tool, t_tool, q):
+    """Tool coordinates ``[p_We, Z-Y-X Euler of R_We]`` (6,) at ``q`` (chain order)."""
+    R, p, a = forward_kinematics(jtype, axis, R_pl, t_pl, q)
+    out = np.empty(6)
+    pe = np.empty(3)
+    vec3(R[7], t_tool, pe)
+    Re = np.empty((3, 3))
+    mat3(R[7], R_tool, Re)
+    out[0:3] = p[7] + pe
+    out[3:6] = matrix_to_euler(Re)
+    return out
+
+
+@njit(cache=True)
+def tool_jacobian(jtype, axis, R_pl, t_pl, R_tool, t_tool, q, qd, with_rate):
+    """``(xi_e (6,), J (6, 8), dJ/dt (6, 8))`` of the analytical tool Jacobian, chain-order columns.
+
+    ``dJ/dt`` is along ``qd`` and only computed when ``with_rate``.
+    """
+    R, p, a = forward_kinematics(jtype, axis, R_pl, t_pl, q)
+    pe = np.empty(3)
+    vec3(R[7], t_tool, pe)
+    pe += p[7]
+    Re = np.empty((3, 3))
+    mat3(R[7], R_tool, Re)
+    eta = matrix_to_euler(Re)
+    J = np.zeros((6, 8))
+    for k in range(8):
+        if jtype[k] == 0:
+            J[0:3, k] = a[k]
+        else:
+            J[0:3, k] = cross(a[k], pe - p[k])
+            J[3:6, k] = a[k]
+    dJ = np.zeros((6, 8))
+    Jw = J[3:6].copy()
+    E = world_rate_matrix(eta)
+    Einv = np.linalg.inv(E)
+    J[3:6] = Einv @ Jw
+    if with_rate:
+        # velocities of the joint origins and frames
+        w = np.zeros((8, 3))
+        v = np.zeros((8, 3))
+        w_prev = np.zeros(3)
+        v_prev = np.zeros(3)
+        p_prev = np.zeros(3)
+        for j in range(8):
+            vj = v_prev + cross(w_prev, p[j] - p_prev)
+            if jtype[j] == 0:
+                vj = vj + a[j] * qd[j]
+                w[j] = w_prev
+            else:
+                w[j] = w_prev + a[j] * qd[j]
+            v[j] = vj
+            w_prev, v_prev, p_prev = w[j], v[j], p[j]
+        ve = v[7] + cross(w[7], pe - p[7])
+        for k in range(8):
+            wp = w[k - 1] if k > 0 else np.zeros(3)
+            da = cross(wp, a[k])
+            if jtype[k] == 0:
+                dJ[0:3, k] = da
+            else:
+                dJ[0:3, k] = cross(da, pe - p[k]) + cross(a[k], ve - v[k])
+                dJ[3:6, k] = da
+        deta = J[3:6] @ qd
+        dE = world_rate_matrix_dot(eta, deta)
+        dJ[3:6] = Einv @ (dJ[3:6] - dE @ J[3:6])
+    xe = np.empty(6)
+    xe[0:3] = pe
+    xe[3:6] = eta
+    return xe, J, dJ
+
+
+@njit(cache=True)
+def tool_coordinates_ws(jtype, axis, R_pl, t_pl, mass, inertia, R_tool, t_tool, q, ws, out):
+    """Tool coordinates (6,) into ``out`` using the workspace (recomputes the joint frames)."""
+    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
+    R, p, m33 = ws[0], ws[1], ws[15]
+    for i in range(3):
+        out[i] = p[7, i] + R[7, i, 0] * t_tool[0] + R[7, i, 1] * t_tool[1] + R[7, i, 2] * t_tool[2]
+        for k in range(3):
+            m33[i, k] = R[7, i, 0] * R_tool[0, k] + R[7, i, 1] * R_tool[1, k] + R[7, i, 2] * R_tool[2, k]
+    eta = matrix_to_euler(m33)
+    out[3], out[4], out[5] = eta[0], eta[1], eta[2]

@@ -1,0 +1,124 @@
+"""The compiled kernels against Pinocchio (the oracle), and the compiled loop against the Python loop."""
+
+import numpy as np
+import pytest
+
+from tiltquad.control import BacksteppingController, SuperTwistingController
+from tiltquad.dynamics import Dynamics
+from tiltquad.fast import model as fm
+from tiltquad.kinematics import Kinematics, LevenbergMarquardtIK
+from tiltquad.multibody import PIN_ORDER as P
+from tiltquad.reference import HoverHelix, InverseKinematicsReference, Setpoint
+from tiltquad.robot import Robot
+from tiltquad.sim import Plant, simulate
+from tiltquad.wind import NoWind, SinusoidalWind
+
+from conftest import XI0_STAB, XID_STAB, random_states
+
+OTHER = Robot(body={"mass": 2.0, "inertia": (0.03, 0.02, 0.04)}, gravity=9.7,
+              arm={"base_position": (0.05, -0.02, 0.1), "tool_angle": 1.0,
+                   "link1": {"length": 0.3, "mass": 0.3, "inertia": (1e-5, 2e-3, 2e-3), "com_fraction": 0.3},
+                   "link2": {"length": 0.25, "mass": 0.2, "inertia": (2e-5, 1e-3, 1e-3)}})
+
+
+def _rel(a, b):
+    return np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b)))
+
+
+@pytest.mark.parametrize("robot", [Robot(), OTHER], ids=["table-i", "other"])
+def test_compiled_model_matches_pinocchio(robot):
+    m = fm.pack(robot)
+    dyn, kin = Dynamics(robot), Kinematics(robot)
+    rng = np.random.default_rng(7)
+    for xi, dxi in random_states(rng, 20):
+        q, qd = xi[P].copy(), dxi[P].copy()
+        M, h = fm.mass_and_bias(m.jtype, m.axis, m.R_pl, m.t_pl, m.mass, m.com, m.inertia, m.gravity, q, qd)
+        assert _rel(M[np.ix_(P, P)], dyn.mass_matrix(xi)) < 1e-10
+        assert _rel(h[P], dyn.bias(xi, dxi)) < 1e-10
+        tau = rng.normal(size=8)
+        acc = fm.forward_dynamics(m.jtype, m.axis, m.R_pl, m.t_pl, m.mass, m.com, m.inertia, m.gravity, q, qd, tau[P].copy())
+        assert _rel(acc[P], dyn.forward(xi, dxi, tau)) < 1e-10
+        xe, J, dJ = fm.tool_jacobian(m.jtype, m.axis, m.R_pl, m.t_pl, m.R_tool, m.t_tool, q, qd, True)
+        J0, dJ0 = kin.jacobian_and_rate(xi, dxi)
+        assert _rel(xe, kin.tool_coordinates(xi)) < 1e-10
+        assert _rel(J[:, P], J0) < 1e-10 and _rel(dJ[:, P], dJ0) < 1e-10
+
+
+def _pair(robot, ctrl_cls, wind, reference, xi0, duration, **kw):
+    runs = {}
+    for backend in ("compiled", "python"):
+        runs[backend] = simulate(Plant(robot, wind), ctrl_cls(Dynamics(robot)), reference, xi0=xi0, duration=duration,
+                                 sample_time=1e-3, backend=backend, **kw)
+    return runs["compiled"], runs["python"]
+
+
+@pytest.mark.parametrize("ctrl_cls", [BacksteppingController, SuperTwistingController])
+def test_compiled_and_python_runs_agree(ctrl_cls):
+    fast, slow = _pair(Robot(), ctrl_cls, SinusoidalWind(), Setpoint(XID_STAB), XI0_STAB, 3.0)
+    assert fast.meta["backend"] == "compiled" and slow.meta["backend"] == "python"
+    assert fast.status == slow.status == "ok" and fast.samples == slow.samples == 3001
+    np.testing.assert_allclose(fast.xi, slow.xi, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast.xi_e, slow.xi_e, rtol=0, atol=1e-9)
+    # the sampled super-twisting amplifies rounding in the rates and inputs somewhat
+    np.testing.assert_allclose(fast.dxi, slow.dxi, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(fast.w, slow.w, rtol=1e-7)
+    for name in ("x1d", "dx1d", "ddx1d", "wind", "t"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
+
+
+def test_compiled_and_python_agree_with_other_parameters_and_integrators():
+    for method, sub in (("rk2", 2), ("euler", 3)):
+        fast, slow = _pair(OTHER, BacksteppingController, NoWind(), Setpoint(XID_STAB), XI0_STAB, 1.0,
+                           integrator=method, substeps=sub)
+        np.testing.assert_allclose(fast.xi, slow.xi, rtol=0, atol=1e-9)
+
+
+def test_compiled_and_python_stop_the_same_way():
+    target = XI0_STAB.copy()
+    target[4] = 2.0
+    fast, slow = _pair(Robot(), BacksteppingController, NoWind(), Setpoint(target), XI0_STAB, 5.0)
+    assert fast.status == slow.status == "singularity"
+    assert fast.samples == slow.samples and fast.message == slow.message
+    bad = XI0_STAB.copy()
+    bad[1] = np.nan
+    fast, slow = _pair(Robot(), BacksteppingController, NoWind(), Setpoint(XI0_STAB), bad, 1.0)
+    assert fast.status == slow.status == "diverged" and fast.message == slow.message and fast.samples == 0
+
+
+def test_compiled_ik_matches_python_ik():
+    kin = Kinematics(Robot())
+    ref = InverseKinematicsReference(HoverHelix(), LevenbergMarquardtIK(kin))
+    t = 2.4 + np.arange(300) * 1e-3  # across the start of the helix
+    xi0 = np.array([0.7, 0, -8.7, 0, 0, 0, 3 * np.pi / 4, np.pi / 2])
+    fast, slow = ref.tabulate(t, xi0, backend="compiled"), ref.tabulate(t, xi0, backend="python")
+    assert fast.complete and slow.complete
+    np.testing.assert_array_equal(fast.iterations, slow.iterations)
+    for name in ("x1d", "dx1d", "ddx1d"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), rtol=0, atol=1e-11)
+
+
+def test_compiled_ik_stops_like_python_ik():
+    kin = Kinematics(Robot())
+    xi0 = np.array([0.7, 0, -8.7, 0, 0, 0, 3 * np.pi / 4, np.pi / 2])
+    t = np.arange(100) * 1e-3
+    for helix, solver in ((HoverHelix(attitude_amplitude=(0.0, 1.7, 0.0), t_start=0.0, attitude_rate=50.0), LevenbergMarquardtIK(kin)),
+                          (HoverHelix(t_start=0.0, angular_rate=40.0), LevenbergMarquardtIK(kin, max_iterations=20))):
+        ref = InverseKinematicsReference(helix, solver)
+        fast, slow = ref.tabulate(t, xi0, backend="compiled"), ref.tabulate(t, xi0, backend="python")
+        assert fast.valid == slow.valid < 100 and fast.message == slow.message
+
+
+def test_user_code_runs_on_the_python_path():
+    from tiltquad.control import ControlOutput, Controller
+
+    class Hold(Controller):
+        def compute(self, t, xi, dxi, ref):
+            M, h = self.model.mass_and_bias(xi, dxi)
+            return ControlOutput(h)
+
+    robot = Robot()
+    res = simulate(Plant(robot), Hold(Dynamics(robot)), Setpoint(XI0_STAB), xi0=XI0_STAB, duration=0.1, sample_time=1e-3)
+    assert res.ok and res.meta["backend"] == "python"
+    with pytest.raises(ValueError, match="backend"):
+        simulate(Plant(robot), Hold(Dynamics(robot)), Setpoint(XI0_STAB), xi0=XI0_STAB, duration=0.1, sample_time=1e-3,
+                 backend="compiled")
