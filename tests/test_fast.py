@@ -59,9 +59,11 @@ def test_compiled_and_python_runs_agree(ctrl_cls):
     assert fast.status == slow.status == "ok" and fast.samples == slow.samples == 3001
     np.testing.assert_allclose(fast.xi, slow.xi, rtol=0, atol=1e-9)
     np.testing.assert_allclose(fast.xi_e, slow.xi_e, rtol=0, atol=1e-9)
-    # the sampled super-twisting amplifies rounding in the rates and inputs somewhat
+    # Near S = 0 the sampled super-twisting law has a gain rho1/sqrt(||S||) that amplifies the
+    # paths' different rounding (Pinocchio's ABA against our spatial CRBA + Cholesky): the coordinates
+    # still agree to 1e-9, the rates and inputs to about 1e-7 (measured 4e-8 and 5e-7 relative).
     np.testing.assert_allclose(fast.dxi, slow.dxi, rtol=0, atol=1e-7)
-    np.testing.assert_allclose(fast.w, slow.w, rtol=1e-7)
+    np.testing.assert_allclose(fast.w, slow.w, rtol=2e-6)
     for name in ("x1d", "dx1d", "ddx1d", "wind", "t"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
 

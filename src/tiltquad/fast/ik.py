@@ -13,7 +13,7 @@ from .loop import chain_tuple
 from .model import cholesky_solve_into, fk_into, tool_jacobian, workspace
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _helix(prm, t, pos, vel, acc):
     cx, cy, r, z0, vz, w, a0, a1, a2, wa, t0 = prm
     if t < t0:
@@ -37,7 +37,7 @@ def _helix(prm, t, pos, vel, acc):
         acc[3 + i] = -amp[i] * wa * wa * sa
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _tool_jacobian_ws(plant, q, ws, xe, J):
     """Tool coordinates (6,) and analytical Jacobian (6, 8), chain-order columns, into ``xe`` and ``J``."""
     jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, R_tool, t_tool = plant
@@ -71,12 +71,12 @@ def _tool_jacobian_ws(plant, q, ws, xe, J):
             J[5, k] = wz + st * dphi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _solve6(A, b, L, y, x):
     cholesky_solve_into(A, b, L, y, x)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tabulate_helix(plant, prm, t, xi0, P, damping, tol, max_iter, x1d, dx1d, ddx1d, iters):
     """Fill the reference arrays (paper order); returns ``(valid, code, residual)``.
 

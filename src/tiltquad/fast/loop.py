@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 from ..multibody import PIN_ORDER
-from .model import cholesky_solve_into, forward_dynamics_ws, fk_into, mass_into, rnea_into, tool_coordinates_ws, workspace
+from .model import cholesky_solve_into, dynamics_into, fk_into, model_terms, spatial_workspace, tool_coordinates_ws, workspace
 
 CONTROLLERS = {"bc": 0, "bstsmc": 1}
 WINDS = {"none": 0, "sinusoid": 1}
@@ -20,7 +20,7 @@ SINGULARITY_COS = 1e-6
 DIVERGENCE_LIMIT = 1e6
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _wind(wind, t, out):
     kind, amp, omega, t_on, t_off = wind
     if kind == 1 and t_on <= t < t_off:
@@ -32,7 +32,7 @@ def _wind(wind, t, out):
             out[i] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _euler_maps(xi, R, Tinv):
     """R_WB (3,3) and T(eta)^-1 (3,3) of the Euler angles xi[3:6]."""
     cf, sf = np.cos(xi[3]), np.sin(xi[3])
@@ -47,35 +47,14 @@ def _euler_maps(xi, R, Tinv):
     Tinv[2, 0], Tinv[2, 1], Tinv[2, 2] = 0.0, sf / ct, cf / ct
 
 
-@njit(cache=True)
-def _generalized_force(xi, wrench, tau, out):
-    """F_QM = [R f, T^T tau_B, tau_link] (paper order)."""
-    cf, sf = np.cos(xi[3]), np.sin(xi[3])
-    ct, st = np.cos(xi[4]), np.sin(xi[4])
-    cp, sp = np.cos(xi[5]), np.sin(xi[5])
-    f0, f1, f2 = wrench[0], wrench[1], wrench[2]
-    out[0] = cp * ct * f0 + (cp * st * sf - sp * cf) * f1 + (cp * st * cf + sp * sf) * f2
-    out[1] = sp * ct * f0 + (sp * st * sf + cp * cf) * f1 + (sp * st * cf - cp * sf) * f2
-    out[2] = -st * f0 + ct * sf * f1 + ct * cf * f2
-    m0, m1, m2 = wrench[3], wrench[4], wrench[5]
-    # T = [[1, 0, -st], [0, cf, sf ct], [0, -sf, cf ct]]; T^T m
-    out[3] = m0
-    out[4] = cf * m1 - sf * m2
-    out[5] = -st * m0 + sf * ct * m1 + cf * ct * m2
-    out[6] = tau[0]
-    out[7] = tau[1]
-
-
-@njit(cache=True)
-def _rhs(plant, wind, t, y, held, tau, ws, buf, out):
+@njit(cache=True, error_model="numpy")
+def _rhs(plant, wind, t, y, held, tau, ws, sws, buf, out):
     """d/dt of the chain-order state ``y = [q, qd]`` (16,) with the body wrench and joint torques held."""
     jtype, axis, R_pl, t_pl, mass, com, inertia, gravity = plant[:8]
     q, qd = y[:8], y[8:]
     fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
-    mass_into(jtype, mass, com, ws)
-    R, a, h, zero = ws[0], ws[2], ws[12], ws[14]
-    zero[:] = 0.0
-    rnea_into(jtype, mass, com, gravity, qd, zero, True, ws, h)
+    dynamics_into(jtype, mass, com, gravity, qd, ws, sws)
+    R, a, h = ws[0], ws[2], ws[12]
     fW, mW, wv, F = buf[0], buf[1], buf[2], buf[3]
     # Body wrench to world axes with R_WB (the frame of the body joint, 5), then projected on each
     # joint's world axis: force on the prismatic joints, torque on the Euler joints (= R f, T^T tau).
@@ -95,11 +74,11 @@ def _rhs(plant, wind, t, y, held, tau, ws, buf, out):
         out[8 + i] = buf[4, i]
 
 
-@njit(cache=True)
-def _step(plant, wind, method, t0, h, y, held, tau, ws, buf, k):
+@njit(cache=True, error_model="numpy")
+def _step(plant, wind, method, t0, h, y, held, tau, ws, sws, buf, k):
     lo, hi = t0 + STAGE_INSET * h, t0 + (1.0 - STAGE_INSET) * h
     k1, k2, k3, k4, tmp = k[0], k[1], k[2], k[3], k[4]
-    _rhs(plant, wind, max(t0, lo), y, held, tau, ws, buf, k1)
+    _rhs(plant, wind, max(t0, lo), y, held, tau, ws, sws, buf, k1)
     if method == 0:
         for i in range(16):
             y[i] += h * k1[i]
@@ -107,25 +86,25 @@ def _step(plant, wind, method, t0, h, y, held, tau, ws, buf, k):
     if method == 1:
         for i in range(16):
             tmp[i] = y[i] + h * k1[i]
-        _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, buf, k2)
+        _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, sws, buf, k2)
         for i in range(16):
             y[i] += 0.5 * h * (k1[i] + k2[i])
         return
     tm = min(max(t0 + 0.5 * h, lo), hi)
     for i in range(16):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(plant, wind, tm, tmp, held, tau, ws, buf, k2)
+    _rhs(plant, wind, tm, tmp, held, tau, ws, sws, buf, k2)
     for i in range(16):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(plant, wind, tm, tmp, held, tau, ws, buf, k3)
+    _rhs(plant, wind, tm, tmp, held, tau, ws, sws, buf, k3)
     for i in range(16):
         tmp[i] = y[i] + h * k3[i]
-    _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, buf, k4)
+    _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, sws, buf, k4)
     for i in range(16):
         y[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _wrench_of(Ac, w, alpha, out):
     n = w.shape[0]
     for r in range(6):
@@ -136,7 +115,7 @@ def _wrench_of(Ac, w, alpha, out):
         out[r] = s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run_loop(plant, cmodel, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps, Ts, substeps, method, logs):
     """Run the closed loop; fills ``logs`` and returns ``(status code, samples done, final state)``.
 
@@ -150,6 +129,7 @@ def run_loop(plant, cmodel, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps,
     pj, pax, pRp, ptp, pm, pcom, pI, pg, pRt, ptt = plant
     ws = workspace()
     cws = workspace()
+    sws = spatial_workspace()
     buf = np.zeros((6, 8))
     kbuf = np.zeros((5, 16))
     y = np.empty(16)  # chain order
@@ -159,8 +139,6 @@ def run_loop(plant, cmodel, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps,
     xi = np.zeros(8)
     dxi = np.zeros(8)
     z = np.zeros(8)
-    hc = np.zeros(8)
-    zero8 = np.zeros(8)
     e1 = np.zeros(8)
     e2 = np.zeros(8)
     s = np.zeros(8)
@@ -200,10 +178,8 @@ def run_loop(plant, cmodel, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps,
         if k >= valid:
             return 4, done, y
         # --- controller, on its own model: F_QM = M v + h ---
-        fk_into(cj, cax, cRp, ctp, cm, cI, y[:8], cws)
-        mass_into(cj, cm, ccom, cws)
-        rnea_into(cj, cm, ccom, cg, y[8:], zero8, True, cws, hc)
-        Mc = cws[11]
+        model_terms(cj, cax, cRp, ctp, cm, ccom, cI, cg, y[:8], y[8:], cws, sws)
+        Mc, hc = cws[11], cws[12]
         norm2 = 0.0
         for i in range(8):
             e1[i] = x1d[k, i] - xi[i]
@@ -272,11 +248,11 @@ def run_loop(plant, cmodel, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps,
         # --- plant over [t_k, t_k+1] with the actuators held ---
         _wrench_of(Ac, w, alpha, held)
         for j in range(substeps):
-            _step(plant, wind, method, tk + j * h, h, y, held, tau, ws, buf, kbuf)
+            _step(plant, wind, method, tk + j * h, h, y, held, tau, ws, sws, buf, kbuf)
     return 0, done, y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def reference_tool_coordinates(plant, x1d, valid, P):
     """Tool coordinates (N, 6) of the reference rows ``x1d`` (paper order) up to ``valid``."""
     pj, pax, pRp, ptp, pm, pcom, pI, pg, pRt, ptt = plant

@@ -88,12 +88,12 @@ def to_chain(xi):
 
 # Small fixed-size helpers written out: Numba's ``@`` calls BLAS, far too slow for 3x3.
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def cross(a, b):
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def mat3(A, B, C):
     """C = A B for 3x3 arrays (C must not alias A or B)."""
     for i in range(3):
@@ -101,7 +101,7 @@ def mat3(A, B, C):
             C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def mat3_t(A, B, C):
     """C = A B^T for 3x3 arrays."""
     for i in range(3):
@@ -109,14 +109,14 @@ def mat3_t(A, B, C):
             C[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def vec3(A, v, out):
     """out = A v for a 3x3 A."""
     for i in range(3):
         out[i] = A[i, 0] * v[0] + A[i, 1] * v[1] + A[i, 2] * v[2]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def cross_to(a, b, out):
     """out = a x b (out must not alias a or b)."""
     out[0] = a[1] * b[2] - a[2] * b[1]
@@ -124,7 +124,7 @@ def cross_to(a, b, out):
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def axis_rotation(u, angle, out):
     """out = rotation by ``angle`` about the unit axis ``u`` (Rodrigues)."""
     c, s = np.cos(angle), np.sin(angle)
@@ -135,7 +135,7 @@ def axis_rotation(u, angle, out):
     out[2, 0], out[2, 1], out[2, 2] = z * x * C - y * s, z * y * C + x * s, c + z * z * C
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def workspace():
     """Scratch arrays for the kernels, allocated once per run.
 
@@ -147,7 +147,7 @@ def workspace():
             np.zeros((8, 3)), np.zeros((8, 8)), np.zeros(8), np.zeros((8, 8)), np.zeros(8), np.zeros((3, 3)))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws):
     """Joint frames (R, p, a) and world inertias I_w of every massive body, into ``ws``."""
     R, p, a, I_w, tmp, m33 = ws[0], ws[1], ws[2], ws[6], ws[7], ws[15]
@@ -173,10 +173,23 @@ def fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws):
         else:
             for i in range(3):
                 p[j, i] = tmp[3, i]
-            axis_rotation(axis[j], q[j], m33)
-            for i in range(3):
-                for k in range(3):
-                    R[j, i, k] = Rb[i, 0] * m33[0, k] + Rb[i, 1] * m33[1, k] + Rb[i, 2] * m33[2, k]
+            ax = -1
+            for k in range(3):
+                if axis[j, k] == 1.0:
+                    ax = k
+            if ax >= 0 and axis[j, 0] + axis[j, 1] + axis[j, 2] == 1.0:
+                # about a basis axis: only the two other columns turn
+                c, s = np.cos(q[j]), np.sin(q[j])
+                k1, k2 = (ax + 1) % 3, (ax + 2) % 3
+                for i in range(3):
+                    R[j, i, ax] = Rb[i, ax]
+                    R[j, i, k1] = c * Rb[i, k1] + s * Rb[i, k2]
+                    R[j, i, k2] = -s * Rb[i, k1] + c * Rb[i, k2]
+            else:
+                axis_rotation(axis[j], q[j], m33)
+                for i in range(3):
+                    for k in range(3):
+                        R[j, i, k] = Rb[i, 0] * m33[0, k] + Rb[i, 1] * m33[1, k] + Rb[i, 2] * m33[2, k]
         if mass[j] != 0.0:
             for i in range(3):
                 for k in range(3):
@@ -186,7 +199,7 @@ def fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws):
                     I_w[j, i, k] = m33[i, 0] * R[j, k, 0] + m33[i, 1] * R[j, k, 1] + m33[i, 2] * R[j, k, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mass_into(jtype, mass, com, ws):
     """M (8, 8) in chain order into ``ws`` (after :func:`fk_into`)."""
     R, p, a, I_w, tmp, Jv, Jw, IJw, M = ws[0], ws[1], ws[2], ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
@@ -223,7 +236,7 @@ def mass_into(jtype, mass, com, ws):
             M[k, l] = M[l, k]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _cross_rows(A, i, B, j, out, k):
     """out[k] = A[i] x B[j] (rows of (n, 3) arrays)."""
     out[k, 0] = A[i, 1] * B[j, 2] - A[i, 2] * B[j, 1]
@@ -231,7 +244,7 @@ def _cross_rows(A, i, B, j, out, k):
     out[k, 2] = A[i, 0] * B[j, 1] - A[i, 1] * B[j, 0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rnea_into(jtype, mass, com, gravity, qd, qdd, with_gravity, ws, tau):
     """``tau = M qdd + V qd (+ G)`` (8,) by world-frame recursive Newton-Euler (after :func:`fk_into`)."""
     R, p, a, w, al, acc, I_w, t = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7]
@@ -294,9 +307,12 @@ def rnea_into(jtype, mass, com, gravity, qd, qdd, with_gravity, ws, tau):
             tau[j] = a[j, 0] * t[1, 0] + a[j, 1] * t[1, 1] + a[j, 2] * t[1, 2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def cholesky_solve_into(M, b, L, y, x):
-    """Solve ``M x = b`` for symmetric positive definite M (n, n); L and y are scratch."""
+    """Solve ``M x = b`` for symmetric positive definite M (n, n); L and y are scratch.
+
+    L's diagonal holds the reciprocals of the Cholesky factor's diagonal.
+    """
     n = M.shape[0]
     for i in range(n):
         for j in range(i + 1):
@@ -304,22 +320,22 @@ def cholesky_solve_into(M, b, L, y, x):
             for k in range(j):
                 s -= L[i, k] * L[j, k]
             if i == j:
-                L[i, i] = np.sqrt(s)
+                L[i, i] = 1.0 / np.sqrt(s)
             else:
-                L[i, j] = s / L[j, j]
+                L[i, j] = s * L[j, j]
     for i in range(n):
         s = b[i]
         for k in range(i):
             s -= L[i, k] * y[k]
-        y[i] = s / L[i, i]
+        y[i] = s * L[i, i]
     for i in range(n - 1, -1, -1):
         s = y[i]
         for k in range(i + 1, n):
             s -= L[k, i] * x[k]
-        x[i] = s / L[i, i]
+        x[i] = s * L[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def forward_kinematics(jtype, axis, R_pl, t_pl, q):
     """World rotation (8, 3, 3), origin (8, 3) and axis (8, 3) of every joint frame at ``q`` (8,)."""
     ws = workspace()
@@ -327,7 +343,7 @@ def forward_kinematics(jtype, axis, R_pl, t_pl, q):
     return ws[0], ws[1], ws[2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def mass_and_bias(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd):
     """``(M (8, 8), h (8,))`` at ``q, qd`` in chain order."""
     ws = workspace()
@@ -338,14 +354,14 @@ def mass_and_bias(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd):
     return ws[11].copy(), h
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def forward_dynamics(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau):
     """Accelerations ``M^-1 (tau - h)`` (8,) in chain order."""
     ws = workspace()
     return forward_dynamics_ws(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau, ws, np.zeros(8))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def forward_dynamics_ws(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau, ws, out):
     """:func:`forward_dynamics` into ``out`` with a preallocated workspace; returns ``out``."""
     fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
@@ -359,7 +375,7 @@ def forward_dynamics_ws(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q,
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def matrix_to_euler(R):
     s = -R[2, 0]
     if s > 1.0:
@@ -369,14 +385,14 @@ def matrix_to_euler(R):
     return np.array([np.arctan2(R[2, 1], R[2, 2]), np.arcsin(s), np.arctan2(R[1, 0], R[0, 0])])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def world_rate_matrix(eta):
     ct, st = np.cos(eta[1]), np.sin(eta[1])
     cp, sp = np.cos(eta[2]), np.sin(eta[2])
     return np.array([[cp * ct, -sp, 0.0], [sp * ct, cp, 0.0], [-st, 0.0, 1.0]])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def world_rate_matrix_dot(eta, deta):
     ct, st = np.cos(eta[1]), np.sin(eta[1])
     cp, sp = np.cos(eta[2]), np.sin(eta[2])
@@ -386,7 +402,7 @@ def world_rate_matrix_dot(eta, deta):
                      [-ct * dth, 0.0, 0.0]])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tool_coordinates(jtype, axis, R_pl, t_pl, R_tool, t_tool, q):
     """Tool coordinates ``[p_We, Z-Y-X Euler of R_We]`` (6,) at ``q`` (chain order)."""
     R, p, a = forward_kinematics(jtype, axis, R_pl, t_pl, q)
@@ -400,7 +416,7 @@ def tool_coordinates(jtype, axis, R_pl, t_pl, R_tool, t_tool, q):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tool_jacobian(jtype, axis, R_pl, t_pl, R_tool, t_tool, q, qd, with_rate):
     """``(xi_e (6,), J (6, 8), dJ/dt (6, 8))`` of the analytical tool Jacobian, chain-order columns.
 
@@ -459,7 +475,7 @@ def tool_jacobian(jtype, axis, R_pl, t_pl, R_tool, t_tool, q, qd, with_rate):
     return xe, J, dJ
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tool_coordinates_ws(jtype, axis, R_pl, t_pl, mass, inertia, R_tool, t_tool, q, ws, out):
     """Tool coordinates (6,) into ``out`` using the workspace (recomputes the joint frames)."""
     fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
@@ -470,3 +486,149 @@ def tool_coordinates_ws(jtype, axis, R_pl, t_pl, mass, inertia, R_tool, t_tool, 
             m33[i, k] = R[7, i, 0] * R_tool[0, k] + R[7, i, 1] * R_tool[1, k] + R[7, i, 2] * R_tool[2, k]
     eta = matrix_to_euler(m33)
     out[3], out[4], out[5] = eta[0], eta[1], eta[2]
+
+
+@njit(cache=True, error_model="numpy")
+def spatial_workspace():
+    """Scratch for :func:`dynamics_into`: ``(S (8,6), I_b (8,6,6), C (6,6), F (8,6), V (8,6), A (8,6), f (8,6), u (4,6))``."""
+    return (np.zeros((8, 6)), np.zeros((8, 6, 6)), np.zeros((6, 6)), np.zeros((8, 6)), np.zeros((8, 6)),
+            np.zeros((8, 6)), np.zeros((8, 6)), np.zeros((4, 6)))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _mcross(V, U, out):
+    """Spatial motion cross product ``out = V x_m U`` for 6-vectors [w; v]."""
+    w0, w1, w2, v0, v1, v2 = V[0], V[1], V[2], V[3], V[4], V[5]
+    u0, u1, u2, u3, u4, u5 = U[0], U[1], U[2], U[3], U[4], U[5]
+    out[0] = w1 * u2 - w2 * u1
+    out[1] = w2 * u0 - w0 * u2
+    out[2] = w0 * u1 - w1 * u0
+    out[3] = w1 * u5 - w2 * u4 + v1 * u2 - v2 * u1
+    out[4] = w2 * u3 - w0 * u5 + v2 * u0 - v0 * u2
+    out[5] = w0 * u4 - w1 * u3 + v0 * u1 - v1 * u0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def dynamics_into(jtype, mass, com, gravity, qd, ws, sws):
+    """M (ws[11]) and h = V qd + G (ws[12]) by world-frame spatial algebra (after :func:`fk_into`).
+
+    Spatial vectors are Plucker coordinates at the world origin: motion [w; v_O],
+    force [n_O; f]. Joint j has motion subspace ``S_j = [a_j; p_j x a_j]``
+    (revolute) or ``[0; a_j]`` (prismatic). ``M_ij = S_i . (C_j S_j)`` for
+    ``i <= j`` with ``C_j`` the composite inertia of the bodies at or after
+    joint j; ``h`` from Newton-Euler with the base accelerating at ``-g``.
+    """
+    R, p, a, I_w, M, h = ws[0], ws[1], ws[2], ws[6], ws[11], ws[12]
+    S, Ib, C, F, V, A, f, u = sws
+    for j in range(8):
+        if jtype[j] == 0:
+            S[j, 0] = S[j, 1] = S[j, 2] = 0.0
+            S[j, 3], S[j, 4], S[j, 5] = a[j, 0], a[j, 1], a[j, 2]
+        else:
+            S[j, 0], S[j, 1], S[j, 2] = a[j, 0], a[j, 1], a[j, 2]
+            S[j, 3] = p[j, 1] * a[j, 2] - p[j, 2] * a[j, 1]
+            S[j, 4] = p[j, 2] * a[j, 0] - p[j, 0] * a[j, 2]
+            S[j, 5] = p[j, 0] * a[j, 1] - p[j, 1] * a[j, 0]
+        m = mass[j]
+        if m != 0.0:
+            c0 = p[j, 0] + R[j, 0, 0] * com[j, 0] + R[j, 0, 1] * com[j, 1] + R[j, 0, 2] * com[j, 2]
+            c1 = p[j, 1] + R[j, 1, 0] * com[j, 0] + R[j, 1, 1] * com[j, 1] + R[j, 1, 2] * com[j, 2]
+            c2 = p[j, 2] + R[j, 2, 0] * com[j, 0] + R[j, 2, 1] * com[j, 1] + R[j, 2, 2] * com[j, 2]
+            # I_c + m [c]x [c]x^T = I_c + m (|c|^2 1 - c c^T)
+            cc = c0 * c0 + c1 * c1 + c2 * c2
+            cv = (c0, c1, c2)
+            for r in range(3):
+                for k in range(3):
+                    Ib[j, r, k] = I_w[j, r, k] - m * cv[r] * cv[k]
+                Ib[j, r, r] += m * cc
+            # m [c]x (top right) and its transpose (bottom left)
+            Ib[j, 0, 3], Ib[j, 0, 4], Ib[j, 0, 5] = 0.0, -m * c2, m * c1
+            Ib[j, 1, 3], Ib[j, 1, 4], Ib[j, 1, 5] = m * c2, 0.0, -m * c0
+            Ib[j, 2, 3], Ib[j, 2, 4], Ib[j, 2, 5] = -m * c1, m * c0, 0.0
+            for r in range(3):
+                for k in range(3):
+                    Ib[j, 3 + r, k] = Ib[j, k, 3 + r]
+                    Ib[j, 3 + r, 3 + k] = 0.0
+                Ib[j, 3 + r, 3 + r] = m
+    # M: composite inertias from the tip down
+    C[:, :] = 0.0
+    for j in range(7, -1, -1):
+        if mass[j] != 0.0:
+            for r in range(6):
+                for k in range(6):
+                    C[r, k] += Ib[j, r, k]
+        for r in range(6):
+            s = 0.0
+            for k in range(6):
+                s += C[r, k] * S[j, k]
+            F[j, r] = s
+        for i in range(j + 1):
+            s = 0.0
+            for r in range(6):
+                s += S[i, r] * F[j, r]
+            M[i, j] = s
+            M[j, i] = s
+    # h: velocities and bias accelerations from the base up
+    Vp = u[0]
+    Ap = u[1]
+    tmp = u[2]
+    for r in range(6):
+        Vp[r] = 0.0
+        Ap[r] = 0.0
+    Ap[3], Ap[4], Ap[5] = -gravity[0], -gravity[1], -gravity[2]
+    for j in range(8):
+        for r in range(6):
+            tmp[r] = S[j, r] * qd[j]
+        _mcross(Vp, tmp, u[3])
+        for r in range(6):
+            V[j, r] = Vp[r] + tmp[r]
+            A[j, r] = Ap[r] + u[3, r]
+        Vp = V[j]
+        Ap = A[j]
+    # body forces f = I A + V x_f (I V), summed from the tip down and projected on each joint
+    for r in range(6):
+        tmp[r] = 0.0  # running sum of body forces
+    for j in range(7, -1, -1):
+        if mass[j] != 0.0:
+            IV = u[3]
+            for r in range(6):
+                s1 = 0.0
+                s2 = 0.0
+                for k in range(6):
+                    s1 += Ib[j, r, k] * A[j, k]
+                    s2 += Ib[j, r, k] * V[j, k]
+                f[j, r] = s1
+                IV[r] = s2
+            w0, w1, w2, v0, v1, v2 = V[j, 0], V[j, 1], V[j, 2], V[j, 3], V[j, 4], V[j, 5]
+            n0, n1, n2, g0, g1, g2 = IV[0], IV[1], IV[2], IV[3], IV[4], IV[5]
+            f[j, 0] += w1 * n2 - w2 * n1 + v1 * g2 - v2 * g1
+            f[j, 1] += w2 * n0 - w0 * n2 + v2 * g0 - v0 * g2
+            f[j, 2] += w0 * n1 - w1 * n0 + v0 * g1 - v1 * g0
+            f[j, 3] += w1 * g2 - w2 * g1
+            f[j, 4] += w2 * g0 - w0 * g2
+            f[j, 5] += w0 * g1 - w1 * g0
+            for r in range(6):
+                tmp[r] += f[j, r]
+        s = 0.0
+        for r in range(6):
+            s += S[j, r] * tmp[r]
+        h[j] = s
+
+
+@njit(cache=True, error_model="numpy")
+def forward_dynamics_spatial(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau, ws, sws, out):
+    """Accelerations (8,) into ``out`` via :func:`dynamics_into` and Cholesky."""
+    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
+    dynamics_into(jtype, mass, com, gravity, qd, ws, sws)
+    h = ws[12]
+    for i in range(8):
+        h[i] = tau[i] - h[i]
+    cholesky_solve_into(ws[11], h, ws[13], ws[14], out)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def model_terms(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, ws, sws):
+    """Joint frames, M (ws[11]) and h (ws[12]) at ``q, qd`` (chain order), one compiled unit."""
+    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
+    dynamics_into(jtype, mass, com, gravity, qd, ws, sws)
