@@ -1,0 +1,38 @@
+import numpy as np
+import pytest
+
+from tiltquad import scenarios
+from tiltquad.batch import run_batch
+from tiltquad.config import BCConfig, SetpointConfig, SinusoidWindConfig
+
+
+def _scenarios():
+    base = scenarios.load("paper-stabilization").model_copy(update={"duration": 1.0})
+    good = [base.model_copy(update={"wind": SinusoidWindConfig(amplitude=(a, 0.8, 0.5))}) for a in (0.5, 1.5, 3.0)]
+    xi = list(base.reference.xi)
+    xi[4] = 2.0  # drives the pitch through pi/2
+    bad = base.model_copy(update={"controller": BCConfig(), "reference": SetpointConfig(xi=tuple(xi)), "duration": 5.0})
+    return good[:2] + [bad] + good[2:]
+
+
+def test_batch_keeps_order_records_failures_and_matches_serial():
+    scs = _scenarios()
+    par = run_batch(scs, jobs=2)
+    ser = run_batch(scs, jobs=1)
+    assert [i.index for i in par] == list(range(len(scs)))
+    assert [i.status for i in par] == ["ok", "ok", "singularity", "ok"]
+    assert "theta" in par[2].message and par[2].metrics["settling_time_s"]
+    for a, b in zip(par, ser):
+        assert a.status == b.status
+        for key in ("settling_time_s", "final_error", "peak_w"):
+            assert a.metrics.get(key) == b.metrics.get(key)  # same runs, bit for bit
+    # more wind, more final error
+    assert np.max(np.abs(par[3].metrics["final_error"])) > np.max(np.abs(par[0].metrics["final_error"]))
+
+
+def test_batch_can_return_whole_results_and_rejects_bad_jobs():
+    scs = _scenarios()[:2]
+    items = run_batch(scs, jobs=1, keep_results=True)
+    assert items[0].result.samples == 1001 and items[0].result.ok
+    with pytest.raises(ValueError, match="jobs"):
+        run_batch(scs, jobs=0)
