@@ -166,13 +166,13 @@ def _tracking_section(doc, results, fig_dir):
 def _inputs_section(doc):
     sec = Section("Inputs: chattering, effort and the sampled limit cycle")
     sec.paragraphs.append(
-        "Per actuator (rotors 1-4, tilts 1-4, joints 1-2): peak |u|; total variation per second; share of the "
+        "Per actuator (rotors 1-4, tilts 1-4, joints 1-2): peak |u|; RMS over the run (effort); total variation per second; share of the "
         "input's power above 50 Hz (Welch estimate over 1 s Hann segments with their trend removed, so a sustained "
         "oscillation counts in every segment and a transient in one). The digital super-twisting "
         "law keeps a small limit cycle around S = 0 when sampled at 1 kHz; it is measured over the last 10 s "
         "of each run as the RMS sample-to-sample change of the rotor speeds and as the peak-to-peak of their "
         "fast part (the signal minus its 21-sample moving average), both relative to the hover rotor speed.")
-    header = ["run", "input", "peak", "TV per s", "share > 50 Hz"]
+    header = ["run", "input", "peak", "RMS (effort)", "TV per s", "share > 50 Hz"]
     rows = []
     units = {"w": "rad/s", "alpha": "rad", "tau": "N m"}
     for r in doc["runs"]:
@@ -181,7 +181,7 @@ def _inputs_section(doc):
             if not m:
                 continue
             rows.append([r["id"], f"{name} [{units[name]}]", " ".join(_fmt(v, 3) for v in m["peak"]),
-                         " ".join(_fmt(v, 3) for v in m["tv_per_s"]), " ".join(_fmt(v, 2) for v in m["hf_share"])])
+                         " ".join(_fmt(v, 3) for v in m["rms"]), " ".join(_fmt(v, 3) for v in m["tv_per_s"]), " ".join(_fmt(v, 2) for v in m["hf_share"])])
     sec.tables.append(Table("Input measures, per actuator", header, rows))
     header = ["run", "RMS sample-to-sample change of w / hover speed", "peak-to-peak of fast part / hover speed",
               "fast part p-p / plotted range: w", "alpha", "tau"]
