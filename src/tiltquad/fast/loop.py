@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 from ..multibody import PIN_ORDER
-from .model import cholesky_solve_into, dynamics_into, fk_into, model_terms, spatial_workspace, tool_coordinates_ws, workspace
+from .model import cholesky_solve_into, dynamics_into, fk_into, matrix_to_euler, model_terms, spatial_workspace, tool_coordinates_ws, workspace
 
 CONTROLLERS = {"bc": 0, "bstsmc": 1}
 WINDS = {"none": 0, "sinusoid": 1}
@@ -48,12 +48,16 @@ def _euler_maps(xi, R, Tinv):
 
 
 @njit(cache=True, error_model="numpy")
-def _rhs(plant, wind, t, y, held, tau, ws, sws, buf, out):
-    """d/dt of the chain-order state ``y = [q, qd]`` (16,) with the body wrench and joint torques held."""
+def _rhs(plant, wind, t, y, held, tau, ws, sws, buf, out, ready):
+    """d/dt of the chain-order state ``y = [q, qd]`` (16,) with the body wrench and joint torques held.
+
+    ``ready``: ``ws`` already holds the joint frames, M and h at this ``y``.
+    """
     jtype, axis, R_pl, t_pl, mass, com, inertia, gravity = plant[:8]
     q, qd = y[:8], y[8:]
-    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
-    dynamics_into(jtype, mass, com, gravity, qd, ws, sws)
+    if not ready:
+        fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
+        dynamics_into(jtype, mass, com, gravity, qd, ws, sws)
     R, a, h = ws[0], ws[2], ws[12]
     fW, mW, wv, F = buf[0], buf[1], buf[2], buf[3]
     # Body wrench to world axes with R_WB (the frame of the body joint, 5), then projected on each
@@ -75,10 +79,10 @@ def _rhs(plant, wind, t, y, held, tau, ws, sws, buf, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _step(plant, wind, method, t0, h, y, held, tau, ws, sws, buf, k):
+def _step(plant, wind, method, t0, h, y, held, tau, ws, sws, buf, k, ready):
     lo, hi = t0 + STAGE_INSET * h, t0 + (1.0 - STAGE_INSET) * h
     k1, k2, k3, k4, tmp = k[0], k[1], k[2], k[3], k[4]
-    _rhs(plant, wind, max(t0, lo), y, held, tau, ws, sws, buf, k1)
+    _rhs(plant, wind, max(t0, lo), y, held, tau, ws, sws, buf, k1, ready)
     if method == 0:
         for i in range(16):
             y[i] += h * k1[i]
@@ -86,22 +90,34 @@ def _step(plant, wind, method, t0, h, y, held, tau, ws, sws, buf, k):
     if method == 1:
         for i in range(16):
             tmp[i] = y[i] + h * k1[i]
-        _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, sws, buf, k2)
+        _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, sws, buf, k2, False)
         for i in range(16):
             y[i] += 0.5 * h * (k1[i] + k2[i])
         return
     tm = min(max(t0 + 0.5 * h, lo), hi)
     for i in range(16):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(plant, wind, tm, tmp, held, tau, ws, sws, buf, k2)
+    _rhs(plant, wind, tm, tmp, held, tau, ws, sws, buf, k2, False)
     for i in range(16):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(plant, wind, tm, tmp, held, tau, ws, sws, buf, k3)
+    _rhs(plant, wind, tm, tmp, held, tau, ws, sws, buf, k3, False)
     for i in range(16):
         tmp[i] = y[i] + h * k3[i]
-    _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, sws, buf, k4)
+    _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, sws, buf, k4, False)
     for i in range(16):
         y[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, error_model="numpy")
+def _tool_from_frames(ws, R_tool, t_tool, out):
+    """Tool coordinates (6,) from the joint frames already in ``ws``."""
+    R, p, m33 = ws[0], ws[1], ws[15]
+    for i in range(3):
+        out[i] = p[7, i] + R[7, i, 0] * t_tool[0] + R[7, i, 1] * t_tool[1] + R[7, i, 2] * t_tool[2]
+        for k in range(3):
+            m33[i, k] = R[7, i, 0] * R_tool[0, k] + R[7, i, 1] * R_tool[1, k] + R[7, i, 2] * R_tool[2, k]
+    eta = matrix_to_euler(m33)
+    out[3], out[4], out[5] = eta[0], eta[1], eta[2]
 
 
 @njit(cache=True, error_model="numpy")
@@ -116,7 +132,7 @@ def _wrench_of(Ac, w, alpha, out):
 
 
 @njit(cache=True, error_model="numpy")
-def run_loop(plant, cmodel, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps, Ts, substeps, method, logs):
+def run_loop(plant, cmodel, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps, Ts, substeps, method, logs):
     """Run the closed loop; fills ``logs`` and returns ``(status code, samples done, final state)``.
 
     The plant state is kept in chain order; the controller and the logs use the paper's order.
@@ -177,9 +193,14 @@ def run_loop(plant, cmodel, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps,
             return 3, done, y
         if k >= valid:
             return 4, done, y
-        # --- controller, on its own model: F_QM = M v + h ---
-        model_terms(cj, cax, cRp, ctp, cm, ccom, cI, cg, y[:8], y[8:], cws, sws)
-        Mc, hc = cws[11], cws[12]
+        # --- the plant's frames, M and h at y_k: reused by the tool log and the first RK stage ---
+        model_terms(pj, pax, pRp, ptp, pm, pcom, pI, pg, y[:8], y[8:], ws, sws)
+        # --- controller, on its own model (the plant's when they are equal): F_QM = M v + h ---
+        if same_model:
+            Mc, hc = ws[11], ws[12]
+        else:
+            model_terms(cj, cax, cRp, ctp, cm, ccom, cI, cg, y[:8], y[8:], cws, sws)
+            Mc, hc = cws[11], cws[12]
         norm2 = 0.0
         for i in range(8):
             e1[i] = x1d[k, i] - xi[i]
@@ -241,14 +262,14 @@ def run_loop(plant, cmodel, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps,
             L_alpha[k, i] = alpha[i]
         L_tau[k, 0], L_tau[k, 1] = tau[0], tau[1]
         _wind(wind, tk, L_wind[k])
-        tool_coordinates_ws(pj, pax, pRp, ptp, pm, pI, pRt, ptt, y[:8], ws, L_xie[k])
+        _tool_from_frames(ws, pRt, ptt, L_xie[k])
         done = k + 1
         if k == n_steps:
             break
         # --- plant over [t_k, t_k+1] with the actuators held ---
         _wrench_of(Ac, w, alpha, held)
         for j in range(substeps):
-            _step(plant, wind, method, tk + j * h, h, y, held, tau, ws, sws, buf, kbuf)
+            _step(plant, wind, method, tk + j * h, h, y, held, tau, ws, sws, buf, kbuf, j == 0)
     return 0, done, y
 
 
@@ -291,7 +312,9 @@ def run(plant_model, controller_model, controller, wind, table, actuation, xi0, 
     x1d = np.ascontiguousarray(table.x1d)
     ref = (x1d, np.ascontiguousarray(table.dx1d), np.ascontiguousarray(table.ddx1d),
            reference_tool_coordinates(plant_t, x1d, int(table.valid), P), int(table.valid))
-    return run_loop(plant_t, chain_tuple(controller_model), ctrl, wind_t, ref,
+    ctrl_t = chain_tuple(controller_model)
+    same = all(np.array_equal(a, b) for a, b in zip(plant_t, ctrl_t))
+    return run_loop(plant_t, ctrl_t, same, ctrl, wind_t, ref,
                           np.ascontiguousarray(actuation.A_c), np.ascontiguousarray(actuation.A_c_pinv),
                           P, np.asarray(xi0, float), np.asarray(dxi0, float),
                     int(n_steps), float(sample_time), int(substeps), METHODS[method], logs)
