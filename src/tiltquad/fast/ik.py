@@ -42,7 +42,7 @@ def _tool_jacobian_ws(plant, q, ws, xe, J):
     """Tool coordinates (6,) and analytical Jacobian (6, 8), chain-order columns, into ``xe`` and ``J``."""
     jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, R_tool, t_tool = plant
     fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
-    R, p, a, m33 = ws[0], ws[1], ws[2], ws[15]
+    R, p, a, m33 = ws[0], ws[1], ws[2], ws[9]
     for i in range(3):
         xe[i] = p[7, i] + R[7, i, 0] * t_tool[0] + R[7, i, 1] * t_tool[1] + R[7, i, 2] * t_tool[2]
         for k in range(3):
@@ -69,6 +69,19 @@ def _tool_jacobian_ws(plant, q, ws, xe, J):
             J[3, k] = dphi
             J[4, k] = -sp * wx + cp * wy
             J[5, k] = wz + st * dphi
+
+
+@njit(cache=True, error_model="numpy")
+def _jjt(J, lam2, out):
+    """out = J J^T + lam2 I (6, 6) for J (6, 8)."""
+    for i in range(6):
+        for j in range(i, 6):
+            s = 0.0
+            for c in range(8):
+                s += J[i, c] * J[j, c]
+            out[i, j] = s
+            out[j, i] = s
+        out[i, i] += lam2
 
 
 @njit(cache=True, error_model="numpy")
@@ -119,14 +132,7 @@ def tabulate_helix(plant, prm, t, xi0, P, damping, tol, max_iter, x1d, dx1d, ddx
                 residual = max(residual, abs(e))
             if residual < tol or not np.isfinite(residual) or it == max_iter:
                 break
-            for i in range(6):
-                for j in range(i, 6):
-                    s = 0.0
-                    for c in range(8):
-                        s += Jc[i, c] * Jc[j, c]
-                    A[i, j] = s
-                    A[j, i] = s
-                A[i, i] += lam2
+            _jjt(Jc, lam2, A)
             _solve6(A, eps, L6, y6, sol)
             for c in range(8):
                 d = 0.0
@@ -140,13 +146,7 @@ def tabulate_helix(plant, prm, t, xi0, P, damping, tol, max_iter, x1d, dx1d, ddx
         if np.cos(q[4]) < 1e-6:
             return k, 3, residual
         # rates: dx1d = J^+ vel; ddx1d = J^+ (acc - dJ dx1d) + (I - J^+ J) dJ^T A^-1 vel
-        for i in range(6):
-            for j in range(i, 6):
-                s = 0.0
-                for c in range(8):
-                    s += Jc[i, c] * Jc[j, c]
-                A[i, j] = s
-                A[j, i] = s
+        _jjt(Jc, 0.0, A)
         Ainv_vel = np.zeros(6)
         _solve6(A, vel, L6, y6, Ainv_vel)
         v1 = Jc.T @ Ainv_vel

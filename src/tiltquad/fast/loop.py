@@ -10,7 +10,8 @@ import numpy as np
 from numba import njit
 
 from ..multibody import PIN_ORDER
-from .model import cholesky_solve_into, dynamics_into, fk_into, matrix_to_euler, model_terms, spatial_workspace, tool_coordinates_ws, workspace
+from .model import (cholesky_solve_into, dynamics_into, fk_into, model_terms, spatial_workspace, tool_coordinates_ws,
+                    tool_from_frames, workspace)
 
 CONTROLLERS = {"bc": 0, "bstsmc": 1}
 WINDS = {"none": 0, "sinusoid": 1}
@@ -58,7 +59,7 @@ def _rhs(plant, wind, t, y, held, tau, ws, sws, buf, out, ready):
     if not ready:
         fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
         dynamics_into(jtype, mass, com, gravity, qd, ws, sws)
-    R, a, h = ws[0], ws[2], ws[12]
+    R, a, h = ws[0], ws[2], ws[6]
     fW, mW, wv, F = buf[0], buf[1], buf[2], buf[3]
     # Body wrench to world axes with R_WB (the frame of the body joint, 5), then projected on each
     # joint's world axis: force on the prismatic joints, torque on the Euler joints (= R f, T^T tau).
@@ -72,7 +73,7 @@ def _rhs(plant, wind, t, y, held, tau, ws, sws, buf, out, ready):
         F[j] = a[j, 0] * mW[0] + a[j, 1] * mW[1] + a[j, 2] * mW[2] - h[j]
     F[6] = tau[0] - h[6]
     F[7] = tau[1] - h[7]
-    cholesky_solve_into(ws[11], F, ws[13], ws[14], buf[4])
+    cholesky_solve_into(ws[5], F, ws[7], ws[8], buf[4])
     for i in range(8):
         out[i] = qd[i]
         out[8 + i] = buf[4, i]
@@ -106,18 +107,6 @@ def _step(plant, wind, method, t0, h, y, held, tau, ws, sws, buf, k, ready):
     _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, sws, buf, k4, False)
     for i in range(16):
         y[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-
-
-@njit(cache=True, error_model="numpy")
-def _tool_from_frames(ws, R_tool, t_tool, out):
-    """Tool coordinates (6,) from the joint frames already in ``ws``."""
-    R, p, m33 = ws[0], ws[1], ws[15]
-    for i in range(3):
-        out[i] = p[7, i] + R[7, i, 0] * t_tool[0] + R[7, i, 1] * t_tool[1] + R[7, i, 2] * t_tool[2]
-        for k in range(3):
-            m33[i, k] = R[7, i, 0] * R_tool[0, k] + R[7, i, 1] * R_tool[1, k] + R[7, i, 2] * R_tool[2, k]
-    eta = matrix_to_euler(m33)
-    out[3], out[4], out[5] = eta[0], eta[1], eta[2]
 
 
 @njit(cache=True, error_model="numpy")
@@ -197,10 +186,10 @@ def run_loop(plant, cmodel, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dx
         model_terms(pj, pax, pRp, ptp, pm, pcom, pI, pg, y[:8], y[8:], ws, sws)
         # --- controller, on its own model (the plant's when they are equal): F_QM = M v + h ---
         if same_model:
-            Mc, hc = ws[11], ws[12]
+            Mc, hc = ws[5], ws[6]
         else:
             model_terms(cj, cax, cRp, ctp, cm, ccom, cI, cg, y[:8], y[8:], cws, sws)
-            Mc, hc = cws[11], cws[12]
+            Mc, hc = cws[5], cws[6]
         norm2 = 0.0
         for i in range(8):
             e1[i] = x1d[k, i] - xi[i]
@@ -262,7 +251,7 @@ def run_loop(plant, cmodel, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dx
             L_alpha[k, i] = alpha[i]
         L_tau[k, 0], L_tau[k, 1] = tau[0], tau[1]
         _wind(wind, tk, L_wind[k])
-        _tool_from_frames(ws, pRt, ptt, L_xie[k])
+        tool_from_frames(ws, pRt, ptt, L_xie[k])
         done = k + 1
         if k == n_steps:
             break

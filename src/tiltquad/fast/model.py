@@ -5,8 +5,8 @@ order ``[x, y, z, psi, theta, phi, q1, q2]`` (see :mod:`tiltquad.multibody`),
 described by plain arrays (:class:`ChainModel`) packed from a
 :class:`~tiltquad.robot.Robot`, so any parameters read from a file run on
 the compiled path without code generation. Kernels use world-frame
-recursive Newton-Euler for ``h = V dxi + G``, body Jacobians for M, and the
-geometric tool Jacobian and its rate. Pinocchio stays the oracle: the tests
+spatial algebra (composite inertias for M, Newton-Euler for ``h = V dxi + G``),
+Cholesky for the accelerations, and the geometric tool Jacobian and its rate. Pinocchio stays the oracle: the tests
 compare every kernel with it.
 
 All kernels take and return chain order; :data:`~tiltquad.multibody.PIN_ORDER`
@@ -102,26 +102,10 @@ def mat3(A, B, C):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def mat3_t(A, B, C):
-    """C = A B^T for 3x3 arrays."""
-    for i in range(3):
-        for j in range(3):
-            C[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
 def vec3(A, v, out):
     """out = A v for a 3x3 A."""
     for i in range(3):
         out[i] = A[i, 0] * v[0] + A[i, 1] * v[1] + A[i, 2] * v[2]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def cross_to(a, b, out):
-    """out = a x b (out must not alias a or b)."""
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
 
 
 @njit(cache=True, error_model="numpy")
@@ -139,18 +123,18 @@ def axis_rotation(u, angle, out):
 def workspace():
     """Scratch arrays for the kernels, allocated once per run.
 
-    ``(R (8,3,3), p (8,3), a (8,3), w (8,3), al (8,3), acc (8,3), I_w (8,3,3),
-    tmp (8,3), Jv (8,3), Jw (8,3), IJw (8,3), M (8,8), h (8,), L (8,8), y (8,), m33 (3,3))``
+    ``(R (8,3,3), p (8,3), a (8,3), I_w (8,3,3), tmp (8,3), M (8,8), h (8,), L (8,8), y (8,), m33 (3,3))``:
+    joint frames (rotation, origin, axis in F_W), world inertias of the bodies, scratch rows,
+    mass matrix, bias, Cholesky factor and vector, a 3x3 scratch.
     """
-    return (np.zeros((8, 3, 3)), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 3)),
-            np.zeros((8, 3)), np.zeros((8, 3, 3)), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 3)),
-            np.zeros((8, 3)), np.zeros((8, 8)), np.zeros(8), np.zeros((8, 8)), np.zeros(8), np.zeros((3, 3)))
+    return (np.zeros((8, 3, 3)), np.zeros((8, 3)), np.zeros((8, 3)), np.zeros((8, 3, 3)), np.zeros((8, 3)),
+            np.zeros((8, 8)), np.zeros(8), np.zeros((8, 8)), np.zeros(8), np.zeros((3, 3)))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws):
     """Joint frames (R, p, a) and world inertias I_w of every massive body, into ``ws``."""
-    R, p, a, I_w, tmp, m33 = ws[0], ws[1], ws[2], ws[6], ws[7], ws[15]
+    R, p, a, I_w, tmp, m33 = ws[0], ws[1], ws[2], ws[3], ws[4], ws[9]
     Rb = tmp[0:3]  # a 3x3 view of scratch rows
     for j in range(8):
         if j == 0:
@@ -199,114 +183,6 @@ def fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws):
                     I_w[j, i, k] = m33[i, 0] * R[j, k, 0] + m33[i, 1] * R[j, k, 1] + m33[i, 2] * R[j, k, 2]
 
 
-@njit(cache=True, error_model="numpy")
-def mass_into(jtype, mass, com, ws):
-    """M (8, 8) in chain order into ``ws`` (after :func:`fk_into`)."""
-    R, p, a, I_w, tmp, Jv, Jw, IJw, M = ws[0], ws[1], ws[2], ws[6], ws[7], ws[8], ws[9], ws[10], ws[11]
-    M[:, :] = 0.0
-    c = tmp[0]
-    for b in range(8):
-        m = mass[b]
-        if m == 0.0:
-            continue
-        for i in range(3):
-            c[i] = p[b, i] + R[b, i, 0] * com[b, 0] + R[b, i, 1] * com[b, 1] + R[b, i, 2] * com[b, 2]
-        n = b + 1
-        for k in range(n):
-            if jtype[k] == 0:
-                for i in range(3):
-                    Jv[k, i] = a[k, i]
-                    Jw[k, i] = 0.0
-                    IJw[k, i] = 0.0
-            else:
-                r0, r1, r2 = c[0] - p[k, 0], c[1] - p[k, 1], c[2] - p[k, 2]
-                Jv[k, 0] = a[k, 1] * r2 - a[k, 2] * r1
-                Jv[k, 1] = a[k, 2] * r0 - a[k, 0] * r2
-                Jv[k, 2] = a[k, 0] * r1 - a[k, 1] * r0
-                for i in range(3):
-                    Jw[k, i] = a[k, i]
-                for i in range(3):
-                    IJw[k, i] = I_w[b, i, 0] * a[k, 0] + I_w[b, i, 1] * a[k, 1] + I_w[b, i, 2] * a[k, 2]
-        for k in range(n):
-            for l in range(k, n):
-                M[k, l] += (m * (Jv[k, 0] * Jv[l, 0] + Jv[k, 1] * Jv[l, 1] + Jv[k, 2] * Jv[l, 2])
-                            + Jw[k, 0] * IJw[l, 0] + Jw[k, 1] * IJw[l, 1] + Jw[k, 2] * IJw[l, 2])
-    for k in range(8):
-        for l in range(k):
-            M[k, l] = M[l, k]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _cross_rows(A, i, B, j, out, k):
-    """out[k] = A[i] x B[j] (rows of (n, 3) arrays)."""
-    out[k, 0] = A[i, 1] * B[j, 2] - A[i, 2] * B[j, 1]
-    out[k, 1] = A[i, 2] * B[j, 0] - A[i, 0] * B[j, 2]
-    out[k, 2] = A[i, 0] * B[j, 1] - A[i, 1] * B[j, 0]
-
-
-@njit(cache=True, error_model="numpy")
-def rnea_into(jtype, mass, com, gravity, qd, qdd, with_gravity, ws, tau):
-    """``tau = M qdd + V qd (+ G)`` (8,) by world-frame recursive Newton-Euler (after :func:`fk_into`)."""
-    R, p, a, w, al, acc, I_w, t = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7]
-    # t rows: 0 parent w, 1 parent alpha, 2 parent acc, 3 d, 4-7 scratch
-    for i in range(3):
-        t[0, i] = 0.0
-        t[1, i] = 0.0
-        t[2, i] = -gravity[i] if with_gravity else 0.0
-    for j in range(8):
-        for i in range(3):
-            t[3, i] = p[j, i] - (p[j - 1, i] if j > 0 else 0.0)
-        _cross_rows(t, 1, t, 3, t, 4)   # alpha_p x d
-        _cross_rows(t, 0, t, 3, t, 5)   # w_p x d
-        _cross_rows(t, 0, t, 5, t, 6)   # w_p x (w_p x d)
-        _cross_rows(t, 0, a, j, t, 7)   # w_p x a
-        if jtype[j] == 0:
-            for i in range(3):
-                w[j, i] = t[0, i]
-                al[j, i] = t[1, i]
-                acc[j, i] = t[2, i] + t[4, i] + t[6, i] + 2.0 * qd[j] * t[7, i] + a[j, i] * qdd[j]
-        else:
-            for i in range(3):
-                w[j, i] = t[0, i] + a[j, i] * qd[j]
-                al[j, i] = t[1, i] + a[j, i] * qdd[j] + qd[j] * t[7, i]
-                acc[j, i] = t[2, i] + t[4, i] + t[6, i]
-        for i in range(3):
-            t[0, i], t[1, i], t[2, i] = w[j, i], al[j, i], acc[j, i]
-    # backward pass: t rows 0 F, 1 N, 2 r, 3 f, 4-7 scratch
-    for i in range(3):
-        t[0, i] = 0.0
-        t[1, i] = 0.0
-    for j in range(7, -1, -1):
-        if j < 7:
-            for i in range(3):
-                t[4, i] = p[j + 1, i] - p[j, i]
-            _cross_rows(t, 4, t, 0, t, 5)
-            for i in range(3):
-                t[1, i] += t[5, i]
-        m = mass[j]
-        if m != 0.0:
-            for i in range(3):
-                t[2, i] = R[j, i, 0] * com[j, 0] + R[j, i, 1] * com[j, 1] + R[j, i, 2] * com[j, 2]
-            _cross_rows(al, j, t, 2, t, 4)
-            _cross_rows(w, j, t, 2, t, 5)
-            _cross_rows(w, j, t, 5, t, 6)
-            for i in range(3):
-                t[3, i] = m * (acc[j, i] + t[4, i] + t[6, i])
-            # n = I al + w x (I w)
-            for i in range(3):
-                t[4, i] = I_w[j, i, 0] * al[j, 0] + I_w[j, i, 1] * al[j, 1] + I_w[j, i, 2] * al[j, 2]
-                t[5, i] = I_w[j, i, 0] * w[j, 0] + I_w[j, i, 1] * w[j, 1] + I_w[j, i, 2] * w[j, 2]
-            _cross_rows(w, j, t, 5, t, 6)
-            _cross_rows(t, 2, t, 3, t, 7)
-            for i in range(3):
-                t[0, i] += t[3, i]
-                t[1, i] += t[4, i] + t[6, i] + t[7, i]
-        if jtype[j] == 0:
-            tau[j] = a[j, 0] * t[0, 0] + a[j, 1] * t[0, 1] + a[j, 2] * t[0, 2]
-        else:
-            tau[j] = a[j, 0] * t[1, 0] + a[j, 1] * t[1, 1] + a[j, 2] * t[1, 2]
-
-
 @njit(cache=True, error_model="numpy", inline="always")
 def cholesky_solve_into(M, b, L, y, x):
     """Solve ``M x = b`` for symmetric positive definite M (n, n); L and y are scratch.
@@ -339,40 +215,8 @@ def cholesky_solve_into(M, b, L, y, x):
 def forward_kinematics(jtype, axis, R_pl, t_pl, q):
     """World rotation (8, 3, 3), origin (8, 3) and axis (8, 3) of every joint frame at ``q`` (8,)."""
     ws = workspace()
-    fk_into(jtype, axis, R_pl, t_pl, np.zeros(8), ws[6], q, ws)
+    fk_into(jtype, axis, R_pl, t_pl, np.zeros(8), ws[3], q, ws)
     return ws[0], ws[1], ws[2]
-
-
-@njit(cache=True, error_model="numpy")
-def mass_and_bias(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd):
-    """``(M (8, 8), h (8,))`` at ``q, qd`` in chain order."""
-    ws = workspace()
-    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
-    mass_into(jtype, mass, com, ws)
-    h = np.zeros(8)
-    rnea_into(jtype, mass, com, gravity, qd, np.zeros(8), True, ws, h)
-    return ws[11].copy(), h
-
-
-@njit(cache=True, error_model="numpy")
-def forward_dynamics(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau):
-    """Accelerations ``M^-1 (tau - h)`` (8,) in chain order."""
-    ws = workspace()
-    return forward_dynamics_ws(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau, ws, np.zeros(8))
-
-
-@njit(cache=True, error_model="numpy")
-def forward_dynamics_ws(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau, ws, out):
-    """:func:`forward_dynamics` into ``out`` with a preallocated workspace; returns ``out``."""
-    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
-    mass_into(jtype, mass, com, ws)
-    h, zero = ws[12], ws[14]
-    zero[:] = 0.0  # qdd = 0 (ws[14] is Cholesky scratch, used only after this)
-    rnea_into(jtype, mass, com, gravity, qd, zero, True, ws, h)
-    for i in range(8):
-        h[i] = tau[i] - h[i]
-    cholesky_solve_into(ws[11], h, ws[13], ws[14], out)
-    return out
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -400,20 +244,6 @@ def world_rate_matrix_dot(eta, deta):
     return np.array([[-sp * ct * dps - cp * st * dth, -cp * dps, 0.0],
                      [cp * ct * dps - sp * st * dth, -sp * dps, 0.0],
                      [-ct * dth, 0.0, 0.0]])
-
-
-@njit(cache=True, error_model="numpy")
-def tool_coordinates(jtype, axis, R_pl, t_pl, R_tool, t_tool, q):
-    """Tool coordinates ``[p_We, Z-Y-X Euler of R_We]`` (6,) at ``q`` (chain order)."""
-    R, p, a = forward_kinematics(jtype, axis, R_pl, t_pl, q)
-    out = np.empty(6)
-    pe = np.empty(3)
-    vec3(R[7], t_tool, pe)
-    Re = np.empty((3, 3))
-    mat3(R[7], R_tool, Re)
-    out[0:3] = p[7] + pe
-    out[3:6] = matrix_to_euler(Re)
-    return out
 
 
 @njit(cache=True, error_model="numpy")
@@ -476,16 +306,22 @@ def tool_jacobian(jtype, axis, R_pl, t_pl, R_tool, t_tool, q, qd, with_rate):
 
 
 @njit(cache=True, error_model="numpy")
-def tool_coordinates_ws(jtype, axis, R_pl, t_pl, mass, inertia, R_tool, t_tool, q, ws, out):
-    """Tool coordinates (6,) into ``out`` using the workspace (recomputes the joint frames)."""
-    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
-    R, p, m33 = ws[0], ws[1], ws[15]
+def tool_from_frames(ws, R_tool, t_tool, out):
+    """Tool coordinates (6,) into ``out`` from the joint frames already in ``ws``."""
+    R, p, m33 = ws[0], ws[1], ws[9]
     for i in range(3):
         out[i] = p[7, i] + R[7, i, 0] * t_tool[0] + R[7, i, 1] * t_tool[1] + R[7, i, 2] * t_tool[2]
         for k in range(3):
             m33[i, k] = R[7, i, 0] * R_tool[0, k] + R[7, i, 1] * R_tool[1, k] + R[7, i, 2] * R_tool[2, k]
     eta = matrix_to_euler(m33)
     out[3], out[4], out[5] = eta[0], eta[1], eta[2]
+
+
+@njit(cache=True, error_model="numpy")
+def tool_coordinates_ws(jtype, axis, R_pl, t_pl, mass, inertia, R_tool, t_tool, q, ws, out):
+    """Tool coordinates (6,) into ``out`` at ``q`` (recomputes the joint frames in ``ws``)."""
+    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
+    tool_from_frames(ws, R_tool, t_tool, out)
 
 
 @njit(cache=True, error_model="numpy")
@@ -510,7 +346,7 @@ def _mcross(V, U, out):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def dynamics_into(jtype, mass, com, gravity, qd, ws, sws):
-    """M (ws[11]) and h = V qd + G (ws[12]) by world-frame spatial algebra (after :func:`fk_into`).
+    """M (ws[5]) and h = V qd + G (ws[6]) by world-frame spatial algebra (after :func:`fk_into`).
 
     Spatial vectors are Plucker coordinates at the world origin: motion [w; v_O],
     force [n_O; f]. Joint j has motion subspace ``S_j = [a_j; p_j x a_j]``
@@ -518,7 +354,7 @@ def dynamics_into(jtype, mass, com, gravity, qd, ws, sws):
     ``i <= j`` with ``C_j`` the composite inertia of the bodies at or after
     joint j; ``h`` from Newton-Euler with the base accelerating at ``-g``.
     """
-    R, p, a, I_w, M, h = ws[0], ws[1], ws[2], ws[6], ws[11], ws[12]
+    R, p, a, I_w, M, h = ws[0], ws[1], ws[2], ws[3], ws[5], ws[6]
     S, Ib, C, F, V, A, f, u = sws
     for j in range(8):
         if jtype[j] == 0:
@@ -616,19 +452,26 @@ def dynamics_into(jtype, mass, com, gravity, qd, ws, sws):
 
 
 @njit(cache=True, error_model="numpy")
-def forward_dynamics_spatial(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau, ws, sws, out):
-    """Accelerations (8,) into ``out`` via :func:`dynamics_into` and Cholesky."""
+def model_terms(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, ws, sws):
+    """Joint frames, M (ws[5]) and h (ws[6]) at ``q, qd`` (chain order), one compiled unit."""
     fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
     dynamics_into(jtype, mass, com, gravity, qd, ws, sws)
-    h = ws[12]
-    for i in range(8):
-        h[i] = tau[i] - h[i]
-    cholesky_solve_into(ws[11], h, ws[13], ws[14], out)
-    return out
 
 
 @njit(cache=True, error_model="numpy")
-def model_terms(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, ws, sws):
-    """Joint frames, M (ws[11]) and h (ws[12]) at ``q, qd`` (chain order), one compiled unit."""
-    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
-    dynamics_into(jtype, mass, com, gravity, qd, ws, sws)
+def mass_and_bias(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd):
+    """``(M (8, 8), h (8,))`` at ``q, qd`` in chain order (the kernels of the compiled loop)."""
+    ws = workspace()
+    model_terms(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, ws, spatial_workspace())
+    return ws[5].copy(), ws[6].copy()
+
+
+@njit(cache=True, error_model="numpy")
+def forward_dynamics(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, tau):
+    """Accelerations ``M^-1 (tau - h)`` (8,) in chain order (the kernels of the compiled loop)."""
+    ws = workspace()
+    model_terms(jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, q, qd, ws, spatial_workspace())
+    rhs = tau - ws[6]
+    out = np.zeros(8)
+    cholesky_solve_into(ws[5], rhs, ws[7], ws[8], out)
+    return out
