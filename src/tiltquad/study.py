@@ -88,10 +88,25 @@ def _tabulate(scenario_name):
     return table, time.perf_counter() - start
 
 
+_WARM = set()
+
+
+def _warm_up(scenario, table):
+    """Load (or compile, on a cold cache) the loop once per process, so run wall times exclude it."""
+    from .assemble import run_scenario
+
+    key = (scenario.controller.kind, scenario.wind.kind)
+    if key not in _WARM:
+        short = scenario.model_copy(update={"duration": 2 * scenario.sample_time})
+        run_scenario(short, reference=table)
+        _WARM.add(key)
+
+
 def _run(spec, table, runs_dir, substeps=None):
     from .assemble import run_scenario
 
     scenario = scenario_for(spec, substeps)
+    _warm_up(scenario, table)
     start = time.perf_counter()
     result = run_scenario(scenario, reference=table)
     wall = time.perf_counter() - start
@@ -190,7 +205,7 @@ def reproduce(out_dir, jobs=2, say=_say):
                       "ik_mean_iterations": float(np.mean(reference["table"].iterations)) if reference else None,
                       "ik_max_iterations": int(np.max(reference["table"].iterations)) if reference else None},
         "conventions": "MODEL.md of the tiltquad project; see report.md",
-        "integrator": {"method": "rk4", "step_s": 0.001, "controller_sample_s": 0.001, "hold": "zero-order"},
+        "integrator": _integrator_summary(),
         "runs_wall_s": time.perf_counter() - start,
     }
     (out / "results.json").write_text(json.dumps(doc, indent=1))
@@ -199,6 +214,12 @@ def reproduce(out_dir, jobs=2, say=_say):
     doc["total_wall_s"] = time.perf_counter() - start
     (out / "results.json").write_text(json.dumps(doc, indent=1))
     return Study(doc, results, reference.get("table"))
+
+
+def _integrator_summary():
+    sc = scenario_for(study_specs()[0])
+    return {"method": sc.integrator.method, "step_s": sc.sample_time / sc.integrator.substeps,
+            "controller_sample_s": sc.sample_time, "hold": "zero-order"}
 
 
 def _paper_numbers():
