@@ -96,6 +96,49 @@ def cmd_scenario(args):
     return 0
 
 
+def _robot_of(arg):
+    """The robot of a scenario file or shipped scenario name (default: Table I)."""
+    from pathlib import Path
+
+    from .robot import Robot
+
+    if arg is None:
+        return Robot()
+    if Path(arg).exists():
+        from .config import load_scenario
+
+        return load_scenario(arg).robot
+    from . import scenarios
+
+    return scenarios.load(arg).robot
+
+
+def cmd_export_urdf(args):
+    from .export import robot_to_urdf
+
+    Path(args.out).write_text(robot_to_urdf(_robot_of(args.scenario)))
+    print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_export_mat(args):
+    from .export import results_to_mat
+    from .sim import load_result
+
+    runs = {}
+    for name in args.results:
+        path = Path(name)
+        if not path.exists():
+            raise UserError(f"export-mat: no such result file {name}")
+        try:
+            runs[path.stem] = load_result(path)
+        except (OSError, ValueError, KeyError) as exc:
+            raise UserError(f"export-mat: {name} is not a tiltquad result (.npz): {exc}") from None
+    structs = results_to_mat(runs, args.out)
+    print(f"wrote {args.out}: {', '.join(structs)}")
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog="tiltquad", description="Tilt-rotor quadrotor manipulator simulation.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -107,6 +150,14 @@ def build_parser():
     p.add_argument("file", help="a TOML scenario file")
     p.add_argument("--out", help="output folder (default out/NAME)")
     p.set_defaults(func=cmd_run)
+    p = sub.add_parser("export-urdf", help="write the robot description as URDF")
+    p.add_argument("--scenario", help="scenario file or shipped name whose robot to export (default: Table I)")
+    p.add_argument("--out", required=True, help="the .urdf file to write")
+    p.set_defaults(func=cmd_export_urdf)
+    p = sub.add_parser("export-mat", help="write results (.npz) to one MATLAB .mat file, one struct per run")
+    p.add_argument("results", nargs="+", help="result .npz files (e.g. DIR/runs/*.npz)")
+    p.add_argument("--out", required=True, help="the .mat file to write")
+    p.set_defaults(func=cmd_export_mat)
     p = sub.add_parser("scenario", help="list or print the shipped scenario files")
     p.add_argument("action", choices=["list", "show"])
     p.add_argument("name", nargs="?")

@@ -1,0 +1,97 @@
+"""Exports to other tools: the robot as URDF, results as MATLAB ``.mat`` files.
+
+Both read the description or results only.
+"""
+
+import re
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from .rotations import matrix_to_euler, rot_z
+
+#: Mass (kg) and inertia (kg m^2) given to each rotor link, so that simulators that refuse
+#: massless moving bodies (MuJoCo) load the file; they are not part of tiltquad's dynamics.
+ROTOR_PLACEHOLDER_MASS = 1e-6
+ROTOR_PLACEHOLDER_INERTIA = 1e-10
+
+
+def _rpy(R):
+    """URDF roll-pitch-yaw (R = Rz(yaw) Ry(pitch) Rx(roll)) of a rotation, also at pitch = +-pi/2."""
+    R = np.asarray(R, dtype=float)
+    if abs(R[2, 0]) < 1.0 - 1e-12:
+        return tuple(matrix_to_euler(R))
+    # gimbal lock: only roll - yaw (or roll + yaw) is defined; take yaw = 0, R = Ry(pitch) Rx(roll)
+    return (float(np.arctan2(-R[1, 2], R[1, 1])), float(np.arctan2(-R[2, 0], R[0, 0])), 0.0)
+
+
+def _origin(xyz, R=None):
+    rpy = (0.0, 0.0, 0.0) if R is None else _rpy(R)
+    return f'<origin xyz="{" ".join(f"{v:.17g}" for v in xyz)}" rpy="{" ".join(f"{v:.17g}" for v in rpy)}"/>'
+
+
+def _inertial(mass, com, inertia):
+    ixx, iyy, izz = inertia
+    return (f'<inertial>{_origin(com)}<mass value="{mass:.17g}"/>'
+            f'<inertia ixx="{ixx:.17g}" ixy="0" ixz="0" iyy="{iyy:.17g}" iyz="0" izz="{izz:.17g}"/></inertial>')
+
+
+def robot_to_urdf(robot, name="tiltquad"):
+    """URDF text of a :class:`~tiltquad.robot.Robot`.
+
+    Links: ``body`` (the base, origin at the body centre, axes of F_B), ``link1``,
+    ``link2``, ``tool`` (fixed, the tool frame F_e) and ``rotor_i`` on a continuous
+    ``tilt_i`` joint about its arm (x of the joint frame, positive as alpha_i).
+    Joints ``q1``/``q2`` turn about z of their frames, as in MODEL.md. The base has
+    no joint to the world: load it with a free-flyer root (Pinocchio:
+    ``buildModelFromXML(text, JointModelFreeFlyer())``).
+    """
+    arm, rotors = robot.arm, robot.rotors
+    R_B0 = arm.R_B0
+    lines = [f'<?xml version="1.0"?>', f'<robot name={quoteattr(name)}>']
+    lines.append(f'<link name="body">{_inertial(robot.body.mass, (0, 0, 0), robot.body.inertia)}</link>')
+    for i, link in enumerate((arm.link1, arm.link2), start=1):
+        com = (link.com_fraction * link.length, 0.0, 0.0)
+        lines.append(f'<link name="link{i}">{_inertial(link.mass, com, link.inertia)}</link>')
+    lines.append('<joint name="q1" type="continuous"><parent link="body"/><child link="link1"/>'
+                 f'{_origin(arm.base_position, R_B0)}<axis xyz="0 0 1"/></joint>')
+    lines.append('<joint name="q2" type="continuous"><parent link="link1"/><child link="link2"/>'
+                 f'{_origin((arm.link1.length, 0, 0))}<axis xyz="0 0 1"/></joint>')
+    lines.append('<link name="tool"/>')
+    lines.append('<joint name="tool_joint" type="fixed"><parent link="link2"/><child link="tool"/>'
+                 f'{_origin((arm.link2.length, 0, 0), rot_z(-arm.tool_angle) @ R_B0.T)}</joint>')
+    for i, g in enumerate(rotors.azimuth, start=1):
+        p = rotors.arm_length * np.array([np.cos(g), np.sin(g), 0.0])
+        m, j = ROTOR_PLACEHOLDER_MASS, ROTOR_PLACEHOLDER_INERTIA
+        lines.append(f'<link name="rotor_{i}">{_inertial(m, (0, 0, 0), (j, j, j))}</link>')
+        lines.append(f'<joint name="tilt_{i}" type="continuous"><parent link="body"/><child link="rotor_{i}"/>'
+                     f'{_origin(p, rot_z(g))}<axis xyz="1 0 0"/></joint>')
+    lines.append("</robot>")
+    return "\n".join(lines) + "\n"
+
+
+def _matlab_name(name):
+    clean = re.sub(r"\W", "_", name)
+    return clean if clean[:1].isalpha() else f"run_{clean}"
+
+
+def results_to_mat(results, path):
+    """Write runs to a ``.mat`` file: one struct per run, fields named as the logged signals.
+
+    Parameters
+    ----------
+    results : dict of str to SimResult
+        Runs by name; names become struct names (non-word characters -> '_').
+    path : path
+        The file to write (MATLAB 5 format, compressed): ``load('file.mat')`` in MATLAB,
+        ``scipy.io.loadmat`` in Python.
+    """
+    from scipy.io import savemat
+
+    structs = {}
+    for name, res in results.items():
+        fields = {k: np.asarray(v) for k, v in res.signals.items()}
+        fields.update(status=res.status, message=res.message)
+        structs[_matlab_name(name)] = fields
+    savemat(path, structs, do_compression=True, oned_as="column")
+    return list(structs)
