@@ -44,7 +44,8 @@ def robot_to_urdf(robot, name="tiltquad"):
     ``tilt_i`` joint about its arm (x of the joint frame, positive as alpha_i).
     Joints ``q1``/``q2`` turn about z of their frames, as in MODEL.md. The base has
     no joint to the world: load it with a free-flyer root (Pinocchio:
-    ``buildModelFromXML(text, JointModelFreeFlyer())``).
+    ``buildModelFromXML(text, JointModelFreeFlyer())``). MuJoCo 3 loads the file
+    as a fixed base (checked by hand with mujoco 3; add a free joint to fly it).
     """
     arm, rotors = robot.arm, robot.rotors
     R_B0 = arm.R_B0
