@@ -90,8 +90,10 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
         controller = make_controller(scenario.controller, Dynamics(robot))
     if reference is None:
         reference = tabulate_reference(scenario)
+    import dataclasses
+
     meta = {"scenario": scenario.name, "controller": getattr(scenario.controller, "kind", "custom"),
-            "wind": scenario.wind.kind}
+            "wind": scenario.wind.kind, "robot": dataclasses.asdict(robot)}
     return simulate(plant, controller, reference, xi0=scenario.initial.xi, dxi0=scenario.initial.dxi,
                     duration=scenario.duration, sample_time=scenario.sample_time,
                     integrator=scenario.integrator.method, substeps=scenario.integrator.substeps,

@@ -139,6 +139,23 @@ def cmd_export_mat(args):
     return 0
 
 
+def cmd_animate(args):
+    from .report.animation import animate
+    from .sim import load_result
+
+    path = Path(args.result)
+    if not path.exists():
+        raise UserError(f"animate: no such result file {args.result}")
+    if Path(args.out).suffix.lower() not in (".gif", ".mp4"):
+        raise UserError(f"animate: --out must end in .gif or .mp4, got {args.out}")
+    if not (args.fps > 0 and args.speed > 0):
+        raise UserError(f"animate: --fps and --speed must be > 0, got {args.fps} and {args.speed}")
+    result = load_result(path)
+    frames = animate(result, args.out, fps=args.fps, speed=args.speed, camera=args.camera, start=args.start, end=args.end)
+    print(f"wrote {args.out}: {frames} frames at {args.fps:g} fps, {args.speed:g}x speed")
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog="tiltquad", description="Tilt-rotor quadrotor manipulator simulation.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -150,6 +167,15 @@ def build_parser():
     p.add_argument("file", help="a TOML scenario file")
     p.add_argument("--out", help="output folder (default out/NAME)")
     p.set_defaults(func=cmd_run)
+    p = sub.add_parser("animate", help="3-D animation of a result (.npz) to GIF or MP4")
+    p.add_argument("result", help="a result .npz (tiltquad run, or DIR/runs/*.npz of reproduce)")
+    p.add_argument("--out", required=True, help="FILE.gif or FILE.mp4")
+    p.add_argument("--fps", type=float, default=15.0, help="frames per second of the file (default 15)")
+    p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per second of video (1 = real time; 0.5 = slowed)")
+    p.add_argument("--camera", choices=["follow", "fixed"], default="follow")
+    p.add_argument("--start", type=float, help="first simulated time (s)")
+    p.add_argument("--end", type=float, help="last simulated time (s)")
+    p.set_defaults(func=cmd_animate)
     p = sub.add_parser("export-urdf", help="write the robot description as URDF")
     p.add_argument("--scenario", help="scenario file or shipped name whose robot to export (default: Table I)")
     p.add_argument("--out", required=True, help="the .urdf file to write")

@@ -160,6 +160,12 @@ def _tracking_section(doc, results, fig_dir):
         for name, caption, draw in items:
             draw(fig_dir / name)
             sec.figures.append((name, caption))
+        from .animation import animate
+
+        for ctrl, res in wind_runs.items():
+            name = f"anim-tracking-{ctrl}-wind.gif"
+            animate(res, fig_dir / name, fps=8, speed=3.0, camera="follow", size=(5.0, 4.0), dpi=80)
+            sec.figures.append((name, f"Animation: tracking with wind, {LABEL[ctrl]} (3x real time)"))
     return sec
 
 

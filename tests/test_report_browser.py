@@ -1,0 +1,49 @@
+"""The HTML report works as a page: opened from its folder in headless Chromium (no server),
+every image loads, no console errors, the tables are real tables; a screenshot is kept."""
+
+import shutil
+
+import pytest
+
+pytestmark = pytest.mark.slow
+
+
+def _browser():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    binary = shutil.which("chromium") or shutil.which("chromium-browser")
+    driver = shutil.which("chromedriver")
+    if not (binary and driver):
+        pytest.fail("Debian's chromium and chromium-driver are needed for the report test "
+                    "(tools/test.sh installs them when run as root: apt-get install chromium chromium-driver)")
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = binary
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1200,900",
+                "--allow-file-access-from-files"):
+        opts.add_argument(arg)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    return webdriver.Chrome(service=Service(driver), options=opts)
+
+
+def test_report_opens_from_its_folder_with_every_image_and_no_console_error(study):
+    page = (study.out / "report.html").resolve()
+    browser = _browser()
+    try:
+        browser.get(page.as_uri())
+        browser.execute_script("return new Promise(r => { if (document.readyState === 'complete') r(); else window.onload = r; })")
+        images = browser.execute_script(
+            "return Array.from(document.images).map(i => [i.getAttribute('src'), i.complete, i.naturalWidth, i.naturalHeight]);")
+        assert len(images) >= 15  # Figs. 2-14, the error figure and the animations
+        broken = [src for src, done, w, h in images if not (done and w > 0 and h > 0)]
+        assert not broken, broken
+        assert any(src.endswith(".gif") for src, *_ in images)
+        tables = browser.execute_script(
+            "return Array.from(document.querySelectorAll('table')).map(t => [t.querySelectorAll('th').length, t.rows.length]);")
+        assert len(tables) >= 6 and all(th > 0 and rows > 1 for th, rows in tables)
+        errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+        assert not errors, errors
+        shot = study.out / "report-screenshot.png"
+        assert browser.save_screenshot(str(shot)) and shot.stat().st_size > 10_000
+    finally:
+        browser.quit()
