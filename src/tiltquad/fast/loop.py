@@ -304,6 +304,6 @@ def run(plant_model, controller_model, controller, wind, table, actuation, xi0, 
     ctrl_t = chain_tuple(controller_model)
     same = all(np.array_equal(a, b) for a, b in zip(plant_t, ctrl_t))
     return run_loop(plant_t, ctrl_t, same, ctrl, wind_t, ref,
-                          np.ascontiguousarray(actuation.A_c), np.ascontiguousarray(actuation.A_c_pinv),
-                          P, np.asarray(xi0, float), np.asarray(dxi0, float),
+                    np.ascontiguousarray(actuation.A_c), np.ascontiguousarray(actuation.A_c_pinv),
+                    P, np.asarray(xi0, float), np.asarray(dxi0, float),
                     int(n_steps), float(sample_time), int(substeps), METHODS[method], logs)

@@ -165,11 +165,15 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
 
 
 def compiled_path_available(plant, controller):
-    """Whether this plant and controller can run on the compiled loop (and Numba is installed)."""
+    """Whether this plant and controller can run on the compiled loop (and Numba is installed).
+
+    Only the exact built-in classes qualify: a subclass may change what the compiled
+    loop would hard-code (a plant's dynamics, a controller's law, a wind's force).
+    """
     from ..control import BacksteppingController, SuperTwistingController
     from ..wind import NoWind, SinusoidalWind
 
-    if type(controller) not in (BacksteppingController, SuperTwistingController):
+    if type(plant) is not Plant or type(controller) not in (BacksteppingController, SuperTwistingController):
         return False
     if type(plant.wind) not in (NoWind, SinusoidalWind) or not isinstance(controller.model, Dynamics):
         return False
