@@ -156,6 +156,80 @@ def cmd_animate(args):
     return 0
 
 
+def cmd_campaign(args):
+    from . import campaigns
+
+    if args.target == "list":
+        import tomllib
+
+        for name in campaigns.names():
+            print(f"{name:24s} {tomllib.loads(campaigns.text(name)).get('description', '')}")
+        return 0
+    if args.target == "show":
+        if not args.name:
+            raise UserError("campaign show: give a NAME (see 'tiltquad campaign list')")
+        print(campaigns.text(args.name), end="")
+        return 0
+    if args.name:
+        raise UserError(f"campaign: unexpected argument {args.name!r}")
+    if not args.out:
+        raise UserError("campaign: --out DIR is required to run a campaign")
+    if args.dask_scheduler and args.dask_local:
+        raise UserError("campaign: give --dask-scheduler or --dask-local, not both")
+    if args.jobs is not None and args.jobs < 1:
+        raise UserError(f"--jobs: must be >= 1, got {args.jobs}")
+    if args.dask_local is not None and args.dask_local < 1:
+        raise UserError(f"--dask-local: must be >= 1, got {args.dask_local}")
+    from .campaign import load_campaign, run_campaign
+    from .campaign.runner import dask_client
+
+    plan = load_campaign(args.target, runs=args.runs)
+    if args.run_id is not None:
+        return _campaign_one(plan, args.run_id, Path(args.out))
+    client = None
+    if args.dask_scheduler or args.dask_local:
+        client = dask_client(args.dask_scheduler, args.dask_local)
+    try:
+        table = run_campaign(plan, args.out, jobs=args.jobs, client=client)
+    finally:
+        if client is not None:
+            cluster = client.cluster if args.dask_local else None
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    statuses = table.column("status").to_pylist() if table.num_rows else []
+    failed = sum(s != "ok" for s in statuses)
+    print(f"{plan.spec.name}: {len(statuses)} runs in {Path(args.out) / 'runs.parquet'}, {failed} not ok")
+    return 0
+
+
+def _campaign_one(plan, run_id, out):
+    """Re-run one run of a campaign alone, with its full time series."""
+    from .campaign.runner import _reference_for
+    from .assemble import run_scenario
+    import numpy as np
+
+    if not 0 <= run_id < plan.n_runs:
+        raise UserError(f"--run-id: must be in 0 .. {plan.n_runs - 1}, got {run_id}")
+    scenario = plan.scenario_of(run_id)
+    result = run_scenario(scenario, reference=_reference_for(scenario), rng=np.random.default_rng(plan.seeds[run_id]))
+    out.mkdir(parents=True, exist_ok=True)
+    result.save_npz(out / f"run-{run_id}.npz")
+    result.save_csv(out / f"run-{run_id}.csv")
+    print(f"{plan.spec.name} run {run_id} (seed {plan.seeds[run_id]}): {result.status}: {result.message}")
+    print("parameters: " + ", ".join(f"{k} = {v}" for k, v in plan.params_of(run_id).items()))
+    print(f"signals: {out / f'run-{run_id}.npz'}")
+    return 0 if result.ok else 1
+
+
+def cmd_campaign_report(args):
+    from .report.campaign import write_campaign_report
+
+    path = write_campaign_report(Path(args.dir))
+    print(f"report: {path}")
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog="tiltquad", description="Tilt-rotor quadrotor manipulator simulation.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -167,6 +241,19 @@ def build_parser():
     p.add_argument("file", help="a TOML scenario file")
     p.add_argument("--out", help="output folder (default out/NAME)")
     p.set_defaults(func=cmd_run)
+    p = sub.add_parser("campaign", help="run a campaign file (or 'list' / 'show NAME' the shipped ones)")
+    p.add_argument("target", help="a campaign file, a shipped campaign name, 'list' or 'show'")
+    p.add_argument("name", nargs="?", help="with 'show': the shipped campaign to print")
+    p.add_argument("--out", help="results folder (resumable: the same folder skips runs already done)")
+    p.add_argument("--runs", type=int, help="run only the first N runs of the campaign's seeded sequence")
+    p.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
+    p.add_argument("--dask-scheduler", help="address of a running Dask scheduler (tcp://host:port)")
+    p.add_argument("--dask-local", type=int, help="start a local Dask cluster of N workers")
+    p.add_argument("--run-id", type=int, help="re-run this one run alone, with its full time series, into --out")
+    p.set_defaults(func=cmd_campaign)
+    p = sub.add_parser("campaign-report", help="plots and tables of a campaign's results folder")
+    p.add_argument("dir", help="the campaign's --out folder (holding runs.parquet)")
+    p.set_defaults(func=cmd_campaign_report)
     p = sub.add_parser("animate", help="3-D animation of a result (.npz) to GIF or MP4")
     p.add_argument("result", help="a result .npz (tiltquad run, or DIR/runs/*.npz of reproduce)")
     p.add_argument("--out", required=True, help="FILE.gif or FILE.mp4")

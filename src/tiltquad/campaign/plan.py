@@ -1,0 +1,171 @@
+"""Expanding a campaign into runs: each run's seed, parameter values and scenario."""
+
+import math
+import tomllib
+from dataclasses import dataclass
+from itertools import product
+from pathlib import Path
+
+import numpy as np
+from pydantic import ValidationError
+
+from ..config import format_validation_error, load_scenario, scenario_from_dict
+from ..errors import ConfigError
+from .spec import GridVary, NormalVary, ScaleVary, UniformVary, CampaignSpec
+
+
+def _load_base(base, relative_to):
+    from .. import scenarios
+
+    path = Path(base)
+    if not path.is_absolute() and relative_to is not None:
+        path = Path(relative_to).parent / path
+    if path.suffix == ".toml" and path.exists():
+        return load_scenario(path)
+    if base in scenarios.names():
+        return scenarios.load(base)
+    raise ConfigError(f"base: {base!r} is neither a scenario file nor a shipped scenario "
+                      f"({', '.join(scenarios.names())})")
+
+
+def _parse_path(field):
+    parts = []
+    for part in field.split("."):
+        parts.append(int(part) if part.isdigit() else part)
+    return parts
+
+
+def _get(data, path):
+    for p in path:
+        data = data[p]
+    return data
+
+
+def _set(data, path, value):
+    for p in path[:-1]:
+        data = data[p]
+    if isinstance(data, tuple):
+        raise TypeError
+    data[path[-1]] = value
+
+
+def _thaw(obj):
+    """model_dump output with tuples turned into lists, so fields can be set in place."""
+    if isinstance(obj, dict):
+        return {k: _thaw(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_thaw(v) for v in obj]
+    return obj
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """One run of a campaign: its id, seed and the values of the varied fields."""
+
+    run_id: int
+    seed: int
+    params: dict
+
+
+class CampaignPlan:
+    """A validated campaign: the base scenario and every run's parameters.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+    source : str, optional
+        The file it came from (for messages and relative base paths).
+    """
+
+    def __init__(self, spec, source=None):
+        self.spec = spec
+        self.source = source
+        self.origin = source
+        self.base = _load_base(spec.base, source)
+        self._base_dict = _thaw(self.base.model_dump(mode="json"))
+        for v in spec.vary:
+            try:
+                current = _get(self._base_dict, _parse_path(v.field))
+            except (KeyError, IndexError, TypeError):
+                raise ConfigError(f"vary: field {v.field!r} does not exist in the base scenario {spec.base!r}") from None
+            if not isinstance(v, GridVary) and not isinstance(current, (int, float)):
+                raise ConfigError(f"vary: field {v.field!r} is not a number; only grids can set it")
+        grids = [v for v in spec.vary if isinstance(v, GridVary)]
+        self._grid = list(product(*[v.values for v in grids])) if grids else [()]
+        self._grid_fields = [v.field for v in grids]
+        seeds = np.random.SeedSequence(spec.seed).spawn(spec.runs)
+        self.seeds = [int(s.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1)) for s in seeds]
+        # Validate every run's scenario now: a bad combination is an error before any run starts.
+        for i in range(spec.runs):
+            self.scenario_of(i)
+
+    @property
+    def n_runs(self):
+        return self.spec.runs
+
+    def params_of(self, run_id):
+        """The varied fields' values of run ``run_id`` (grid first, then draws from its seed)."""
+        spec = self.spec
+        params = dict(zip(self._grid_fields, self._grid[run_id % len(self._grid)]))
+        rng = np.random.default_rng(self.seeds[run_id])
+        for v in spec.vary:
+            if isinstance(v, UniformVary):
+                params[v.field] = float(rng.uniform(v.low, v.high))
+            elif isinstance(v, NormalVary):
+                params[v.field] = float(rng.normal(v.mean, v.sigma))
+            elif isinstance(v, ScaleVary):
+                base = _get(self._base_dict, _parse_path(v.field))
+                params[v.field] = float(base * rng.uniform(1 - v.spread, 1 + v.spread))
+        return params
+
+    def run_plan(self, run_id):
+        return RunPlan(run_id, self.seeds[run_id], self.params_of(run_id))
+
+    def scenario_of(self, run_id):
+        """The validated scenario of run ``run_id`` (re-run it alone with ``run_scenario``)."""
+        data = _thaw(self.base.model_dump(mode="json"))
+        for field, value in self.params_of(run_id).items():
+            path = _parse_path(field)
+            if path == ["controller", "kind"]:
+                data["controller"] = {"kind": value}
+            elif path == ["wind", "kind"]:
+                data["wind"] = {"kind": value}
+            else:
+                _set(data, path, value)
+        data["name"] = f"{self.spec.name}-{run_id}"
+        try:
+            return scenario_from_dict(data, f"{self.source or self.spec.name} run {run_id}")
+        except ConfigError:
+            raise
+
+
+def load_campaign(path, runs=None):
+    """Read and validate a campaign file; ``runs`` overrides its number of runs (the first N)."""
+    from .. import campaigns
+
+    p = Path(path)
+    origin = str(path)
+    if not p.exists() and str(path) in campaigns.names():
+        p = campaigns.path(str(path))
+        text = p.read_text()
+    else:
+        origin = str(p.resolve())
+        try:
+            text = p.read_text()
+        except OSError as exc:
+            raise ConfigError(f"{path}: cannot read the campaign file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    if runs is not None:
+        if runs < 1:
+            raise ConfigError(f"--runs: must be >= 1, got {runs}")
+        data["runs"] = runs
+    try:
+        spec = CampaignSpec.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, str(path))) from None
+    plan = CampaignPlan(spec, str(p))
+    plan.origin = origin  # what to name in a command that re-runs it: the shipped name or the file
+    return plan

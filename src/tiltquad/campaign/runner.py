@@ -1,0 +1,215 @@
+"""Running a campaign: executors (serial, process pool, Dask), the row log, resume, progress."""
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..sim.result import COORDS
+
+_REFERENCE_CACHE = {}
+#: Seconds between rewrites of runs.parquet / runs.csv while a campaign runs (rows.jsonl gets every row at once).
+TABLE_EVERY_S = 5.0
+
+
+def _reference_for(scenario):
+    """The scenario's tabulated reference, cached per process (the IK of a helix is shared by runs)."""
+    from ..assemble import tabulate_reference
+
+    key = json.dumps([scenario.reference.model_dump(mode="json"), scenario.robot.__repr__(),
+                      scenario.initial.xi, scenario.duration, scenario.sample_time])
+    if key not in _REFERENCE_CACHE:
+        if len(_REFERENCE_CACHE) > 8:
+            _REFERENCE_CACHE.clear()
+        _REFERENCE_CACHE[key] = tabulate_reference(scenario)
+    return _REFERENCE_CACHE[key]
+
+
+def run_row(task):
+    """Simulate one run and return its row (a flat dict of JSON values). Never raises for a run's failure."""
+    from ..assemble import run_scenario
+    from ..metrics import rms, settling_time
+
+    run_id, seed, params, scenario, series_dir = task
+    row = {"run_id": run_id, "seed": seed, **{f"param:{k}": v for k, v in params.items()}}
+    try:
+        result = run_scenario(scenario, reference=_reference_for(scenario), rng=np.random.default_rng(seed))
+    except Exception as exc:  # recorded, the campaign goes on
+        row.update(status="error", message=f"{type(exc).__name__}: {exc}")
+        return row
+    row.update(status=result.status, message=result.message, samples=result.samples)
+    if result.samples > 1:
+        for c, v in zip(COORDS, settling_time(result.t, result.e1)):
+            row[f"settling_s:{c}"] = float(v) if np.isfinite(v) else None
+        row["final_abs_error_max"] = float(np.max(np.abs(result.e1[-1])))
+        for name in ("w", "alpha", "tau"):
+            row[f"peak:{name}"] = float(np.max(np.abs(getattr(result, name))))
+        if result.ok:
+            for a, b in scenario.rms_windows:
+                for c, v in zip(COORDS, rms(result.t, result.e1, a, b)):
+                    row[f"rms:{a:g}-{b:g}:{c}"] = float(v)
+    if series_dir is not None:
+        result.save_npz(Path(series_dir) / f"run-{run_id}.npz")
+    return row
+
+
+def read_rows(path):
+    """Rows already logged in ``rows.jsonl`` by run id (a torn last line from a kill is ignored)."""
+    rows = {}
+    if not Path(path).exists():
+        return rows
+    with open(path) as fh:
+        for line in fh:
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            rows.setdefault(row["run_id"], row)
+    return rows
+
+
+def write_table(rows, out_dir):
+    """Write ``runs.parquet`` and ``runs.csv`` (one row per run, sorted by run id)."""
+    try:
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+        import pyarrow.parquet as pq
+    except ImportError:
+        raise ConfigError("campaign: install the 'campaign' extra (pyarrow) to write the results table") from None
+
+    ordered = [rows[k] for k in sorted(rows)]
+    columns = []
+    for row in ordered:
+        for key in row:
+            if key not in columns:
+                columns.append(key)
+    table = pa.table({c: [row.get(c) for row in ordered] for c in columns}) if ordered else pa.table({})
+    pq.write_table(table, Path(out_dir) / "runs.parquet")
+    pacsv.write_csv(table, Path(out_dir) / "runs.csv")
+    return table
+
+
+def _serial(tasks):
+    for task in tasks:
+        yield run_row(task)
+
+
+def _process(tasks, jobs):
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        pending = set()
+        queue = iter(tasks)
+        for task in queue:
+            pending.add(pool.submit(run_row, task))
+            if len(pending) >= 4 * jobs:
+                break
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                yield fut.result()
+            for task in queue:
+                pending.add(pool.submit(run_row, task))
+                if len(pending) >= 4 * jobs:
+                    break
+
+
+def dask_client(address=None, local_workers=None):
+    """A ``distributed.Client``: to the scheduler at ``address``, or to a new LocalCluster of N workers."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ConfigError("dask: install the 'campaign' extra (dask[distributed]) to use a Dask cluster") from None
+    if address is not None:
+        try:
+            return Client(address, timeout="5s")
+        except (OSError, TimeoutError) as exc:
+            raise ConfigError(f"--dask-scheduler: cannot reach {address} ({type(exc).__name__}: {exc})") from None
+    cluster = LocalCluster(n_workers=int(local_workers), threads_per_worker=1, processes=True,
+                           dashboard_address=None)
+    return Client(cluster)
+
+
+def _dask(tasks, client):
+    from distributed import as_completed
+
+    futures = [client.submit(run_row, task, pure=False, retries=5) for task in tasks]
+    for fut in as_completed(futures):
+        yield fut.result()
+
+
+def run_campaign(plan, out_dir, jobs=None, client=None, progress=True):
+    """Run the campaign's missing runs into ``out_dir``; returns the result table (pyarrow).
+
+    Parameters
+    ----------
+    plan : CampaignPlan
+    out_dir : path
+        Holds ``campaign.json``, ``rows.jsonl``, ``runs.parquet``, ``runs.csv`` (and ``series/``).
+    jobs : int, optional
+        Local worker processes (default: all cores; 1 runs serially). Ignored with ``client``.
+    client : distributed.Client, optional
+        Run on this Dask cluster instead.
+    progress : bool
+        Print a progress line with runs done/failed and the ETA on stderr.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    ident = plan.spec.model_dump(mode="json")
+    ident.pop("runs")
+    ident_path = out / "campaign.json"
+    if ident_path.exists():
+        if json.loads(ident_path.read_text()) != ident:
+            raise ConfigError(f"--out: {out} holds another campaign (different base, seed or vary); use a new folder")
+    else:
+        ident_path.write_text(json.dumps(ident, indent=1))
+    if plan.origin:
+        (out / "source.json").write_text(json.dumps({"campaign": plan.origin}))
+    rows_path = out / "rows.jsonl"
+    rows = read_rows(rows_path)
+    series_dir = None
+    if plan.spec.keep_series:
+        series_dir = out / "series"
+        series_dir.mkdir(exist_ok=True)
+    todo = [i for i in range(plan.n_runs) if i not in rows]
+    tasks = [(i, plan.seeds[i], plan.params_of(i), plan.scenario_of(i),
+              series_dir if i in plan.spec.keep_series else None) for i in todo]
+    jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
+    if client is not None:
+        stream = _dask(tasks, client)
+    elif jobs <= 1:
+        stream = _serial(tasks)
+    else:
+        stream = _process(tasks, jobs)
+    start = last_table = time.perf_counter()
+    done = failed = 0
+    total = len(tasks)
+    current = lambda: {k: v for k, v in rows.items() if k < plan.n_runs}  # noqa: E731
+    try:
+        with open(rows_path, "a") as fh:
+            for row in stream:
+                if row["run_id"] in rows:
+                    continue  # a retried task that finished twice: keep the first
+                fh.write(json.dumps(row) + "\n")
+                fh.flush()
+                os.fsync(fh.fileno())
+                rows[row["run_id"]] = row
+                if time.perf_counter() - last_table > TABLE_EVERY_S:
+                    write_table(current(), out)  # the table follows the runs, not only at the end
+                    last_table = time.perf_counter()
+                done += 1
+                failed += row["status"] != "ok"
+                if progress:
+                    rate = done / max(time.perf_counter() - start, 1e-9)
+                    eta = (total - done) / rate if rate > 0 else float("inf")
+                    print(f"\r{plan.spec.name}: {done}/{total} runs, {failed} failed, ETA {eta:6.0f} s",
+                          end="", file=sys.stderr, flush=True)
+    finally:
+        if progress and total:
+            print(file=sys.stderr)
+        table = write_table(current(), out)
+    return table

@@ -1,0 +1,183 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tiltquad.campaign import load_campaign, run_campaign
+from tiltquad.errors import ConfigError
+
+CAMPAIGN = """
+name = "small"
+base = "paper-stabilization"
+runs = 6
+seed = 7
+keep_series = [1]
+
+[[vary]]
+field = "controller.kind"
+values = ["bc", "bstsmc"]
+
+[[vary]]
+field = "reference.xi.4"
+values = [0.2, 0.2, 2.0]
+
+[[vary]]
+field = "wind.amplitude.0"
+distribution = "uniform"
+low = 0.0
+high = 3.0
+
+[[vary]]
+field = "robot.body.mass"
+distribution = "scale"
+spread = 0.2
+
+[[vary]]
+field = "duration"
+values = [1.5]
+"""
+
+
+@pytest.fixture(scope="module")
+def campaign_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("campaign") / "small.toml"
+    path.write_text(CAMPAIGN)
+    return path
+
+
+@pytest.fixture(scope="module")
+def serial_table(campaign_file, tmp_path_factory):
+    return run_campaign(load_campaign(campaign_file), tmp_path_factory.mktemp("serial"), jobs=1, progress=False).to_pylist()
+
+
+def test_runs_get_their_own_seeds_and_parameters(campaign_file, serial_table):
+    plan = load_campaign(campaign_file)
+    assert len(set(plan.seeds)) == 6
+    assert [r["run_id"] for r in serial_table] == list(range(6))
+    assert [r["param:controller.kind"] for r in serial_table] == ["bc"] * 3 + ["bstsmc"] * 3  # grid: last field fastest
+    # re-run one alone: the same row
+    from tiltquad.campaign.runner import run_row
+
+    again = run_row((3, plan.seeds[3], plan.params_of(3), plan.scenario_of(3), None))
+    assert again == serial_table[3]
+
+
+def test_a_failing_run_is_recorded_and_the_campaign_goes_on(serial_table):
+    statuses = [r["status"] for r in serial_table]
+    assert "singularity" in statuses and statuses.count("ok") >= 3
+    bad = next(r for r in serial_table if r["status"] == "singularity")
+    assert bad["param:reference.xi.4"] == 2.0 and "theta" in bad["message"]
+
+
+def test_process_pool_and_dask_give_identical_tables(campaign_file, serial_table, tmp_path):
+    pooled = run_campaign(load_campaign(campaign_file), tmp_path / "pool", jobs=2, progress=False).to_pylist()
+    assert pooled == serial_table
+    from tiltquad.campaign.runner import dask_client
+
+    client = dask_client(local_workers=2)
+    try:
+        dasked = run_campaign(load_campaign(campaign_file), tmp_path / "dask", client=client, progress=False).to_pylist()
+    finally:
+        cluster = client.cluster
+        client.close()
+        cluster.close()
+    assert dasked == serial_table
+    assert (tmp_path / "dask" / "series" / "run-1.npz").exists() and (tmp_path / "dask" / "runs.csv").exists()
+
+
+def test_a_killed_campaign_resumes_with_every_run_exactly_once(campaign_file, serial_table, tmp_path):
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "tiltquad", "campaign", str(campaign_file), "--out", str(out),
+                             "--jobs", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rows = out / "rows.jsonl"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (rows.exists() and len(rows.read_text().splitlines()) >= 2):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    n_before = len(rows.read_text().splitlines())
+    assert 2 <= n_before < 6
+    again = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(campaign_file), "--out", str(out),
+                            "--jobs", "2"], capture_output=True, text=True)
+    assert again.returncode == 0, again.stderr
+    ids = [json.loads(line)["run_id"] for line in rows.read_text().splitlines()]
+    assert sorted(ids) == list(range(6))  # nothing duplicated, nothing lost
+    import pyarrow.parquet as pq
+
+    assert pq.read_table(out / "runs.parquet").to_pylist() == serial_table
+
+
+def test_a_dask_worker_killed_mid_campaign_loses_nothing(campaign_file, serial_table, tmp_path):
+    from tiltquad.campaign.runner import dask_client, run_row
+
+    client = dask_client(local_workers=2)
+    try:
+        plan = load_campaign(campaign_file)
+        pids = list(client.run(os.getpid).values())
+        futures = [client.submit(run_row, (i, plan.seeds[i], plan.params_of(i), plan.scenario_of(i), None), pure=False,
+                                 retries=5) for i in range(6)]
+        time.sleep(0.3)
+        os.kill(pids[0], signal.SIGKILL)  # the nanny restarts it; its tasks are rescheduled
+        rows = sorted((f.result(timeout=300) for f in futures), key=lambda r: r["run_id"])
+    finally:
+        cluster = client.cluster
+        client.close()
+        cluster.close()
+    assert [r["run_id"] for r in rows] == list(range(6))
+    assert rows == [{k: v for k, v in r.items()} for r in serial_table]
+
+
+@pytest.mark.parametrize("edit, expected", [
+    (lambda t: t.replace("runs = 6", "runs = 0"), "runs: Input should be greater than or equal to 1"),
+    (lambda t: t.replace("low = 0.0\nhigh = 3.0", "low = 3.0\nhigh = 0.0"), "low (3.0) is above high (0.0)"),
+    (lambda t: t.replace('field = "robot.body.mass"', 'field = "robot.body.weight"'), "field 'robot.body.weight' does not exist"),
+    (lambda t: t.replace('distribution = "scale"\nspread = 0.2', 'distribution = "normal"\nmean = 1.0\nsigma = -0.1'), "sigma: Input should be greater than or equal to 0"),
+    (lambda t: t.replace("values = [1.5]", "values = [-1.0]"), "duration: Input should be greater than 0"),
+])
+def test_bad_campaigns_are_refused_before_any_run(tmp_path, edit, expected):
+    path = tmp_path / "bad.toml"
+    path.write_text(edit(CAMPAIGN))
+    with pytest.raises(ConfigError) as info:
+        load_campaign(path)
+    assert expected in str(info.value), str(info.value)
+    out = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(path), "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and expected in out.stderr and not (tmp_path / "o").exists()
+
+
+def test_unreachable_scheduler_is_refused_before_any_run(campaign_file, tmp_path):
+    out = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(campaign_file), "--out", str(tmp_path / "o"),
+                          "--dask-scheduler", "tcp://127.0.0.1:9"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "cannot reach tcp://127.0.0.1:9" in out.stderr
+    assert not (tmp_path / "o" / "rows.jsonl").exists()
+
+
+def test_shipped_campaign_list_show_and_runs_override(tmp_path):
+    listing = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", "list"], capture_output=True, text=True)
+    assert listing.returncode == 0 and "bc-vs-bstsmc-wind" in listing.stdout
+    shown = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", "show", "bc-vs-bstsmc-wind"], capture_output=True, text=True)
+    assert "runs = 1000" in shown.stdout
+    plan = load_campaign("bc-vs-bstsmc-wind", runs=4)
+    full = load_campaign("bc-vs-bstsmc-wind")
+    assert plan.n_runs == 4 and full.n_runs == 1000
+    assert [plan.params_of(i) for i in range(4)] == [full.params_of(i) for i in range(4)]  # the first N of the same sequence
+
+
+def test_campaign_report_and_rerun_of_one_run(campaign_file, tmp_path):
+    out = tmp_path / "rep"
+    run_campaign(load_campaign(campaign_file), out, jobs=1, progress=False)
+    rep = subprocess.run([sys.executable, "-m", "tiltquad", "campaign-report", str(out)], capture_output=True, text=True)
+    assert rep.returncode == 0, rep.stderr
+    md = (out / "campaign-report.md").read_text()
+    assert "| BC | 3 |" in md and "| BSTSMC | 3 |" in md and "--run-id" in md
+    figures = list((out / "campaign-figures").glob("*.png"))
+    assert any(f.name.startswith("success-") for f in figures) and (out / "campaign-figures" / "settling.png").exists()
+    # the worst run's command re-runs it alone, with its series
+    cmd = md.split("`tiltquad ")[1].split("`")[0].split()
+    again = subprocess.run([sys.executable, "-m", "tiltquad", *cmd], capture_output=True, text=True)
+    run_id = int(cmd[cmd.index("--run-id") + 1])
+    assert f"run {run_id}" in again.stdout and (tmp_path / "rep" / "rerun" / f"run-{run_id}.npz").exists()
