@@ -181,3 +181,14 @@ def test_campaign_report_and_rerun_of_one_run(campaign_file, tmp_path):
     again = subprocess.run([sys.executable, "-m", "tiltquad", *cmd], capture_output=True, text=True)
     run_id = int(cmd[cmd.index("--run-id") + 1])
     assert f"run {run_id}" in again.stdout and (tmp_path / "rep" / "rerun" / f"run-{run_id}.npz").exists()
+
+
+def test_a_campaign_can_vary_the_plant_only(tmp_path):
+    path = tmp_path / "mismatch.toml"
+    path.write_text('name = "mm"\nbase = "paper-stabilization"\nruns = 3\n[[vary]]\nfield = "plant.body.mass"\n'
+                    'distribution = "scale"\nspread = 0.3\n[[vary]]\nfield = "plant.rotors.kf"\ndistribution = "scale"\nspread = 0.1\n')
+    plan = load_campaign(path)
+    for i in range(3):
+        sc = plan.scenario_of(i)
+        assert sc.robot.body.mass == 1.2 and sc.plant_robot.body.mass == pytest.approx(plan.params_of(i)["plant.body.mass"])
+        assert 0.84 <= sc.plant_robot.body.mass <= 1.56 and sc.plant_robot.rotors.kf != sc.robot.rotors.kf

@@ -85,7 +85,7 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     from .sim import Plant, simulate
 
     robot = scenario.robot
-    plant = Plant(robot, make_wind(scenario.wind))
+    plant = Plant(scenario.plant_robot, make_wind(scenario.wind))
     if controller is None:
         controller = make_controller(scenario.controller, Dynamics(robot))
     if reference is None:
@@ -93,7 +93,8 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     import dataclasses
 
     meta = {"scenario": scenario.name, "controller": getattr(scenario.controller, "kind", "custom"),
-            "wind": scenario.wind.kind, "robot": dataclasses.asdict(robot)}
+            "wind": scenario.wind.kind, "robot": dataclasses.asdict(scenario.plant_robot),
+            "controller_robot": dataclasses.asdict(robot)}
     return simulate(plant, controller, reference, xi0=scenario.initial.xi, dxi0=scenario.initial.dxi,
                     duration=scenario.duration, sample_time=scenario.sample_time,
                     integrator=scenario.integrator.method, substeps=scenario.integrator.substeps,

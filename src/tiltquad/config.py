@@ -129,12 +129,44 @@ class Scenario(_Strict):
     initial: InitialConfig
     #: RMS windows (s) reported for this scenario, as [start, end) pairs.
     rms_windows: tuple[tuple[Real, Real], ...] = ()
+    #: Model mismatch: fields of ``robot`` that differ for the simulated plant only (same layout as
+    #: ``[robot]``, e.g. ``[plant.body] mass = 1.3``). The controller and the allocation keep ``robot``.
+    plant: dict = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _timing(self):
         if self.sample_time > self.duration:
             raise ValueError(f"sample_time ({self.sample_time}) is longer than duration ({self.duration})")
         return self
+
+    @model_validator(mode="after")
+    def _plant_robot(self):
+        try:
+            self.plant_robot
+        except ValidationError as exc:
+            raise ValueError(format_validation_error(exc).replace("\n", "; ").join(["plant: ", ""])) from None
+        except TypeError as exc:
+            raise ValueError(f"plant: {exc}") from None
+        return self
+
+    @property
+    def plant_robot(self):
+        """The robot the plant simulates: ``robot`` with the ``plant`` overrides applied."""
+        if not self.plant:
+            return self.robot
+        import dataclasses
+
+        return Robot(**_deep_merge(dataclasses.asdict(self.robot), self.plant))
+
+
+def _deep_merge(base, overrides):
+    out = dict(base)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
 
 
 _UNION_FIELDS = ("controller", "wind", "reference")

@@ -36,16 +36,38 @@ def _parse_path(field):
 
 
 def _get(data, path):
+    """The value at ``path``; a ``plant.*`` field not overridden reads the robot's (the nominal value)."""
+    if path and path[0] == "plant":
+        try:
+            return _get_plain(data, path)
+        except (KeyError, IndexError, TypeError):
+            return _get_plain(data, ["robot", *path[1:]])
+    return _get_plain(data, path)
+
+
+def _get_plain(data, path):
     for p in path:
         data = data[p]
     return data
 
 
 def _set(data, path, value):
+    """Set ``path`` to ``value``; ``plant.*`` overrides are created (from the robot's values) as needed."""
+    if path and path[0] == "plant":
+        node = data.setdefault("plant", {})
+        robot = data["robot"]
+        for p in path[1:-1]:
+            robot = robot[p]
+            if p not in node:
+                node[p] = _thaw(robot) if not isinstance(robot, dict) else {}
+            node = node[p]
+        if isinstance(node, list):
+            node[path[-1]] = value
+        else:
+            node[path[-1]] = value
+        return
     for p in path[:-1]:
         data = data[p]
-    if isinstance(data, tuple):
-        raise TypeError
     data[path[-1]] = value
 
 

@@ -281,9 +281,13 @@ def chain_tuple(model):
     return tuple(np.ascontiguousarray(a) for a in model)
 
 
-def run(plant_model, controller_model, controller, wind, table, actuation, xi0, dxi0, n_steps, sample_time,
-        substeps, method, logs):
-    """Python-side wrapper: pack arguments, run :func:`run_loop`; returns ``(code, samples, final state (16,))``."""
+def run(plant_model, controller_model, controller, wind, table, actuation, allocation, xi0, dxi0, n_steps,
+        sample_time, substeps, method, logs):
+    """Python-side wrapper: pack arguments, run :func:`run_loop`; returns ``(code, samples, final state (16,))``.
+
+    ``actuation`` is the plant's rotor model (commands to wrench), ``allocation`` the controller's
+    (wrench to commands); they differ under model mismatch.
+    """
     from ..control import BacksteppingController
 
     if isinstance(controller, BacksteppingController):
@@ -304,6 +308,6 @@ def run(plant_model, controller_model, controller, wind, table, actuation, xi0, 
     ctrl_t = chain_tuple(controller_model)
     same = all(np.array_equal(a, b) for a, b in zip(plant_t, ctrl_t))
     return run_loop(plant_t, ctrl_t, same, ctrl, wind_t, ref,
-                    np.ascontiguousarray(actuation.A_c), np.ascontiguousarray(actuation.A_c_pinv),
+                    np.ascontiguousarray(actuation.A_c), np.ascontiguousarray(allocation.A_c_pinv),
                     P, np.asarray(xi0, float), np.asarray(dxi0, float),
                     int(n_steps), float(sample_time), int(substeps), METHODS[method], logs)

@@ -155,7 +155,8 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     if compiled and not compiled_path_available(plant, controller):
         raise ValueError("backend: the compiled path runs only the built-in controllers (BC, BSTSMC) and "
                          "winds (none, sinusoid); use backend='python' for this run")
-    args = (plant, controller, table, xi, dxi, n_steps, sample_time, integrator, substeps, log)
+    allocation = _allocation_of(plant, controller)
+    args = (plant, controller, allocation, table, xi, dxi, n_steps, sample_time, integrator, substeps, log)
     status, message, done = _compiled_loop(*args) if compiled else _python_loop(*args, progress)
     signals = {name: arr[:done] for name, arr in log.items()}
     meta = dict(meta or {})
@@ -184,13 +185,27 @@ def compiled_path_available(plant, controller):
     return True
 
 
-def _compiled_loop(plant, controller, table, xi, dxi, n_steps, sample_time, integrator, substeps, log):
+def _allocation_of(plant, controller):
+    """The rotor model the controller side allocates with: its own robot's, else the plant's.
+
+    Under model mismatch the controller only knows its nominal K_f, K_d and geometry, so the
+    allocation uses them, while the plant turns the commands into its true wrench.
+    """
+    robot = getattr(getattr(controller, "model", None), "robot", None)
+    if robot is None or robot.rotors == plant.robot.rotors:
+        return plant.actuation
+    if robot.rotors.count != plant.robot.rotors.count:
+        raise ValueError("plant: the plant and the controller's model must have the same number of rotors")
+    return Actuation(robot.rotors)
+
+
+def _compiled_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time, integrator, substeps, log):
     from ..fast import loop as fast_loop
     from ..fast.model import pack
 
     order = ("xi", "dxi", "x1d", "dx1d", "ddx1d", "e1", "s", "f_qm", "f_q", "w", "alpha", "tau", "wind", "xi_e", "xi_ed")
     code, done, y = fast_loop.run(pack(plant.robot), pack(controller.model.robot), controller, plant.wind, table,
-                                  plant.actuation, xi, dxi, n_steps, sample_time, substeps, integrator,
+                                  plant.actuation, allocation, xi, dxi, n_steps, sample_time, substeps, integrator,
                                   tuple(log[name] for name in order))
     t_stop = done * sample_time
     if code == 0:
@@ -203,7 +218,8 @@ def _compiled_loop(plant, controller, table, xi, dxi, n_steps, sample_time, inte
     return "control_failed", f"stopped at t = {t_stop:.4f} s: controller returned a non-finite F_QM", done
 
 
-def _python_loop(plant, controller, table, xi, dxi, n_steps, sample_time, integrator, substeps, log, progress):
+def _python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time, integrator, substeps, log,
+                 progress):
     step = get_stepper(integrator)
     t = log["t"]
     n = n_steps + 1
@@ -228,7 +244,7 @@ def _python_loop(plant, controller, table, xi, dxi, n_steps, sample_time, integr
             status, message = "control_failed", f"stopped at t = {t[k]:.4f} s: controller returned {f_qm!r}"
             break
         wrench, tau = body_wrench(xi, f_qm)
-        w, alpha = plant.actuation.allocate(wrench)
+        w, alpha = allocation.allocate(wrench)
         log["xi"][k], log["dxi"][k] = xi, dxi
         log["x1d"][k], log["dx1d"][k], log["ddx1d"][k] = ref
         log["e1"][k] = ref.x1d - xi
