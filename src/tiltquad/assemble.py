@@ -6,15 +6,17 @@ classes; the simulator, controllers and models know nothing of files.
 
 import numpy as np
 
-from .config import BCConfig, BSTSMCConfig, HelixConfig, SetpointConfig, SinusoidWindConfig
+from .config import BCConfig, BSTSMCConfig, HelixConfig, SetpointConfig, SinusoidWindConfig, SMCConfig
 from .errors import ConfigError
 
 
 def make_controller(config, model):
     """The controller named by ``config`` (a controller section), using ``model``."""
-    from .control import BacksteppingController, SuperTwistingController
+    from .control import BacksteppingController, SlidingModeController, SuperTwistingController
 
     try:
+        if isinstance(config, SMCConfig):
+            return SlidingModeController(model, k1=config.k1, k=config.k, boundary_layer=config.boundary_layer)
         if isinstance(config, BCConfig):
             return BacksteppingController(model, k1=config.k1, k2=config.k2)
         if isinstance(config, BSTSMCConfig):

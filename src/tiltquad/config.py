@@ -39,7 +39,16 @@ class BSTSMCConfig(_Strict):
     rho2: PositiveReal = 100.0
 
 
-ControllerConfig = Annotated[Union[BCConfig, BSTSMCConfig], Field(discriminator="kind")]
+class SMCConfig(_Strict):
+    """First-order sliding mode controller: K1 (1/s), switching gain K, boundary layer phi (0: sign law)."""
+
+    kind: Literal["smc"] = "smc"
+    k1: Gain = 8.0
+    k: Gain = 5.0
+    boundary_layer: NonNegativeReal = 0.0
+
+
+ControllerConfig = Annotated[Union[BCConfig, BSTSMCConfig, SMCConfig], Field(discriminator="kind")]
 
 
 class NoWindConfig(_Strict):

@@ -6,6 +6,7 @@ The built-in laws are importable from here; a user's law is a subclass of
 
 from .backstepping import BacksteppingController
 from .base import ControlOutput, Controller
+from .slidingmode import SlidingModeController
 from .supertwisting import SuperTwistingController
 
-__all__ = ["BacksteppingController", "ControlOutput", "Controller", "SuperTwistingController"]
+__all__ = ["BacksteppingController", "ControlOutput", "Controller", "SlidingModeController", "SuperTwistingController"]

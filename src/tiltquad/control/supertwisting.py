@@ -31,6 +31,25 @@ class SuperTwistingController(Controller):
         self.rho2 = float(rho2)
         self.z = np.zeros(8)
 
+    def gain_conditions(self, disturbance_bound):
+        """Which of the paper's sufficient conditions the gains meet for ``||Xi|| < d``.
+
+        Eq. (27): ``rho1 > sqrt(2 rho2)`` and ``rho2 > 4 d``; Eq. (33), the relaxed one:
+        ``rho1 > sqrt(2 rho2)`` and ``rho2 > d``. The paper's gains (14.5, 100) with its
+        estimate d = 80 meet (33) only.
+
+        Returns
+        -------
+        dict
+            ``{"eq27": bool, "eq33": bool, "rho1_min": sqrt(2 rho2), "d": d}``.
+        """
+        d = float(disturbance_bound)
+        if not (np.isfinite(d) and d >= 0):
+            raise ValueError(f"disturbance_bound: must be finite and >= 0, got {disturbance_bound}")
+        rho1_ok = self.rho1 > np.sqrt(2.0 * self.rho2)
+        return {"eq27": bool(rho1_ok and self.rho2 > 4.0 * d), "eq33": bool(rho1_ok and self.rho2 > d),
+                "rho1_min": float(np.sqrt(2.0 * self.rho2)), "d": d}
+
     def reset(self, sample_time):
         super().reset(sample_time)
         self.z = np.zeros(8)
