@@ -28,11 +28,24 @@ def make_controller(config, model):
 
 def make_wind(config):
     """The wind model of a wind section."""
-    from .wind import NoWind, SinusoidalWind
+    from . import config as cfg
+    from . import wind
 
     if isinstance(config, SinusoidWindConfig):
-        return SinusoidalWind(config.amplitude, config.angular_frequency, config.t_on, config.t_off)
-    return NoWind()
+        return wind.SinusoidalWind(config.amplitude, config.angular_frequency, config.t_on, config.t_off)
+    if isinstance(config, cfg.ConstantWindConfig):
+        return wind.ConstantWind(config.force, config.t_on, np.inf if config.t_off is None else config.t_off)
+    if isinstance(config, cfg.GustWindConfig):
+        return wind.OneMinusCosineGust(config.amplitude, config.start, config.length)
+    if isinstance(config, cfg.CsvWindConfig):
+        try:
+            return wind.TabulatedWind.from_csv(config.file)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+    if isinstance(config, cfg.DrydenWindConfig):
+        return wind.DrydenWind(config.intensity, config.altitude, config.mean, config.drag_area,
+                               config.air_density, config.min_speed, config.dt)
+    return wind.NoWind()
 
 
 def make_reference(config, robot):
@@ -92,6 +105,8 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
         controller = make_controller(scenario.controller, Dynamics(robot))
     if reference is None:
         reference = tabulate_reference(scenario)
+    if rng is None and scenario.seed is not None:
+        rng = np.random.default_rng(scenario.seed)
     import dataclasses
 
     meta = {"scenario": scenario.name, "controller": getattr(scenario.controller, "kind", "custom"),

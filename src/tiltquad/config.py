@@ -6,7 +6,7 @@ as expressions of ``pi`` (``"3*pi/4"``).
 """
 
 import math
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -73,7 +73,46 @@ class SinusoidWindConfig(_Strict):
         return self
 
 
-WindConfig = Annotated[Union[NoWindConfig, SinusoidWindConfig], Field(discriminator="kind")]
+class ConstantWindConfig(_Strict):
+    """A constant force (N, F_W) from t_on to t_off (s; no t_off: to the end)."""
+
+    kind: Literal["constant"] = "constant"
+    force: Vec3 = (1.0, 0.0, 0.0)
+    t_on: Real = 0.0
+    t_off: Optional[Real] = None
+
+
+class GustWindConfig(_Strict):
+    """The discrete 1-cosine gust: peak force amplitude (N, F_W), start (s) and length (s, > 0)."""
+
+    kind: Literal["gust"] = "gust"
+    amplitude: Vec3 = (3.0, 0.0, 0.0)
+    start: Real = 1.0
+    length: PositiveReal = 1.0
+
+
+class CsvWindConfig(_Strict):
+    """A force time series read from a CSV file with columns t, fx, fy, fz (s, N); zero outside it."""
+
+    kind: Literal["csv"] = "csv"
+    file: str
+
+
+class DrydenWindConfig(_Strict):
+    """Dryden turbulence (MIL-F-8785C, low altitude) on a mean wind, as quadratic drag (see tiltquad.turbulence)."""
+
+    kind: Literal["dryden"] = "dryden"
+    intensity: Literal["light", "moderate", "severe"] = "light"
+    altitude: PositiveReal = 8.0
+    mean: Vec3 = (0.0, 0.0, 0.0)
+    drag_area: PositiveReal = 0.05
+    air_density: PositiveReal = 1.225
+    min_speed: PositiveReal = 1.0
+    dt: PositiveReal = 0.01
+
+
+WindConfig = Annotated[Union[NoWindConfig, SinusoidWindConfig, ConstantWindConfig, GustWindConfig, CsvWindConfig,
+                             DrydenWindConfig], Field(discriminator="kind")]
 
 
 class SetpointConfig(_Strict):
@@ -138,6 +177,8 @@ class Scenario(_Strict):
     initial: InitialConfig
     #: RMS windows (s) reported for this scenario, as [start, end) pairs.
     rms_windows: tuple[tuple[Real, Real], ...] = ()
+    #: Seed of the run's random numbers (turbulence); none: fresh entropy each run.
+    seed: Optional[Annotated[int, Field(ge=0)]] = None
     #: Model mismatch: fields of ``robot`` that differ for the simulated plant only (same layout as
     #: ``[robot]``, e.g. ``[plant.body] mass = 1.3``). The controller and the allocation keep ``robot``.
     plant: dict = Field(default_factory=dict)
