@@ -112,7 +112,15 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     meta = {"scenario": scenario.name, "controller": getattr(scenario.controller, "kind", "custom"),
             "wind": scenario.wind.kind, "robot": dataclasses.asdict(scenario.plant_robot),
             "controller_robot": dataclasses.asdict(robot)}
-    return simulate(plant, controller, reference, xi0=scenario.initial.xi, dxi0=scenario.initial.dxi,
+    allocator = None
+    if scenario.allocation.method == "constrained":
+        from .actuation import Actuation, ConstrainedAllocator
+
+        try:
+            allocator = ConstrainedAllocator(Actuation(robot.rotors), robot.actuators, scenario.allocation.weights)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+    return simulate(plant, controller, reference, allocator=allocator, xi0=scenario.initial.xi, dxi0=scenario.initial.dxi,
                     duration=scenario.duration, sample_time=scenario.sample_time,
                     integrator=scenario.integrator.method, substeps=scenario.integrator.substeps,
                     rng=rng, progress=progress, meta=meta)

@@ -155,6 +155,15 @@ class InitialConfig(_Strict):
     dxi: Vec8 = (0.0,) * 8
 
 
+class AllocationConfig(_Strict):
+    """How the controller's wrench becomes rotor commands: the paper's pseudo-inverse, or the
+    constrained allocation (feasible commands closest to the wrench, weighted per component)."""
+
+    method: Literal["pinv", "constrained"] = "pinv"
+    weights: tuple[PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal] = (
+        1.0, 1.0, 1.0, 10.0, 10.0, 10.0)
+
+
 class IntegratorConfig(_Strict):
     """Plant integration: a fixed-step method and the number of steps per controller sample."""
 
@@ -170,6 +179,7 @@ class Scenario(_Strict):
     duration: PositiveReal
     sample_time: PositiveReal = 0.001
     integrator: IntegratorConfig = IntegratorConfig()
+    allocation: AllocationConfig = AllocationConfig()
     robot: Robot = Field(default_factory=Robot)
     controller: ControllerConfig = BSTSMCConfig()
     wind: WindConfig = NoWindConfig()

@@ -130,3 +130,22 @@ def input_metrics(t, u, steady_from=None):
         "jitter_rms": sample_jitter(u, start).tolist(),
         "limit_cycle_pp": limit_cycle_amplitude(u, start).tolist(),
     }
+
+
+def saturation_time(t, w, alpha, tau, actuators):
+    """Seconds each command spent at or beyond its limit: ``{"w": [n], "alpha": [n], "tau": [2]}``.
+
+    ``w, alpha, tau`` are the commanded signals (N, .); ``actuators`` a
+    :class:`~tiltquad.robot.Actuators`. Each sample counts for one sample period.
+    """
+    from .actuation import ActuatorModel
+
+    model = ActuatorModel(actuators, np.asarray(w).shape[1])
+    dt = (t[-1] - t[0]) / max(len(t) - 1, 1)
+    counts = {"w": np.zeros(model.n), "alpha": np.zeros(model.n), "tau": np.zeros(2)}
+    for k in range(len(t)):
+        at_w, at_a, at_t = model.saturated(w[k], alpha[k], tau[k])
+        counts["w"] += at_w
+        counts["alpha"] += at_a
+        counts["tau"] += at_t
+    return {name: (c * dt).tolist() for name, c in counts.items()}

@@ -10,7 +10,7 @@ Frames (Drake-style monogram notation): ``W`` world (z down), ``B`` body,
 
 from dataclasses import field
 from math import pi, sqrt
-from typing import Annotated, Literal
+from typing import Annotated, Literal, Optional
 
 import numpy as np
 from pydantic import BeforeValidator, ConfigDict, Field, field_validator, model_validator
@@ -148,6 +148,58 @@ class Arm:
         return np.array(self.base_rotation, dtype=float)
 
 
+NonNegative = Annotated[float, BeforeValidator(parse_number), Field(ge=0.0)]
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class Actuators:
+    """Actuator limits and lags; the defaults are the paper's ideal actuators.
+
+    Attributes
+    ----------
+    w_min, w_max : float
+        Rotor speed range (rad/s); ``w_max`` None: unlimited.
+    motor_time_constant : float
+        First-order lag of the rotor speed (s), 0: instantaneous.
+    alpha_min, alpha_max : float
+        Tilt range (rad); None: unlimited.
+    tilt_rate_max : float
+        Largest tilt rate (rad/s), None: unlimited; needs ``servo_time_constant`` > 0.
+    servo_time_constant : float
+        First-order lag of the tilt (s), 0: instantaneous.
+    torque_max : (float, float)
+        Joint torque limits |tau_i| (N m); None: unlimited.
+    """
+
+    w_min: NonNegative = 0.0
+    w_max: Optional[Positive] = None
+    motor_time_constant: NonNegative = 0.0
+    alpha_min: Optional[Real] = None
+    alpha_max: Optional[Real] = None
+    tilt_rate_max: Optional[Positive] = None
+    servo_time_constant: NonNegative = 0.0
+    torque_max: Optional[tuple[Positive, Positive]] = None
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.w_max is not None and self.w_min >= self.w_max:
+            raise ValueError(f"w_min ({self.w_min}) must be below w_max ({self.w_max})")
+        if (self.alpha_min is None) != (self.alpha_max is None):
+            raise ValueError("alpha_min and alpha_max: give both or neither")
+        if self.alpha_min is not None:
+            if not -pi <= self.alpha_min < self.alpha_max <= pi:
+                raise ValueError(f"alpha_min, alpha_max: need -pi <= alpha_min < alpha_max <= pi, got "
+                                 f"{self.alpha_min}, {self.alpha_max}")
+        if self.tilt_rate_max is not None and self.servo_time_constant == 0.0:
+            raise ValueError("tilt_rate_max: a tilt rate limit needs servo_time_constant > 0")
+        return self
+
+    @property
+    def ideal(self):
+        """Whether these are the paper's actuators: no limits, no lags."""
+        return self == Actuators()
+
+
 @dataclass(frozen=True, config=_CONFIG)
 class Robot:
     """The whole robot: body, rotors, arm and gravity.
@@ -159,12 +211,26 @@ class Robot:
     arm : Arm
     gravity : float
         Gravitational acceleration g (m/s^2) along +z_W, >= 0.
+    actuators : Actuators
+        Limits and lags (default: ideal).
     """
 
     body: Body = field(default_factory=Body)
     rotors: Rotors = field(default_factory=Rotors)
     arm: Arm = field(default_factory=Arm)
     gravity: Annotated[float, BeforeValidator(parse_number), Field(ge=0.0)] = 9.81
+    actuators: Actuators = field(default_factory=Actuators)
+
+    @model_validator(mode="after")
+    def _can_hover(self):
+        w_max = self.actuators.w_max
+        if w_max is not None:
+            thrust = self.rotors.count * self.rotors.kf * w_max**2
+            weight = self.total_mass * self.gravity
+            if thrust < weight:
+                raise ValueError(f"actuators.w_max: {self.rotors.count} rotors at {w_max:g} rad/s give {thrust:.3g} N, "
+                                 f"less than the weight {weight:.3g} N")
+        return self
 
     @property
     def total_mass(self):

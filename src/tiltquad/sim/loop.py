@@ -10,7 +10,7 @@ driven by the actuators, not by ``F_QM``: it rebuilds the wrench from
 
 import numpy as np
 
-from ..actuation import Actuation
+from ..actuation import Actuation, ActuatorModel
 from ..dynamics import Dynamics, body_wrench, generalized_force
 from ..kinematics import Kinematics
 from ..reference import ReferenceTable
@@ -38,6 +38,7 @@ class Plant:
         self.robot = robot
         self.dynamics = Dynamics(robot)
         self.actuation = Actuation(robot.rotors)
+        self.actuators = ActuatorModel(robot.actuators, robot.rotors.count)
         self.kinematics = Kinematics(robot)
         self.wind = wind if wind is not None else NoWind()
 
@@ -69,6 +70,20 @@ def _held_rhs(plant, held, tau, start, h):
     return rhs
 
 
+def _lagged_rhs(plant, w_cmd, alpha_cmd, tau, start, h):
+    """Right-hand side of ``[xi, dxi, actuator states]`` over one step with the commands held."""
+    lo, hi = start + STAGE_INSET * h, start + (1.0 - STAGE_INSET) * h
+    acts = plant.actuators
+
+    def rhs(t, y):
+        state = y[16:]
+        w, alpha = acts.outputs(state, w_cmd, alpha_cmd)
+        body = plant.derivative(min(max(t, lo), hi), y[:16], plant.actuation.wrench(w, alpha), tau)
+        return np.concatenate([body, acts.derivative(state, w_cmd, alpha_cmd)])
+
+    return rhs
+
+
 def _state_problem(xi, dxi):
     if not (np.all(np.isfinite(xi)) and np.all(np.isfinite(dxi))):
         return "diverged", "state is not finite (NaN or inf)"
@@ -80,7 +95,7 @@ def _state_problem(xi, dxi):
 
 
 def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_time, integrator="rk4",
-             substeps=1, rng=None, progress=None, meta=None, backend="auto"):
+             substeps=1, rng=None, progress=None, meta=None, backend="auto", allocator=None):
     """Run the closed loop and return a :class:`~tiltquad.sim.result.SimResult`.
 
     Parameters
@@ -107,9 +122,13 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         Stored in the result.
     backend : {'auto', 'compiled', 'python'}
         'compiled' runs the whole loop in compiled code (Numba): built-in
-        controllers (BC, BSTSMC) and winds (none, sinusoid) only. 'python'
-        runs the loop step by step in Python with Pinocchio: any controller
-        and wind. 'auto' (default) takes the compiled path when it can.
+        controllers (BC, BSTSMC) and winds (none, sinusoid), ideal actuators and
+        pseudo-inverse allocation only. 'python' runs the loop step by step in
+        Python with Pinocchio: anything. 'auto' (default) takes the compiled path
+        when it can.
+    allocator : object with ``allocate(wrench) -> (w, alpha)``, optional
+        The controller side's allocation (default: the pseudo-inverse of the
+        controller's rotor model), e.g. a :class:`~tiltquad.actuation.ConstrainedAllocator`.
 
     Returns
     -------
@@ -151,13 +170,19 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         "xi_e": np.full((n, 6), np.nan),
         "xi_ed": np.full((n, 6), np.nan),
     }
-    compiled = compiled_path_available(plant, controller) if backend == "auto" else backend == "compiled"
-    if compiled and not compiled_path_available(plant, controller):
-        raise ValueError("backend: the compiled path runs only the built-in controllers (BC, BSTSMC) and "
-                         "winds (none, sinusoid); use backend='python' for this run")
-    allocation = _allocation_of(plant, controller)
+    allocation = _allocation_of(plant, controller) if allocator is None else allocator
+    can_compile = compiled_path_available(plant, controller) and isinstance(allocation, Actuation)
+    compiled = can_compile if backend == "auto" else backend == "compiled"
+    if compiled and not can_compile:
+        raise ValueError("backend: the compiled path runs only the built-in controllers (BC, BSTSMC), winds "
+                         "(none, sinusoid), ideal actuators and the pseudo-inverse allocation; use backend='python'")
+    if not compiled:
+        log.update({name: np.full_like(log[base], np.nan) for name, base in
+                    (("w_act", "w"), ("alpha_act", "alpha"), ("tau_act", "tau"))})
     args = (plant, controller, allocation, table, xi, dxi, n_steps, sample_time, integrator, substeps, log)
     status, message, done = _compiled_loop(*args) if compiled else _python_loop(*args, progress)
+    if compiled:  # ideal actuators deliver what is commanded
+        log.update(w_act=log["w"], alpha_act=log["alpha"], tau_act=log["tau"])
     signals = {name: arr[:done] for name, arr in log.items()}
     meta = dict(meta or {})
     meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration,
@@ -177,6 +202,8 @@ def compiled_path_available(plant, controller):
     if type(plant) is not Plant or type(controller) not in (BacksteppingController, SuperTwistingController):
         return False
     if type(plant.wind) not in (NoWind, SinusoidalWind) or not isinstance(controller.model, Dynamics):
+        return False
+    if not plant.robot.actuators.ideal:
         return False
     try:
         import numba  # noqa: F401
@@ -226,9 +253,11 @@ def _python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_
     status, message = STATUS_OK, f"completed {n_steps * sample_time:g} s ({n} samples)"
     h = sample_time / substeps
     y = np.concatenate([xi, dxi])
+    acts = plant.actuators
+    lagged = acts.n_states > 0
     done = 0
     for k in range(n):
-        xi, dxi = y[:8], y[8:]
+        xi, dxi = y[:8], y[8:16]
         problem = _state_problem(xi, dxi)
         if problem is not None:
             status, why = problem
@@ -245,6 +274,11 @@ def _python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_
             break
         wrench, tau = body_wrench(xi, f_qm)
         w, alpha = allocation.allocate(wrench)
+        w_l, alpha_l, tau_l = acts.limit(w, alpha, tau)
+        if lagged and k == 0:
+            y = np.concatenate([y, acts.initial_state(w_l, alpha_l)])
+        w_d, alpha_d = acts.outputs(y[16:], w_l, alpha_l)
+        log["w_act"][k], log["alpha_act"][k], log["tau_act"][k] = w_d, alpha_d, tau_l
         log["xi"][k], log["dxi"][k] = xi, dxi
         log["x1d"][k], log["dx1d"][k], log["ddx1d"][k] = ref
         log["e1"][k] = ref.x1d - xi
@@ -258,9 +292,13 @@ def _python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_
         done = k + 1
         if k == n_steps:
             break
-        held = plant.actuation.wrench(w, alpha)
-        for j in range(substeps):
-            y = step(_held_rhs(plant, held, tau, t[k] + j * h, h), t[k] + j * h, y, h)
+        if lagged:
+            for j in range(substeps):
+                y = step(_lagged_rhs(plant, w_l, alpha_l, tau_l, t[k] + j * h, h), t[k] + j * h, y, h)
+        else:
+            held = plant.actuation.wrench(w_l, alpha_l)
+            for j in range(substeps):
+                y = step(_held_rhs(plant, held, tau_l, t[k] + j * h, h), t[k] + j * h, y, h)
         if progress is not None and k % 1000 == 0:
             progress(k, n)
     return status, message, done
