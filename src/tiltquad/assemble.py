@@ -100,7 +100,7 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     from .sim import Plant, simulate
 
     robot = scenario.robot
-    plant = Plant(scenario.plant_robot, make_wind(scenario.wind))
+    plant = Plant(scenario.plant_robot, make_wind(scenario.wind), payload=scenario.payload)
     if controller is None:
         controller = make_controller(scenario.controller, Dynamics(robot))
     if reference is None:
@@ -120,7 +120,12 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
             allocator = ConstrainedAllocator(Actuation(robot.rotors), robot.actuators, scenario.allocation.weights)
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
-    return simulate(plant, controller, reference, allocator=allocator, xi0=scenario.initial.xi, dxi0=scenario.initial.dxi,
+    sensor = None
+    if not scenario.sensing.ideal:
+        from .sim import Sensor
+
+        sensor = Sensor(scenario.sensing.noise_xi, scenario.sensing.noise_dxi, scenario.sensing.delay)
+    return simulate(plant, controller, reference, allocator=allocator, sensor=sensor, xi0=scenario.initial.xi, dxi0=scenario.initial.dxi,
                     duration=scenario.duration, sample_time=scenario.sample_time,
                     integrator=scenario.integrator.method, substeps=scenario.integrator.substeps,
                     rng=rng, progress=progress, meta=meta)

@@ -164,6 +164,36 @@ class AllocationConfig(_Strict):
         1.0, 1.0, 1.0, 10.0, 10.0, 10.0)
 
 
+class SensingConfig(_Strict):
+    """What the controller measures: xi and dxi with Gaussian noise (standard deviations, scalar or 8
+    values: m, rad; m/s, rad/s), ``delay`` samples old."""
+
+    noise_xi: Union[NonNegativeReal, Vec8] = 0.0
+    noise_dxi: Union[NonNegativeReal, Vec8] = 0.0
+    delay: Annotated[int, Field(ge=0)] = 0
+
+    @model_validator(mode="after")
+    def _non_negative(self):
+        for name in ("noise_xi", "noise_dxi"):
+            value = getattr(self, name)
+            if isinstance(value, tuple) and min(value) < 0:
+                raise ValueError(f"{name}: standard deviations must be >= 0, got {list(value)}")
+        return self
+
+    @property
+    def ideal(self):
+        return self == SensingConfig()
+
+
+class PayloadConfig(_Strict):
+    """A payload picked up at the tool at ``t_attach`` (s): mass (kg) and inertia (kg m^2, link-2 axes).
+    The plant carries it from then on; the controller's model does not know it."""
+
+    mass: PositiveReal
+    inertia: tuple[NonNegativeReal, NonNegativeReal, NonNegativeReal] = (0.0, 0.0, 0.0)
+    t_attach: NonNegativeReal = 0.0
+
+
 class IntegratorConfig(_Strict):
     """Plant integration: a fixed-step method and the number of steps per controller sample."""
 
@@ -180,6 +210,8 @@ class Scenario(_Strict):
     sample_time: PositiveReal = 0.001
     integrator: IntegratorConfig = IntegratorConfig()
     allocation: AllocationConfig = AllocationConfig()
+    sensing: SensingConfig = SensingConfig()
+    payload: Optional[PayloadConfig] = None
     robot: Robot = Field(default_factory=Robot)
     controller: ControllerConfig = BSTSMCConfig()
     wind: WindConfig = NoWindConfig()

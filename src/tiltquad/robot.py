@@ -241,3 +241,25 @@ class Robot:
     def hover_rotor_speed(self):
         """Rotor speed (rad/s) at which n untilted rotors carry the weight."""
         return sqrt(self.total_mass * self.gravity / (self.rotors.count * self.rotors.kf))
+
+
+def with_payload(robot, mass, inertia=(0.0, 0.0, 0.0)):
+    """The robot with a payload fixed at the tool origin (the tip of link 2).
+
+    The payload is a body of ``mass`` (kg) and principal ``inertia`` (kg m^2, in link-2 axes)
+    centred on the tip; link 2 and the payload become one link with the combined mass, centre of
+    mass and inertia (parallel-axis theorem along the link).
+    """
+    import dataclasses
+
+    l2 = robot.arm.link2
+    m2, mp, L = l2.mass, float(mass), l2.length
+    c2 = l2.com_fraction * L
+    m = m2 + mp
+    c = (m2 * c2 + mp * L) / m
+    d2, dp = c - c2, L - c
+    ixx = l2.inertia[0] + inertia[0]
+    iyy = l2.inertia[1] + m2 * d2**2 + inertia[1] + mp * dp**2
+    izz = l2.inertia[2] + m2 * d2**2 + inertia[2] + mp * dp**2
+    link2 = Link(length=L, mass=m, inertia=(ixx, iyy, izz), com_fraction=c / L)
+    return dataclasses.replace(robot, arm=dataclasses.replace(robot.arm, link2=link2))

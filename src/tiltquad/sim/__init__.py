@@ -1,6 +1,6 @@
 """Closed-loop simulation: digital controller with zero-order hold, fixed-step plant integration."""
 
-from .loop import Plant, simulate
+from .loop import Plant, Sensor, simulate
 from .result import SIGNALS, SimResult, load_result
 
-__all__ = ["Plant", "SIGNALS", "SimResult", "load_result", "simulate"]
+__all__ = ["Plant", "SIGNALS", "Sensor", "SimResult", "load_result", "simulate"]

@@ -32,15 +32,32 @@ class Plant:
     robot : tiltquad.robot.Robot
     wind : tiltquad.wind.WindModel, optional
         External force on the translational coordinates (default: none).
+    payload : object with ``mass``, ``inertia``, ``t_attach``, optional
+        A payload fixed at the tool from the first sample at or after ``t_attach`` (s).
     """
 
-    def __init__(self, robot, wind=None):
+    def __init__(self, robot, wind=None, payload=None):
         self.robot = robot
+        self.payload = payload
+        self.carrying = False
         self.dynamics = Dynamics(robot)
         self.actuation = Actuation(robot.rotors)
         self.actuators = ActuatorModel(robot.actuators, robot.rotors.count)
         self.kinematics = Kinematics(robot)
         self.wind = wind if wind is not None else NoWind()
+
+    def reset(self):
+        """Back to the state before a run: no payload carried."""
+        if self.carrying:
+            self.dynamics = Dynamics(self.robot)
+        self.carrying = False
+
+    def attach_payload(self):
+        """Fix ``payload`` (mass, inertia) at the tool: the dynamics change, the tool frame does not."""
+        from ..robot import with_payload
+
+        self.dynamics = Dynamics(with_payload(self.robot, self.payload.mass, self.payload.inertia))
+        self.carrying = True
 
     def derivative(self, t, y, wrench_B, tau):
         """``d/dt [xi, dxi]`` (16,) with the body wrench ``wrench_B`` (6,) and joint torques ``tau`` (2,) held."""
@@ -70,6 +87,46 @@ def _held_rhs(plant, held, tau, start, h):
     return rhs
 
 
+class Sensor:
+    """The controller's measurement: ``delay`` samples old, with Gaussian noise (seeded).
+
+    Parameters
+    ----------
+    noise_xi, noise_dxi : float or array_like (8,)
+        Standard deviations (m, rad; m/s, rad/s), >= 0.
+    delay : int
+        Samples of delay, >= 0 (before enough samples exist, the first state is repeated).
+    """
+
+    def __init__(self, noise_xi=0.0, noise_dxi=0.0, delay=0):
+        self.noise_xi = np.broadcast_to(np.asarray(noise_xi, float), (8,)).copy()
+        self.noise_dxi = np.broadcast_to(np.asarray(noise_dxi, float), (8,)).copy()
+        if np.any(self.noise_xi < 0) or np.any(self.noise_dxi < 0):
+            raise ValueError("sensing: noise standard deviations must be >= 0")
+        self.delay = int(delay)
+        if self.delay < 0:
+            raise ValueError(f"sensing.delay: must be >= 0, got {delay}")
+        self.rng = None
+        self.history = []
+
+    @property
+    def ideal(self):
+        return self.delay == 0 and not np.any(self.noise_xi) and not np.any(self.noise_dxi)
+
+    def reset(self, rng=None):
+        self.rng = np.random.default_rng() if rng is None else rng
+        self.history = []
+
+    def measure(self, xi, dxi):
+        """``(xi_m, dxi_m)`` (8,) for the true state at this sample (call once per sample, in order)."""
+        self.history.append((np.array(xi), np.array(dxi)))
+        if len(self.history) > self.delay + 1:
+            self.history.pop(0)
+        xi_d, dxi_d = self.history[0]
+        return (xi_d + self.noise_xi * self.rng.standard_normal(8),
+                dxi_d + self.noise_dxi * self.rng.standard_normal(8))
+
+
 def _lagged_rhs(plant, w_cmd, alpha_cmd, tau, start, h):
     """Right-hand side of ``[xi, dxi, actuator states]`` over one step with the commands held."""
     lo, hi = start + STAGE_INSET * h, start + (1.0 - STAGE_INSET) * h
@@ -95,7 +152,7 @@ def _state_problem(xi, dxi):
 
 
 def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_time, integrator="rk4",
-             substeps=1, rng=None, progress=None, meta=None, backend="auto", allocator=None):
+             substeps=1, rng=None, progress=None, meta=None, backend="auto", allocator=None, sensor=None):
     """Run the closed loop and return a :class:`~tiltquad.sim.result.SimResult`.
 
     Parameters
@@ -126,6 +183,8 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         pseudo-inverse allocation only. 'python' runs the loop step by step in
         Python with Pinocchio: anything. 'auto' (default) takes the compiled path
         when it can.
+    sensor : Sensor, optional
+        What the controller measures (default: the true state, at once).
     allocator : object with ``allocate(wrench) -> (w, alpha)``, optional
         The controller side's allocation (default: the pseudo-inverse of the
         controller's rotor model), e.g. a :class:`~tiltquad.actuation.ConstrainedAllocator`.
@@ -156,7 +215,11 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     table = reference if isinstance(reference, ReferenceTable) else reference.tabulate(t, xi)
     if len(table.t) < n or not np.allclose(table.t[:n], t):
         raise ValueError("reference: table is not on this run's sample grid")
-    plant.wind.reset(rng)
+    plant.reset()
+    wind_rng, sensor_rng = (None, None) if rng is None else rng.spawn(2)
+    plant.wind.reset(wind_rng)
+    if sensor is not None:
+        sensor.reset(sensor_rng)
     controller.reset(sample_time)
     n_rotors = plant.actuation.rotors.count
     log = {
@@ -171,18 +234,19 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         "xi_ed": np.full((n, 6), np.nan),
     }
     allocation = _allocation_of(plant, controller) if allocator is None else allocator
-    can_compile = compiled_path_available(plant, controller) and isinstance(allocation, Actuation)
+    can_compile = (compiled_path_available(plant, controller) and isinstance(allocation, Actuation)
+                   and plant.payload is None and (sensor is None or sensor.ideal))
     compiled = can_compile if backend == "auto" else backend == "compiled"
     if compiled and not can_compile:
         raise ValueError("backend: the compiled path runs only the built-in controllers (BC, BSTSMC), winds "
                          "(none, sinusoid), ideal actuators and the pseudo-inverse allocation; use backend='python'")
     if not compiled:
         log.update({name: np.full_like(log[base], np.nan) for name, base in
-                    (("w_act", "w"), ("alpha_act", "alpha"), ("tau_act", "tau"))})
+                    (("w_act", "w"), ("alpha_act", "alpha"), ("tau_act", "tau"), ("xi_meas", "xi"), ("dxi_meas", "dxi"))})
     args = (plant, controller, allocation, table, xi, dxi, n_steps, sample_time, integrator, substeps, log)
-    status, message, done = _compiled_loop(*args) if compiled else _python_loop(*args, progress)
-    if compiled:  # ideal actuators deliver what is commanded
-        log.update(w_act=log["w"], alpha_act=log["alpha"], tau_act=log["tau"])
+    status, message, done = _compiled_loop(*args) if compiled else _python_loop(*args, progress, sensor)
+    if compiled:  # ideal actuators deliver what is commanded; the controller measures the true state
+        log.update(w_act=log["w"], alpha_act=log["alpha"], tau_act=log["tau"], xi_meas=log["xi"], dxi_meas=log["dxi"])
     signals = {name: arr[:done] for name, arr in log.items()}
     meta = dict(meta or {})
     meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration,
@@ -246,7 +310,7 @@ def _compiled_loop(plant, controller, allocation, table, xi, dxi, n_steps, sampl
 
 
 def _python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time, integrator, substeps, log,
-                 progress):
+                 progress, sensor=None):
     step = get_stepper(integrator)
     t = log["t"]
     n = n_steps + 1
@@ -266,13 +330,17 @@ def _python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_
         if k >= table.valid:
             status, message = "unreachable_reference", f"stopped at t = {t[k]:.4f} s: {table.message}"
             break
+        if plant.payload is not None and not plant.carrying and t[k] >= plant.payload.t_attach - 1e-12:
+            plant.attach_payload()
         ref = table.sample(k)
-        out = controller.compute(t[k], xi.copy(), dxi.copy(), ref)
+        xi_m, dxi_m = (xi.copy(), dxi.copy()) if sensor is None else sensor.measure(xi, dxi)
+        log["xi_meas"][k], log["dxi_meas"][k] = xi_m, dxi_m
+        out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref)
         f_qm = np.asarray(out.f_qm, dtype=float)
         if f_qm.shape != (8,) or not np.all(np.isfinite(f_qm)):
             status, message = "control_failed", f"stopped at t = {t[k]:.4f} s: controller returned {f_qm!r}"
             break
-        wrench, tau = body_wrench(xi, f_qm)
+        wrench, tau = body_wrench(xi_m, f_qm)  # the controller maps F_QM with the attitude it measures
         w, alpha = allocation.allocate(wrench)
         w_l, alpha_l, tau_l = acts.limit(w, alpha, tau)
         if lagged and k == 0:

@@ -25,6 +25,8 @@ SIGNALS = {
     "alpha_act": (None, "rad", "tilt angles delivered by the actuators"),
     "tau_act": (("tau1", "tau2"), "N m", "joint torques delivered"),
     "wind": (("x", "y", "z"), "N", "wind force in F_W"),
+    "xi_meas": (COORDS, "m, rad", "coordinates as the controller measured them"),
+    "dxi_meas": (COORDS, "m/s, rad/s", "rates as the controller measured them"),
     "xi_e": (("x", "y", "z", "phi", "theta", "psi"), "m, rad", "tool coordinates (position in F_W, Z-Y-X Euler)"),
     "xi_ed": (("x", "y", "z", "phi", "theta", "psi"), "m, rad", "tool coordinates of the reference x1d"),
 }
