@@ -21,7 +21,7 @@ def _progress(label):
 def cmd_reproduce(args):
     from .study import reproduce
 
-    doc = reproduce(args.out, jobs=args.jobs).doc
+    doc = reproduce(args.out, jobs=args.jobs, set_name=args.set).doc
     print(summary_table(doc))
     print(f"\nreport: {Path(args.out) / 'report.html'}  (also report.md, results.json, runs/)")
     return 0 if all(r["status"] == "ok" for r in doc["runs"]) else 1
@@ -236,6 +236,9 @@ def build_parser():
     p = sub.add_parser("reproduce", help="re-do the paper's simulation study and write a report")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--set", default="paper", choices=["paper", "realistic"],
+                   help="'paper' (default): the paper's idealised study; 'realistic': limits, lags, Dryden wind, "
+                        "payload, and the SMC beside BC and BSTSMC")
     p.set_defaults(func=cmd_reproduce)
     p = sub.add_parser("run", help="run one scenario file")
     p.add_argument("file", help="a TOML scenario file")

@@ -85,8 +85,14 @@ def high_frequency_share(t, u, cutoff=50.0, segment=1.0):
 
 
 def sample_jitter(u, start_index=0):
-    """RMS of the sample-to-sample change ``u[k+1] - u[k]`` of each column from ``start_index`` on, shape (m,)."""
-    return np.sqrt(np.mean(np.diff(np.asarray(u)[start_index:], axis=0) ** 2, axis=0))
+    """RMS of the sample-to-sample change ``u[k+1] - u[k]`` of each column from ``start_index`` on, shape (m,).
+
+    NaN where fewer than two samples remain (a run that stopped early).
+    """
+    u = np.asarray(u)[start_index:]
+    if u.shape[0] < 2:
+        return np.full(u.shape[1], np.nan)
+    return np.sqrt(np.mean(np.diff(u, axis=0) ** 2, axis=0))
 
 
 def limit_cycle_amplitude(u, start_index=0):
@@ -97,6 +103,8 @@ def limit_cycle_amplitude(u, start_index=0):
     """
     u = np.asarray(u, dtype=float)[start_index:]
     width = 21
+    if u.shape[0] < width + 1:
+        return np.full(u.shape[1], np.nan)  # too short (a run that stopped early)
     kernel = np.ones(width) / width
     out = np.empty(u.shape[1])
     for i in range(u.shape[1]):

@@ -15,8 +15,16 @@ import numpy as np
 
 from .sim.result import COORDS
 
-CONTROLLERS = ("bc", "bstsmc")
-SCENARIOS = {"stabilization": "paper-stabilization", "tracking": "paper-tracking"}
+#: The study sets: their shipped scenario files and controllers. 'paper' is the paper's idealised
+#: study; 'realistic' adds actuator limits and lags, Dryden wind and a payload, and the first-order SMC.
+SETS = {
+    "paper": {"files": {"stabilization": "paper-stabilization", "tracking": "paper-tracking"},
+              "controllers": ("bc", "bstsmc")},
+    "realistic": {"files": {"stabilization": "realistic-stabilization", "tracking": "realistic-tracking"},
+                  "controllers": ("bc", "smc", "bstsmc")},
+}
+CONTROLLERS = SETS["paper"]["controllers"]
+SCENARIOS = SETS["paper"]["files"]
 
 
 @dataclass(frozen=True)
@@ -26,24 +34,31 @@ class RunSpec:
     scenario: str
     controller: str
     wind: bool
+    set_name: str = "paper"
 
     @property
     def run_id(self):
         return f"{self.scenario}-{self.controller}-{'wind' if self.wind else 'nowind'}"
 
 
-def study_specs():
-    """The eight runs of the paper study, in report order."""
-    return [RunSpec(s, c, w) for s in SCENARIOS for w in (True, False) for c in CONTROLLERS]
+def study_specs(set_name="paper"):
+    """The runs of a study set, in report order (the paper's: eight)."""
+    if set_name not in SETS:
+        from .errors import UserError
+
+        raise UserError(f"--set: unknown study set {set_name!r}; choose one of {', '.join(SETS)}")
+    spec = SETS[set_name]
+    return [RunSpec(s, c, w, set_name) for s in spec["files"] for w in (True, False) for c in spec["controllers"]]
 
 
 def scenario_for(spec, substeps=None):
     """The validated scenario of a run: the shipped paper file with the run's controller and wind."""
     from . import scenarios
-    from .config import BCConfig, BSTSMCConfig, IntegratorConfig, NoWindConfig
+    from .config import BCConfig, BSTSMCConfig, IntegratorConfig, NoWindConfig, SMCConfig
 
-    base = scenarios.load(SCENARIOS[spec.scenario])
-    update = {"name": spec.run_id, "controller": BCConfig() if spec.controller == "bc" else BSTSMCConfig()}
+    base = scenarios.load(SETS[spec.set_name]["files"][spec.scenario])
+    controllers = {"bc": BCConfig(), "bstsmc": BSTSMCConfig(), "smc": SMCConfig()}
+    update = {"name": spec.run_id, "controller": controllers[spec.controller]}
     if not spec.wind:
         update["wind"] = NoWindConfig()
     if substeps is not None:
@@ -53,7 +68,9 @@ def scenario_for(spec, substeps=None):
 
 def run_metrics(spec, scenario, result):
     """The measures of one run, as a JSON-ready dict in the shape of ``results.json``."""
-    from .metrics import input_metrics, rms, settling_time
+    import dataclasses
+
+    from .metrics import input_metrics, rms, saturation_time, settling_time
 
     entry = {"scenario": spec.scenario, "controller": spec.controller, "wind": spec.wind, "id": spec.run_id,
              "status": result.status if result.ok else f"{result.status}: {result.message}",
@@ -69,6 +86,9 @@ def run_metrics(spec, scenario, result):
         entry["rms_e1"] = {f"{a:g}-{b:g}": rms(t, result.e1, a, b).tolist() for a, b in windows}
     steady = max(0.0, scenario.duration - 10.0)
     entry["inputs"] = {name: input_metrics(t, getattr(result, name), steady_from=steady) for name in ("w", "alpha", "tau")}
+    actuators = scenario.plant_robot.actuators
+    entry["limits"] = dataclasses.asdict(actuators)
+    entry["saturated_s"] = saturation_time(t, result.w, result.alpha, result.tau, actuators)
     hover = scenario.robot.hover_rotor_speed
     entry["limit_cycle"] = {
         "from_s": steady,
@@ -79,12 +99,12 @@ def run_metrics(spec, scenario, result):
     return entry
 
 
-def _tabulate(scenario_name):
+def _tabulate(set_name):
     from . import scenarios
     from .assemble import tabulate_reference
 
     start = time.perf_counter()
-    table = tabulate_reference(scenarios.load(scenario_name))
+    table = tabulate_reference(scenarios.load(SETS[set_name]["files"]["tracking"]))
     return table, time.perf_counter() - start
 
 
@@ -149,7 +169,7 @@ def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, reference_table=
         pending = {}
         tracking = [s for s in specs if s.scenario == "tracking"]
         if tracking and reference_table is None:
-            pending[pool.submit(_tabulate, SCENARIOS["tracking"])] = "ik"
+            pending[pool.submit(_tabulate, tracking[0].set_name)] = "ik"
             say(f"[{time.perf_counter() - start:6.1f} s] started: inverse kinematics of the tracking reference")
         elif tracking:
             reference = {"table": reference_table, "wall_s": None}
@@ -189,23 +209,25 @@ class Study:
     reference_table: object = None
 
 
-def reproduce(out_dir, jobs=2, say=_say):
-    """Re-do the paper's study and write everything to ``out_dir``; returns a :class:`Study`."""
+def reproduce(out_dir, jobs=2, say=_say, set_name="paper"):
+    """Re-do a study set (default: the paper's) and write everything to ``out_dir``; returns a :class:`Study`."""
     from .report import write_report
 
     out = Path(out_dir)
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    entries, results, reference = run_study(jobs=jobs, runs_dir=runs_dir, say=say)
+    entries, results, reference = run_study(study_specs(set_name), jobs=jobs, runs_dir=runs_dir, say=say)
     doc = {
+        "set": set_name,
+        "controllers": list(SETS[set_name]["controllers"]),
         "runs": entries,
         "paper": _paper_numbers(),
         "reference": {"ik_wall_s": reference.get("wall_s"),
                       "ik_mean_iterations": float(np.mean(reference["table"].iterations)) if reference else None,
                       "ik_max_iterations": int(np.max(reference["table"].iterations)) if reference else None},
         "conventions": "MODEL.md of the tiltquad project; see report.md",
-        "integrator": _integrator_summary(),
+        "integrator": _integrator_summary(set_name),
         "runs_wall_s": time.perf_counter() - start,
     }
     (out / "results.json").write_text(json.dumps(doc, indent=1))
@@ -216,8 +238,8 @@ def reproduce(out_dir, jobs=2, say=_say):
     return Study(doc, results, reference.get("table"))
 
 
-def _integrator_summary():
-    sc = scenario_for(study_specs()[0])
+def _integrator_summary(set_name="paper"):
+    sc = scenario_for(study_specs(set_name)[0])
     return {"method": sc.integrator.method, "step_s": sc.sample_time / sc.integrator.substeps,
             "controller_sample_s": sc.sample_time, "hold": "zero-order"}
 

@@ -10,7 +10,7 @@ import numpy as np
 from ..sim.result import COORDS
 from . import figures
 
-LABEL = {"bc": "BC", "bstsmc": "BSTSMC"}
+LABEL = {"bc": "BC", "bstsmc": "BSTSMC", "smc": "SMC"}
 
 
 @dataclass
@@ -45,6 +45,10 @@ def _fmt(v, digits=4):
     return f"{v:.{digits}g}"
 
 
+def _ctrls(doc):
+    return doc.get("controllers", ["bc", "bstsmc"])
+
+
 def _runs_by(doc):
     return {(r["scenario"], r["controller"], r["wind"]): r for r in doc["runs"]}
 
@@ -58,25 +62,27 @@ def _stabilization_section(doc, results, fig_dir):
         "From hover at 8 m to xi_d = [0.6, 0.6, -9, pi/12, pi/12, pi/4, 3pi/5, 2pi/3] with the wind of Eq. (37) "
         "on 0-12.5 s. Settling time: the first sample after the last one whose error lies outside 2 % of "
         "its initial error. The paper reports about 1.7 s (BSTSMC) and 2.3 s (BC) for the position.")
-    header = ["coordinate"] + [f"{LABEL[c]} {'wind' if w else 'no wind'} [s]" for w in (True, False) for c in ("bc", "bstsmc")]
+    ctrls = _ctrls(doc)
+    header = ["coordinate"] + [f"{LABEL[c]} {'wind' if w else 'no wind'} [s]" for w in (True, False) for c in ctrls]
     rows = []
     for coord in COORDS:
         row = [coord]
         for w in (True, False):
-            for c in ("bc", "bstsmc"):
+            for c in ctrls:
                 r = runs.get(("stabilization", c, w), {})
                 row.append(_fmt((r.get("settling_time_s") or {}).get(coord)))
         rows.append(row)
     pos = []
     for w in (True, False):
-        for c in ("bc", "bstsmc"):
+        for c in ctrls:
             st = runs.get(("stabilization", c, w), {}).get("settling_time_s") or {}
             vals = [st.get(k) for k in ("x", "y", "z")]
             pos.append(_fmt(max(vals)) if all(v is not None for v in vals) else "n/a")
     rows.append(["position (max of x, y, z)"] + pos)
-    rows.append(["paper, position"] + [_fmt(SETTLING_TIME_POSITION[c]) if w else "-" for w in (True, False) for c in ("bc", "bstsmc")])
+    rows.append(["paper, position"] + [_fmt(SETTLING_TIME_POSITION[c]) if w and c in SETTLING_TIME_POSITION else "-"
+                                       for w in (True, False) for c in ctrls])
     sec.tables.append(Table("Settling times (2 % band)", header, rows))
-    wind_runs = {c: results.get(f"stabilization-{c}-wind") for c in ("bc", "bstsmc")}
+    wind_runs = {c: results.get(f"stabilization-{c}-wind") for c in ctrls}
     wind_runs = {c: r for c, r in wind_runs.items() if r is not None and r.samples > 1}
     if wind_runs:
         items = [
@@ -123,18 +129,29 @@ def _tracking_section(doc, results, fig_dir):
             rows.append(row)
         wind = "with wind" if window == "2.5-12.5" else "wind off"
         sec.tables.append(Table(f"Table III, {window} s ({wind}): ours beside the paper's, ratio = ours / paper", header, rows))
-    header = ["RMS"] + [f"{LABEL[c]} {w}" for c in ("bc", "bstsmc") for w in ("2.5-12.5", "12.5-22.5")]
+    ctrls = _ctrls(doc)
+    header = ["RMS"] + [f"{LABEL[c]} {w}" for c in ctrls for w in ("2.5-12.5", "12.5-22.5")]
     rows = []
     for i in range(8):
         row = [f"e1({i + 1}) {COORDS[i]}"]
-        for c in ("bc", "bstsmc"):
+        for c in ctrls:
             r = runs.get(("tracking", c, False), {}).get("rms_e1") or {}
             for w in ("2.5-12.5", "12.5-22.5"):
                 row.append(_fmt(r[w][i]) if w in r else "n/a")
         rows.append(row)
     sec.tables.append(Table("The same runs without any wind (not in the paper)", header, rows))
+    if set(ctrls) != {"bc", "bstsmc"}:
+        rows = []
+        for i in range(8):
+            row = [f"e1({i + 1}) {COORDS[i]}"]
+            for c in ctrls:
+                r = runs.get(("tracking", c, True), {}).get("rms_e1") or {}
+                for w in ("2.5-12.5", "12.5-22.5"):
+                    row.append(_fmt(r[w][i]) if w in r else "n/a")
+            rows.append(row)
+        sec.tables.append(Table("RMS of e1 with wind, every controller of this set", header, rows))
     rows = []
-    for c in ("bc", "bstsmc"):
+    for c in ctrls:
         a = (runs.get(("tracking", c, True), {}).get("rms_e1") or {}).get("2.5-12.5")
         b = (runs.get(("tracking", c, False), {}).get("rms_e1") or {}).get("2.5-12.5")
         if a and b:
@@ -142,7 +159,7 @@ def _tracking_section(doc, results, fig_dir):
     if rows:
         sec.tables.append(Table("How much the wind raises the RMS in 2.5-12.5 s: RMS(wind) / RMS(no wind)",
                                 ["controller"] + [f"e1({i + 1})" for i in range(8)], rows))
-    wind_runs = {c: results.get(f"tracking-{c}-wind") for c in ("bc", "bstsmc")}
+    wind_runs = {c: results.get(f"tracking-{c}-wind") for c in ctrls}
     wind_runs = {c: r for c, r in wind_runs.items() if r is not None and r.samples > 1}
     if wind_runs:
         target = next(iter(wind_runs.values())).xi_ed[:, :3]
@@ -253,6 +270,27 @@ CONVENTIONS = [
 ]
 
 
+def _saturation_section(doc, results, fig_dir):
+    sec = Section("Actuator limits: when and how long they were active")
+    sec.paragraphs.append("Seconds each command spent at or beyond its limit (rotor speeds, tilts, joint torques), "
+                          "and, for the runs with wind, the timeline of the saturated actuators.")
+    rows = []
+    for r in doc["runs"]:
+        sat = r.get("saturated_s")
+        if sat:
+            rows.append([r["id"], r["status"], " ".join(f"{v:.2f}" for v in sat["w"]),
+                         " ".join(f"{v:.2f}" for v in sat["alpha"]), " ".join(f"{v:.2f}" for v in sat["tau"])])
+    sec.tables.append(Table("Time at a limit [s], per actuator", ["run", "status", "w", "alpha", "tau"], rows))
+    runs = {k: v for k, v in results.items() if k.endswith("-wind") and v.samples > 1}
+    limits = next((r["limits"] for r in doc["runs"] if r.get("limits")), None)
+    if runs and limits:
+        from ..robot import Actuators
+
+        figures.saturation_figure(runs, Actuators(**limits), fig_dir / "saturation-timeline.png")
+        sec.figures.append(("saturation-timeline.png", "Saturation timeline of the runs with wind"))
+    return sec
+
+
 def _sections(doc, results, fig_dir):
     conv = Section("Conventions and integrator", paragraphs=list(CONVENTIONS))
     runs = Section("Runs")
@@ -261,8 +299,11 @@ def _sections(doc, results, fig_dir):
                                _fmt(r.get("real_time_factor"), 3)] for r in doc["runs"]]))
     runs.paragraphs.append("Every signal of every run is in runs/<run>.csv (one column per component) and "
                            "runs/<run>.npz (numpy.load); results.json holds the measures.")
-    return [_claims_section(doc), _stabilization_section(doc, results, fig_dir),
-            _tracking_section(doc, results, fig_dir), _inputs_section(doc), conv, runs]
+    out = [_claims_section(doc), _stabilization_section(doc, results, fig_dir),
+           _tracking_section(doc, results, fig_dir), _inputs_section(doc)]
+    if any(any(any(v) for v in (r.get("saturated_s") or {}).values()) for r in doc["runs"]) or doc.get("set") == "realistic":
+        out.append(_saturation_section(doc, results, fig_dir))
+    return out + [conv, runs]
 
 
 def _markdown(title, sections):
@@ -317,7 +358,8 @@ def write_report(out_dir, doc, results):
     fig_dir = out / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
     sections = _sections(doc, results, fig_dir)
-    title = "tiltquad: the BSTSMC paper's simulation study, re-done"
+    title = ("tiltquad: the BSTSMC paper's simulation study, re-done" if doc.get("set", "paper") == "paper" else
+             f"tiltquad: the paper's study, {doc['set']} set (limits, lags, Dryden wind, payload; BC, SMC, BSTSMC)")
     (out / "report.md").write_text(_markdown(title, sections))
     (out / "report.html").write_text(_html(title, sections))
     return out / "report.html"

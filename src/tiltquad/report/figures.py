@@ -2,8 +2,8 @@
 
 import numpy as np
 
-COLORS = {"bc": "tab:blue", "bstsmc": "tab:red"}
-LABELS = {"bc": "BC", "bstsmc": "BSTSMC"}
+COLORS = {"bc": "tab:blue", "bstsmc": "tab:red", "smc": "tab:purple"}
+LABELS = {"bc": "BC", "bstsmc": "BSTSMC", "smc": "SMC"}
 
 PANELS = {
     "position": (slice(0, 3), ("x [m]", "y [m]", "z [m]"), "xi"),
@@ -106,4 +106,29 @@ def error_figure(runs, title, path):
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def saturation_figure(runs, actuators, path):
+    """One raster row per actuator (rotors, tilts, joints) per run: dark where its command is at a limit.
+
+    ``runs`` maps a run name to a SimResult; ``actuators`` is a :class:`~tiltquad.robot.Actuators`.
+    """
+    plt = _plt()
+    from ..actuation import ActuatorModel
+
+    fig, axes = plt.subplots(len(runs), 1, figsize=(8, 1.2 + 1.1 * len(runs)), sharex=True, squeeze=False)
+    for ax, (name, res) in zip(axes[:, 0], runs.items()):
+        model = ActuatorModel(actuators, res.w.shape[1])
+        rows = [np.concatenate(model.saturated(res.w[k], res.alpha[k], res.tau[k])) for k in range(res.samples)]
+        grid = np.array(rows, dtype=float).T
+        ax.imshow(grid, aspect="auto", cmap="Greys", vmin=0, vmax=1, interpolation="nearest",
+                  extent=(res.t[0], res.t[-1], grid.shape[0] - 0.5, -0.5))
+        n = res.w.shape[1]
+        ax.set_yticks(range(grid.shape[0]), [f"w{i + 1}" for i in range(n)] + [f"a{i + 1}" for i in range(n)] + ["tau1", "tau2"],
+                      fontsize=6)
+        ax.set_title(name, fontsize=8)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
     plt.close(fig)

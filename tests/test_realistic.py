@@ -1,0 +1,36 @@
+"""`tiltquad reproduce --set realistic`: limits, lags, Dryden wind and a payload, for BC, SMC and BSTSMC."""
+
+import json
+
+import pytest
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def realistic(tmp_path_factory):
+    from tiltquad.study import reproduce
+
+    out = tmp_path_factory.mktemp("realistic")
+    st = reproduce(out, jobs=2, say=lambda m: None, set_name="realistic")
+    st.out = out
+    return st
+
+
+def test_results_hold_every_run_with_its_limits_and_saturation(realistic):
+    doc = json.loads((realistic.out / "results.json").read_text())
+    assert doc["set"] == "realistic" and doc["controllers"] == ["bc", "smc", "bstsmc"]
+    assert len(doc["runs"]) == 12 and {r["controller"] for r in doc["runs"]} == {"bc", "smc", "bstsmc"}
+    for r in doc["runs"]:
+        assert r["limits"]["w_max"] == 900.0 and r["limits"]["alpha_max"] == 0.7
+        assert set(r["saturated_s"]) == {"w", "alpha", "tau"} and len(r["saturated_s"]["w"]) == 4
+        assert r["status"] == "ok" or ":" in r["status"]  # a failure is recorded with its reason
+    # the BC always completes; the limits are reached somewhere in the set
+    assert all(r["status"] == "ok" for r in doc["runs"] if r["controller"] == "bc")
+    assert any(max(r["saturated_s"]["alpha"]) > 0 for r in doc["runs"])
+
+
+def test_report_shows_the_saturation_timeline(realistic):
+    md = (realistic.out / "report.md").read_text()
+    assert "saturation-timeline.png" in md and "SMC" in md
+    assert (realistic.out / "figures" / "saturation-timeline.png").stat().st_size > 10_000
