@@ -75,3 +75,10 @@ def test_missing_file_and_bad_toml(tmp_path):
     (tmp_path / "bad.toml").write_text("duration = = 3")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_scenario(tmp_path / "bad.toml")
+
+
+def test_round_trip_of_a_realistic_scenario(tmp_path):
+    sc = scenarios.load("realistic-tracking")
+    save_scenario(sc, tmp_path / "r.toml")
+    back = load_scenario(tmp_path / "r.toml")
+    assert back == sc and back.payload.mass == 0.15 and back.robot.actuators.w_max == 900.0

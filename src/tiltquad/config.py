@@ -315,11 +315,20 @@ def load_scenario(path):
     return scenario_from_dict(data, str(path))
 
 
+def _drop_none(obj):
+    """TOML has no null: unset optional fields (None) are left out, and read back as their default."""
+    if isinstance(obj, dict):
+        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, list):
+        return [_drop_none(v) for v in obj]
+    return obj
+
+
 def scenario_to_toml(scenario):
-    """The scenario as TOML text (every field written out, defaults included)."""
+    """The scenario as TOML text (every set field written out, defaults included)."""
     import tomli_w
 
-    return tomli_w.dumps(scenario.model_dump(mode="json"))
+    return tomli_w.dumps(_drop_none(scenario.model_dump(mode="json")))
 
 
 def save_scenario(scenario, path):
