@@ -24,6 +24,8 @@ SETS = {
                   "controllers": ("bc", "smc", "bstsmc")},
 }
 CONTROLLERS = SETS["paper"]["controllers"]
+#: The paper's estimate of the disturbance bound ("||dZ|| < 80"), for the gain conditions (27)/(33).
+PAPER_DISTURBANCE_BOUND = 80.0
 SCENARIOS = SETS["paper"]["files"]
 
 
@@ -88,6 +90,13 @@ def run_metrics(spec, scenario, result):
     entry["inputs"] = {name: input_metrics(t, getattr(result, name), steady_from=steady) for name in ("w", "alpha", "tau")}
     actuators = scenario.plant_robot.actuators
     entry["limits"] = dataclasses.asdict(actuators)
+    if spec.controller == "bstsmc":
+        from .control import SuperTwistingController
+        from .dynamics import Dynamics
+
+        c = scenario.controller
+        ctrl = SuperTwistingController(Dynamics(scenario.robot), k1=c.k1, rho1=c.rho1, rho2=c.rho2)
+        entry["gain_conditions"] = ctrl.gain_conditions(PAPER_DISTURBANCE_BOUND)
     entry["saturated_s"] = saturation_time(t, result.w, result.alpha, result.tau, actuators)
     hover = scenario.robot.hover_rotor_speed
     entry["limit_cycle"] = {
