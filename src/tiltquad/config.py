@@ -298,21 +298,24 @@ def scenario_from_dict(data, source=""):
         raise ConfigError(format_validation_error(exc, source)) from None
 
 
-def load_scenario(path):
-    """Read and validate a TOML scenario file."""
+def read_toml(path, what="scenario"):
+    """The mapping in a TOML file; a :class:`ConfigError` names the file if it cannot be read or parsed."""
     import tomllib
     from pathlib import Path
 
-    path = Path(path)
     try:
-        text = path.read_text()
+        text = Path(path).read_text()
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the scenario file ({exc.strerror})") from None
+        raise ConfigError(f"{path}: cannot read the {what} file ({exc.strerror})") from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
-    return scenario_from_dict(data, str(path))
+
+
+def load_scenario(path):
+    """Read and validate a TOML scenario file."""
+    return scenario_from_dict(read_toml(path), str(path))
 
 
 def _drop_none(obj):

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from ..config import format_validation_error, load_scenario, scenario_from_dict
+from ..config import format_validation_error, load_scenario, read_toml, scenario_from_dict
 from ..errors import ConfigError
 from .spec import GridVary, NormalVary, ScaleVary, UniformVary, CampaignSpec
 
@@ -169,17 +169,10 @@ def load_campaign(path, runs=None):
     origin = str(path)
     if not p.exists() and str(path) in campaigns.names():
         p = campaigns.path(str(path))
-        text = p.read_text()
+        data = tomllib.loads(p.read_text())
     else:
         origin = str(p.resolve())
-        try:
-            text = p.read_text()
-        except OSError as exc:
-            raise ConfigError(f"{path}: cannot read the campaign file ({exc.strerror})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+        data = read_toml(p, "campaign")
     if runs is not None:
         if runs < 1:
             raise ConfigError(f"--runs: must be >= 1, got {runs}")
