@@ -128,6 +128,7 @@ def saturation_figure(runs, actuators, path):
         ax.set_yticks(range(grid.shape[0]), [f"w{i + 1}" for i in range(n)] + [f"a{i + 1}" for i in range(n)] + ["tau1", "tau2"],
                       fontsize=6)
         ax.set_title(name, fontsize=8)
+    axes[-1, 0].set_xlim(0.0, max(res.t[-1] for res in runs.values()))  # runs of different lengths share the axis
     axes[-1, 0].set_xlabel("t [s]")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
