@@ -16,9 +16,8 @@ from .model import (cholesky_solve_into, dynamics_into, fk_into, model_terms, sp
 CONTROLLERS = {"bc": 0, "bstsmc": 1}
 WINDS = {"none": 0, "sinusoid": 1}
 METHODS = {"euler": 0, "rk2": 1, "rk4": 2}
-STAGE_INSET = 1e-9
-SINGULARITY_COS = 1e-6
-DIVERGENCE_LIMIT = 1e6
+# The same thresholds as the Python loop (Numba freezes module globals at compile time).
+from ..sim.loop import DIVERGENCE_LIMIT, SINGULARITY_COS, STAGE_INSET  # noqa: E402
 
 
 @njit(cache=True, error_model="numpy", inline="always")
