@@ -79,12 +79,18 @@ def _held_rhs(plant, held, tau, start, h):
     inside the step at both ends, whatever the rounding of ``start + h``.
     For a smooth wind the shift is negligible (1e-12 s at a 1 ms step).
     """
-    lo, hi = start + STAGE_INSET * h, start + (1.0 - STAGE_INSET) * h
+    inside = _stage_window(start, h)
 
     def rhs(t, y):
-        return plant.derivative(min(max(t, lo), hi), y, held, tau)
+        return plant.derivative(inside(t), y, held, tau)
 
     return rhs
+
+
+def _stage_window(start, h):
+    """Clamp a stage time into ``[start, start + h]`` shrunk by ``STAGE_INSET * h`` at both ends."""
+    lo, hi = start + STAGE_INSET * h, start + (1.0 - STAGE_INSET) * h
+    return lambda t: min(max(t, lo), hi)
 
 
 class Sensor:
@@ -129,13 +135,13 @@ class Sensor:
 
 def _lagged_rhs(plant, w_cmd, alpha_cmd, tau, start, h):
     """Right-hand side of ``[xi, dxi, actuator states]`` over one step with the commands held."""
-    lo, hi = start + STAGE_INSET * h, start + (1.0 - STAGE_INSET) * h
+    inside = _stage_window(start, h)
     acts = plant.actuators
 
     def rhs(t, y):
         state = y[16:]
         w, alpha = acts.outputs(state, w_cmd, alpha_cmd)
-        body = plant.derivative(min(max(t, lo), hi), y[:16], plant.actuation.wrench(w, alpha), tau)
+        body = plant.derivative(inside(t), y[:16], plant.actuation.wrench(w, alpha), tau)
         return np.concatenate([body, acts.derivative(state, w_cmd, alpha_cmd)])
 
     return rhs
@@ -234,8 +240,7 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         "xi_ed": np.full((n, 6), np.nan),
     }
     allocation = _allocation_of(plant, controller) if allocator is None else allocator
-    can_compile = (compiled_path_available(plant, controller) and isinstance(allocation, Actuation)
-                   and plant.payload is None and (sensor is None or sensor.ideal))
+    can_compile = compiled_path_available(plant, controller, allocation, sensor)
     compiled = can_compile if backend == "auto" else backend == "compiled"
     if compiled and not can_compile:
         raise ValueError("backend: the compiled path runs only the built-in controllers (BC, BSTSMC), winds "
@@ -254,11 +259,13 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     return SimResult(status, message, signals, meta)
 
 
-def compiled_path_available(plant, controller):
-    """Whether this plant and controller can run on the compiled loop (and Numba is installed).
+def compiled_path_available(plant, controller, allocation=None, sensor=None):
+    """Whether this run can take the compiled loop (and Numba is installed).
 
     Only the exact built-in classes qualify: a subclass may change what the compiled
     loop would hard-code (a plant's dynamics, a controller's law, a wind's force).
+    The compiled loop has ideal actuators, the pseudo-inverse allocation, no payload
+    and a perfect sensor.
     """
     from ..control import BacksteppingController, SuperTwistingController
     from ..wind import NoWind, SinusoidalWind
@@ -267,7 +274,11 @@ def compiled_path_available(plant, controller):
         return False
     if type(plant.wind) not in (NoWind, SinusoidalWind) or not isinstance(controller.model, Dynamics):
         return False
-    if not plant.robot.actuators.ideal:
+    if not plant.robot.actuators.ideal or plant.payload is not None:
+        return False
+    if allocation is not None and not isinstance(allocation, Actuation):
+        return False
+    if sensor is not None and not sensor.ideal:
         return False
     try:
         import numba  # noqa: F401
