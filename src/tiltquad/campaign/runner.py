@@ -32,7 +32,7 @@ def _reference_for(scenario):
 def run_row(task):
     """Simulate one run and return its row (a flat dict of JSON values). Never raises for a run's failure."""
     from ..assemble import run_scenario
-    from ..metrics import rms, settling_time
+    from ..batch import summary_metrics
 
     run_id, seed, params, scenario, series_dir = task
     row = {"run_id": run_id, "seed": seed, **{f"param:{k}": v for k, v in params.items()}}
@@ -42,16 +42,16 @@ def run_row(task):
         row.update(status="error", message=f"{type(exc).__name__}: {exc}")
         return row
     row.update(status=result.status, message=result.message, samples=result.samples)
-    if result.samples > 1:
-        for c, v in zip(COORDS, settling_time(result.t, result.e1)):
+    m = summary_metrics(scenario, result)
+    if m:
+        for c, v in zip(COORDS, m["settling_time_s"]):
             row[f"settling_s:{c}"] = float(v) if np.isfinite(v) else None
-        row["final_abs_error_max"] = float(np.max(np.abs(result.e1[-1])))
+        row["final_abs_error_max"] = float(np.max(np.abs(m["final_error"])))
         for name in ("w", "alpha", "tau"):
-            row[f"peak:{name}"] = float(np.max(np.abs(getattr(result, name))))
-        if result.ok:
-            for a, b in scenario.rms_windows:
-                for c, v in zip(COORDS, rms(result.t, result.e1, a, b)):
-                    row[f"rms:{a:g}-{b:g}:{c}"] = float(v)
+            row[f"peak:{name}"] = float(max(m[f"peak_{name}"]))
+        for window, values in m.get("rms_e1", {}).items():
+            for c, v in zip(COORDS, values):
+                row[f"rms:{window}:{c}"] = float(v)
     if series_dir is not None:
         result.save_npz(Path(series_dir) / f"run-{run_id}.npz")
     return row
