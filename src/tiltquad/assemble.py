@@ -96,8 +96,10 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     progress : callable, optional
         ``progress(k, n)`` during the run.
     """
+    import dataclasses
+
     from .dynamics import Dynamics
-    from .sim import Plant, simulate
+    from .sim import Plant, Sensor, simulate
 
     robot = scenario.robot
     plant = Plant(scenario.plant_robot, make_wind(scenario.wind), payload=scenario.payload)
@@ -107,8 +109,6 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
         reference = tabulate_reference(scenario)
     if rng is None and scenario.seed is not None:
         rng = np.random.default_rng(scenario.seed)
-    import dataclasses
-
     meta = {"scenario": scenario.name, "controller": getattr(scenario.controller, "kind", "custom"),
             "wind": scenario.wind.kind, "robot": dataclasses.asdict(scenario.plant_robot),
             "controller_robot": dataclasses.asdict(robot)}
@@ -122,10 +122,8 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
             raise ConfigError(str(exc)) from None
     sensor = None
     if not scenario.sensing.ideal:
-        from .sim import Sensor
-
         sensor = Sensor(scenario.sensing.noise_xi, scenario.sensing.noise_dxi, scenario.sensing.delay)
-    return simulate(plant, controller, reference, allocator=allocator, sensor=sensor, xi0=scenario.initial.xi, dxi0=scenario.initial.dxi,
-                    duration=scenario.duration, sample_time=scenario.sample_time,
+    return simulate(plant, controller, reference, allocator=allocator, sensor=sensor, xi0=scenario.initial.xi,
+                    dxi0=scenario.initial.dxi, duration=scenario.duration, sample_time=scenario.sample_time,
                     integrator=scenario.integrator.method, substeps=scenario.integrator.substeps,
                     rng=rng, progress=progress, meta=meta)
