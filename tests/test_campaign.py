@@ -89,9 +89,14 @@ def test_process_pool_and_dask_give_identical_tables(campaign_file, serial_table
     assert (tmp_path / "dask" / "series" / "run-1.npz").exists() and (tmp_path / "dask" / "runs.csv").exists()
 
 
-def test_a_killed_campaign_resumes_with_every_run_exactly_once(campaign_file, serial_table, tmp_path):
+def test_a_killed_campaign_resumes_with_every_run_exactly_once(tmp_path):
+    # Its own campaign, long enough that the kill lands mid-way however fast the compiled runs are:
+    # 40 runs of 6 s take seconds, the poll below takes 50 ms.
+    path = tmp_path / "long.toml"
+    path.write_text(CAMPAIGN.replace("runs = 6", "runs = 40").replace("values = [1.5]", "values = [6.0]"))
+    n = load_campaign(path).n_runs
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "tiltquad", "campaign", str(campaign_file), "--out", str(out),
+    proc = subprocess.Popen([sys.executable, "-m", "tiltquad", "campaign", str(path), "--out", str(out),
                              "--jobs", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rows = out / "rows.jsonl"
     deadline = time.time() + 120
@@ -100,15 +105,16 @@ def test_a_killed_campaign_resumes_with_every_run_exactly_once(campaign_file, se
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     n_before = len(rows.read_text().splitlines())
-    assert 2 <= n_before < 6
-    again = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(campaign_file), "--out", str(out),
+    assert 2 <= n_before < n
+    again = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(path), "--out", str(out),
                             "--jobs", "2"], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
     ids = [json.loads(line)["run_id"] for line in rows.read_text().splitlines()]
-    assert sorted(ids) == list(range(6))  # nothing duplicated, nothing lost
+    assert sorted(ids) == list(range(n))  # nothing duplicated, nothing lost
     import pyarrow.parquet as pq
 
-    assert pq.read_table(out / "runs.parquet").to_pylist() == serial_table
+    serial = run_campaign(load_campaign(path), tmp_path / "serial", jobs=1, progress=False).to_pylist()
+    assert pq.read_table(out / "runs.parquet").to_pylist() == serial
 
 
 def test_a_dask_worker_killed_mid_campaign_loses_nothing(campaign_file, serial_table, tmp_path):
