@@ -5,6 +5,7 @@ import pytest
 
 from tiltquad.control import BacksteppingController, SuperTwistingController
 from tiltquad.dynamics import Dynamics
+from tiltquad.fast import manipulator as mp
 from tiltquad.fast import model as fm
 from tiltquad.kinematics import Kinematics, LevenbergMarquardtIK
 from tiltquad.multibody import PIN_ORDER as P
@@ -28,20 +29,37 @@ def _rel(a, b):
 @pytest.mark.parametrize("robot", [Robot(), OTHER], ids=["table-i", "other"])
 def test_compiled_model_matches_pinocchio(robot):
     m = fm.pack(robot)
+    par = mp.pack_params(m)
     dyn, kin = Dynamics(robot), Kinematics(robot)
     rng = np.random.default_rng(7)
     for xi, dxi in random_states(rng, 20):
         q, qd = xi[P].copy(), dxi[P].copy()
-        M, h = fm.mass_and_bias(m.jtype, m.axis, m.R_pl, m.t_pl, m.mass, m.com, m.inertia, m.gravity, q, qd)
+        M, h = mp.mass_and_bias(par, q, qd)
         assert _rel(M[np.ix_(P, P)], dyn.mass_matrix(xi)) < 1e-10
         assert _rel(h[P], dyn.bias(xi, dxi)) < 1e-10
         tau = rng.normal(size=8)
-        acc = fm.forward_dynamics(m.jtype, m.axis, m.R_pl, m.t_pl, m.mass, m.com, m.inertia, m.gravity, q, qd, tau[P].copy())
+        acc = mp.forward_dynamics(par, q, qd, tau[P].copy())
         assert _rel(acc[P], dyn.forward(xi, dxi, tau)) < 1e-10
         xe, J, dJ = fm.tool_jacobian(m.jtype, m.axis, m.R_pl, m.t_pl, m.R_tool, m.t_tool, q, qd, True)
         J0, dJ0 = kin.jacobian_and_rate(xi, dxi)
-        assert _rel(xe, kin.tool_coordinates(xi)) < 1e-10
+        assert _rel(xe, kin.tool_coordinates(xi)) < 1e-10 and _rel(mp.tool_coordinates(par, q), xe) < 1e-12
         assert _rel(J[:, P], J0) < 1e-10 and _rel(dJ[:, P], dJ0) < 1e-10
+        # the Cholesky solve of the chain kernels (the IK's) against numpy
+        x = np.zeros(8)
+        fm.cholesky_solve_into(M, tau, np.zeros((8, 8)), np.zeros(8), x)
+        assert _rel(x, np.linalg.solve(M, tau)) < 1e-10
+
+
+def test_specialised_kernels_refuse_a_chain_of_another_structure():
+    m = fm.pack(Robot())
+    mp.pack_params(m)
+    moved = m._replace(t_pl=m.t_pl.copy())
+    moved.t_pl[4] = [0.0, 0.0, 0.1]  # the theta joint off the body origin
+    heavy = m._replace(mass=m.mass.copy())
+    heavy.mass[2] = 0.5              # a massive body on a base joint
+    for chain in (moved, heavy):
+        with pytest.raises(ValueError, match="chain: not the aerial manipulator's structure"):
+            mp.pack_params(chain)
 
 
 def _pair(robot, ctrl_cls, wind, reference, xi0, duration, **kw):

@@ -9,8 +9,7 @@ import numpy as np
 from numba import njit
 
 from ..multibody import PIN_ORDER
-from .loop import chain_tuple
-from .model import cholesky_solve_into, fk_into, tool_jacobian, workspace
+from .model import chain_tuple, cholesky_solve_into, fk_into, tool_jacobian, workspace
 
 
 @njit(cache=True, error_model="numpy")
@@ -41,8 +40,8 @@ def _helix(prm, t, pos, vel, acc):
 def _tool_jacobian_ws(plant, q, ws, xe, J):
     """Tool coordinates (6,) and analytical Jacobian (6, 8), chain-order columns, into ``xe`` and ``J``."""
     jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, R_tool, t_tool = plant
-    fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
-    R, p, a, m33 = ws[0], ws[1], ws[2], ws[9]
+    fk_into(jtype, axis, R_pl, t_pl, q, ws)
+    R, p, a, _, m33 = ws
     for i in range(3):
         xe[i] = p[7, i] + R[7, i, 0] * t_tool[0] + R[7, i, 1] * t_tool[1] + R[7, i, 2] * t_tool[2]
         for k in range(3):

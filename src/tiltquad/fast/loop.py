@@ -10,8 +10,7 @@ import numpy as np
 from numba import njit
 
 from ..multibody import PIN_ORDER
-from .model import (cholesky_solve_into, dynamics_into, fk_into, model_terms, spatial_workspace, tool_coordinates_ws,
-                    tool_from_frames, workspace)
+from .manipulator import frames_into, pack_params, solve_into, terms_into, tool_into
 
 CONTROLLERS = {"bc": 0, "bstsmc": 1}
 WINDS = {"none": 0, "sinusoid": 1}
@@ -48,41 +47,40 @@ def _euler_maps(xi, R, Tinv):
 
 
 @njit(cache=True, error_model="numpy")
-def _rhs(plant, wind, t, y, held, tau, ws, sws, buf, out, ready):
+def _rhs(par, wind, t, y, held, tau, ws, buf, out, ready):
     """d/dt of the chain-order state ``y = [q, qd]`` (16,) with the body wrench and joint torques held.
 
-    ``ready``: ``ws`` already holds the joint frames, M and h at this ``y``.
+    ``ws = (M, h, frames, K)``; ``ready``: it already holds the terms at this ``y``.
     """
-    jtype, axis, R_pl, t_pl, mass, com, inertia, gravity = plant[:8]
+    M, hb, fr, K = ws
     q, qd = y[:8], y[8:]
     if not ready:
-        fk_into(jtype, axis, R_pl, t_pl, mass, inertia, q, ws)
-        dynamics_into(jtype, mass, com, gravity, qd, ws, sws)
-    R, a, h = ws[0], ws[2], ws[6]
-    fW, mW, wv, F = buf[0], buf[1], buf[2], buf[3]
-    # Body wrench to world axes with R_WB (the frame of the body joint, 5), then projected on each
-    # joint's world axis: force on the prismatic joints, torque on the Euler joints (= R f, T^T tau).
+        terms_into(par, q, qd, M, hb, fr)
+    fW, mW, wv, F, acc = buf[0], buf[1], buf[2], buf[3], buf[4]
+    # Body wrench to world axes with R_WB, then projected on each joint's world axis: force on
+    # the prismatic joints (the world axes), torque on the Euler joints (= R f, T^T tau).
     for i in range(3):
-        fW[i] = R[5, i, 0] * held[0] + R[5, i, 1] * held[1] + R[5, i, 2] * held[2]
-        mW[i] = R[5, i, 0] * held[3] + R[5, i, 1] * held[4] + R[5, i, 2] * held[5]
+        fW[i] = fr[i, 0] * held[0] + fr[i, 1] * held[1] + fr[i, 2] * held[2]
+        mW[i] = fr[i, 0] * held[3] + fr[i, 1] * held[4] + fr[i, 2] * held[5]
     _wind(wind, t, wv)
     for j in range(3):
-        F[j] = a[j, 0] * (fW[0] + wv[0]) + a[j, 1] * (fW[1] + wv[1]) + a[j, 2] * (fW[2] + wv[2]) - h[j]
-    for j in range(3, 6):
-        F[j] = a[j, 0] * mW[0] + a[j, 1] * mW[1] + a[j, 2] * mW[2] - h[j]
-    F[6] = tau[0] - h[6]
-    F[7] = tau[1] - h[7]
-    cholesky_solve_into(ws[5], F, ws[7], ws[8], buf[4])
+        F[j] = fW[j] + wv[j] - hb[j]
+    F[3] = mW[2] - hb[3]
+    F[4] = fr[7, 0] * mW[0] + fr[7, 1] * mW[1] + fr[7, 2] * mW[2] - hb[4]
+    F[5] = fr[0, 0] * mW[0] + fr[1, 0] * mW[1] + fr[2, 0] * mW[2] - hb[5]
+    F[6] = tau[0] - hb[6]
+    F[7] = tau[1] - hb[7]
+    solve_into(M, F, K, acc)
     for i in range(8):
         out[i] = qd[i]
-        out[8 + i] = buf[4, i]
+        out[8 + i] = acc[i]
 
 
 @njit(cache=True, error_model="numpy")
-def _step(plant, wind, method, t0, h, y, held, tau, ws, sws, buf, k, ready):
+def _step(par, wind, method, t0, h, y, held, tau, ws, buf, k, ready):
     lo, hi = t0 + STAGE_INSET * h, t0 + (1.0 - STAGE_INSET) * h
     k1, k2, k3, k4, tmp = k[0], k[1], k[2], k[3], k[4]
-    _rhs(plant, wind, max(t0, lo), y, held, tau, ws, sws, buf, k1, ready)
+    _rhs(par, wind, max(t0, lo), y, held, tau, ws, buf, k1, ready)
     if method == 0:
         for i in range(16):
             y[i] += h * k1[i]
@@ -90,37 +88,41 @@ def _step(plant, wind, method, t0, h, y, held, tau, ws, sws, buf, k, ready):
     if method == 1:
         for i in range(16):
             tmp[i] = y[i] + h * k1[i]
-        _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, sws, buf, k2, False)
+        _rhs(par, wind, min(t0 + h, hi), tmp, held, tau, ws, buf, k2, False)
         for i in range(16):
             y[i] += 0.5 * h * (k1[i] + k2[i])
         return
     tm = min(max(t0 + 0.5 * h, lo), hi)
     for i in range(16):
         tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(plant, wind, tm, tmp, held, tau, ws, sws, buf, k2, False)
+    _rhs(par, wind, tm, tmp, held, tau, ws, buf, k2, False)
     for i in range(16):
         tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(plant, wind, tm, tmp, held, tau, ws, sws, buf, k3, False)
+    _rhs(par, wind, tm, tmp, held, tau, ws, buf, k3, False)
     for i in range(16):
         tmp[i] = y[i] + h * k3[i]
-    _rhs(plant, wind, min(t0 + h, hi), tmp, held, tau, ws, sws, buf, k4, False)
+    _rhs(par, wind, min(t0 + h, hi), tmp, held, tau, ws, buf, k4, False)
     for i in range(16):
         y[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @njit(cache=True, error_model="numpy")
-def _wrench_of(Ac, w, alpha, out):
+def _wrench_of(Ac, w, alpha, fw, out):
+    """Body wrench (6,) of rotor speeds and tilts: ``A_c [w^2 sin(alpha); w^2 cos(alpha)]`` (``fw`` scratch)."""
     n = w.shape[0]
+    for i in range(n):
+        w2 = w[i] * w[i]
+        fw[2 * i] = w2 * np.sin(alpha[i])
+        fw[2 * i + 1] = w2 * np.cos(alpha[i])
     for r in range(6):
         s = 0.0
-        for i in range(n):
-            w2 = w[i] * w[i]
-            s += Ac[r, 2 * i] * w2 * np.sin(alpha[i]) + Ac[r, 2 * i + 1] * w2 * np.cos(alpha[i])
+        for c in range(2 * n):
+            s += Ac[r, c] * fw[c]
         out[r] = s
 
 
 @njit(cache=True, error_model="numpy")
-def run_loop(plant, cmodel, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps, Ts, substeps, method, logs):
+def run_loop(par, cpar, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps, Ts, substeps, method, logs):
     """Run the closed loop; fills ``logs`` and returns ``(status code, samples done, final state)``.
 
     The plant state is kept in chain order; the controller and the logs use the paper's order.
@@ -129,11 +131,8 @@ def run_loop(plant, cmodel, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dx
     kind, k1, k2, rho1, rho2 = ctrl
     x1d, dx1d, ddx1d, xi_ed, valid = ref
     (L_xi, L_dxi, L_x1d, L_dx1d, L_ddx1d, L_e1, L_s, L_fqm, L_fq, L_w, L_alpha, L_tau, L_wind, L_xie, L_xied) = logs
-    cj, cax, cRp, ctp, cm, ccom, cI, cg = cmodel[:8]
-    pj, pax, pRp, ptp, pm, pcom, pI, pg, pRt, ptt = plant
-    ws = workspace()
-    cws = workspace()
-    sws = spatial_workspace()
+    ws = (np.zeros((8, 8)), np.zeros(8), np.zeros((8, 3)), np.zeros((5, 5)))  # M, h, frames, Schur scratch
+    cws = (np.zeros((8, 8)), np.zeros(8), np.zeros((8, 3)), np.zeros((5, 5)))
     buf = np.zeros((6, 8))
     kbuf = np.zeros((5, 16))
     y = np.empty(16)  # chain order
@@ -182,13 +181,13 @@ def run_loop(plant, cmodel, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dx
         if k >= valid:
             return 4, done, y
         # --- the plant's frames, M and h at y_k: reused by the tool log and the first RK stage ---
-        model_terms(pj, pax, pRp, ptp, pm, pcom, pI, pg, y[:8], y[8:], ws, sws)
+        terms_into(par, y[:8], y[8:], ws[0], ws[1], ws[2])
         # --- controller, on its own model (the plant's when they are equal): F_QM = M v + h ---
         if same_model:
-            Mc, hc = ws[5], ws[6]
+            Mc, hc = ws[0], ws[1]
         else:
-            model_terms(cj, cax, cRp, ctp, cm, ccom, cI, cg, y[:8], y[8:], cws, sws)
-            Mc, hc = cws[5], cws[6]
+            terms_into(cpar, y[:8], y[8:], cws[0], cws[1], cws[2])
+            Mc, hc = cws[0], cws[1]
         norm2 = 0.0
         for i in range(8):
             e1[i] = x1d[k, i] - xi[i]
@@ -250,34 +249,29 @@ def run_loop(plant, cmodel, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dx
             L_alpha[k, i] = alpha[i]
         L_tau[k, 0], L_tau[k, 1] = tau[0], tau[1]
         _wind(wind, tk, L_wind[k])
-        tool_from_frames(ws, pRt, ptt, L_xie[k])
+        tool_into(par, ws[2], L_xie[k])
         done = k + 1
         if k == n_steps:
             break
         # --- plant over [t_k, t_k+1] with the actuators held ---
-        _wrench_of(Ac, w, alpha, held)
+        _wrench_of(Ac, w, alpha, fw, held)
         for j in range(substeps):
-            _step(plant, wind, method, tk + j * h, h, y, held, tau, ws, sws, buf, kbuf, j == 0)
+            _step(par, wind, method, tk + j * h, h, y, held, tau, ws, buf, kbuf, j == 0)
     return 0, done, y
 
 
 @njit(cache=True, error_model="numpy")
-def reference_tool_coordinates(plant, x1d, valid, P):
+def reference_tool_coordinates(par, x1d, valid, P):
     """Tool coordinates (N, 6) of the reference rows ``x1d`` (paper order) up to ``valid``."""
-    pj, pax, pRp, ptp, pm, pcom, pI, pg, pRt, ptt = plant
-    ws = workspace()
+    fr = np.zeros((8, 3))
     out = np.full((x1d.shape[0], 6), np.nan)
     q = np.zeros(8)
     for k in range(min(valid, x1d.shape[0])):
         for i in range(8):
             q[i] = x1d[k, P[i]]
-        tool_coordinates_ws(pj, pax, pRp, ptp, pm, pI, pRt, ptt, q, ws, out[k])
+        frames_into(par, q, fr)
+        tool_into(par, fr, out[k])
     return out
-
-
-def chain_tuple(model):
-    """The arrays of a :class:`~tiltquad.fast.model.ChainModel` as the tuple the kernels take."""
-    return tuple(np.ascontiguousarray(a) for a in model)
 
 
 def run(plant_model, controller_model, controller, wind, table, actuation, allocation, xi0, dxi0, n_steps,
@@ -300,13 +294,12 @@ def run(plant_model, controller_model, controller, wind, table, actuation, alloc
     else:
         wind_t = (0, np.zeros(3), 0.0, 0.0, 0.0)
     P = PIN_ORDER.astype(np.int64)
-    plant_t = chain_tuple(plant_model)
+    par = pack_params(plant_model)
+    cpar = pack_params(controller_model)
     x1d = np.ascontiguousarray(table.x1d)
     ref = (x1d, np.ascontiguousarray(table.dx1d), np.ascontiguousarray(table.ddx1d),
-           reference_tool_coordinates(plant_t, x1d, int(table.valid), P), int(table.valid))
-    ctrl_t = chain_tuple(controller_model)
-    same = all(np.array_equal(a, b) for a, b in zip(plant_t, ctrl_t))
-    return run_loop(plant_t, ctrl_t, same, ctrl, wind_t, ref,
+           reference_tool_coordinates(par, x1d, int(table.valid), P), int(table.valid))
+    return run_loop(par, cpar, bool(np.array_equal(par, cpar)), ctrl, wind_t, ref,
                     np.ascontiguousarray(actuation.A_c), np.ascontiguousarray(allocation.A_c_pinv),
                     P, np.asarray(xi0, float), np.asarray(dxi0, float),
                     int(n_steps), float(sample_time), int(substeps), METHODS[method], logs)
