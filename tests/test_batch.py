@@ -36,3 +36,14 @@ def test_batch_can_return_whole_results_and_rejects_bad_jobs():
     assert items[0].result.samples == 1001 and items[0].result.ok
     with pytest.raises(ValueError, match="jobs"):
         run_batch(scs, jobs=0)
+
+
+def test_one_job_runs_in_this_process(monkeypatch):
+    import tiltquad.batch as batch
+
+    def no_pool(*args, **kwargs):
+        raise AssertionError("jobs=1 must not start a process pool")
+
+    monkeypatch.setattr(batch, "ProcessPoolExecutor", no_pool)
+    items = run_batch(_scenarios()[:2], jobs=1)
+    assert [i.status for i in items] == ["ok", "ok"]

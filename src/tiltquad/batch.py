@@ -85,7 +85,7 @@ def run_batch(scenarios, jobs=None, reference=None, keep_results=False, chunksiz
         Runs sent to a worker at a time (default: a few per worker).
     """
     scenarios = list(scenarios)
-    jobs = os.cpu_count() or 1 if jobs is None else int(jobs)
+    jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
     if jobs < 1:
         raise ValueError(f"jobs: must be >= 1, got {jobs}")
     tasks = [(i, sc, reference, keep_results) for i, sc in enumerate(scenarios)]
