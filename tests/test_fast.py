@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tiltquad.control import BacksteppingController, SuperTwistingController
+from tiltquad.control import BacksteppingController, SlidingModeController, SuperTwistingController
 from tiltquad.dynamics import Dynamics
 from tiltquad.fast import manipulator as mp
 from tiltquad.fast import model as fm
@@ -78,12 +78,27 @@ def test_compiled_and_python_runs_agree(ctrl_cls):
     np.testing.assert_allclose(fast.xi, slow.xi, rtol=0, atol=1e-9)
     np.testing.assert_allclose(fast.xi_e, slow.xi_e, rtol=0, atol=1e-9)
     # Near S = 0 the sampled super-twisting law has a gain rho1/sqrt(||S||) that amplifies the
-    # paths' different rounding (Pinocchio's ABA against our spatial CRBA + Cholesky): the coordinates
+    # paths' different rounding (Pinocchio's ABA against our composite inertias + Schur solve): the coordinates
     # still agree to 1e-9, the rates and inputs to about 1e-7 (measured 4e-8 and 5e-7 relative).
     np.testing.assert_allclose(fast.dxi, slow.dxi, rtol=0, atol=1e-7)
     np.testing.assert_allclose(fast.w, slow.w, rtol=2e-6)
     for name in ("x1d", "dx1d", "ddx1d", "wind", "t"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name))
+
+
+@pytest.mark.parametrize("layer", [0.0, 0.5])
+def test_sliding_mode_runs_on_the_compiled_path_like_on_the_python_path(layer):
+    smc = lambda model: SlidingModeController(model, k1=8.0, k=5.0, boundary_layer=layer)  # noqa: E731
+    fast, slow = _pair(Robot(), smc, SinusoidalWind(), Setpoint(XID_STAB), XI0_STAB, 2.0)
+    assert fast.meta["backend"] == "compiled" and fast.status == slow.status == "ok"
+    if layer > 0:
+        np.testing.assert_allclose(fast.xi, slow.xi, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(fast.f_qm, slow.f_qm, rtol=0, atol=1e-7 * np.abs(slow.f_qm).max())
+    else:
+        # The sign law switches on S's sign: where S sits at rounding level the two paths may switch
+        # differently in a sample, a kick of K Ts; the coordinates still agree closely.
+        np.testing.assert_allclose(fast.xi, slow.xi, rtol=0, atol=1e-6)
+        assert np.mean(np.sign(fast.s) == np.sign(slow.s)) > 0.99
 
 
 def test_compiled_and_python_agree_with_other_parameters_and_integrators():

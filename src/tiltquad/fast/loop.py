@@ -2,7 +2,7 @@
 
 It mirrors :func:`tiltquad.sim.loop.simulate` step for step (same sampling,
 zero-order hold, stage-time inset, checks and logs) for the built-in
-controllers (BC, BSTSMC) and winds (none, sinusoid); :func:`run` is called
+controllers (BC, BSTSMC, SMC) and winds (none, sinusoid); :func:`run` is called
 by ``simulate`` when a run can take this path.
 """
 
@@ -12,7 +12,7 @@ from numba import njit
 from ..multibody import PIN_ORDER
 from .manipulator import frames_into, pack_params, solve_into, terms_into, tool_into
 
-CONTROLLERS = {"bc": 0, "bstsmc": 1}
+CONTROLLERS = {"bc": 0, "bstsmc": 1, "smc": 2}
 WINDS = {"none": 0, "sinusoid": 1}
 METHODS = {"euler": 0, "rk2": 1, "rk4": 2}
 # The same thresholds as the Python loop (Numba freezes module globals at compile time).
@@ -198,6 +198,13 @@ def run_loop(par, cpar, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, 
         if kind == 0:
             for i in range(8):
                 v[i] = e1[i] + k1[i] * e2[i] + k2[i] * s[i] + ddx1d[k, i]
+        elif kind == 2:  # SMC: k2 holds the switching gain K, rho1 the boundary layer phi
+            for i in range(8):
+                if rho1 == 0.0:
+                    sw = 1.0 if s[i] > 0.0 else (-1.0 if s[i] < 0.0 else 0.0)
+                else:
+                    sw = min(1.0, max(-1.0, s[i] / rho1))
+                v[i] = k1[i] * e2[i] + ddx1d[k, i] + k2[i] * sw
         else:
             root = np.sqrt(norm)
             for i in range(8):
@@ -281,10 +288,12 @@ def run(plant_model, controller_model, controller, wind, table, actuation, alloc
     ``actuation`` is the plant's rotor model (commands to wrench), ``allocation`` the controller's
     (wrench to commands); they differ under model mismatch.
     """
-    from ..control import BacksteppingController
+    from ..control import BacksteppingController, SlidingModeController
 
     if isinstance(controller, BacksteppingController):
         ctrl = (0, controller.k1, controller.k2, 0.0, 0.0)
+    elif isinstance(controller, SlidingModeController):
+        ctrl = (2, controller.k1, controller.k, controller.boundary_layer, 0.0)
     else:
         ctrl = (1, controller.k1, np.zeros(8), controller.rho1, controller.rho2)
     from ..wind import SinusoidalWind

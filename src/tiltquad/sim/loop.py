@@ -185,7 +185,7 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         Stored in the result.
     backend : {'auto', 'compiled', 'python'}
         'compiled' runs the whole loop in compiled code (Numba): built-in
-        controllers (BC, BSTSMC) and winds (none, sinusoid), ideal actuators and
+        controllers (BC, BSTSMC, SMC) and winds (none, sinusoid), ideal actuators and
         pseudo-inverse allocation only. 'python' runs the loop step by step in
         Python with Pinocchio: anything. 'auto' (default) takes the compiled path
         when it can.
@@ -243,7 +243,7 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     can_compile = compiled_path_available(plant, controller, allocation, sensor)
     compiled = can_compile if backend == "auto" else backend == "compiled"
     if compiled and not can_compile:
-        raise ValueError("backend: the compiled path runs only the built-in controllers (BC, BSTSMC), winds "
+        raise ValueError("backend: the compiled path runs only the built-in controllers (BC, BSTSMC, SMC), winds "
                          "(none, sinusoid), ideal actuators and the pseudo-inverse allocation; use backend='python'")
     if not compiled:
         log.update({name: np.full_like(log[base], np.nan) for name, base in
@@ -267,10 +267,11 @@ def compiled_path_available(plant, controller, allocation=None, sensor=None):
     The compiled loop has ideal actuators, the pseudo-inverse allocation, no payload
     and a perfect sensor.
     """
-    from ..control import BacksteppingController, SuperTwistingController
+    from ..control import BacksteppingController, SlidingModeController, SuperTwistingController
     from ..wind import NoWind, SinusoidalWind
 
-    if type(plant) is not Plant or type(controller) not in (BacksteppingController, SuperTwistingController):
+    if type(plant) is not Plant or type(controller) not in (BacksteppingController, SuperTwistingController,
+                                                            SlidingModeController):
         return False
     if type(plant.wind) not in (NoWind, SinusoidalWind) or not isinstance(controller.model, Dynamics):
         return False
