@@ -49,7 +49,7 @@ def robot_to_urdf(robot, name="tiltquad"):
     """
     arm, rotors = robot.arm, robot.rotors
     R_B0 = arm.R_B0
-    lines = [f'<?xml version="1.0"?>', f'<robot name={quoteattr(name)}>']
+    lines = ['<?xml version="1.0"?>', f'<robot name={quoteattr(name)}>']
     lines.append(f'<link name="body">{_inertial(robot.body.mass, (0, 0, 0), robot.body.inertia)}</link>')
     for i, link in enumerate((arm.link1, arm.link2), start=1):
         com = (link.com_fraction * link.length, 0.0, 0.0)

@@ -1,6 +1,5 @@
 """Expanding a campaign into runs: each run's seed, parameter values and scenario."""
 
-import math
 import tomllib
 from dataclasses import dataclass
 from itertools import product

@@ -1,7 +1,5 @@
 """Backstepping controller (BC), Eq. (38) with ddx1d where the paper prints dx1d."""
 
-import numpy as np
-
 from .base import ControlOutput, Controller, gain_vector
 
 
