@@ -4,12 +4,15 @@ Run: python bench/bench_fast.py [--baseline-seconds S] [--batch-runs N] [--repea
 
 Prints one table: the paper's 22.5 s tracking run (BSTSMC, RK4 at 1 kHz, IK reference
 excluded) through
-  - solve_ivp: scipy's RK45 over each 1 ms hold segment with the Python plant
-    (rtol = atol = 1e-10), the way most people would write it;
+  - solve_ivp: scipy's RK45 over each 1 ms hold segment (rtol = atol = 1e-10), the way
+    most people would write it, with the plant's dynamics in plain numpy
+    (bench/numpy_model.py: the baseline issue 3 defines) and, a stronger baseline,
+    with Pinocchio's;
   - python: our step-by-step loop calling Pinocchio;
   - compiled: the whole loop in Numba (warm, best of R);
-the helix IK reference (Python and compiled), a batch of stabilization runs on 2 workers,
-and the memory of one run's logs. Ratios are against the same run in this process.
+the helix IK reference (Python and compiled), a batch of stabilization runs on 2 workers
+that keeps only metrics (with its peak memory, in a fresh process), and the memory of one
+run's logs. Ratios are against the same run in this process.
 """
 
 import argparse
@@ -26,8 +29,11 @@ def _tracking(duration=None):
     return sc if duration is None else sc.model_copy(update={"duration": duration})
 
 
-def solve_ivp_run(scenario, table):
-    """The honest baseline: the same digital loop, each 1 ms hold segment integrated by solve_ivp."""
+def solve_ivp_run(scenario, table, numpy_model=False):
+    """The honest baseline: the same digital loop, each 1 ms hold segment integrated by solve_ivp.
+
+    ``numpy_model``: the plant's M and h from bench/numpy_model.py instead of Pinocchio.
+    """
     from scipy.integrate import solve_ivp
 
     from tiltquad.assemble import make_controller, make_wind
@@ -36,6 +42,10 @@ def solve_ivp_run(scenario, table):
 
     robot = scenario.robot
     plant = Plant(robot, make_wind(scenario.wind))
+    if numpy_model:
+        from numpy_model import NumpyDynamics
+
+        plant.dynamics = NumpyDynamics(robot)
     ctrl = make_controller(scenario.controller, Dynamics(robot))
     Ts = scenario.sample_time
     n = int(round(scenario.duration / Ts)) + 1
@@ -59,21 +69,58 @@ def solve_ivp_run(scenario, table):
     return xi_log
 
 
+def batch_only(n_runs):
+    """Run the batch row alone and print its wall time, successes and peak memory as JSON."""
+    import json
+
+    from tiltquad import scenarios
+    from tiltquad.batch import run_batch
+    from tiltquad.config import SinusoidWindConfig
+
+    base = scenarios.load("paper-stabilization")
+    batch = [base.model_copy(update={"wind": SinusoidWindConfig(amplitude=(1.0 + 0.001 * i, 0.8, 0.5))})
+             for i in range(n_runs)]
+    run_batch(batch[:4], jobs=2)  # writes the compile cache if cold; the timed pool loads it from disk
+    t0 = time.perf_counter()
+    items = run_batch(batch, jobs=2)
+    wall = time.perf_counter() - t0
+    print(json.dumps({"wall": wall, "ok": sum(i.status == "ok" for i in items),
+                      "rss_parent_mb": _own_peak_rss_mb(),
+                      "rss_worker_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1e3}))
+
+
+def _own_peak_rss_mb():
+    """This process's peak resident set (MB) from /proc (getrusage's would carry over from the forking parent)."""
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1]) / 1e3
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+
+
+def _batch_in_subprocess(n_runs):
+    import json
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, __file__, "--batch-only", str(n_runs)], capture_output=True, text=True,
+                         check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main():
     parser = argparse.ArgumentParser(description="fast-kernel benchmarks")
     parser.add_argument("--baseline-seconds", type=float, default=22.5,
                         help="simulated seconds for the solve_ivp and Python rows (default: the whole run)")
-    parser.add_argument("--batch-runs", type=int, default=200, help="stabilization runs in the batch row")
+    parser.add_argument("--batch-runs", type=int, default=1000, help="stabilization runs in the batch row (default 1000)")
     parser.add_argument("--repeat", type=int, default=5, help="repeats of the compiled run (best kept)")
+    parser.add_argument("--batch-only", type=int, metavar="N", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.batch_only:
+        return batch_only(args.batch_only)
 
-    from tiltquad import scenarios
-    from tiltquad.assemble import run_scenario, tabulate_reference
-    from tiltquad.batch import run_batch
+    from tiltquad.assemble import make_reference, run_scenario, sample_times
     from tiltquad.reference import InverseKinematicsReference
-    from tiltquad.assemble import make_reference, sample_times
 
-    rows = []
     full = _tracking()
     # IK reference: compiled (and warm-up), then Python
     ref = make_reference(full.reference, full.robot)
@@ -111,28 +158,25 @@ def main():
     t0 = time.perf_counter()
     base_xi = solve_ivp_run(short, table)
     ivp_wall = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    np_xi = solve_ivp_run(short, table, numpy_model=True)
+    ivp_np_wall = time.perf_counter() - t0
     fast_short_wall = best * short.duration / full.duration
-    gap_ivp = np.max(np.abs(base_xi - fast.xi[:n_short]))
+    gap_ivp = max(np.max(np.abs(base_xi - fast.xi[:n_short])), np.max(np.abs(np_xi - fast.xi[:n_short])))
     gap_py = np.max(np.abs(slow.xi - fast.xi[:n_short]))
 
-    # batch of stabilization runs on 2 workers
-    base = scenarios.load("paper-stabilization")
-    from tiltquad.config import SinusoidWindConfig
-
-    batch = [base.model_copy(update={"wind": SinusoidWindConfig(amplitude=(1.0 + 0.001 * i, 0.8, 0.5))})
-             for i in range(args.batch_runs)]
-    run_batch(batch[:4], jobs=2)
-    t0 = time.perf_counter()
-    items = run_batch(batch, jobs=2)
-    batch_wall = time.perf_counter() - t0
-    ok = sum(i.status == "ok" for i in items)
+    # batch of stabilization runs on 2 workers, in a fresh process so its memory is its own
+    batch = _batch_in_subprocess(args.batch_runs)
     log_mb = sum(a.nbytes for a in fast.signals.values()) / 1e6
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+    batch_wall = batch["wall"]
 
     sim = full.duration
     print(f"{'what':58s} {'wall s':>9s} {'x real time':>12s} {'ratio':>10s}")
     line = lambda what, wall, simulated, ratio="": print(f"{what:58s} {wall:9.3f} {simulated / wall if simulated else float('nan'):12.1f} {ratio:>10s}")  # noqa: E731
-    line(f"tracking, solve_ivp per 1 ms segment ({short.duration:g} s)", ivp_wall, short.duration,
+    line(f"tracking, solve_ivp per 1 ms segment, numpy model ({short.duration:g} s)", ivp_np_wall, short.duration,
+         f"{ivp_np_wall / fast_short_wall:.0f}x")
+    line(f"tracking, solve_ivp per 1 ms segment, Pinocchio ({short.duration:g} s)", ivp_wall, short.duration,
          f"{ivp_wall / fast_short_wall:.0f}x")
     line(f"tracking, Python loop + Pinocchio ({short.duration:g} s)", py_wall, short.duration,
          f"{py_wall / fast_short_wall:.0f}x")
@@ -141,7 +185,9 @@ def main():
     line("IK reference of the helix, compiled", ik_fast, 0, "1x")
     line("tracking with its IK reference, compiled", best + ik_fast, sim)
     print(f"{'batch: %d stabilization runs (25 s) on 2 workers' % args.batch_runs:58s} {batch_wall:9.3f} "
-          f"{args.batch_runs * 60 / batch_wall:9.0f} runs/min ({ok} ok)")
+          f"{args.batch_runs * 60 / batch_wall:9.0f} runs/min ({batch['ok']} ok)")
+    print(f"that batch (metrics only), peak resident: parent {batch['rss_parent_mb']:.0f} MB + 2 workers x "
+          f"{batch['rss_worker_mb']:.0f} MB = {batch['rss_parent_mb'] + 2 * batch['rss_worker_mb']:.0f} MB at most")
     print(f"max |xi| gap to compiled: solve_ivp {gap_ivp:.2e}, Python loop {gap_py:.2e}; IK paths {ik_gap:.2e}")
     print(f"one run's logged signals: {log_mb:.1f} MB; peak RSS of this process: {rss_mb:.0f} MB")
 
