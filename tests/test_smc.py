@@ -25,7 +25,7 @@ def test_the_sign_law_chatters_measurably_more_than_the_bstsmc(runs):
     assert np.all(ratio > 5), ratio  # sample-to-sample rotor speed changes, after the transient
     # the boundary layer removes the chattering (and leaves a small error)
     assert np.all(jitter["smc-layer"] < jitter["bstsmc"])
-    assert runs["smc"].meta["backend"] == "python"
+    assert runs["smc"].meta["backend"] == "compiled"  # a built-in controller: the fast path
 
 
 def test_every_controller_reaches_the_setpoint(runs):

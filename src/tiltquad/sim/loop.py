@@ -227,24 +227,20 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     if sensor is not None:
         sensor.reset(sensor_rng)
     controller.reset(sample_time)
-    n_rotors = plant.actuation.rotors.count
-    log = {
-        "t": t,
-        **{name: np.full((n, 8), np.nan) for name in ("xi", "dxi", "x1d", "dx1d", "ddx1d", "e1", "s", "f_qm")},
-        "f_q": np.full((n, 6), np.nan),
-        "w": np.full((n, n_rotors), np.nan),
-        "alpha": np.full((n, n_rotors), np.nan),
-        "tau": np.full((n, 2), np.nan),
-        "wind": np.full((n, 3), np.nan),
-        "xi_e": np.full((n, 6), np.nan),
-        "xi_ed": np.full((n, 6), np.nan),
-    }
     allocation = _allocation_of(plant, controller) if allocator is None else allocator
     can_compile = compiled_path_available(plant, controller, allocation, sensor)
     compiled = can_compile if backend == "auto" else backend == "compiled"
     if compiled and not can_compile:
         raise ValueError("backend: the compiled path runs only the built-in controllers (BC, BSTSMC, SMC), winds "
                          "(none, sinusoid), ideal actuators and the pseudo-inverse allocation; use backend='python'")
+    # The compiled loop writes every row it keeps (rows past a stop are cut off below), so it
+    # skips the NaN fill: 22 MB for the paper's tracking run, about 5 ms.
+    new = np.empty if compiled else (lambda shape: np.full(shape, np.nan))
+    n_rotors = plant.actuation.rotors.count
+    log = {"t": t, **{name: new((n, 8)) for name in ("xi", "dxi", "x1d", "dx1d", "ddx1d", "e1", "s", "f_qm")}}
+    for name, width in (("f_q", 6), ("w", n_rotors), ("alpha", n_rotors), ("tau", 2), ("wind", 3), ("xi_e", 6),
+                        ("xi_ed", 6)):
+        log[name] = new((n, width))
     if not compiled:
         log.update({name: np.full_like(log[base], np.nan) for name, base in
                     (("w_act", "w"), ("alpha_act", "alpha"), ("tau_act", "tau"), ("xi_meas", "xi"), ("dxi_meas", "dxi"))})
