@@ -282,7 +282,9 @@ def solve_into(M, b, K, x):
             K[i, j] = M[3 + i, 3 + j] - inv_m * (M[0, 3 + i] * M[0, 3 + j] + M[1, 3 + i] * M[1, 3 + j]
                                                  + M[2, 3 + i] * M[2, 3 + j])
         x[3 + i] = b[3 + i] - inv_m * (M[0, 3 + i] * b[0] + M[1, 3 + i] * b[1] + M[2, 3 + i] * b[2])
-    # Cholesky in place (lower triangle; the diagonal keeps the reciprocals) and the two sweeps
+    # Cholesky in place (lower triangle; the diagonal keeps the reciprocals) and the two sweeps.
+    # Written out for the fixed size 5 rather than calling model.cholesky_solve_into (n from the
+    # array's shape): with constant bounds the solve takes 0.09 us instead of 0.155 us, 12 % of a run.
     for i in range(5):
         for j in range(i + 1):
             s = K[i, j]
