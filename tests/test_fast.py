@@ -22,11 +22,19 @@ OTHER = Robot(body={"mass": 2.0, "inertia": (0.03, 0.02, 0.04)}, gravity=9.7,
                    "link2": {"length": 0.25, "mass": 0.2, "inertia": (2e-5, 1e-3, 1e-3)}})
 
 
+# a mount turned about all three axes (not the default's quarter turns), body com on the origin
+_Rm = (np.array([[np.cos(0.3), -np.sin(0.3), 0], [np.sin(0.3), np.cos(0.3), 0], [0, 0, 1]])
+       @ np.array([[1, 0, 0], [0, np.cos(1.1), -np.sin(1.1)], [0, np.sin(1.1), np.cos(1.1)]])
+       @ np.array([[np.cos(-0.7), 0, np.sin(-0.7)], [0, 1, 0], [-np.sin(-0.7), 0, np.cos(-0.7)]]))
+TURNED = Robot(arm={"base_position": (-0.03, 0.04, 0.08), "base_rotation": tuple(map(tuple, _Rm)), "tool_angle": -0.4,
+                    "link1": {"length": 0.2, "mass": 0.25, "inertia": (3e-5, 1e-3, 1.5e-3), "com_fraction": 0.6}})
+
+
 def _rel(a, b):
     return np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b)))
 
 
-@pytest.mark.parametrize("robot", [Robot(), OTHER], ids=["table-i", "other"])
+@pytest.mark.parametrize("robot", [Robot(), OTHER, TURNED], ids=["table-i", "other", "turned-mount"])
 def test_compiled_model_matches_pinocchio(robot):
     m = fm.pack(robot)
     par = mp.pack_params(m)
