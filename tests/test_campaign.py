@@ -54,6 +54,21 @@ def serial_table(campaign_file, tmp_path_factory):
     return run_campaign(load_campaign(campaign_file), tmp_path_factory.mktemp("serial"), jobs=1, progress=False).to_pylist()
 
 
+@pytest.fixture(scope="module")
+def long_file(tmp_path_factory):
+    """The same campaign with 40 runs of 6 s: long enough that a kill lands mid-way however fast
+    the compiled runs are (they take seconds in all; the kills below wait for the first rows)."""
+    path = tmp_path_factory.mktemp("long") / "long.toml"
+    path.write_text(CAMPAIGN.replace("runs = 6", "runs = 40").replace("values = [1.5]", "values = [6.0]"))
+    return path
+
+
+@pytest.fixture(scope="module")
+def long_serial(long_file, tmp_path_factory):
+    return run_campaign(load_campaign(long_file), tmp_path_factory.mktemp("long-serial"), jobs=1,
+                        progress=False).to_pylist()
+
+
 def test_runs_get_their_own_seeds_and_parameters(campaign_file, serial_table):
     plan = load_campaign(campaign_file)
     assert len(set(plan.seeds)) == 6
@@ -89,14 +104,10 @@ def test_process_pool_and_dask_give_identical_tables(campaign_file, serial_table
     assert (tmp_path / "dask" / "series" / "run-1.npz").exists() and (tmp_path / "dask" / "runs.csv").exists()
 
 
-def test_a_killed_campaign_resumes_with_every_run_exactly_once(tmp_path):
-    # Its own campaign, long enough that the kill lands mid-way however fast the compiled runs are:
-    # 40 runs of 6 s take seconds, the poll below takes 50 ms.
-    path = tmp_path / "long.toml"
-    path.write_text(CAMPAIGN.replace("runs = 6", "runs = 40").replace("values = [1.5]", "values = [6.0]"))
-    n = load_campaign(path).n_runs
+def test_a_killed_campaign_resumes_with_every_run_exactly_once(long_file, long_serial, tmp_path):
+    n = len(long_serial)
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "tiltquad", "campaign", str(path), "--out", str(out),
+    proc = subprocess.Popen([sys.executable, "-m", "tiltquad", "campaign", str(long_file), "--out", str(out),
                              "--jobs", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rows = out / "rows.jsonl"
     deadline = time.time() + 120
@@ -106,35 +117,41 @@ def test_a_killed_campaign_resumes_with_every_run_exactly_once(tmp_path):
     proc.wait()
     n_before = len(rows.read_text().splitlines())
     assert 2 <= n_before < n
-    again = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(path), "--out", str(out),
+    again = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(long_file), "--out", str(out),
                             "--jobs", "2"], capture_output=True, text=True)
     assert again.returncode == 0, again.stderr
     ids = [json.loads(line)["run_id"] for line in rows.read_text().splitlines()]
     assert sorted(ids) == list(range(n))  # nothing duplicated, nothing lost
     import pyarrow.parquet as pq
 
-    serial = run_campaign(load_campaign(path), tmp_path / "serial", jobs=1, progress=False).to_pylist()
-    assert pq.read_table(out / "runs.parquet").to_pylist() == serial
+    assert pq.read_table(out / "runs.parquet").to_pylist() == long_serial
 
 
-def test_a_dask_worker_killed_mid_campaign_loses_nothing(campaign_file, serial_table, tmp_path):
+def test_a_dask_worker_killed_mid_campaign_loses_nothing(long_file, long_serial):
+    from dask.distributed import wait
+
     from tiltquad.campaign.runner import dask_client, run_row
 
     client = dask_client(local_workers=2)
     try:
-        plan = load_campaign(campaign_file)
-        pids = list(client.run(os.getpid).values())
+        plan = load_campaign(long_file)
+        pids = client.run(os.getpid)
         futures = [client.submit(run_row, (i, plan.seeds[i], plan.params_of(i), plan.scenario_of(i), None), pure=False,
-                                 retries=5) for i in range(6)]
-        time.sleep(0.3)
-        os.kill(pids[0], signal.SIGKILL)  # the nanny restarts it; its tasks are rescheduled
-        rows = sorted((f.result(timeout=300) for f in futures), key=lambda r: r["run_id"])
+                                 retries=5) for i in range(plan.n_runs)]
+        deadline = time.time() + 120
+        while time.time() < deadline and sum(f.done() for f in futures) < 2:
+            time.sleep(0.02)
+        busy = [addr for addr, keys in client.processing().items() if keys]
+        assert busy and sum(f.done() for f in futures) < len(futures), "the kill must land mid-campaign"
+        os.kill(pids[busy[0]], signal.SIGKILL)  # the nanny restarts it; its tasks are rescheduled
+        wait(futures, timeout=300)
+        rows = sorted((f.result() for f in futures), key=lambda r: r["run_id"])
     finally:
         cluster = client.cluster
         client.close()
         cluster.close()
-    assert [r["run_id"] for r in rows] == list(range(6))
-    assert rows == [{k: v for k, v in r.items()} for r in serial_table]
+    assert [r["run_id"] for r in rows] == list(range(len(long_serial)))
+    assert rows == long_serial
 
 
 @pytest.mark.parametrize("edit, expected", [
