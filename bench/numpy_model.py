@@ -18,6 +18,11 @@ def _rz(q):
     return rot_z(q)
 
 
+def _cross(a, b):
+    """a x b of 3-vectors (numpy's np.cross costs ~10 us a call for 3-vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 class NumpyDynamics:
     """M, h and forward dynamics of a :class:`~tiltquad.robot.Robot` in plain numpy (paper order)."""
 
@@ -59,17 +64,17 @@ class NumpyDynamics:
             J = np.zeros((3, 8))
             J[:, 0:3] = np.eye(3)
             for j, origin in joints[: 3 + b]:
-                J[:, j] = np.cross(Jw[2][:, j], c - origin)
+                J[:, j] = _cross(Jw[2][:, j], c - origin)
             Jv.append(J)
         # bias accelerations: angular, then points
         w = [Jw_b @ dxi, Jw_1 @ dxi, Jw_2 @ dxi]
-        al_b = dxi[5] * dxi[4] * np.cross(a_psi, a_th) + dxi[3] * np.cross(w[0], a_ph)
-        al_1 = al_b + dxi[6] * np.cross(w[0], a6)
-        al_2 = al_1 + dxi[7] * np.cross(w[1], a6)
+        al_b = dxi[5] * dxi[4] * _cross(a_psi, a_th) + dxi[3] * _cross(w[0], a_ph)
+        al_1 = al_b + dxi[6] * _cross(w[0], a6)
+        al_2 = al_1 + dxi[7] * _cross(w[1], a6)
         al = [al_b, al_1, al_2]
 
         def point(alpha, om, r):
-            return np.cross(alpha, r) + np.cross(om, np.cross(om, r))
+            return _cross(alpha, r) + _cross(om, _cross(om, r))
 
         acc0 = point(al_b, w[0], r0)
         acc1 = acc0 + point(al_1, w[1], r1 - r0)
@@ -86,7 +91,7 @@ class NumpyDynamics:
         for b in range(3):
             Iw = Rs[b] @ self.I[b] @ Rs[b].T
             M += self.m[b] * Jv[b].T @ Jv[b] + Jw[b].T @ Iw @ Jw[b]
-            h += Jv[b].T @ (self.m[b] * (acc[b] - self.g)) + Jw[b].T @ (Iw @ al[b] + np.cross(w[b], Iw @ w[b]))
+            h += Jv[b].T @ (self.m[b] * (acc[b] - self.g)) + Jw[b].T @ (Iw @ al[b] + _cross(w[b], Iw @ w[b]))
         return M, h
 
     def forward(self, xi, dxi, force):
