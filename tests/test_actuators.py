@@ -40,6 +40,10 @@ def test_wide_limits_and_no_lags_equal_the_ideal_run():
         np.testing.assert_array_equal(getattr(runs[0], name), getattr(runs[1], name))
     fast = run_scenario(ideal)  # the compiled path of the ideal run agrees too
     np.testing.assert_allclose(fast.xi, runs[0].xi, atol=1e-9)
+    fast_wide = run_scenario(wide)  # and with the wide limits, on the compiled path, equals it bit for bit
+    assert fast_wide.meta["backend"] == "compiled"
+    for name in ("xi", "w", "w_act", "alpha_act", "tau_act"):
+        np.testing.assert_array_equal(getattr(fast_wide, name), getattr(fast, name))
 
 
 def test_first_order_lags_and_the_rate_limit():

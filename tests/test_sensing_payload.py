@@ -30,19 +30,21 @@ def test_payload_changes_the_plant_at_its_time_and_not_the_controller():
     from tiltquad.assemble import make_controller, make_wind, tabulate_reference
     from tiltquad.sim import Plant, simulate
 
-    plant = Plant(sc.robot, make_wind(sc.wind), payload=sc.payload)
-    ctrl = make_controller(sc.controller, Dynamics(sc.robot))
-    res = simulate(plant, ctrl, tabulate_reference(sc), xi0=sc.initial.xi, duration=sc.duration, sample_time=sc.sample_time)
-    assert res.ok and res.meta["backend"] == "python" and plant.carrying
-    assert plant.dynamics.mass_matrix(xi)[0, 0] == pytest.approx(robot.total_mass + 0.3)
-    assert ctrl.model.mass_matrix(xi)[0, 0] == pytest.approx(robot.total_mass)
-    # nothing happens before the pick-up; the BC sags after it
     free = run_scenario(_scenario(controller={"kind": "bc"}))
-    k = int(1.5 / sc.sample_time)
-    np.testing.assert_allclose(res.xi[:k + 1], free.xi[:k + 1], atol=1e-9)  # (free ran on the compiled path)
-    assert np.abs(res.e1[-1, 2] - free.e1[-1, 2]) > 0.01
-    plant.reset()
-    assert not plant.carrying and plant.dynamics.mass_matrix(xi)[0, 0] == pytest.approx(robot.total_mass)
+    for backend in ("python", "compiled"):
+        plant = Plant(sc.robot, make_wind(sc.wind), payload=sc.payload)
+        ctrl = make_controller(sc.controller, Dynamics(sc.robot))
+        res = simulate(plant, ctrl, tabulate_reference(sc), xi0=sc.initial.xi, duration=sc.duration,
+                       sample_time=sc.sample_time, backend=backend)
+        assert res.ok and res.meta["backend"] == backend and plant.carrying
+        assert plant.dynamics.mass_matrix(xi)[0, 0] == pytest.approx(robot.total_mass + 0.3)
+        assert ctrl.model.mass_matrix(xi)[0, 0] == pytest.approx(robot.total_mass)
+        # nothing happens before the pick-up; the BC sags after it
+        k = int(1.5 / sc.sample_time)
+        np.testing.assert_allclose(res.xi[:k + 1], free.xi[:k + 1], atol=1e-9)
+        assert np.abs(res.e1[-1, 2] - free.e1[-1, 2]) > 0.01
+        plant.reset()
+        assert not plant.carrying and plant.dynamics.mass_matrix(xi)[0, 0] == pytest.approx(robot.total_mass)
 
 
 def test_sensor_delay_and_seeded_noise():

@@ -82,7 +82,7 @@ def tabulate_reference(scenario, progress=None):
     return reference.tabulate(t, np.array(scenario.initial.xi))
 
 
-def run_scenario(scenario, *, reference=None, controller=None, rng=None, progress=None):
+def run_scenario(scenario, *, reference=None, controller=None, rng=None, progress=None, backend="auto"):
     """Simulate a scenario and return its :class:`~tiltquad.sim.SimResult`.
 
     Parameters
@@ -95,6 +95,8 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     rng : numpy.random.Generator, optional
     progress : callable, optional
         ``progress(k, n)`` during the run.
+    backend : {'auto', 'compiled', 'python'}
+        As in :func:`tiltquad.sim.simulate`.
     """
     import dataclasses
 
@@ -126,4 +128,4 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     return simulate(plant, controller, reference, allocator=allocator, sensor=sensor, xi0=scenario.initial.xi,
                     dxi0=scenario.initial.dxi, duration=scenario.duration, sample_time=scenario.sample_time,
                     integrator=scenario.integrator.method, substeps=scenario.integrator.substeps,
-                    rng=rng, progress=progress, meta=meta)
+                    rng=rng, progress=progress, meta=meta, backend=backend)

@@ -1,9 +1,14 @@
-"""The closed loop compiled whole (Numba): controller, allocation, plant integration and logging.
+"""The closed loop compiled whole (Numba): sensing, controller, allocation, actuators, plant and logging.
 
 It mirrors :func:`tiltquad.sim.loop.simulate` step for step (same sampling,
 zero-order hold, stage-time inset, checks and logs) for the built-in
-controllers (BC, BSTSMC, SMC) and winds (none, sinusoid); :func:`run` is called
-by ``simulate`` when a run can take this path.
+controllers (BC, BSTSMC, SMC), winds (none, sinusoid, constant, 1-cosine
+gust, tabulated, Dryden), actuator models (limits, lags, tilt rate limit),
+sensor (noise, delay) and payload, with the pseudo-inverse allocation;
+:func:`run` packs them and is called by ``simulate`` when a run can take
+this path. Random numbers (turbulence, sensor noise) are drawn in Python
+beforehand, in the order the Python loop draws them, so both paths see the
+same ones.
 """
 
 import numpy as np
@@ -13,22 +18,59 @@ from ..multibody import PIN_ORDER
 from .manipulator import frames_into, pack_params, solve_into, terms_into, tool_into
 
 CONTROLLERS = {"bc": 0, "bstsmc": 1, "smc": 2}
-WINDS = {"none": 0, "sinusoid": 1}
+WINDS = {"none": 0, "sinusoid": 1, "constant": 2, "gust": 3, "tabulated": 4, "dryden": 5}
 METHODS = {"euler": 0, "rk2": 1, "rk4": 2}
 # The same thresholds as the Python loop (Numba freezes module globals at compile time).
 from ..sim.loop import DIVERGENCE_LIMIT, SINGULARITY_COS, STAGE_INSET  # noqa: E402
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _wind(wind, t, out):
-    kind, amp, omega, t_on, t_off = wind
-    if kind == 1 and t_on <= t < t_off:
-        s = np.sin(omega * t) + np.cos(omega * t)
-        for i in range(3):
-            out[i] = amp[i] * s
-    else:
-        for i in range(3):
-            out[i] = 0.0
+def _wind(wind, t, dxi, out):
+    """Wind force (3,) N in F_W at time ``t`` with the translational rates ``dxi[0:3]``, into ``out``.
+
+    ``wind = (kind, vec (3,), f (4,), tab_t (N,), tab_v (N, 3), gust (3, M), axes (3, 3))``, see :func:`pack_wind`.
+    """
+    kind, vec, f, tab_t, tab_v, gust, axes = wind
+    for i in range(3):
+        out[i] = 0.0
+    if kind == 1:  # sinusoid: vec amplitude, f = (omega, t_on, t_off)
+        if f[1] <= t < f[2]:
+            s = np.sin(f[0] * t) + np.cos(f[0] * t)
+            for i in range(3):
+                out[i] = vec[i] * s
+    elif kind == 2:  # constant: vec force, f = (t_on, t_off)
+        if f[0] <= t < f[1]:
+            for i in range(3):
+                out[i] = vec[i]
+    elif kind == 3:  # 1-cosine gust: vec amplitude, f = (start, length)
+        if f[0] <= t < f[0] + f[1]:
+            c = 1.0 - np.cos(2.0 * np.pi * (t - f[0]) / f[1])
+            for i in range(3):
+                out[i] = (0.5 * vec[i]) * c
+    elif kind == 4:  # tabulated, linear between samples (np.interp), zero outside
+        n = tab_t.shape[0]
+        if tab_t[0] <= t <= tab_t[n - 1]:
+            if t == tab_t[n - 1]:
+                for i in range(3):
+                    out[i] = tab_v[n - 1, i]
+            else:
+                j = np.searchsorted(tab_t, t, side="right") - 1
+                for i in range(3):
+                    slope = (tab_v[j + 1, i] - tab_v[j, i]) / (tab_t[j + 1] - tab_t[j])
+                    out[i] = slope * (t - tab_t[j]) + tab_v[j, i]
+    elif kind == 5:  # Dryden drag: vec mean wind, f = (0.5 rho CdA, dt), gust (3, M) samples per component
+        pos = max(t, 0.0) / f[1]
+        j = int(pos)
+        frac = pos - j
+        v0, v1, v2 = 0.0, 0.0, 0.0
+        for c in range(3):
+            g = (1.0 - frac) * gust[c, j] + frac * gust[c, j + 1]
+            v0 += g * axes[c, 0]
+            v1 += g * axes[c, 1]
+            v2 += g * axes[c, 2]
+        v0, v1, v2 = vec[0] + v0 - dxi[0], vec[1] + v1 - dxi[1], vec[2] + v2 - dxi[2]
+        s = f[0] * np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        out[0], out[1], out[2] = s * v0, s * v1, s * v2
 
 
 @njit(cache=True, error_model="numpy")
@@ -47,66 +89,6 @@ def _euler_maps(xi, R, Tinv):
 
 
 @njit(cache=True, error_model="numpy")
-def _rhs(par, wind, t, y, held, tau, ws, buf, out, ready):
-    """d/dt of the chain-order state ``y = [q, qd]`` (16,) with the body wrench and joint torques held.
-
-    ``ws = (M, h, frames, K)``; ``ready``: it already holds the terms at this ``y``.
-    """
-    M, hb, fr, K = ws
-    q, qd = y[:8], y[8:]
-    if not ready:
-        terms_into(par, q, qd, M, hb, fr)
-    fW, mW, wv, F, acc = buf[0], buf[1], buf[2], buf[3], buf[4]
-    # Body wrench to world axes with R_WB, then projected on each joint's world axis: force on
-    # the prismatic joints (the world axes), torque on the Euler joints (= R f, T^T tau).
-    for i in range(3):
-        fW[i] = fr[i, 0] * held[0] + fr[i, 1] * held[1] + fr[i, 2] * held[2]
-        mW[i] = fr[i, 0] * held[3] + fr[i, 1] * held[4] + fr[i, 2] * held[5]
-    _wind(wind, t, wv)
-    for j in range(3):
-        F[j] = fW[j] + wv[j] - hb[j]
-    F[3] = mW[2] - hb[3]
-    F[4] = fr[7, 0] * mW[0] + fr[7, 1] * mW[1] + fr[7, 2] * mW[2] - hb[4]
-    F[5] = fr[0, 0] * mW[0] + fr[1, 0] * mW[1] + fr[2, 0] * mW[2] - hb[5]
-    F[6] = tau[0] - hb[6]
-    F[7] = tau[1] - hb[7]
-    solve_into(M, F, K, acc)
-    for i in range(8):
-        out[i] = qd[i]
-        out[8 + i] = acc[i]
-
-
-@njit(cache=True, error_model="numpy")
-def _step(par, wind, method, t0, h, y, held, tau, ws, buf, k, ready):
-    lo, hi = t0 + STAGE_INSET * h, t0 + (1.0 - STAGE_INSET) * h
-    k1, k2, k3, k4, tmp = k[0], k[1], k[2], k[3], k[4]
-    _rhs(par, wind, max(t0, lo), y, held, tau, ws, buf, k1, ready)
-    if method == 0:
-        for i in range(16):
-            y[i] += h * k1[i]
-        return
-    if method == 1:
-        for i in range(16):
-            tmp[i] = y[i] + h * k1[i]
-        _rhs(par, wind, min(t0 + h, hi), tmp, held, tau, ws, buf, k2, False)
-        for i in range(16):
-            y[i] += 0.5 * h * (k1[i] + k2[i])
-        return
-    tm = min(max(t0 + 0.5 * h, lo), hi)
-    for i in range(16):
-        tmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(par, wind, tm, tmp, held, tau, ws, buf, k2, False)
-    for i in range(16):
-        tmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(par, wind, tm, tmp, held, tau, ws, buf, k3, False)
-    for i in range(16):
-        tmp[i] = y[i] + h * k3[i]
-    _rhs(par, wind, min(t0 + h, hi), tmp, held, tau, ws, buf, k4, False)
-    for i in range(16):
-        y[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-
-
-@njit(cache=True, error_model="numpy")
 def _wrench_of(Ac, w, alpha, fw, out):
     """Body wrench (6,) of rotor speeds and tilts: ``A_c [w^2 sin(alpha); w^2 cos(alpha)]`` (``fw`` scratch)."""
     n = w.shape[0]
@@ -121,26 +103,144 @@ def _wrench_of(Ac, w, alpha, fw, out):
         out[r] = s
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _delivered(act, y, w_cmd, a_cmd, w_out, a_out):
+    """Delivered rotor speeds and tilts: the lag states in ``y[16:]`` where lagged, else the commands."""
+    tm, ts = act[6], act[7]
+    n = w_cmd.shape[0]
+    i = 16
+    for r in range(n):
+        w_out[r] = y[i + r] if tm > 0 else w_cmd[r]
+    if tm > 0:
+        i += n
+    for r in range(n):
+        a_out[r] = y[i + r] if ts > 0 else a_cmd[r]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rhs(par, wind, act, Ac, t, y, cmd, ws, buf, out, ready):
+    """d/dt of the chain-order state ``y = [q, qd, actuator states]`` with the commands held.
+
+    ``cmd = (held wrench (6,), tau (2,), w_cmd, alpha_cmd, w_del, alpha_del, fw)``: with lagged
+    actuators the wrench is rebuilt here from the delivered speeds and tilts. ``ws = (M, h,
+    frames, K)``; ``ready``: it already holds the terms at this ``y``.
+    """
+    held, tau, w_cmd, a_cmd, w_del, a_del, fw = cmd
+    M, hb, fr, K = ws
+    q, qd = y[:8], y[8:16]
+    tm, ts, rate = act[6], act[7], act[4]
+    lagged = tm > 0 or ts > 0
+    if lagged:
+        _delivered(act, y, w_cmd, a_cmd, w_del, a_del)
+        _wrench_of(Ac, w_del, a_del, fw, held)
+    if not ready:
+        terms_into(par, q, qd, M, hb, fr)
+    fW, mW, wv, F, acc = buf[0], buf[1], buf[2], buf[3], buf[4]
+    # Body wrench to world axes with R_WB, then projected on each joint's world axis: force on
+    # the prismatic joints (the world axes), torque on the Euler joints (= R f, T^T tau).
+    for i in range(3):
+        fW[i] = fr[i, 0] * held[0] + fr[i, 1] * held[1] + fr[i, 2] * held[2]
+        mW[i] = fr[i, 0] * held[3] + fr[i, 1] * held[4] + fr[i, 2] * held[5]
+    _wind(wind, t, qd, wv)
+    for j in range(3):
+        F[j] = fW[j] + wv[j] - hb[j]
+    F[3] = mW[2] - hb[3]
+    F[4] = fr[7, 0] * mW[0] + fr[7, 1] * mW[1] + fr[7, 2] * mW[2] - hb[4]
+    F[5] = fr[0, 0] * mW[0] + fr[1, 0] * mW[1] + fr[2, 0] * mW[2] - hb[5]
+    F[6] = tau[0] - hb[6]
+    F[7] = tau[1] - hb[7]
+    solve_into(M, F, K, acc)
+    for i in range(8):
+        out[i] = qd[i]
+        out[8 + i] = acc[i]
+    if lagged:
+        n = w_cmd.shape[0]
+        i = 16
+        if tm > 0:
+            for r in range(n):
+                out[i + r] = (w_cmd[r] - y[i + r]) / tm
+            i += n
+        if ts > 0:
+            for r in range(n):
+                out[i + r] = min(max((a_cmd[r] - y[i + r]) / ts, -rate), rate)
+
+
 @njit(cache=True, error_model="numpy")
-def run_loop(par, cpar, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, n_steps, Ts, substeps, method, logs):
+def _step(par, wind, act, Ac, method, t0, h, y, cmd, ws, buf, k, ready):
+    """One step of Euler (0), Heun's RK2 (1) or RK4 (2) over ``[t0, t0 + h]``; ``k`` (5, ny) is scratch.
+
+    The stages run through one call site of the (inlined) right-hand side, which keeps the
+    compile time down; stage times are kept inside the step as in the Python loop.
+    """
+    lo, hi = t0 + STAGE_INSET * h, t0 + (1.0 - STAGE_INSET) * h
+    ny = y.shape[0]
+    tmp = k[4, :ny]
+    n_stages = 1 if method == 0 else (2 if method == 1 else 4)
+    for st in range(n_stages):
+        if st == 0:
+            ts = max(t0, lo)
+            src = y
+        else:
+            a = h if (method == 1 or st == 3) else 0.5 * h
+            ts = min(t0 + h, hi) if (method == 1 or st == 3) else min(max(t0 + 0.5 * h, lo), hi)
+            prev = k[st - 1, :ny]
+            for i in range(ny):
+                tmp[i] = y[i] + a * prev[i]
+            src = tmp
+        _rhs(par, wind, act, Ac, ts, src, cmd, ws, buf, k[st, :ny], ready and st == 0)
+    k1, k2, k3, k4 = k[0, :ny], k[1, :ny], k[2, :ny], k[3, :ny]
+    if method == 0:
+        for i in range(ny):
+            y[i] += h * k1[i]
+    elif method == 1:
+        for i in range(ny):
+            y[i] += 0.5 * h * (k1[i] + k2[i])
+    else:
+        for i in range(ny):
+            y[i] += (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, error_model="numpy")
+def run_loop(plant, ctrl, wind, ref, alloc, act, sense, sim, logs):
     """Run the closed loop; fills ``logs`` and returns ``(status code, samples done, final state)``.
 
+    ``plant = (par, par_carrying, t_attach, cpar)``: the plant's parameters before and after the
+    payload is picked up, the time of the pick-up and the controller's model.
+    ``alloc = (A_c plant, pinv(A_c) controller)``; ``act = (w_lo, w_hi, a_lo, a_hi, rate,
+    tau_max (2,), T_motor, T_servo)``; ``sense = (sensing, delay, noise_xi (N, 8), noise_dxi (N, 8))``;
+    ``sim = (P, xi0, dxi0, n_steps, Ts, substeps, method)``.
     The plant state is kept in chain order; the controller and the logs use the paper's order.
     Codes: 0 ok, 1 not finite, 2 too large, 3 Euler singularity, 4 reference ends, 5 control not finite.
     """
+    par0, par1, t_attach, cpar = plant
     kind, k1, k2, rho1, rho2 = ctrl
     x1d, dx1d, ddx1d, xi_ed, valid = ref
-    (L_xi, L_dxi, L_x1d, L_dx1d, L_ddx1d, L_e1, L_s, L_fqm, L_fq, L_w, L_alpha, L_tau, L_wind, L_xie, L_xied) = logs
+    Ac, Ac_pinv = alloc
+    w_lo, w_hi, a_lo, a_hi, rate, tau_max, tm, ts = act
+    sensing, delay, N_xi, N_dxi = sense
+    P, xi0, dxi0, n_steps, Ts, substeps, method = sim
+    (L_xi, L_dxi, L_x1d, L_dx1d, L_ddx1d, L_e1, L_s, L_fqm, L_fq, L_w, L_alpha, L_tau, L_wind, L_xie, L_xied,
+     L_wact, L_aact, L_tauact, L_xim, L_dxim) = logs
+    n_rot = Ac.shape[1] // 2
+    n_act = (n_rot if tm > 0 else 0) + (n_rot if ts > 0 else 0)
+    ny = 16 + n_act
     ws = (np.zeros((8, 8)), np.zeros(8), np.zeros((8, 3)), np.zeros((5, 5)))  # M, h, frames, Schur scratch
     cws = (np.zeros((8, 8)), np.zeros(8), np.zeros((8, 3)), np.zeros((5, 5)))
     buf = np.zeros((6, 8))
-    kbuf = np.zeros((5, 16))
-    y = np.empty(16)  # chain order
+    kbuf = np.zeros((5, ny))
+    y = np.zeros(ny)  # chain order, then the actuator states
     for i in range(8):
         y[P[i]] = xi0[i]
         y[8 + P[i]] = dxi0[i]
+    same0 = (not sensing) and np.all(par0 == cpar)
+    same1 = (not sensing) and np.all(par1 == cpar)
+    par, same, carrying = par0, same0, False
     xi = np.zeros(8)
     dxi = np.zeros(8)
+    xm = np.zeros(8)
+    dxm = np.zeros(8)
+    qm = np.zeros(8)
+    qdm = np.zeros(8)
     z = np.zeros(8)
     e1 = np.zeros(8)
     e2 = np.zeros(8)
@@ -149,14 +249,14 @@ def run_loop(par, cpar, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, 
     vc = np.zeros(8)
     f_qm = np.zeros(8)
     wrench = np.zeros(6)
-    held = np.zeros(6)
-    tau = np.zeros(2)
     R = np.zeros((3, 3))
     Tinv = np.zeros((3, 3))
-    n_rot = Ac.shape[1] // 2
     w = np.zeros(n_rot)
     alpha = np.zeros(n_rot)
-    fw = np.zeros(2 * n_rot)
+    cmd = (np.zeros(6), np.zeros(2), np.zeros(n_rot), np.zeros(n_rot), np.zeros(n_rot), np.zeros(n_rot),
+           np.zeros(2 * n_rot))
+    held, tau_l, w_l, a_l, w_d, a_d, fw = cmd
+    tau = np.zeros(2)
     h = Ts / substeps
     n = n_steps + 1
     done = 0
@@ -180,18 +280,34 @@ def run_loop(par, cpar, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, 
             return 3, done, y
         if k >= valid:
             return 4, done, y
+        if not carrying and tk >= t_attach - 1e-12:
+            par, same, carrying = par1, same1, True
+        # --- the measurement: the state `delay` samples old (the first while there is none), plus noise ---
+        if sensing:
+            j = max(0, k - delay)  # that sample's true state is in the logs, unless it is this one
+            for i in range(8):
+                if j < k:
+                    xm[i], dxm[i] = L_xi[j, i] + N_xi[k, i], L_dxi[j, i] + N_dxi[k, i]
+                else:
+                    xm[i], dxm[i] = xi[i] + N_xi[k, i], dxi[i] + N_dxi[k, i]
+        else:
+            for i in range(8):
+                xm[i], dxm[i] = xi[i], dxi[i]
         # --- the plant's frames, M and h at y_k: reused by the tool log and the first RK stage ---
-        terms_into(par, y[:8], y[8:], ws[0], ws[1], ws[2])
-        # --- controller, on its own model (the plant's when they are equal): F_QM = M v + h ---
-        if same_model:
+        terms_into(par, y[:8], y[8:16], ws[0], ws[1], ws[2])
+        # --- controller, on its own model at what it measures (the plant's terms when they are equal) ---
+        if same:
             Mc, hc = ws[0], ws[1]
         else:
-            terms_into(cpar, y[:8], y[8:], cws[0], cws[1], cws[2])
+            for i in range(8):
+                qm[P[i]] = xm[i]
+                qdm[P[i]] = dxm[i]
+            terms_into(cpar, qm, qdm, cws[0], cws[1], cws[2])
             Mc, hc = cws[0], cws[1]
         norm2 = 0.0
         for i in range(8):
-            e1[i] = x1d[k, i] - xi[i]
-            e2[i] = dx1d[k, i] - dxi[i]
+            e1[i] = x1d[k, i] - xm[i]
+            e2[i] = dx1d[k, i] - dxm[i]
             s[i] = k1[i] * e1[i] + e2[i]
             norm2 += s[i] * s[i]
         norm = np.sqrt(norm2)
@@ -224,8 +340,8 @@ def run_loop(par, cpar, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, 
         for i in range(8):
             if not np.isfinite(f_qm[i]):
                 return 5, done, y
-        # --- body wrench and allocation ---
-        _euler_maps(xi, R, Tinv)
+        # --- body wrench (with the measured attitude), allocation, actuator limits ---
+        _euler_maps(xm, R, Tinv)
         for i in range(3):
             wrench[i] = R[0, i] * f_qm[0] + R[1, i] * f_qm[1] + R[2, i] * f_qm[2]
             wrench[3 + i] = Tinv[0, i] * f_qm[3] + Tinv[1, i] * f_qm[4] + Tinv[2, i] * f_qm[5]
@@ -238,14 +354,30 @@ def run_loop(par, cpar, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, 
         for i in range(n_rot):
             w[i] = np.sqrt(np.hypot(fw[2 * i], fw[2 * i + 1]))
             alpha[i] = np.arctan2(fw[2 * i], fw[2 * i + 1])
+            w_l[i] = min(max(w[i], w_lo), w_hi)
+            a_l[i] = min(max(alpha[i], a_lo), a_hi)
+        for i in range(2):
+            tau_l[i] = min(max(tau[i], -tau_max[i]), tau_max[i])
+        if k == 0:  # the lag states start at the first (limited) commands
+            j = 16
+            if tm > 0:
+                for r in range(n_rot):
+                    y[j + r] = w_l[r]
+                j += n_rot
+            if ts > 0:
+                for r in range(n_rot):
+                    y[j + r] = a_l[r]
+        _delivered(act, y, w_l, a_l, w_d, a_d)
         # --- log ---
         for i in range(8):
             L_xi[k, i] = xi[i]
             L_dxi[k, i] = dxi[i]
+            L_xim[k, i] = xm[i]
+            L_dxim[k, i] = dxm[i]
             L_x1d[k, i] = x1d[k, i]
             L_dx1d[k, i] = dx1d[k, i]
             L_ddx1d[k, i] = ddx1d[k, i]
-            L_e1[k, i] = e1[i]
+            L_e1[k, i] = x1d[k, i] - xi[i]
             L_s[k, i] = s[i]
             L_fqm[k, i] = f_qm[i]
         for i in range(6):
@@ -254,16 +386,20 @@ def run_loop(par, cpar, same_model, ctrl, wind, ref, Ac, Ac_pinv, P, xi0, dxi0, 
         for i in range(n_rot):
             L_w[k, i] = w[i]
             L_alpha[k, i] = alpha[i]
+            L_wact[k, i] = w_d[i]
+            L_aact[k, i] = a_d[i]
         L_tau[k, 0], L_tau[k, 1] = tau[0], tau[1]
-        _wind(wind, tk, L_wind[k])
+        L_tauact[k, 0], L_tauact[k, 1] = tau_l[0], tau_l[1]
+        _wind(wind, tk, y[8:16], L_wind[k])
         tool_into(par, ws[2], L_xie[k])
         done = k + 1
         if k == n_steps:
             break
-        # --- plant over [t_k, t_k+1] with the actuators held ---
-        _wrench_of(Ac, w, alpha, fw, held)
+        # --- plant over [t_k, t_k+1] with the commands held ---
+        if n_act == 0:
+            _wrench_of(Ac, w_l, a_l, fw, held)
         for j in range(substeps):
-            _step(par, wind, method, tk + j * h, h, y, held, tau, ws, buf, kbuf, j == 0)
+            _step(par, wind, act, Ac, method, tk + j * h, h, y, cmd, ws, buf, kbuf, j == 0)
     return 0, done, y
 
 
@@ -281,14 +417,59 @@ def reference_tool_coordinates(par, x1d, valid, P):
     return out
 
 
-def run(plant_model, controller_model, controller, wind, table, actuation, allocation, xi0, dxi0, n_steps,
-        sample_time, substeps, method, logs):
-    """Python-side wrapper: pack arguments, run :func:`run_loop`; returns ``(code, samples, final state (16,))``.
+def pack_wind(wind, duration):
+    """The tuple :func:`_wind` takes for a built-in wind model (after its ``reset``).
 
-    ``actuation`` is the plant's rotor model (commands to wrench), ``allocation`` the controller's
-    (wrench to commands); they differ under model mismatch.
+    Dryden turbulence is sampled ahead to ``duration``, in the order the Python path would
+    draw it (one block of each component per 4096 samples, in time order).
+    """
+    from ..wind import ConstantWind, DrydenWind, OneMinusCosineGust, SinusoidalWind, TabulatedWind
+
+    z3, z4, zt, zv, zg, za = np.zeros(3), np.zeros(4), np.zeros(2), np.zeros((2, 3)), np.zeros((3, 2)), np.eye(3)
+    f = z4.copy()
+    if type(wind) is SinusoidalWind:
+        f[:3] = wind.angular_frequency, wind.t_on, wind.t_off
+        return 1, np.asarray(wind.amplitude, float), f, zt, zv, zg, za
+    if type(wind) is ConstantWind:
+        f[:2] = wind.t_on, wind.t_off
+        return 2, np.asarray(wind.value, float), f, zt, zv, zg, za
+    if type(wind) is OneMinusCosineGust:
+        f[:2] = wind.start, wind.length
+        return 3, np.asarray(wind.amplitude, float), f, zt, zv, zg, za
+    if type(wind) is TabulatedWind:
+        return 4, z3, f, np.ascontiguousarray(wind.t, float), np.ascontiguousarray(wind.values, float), zg, za
+    if type(wind) is DrydenWind:
+        block = 4096 * wind.dt
+        t = 0.0
+        while True:  # what the Python path's calls in time order would have drawn, block by block
+            wind.gust(t)
+            if t > duration:
+                break
+            t = min(t + block, duration + 2.0 * wind.dt)
+        gust = np.array([c.values for c in wind.components])
+        f[:2] = 0.5 * wind.air_density * wind.drag_area, wind.dt
+        return 5, np.asarray(wind.mean, float), f, zt, zv, np.ascontiguousarray(gust), np.ascontiguousarray(wind.axes)
+    return 0, z3, f, zt, zv, zg, za
+
+
+def compiled_wind(wind):
+    """Whether the compiled loop has this wind model (the exact built-in classes only)."""
+    from ..wind import ConstantWind, DrydenWind, NoWind, OneMinusCosineGust, SinusoidalWind, TabulatedWind
+
+    return type(wind) in (NoWind, SinusoidalWind, ConstantWind, OneMinusCosineGust, TabulatedWind, DrydenWind)
+
+
+def run(plant, controller, allocation, sensor, table, xi0, dxi0, n_steps, sample_time, substeps, method, logs):
+    """Python-side wrapper: pack arguments, run :func:`run_loop`; returns ``(code, samples, final state)``.
+
+    ``plant`` is a :class:`~tiltquad.sim.loop.Plant` (after ``reset``, its wind reset too),
+    ``allocation`` the controller side's :class:`~tiltquad.actuation.Actuation`, ``sensor`` a
+    :class:`~tiltquad.sim.loop.Sensor` (after ``reset``) or None; ``logs`` the 20 arrays in
+    :func:`run_loop`'s order.
     """
     from ..control import BacksteppingController, SlidingModeController
+    from ..robot import with_payload
+    from .model import pack
 
     if isinstance(controller, BacksteppingController):
         ctrl = (0, controller.k1, controller.k2, 0.0, 0.0)
@@ -296,19 +477,29 @@ def run(plant_model, controller_model, controller, wind, table, actuation, alloc
         ctrl = (2, controller.k1, controller.k, controller.boundary_layer, 0.0)
     else:
         ctrl = (1, controller.k1, np.zeros(8), controller.rho1, controller.rho2)
-    from ..wind import SinusoidalWind
-
-    if isinstance(wind, SinusoidalWind):
-        wind_t = (1, wind.amplitude.astype(float), wind.angular_frequency, wind.t_on, wind.t_off)
-    else:
-        wind_t = (0, np.zeros(3), 0.0, 0.0, 0.0)
     P = PIN_ORDER.astype(np.int64)
-    par = pack_params(plant_model)
-    cpar = pack_params(controller_model)
+    par = pack_params(pack(plant.robot))
+    if plant.payload is not None:
+        carrying = pack_params(pack(with_payload(plant.robot, plant.payload.mass, plant.payload.inertia)))
+        t_attach = float(plant.payload.t_attach)
+    else:
+        carrying, t_attach = par, np.inf
+    cpar = pack_params(pack(controller.model.robot))
     x1d = np.ascontiguousarray(table.x1d)
     ref = (x1d, np.ascontiguousarray(table.dx1d), np.ascontiguousarray(table.ddx1d),
            reference_tool_coordinates(par, x1d, int(table.valid), P), int(table.valid))
-    return run_loop(par, cpar, bool(np.array_equal(par, cpar)), ctrl, wind_t, ref,
-                    np.ascontiguousarray(actuation.A_c), np.ascontiguousarray(allocation.A_c_pinv),
-                    P, np.asarray(xi0, float), np.asarray(dxi0, float),
-                    int(n_steps), float(sample_time), int(substeps), METHODS[method], logs)
+    a = plant.actuators
+    tau_max = np.full(2, np.inf) if a.t_lo is None else -np.asarray(a.t_lo, float)
+    act = (float(a.w_lo), float(a.w_hi), float(a.a_lo), float(a.a_hi), float(a.rate), tau_max, float(a.tm),
+           float(a.ts))
+    n = int(n_steps) + 1
+    if sensor is None:
+        sense = (False, 0, np.zeros((1, 8)), np.zeros((1, 8)))
+    else:  # the Python path draws 8 + 8 normals per sample, in this order
+        draws = sensor.rng.standard_normal((n, 16))
+        sense = (True, int(sensor.delay), sensor.noise_xi * draws[:, :8], sensor.noise_dxi * draws[:, 8:])
+    sim = (P, np.asarray(xi0, float), np.asarray(dxi0, float), int(n_steps), float(sample_time), int(substeps),
+           METHODS[method])
+    return run_loop((par, carrying, t_attach, cpar), ctrl, pack_wind(plant.wind, n_steps * sample_time), ref,
+                    (np.ascontiguousarray(plant.actuation.A_c), np.ascontiguousarray(allocation.A_c_pinv)),
+                    act, sense, sim, logs)

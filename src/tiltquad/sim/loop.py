@@ -231,23 +231,21 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     can_compile = compiled_path_available(plant, controller, allocation, sensor)
     compiled = can_compile if backend == "auto" else backend == "compiled"
     if compiled and not can_compile:
-        raise ValueError("backend: the compiled path runs only the built-in controllers (BC, BSTSMC, SMC), winds "
-                         "(none, sinusoid), ideal actuators and the pseudo-inverse allocation; use backend='python'")
+        raise ValueError("backend: the compiled path runs the built-in controllers (BC, BSTSMC, SMC), winds, "
+                         "actuator models, sensor and payload with the pseudo-inverse allocation only; "
+                         "use backend='python'")
     # The compiled loop writes every row it keeps (rows past a stop are cut off below), so it
     # skips the NaN fill: 22 MB for the paper's tracking run, about 5 ms.
     new = np.empty if compiled else (lambda shape: np.full(shape, np.nan))
     n_rotors = plant.actuation.rotors.count
     log = {"t": t, **{name: new((n, 8)) for name in ("xi", "dxi", "x1d", "dx1d", "ddx1d", "e1", "s", "f_qm")}}
     for name, width in (("f_q", 6), ("w", n_rotors), ("alpha", n_rotors), ("tau", 2), ("wind", 3), ("xi_e", 6),
-                        ("xi_ed", 6)):
+                        ("xi_ed", 6), ("w_act", n_rotors), ("alpha_act", n_rotors), ("tau_act", 2), ("xi_meas", 8),
+                        ("dxi_meas", 8)):
         log[name] = new((n, width))
-    if not compiled:
-        log.update({name: np.full_like(log[base], np.nan) for name, base in
-                    (("w_act", "w"), ("alpha_act", "alpha"), ("tau_act", "tau"), ("xi_meas", "xi"), ("dxi_meas", "dxi"))})
     args = (plant, controller, allocation, table, xi, dxi, n_steps, sample_time, integrator, substeps, log)
-    status, message, done = _compiled_loop(*args) if compiled else _python_loop(*args, progress, sensor)
-    if compiled:  # ideal actuators deliver what is commanded; the controller measures the true state
-        log.update(w_act=log["w"], alpha_act=log["alpha"], tau_act=log["tau"], xi_meas=log["xi"], dxi_meas=log["dxi"])
+    status, message, done = (_compiled_loop(*args, sensor if sensor is not None and not sensor.ideal else None)
+                             if compiled else _python_loop(*args, progress, sensor))
     signals = {name: arr[:done] for name, arr in log.items()}
     meta = dict(meta or {})
     meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration,
@@ -259,27 +257,21 @@ def compiled_path_available(plant, controller, allocation=None, sensor=None):
     """Whether this run can take the compiled loop (and Numba is installed).
 
     Only the exact built-in classes qualify: a subclass may change what the compiled
-    loop would hard-code (a plant's dynamics, a controller's law, a wind's force).
-    The compiled loop has ideal actuators, the pseudo-inverse allocation, no payload
-    and a perfect sensor.
+    loop would hard-code (a plant's dynamics, a controller's law, a wind's force, a
+    sensor's measurement). The compiled loop has the pseudo-inverse allocation only
+    (the constrained one calls a solver at every sample).
     """
     from ..control import BacksteppingController, SlidingModeController, SuperTwistingController
-    from ..wind import NoWind, SinusoidalWind
+    from ..fast.loop import compiled_wind
 
     if type(plant) is not Plant or type(controller) not in (BacksteppingController, SuperTwistingController,
                                                             SlidingModeController):
         return False
-    if type(plant.wind) not in (NoWind, SinusoidalWind) or not isinstance(controller.model, Dynamics):
+    if not compiled_wind(plant.wind) or type(controller.model) is not Dynamics:
         return False
-    if not plant.robot.actuators.ideal or plant.payload is not None:
+    if allocation is not None and type(allocation) is not Actuation:
         return False
-    if allocation is not None and not isinstance(allocation, Actuation):
-        return False
-    if sensor is not None and not sensor.ideal:
-        return False
-    try:
-        import numba  # noqa: F401
-    except ImportError:
+    if sensor is not None and type(sensor) is not Sensor:
         return False
     return True
 
@@ -298,19 +290,21 @@ def _allocation_of(plant, controller):
     return Actuation(robot.rotors)
 
 
-def _compiled_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time, integrator, substeps, log):
+def _compiled_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time, integrator, substeps, log,
+                   sensor):
     from ..fast import loop as fast_loop
-    from ..fast.model import pack
 
-    order = ("xi", "dxi", "x1d", "dx1d", "ddx1d", "e1", "s", "f_qm", "f_q", "w", "alpha", "tau", "wind", "xi_e", "xi_ed")
-    code, done, y = fast_loop.run(pack(plant.robot), pack(controller.model.robot), controller, plant.wind, table,
-                                  plant.actuation, allocation, xi, dxi, n_steps, sample_time, substeps, integrator,
-                                  tuple(log[name] for name in order))
+    order = ("xi", "dxi", "x1d", "dx1d", "ddx1d", "e1", "s", "f_qm", "f_q", "w", "alpha", "tau", "wind", "xi_e",
+             "xi_ed", "w_act", "alpha_act", "tau_act", "xi_meas", "dxi_meas")
+    code, done, y = fast_loop.run(plant, controller, allocation, sensor, table, xi, dxi, n_steps, sample_time,
+                                  substeps, integrator, tuple(log[name] for name in order))
+    if plant.payload is not None and done > 0 and (done - 1) * sample_time >= plant.payload.t_attach - 1e-12:
+        plant.attach_payload()  # leave the plant as the Python loop would: carrying
     t_stop = done * sample_time
     if code == 0:
         return STATUS_OK, f"completed {n_steps * sample_time:g} s ({done} samples)", done
     if code in (1, 2, 3):
-        status, why = _state_problem(y[:8], y[8:])
+        status, why = _state_problem(y[:8], y[8:16])
         return status, f"stopped at t = {t_stop:.4f} s: {why}", done
     if code == 4:
         return "unreachable_reference", f"stopped at t = {t_stop:.4f} s: {table.message}", done
