@@ -184,10 +184,11 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     meta : dict, optional
         Stored in the result.
     backend : {'auto', 'compiled', 'python'}
-        'compiled' runs the whole loop in compiled code (Numba): built-in
-        controllers (BC, BSTSMC, SMC) and winds (none, sinusoid), ideal actuators and
-        pseudo-inverse allocation only. 'python' runs the loop step by step in
-        Python with Pinocchio: anything. 'auto' (default) takes the compiled path
+        'compiled' runs the whole loop in compiled code (Numba): the built-in
+        controllers (BC, BSTSMC, SMC), winds, actuator models, sensor and payload,
+        with the pseudo-inverse allocation. 'python' runs the loop step by step in
+        Python with Pinocchio: anything (a controller, wind or allocator of your
+        own, the constrained allocation). 'auto' (default) takes the compiled path
         when it can.
     sensor : Sensor, optional
         What the controller measures (default: the true state, at once).
