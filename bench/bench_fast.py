@@ -10,7 +10,8 @@ excluded) through
     with Pinocchio's;
   - python: our step-by-step loop calling Pinocchio;
   - compiled: the whole loop in Numba (warm, best of R);
-the helix IK reference (Python and compiled), a batch of stabilization runs on 2 workers
+the realistic tracking run (limits, lags, Dryden, payload; pseudo-inverse allocation, BC) on
+both paths, the helix IK reference (Python and compiled), a batch of stabilization runs on 2 workers
 that keeps only metrics (with its peak memory, in a fresh process), and the memory of one
 run's logs. Ratios are against the same run in this process.
 """
@@ -165,6 +166,26 @@ def main():
     gap_ivp = max(np.max(np.abs(base_xi - fast.xi[:n_short])), np.max(np.abs(np_xi - fast.xi[:n_short])))
     gap_py = np.max(np.abs(slow.xi - fast.xi[:n_short]))
 
+    # the realistic tracking run (limits, lags, Dryden, payload) with the pseudo-inverse allocation, BC
+    from tiltquad import scenarios
+    from tiltquad.assemble import tabulate_reference
+    from tiltquad.config import AllocationConfig, BCConfig
+
+    real = scenarios.load("realistic-tracking").model_copy(
+        update={"allocation": AllocationConfig(method="pinv"), "controller": BCConfig()})
+    real_table = tabulate_reference(real)
+    run_scenario(real.model_copy(update={"duration": 0.1}), reference=real_table)
+    real_best = np.inf
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        real_fast = run_scenario(real, reference=real_table)
+        real_best = min(real_best, time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    real_slow = run_scenario(real, reference=real_table, backend="python")
+    real_py = time.perf_counter() - t0
+    assert real_fast.status == real_slow.status == "ok"
+    gap_real = np.max(np.abs(real_fast.xi - real_slow.xi))
+
     # batch of stabilization runs on 2 workers, in a fresh process so its memory is its own
     batch = _batch_in_subprocess(args.batch_runs)
     log_mb = sum(a.nbytes for a in fast.signals.values()) / 1e6
@@ -181,6 +202,8 @@ def main():
     line(f"tracking, Python loop + Pinocchio ({short.duration:g} s)", py_wall, short.duration,
          f"{py_wall / fast_short_wall:.0f}x")
     line("tracking, compiled loop (22.5 s, warm, best)", best, sim, "1x")
+    line("realistic tracking, BC, pinv: Python loop (22.5 s)", real_py, sim, f"{real_py / real_best:.0f}x")
+    line("realistic tracking, BC, pinv: compiled (warm, best)", real_best, sim, "1x")
     line("IK reference of the helix, Python (22501 samples)", ik_py, 0, f"{ik_py / ik_fast:.0f}x")
     line("IK reference of the helix, compiled", ik_fast, 0, "1x")
     line("tracking with its IK reference, compiled", best + ik_fast, sim)
@@ -188,7 +211,8 @@ def main():
           f"{args.batch_runs * 60 / batch_wall:9.0f} runs/min ({batch['ok']} ok)")
     print(f"that batch (metrics only), peak resident: parent {batch['rss_parent_mb']:.0f} MB + 2 workers x "
           f"{batch['rss_worker_mb']:.0f} MB = {batch['rss_parent_mb'] + 2 * batch['rss_worker_mb']:.0f} MB at most")
-    print(f"max |xi| gap to compiled: solve_ivp {gap_ivp:.2e}, Python loop {gap_py:.2e}; IK paths {ik_gap:.2e}")
+    print(f"max |xi| gap to compiled: solve_ivp {gap_ivp:.2e}, Python loop {gap_py:.2e}, realistic {gap_real:.2e}; "
+          f"IK paths {ik_gap:.2e}")
     print(f"one run's logged signals: {log_mb:.1f} MB; peak RSS of this process: {rss_mb:.0f} MB")
 
 
