@@ -19,10 +19,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..multibody import PIN_ORDER
 from ..rotations import rot_z
-
-PRISMATIC, REVOLUTE = 0, 1
 
 
 class ChainModel(NamedTuple):
@@ -80,11 +77,6 @@ def pack(robot):
     t_tool = np.array([arm.link2.length, 0.0, 0.0])
     return ChainModel(jtype, axis, R_pl, t_pl, mass, com, inertia, np.array([0.0, 0.0, robot.gravity]),
                       R_tool, t_tool)
-
-
-def to_chain(xi):
-    """Paper order -> chain order (a copy)."""
-    return np.ascontiguousarray(np.asarray(xi, dtype=float)[PIN_ORDER])
 
 
 # Small fixed-size helpers written out: Numba's ``@`` calls BLAS, far too slow for 3x3.
@@ -212,21 +204,13 @@ def forward_kinematics(jtype, axis, R_pl, t_pl, q):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def euler_into(R, out):
-    """ZYX Euler angles ``(phi, theta, psi)`` of the rotation R (3, 3) into ``out[0:3]``."""
+def matrix_to_euler(R):
     s = -R[2, 0]
     if s > 1.0:
         s = 1.0
     elif s < -1.0:
         s = -1.0
-    out[0], out[1], out[2] = np.arctan2(R[2, 1], R[2, 2]), np.arcsin(s), np.arctan2(R[1, 0], R[0, 0])
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def matrix_to_euler(R):
-    out = np.empty(3)
-    euler_into(R, out)
-    return out
+    return np.array([np.arctan2(R[2, 1], R[2, 2]), np.arcsin(s), np.arctan2(R[1, 0], R[0, 0])])
 
 
 @njit(cache=True, error_model="numpy")

@@ -263,7 +263,7 @@ def compiled_path_available(plant, controller, allocation=None, sensor=None):
     (the constrained one calls a solver at every sample).
     """
     from ..control import BacksteppingController, SlidingModeController, SuperTwistingController
-    from ..fast.loop import compiled_wind
+    from ..fast.wind import compiled_wind
 
     if type(plant) is not Plant or type(controller) not in (BacksteppingController, SuperTwistingController,
                                                             SlidingModeController):
