@@ -255,7 +255,7 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
 
 
 def compiled_path_available(plant, controller, allocation=None, sensor=None):
-    """Whether this run can take the compiled loop (and Numba is installed).
+    """Whether this run can take the compiled loop.
 
     Only the exact built-in classes qualify: a subclass may change what the compiled
     loop would hard-code (a plant's dynamics, a controller's law, a wind's force, a
@@ -299,8 +299,11 @@ def _compiled_loop(plant, controller, allocation, table, xi, dxi, n_steps, sampl
              "xi_ed", "w_act", "alpha_act", "tau_act", "xi_meas", "dxi_meas")
     code, done, y = fast_loop.run(plant, controller, allocation, sensor, table, xi, dxi, n_steps, sample_time,
                                   substeps, integrator, tuple(log[name] for name in order))
-    if plant.payload is not None and done > 0 and (done - 1) * sample_time >= plant.payload.t_attach - 1e-12:
-        plant.attach_payload()  # leave the plant as the Python loop would: carrying
+    # Leave the plant as the Python loop would: carrying, if a sample at or past t_attach got as far
+    # as the pick-up (the last such sample is the one that failed its control, or the last one logged).
+    last = done if code == 5 else done - 1
+    if plant.payload is not None and last >= 0 and last * sample_time >= plant.payload.t_attach - 1e-12:
+        plant.attach_payload()
     t_stop = done * sample_time
     if code == 0:
         return STATUS_OK, f"completed {n_steps * sample_time:g} s ({done} samples)", done
