@@ -215,3 +215,18 @@ def test_a_campaign_can_vary_the_plant_only(tmp_path):
         sc = plan.scenario_of(i)
         assert sc.robot.body.mass == 1.2 and sc.plant_robot.body.mass == pytest.approx(plan.params_of(i)["plant.body.mass"])
         assert 0.84 <= sc.plant_robot.body.mass <= 1.56 and sc.plant_robot.rotors.kf != sc.robot.rotors.kf
+
+
+def test_a_payload_can_be_varied_from_a_base_without_one(tmp_path):
+    path = tmp_path / "payload.toml"
+    path.write_text('name = "pl"\nbase = "paper-stabilization"\nruns = 2\n[[vary]]\nfield = "payload.mass"\n'
+                    'distribution = "uniform"\nlow = 0.1\nhigh = 0.2\n[[vary]]\nfield = "payload.t_attach"\n'
+                    'values = [3.0]\n[[vary]]\nfield = "duration"\nvalues = [4.0]\n')
+    plan = load_campaign(path)
+    sc = plan.scenario_of(1)
+    assert sc.payload.t_attach == 3.0 and sc.payload.mass == pytest.approx(plan.params_of(1)["payload.mass"])
+    assert 0.1 <= sc.payload.mass <= 0.2 and plan.base.payload is None
+    rows = run_campaign(plan, tmp_path / "out", jobs=1, progress=False).to_pylist()
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    shipped = load_campaign("bc-vs-bstsmc-wind", runs=2).scenario_of(0)
+    assert shipped.payload.t_attach == 12.5 and 0.02 <= shipped.payload.mass <= 0.3

@@ -34,13 +34,20 @@ def _parse_path(field):
     return parts
 
 
+#: What a ``payload.*`` field reads when the base scenario carries no payload (no mass, picked up at 0 s).
+NO_PAYLOAD = {"mass": 0.0, "inertia": [0.0, 0.0, 0.0], "t_attach": 0.0}
+
+
 def _get(data, path):
-    """The value at ``path``; a ``plant.*`` field not overridden reads the robot's (the nominal value)."""
+    """The value at ``path``; a ``plant.*`` field not overridden reads the robot's (the nominal value),
+    a ``payload.*`` field of a base without a payload reads :data:`NO_PAYLOAD`."""
     if path and path[0] == "plant":
         try:
             return _get_plain(data, path)
         except (KeyError, IndexError, TypeError):
             return _get_plain(data, ["robot", *path[1:]])
+    if path and path[0] == "payload" and data.get("payload") is None:
+        return _get_plain(NO_PAYLOAD, path[1:])
     return _get_plain(data, path)
 
 
@@ -51,7 +58,10 @@ def _get_plain(data, path):
 
 
 def _set(data, path, value):
-    """Set ``path`` to ``value``; ``plant.*`` overrides are created (from the robot's values) as needed."""
+    """Set ``path`` to ``value``; ``plant.*`` overrides are created (from the robot's values) as needed,
+    and a ``payload`` section when the base has none (its other fields keep their defaults)."""
+    if path and path[0] == "payload" and data.get("payload") is None:
+        data["payload"] = {}
     if path and path[0] == "plant":
         node = data.setdefault("plant", {})
         robot = data["robot"]
