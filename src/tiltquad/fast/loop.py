@@ -156,9 +156,10 @@ def run_loop(plant, ctrl, wind, ref, alloc, act, sense, sim, logs):
 
     ``plant = (par, par_carrying, t_attach, cpar)``: the plant's parameters before and after the
     payload is picked up, the time of the pick-up and the controller's model.
-    ``alloc = (A_c plant, pinv(A_c) controller)``; ``act = (w_lo, w_hi, a_lo, a_hi, rate,
-    tau_max (2,), T_motor, T_servo)``; ``sense = (sensing, delay, noise_xi (N, 8), noise_dxi (N, 8))``;
-    ``sim = (P, xi0, dxi0, n_steps, Ts, substeps, method)``.
+    ``alloc = (A_c plant, pinv(A_c) controller)``; ``act = (w_lo, w_hi (rad/s), a_lo, a_hi (rad),
+    rate (rad/s), tau_max (2,) (N m), T_motor, T_servo (s; 0: no lag))``, infinite where unlimited;
+    ``sense = (sensing, delay (samples), noise_xi (N, 8), noise_dxi (N, 8))``, the noise already
+    scaled by its standard deviations; ``sim = (P, xi0, dxi0, n_steps, Ts (s), substeps, method)``.
     The plant state is kept in chain order; the controller and the logs use the paper's order.
     Codes: 0 ok, 1 not finite, 2 too large, 3 Euler singularity, 4 reference ends, 5 control not finite.
     """
