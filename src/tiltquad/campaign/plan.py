@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from ..config import format_validation_error, load_scenario, read_toml, scenario_from_dict
+from ..config import PayloadConfig, format_validation_error, load_scenario, read_toml, scenario_from_dict
 from ..errors import ConfigError
 from .spec import GridVary, NormalVary, ScaleVary, UniformVary, CampaignSpec
 
@@ -34,8 +34,10 @@ def _parse_path(field):
     return parts
 
 
-#: What a ``payload.*`` field reads when the base scenario carries no payload (no mass, picked up at 0 s).
-NO_PAYLOAD = {"mass": 0.0, "inertia": [0.0, 0.0, 0.0], "t_attach": 0.0}
+#: What a ``payload.*`` field reads when the base scenario carries no payload: no mass, the
+#: other fields at their defaults (those a created payload section gets).
+NO_PAYLOAD = {"mass": 0.0, **{name: list(f.default) if isinstance(f.default, tuple) else f.default
+                              for name, f in PayloadConfig.model_fields.items() if name != "mass"}}
 
 
 def _get(data, path):
