@@ -90,7 +90,7 @@ def test_constrained_allocation_against_clipping_on_random_demands():
         err_clip = np.linalg.norm(alloc.weights * (act.wrench(wc, ac) - F))
         assert err <= err_clip * (1 + 1e-6) + 1e-6
         w_p, a_p = act.allocate(F)
-        if alloc.feasible(act.A_c_pinv @ F):
+        if alloc.feasible(w_p, a_p):
             np.testing.assert_array_equal(w, w_p)
             np.testing.assert_array_equal(a, a_p)
 

@@ -8,6 +8,7 @@ from tiltquad.dynamics import Dynamics
 from tiltquad.fast import manipulator as mp
 from tiltquad.fast import model as fm
 from tiltquad.kinematics import Kinematics, LevenbergMarquardtIK
+from tiltquad.linalg import cholesky_solve_into
 from tiltquad.multibody import PIN_ORDER as P
 from tiltquad.reference import HoverHelix, InverseKinematicsReference, Setpoint
 from tiltquad.robot import Robot
@@ -54,7 +55,7 @@ def test_compiled_model_matches_pinocchio(robot):
         assert _rel(J[:, P], J0) < 1e-10 and _rel(dJ[:, P], dJ0) < 1e-10
         # the Cholesky solve of the chain kernels (the IK's) against numpy
         x = np.zeros(8)
-        fm.cholesky_solve_into(M, tau, np.zeros((8, 8)), np.zeros(8), x)
+        cholesky_solve_into(M, tau, np.zeros((8, 8)), np.zeros(8), x)
         assert _rel(x, np.linalg.solve(M, tau)) < 1e-10
 
 

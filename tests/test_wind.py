@@ -5,7 +5,7 @@ from tiltquad import scenarios
 from tiltquad.assemble import run_scenario
 from tiltquad.config import scenario_from_dict
 from tiltquad.errors import ConfigError
-from tiltquad.turbulence import DrydenComponent, low_altitude_parameters, psd
+from tiltquad.wind.turbulence import DrydenComponent, low_altitude_parameters, psd
 from tiltquad.wind import ConstantWind, DrydenWind, OneMinusCosineGust, TabulatedWind
 
 

@@ -6,46 +6,29 @@ classes; the simulator, controllers and models know nothing of files.
 
 import numpy as np
 
-from .config import BCConfig, BSTSMCConfig, HelixConfig, SetpointConfig, SinusoidWindConfig, SMCConfig
+from .config import HelixConfig, SetpointConfig
 from .errors import ConfigError
 
 
-def make_controller(config, model):
-    """The controller named by ``config`` (a controller section), using ``model``."""
-    from .control import BacksteppingController, SlidingModeController, SuperTwistingController
+def make_controller(config, model, base_dir=None):
+    """The controller named by ``config`` (a controller section), using ``model``: its registry entry."""
+    from .control import CONTROLLERS
 
-    try:
-        if isinstance(config, SMCConfig):
-            return SlidingModeController(model, k1=config.k1, k=config.k, boundary_layer=config.boundary_layer)
-        if isinstance(config, BCConfig):
-            return BacksteppingController(model, k1=config.k1, k2=config.k2)
-        if isinstance(config, BSTSMCConfig):
-            return SuperTwistingController(model, k1=config.k1, rho1=config.rho1, rho2=config.rho2)
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
-    raise ConfigError(f"controller.kind: no controller for {config!r}")
+    return CONTROLLERS.build(config, model=model, base_dir=base_dir)
 
 
-def make_wind(config):
-    """The wind model of a wind section."""
-    from . import config as cfg
-    from . import wind
+def make_wind(config, base_dir=None):
+    """The wind model of a wind section: its registry entry."""
+    from .wind import WINDS
 
-    if isinstance(config, SinusoidWindConfig):
-        return wind.SinusoidalWind(config.amplitude, config.angular_frequency, config.t_on, config.t_off)
-    if isinstance(config, cfg.ConstantWindConfig):
-        return wind.ConstantWind(config.force, config.t_on, np.inf if config.t_off is None else config.t_off)
-    if isinstance(config, cfg.GustWindConfig):
-        return wind.OneMinusCosineGust(config.amplitude, config.start, config.length)
-    if isinstance(config, cfg.CsvWindConfig):
-        try:
-            return wind.TabulatedWind.from_csv(config.file)
-        except ValueError as exc:
-            raise ConfigError(str(exc)) from None
-    if isinstance(config, cfg.DrydenWindConfig):
-        return wind.DrydenWind(config.intensity, config.altitude, config.mean, config.drag_area,
-                               config.air_density, config.min_speed, config.dt)
-    return wind.NoWind()
+    return WINDS.build(config, base_dir=base_dir)
+
+
+def make_allocation(config, robot):
+    """The controller side's allocation of an allocation section, for ``robot``'s rotors and actuators."""
+    from .actuation import ALLOCATIONS, Actuation
+
+    return ALLOCATIONS.build(config, actuation=Actuation(robot.rotors), actuators=robot.actuators)
 
 
 def make_reference(config, robot):
@@ -101,7 +84,8 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     import dataclasses
 
     from .dynamics import Dynamics
-    from .sim import Plant, Sensor, simulate
+    from .sensing import Sensor
+    from .sim import Plant, simulate
 
     robot = scenario.robot
     plant = Plant(scenario.plant_robot, make_wind(scenario.wind), payload=scenario.payload)
@@ -114,14 +98,7 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     meta = {"scenario": scenario.name, "controller": getattr(scenario.controller, "kind", "custom"),
             "wind": scenario.wind.kind, "robot": dataclasses.asdict(scenario.plant_robot),
             "controller_robot": dataclasses.asdict(robot)}
-    allocator = None
-    if scenario.allocation.method == "constrained":
-        from .actuation import Actuation, ConstrainedAllocator
-
-        try:
-            allocator = ConstrainedAllocator(Actuation(robot.rotors), robot.actuators, scenario.allocation.weights)
-        except ValueError as exc:
-            raise ConfigError(str(exc)) from None
+    allocator = make_allocation(scenario.allocation, robot)
     sensor = None
     if not scenario.sensing.ideal:
         sensor = Sensor(scenario.sensing.noise_xi, scenario.sensing.noise_dxi, scenario.sensing.delay)

@@ -10,109 +10,33 @@ from typing import Annotated, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .actuation import ALLOCATIONS
+from .control import CONTROLLERS
 from .errors import ConfigError
 from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8
 from .robot import Robot
-
-Gain = Union[PositiveReal, tuple[PositiveReal, PositiveReal, PositiveReal, PositiveReal,
-                                  PositiveReal, PositiveReal, PositiveReal, PositiveReal]]
-
+from .wind import WINDS
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
-class BCConfig(_Strict):
-    """Backstepping controller (Eq. 38): gains K1, K2 (1/s), scalars or 8 values."""
+#: A controller section: one of the registered controllers (tiltquad.control.CONTROLLERS).
+ControllerConfig = CONTROLLERS.config_union()
+#: A wind section: one of the registered winds (tiltquad.wind.WINDS).
+WindConfig = WINDS.config_union()
+#: An allocation section: one of the registered methods (tiltquad.actuation.ALLOCATIONS).
+AllocationConfig = ALLOCATIONS.config_union()
 
-    kind: Literal["bc"] = "bc"
-    k1: Gain = 8.0
-    k2: Gain = 2.0
-
-
-class BSTSMCConfig(_Strict):
-    """Super-twisting controller (Eqs. 21-26): K1 (1/s), rho1, rho2."""
-
-    kind: Literal["bstsmc"] = "bstsmc"
-    k1: Gain = 8.0
-    rho1: PositiveReal = 14.5
-    rho2: PositiveReal = 100.0
-
-
-class SMCConfig(_Strict):
-    """First-order sliding mode controller: K1 (1/s), switching gain K, boundary layer phi (0: sign law)."""
-
-    kind: Literal["smc"] = "smc"
-    k1: Gain = 8.0
-    k: Gain = 5.0
-    boundary_layer: NonNegativeReal = 0.0
-
-
-ControllerConfig = Annotated[Union[BCConfig, BSTSMCConfig, SMCConfig], Field(discriminator="kind")]
-
-
-class NoWindConfig(_Strict):
-    """No wind."""
-
-    kind: Literal["none"] = "none"
-
-
-class SinusoidWindConfig(_Strict):
-    """The paper's wind (Eq. 37): amplitude (N, per world axis), angular frequency (rad/s), window (s)."""
-
-    kind: Literal["sinusoid"] = "sinusoid"
-    amplitude: Vec3 = (1.5, 0.8, 0.5)
-    angular_frequency: PositiveReal = 4 * math.pi
-    t_on: Real = 0.0
-    t_off: Real = 12.5
-
-    @model_validator(mode="after")
-    def _window(self):
-        if self.t_off < self.t_on:
-            raise ValueError(f"t_off ({self.t_off}) is before t_on ({self.t_on})")
-        return self
-
-
-class ConstantWindConfig(_Strict):
-    """A constant force (N, F_W) from t_on to t_off (s; no t_off: to the end)."""
-
-    kind: Literal["constant"] = "constant"
-    force: Vec3 = (1.0, 0.0, 0.0)
-    t_on: Real = 0.0
-    t_off: Optional[Real] = None
-
-
-class GustWindConfig(_Strict):
-    """The discrete 1-cosine gust: peak force amplitude (N, F_W), start (s) and length (s, > 0)."""
-
-    kind: Literal["gust"] = "gust"
-    amplitude: Vec3 = (3.0, 0.0, 0.0)
-    start: Real = 1.0
-    length: PositiveReal = 1.0
-
-
-class CsvWindConfig(_Strict):
-    """A force time series read from a CSV file with columns t, fx, fy, fz (s, N); zero outside it."""
-
-    kind: Literal["csv"] = "csv"
-    file: str
-
-
-class DrydenWindConfig(_Strict):
-    """Dryden turbulence (MIL-F-8785C, low altitude) on a mean wind, as quadratic drag (see tiltquad.turbulence)."""
-
-    kind: Literal["dryden"] = "dryden"
-    intensity: Literal["light", "moderate", "severe"] = "light"
-    altitude: PositiveReal = 8.0
-    mean: Vec3 = (0.0, 0.0, 0.0)
-    drag_area: PositiveReal = 0.05
-    air_density: PositiveReal = 1.225
-    min_speed: PositiveReal = 1.0
-    dt: PositiveReal = 0.01
-
-
-WindConfig = Annotated[Union[NoWindConfig, SinusoidWindConfig, ConstantWindConfig, GustWindConfig, CsvWindConfig,
-                             DrydenWindConfig], Field(discriminator="kind")]
+BCConfig = CONTROLLERS["bc"].Config
+BSTSMCConfig = CONTROLLERS["bstsmc"].Config
+SMCConfig = CONTROLLERS["smc"].Config
+NoWindConfig = WINDS["none"].Config
+SinusoidWindConfig = WINDS["sinusoid"].Config
+ConstantWindConfig = WINDS["constant"].Config
+GustWindConfig = WINDS["gust"].Config
+CsvWindConfig = WINDS["csv"].Config
+DrydenWindConfig = WINDS["dryden"].Config
 
 
 class SetpointConfig(_Strict):
@@ -153,15 +77,6 @@ class InitialConfig(_Strict):
 
     xi: Vec8
     dxi: Vec8 = (0.0,) * 8
-
-
-class AllocationConfig(_Strict):
-    """How the controller's wrench becomes rotor commands: the paper's pseudo-inverse, or the
-    constrained allocation (feasible commands closest to the wrench, weighted per component)."""
-
-    method: Literal["pinv", "constrained"] = "pinv"
-    weights: tuple[PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal] = (
-        1.0, 1.0, 1.0, 10.0, 10.0, 10.0)
 
 
 class SensingConfig(_Strict):
@@ -209,12 +124,12 @@ class Scenario(_Strict):
     duration: PositiveReal
     sample_time: PositiveReal = 0.001
     integrator: IntegratorConfig = IntegratorConfig()
-    allocation: AllocationConfig = AllocationConfig()
+    allocation: AllocationConfig = ALLOCATIONS["pinv"].Config()
     sensing: SensingConfig = SensingConfig()
     payload: Optional[PayloadConfig] = None
     robot: Robot = Field(default_factory=Robot)
-    controller: ControllerConfig = BSTSMCConfig()
-    wind: WindConfig = NoWindConfig()
+    controller: ControllerConfig = CONTROLLERS["bstsmc"].Config()
+    wind: WindConfig = WINDS["none"].Config()
     reference: ReferenceConfig
     initial: InitialConfig
     #: RMS windows (s) reported for this scenario, as [start, end) pairs.
@@ -261,7 +176,7 @@ def _deep_merge(base, overrides):
     return out
 
 
-_UNION_FIELDS = ("controller", "wind", "reference")
+_UNION_FIELDS = ("controller", "wind", "reference", "allocation")
 
 
 def format_validation_error(error, source=""):
@@ -313,9 +228,35 @@ def read_toml(path, what="scenario"):
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
 
 
+def resolve_paths(data, base_dir):
+    """The files a scenario mapping names (``wind.file``, a ``controller.law`` file), relative to ``base_dir``.
+
+    A relative path that exists from the working folder is kept (as files written before this rule
+    meant); any other relative path is made absolute from ``base_dir``, the scenario file's folder.
+    """
+    from pathlib import Path
+
+    def resolve(text):
+        path = Path(text)
+        if path.is_absolute() or path.exists():
+            return text
+        return str(Path(base_dir) / path)
+
+    data = dict(data)
+    wind, ctrl = data.get("wind"), data.get("controller")
+    if isinstance(wind, dict) and isinstance(wind.get("file"), str):
+        data["wind"] = {**wind, "file": resolve(wind["file"])}
+    if isinstance(ctrl, dict) and isinstance(ctrl.get("law"), str) and ".py:" in ctrl["law"]:
+        where, name = ctrl["law"].rsplit(":", 1)
+        data["controller"] = {**ctrl, "law": f"{resolve(where)}:{name}"}
+    return data
+
+
 def load_scenario(path):
-    """Read and validate a TOML scenario file."""
-    return scenario_from_dict(read_toml(path), str(path))
+    """Read and validate a TOML scenario file (files it names are read from its folder: :func:`resolve_paths`)."""
+    from pathlib import Path
+
+    return scenario_from_dict(resolve_paths(read_toml(path), Path(path).resolve().parent), str(path))
 
 
 def _drop_none(obj):

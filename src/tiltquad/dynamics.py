@@ -6,8 +6,9 @@ All vectors use the paper's coordinates ``xi = [x, y, z, phi, theta, psi, q1, q2
 
 import numpy as np
 
+from .kernel import kernel
 from .multibody import PIN_ORDER, MultibodyModel
-from .rotations import body_rate_matrix, euler_to_matrix
+from .rotations import body_rate_inverse, euler_matrix
 
 
 class Dynamics:
@@ -69,6 +70,59 @@ class Dynamics:
         return self._pin.computePotentialEnergy(self._model, self._data, xi[p])
 
 
+@kernel(inline=True)
+def generalized_force_into(R, a4, wrench_B, tau_link, out):
+    """``F_QM = [R_WB f_B, T(eta)^T tau_B, tau_link]`` (8,) into ``out``: Eq. (3) made exact.
+
+    ``R`` is R_WB (row tuples) and ``a4 = (-sin psi, cos psi, 0)`` the theta axis in F_W: the body
+    torque is turned to F_W and projected on each Euler joint's world axis (z_W for psi, a4 for
+    theta, x_B for phi), which is ``T^T tau_B``. ``wrench_B = [f_B (N), tau_B (N m)]`` (6,) in F_B.
+    """
+    f = (R[0][0] * wrench_B[0] + R[0][1] * wrench_B[1] + R[0][2] * wrench_B[2],
+         R[1][0] * wrench_B[0] + R[1][1] * wrench_B[1] + R[1][2] * wrench_B[2],
+         R[2][0] * wrench_B[0] + R[2][1] * wrench_B[1] + R[2][2] * wrench_B[2])
+    m = (R[0][0] * wrench_B[3] + R[0][1] * wrench_B[4] + R[0][2] * wrench_B[5],
+         R[1][0] * wrench_B[3] + R[1][1] * wrench_B[4] + R[1][2] * wrench_B[5],
+         R[2][0] * wrench_B[3] + R[2][1] * wrench_B[4] + R[2][2] * wrench_B[5])
+    out[0], out[1], out[2] = f[0], f[1], f[2]
+    out[3] = R[0][0] * m[0] + R[1][0] * m[1] + R[2][0] * m[2]
+    out[4] = a4[0] * m[0] + a4[1] * m[1] + a4[2] * m[2]
+    out[5] = m[2]
+    out[6], out[7] = tau_link[0], tau_link[1]
+
+
+@kernel(inline=True)
+def body_wrench_into(R, Tinv, f_qm, wrench_B, tau_link):
+    """Inverse of :func:`generalized_force_into`: ``F_Q = [R_WB^T f, T^-T tau]`` (6,) and ``tau_link`` (2,).
+
+    ``R`` is R_WB and ``Tinv`` is ``T(eta)^-1`` (row tuples, see :mod:`tiltquad.rotations`); at the
+    Euler singularity ``cos(theta) = 0`` the torques are not finite.
+    """
+    for i in range(3):
+        wrench_B[i] = R[0][i] * f_qm[0] + R[1][i] * f_qm[1] + R[2][i] * f_qm[2]
+        wrench_B[3 + i] = Tinv[0][i] * f_qm[3] + Tinv[1][i] * f_qm[4] + Tinv[2][i] * f_qm[5]
+    tau_link[0], tau_link[1] = f_qm[6], f_qm[7]
+
+
+@kernel(inline=True)
+def inverse_dynamics_into(M, h, v, out):
+    """``F_QM = M v + h`` (8,) into ``out`` for an acceleration ``v`` (8,); ``M`` (8, 8) and ``h`` (8,) paper order.
+
+    Each row is summed in the dynamics' own joint order (:data:`~tiltquad.multibody.PIN_ORDER`),
+    so the compiled path gives the same digits whether it holds M in that order or in the paper's.
+    """
+    for i in range(8):
+        acc = h[i]
+        for jj in range(8):
+            j = CHAIN[jj]
+            acc += M[i, j] * v[j]
+        out[i] = acc
+
+
+#: Paper index of each position of the dynamics' joint order (as a tuple: a compile-time constant).
+CHAIN = tuple(int(i) for i in PIN_ORDER)
+
+
 def generalized_force(xi, wrench_B, tau_link):
     """Map a body wrench and joint torques to generalized forces, Eq. (3) made exact.
 
@@ -84,26 +138,23 @@ def generalized_force(xi, wrench_B, tau_link):
     Returns
     -------
     ndarray, shape (8,)
-        ``F_QM = [R_WB f_B, T(eta)^T tau_B, tau_link]``.
+        ``F_QM = [R_WB f_B, T(eta)^T tau_B, tau_link]`` (:func:`generalized_force_into`).
     """
-    eta = xi[3:6]
+    phi, theta, psi = float(xi[3]), float(xi[4]), float(xi[5])
     out = np.empty(8)
-    out[0:3] = euler_to_matrix(eta) @ wrench_B[0:3]
-    out[3:6] = body_rate_matrix(eta).T @ wrench_B[3:6]
-    out[6:8] = tau_link
+    generalized_force_into(euler_matrix(phi, theta, psi), (-np.sin(psi), np.cos(psi), 0.0),
+                           np.ascontiguousarray(wrench_B, dtype=float), np.ascontiguousarray(tau_link, dtype=float),
+                           out)
     return out
 
 
 def body_wrench(xi, f_qm):
     """Inverse of :func:`generalized_force`: ``(F_Q (6,), tau_link (2,))`` from ``F_QM (8,)``.
 
-    Raises
-    ------
-    numpy.linalg.LinAlgError
-        At the Euler singularity ``cos(theta) = 0``.
+    At the Euler singularity ``cos(theta) = 0`` the torques are not finite.
     """
-    eta = xi[3:6]
-    wrench = np.empty(6)
-    wrench[0:3] = euler_to_matrix(eta).T @ f_qm[0:3]
-    wrench[3:6] = np.linalg.solve(body_rate_matrix(eta).T, f_qm[3:6])
-    return wrench, np.array(f_qm[6:8], dtype=float)
+    phi, theta, psi = float(xi[3]), float(xi[4]), float(xi[5])
+    wrench, tau = np.empty(6), np.empty(2)
+    body_wrench_into(euler_matrix(phi, theta, psi), body_rate_inverse(phi, theta),
+                     np.ascontiguousarray(f_qm, dtype=float), wrench, tau)
+    return wrench, tau

@@ -92,7 +92,7 @@ def results_to_mat(results, path):
     structs = {}
     for name, res in results.items():
         fields = {k: np.asarray(v) for k, v in res.signals.items()}
-        fields.update(status=res.status, message=res.message)
+        fields.update(status=str(res.status), message=res.message)
         structs[_matlab_name(name)] = fields
     savemat(path, structs, do_compression=True, oned_as="column")
     return list(structs)

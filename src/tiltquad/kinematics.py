@@ -7,8 +7,64 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .kernel import kernel
+from .linalg import cholesky_solve_into, gram_into
 from .multibody import PIN_ORDER, MultibodyModel
-from .rotations import matrix_to_euler, world_rate_matrix, world_rate_matrix_dot, wrap_angle
+from .rotations import matrix_to_euler, world_rate_matrix, world_rate_matrix_dot
+
+
+@kernel(inline=True)
+def lm_error_into(target, xe, eps):
+    """``eps = target - xe`` (6,) with the angles wrapped to [-pi, pi); returns ``max |eps|`` (NaN if any is)."""
+    residual = 0.0
+    for i in range(6):
+        e = target[i] - xe[i]
+        if i >= 3:
+            e = (e + np.pi) % (2.0 * np.pi) - np.pi
+        eps[i] = e
+        if abs(e) > residual or e != e:
+            residual = abs(e)
+    return residual
+
+
+@kernel(inline=True)
+def lm_step_into(J, eps, lam2, A, L, y, sol, dq):
+    """One Levenberg-Marquardt step (Eq. 9): ``dq = J^T (J J^T + lam2 I)^-1 eps`` (n,) into ``dq``.
+
+    ``J`` (6, n), ``eps`` (6,); ``A``, ``L`` (6, 6), ``y``, ``sol`` (6,) are scratch.
+    """
+    gram_into(J, lam2, A)
+    cholesky_solve_into(A, eps, L, y, sol)
+    for c in range(J.shape[1]):
+        d = 0.0
+        for i in range(6):
+            d += J[i, c] * sol[i]
+        dq[c] = d
+
+
+@kernel
+def min_norm_velocity(J, vel, A, L, y):
+    """``(A^-1 vel, dx1d = J^T A^-1 vel)`` with ``A = J J^T`` (left in ``A``): the minimum-norm rates of ``vel`` (6,)."""
+    gram_into(J, 0.0, A)
+    a_inv_vel = np.zeros(6)
+    cholesky_solve_into(A, vel, L, y, a_inv_vel)
+    return a_inv_vel, J.T @ a_inv_vel
+
+
+@kernel
+def min_norm_acceleration(J, dJ, A, L, y, a_inv_vel, v1, acc):
+    """``ddx1d = J^+ (acc - dJ v1) + (I - J^+ J) dJ^T A^-1 vel``, the exact time derivative of ``J^+ vel``.
+
+    ``A = J J^T`` as left by :func:`min_norm_velocity`, ``dJ`` (6, n) the Jacobian's rate along ``v1``.
+    """
+    r6 = acc - dJ @ v1
+    u = np.zeros(6)
+    cholesky_solve_into(A, r6, L, y, u)
+    b = dJ.T @ a_inv_vel
+    jb = J @ b
+    ub = np.zeros(6)
+    cholesky_solve_into(A, jb, L, y, ub)
+    return J.T @ u + b - J.T @ ub
 
 
 @dataclass(frozen=True)
@@ -124,16 +180,15 @@ class LevenbergMarquardtIK:
     def solve(self, target, xi_init):
         """Solve for ``xi`` (8,) whose tool coordinates equal ``target`` (6,), from ``xi_init`` (8,)."""
         xi = np.array(xi_init, dtype=float)
-        lam2 = self.damping**2 * np.eye(6)
+        target = np.ascontiguousarray(target, dtype=float)
+        lam2 = self.damping**2
+        A, L, y, sol, eps, dq = np.zeros((6, 6)), np.zeros((6, 6)), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(8)
         residual = np.inf
         for it in range(self.max_iterations + 1):
             xi_e, J = self.kinematics.coordinates_and_jacobian(xi)
-            eps = target - xi_e
-            eps[3:6] = wrap_angle(eps[3:6])
-            residual = float(np.max(np.abs(eps)))
-            if residual < self.tol or not np.isfinite(residual):
+            residual = float(lm_error_into(target, xi_e, eps))
+            if residual < self.tol or not np.isfinite(residual) or it == self.max_iterations:
                 break
-            if it == self.max_iterations:
-                break
-            xi += J.T @ np.linalg.solve(J @ J.T + lam2, eps)
+            lm_step_into(np.ascontiguousarray(J), eps, lam2, A, L, y, sol, dq)
+            xi += dq
         return IKSolution(xi=xi, iterations=it, residual=residual, converged=residual < self.tol)

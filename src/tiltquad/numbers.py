@@ -6,7 +6,7 @@
 import ast
 import math
 import operator
-from typing import Annotated
+from typing import Annotated, Union
 
 from pydantic import BeforeValidator, Field
 
@@ -42,3 +42,7 @@ NonNegativeReal = Annotated[float, BeforeValidator(parse_number), Field(ge=0.0)]
 Vec3 = tuple[Real, Real, Real]
 PositiveVec3 = tuple[PositiveReal, PositiveReal, PositiveReal]
 Vec8 = tuple[Real, Real, Real, Real, Real, Real, Real, Real]
+PositiveVec8 = tuple[PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal,
+                     PositiveReal]
+#: A diagonal gain: one positive value for all eight coordinates, or eight.
+Gain = Union[PositiveReal, PositiveVec8]

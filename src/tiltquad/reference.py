@@ -12,7 +12,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .kernel import contiguous, kernel
+from .kinematics import min_norm_acceleration, min_norm_velocity
 from .rotations import wrap_angle
+from .status import SINGULARITY_COS, IKStop, ik_message
 
 
 class ReferenceSample(NamedTuple):
@@ -59,6 +62,26 @@ class ReferenceTable:
         """:class:`ReferenceSample` at sample index ``k``."""
         return ReferenceSample(self.x1d[k], self.dx1d[k], self.ddx1d[k])
 
+    def check(self, n):
+        """Make the arrays C-contiguous float64 and check them for a run of ``n`` samples.
+
+        Raises
+        ------
+        ValueError
+            If a table has not 8 columns or fewer than ``n`` rows, or a valid row is not finite.
+        """
+        rows = len(self.t)
+        if rows < n:
+            raise ValueError(f"reference: the table has {rows} samples, the run needs {n}")
+        valid = min(int(self.valid), n)
+        if not 0 <= int(self.valid) <= rows:
+            raise ValueError(f"reference: valid = {self.valid} is outside 0 .. {rows}")
+        for name in ("x1d", "dx1d", "ddx1d"):
+            arr = contiguous(getattr(self, name), (rows, 8), f"reference.{name}", finite=None)
+            if not np.all(np.isfinite(arr[:valid])):
+                raise ValueError(f"reference.{name}: values must be finite (in the {valid} valid samples)")
+            setattr(self, name, arr)
+
 
 class JointReference(ABC):
     """Contract for joint-space references.
@@ -84,7 +107,7 @@ class Setpoint(JointReference):
     """
 
     def __init__(self, xi_d):
-        self.xi_d = np.asarray(xi_d, dtype=float)
+        self.xi_d = contiguous(xi_d, (8,), "reference.xi")
 
     def tabulate(self, t, xi0):
         n = len(t)
@@ -98,6 +121,35 @@ class ToolTrajectory(ABC):
     @abstractmethod
     def evaluate(self, t):
         """``(xi_e,d (6,), dxi_e,d (6,), ddxi_e,d (6,))`` at time ``t`` (s)."""
+
+
+@kernel(inline=True)
+def helix_into(prm, t, pos, vel, acc):
+    """Table II at time ``t`` (s): tool coordinates, rates and accelerations (6,) into the outputs.
+
+    ``prm = (c_x, c_y, r, z0, v_z, w, a_phi, a_theta, a_psi, w_a, t_start)`` (m, rad, s; see
+    :class:`HoverHelix`); derivatives one-sided at ``t_start``.
+    """
+    cx, cy, r, z0, vz, w, a0, a1, a2, wa, t0 = prm
+    if t < t0:
+        pos[0], pos[1], pos[2] = cx + r, cy, z0
+        for i in range(3, 6):
+            pos[i] = 0.0
+        for i in range(6):
+            vel[i] = 0.0
+            acc[i] = 0.0
+        return
+    tau = t - t0
+    c, s = np.cos(w * tau), np.sin(w * tau)
+    ca, sa = np.cos(wa * tau), np.sin(wa * tau)
+    amp = (a0, a1, a2)
+    pos[0], pos[1], pos[2] = cx + r * c, cy + r * s, z0 + vz * tau
+    vel[0], vel[1], vel[2] = -r * w * s, r * w * c, vz
+    acc[0], acc[1], acc[2] = -r * w * w * c, -r * w * w * s, 0.0
+    for i in range(3):
+        pos[3 + i] = amp[i] * sa
+        vel[3 + i] = amp[i] * wa * ca
+        acc[3 + i] = -amp[i] * wa * wa * sa
 
 
 class HoverHelix(ToolTrajectory):
@@ -132,25 +184,27 @@ class HoverHelix(ToolTrajectory):
     def __init__(self, center=(0.0, 0.0), radius=0.7, z0=-8.5, climb_rate=-0.2, angular_rate=np.pi / 5,
                  attitude_amplitude=(np.pi / 24, np.pi / 24, np.pi / 5), attitude_rate=np.pi / 5, t_start=2.5):
         self.center = np.asarray(center, dtype=float)
+        self.attitude_amplitude = np.asarray(attitude_amplitude, dtype=float)
+        if self.center.shape != (2,) or self.attitude_amplitude.shape != (3,):
+            raise ValueError(f"reference: center needs 2 values and attitude_amplitude 3, got {self.center.shape} "
+                             f"and {self.attitude_amplitude.shape}")
         self.radius = float(radius)
         self.z0 = float(z0)
         self.climb_rate = float(climb_rate)
         self.angular_rate = float(angular_rate)
-        self.attitude_amplitude = np.asarray(attitude_amplitude, dtype=float)
         self.attitude_rate = float(attitude_rate)
         self.t_start = float(t_start)
 
+    @property
+    def params(self):
+        """The parameters :func:`helix_into` reads (a tuple of 11 floats)."""
+        a = self.attitude_amplitude
+        return (float(self.center[0]), float(self.center[1]), self.radius, self.z0, self.climb_rate,
+                self.angular_rate, float(a[0]), float(a[1]), float(a[2]), self.attitude_rate, self.t_start)
+
     def evaluate(self, t):
-        cx, cy = self.center
-        r, w, wa, a = self.radius, self.angular_rate, self.attitude_rate, self.attitude_amplitude
-        if t < self.t_start:
-            return np.array([cx + r, cy, self.z0, 0.0, 0.0, 0.0]), np.zeros(6), np.zeros(6)
-        tau = t - self.t_start
-        c, s = np.cos(w * tau), np.sin(w * tau)
-        ca, sa = np.cos(wa * tau), np.sin(wa * tau)
-        pos = np.concatenate([[cx + r * c, cy + r * s, self.z0 + self.climb_rate * tau], a * sa])
-        vel = np.concatenate([[-r * w * s, r * w * c, self.climb_rate], a * wa * ca])
-        acc = np.concatenate([[-r * w * w * c, -r * w * w * s, 0.0], -a * wa * wa * sa])
+        pos, vel, acc = np.zeros(6), np.zeros(6), np.zeros(6)
+        helix_into(self.params, float(t), pos, vel, acc)
         return pos, vel, acc
 
 
@@ -198,14 +252,9 @@ class InverseKinematicsReference(JointReference):
             self.kinematics.robot, self.trajectory, t, xi0, s.damping, s.tol, s.max_iterations)
         message = ""
         if code:
-            tk = t[valid]
+            tk = float(t[valid])
             target = self.trajectory.evaluate(tk)[0]
-            if code == 1:
-                message = f"reference: tool target at t = {tk:.4f} s is {target.tolist()}, outside the Euler chart (|theta_e| < pi/2)"
-            else:
-                why = (f"residual {residual:.3g} after {iters[valid]} LM steps" if code == 2
-                       else "the body pitch reaches the Euler singularity theta = +-pi/2")
-                message = f"reference: tool target at t = {tk:.4f} s is unreachable ({why})"
+            message = ik_message(code, t=tk, target=target.tolist(), residual=residual, steps=int(iters[valid]))
             x1d[valid:] = dx1d[valid:] = ddx1d[valid:] = np.nan
         return ReferenceTable(t, x1d, dx1d, ddx1d, valid=valid, message=message, iterations=iters)
 
@@ -214,25 +263,28 @@ class InverseKinematicsReference(JointReference):
         x1d, dx1d, ddx1d = (np.full((n, 8), np.nan) for _ in range(3))
         iterations = np.zeros(n, dtype=int)
         xi = np.asarray(xi0, dtype=float)
+        A, L, y = np.zeros((6, 6)), np.zeros((6, 6)), np.zeros(6)
         for k, tk in enumerate(t):
             target, vel, acc = self.trajectory.evaluate(tk)
+            code, sol = IKStop.CONVERGED, None
             if not (np.all(np.isfinite(target)) and abs(target[4]) < np.pi / 2):
-                msg = f"reference: tool target at t = {tk:.4f} s is {target.tolist()}, outside the Euler chart (|theta_e| < pi/2)"
-                return ReferenceTable(t, x1d, dx1d, ddx1d, valid=k, message=msg, iterations=iterations)
-            sol = self.solver.solve(target, xi)
-            iterations[k] = sol.iterations
-            if not sol.converged or abs(np.cos(sol.xi[4])) < 1e-6:
-                why = (f"residual {sol.residual:.3g} after {sol.iterations} LM steps" if not sol.converged
-                       else "the body pitch reaches the Euler singularity theta = +-pi/2")
-                msg = f"reference: tool target at t = {tk:.4f} s is unreachable ({why})"
+                code = IKStop.OUTSIDE_CHART
+            else:
+                sol = self.solver.solve(target, xi)
+                iterations[k] = sol.iterations
+                if not sol.converged:
+                    code = IKStop.NOT_CONVERGED
+                elif np.cos(sol.xi[4]) < SINGULARITY_COS:
+                    code = IKStop.SINGULAR_BODY
+            if code != IKStop.CONVERGED:
+                msg = ik_message(code, t=float(tk), target=target.tolist(),
+                                 residual=sol.residual if sol else np.nan, steps=sol.iterations if sol else 0)
                 return ReferenceTable(t, x1d, dx1d, ddx1d, valid=k, message=msg, iterations=iterations)
             xi = sol.xi
-            J = self.kinematics.jacobian(xi)
-            A_inv_v = np.linalg.solve(J @ J.T, vel)
-            v1 = J.T @ A_inv_v
+            J = np.ascontiguousarray(self.kinematics.jacobian(xi))
+            a_inv_vel, v1 = min_norm_velocity(J, np.ascontiguousarray(vel), A, L, y)
             _, dJ = self.kinematics.jacobian_and_rate(xi, v1)
-            J_pinv = J.T @ np.linalg.inv(J @ J.T)
-            a1 = J_pinv @ (acc - dJ @ v1) + (np.eye(8) - J_pinv @ J) @ (dJ.T @ A_inv_v)
+            a1 = min_norm_acceleration(J, np.ascontiguousarray(dJ), A, L, y, a_inv_vel, v1, np.ascontiguousarray(acc))
             x1d[k], dx1d[k], ddx1d[k] = xi, v1, a1
             if progress is not None and k % 500 == 0:
                 progress(k, n)

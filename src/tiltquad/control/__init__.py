@@ -1,12 +1,22 @@
 """Controllers: one module per law, all behind :class:`~tiltquad.control.base.Controller`.
 
-The built-in laws are importable from here; a user's law is a subclass of
-``Controller`` (see ``examples/custom_controller.py``).
+The built-in laws are compiled kernels wrapped in :class:`CompiledController` subclasses; each
+is one entry of ``CONTROLLERS`` (``[controller] kind = ...`` in a scenario). A user's law is a
+``Controller`` subclass (Python path, ``examples/custom_controller.py``) or a compiled law
+(both paths, ``examples/compiled_controller.py``).
 """
 
+from ..registry import Registry
 from .backstepping import BacksteppingController
-from .base import ControlOutput, Controller
+from .base import CompiledController, ControlOutput, Controller, ControllerPack
 from .slidingmode import SlidingModeController
 from .supertwisting import SuperTwistingController
+from .userlaw import UserLawController
 
-__all__ = ["BacksteppingController", "ControlOutput", "Controller", "SlidingModeController", "SuperTwistingController"]
+#: The controllers a scenario can name: one entry each.
+CONTROLLERS = Registry("controller")
+for _cls in (BacksteppingController, SuperTwistingController, SlidingModeController, UserLawController):
+    CONTROLLERS.add(_cls)
+
+__all__ = ["BacksteppingController", "CONTROLLERS", "CompiledController", "ControlOutput", "Controller",
+           "ControllerPack", "SlidingModeController", "SuperTwistingController", "UserLawController"]

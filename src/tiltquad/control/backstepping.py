@@ -1,13 +1,33 @@
 """Backstepping controller (BC), Eq. (38) with ddx1d where the paper prints dx1d."""
 
-from .base import ControlOutput, Controller, gain_vector
+from typing import Literal
+
+import numpy as np
+
+from ..dynamics import inverse_dynamics_into
+from ..kernel import controller_law
+from ..numbers import Gain
+from .base import CompiledController, _Strict, gain_vector
 
 
-class BacksteppingController(Controller):
+@controller_law
+def bc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    """``F_QM = M (e1 + K1 e2 + K2 S + ddx1d) + h``; ``params = [K1 (8), K2 (8)]`` (1/s); no state."""
+    v = np.empty(8)
+    for i in range(8):
+        e1 = x1d[i] - xi[i]
+        e2 = dx1d[i] - dxi[i]
+        s[i] = params[i] * e1 + e2
+        v[i] = e1 + params[i] * e2 + params[8 + i] * s[i] + ddx1d[i]
+    inverse_dynamics_into(M, h, v, f_qm)
+    return 0
+
+
+class BacksteppingController(CompiledController):
     """``F_QM = g^-1 (e1 + K1 e2 + K2 S + ddx1d - f)`` with ``S = K1 e1 + e2``.
 
     With ``g^-1 = M`` and ``g^-1 f = -(V dxi + G)`` this is
-    ``F_QM = M (e1 + K1 e2 + K2 S + ddx1d) + h``.
+    ``F_QM = M (e1 + K1 e2 + K2 S + ddx1d) + h`` (:func:`bc_law`).
 
     Parameters
     ----------
@@ -16,15 +36,20 @@ class BacksteppingController(Controller):
         Diagonal gains (1/s), > 0; the paper uses 8 and 2.
     """
 
+    law = bc_law
+
+    class Config(_Strict):
+        """Backstepping controller (Eq. 38): gains K1, K2 (1/s), scalars or 8 values."""
+
+        kind: Literal["bc"] = "bc"
+        k1: Gain = 8.0
+        k2: Gain = 2.0
+
+    @classmethod
+    def from_config(cls, config, model, base_dir=None):
+        return cls(model, k1=config.k1, k2=config.k2)
+
     def __init__(self, model, k1=8.0, k2=2.0):
-        super().__init__(model)
         self.k1 = gain_vector(k1, "controller.k1")
         self.k2 = gain_vector(k2, "controller.k2")
-
-    def compute(self, t, xi, dxi, ref):
-        e1 = ref.x1d - xi
-        e2 = ref.dx1d - dxi
-        s = self.k1 * e1 + e2
-        M, h = self.model.mass_and_bias(xi, dxi)
-        f_qm = M @ (e1 + self.k1 * e2 + self.k2 * s + ref.ddx1d) + h
-        return ControlOutput(f_qm, s)
+        super().__init__(model, params=np.concatenate([self.k1, self.k2]))

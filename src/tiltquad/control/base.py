@@ -1,9 +1,26 @@
-"""The controller contract."""
+"""The controller contract, and controllers whose law is a compiled kernel.
 
+Two ways to write a controller:
+
+- a :class:`Controller` subclass with a Python ``compute``: anything goes, on the Python path;
+- a compiled law of :data:`tiltquad.kernel.CONTROLLER_SIGNATURE` wrapped in a
+  :class:`CompiledController`: the same function runs on both paths, inside the compiled
+  loop at full speed (``examples/compiled_controller.py``). The built-in controllers are
+  written this way.
+"""
+
+import inspect
 from abc import ABC, abstractmethod
 from typing import NamedTuple
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from ..kernel import CONTROLLER_SIGNATURE, contiguous, first_class
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
 class ControlOutput(NamedTuple):
@@ -30,6 +47,11 @@ class Controller(ABC):
       :meth:`compute` once per sample, in time order, at ``t_k = k T_s``.
     - ``compute`` may update the controller's own state (an integral, a
       filter); it must not keep references to the arrays it is given.
+    - ``compute`` may take a keyword argument ``achieved``: the generalized force
+      (8,) the actuators could achieve at the previous sample (the allocation's
+      commands after the actuator limits, mapped back with the attitude the
+      controller measured); None at the first sample. A ``compute`` without that
+      argument is called without it: an anti-windup scheme needs it, other laws not.
     - The output is held (zero-order hold) until the next sample; the
       simulator allocates it to rotor speeds, tilts and joint torques.
     - A controller reads the robot only through the model it was given
@@ -40,6 +62,13 @@ class Controller(ABC):
     model : tiltquad.dynamics.Dynamics
         The controller's model of the robot: ``mass_and_bias(xi, dxi)``.
     """
+
+    #: Whether ``compute`` takes the ``achieved`` keyword (set for each subclass).
+    takes_achieved = False
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.takes_achieved = "achieved" in inspect.signature(cls.compute).parameters
 
     def __init__(self, model):
         self.model = model
@@ -63,6 +92,74 @@ class Controller(ABC):
         -------
         ControlOutput
         """
+
+
+class ControllerPack(NamedTuple):
+    """A compiled controller as the compiled loop holds it: its law, parameters and state arrays."""
+
+    law: object
+    params: np.ndarray
+    state: np.ndarray
+
+
+class CompiledController(Controller):
+    """A controller whose law is a compiled kernel; it runs inside the compiled loop.
+
+    The law (write it with :func:`tiltquad.kernel.controller_law`) is::
+
+        law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s) -> int
+
+    with ``t`` the sample time and ``Ts`` the sample period (s); ``xi, dxi`` (8,) what the
+    controller measures (m, rad; m/s, rad/s); ``x1d, dx1d, ddx1d`` (8,) the reference;
+    ``M`` (8, 8) and ``h = V dxi + G`` (8,) of the controller's model at the measured state
+    (kg, kg m, kg m^2; N, N m); ``achieved`` (8,) the generalized force the actuators could
+    achieve at the previous sample (zeros at the first); ``params`` (p,) the law's constants;
+    ``state`` (m,) its own state, updated in place; outputs ``f_qm`` (8,) F_QM (N, N m) and ``s``
+    (8,) a signal to log (the sliding variable, or NaN). It returns 0, or non-zero to stop the
+    run as failed. Everything is in the paper's coordinate order; it must not raise.
+
+    Parameters
+    ----------
+    model : tiltquad.dynamics.Dynamics
+    law : compiled function of :data:`~tiltquad.kernel.CONTROLLER_SIGNATURE`
+    params : array_like (p,)
+    state : array_like (m,)
+        The state at the start of every run (copied at :meth:`reset`).
+    """
+
+    law = None
+
+    def __init__(self, model, law=None, params=(), state=()):
+        super().__init__(model)
+        self.law = law if law is not None else type(self).law
+        self.function = first_class(self.law, CONTROLLER_SIGNATURE)
+        self.params = contiguous(np.atleast_1d(np.asarray(params, dtype=float)) if len(params) else np.zeros(1),
+                                 name="controller.params")
+        initial = np.asarray(state, dtype=float).ravel()
+        self.initial_state = contiguous(initial if initial.size else np.zeros(1), name="controller.state")
+        self.state = self.initial_state.copy()
+
+    def reset(self, sample_time):
+        super().reset(sample_time)
+        self.state = self.initial_state.copy()
+
+    def pack(self):
+        """The :class:`ControllerPack` the compiled loop runs (its state is this controller's, in place)."""
+        return ControllerPack(self.function, self.params, self.state)
+
+    def compute(self, t, xi, dxi, ref, achieved=None):
+        xi = contiguous(xi, (8,), "xi")
+        dxi = contiguous(dxi, (8,), "dxi")
+        M, h = self.model.mass_and_bias(xi, dxi)
+        f_qm, s = np.empty(8), np.full(8, np.nan)
+        ach = np.zeros(8) if achieved is None else contiguous(achieved, (8,), "achieved", finite=False)
+        code = self.law(float(t), self.sample_time, xi, dxi, contiguous(ref.x1d, (8,), "x1d"),
+                        contiguous(ref.dx1d, (8,), "dx1d"), contiguous(ref.ddx1d, (8,), "ddx1d"),
+                        np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(h, dtype=float), ach, self.params,
+                        self.state, f_qm, s)
+        if code != 0:
+            f_qm[:] = np.nan
+        return ControlOutput(f_qm, s)
 
 
 def gain_vector(value, name):

@@ -1,16 +1,39 @@
 """Conventional first-order sliding mode controller (SMC): the chattering the paper argues against."""
 
+from typing import Literal
+
 import numpy as np
 
-from .base import ControlOutput, Controller, gain_vector
+from ..dynamics import inverse_dynamics_into
+from ..kernel import controller_law
+from ..numbers import Gain, NonNegativeReal
+from .base import CompiledController, _Strict, gain_vector
 
 
-class SlidingModeController(Controller):
+@controller_law
+def smc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    """``F_QM = M (K1 e2 + ddx1d + K sat(S/phi)) + h``; ``params = [K1 (8), K (8), phi]``; no state."""
+    phi = params[16]
+    v = np.empty(8)
+    for i in range(8):
+        e1 = x1d[i] - xi[i]
+        e2 = dx1d[i] - dxi[i]
+        s[i] = params[i] * e1 + e2
+        if phi == 0.0:
+            sw = 1.0 if s[i] > 0.0 else (-1.0 if s[i] < 0.0 else 0.0)
+        else:
+            sw = min(1.0, max(-1.0, s[i] / phi))
+        v[i] = params[i] * e2 + ddx1d[i] + params[8 + i] * sw
+    inverse_dynamics_into(M, h, v, f_qm)
+    return 0
+
+
+class SlidingModeController(CompiledController):
     """``F_QM = g^-1 (K1 e2 + ddx1d - f) + g^-1 K sat(S / phi)`` with ``S = K1 e1 + e2``.
 
     ``sat`` is the sign function when ``boundary_layer`` (phi) is 0, and the
     saturation ``clip(S/phi, -1, 1)`` inside a boundary layer of width phi > 0,
-    the usual cure for chattering at the price of a small steady error.
+    the usual cure for chattering at the price of a small steady error (:func:`smc_law`).
 
     Parameters
     ----------
@@ -23,18 +46,25 @@ class SlidingModeController(Controller):
         phi (m/s, rad/s), >= 0; 0 is the pure sign law.
     """
 
+    law = smc_law
+
+    class Config(_Strict):
+        """First-order sliding mode controller: K1 (1/s), switching gain K (m/s^2, rad/s^2), boundary
+        layer phi (m/s, rad/s; 0: the sign law)."""
+
+        kind: Literal["smc"] = "smc"
+        k1: Gain = 8.0
+        k: Gain = 5.0
+        boundary_layer: NonNegativeReal = 0.0
+
+    @classmethod
+    def from_config(cls, config, model, base_dir=None):
+        return cls(model, k1=config.k1, k=config.k, boundary_layer=config.boundary_layer)
+
     def __init__(self, model, k1=8.0, k=5.0, boundary_layer=0.0):
-        super().__init__(model)
         self.k1 = gain_vector(k1, "controller.k1")
         self.k = gain_vector(k, "controller.k")
         if not (np.isfinite(boundary_layer) and boundary_layer >= 0):
             raise ValueError(f"controller.boundary_layer: must be finite and >= 0, got {boundary_layer}")
         self.boundary_layer = float(boundary_layer)
-
-    def compute(self, t, xi, dxi, ref):
-        e1 = ref.x1d - xi
-        e2 = ref.dx1d - dxi
-        s = self.k1 * e1 + e2
-        switch = np.sign(s) if self.boundary_layer == 0.0 else np.clip(s / self.boundary_layer, -1.0, 1.0)
-        M, h = self.model.mass_and_bias(xi, dxi)
-        return ControlOutput(M @ (self.k1 * e2 + ref.ddx1d + self.k * switch) + h, s)
+        super().__init__(model, params=np.concatenate([self.k1, self.k, [self.boundary_layer]]))

@@ -23,6 +23,8 @@ keep them in registers.
 import numpy as np
 from numba import njit
 
+from ..rotations import euler_matrix, euler_of
+
 # offsets into the parameter array of pack_params
 _MB, _CB, _IB = 0, 1, 4            # body: mass (kg), com in F_B (m), inertia about com in F_B (kg m^2)
 _R6, _T6 = 13, 22                  # joint 6 placement in F_B (R_B0, base position)
@@ -167,39 +169,34 @@ def _bias_acc(alpha, w, r):
 # --- the kernels ---------------------------------------------------------------------------------
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _frames(par, q):
+def _frames(par, q, o):
     """``(R_WB, a4, a6, R6, r0, a7, R7, r1)``: the body's rotation, the theta axis, each arm joint's axis,
     its link's rotation and its origin from ``p``, all in F_W (R_WB = Rz(psi) Ry(theta) Rx(phi))."""
-    cps, sps = np.cos(q[3]), np.sin(q[3])
-    cth, sth = np.cos(q[4]), np.sin(q[4])
-    cph, sph = np.cos(q[5]), np.sin(q[5])
-    R = ((cps * cth, cps * sth * sph - sps * cph, cps * sth * cph + sps * sph),
-         (sps * cth, sps * sth * sph + cps * cph, sps * sth * cph - cps * sph),
-         (-sth, cth * sph, cth * cph))
-    a4 = (-sps, cps, 0.0)
+    R = euler_matrix(q[o + 5], q[o + 4], q[o + 3])
+    a4 = (-np.sin(q[o + 3]), np.cos(q[o + 3]), 0.0)
     Rb6 = _mm(R, _m(par, _R6))
-    R6 = _turn_z(Rb6, q[6])
+    R6 = _turn_z(Rb6, q[o + 6])
     r0 = _mv(R, _v(par, _T6))
     Rb7 = _mm(R6, _m(par, _R7))
-    R7 = _turn_z(Rb7, q[7])
+    R7 = _turn_z(Rb7, q[o + 7])
     r1 = _add(r0, _mv(R6, _v(par, _T7)))
     return R, a4, _col(Rb6, 2), R6, r0, _col(Rb7, 2), R7, r1
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _store_frames(q, R, a4, R7, r1, fr):
+def _store_frames(q, o, R, a4, R7, r1, fr):
     for i in range(3):
         fr[i, 0], fr[i, 1], fr[i, 2] = R[i][0], R[i][1], R[i][2]
         fr[3 + i, 0], fr[3 + i, 1], fr[3 + i, 2] = R7[i][0], R7[i][1], R7[i][2]
-        fr[6, i] = q[i] + r1[i]
+        fr[6, i] = q[o + i] + r1[i]
         fr[7, i] = a4[i]
 
 
 @njit(cache=True, error_model="numpy")
 def frames_into(par, q, fr):
     """The frames of :func:`terms_into` alone (for the tool pose), into ``fr`` (8, 3)."""
-    R, a4, a6, R6, r0, a7, R7, r1 = _frames(par, q)
-    _store_frames(q, R, a4, R7, r1, fr)
+    R, a4, a6, R6, r0, a7, R7, r1 = _frames(par, q, 0)
+    _store_frames(q, 0, R, a4, R7, r1, fr)
 
 
 @njit(cache=True, error_model="numpy")
@@ -209,7 +206,14 @@ def terms_into(par, q, qd, M, h, fr):
     ``fr`` (8, 3) receives ``R_WB`` (rows 0-2), the rotation of joint 7's frame
     (rows 3-5), its origin in F_W (row 6) and the theta axis in F_W (row 7).
     """
-    R, a4, a6, R6, r0, a7, R7, r1 = _frames(par, q)
+    terms_at(par, q, 0, qd, 0, M, h, fr)
+
+
+@njit(cache=True, error_model="numpy")
+def terms_at(par, q, qo, qd, qdo, M, h, fr):
+    """:func:`terms_into` with ``q`` and ``qd`` read from ``q[qo:qo + 8]`` and ``qd[qdo:qdo + 8]``
+    (the compiled loop's state vector, without making views of it)."""
+    R, a4, a6, R6, r0, a7, R7, r1 = _frames(par, q, qo)
     a3 = (0.0, 0.0, 1.0)
     a5 = _col(R, 0)
     # bodies: mass, centre of mass from p, inertia about it in F_W
@@ -246,12 +250,12 @@ def terms_into(par, q, qd, M, h, fr):
         for j in range(i):
             M[i, j] = M[j, i]
     # bias: body wrenches at q'' = 0, with gravity as a base acceleration of -g
-    wb = _add(_add(_mul(qd[3], a3), _mul(qd[4], a4)), _mul(qd[5], a5))
-    w1 = _add(wb, _mul(qd[6], a6))
-    w2 = _add(w1, _mul(qd[7], a7))
-    ab = _add(_mul(qd[3] * qd[4], _cross(a3, a4)), _mul(qd[5], _cross(wb, a5)))
-    al1 = _add(ab, _mul(qd[6], _cross(wb, a6)))
-    al2 = _add(al1, _mul(qd[7], _cross(w1, a7)))
+    wb = _add(_add(_mul(qd[qdo + 3], a3), _mul(qd[qdo + 4], a4)), _mul(qd[qdo + 5], a5))
+    w1 = _add(wb, _mul(qd[qdo + 6], a6))
+    w2 = _add(w1, _mul(qd[qdo + 7], a7))
+    ab = _add(_mul(qd[qdo + 3] * qd[qdo + 4], _cross(a3, a4)), _mul(qd[qdo + 5], _cross(wb, a5)))
+    al1 = _add(ab, _mul(qd[qdo + 6], _cross(wb, a6)))
+    al2 = _add(al1, _mul(qd[qdo + 7], _cross(w1, a7)))
     g = _v(par, _G)
     acc0 = _sub(_bias_acc(ab, wb, r0), g)        # joint 6's origin, gravity included
     acc1 = _add(acc0, _bias_acc(al1, w1, _sub(r1, r0)))
@@ -268,7 +272,7 @@ def terms_into(par, q, qd, M, h, fr):
     h[0], h[1], h[2] = ft[0], ft[1], ft[2]
     h[3], h[4], h[5] = _dot(a3, Np), _dot(a4, Np), _dot(a5, Np)
     h[6], h[7] = _dot(a6, N6), _dot(a7, N7)
-    _store_frames(q, R, a4, R7, r1, fr)
+    _store_frames(q, qo, R, a4, R7, r1, fr)
 
 
 @njit(cache=True, error_model="numpy")
@@ -283,8 +287,8 @@ def solve_into(M, b, K, x):
                                                  + M[2, 3 + i] * M[2, 3 + j])
         x[3 + i] = b[3 + i] - inv_m * (M[0, 3 + i] * b[0] + M[1, 3 + i] * b[1] + M[2, 3 + i] * b[2])
     # Cholesky in place (lower triangle; the diagonal keeps the reciprocals) and the two sweeps.
-    # Written out for the fixed size 5 rather than calling model.cholesky_solve_into (n from the
-    # array's shape): with constant bounds the solve takes 0.09 us instead of 0.155 us, 12 % of a run.
+    # Written out for the fixed size 5 rather than calling linalg.cholesky_solve_into, whose loop
+    # bounds come from the array's shape: with constant bounds the compiler unrolls the solve.
     for i in range(5):
         for j in range(i + 1):
             s = K[i, j]
@@ -319,12 +323,7 @@ def tool_into(par, fr, out):
     Re = _mm(R7, _m(par, _RT))
     for i in range(3):
         out[i] = fr[6, i] + pe[i]
-    s = -Re[2][0]
-    if s > 1.0:
-        s = 1.0
-    elif s < -1.0:
-        s = -1.0
-    out[3], out[4], out[5] = np.arctan2(Re[2][1], Re[2][2]), np.arcsin(s), np.arctan2(Re[1][0], Re[0][0])
+    out[3], out[4], out[5] = euler_of(Re[0][0], Re[1][0], Re[2][0], Re[2][1], Re[2][2])
 
 
 @njit(cache=True, error_model="numpy")

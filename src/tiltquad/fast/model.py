@@ -5,8 +5,7 @@ order ``[x, y, z, psi, theta, phi, q1, q2]`` (see :mod:`tiltquad.multibody`),
 described by plain arrays (:class:`ChainModel`) packed from a
 :class:`~tiltquad.robot.Robot`, so any parameters read from a file run on
 the compiled path without code generation. Kernels here: joint frames,
-the analytical tool Jacobian and its rate (for the compiled IK), and a
-Cholesky solve. The dynamics (M, h) of the compiled loop are in
+the analytical tool Jacobian and its rate (for the compiled IK). The dynamics (M, h) of the compiled loop are in
 :mod:`tiltquad.fast.manipulator`, specialised to this chain's structure.
 Pinocchio stays the oracle: the tests compare every kernel with it.
 
@@ -19,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..rotations import rot_z
+from ..rotations import euler_of, rot_z, world_rate, world_rate_dot
 
 
 class ChainModel(NamedTuple):
@@ -167,67 +166,12 @@ def fk_into(jtype, axis, R_pl, t_pl, q, ws):
                         R[j, i, k] = Rb[i, 0] * m33[0, k] + Rb[i, 1] * m33[1, k] + Rb[i, 2] * m33[2, k]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def cholesky_solve_into(M, b, L, y, x):
-    """Solve ``M x = b`` for symmetric positive definite M (n, n); L and y are scratch.
-
-    L's diagonal holds the reciprocals of the Cholesky factor's diagonal.
-    """
-    n = M.shape[0]
-    for i in range(n):
-        for j in range(i + 1):
-            s = M[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            if i == j:
-                L[i, i] = 1.0 / np.sqrt(s)
-            else:
-                L[i, j] = s * L[j, j]
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= L[i, k] * y[k]
-        y[i] = s * L[i, i]
-    for i in range(n - 1, -1, -1):
-        s = y[i]
-        for k in range(i + 1, n):
-            s -= L[k, i] * x[k]
-        x[i] = s * L[i, i]
-
-
 @njit(cache=True, error_model="numpy")
 def forward_kinematics(jtype, axis, R_pl, t_pl, q):
     """World rotation (8, 3, 3), origin (8, 3) and axis (8, 3) of every joint frame at ``q`` (8,)."""
     ws = workspace()
     fk_into(jtype, axis, R_pl, t_pl, q, ws)
     return ws[0], ws[1], ws[2]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def matrix_to_euler(R):
-    s = -R[2, 0]
-    if s > 1.0:
-        s = 1.0
-    elif s < -1.0:
-        s = -1.0
-    return np.array([np.arctan2(R[2, 1], R[2, 2]), np.arcsin(s), np.arctan2(R[1, 0], R[0, 0])])
-
-
-@njit(cache=True, error_model="numpy")
-def world_rate_matrix(eta):
-    ct, st = np.cos(eta[1]), np.sin(eta[1])
-    cp, sp = np.cos(eta[2]), np.sin(eta[2])
-    return np.array([[cp * ct, -sp, 0.0], [sp * ct, cp, 0.0], [-st, 0.0, 1.0]])
-
-
-@njit(cache=True, error_model="numpy")
-def world_rate_matrix_dot(eta, deta):
-    ct, st = np.cos(eta[1]), np.sin(eta[1])
-    cp, sp = np.cos(eta[2]), np.sin(eta[2])
-    dth, dps = deta[1], deta[2]
-    return np.array([[-sp * ct * dps - cp * st * dth, -cp * dps, 0.0],
-                     [cp * ct * dps - sp * st * dth, -sp * dps, 0.0],
-                     [-ct * dth, 0.0, 0.0]])
 
 
 @njit(cache=True, error_model="numpy")
@@ -242,7 +186,7 @@ def tool_jacobian(jtype, axis, R_pl, t_pl, R_tool, t_tool, q, qd, with_rate):
     pe += p[7]
     Re = np.empty((3, 3))
     mat3(R[7], R_tool, Re)
-    eta = matrix_to_euler(Re)
+    eta = np.array(euler_of(Re[0, 0], Re[1, 0], Re[2, 0], Re[2, 1], Re[2, 2]))
     J = np.zeros((6, 8))
     for k in range(8):
         if jtype[k] == 0:
@@ -252,7 +196,7 @@ def tool_jacobian(jtype, axis, R_pl, t_pl, R_tool, t_tool, q, qd, with_rate):
             J[3:6, k] = a[k]
     dJ = np.zeros((6, 8))
     Jw = J[3:6].copy()
-    E = world_rate_matrix(eta)
+    E = np.array(world_rate(eta[1], eta[2]))
     Einv = np.linalg.inv(E)
     J[3:6] = Einv @ Jw
     if with_rate:
@@ -281,7 +225,7 @@ def tool_jacobian(jtype, axis, R_pl, t_pl, R_tool, t_tool, q, qd, with_rate):
                 dJ[0:3, k] = cross(da, pe - p[k]) + cross(a[k], ve - v[k])
                 dJ[3:6, k] = da
         deta = J[3:6] @ qd
-        dE = world_rate_matrix_dot(eta, deta)
+        dE = np.array(world_rate_dot(eta[1], eta[2], deta[1], deta[2]))
         dJ[3:6] = Einv @ (dJ[3:6] - dE @ J[3:6])
     xe = np.empty(6)
     xe[0:3] = pe

@@ -1,39 +1,128 @@
-"""Fixed-step explicit integrators for ``dy/dt = f(t, y)``.
+"""Fixed-step explicit Runge-Kutta methods for ``dy/dt = f(t, y)``, as Butcher tableaus.
 
-Each method takes one step of size ``h`` (s) from ``(t, y)`` and returns the
-new ``y``. The simulator takes ``substeps`` of them per controller sample.
+One stepper for every method: a method is its tableau (``a``, ``b``, ``c``), and the
+arithmetic of a step is two kernels, :func:`stage_input_into` and :func:`combine_into`,
+called by both simulation paths (the Python one around a Python right-hand side, the compiled
+one around the compiled plant). Each row of ``a`` and ``b`` is stored as integer numerators
+over one denominator (RK4's ``b = (1, 2, 2, 1) / 6``), so a step computes
+``y + (h / 6) (k1 + 2 k2 + 2 k3 + k4)`` exactly as the textbook writes it.
+
+The simulator keeps stage times :data:`~tiltquad.status.STAGE_INSET` of a step inside the
+step (:func:`stage_time`).
 """
 
-ORDERS = {"euler": 1, "rk2": 2, "rk4": 4}
+from typing import NamedTuple
+
+import numpy as np
+
+from ..kernel import kernel
 
 
-def euler_step(f, t, y, h):
-    """Forward Euler, order 1."""
-    return y + h * f(t, y)
+class Tableau(NamedTuple):
+    """An explicit Runge-Kutta method: ``a`` (s, s) strictly lower triangular numerators over
+    ``a_den`` (s,), weights ``b`` (s,) over ``b_den``, nodes ``c`` (s,); ``order`` of accuracy."""
+
+    a: np.ndarray
+    a_den: np.ndarray
+    b: np.ndarray
+    b_den: float
+    c: np.ndarray
+    order: int
 
 
-def rk2_step(f, t, y, h):
-    """Heun's method (explicit trapezoid), order 2."""
-    k1 = f(t, y)
-    k2 = f(t + h, y + h * k1)
-    return y + 0.5 * h * (k1 + k2)
+def _tableau(a, a_den, b, b_den, c, order):
+    return Tableau(np.array(a, dtype=float), np.array(a_den, dtype=float), np.array(b, dtype=float), float(b_den),
+                   np.array(c, dtype=float), int(order))
 
 
-def rk4_step(f, t, y, h):
-    """Classical Runge-Kutta, order 4."""
-    k1 = f(t, y)
-    k2 = f(t + 0.5 * h, y + 0.5 * h * k1)
-    k3 = f(t + 0.5 * h, y + 0.5 * h * k2)
-    k4 = f(t + h, y + h * k3)
-    return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+#: The methods by name: forward Euler, Heun's RK2 (explicit trapezoid) and classical RK4.
+TABLEAUS = {
+    "euler": _tableau([[0]], [1], [1], 1, [0], 1),
+    "rk2": _tableau([[0, 0], [1, 0]], [1, 1], [1, 1], 2, [0, 1], 2),
+    "rk4": _tableau([[0, 0, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]], [1, 2, 2, 1], [1, 2, 2, 1], 6,
+                    [0, 0.5, 0.5, 1], 4),
+}
+#: Order of accuracy of each method.
+ORDERS = {name: tab.order for name, tab in TABLEAUS.items()}
 
 
-STEPPERS = {"euler": euler_step, "rk2": rk2_step, "rk4": rk4_step}
-
-
-def get_stepper(method):
-    """The step function of ``method`` ('euler', 'rk2' or 'rk4'); ValueError names the argument."""
+def get_tableau(method):
+    """The :class:`Tableau` of ``method`` ('euler', 'rk2' or 'rk4'); ValueError names the argument."""
     try:
-        return STEPPERS[method]
-    except KeyError:
-        raise ValueError(f"integrator.method: unknown method {method!r}; choose one of {sorted(STEPPERS)}") from None
+        return TABLEAUS[method]
+    except (KeyError, TypeError):
+        raise ValueError(f"integrator.method: unknown method {method!r}; choose one of {sorted(TABLEAUS)}") from None
+
+
+@kernel(inline=True)
+def stage_time(t0, h, c, inset):
+    """The time of a stage at node ``c`` of the step ``[t0, t0 + h]``, kept ``inset * h`` inside it."""
+    lo, hi = t0 + inset * h, t0 + (1.0 - inset) * h
+    return min(max(t0 + c * h, lo), hi)
+
+
+@kernel(inline=True)
+def stage_input_into(a, a_den, i, y, k, h, out):
+    """The state at which stage ``i`` is evaluated: ``y + (h / a_den_i) sum_j a_ij k_j`` into ``out``.
+
+    ``a``, ``a_den``: the tableau's; ``k`` (s, ny) holds the stage derivatives so far; zero
+    coefficients are skipped.
+    """
+    ny = y.shape[0]
+    scale = h / a_den[i]
+    for m in range(ny):
+        acc = 0.0
+        for j in range(i):
+            if a[i, j] != 0.0:
+                acc += a[i, j] * k[j, m]
+        out[m] = y[m] + scale * acc
+
+
+@kernel(inline=True)
+def combine_into(b, b_den, y, k, h):
+    """The step's end: ``y += (h / b_den) sum_i b_i k_i`` in place (zero weights skipped; ``b``, ``b_den``: the tableau's)."""
+    ny = y.shape[0]
+    s = b.shape[0]
+    scale = h / b_den
+    for m in range(ny):
+        acc = 0.0
+        for i in range(s):
+            if b[i] != 0.0:
+                acc += b[i] * k[i, m]
+        y[m] += scale * acc
+
+
+def rk_step(f, t, y, h, tableau, inset=0.0):
+    """One step of the method ``tableau`` from ``(t, y)`` (s; ndarray (ny,)) of size ``h`` (s): the new ``y``.
+
+    ``f(t, y) -> dy/dt`` is called at the stage times of :func:`stage_time`; the simulator
+    keeps them ``inset = STAGE_INSET`` inside the step (so a wind switching at a sample time
+    is seen from inside), a plain integration at the nodes (``inset = 0``).
+    """
+    y = np.array(y, dtype=float)
+    s = tableau.b.shape[0]
+    k = np.empty((s, y.shape[0]))
+    tmp = np.empty_like(y)
+    for i in range(s):
+        if i == 0:
+            src = y
+        else:
+            stage_input_into(tableau.a, tableau.a_den, i, y, k, h, tmp)
+            src = tmp
+        k[i] = f(stage_time(t, h, tableau.c[i], inset), src)
+    combine_into(tableau.b, tableau.b_den, y, k, h)
+    return y
+
+
+def _stepper(name):
+    tab = TABLEAUS[name]
+
+    def step(f, t, y, h):
+        return rk_step(f, t, y, h, tab)
+
+    step.__name__ = f"{name}_step"
+    step.__doc__ = f"One {name} step of ``f`` from ``(t, y)`` of size ``h`` (order {tab.order})."
+    return step
+
+
+euler_step, rk2_step, rk4_step = _stepper("euler"), _stepper("rk2"), _stepper("rk4")

@@ -1,37 +1,79 @@
 """The result of a simulation: logged signals, a status and a message."""
 
+from collections import namedtuple
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
-COORDS = ("x", "y", "z", "phi", "theta", "psi", "q1", "q2")
+from ..status import Status
 
-#: Logged signals: name -> (column labels, unit, description). Every array has one row per sample.
+COORDS = ("x", "y", "z", "phi", "theta", "psi", "q1", "q2")
+TOOL = ("x", "y", "z", "phi", "theta", "psi")
+WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
+JOINTS = ("tau1", "tau2")
+#: The width of a signal with one column per rotor.
+ROTORS = "rotors"
+
+
+class Signal(NamedTuple):
+    """One logged signal: column labels (None: numbered), width (or ROTORS), unit, description."""
+
+    labels: tuple
+    width: object
+    unit: str
+    description: str
+
+
+def _signal(labels, unit, description, width=None):
+    return Signal(labels, len(labels) if width is None else width, unit, description)
+
+
+#: Every logged signal, in log order, one row per sample: the one table both loops, the files
+#: (NPZ, CSV, MAT) and the reports read.
 SIGNALS = {
-    "t": ((), "s", "sample time"),
-    "xi": (COORDS, "m, rad", "generalized coordinates"),
-    "dxi": (COORDS, "m/s, rad/s", "generalized velocities"),
-    "x1d": (COORDS, "m, rad", "joint-space reference"),
-    "dx1d": (COORDS, "m/s, rad/s", "reference velocity"),
-    "ddx1d": (COORDS, "m/s^2, rad/s^2", "reference acceleration"),
-    "e1": (COORDS, "m, rad", "tracking error x1d - xi"),
-    "s": (COORDS, "m/s, rad/s", "sliding variable K1 e1 + e2"),
-    "f_qm": (COORDS, "N, N m", "demanded generalized force F_QM"),
-    "f_q": (("fx", "fy", "fz", "mx", "my", "mz"), "N, N m", "demanded body wrench F_Q in F_B"),
-    "w": (None, "rad/s", "rotor speeds commanded"),
-    "alpha": (None, "rad", "rotor tilt angles commanded"),
-    "tau": (("tau1", "tau2"), "N m", "joint torques commanded"),
-    "w_act": (None, "rad/s", "rotor speeds delivered by the actuators"),
-    "alpha_act": (None, "rad", "tilt angles delivered by the actuators"),
-    "tau_act": (("tau1", "tau2"), "N m", "joint torques delivered"),
-    "wind": (("x", "y", "z"), "N", "wind force in F_W"),
-    "xi_meas": (COORDS, "m, rad", "coordinates as the controller measured them"),
-    "dxi_meas": (COORDS, "m/s, rad/s", "rates as the controller measured them"),
-    "xi_e": (("x", "y", "z", "phi", "theta", "psi"), "m, rad", "tool coordinates (position in F_W, Z-Y-X Euler)"),
-    "xi_ed": (("x", "y", "z", "phi", "theta", "psi"), "m, rad", "tool coordinates of the reference x1d"),
+    "t": Signal((), 0, "s", "sample time"),
+    "xi": _signal(COORDS, "m, rad", "generalized coordinates"),
+    "dxi": _signal(COORDS, "m/s, rad/s", "generalized velocities"),
+    "x1d": _signal(COORDS, "m, rad", "joint-space reference"),
+    "dx1d": _signal(COORDS, "m/s, rad/s", "reference velocity"),
+    "ddx1d": _signal(COORDS, "m/s^2, rad/s^2", "reference acceleration"),
+    "e1": _signal(COORDS, "m, rad", "tracking error x1d - xi"),
+    "s": _signal(COORDS, "m/s, rad/s", "sliding variable K1 e1 + e2"),
+    "f_qm": _signal(COORDS, "N, N m", "demanded generalized force F_QM"),
+    "f_q": _signal(WRENCH, "N, N m", "demanded body wrench F_Q in F_B"),
+    "w": _signal(None, "rad/s", "rotor speeds commanded", ROTORS),
+    "alpha": _signal(None, "rad", "rotor tilt angles commanded", ROTORS),
+    "tau": _signal(JOINTS, "N m", "joint torques commanded"),
+    "wind": _signal(("x", "y", "z"), "N", "wind force in F_W"),
+    "xi_e": _signal(TOOL, "m, rad", "tool coordinates (position in F_W, Z-Y-X Euler)"),
+    "xi_ed": _signal(TOOL, "m, rad", "tool coordinates of the reference x1d"),
+    "w_act": _signal(None, "rad/s", "rotor speeds delivered by the actuators", ROTORS),
+    "alpha_act": _signal(None, "rad", "tilt angles delivered by the actuators", ROTORS),
+    "tau_act": _signal(JOINTS, "N m", "joint torques delivered"),
+    "xi_meas": _signal(COORDS, "m, rad", "coordinates as the controller measured them"),
+    "dxi_meas": _signal(COORDS, "m/s, rad/s", "rates as the controller measured them"),
 }
 
-STATUS_OK = "ok"
+#: The names of the logged arrays (every signal but ``t``), in :data:`SIGNALS` order.
+LOG_NAMES = tuple(name for name in SIGNALS if name != "t")
+#: The logged arrays as one record, by name (what the compiled loop writes).
+Logs = namedtuple("Logs", LOG_NAMES)
+
+
+def signal_width(name, n_rotors):
+    """Columns of signal ``name`` for a robot with ``n_rotors`` rotors."""
+    width = SIGNALS[name].width
+    return n_rotors if width == ROTORS else width
+
+
+def new_logs(n, n_rotors, fill=np.nan):
+    """A :class:`Logs` record of ``n`` rows per signal (``fill=None``: uninitialised)."""
+    make = (lambda shape: np.empty(shape)) if fill is None else (lambda shape: np.full(shape, fill))
+    return Logs(*(make((n, signal_width(name, n_rotors))) for name in LOG_NAMES))
+
+
+STATUS_OK = Status.OK
 
 
 @dataclass
@@ -40,9 +82,8 @@ class SimResult:
 
     Attributes
     ----------
-    status : str
-        'ok', or why the run stopped: 'diverged', 'singularity',
-        'unreachable_reference', 'control_failed'.
+    status : tiltquad.status.Status
+        'ok', or why the run stopped (a ``str`` enum: compare with ``Status.OK`` or ``"ok"``).
     message : str
         One human-readable line.
     signals : dict of str to ndarray
@@ -57,6 +98,9 @@ class SimResult:
     message: str
     signals: dict
     meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.status = Status(self.status)
 
     def __getattr__(self, name):
         signals = self.__dict__.get("signals", {})
@@ -83,7 +127,7 @@ class SimResult:
                 labels.append(name)
                 blocks.append(arr[:, None])
                 continue
-            cols = SIGNALS.get(name, (None,))[0] or [str(i + 1) for i in range(arr.shape[1])]
+            cols = (SIGNALS[name].labels if name in SIGNALS else None) or [str(i + 1) for i in range(arr.shape[1])]
             labels += [f"{name}_{c}" for c in cols]
             blocks.append(arr)
         return labels, np.hstack(blocks)
@@ -92,7 +136,7 @@ class SimResult:
         """Save every signal, the status, message and meta to a ``.npz`` file (``numpy.load``)."""
         import json
 
-        np.savez_compressed(path, status=self.status, message=self.message, meta=json.dumps(self.meta), **self.signals)
+        np.savez_compressed(path, status=str(self.status), message=self.message, meta=json.dumps(self.meta), **self.signals)
 
     def save_csv(self, path, fmt="%.10g"):
         """Save every signal as one CSV table (header: ``signal_component``)."""

@@ -21,6 +21,8 @@ transition and the covariance of the integrated white noise, Van Loan's method) 
 import numpy as np
 
 FT = 0.3048
+#: Samples drawn at a time when a component is extended.
+BLOCK = 4096
 KNOT = 0.514444
 W20 = {"light": 15.0 * KNOT, "moderate": 30.0 * KNOT, "severe": 45.0 * KNOT}
 
@@ -96,6 +98,6 @@ class DrydenComponent:
         pos = t / self.dt
         k = int(pos)
         while k + 1 >= len(self.values):
-            self._extend(4096)
+            self._extend(BLOCK)
         frac = pos - k
         return (1.0 - frac) * self.values[k] + frac * self.values[k + 1]

@@ -1,0 +1,21 @@
+"""Actuation: rotor geometry and wrench, the actuator model, and the allocations.
+
+``ALLOCATIONS`` is the registry of allocation methods (``[allocation] method`` in a scenario).
+"""
+
+from ..registry import Registry
+from .actuators import ActuatorLimits, ActuatorModel
+from .allocation import AllocationPack, Allocator, CompiledAllocation, PseudoInverse
+from .exact import ExactAllocation
+from .rotors import Actuation, allocation_matrix, rotor_wrench_into
+
+#: Kept for code written against earlier releases.
+ConstrainedAllocator = ExactAllocation
+
+#: The allocation methods a scenario can name: one entry each.
+ALLOCATIONS = Registry("allocation", field="method")
+ALLOCATIONS.add(PseudoInverse)
+ALLOCATIONS.add(ExactAllocation)
+
+__all__ = ["ALLOCATIONS", "AllocationPack", "Actuation", "ActuatorLimits", "ActuatorModel", "Allocator", "CompiledAllocation",
+           "ConstrainedAllocator", "ExactAllocation", "PseudoInverse", "allocation_matrix", "rotor_wrench_into"]

@@ -1,0 +1,171 @@
+"""What the actuators deliver for what is commanded: limits, first-order lags, the tilt rate limit.
+
+The delivered rotor speeds and tilts are states when their lag is non-zero:
+``dw/dt = (w_c - w) / T_m`` and ``dalpha/dt = clip((alpha_c - alpha) / T_s, -r, r)``, with the
+commands first clipped to the limits; with a zero lag the output is the clipped command.
+Joint torques are clipped to ``torque_max``. The actuator states follow the rigid-body state
+in the simulated state vector: ``[rotor speeds if T_m > 0, tilts if T_s > 0]``.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..kernel import kernel
+
+
+class ActuatorLimits(NamedTuple):
+    """The actuator model as the kernels read it (infinite where unlimited; a lag of 0: none).
+
+    Attributes
+    ----------
+    w_lo, w_hi : float
+        Rotor speed range (rad/s).
+    a_lo, a_hi : float
+        Tilt range (rad).
+    rate : float
+        Largest tilt rate (rad/s).
+    tau1_max, tau2_max : float
+        Joint torque limits |tau_i| (N m).
+    tm, ts : float
+        Motor and servo time constants (s).
+
+    Only numbers: the record holds no array, so the compiled loop reads it for free.
+    """
+
+    w_lo: float
+    w_hi: float
+    a_lo: float
+    a_hi: float
+    rate: float
+    tau1_max: float
+    tau2_max: float
+    tm: float
+    ts: float
+
+
+@kernel(inline=True)
+def n_states(lim, n):
+    """Number of actuator states for ``n`` rotors."""
+    return (n if lim.tm > 0 else 0) + (n if lim.ts > 0 else 0)
+
+
+@kernel(inline=True)
+def limit_into(lim, w, alpha, tau, w_out, a_out, tau_out):
+    """Commands clipped to the limits: speeds (n,), tilts (n,), joint torques (2,) into the outputs."""
+    for i in range(w.shape[0]):
+        w_out[i] = min(max(w[i], lim.w_lo), lim.w_hi)
+        a_out[i] = min(max(alpha[i], lim.a_lo), lim.a_hi)
+    tau_out[0] = min(max(tau[0], -lim.tau1_max), lim.tau1_max)
+    tau_out[1] = min(max(tau[1], -lim.tau2_max), lim.tau2_max)
+
+
+@kernel(inline=True)
+def start_states_into(lim, w_cmd, a_cmd, states, o):
+    """The actuator states ``states[o:]`` at the start of a run: at the first (limited) commands."""
+    n = w_cmd.shape[0]
+    j = o
+    if lim.tm > 0:
+        for r in range(n):
+            states[j + r] = w_cmd[r]
+        j += n
+    if lim.ts > 0:
+        for r in range(n):
+            states[j + r] = a_cmd[r]
+
+
+@kernel(inline=True)
+def delivered_into(lim, states, o, w_cmd, a_cmd, w_out, a_out):
+    """Delivered speeds and tilts (n,): the lag states ``states[o:]`` where lagged, else the (limited) commands."""
+    n = w_cmd.shape[0]
+    j = o
+    for r in range(n):
+        w_out[r] = states[j + r] if lim.tm > 0 else w_cmd[r]
+    if lim.tm > 0:
+        j += n
+    for r in range(n):
+        a_out[r] = states[j + r] if lim.ts > 0 else a_cmd[r]
+
+
+@kernel(inline=True)
+def lag_derivative_into(lim, states, o, w_cmd, a_cmd, out, oo):
+    """d/dt of the actuator states ``states[o:]`` (first-order lags, the tilt rate limit) into ``out[oo:]``."""
+    n = w_cmd.shape[0]
+    j = 0
+    if lim.tm > 0:
+        for r in range(n):
+            out[oo + r] = (w_cmd[r] - states[o + r]) / lim.tm
+        j = n
+    if lim.ts > 0:
+        for r in range(n):
+            out[oo + j + r] = min(max((a_cmd[r] - states[o + j + r]) / lim.ts, -lim.rate), lim.rate)
+
+
+class ActuatorModel:
+    """The actuators of a :class:`~tiltquad.robot.Actuators` description, calling the kernels above.
+
+    Parameters
+    ----------
+    actuators : tiltquad.robot.Actuators
+    n_rotors : int
+    """
+
+    def __init__(self, actuators, n_rotors):
+        self.spec = actuators
+        self.n = int(n_rotors)
+        a = actuators
+        self.w_lo, self.w_hi = float(a.w_min), (np.inf if a.w_max is None else float(a.w_max))
+        self.a_lo = -np.inf if a.alpha_min is None else float(a.alpha_min)
+        self.a_hi = np.inf if a.alpha_max is None else float(a.alpha_max)
+        self.rate = np.inf if a.tilt_rate_max is None else float(a.tilt_rate_max)
+        self.tau_max = np.full(2, np.inf) if a.torque_max is None else np.array(a.torque_max, dtype=float)
+        self.tm, self.ts = float(a.motor_time_constant), float(a.servo_time_constant)
+        self.limits = ActuatorLimits(self.w_lo, self.w_hi, self.a_lo, self.a_hi, self.rate, float(self.tau_max[0]),
+                                     float(self.tau_max[1]), self.tm, self.ts)
+
+    @property
+    def ideal(self):
+        return self.spec.ideal
+
+    @property
+    def n_states(self):
+        """Number of actuator states (rotor speeds if lagged, tilts if lagged)."""
+        return n_states(self.limits, self.n)
+
+    def _vec(self, x, n):
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float), (n,)))
+
+    def limit(self, w, alpha, tau):
+        """Commands clipped to the limits: ``(w (n,), alpha (n,), tau (2,))``."""
+        w_out, a_out, tau_out = np.empty(self.n), np.empty(self.n), np.empty(2)
+        limit_into(self.limits, self._vec(w, self.n), self._vec(alpha, self.n), self._vec(tau, 2), w_out, a_out,
+                   tau_out)
+        return w_out, a_out, tau_out
+
+    def initial_state(self, w, alpha):
+        """Actuator states (n_states,) starting at the (clipped) commands ``w, alpha``."""
+        out = np.zeros(self.n_states)
+        start_states_into(self.limits, self._vec(w, self.n), self._vec(alpha, self.n), out, 0)
+        return out
+
+    def outputs(self, state, w_cmd, alpha_cmd):
+        """Delivered ``(w, alpha)`` from the states and the clipped commands."""
+        w_out, a_out = np.empty(self.n), np.empty(self.n)
+        delivered_into(self.limits, np.ascontiguousarray(state, dtype=float), 0, self._vec(w_cmd, self.n),
+                       self._vec(alpha_cmd, self.n), w_out, a_out)
+        return w_out, a_out
+
+    def derivative(self, state, w_cmd, alpha_cmd):
+        """d/dt of the actuator states (n_states,)."""
+        out = np.zeros(self.n_states)
+        lag_derivative_into(self.limits, np.ascontiguousarray(state, dtype=float), 0, self._vec(w_cmd, self.n),
+                            self._vec(alpha_cmd, self.n), out, 0)
+        return out
+
+    def saturated(self, w, alpha, tau):
+        """Boolean masks of which commands are at (or beyond) a limit: ``(w (n,), alpha (n,), tau (2,))``."""
+        eps = 1e-9
+        at_w = (w <= self.w_lo + eps) & (self.w_lo > 0) | (w >= self.w_hi - eps)
+        at_a = (alpha <= self.a_lo + eps) | (alpha >= self.a_hi - eps)
+        at_t = np.abs(tau) >= self.tau_max - eps
+        return at_w, at_a, at_t

@@ -1,0 +1,70 @@
+"""A compiled control law of the user's, named in a scenario file.
+
+``[controller] kind = "compiled"`` with ``law = "package.module:function"`` (an importable
+module) or ``law = "path/to/file.py:function"`` (a file, relative to the scenario file's
+folder), ``params = [...]`` and the initial ``state = [...]``: the function must be a
+:func:`tiltquad.kernel.controller_law`. It runs on the compiled path like a built-in law.
+"""
+
+import importlib
+import importlib.util
+import sys
+from pathlib import Path
+from typing import Literal
+
+from ..numbers import Real
+from .base import CompiledController, _Strict
+
+
+def load_law(spec, base_dir=None):
+    """The function named by ``"module:function"`` or ``"file.py:function"``; ValueError says why not."""
+    if ":" not in spec:
+        raise ValueError(f"controller.law: {spec!r} is not 'module:function' or 'file.py:function'")
+    where, name = spec.rsplit(":", 1)
+    if where.endswith(".py"):
+        path = Path(where)
+        if not path.is_absolute() and base_dir is not None and not path.exists():
+            path = Path(base_dir) / path
+        if not path.is_file():
+            raise ValueError(f"controller.law: no such file {str(path)!r}")
+        module_name = f"tiltquad_user_law_{abs(hash(str(path.resolve())))}"
+        module = sys.modules.get(module_name)
+        if module is None:
+            spec_obj = importlib.util.spec_from_file_location(module_name, path)
+            module = importlib.util.module_from_spec(spec_obj)
+            sys.modules[module_name] = module
+            try:
+                spec_obj.loader.exec_module(module)
+            except Exception as exc:  # the user's file: any error it raises is reported, not raised
+                del sys.modules[module_name]
+                raise ValueError(f"controller.law: importing {str(path)!r} failed ({type(exc).__name__}: {exc})") from None
+    else:
+        try:
+            module = importlib.import_module(where)
+        except Exception as exc:  # an import error of the user's module is theirs to fix
+            raise ValueError(f"controller.law: cannot import {where!r} ({type(exc).__name__}: {exc})") from None
+    law = getattr(module, name, None)
+    if law is None:
+        raise ValueError(f"controller.law: {where!r} has no function {name!r}")
+    return law
+
+
+class UserLawController(CompiledController):
+    """A :class:`CompiledController` whose law, parameters and initial state come from a scenario file."""
+
+    class Config(_Strict):
+        """A compiled law of your own: ``law`` ("module:function" or "file.py:function"), its
+        ``params`` and its initial ``state`` (numbers, in the law's own units)."""
+
+        kind: Literal["compiled"] = "compiled"
+        law: str
+        params: tuple[Real, ...] = ()
+        state: tuple[Real, ...] = ()
+
+    @classmethod
+    def from_config(cls, config, model, base_dir=None):
+        law = load_law(config.law, base_dir)
+        try:
+            return cls(model, law=law, params=config.params, state=config.state)
+        except TypeError as exc:
+            raise ValueError(f"controller.law: {exc}") from None

@@ -1,0 +1,77 @@
+"""What the controller measures: the state some samples old, with seeded Gaussian noise."""
+
+import numpy as np
+
+from .kernel import kernel
+
+
+@kernel(inline=True)
+def measure_into(ring, k, delay, xi, dxi, noise_xi, noise_dxi, row, xi_m, dxi_m):
+    """The measurement at sample ``k``: the true state ``delay`` samples old (the first one while there
+    is none that old) plus the noise of this sample.
+
+    ``ring`` (delay + 1, 16) keeps the last true states ``[xi, dxi]``; this sample's is stored first.
+    ``noise_xi[row]``, ``noise_dxi[row]`` (8,) are this sample's noise, already scaled by the
+    standard deviations (m, rad; m/s, rad/s).
+    """
+    d1 = ring.shape[0]
+    slot = k % d1
+    for i in range(8):
+        ring[slot, i] = xi[i]
+        ring[slot, 8 + i] = dxi[i]
+    src = max(0, k - delay) % d1
+    for i in range(8):
+        xi_m[i] = ring[src, i] + noise_xi[row, i]
+        dxi_m[i] = ring[src, 8 + i] + noise_dxi[row, i]
+
+
+class Sensor:
+    """The controller's measurement: ``delay`` samples old, with Gaussian noise (seeded).
+
+    Each sample draws 16 standard normals from the run's generator (8 for ``xi``, then 8 for
+    ``dxi``), so both simulation paths see the same noise for the same seed.
+
+    Parameters
+    ----------
+    noise_xi, noise_dxi : float or array_like (8,)
+        Standard deviations (m, rad; m/s, rad/s), >= 0.
+    delay : int
+        Samples of delay, >= 0 (before enough samples exist, the first state is repeated).
+    """
+
+    def __init__(self, noise_xi=0.0, noise_dxi=0.0, delay=0):
+        self.noise_xi = np.broadcast_to(np.asarray(noise_xi, float), (8,)).copy()
+        self.noise_dxi = np.broadcast_to(np.asarray(noise_dxi, float), (8,)).copy()
+        if not (np.all(np.isfinite(self.noise_xi)) and np.all(np.isfinite(self.noise_dxi))):
+            raise ValueError("sensing: noise standard deviations must be finite")
+        if np.any(self.noise_xi < 0) or np.any(self.noise_dxi < 0):
+            raise ValueError("sensing: noise standard deviations must be >= 0")
+        if int(delay) != delay or delay < 0:
+            raise ValueError(f"sensing.delay: must be a whole number >= 0, got {delay}")
+        self.delay = int(delay)
+        self.rng = None
+        self._ring = None
+        self._k = 0
+
+    @property
+    def ideal(self):
+        return self.delay == 0 and not np.any(self.noise_xi) and not np.any(self.noise_dxi)
+
+    def reset(self, rng=None):
+        self.rng = np.random.default_rng() if rng is None else rng
+        self._ring = np.zeros((self.delay + 1, 16))
+        self._k = 0
+
+    def noise(self, n):
+        """The scaled noise of the next ``n`` samples: ``(xi (n, 8), dxi (n, 8))``, drawn as :meth:`measure` would."""
+        draws = self.rng.standard_normal((n, 16))
+        return self.noise_xi * draws[:, :8], self.noise_dxi * draws[:, 8:]
+
+    def measure(self, xi, dxi):
+        """``(xi_m, dxi_m)`` (8,) for the true state at this sample (call once per sample, in order)."""
+        nx, ndx = self.noise(1)
+        xi_m, dxi_m = np.empty(8), np.empty(8)
+        measure_into(self._ring, self._k, self.delay, np.ascontiguousarray(xi, dtype=float),
+                     np.ascontiguousarray(dxi, dtype=float), nx, ndx, 0, xi_m, dxi_m)
+        self._k += 1
+        return xi_m, dxi_m

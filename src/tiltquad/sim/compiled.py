@@ -1,0 +1,302 @@
+"""The closed loop compiled whole (Numba): the same kernels as the Python loop, composed in one function.
+
+Per sample, in the order of :func:`tiltquad.sim.python.python_loop`: the checks
+(:mod:`tiltquad.sim.checks`), the payload switch, the measurement (:mod:`tiltquad.sensing`),
+the controller's law through its function pointer (:mod:`tiltquad.control`), the body wrench
+(:mod:`tiltquad.dynamics`), the allocation's law (:mod:`tiltquad.actuation.allocation`), the
+actuator model (:mod:`tiltquad.actuation.actuators`), the logs, then the plant over the sample
+with the commands held, one Runge-Kutta step over a Butcher tableau at a time
+(:mod:`tiltquad.sim.integrators`) with the wind's law at every stage (:mod:`tiltquad.wind`).
+The plant's dynamics are the structure-specialised kernels of :mod:`tiltquad.fast.manipulator`
+(the one deliberate twin: Pinocchio, on the Python path, is their oracle).
+
+The controller, wind and allocation laws are first-class functions of fixed signatures
+(:mod:`tiltquad.kernel`), so this loop is compiled once, and cached, for every law.
+Its inputs are named records (:class:`PlantPack` ...), checked before they get here.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..actuation.actuators import delivered_into, lag_derivative_into, limit_into, n_states, start_states_into
+from ..actuation.rotors import rotor_wrench_into
+from ..dynamics import body_wrench_into, generalized_force_into
+from ..fast.manipulator import frames_into, solve_into, terms_at, terms_into, tool_into
+from ..kernel import kernel
+from ..multibody import PIN_ORDER
+from ..rotations import body_rate_inverse, euler_matrix
+from ..sensing import measure_into
+from ..status import STAGE_INSET, Stop
+from .checks import carrying_at, state_stop
+from .integrators import combine_into, stage_input_into, stage_time
+
+#: Paper index of each chain position (and, the map being its own inverse, the reverse).
+P = tuple(int(i) for i in PIN_ORDER)
+_REFERENCE_ENDS, _CONTROL_FAILED = int(Stop.REFERENCE_ENDS), int(Stop.CONTROL_FAILED)
+
+
+class PlantPack(NamedTuple):
+    """The plant and the controller's model as the loop reads them.
+
+    Attributes
+    ----------
+    par, par_carrying : ndarray (78,)
+        The plant's dynamics parameters (:func:`~tiltquad.fast.manipulator.pack_params`) before and
+        after the payload pick-up.
+    t_attach : float
+        Time of the pick-up (s; inf: none).
+    ctrl_par : ndarray (78,)
+        The controller's model.
+    A_c : ndarray (6, 2n)
+        The plant's allocation matrix (its true rotors).
+    limits : tiltquad.actuation.ActuatorLimits
+    """
+
+    par: np.ndarray
+    par_carrying: np.ndarray
+    t_attach: float
+    ctrl_par: np.ndarray
+    A_c: np.ndarray
+    limits: tuple
+
+
+class ReferencePack(NamedTuple):
+    """The tabulated reference: ``x1d, dx1d, ddx1d`` (N, 8), its tool coordinates ``xi_ed`` (N, 6) and
+    the number of valid rows."""
+
+    x1d: np.ndarray
+    dx1d: np.ndarray
+    ddx1d: np.ndarray
+    xi_ed: np.ndarray
+    valid: int
+
+
+class SensorPack(NamedTuple):
+    """The measurement: whether there is one (else the true state), its delay (samples) and the
+    noise of every sample, already scaled: ``noise_xi``, ``noise_dxi`` (N, 8)."""
+
+    on: bool
+    delay: int
+    noise_xi: np.ndarray
+    noise_dxi: np.ndarray
+
+
+class StepPack(NamedTuple):
+    """Timing: initial state ``xi0, dxi0`` (8,), ``n_steps`` samples after the first, the sample
+    time ``Ts`` (s), plant steps per sample and the integrator's tableau."""
+
+    xi0: np.ndarray
+    dxi0: np.ndarray
+    n_steps: int
+    Ts: float
+    substeps: int
+    tableau: tuple
+
+
+@kernel(inline=True)
+def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, t, y, held, tau, w_cmd, a_cmd, w_del, a_del, fw,
+         M, hb, fr, K, xi_p, dxi_p, wv, gen, F, acc, kbuf, st, ready):
+    """``kbuf[st] = d/dt`` of the chain-order state ``y = [q, qd, actuator states]`` with the commands held.
+
+    With lagged actuators the wrench ``held`` is rebuilt from the delivered speeds and tilts at
+    ``y``; ``ready``: ``M, hb, fr`` already hold M, h and the frames at this ``y``. The rest are
+    scratch arrays the loop allocates once, passed bare and indexed with offsets: no views, no
+    records (each costs reference counting on this hot path).
+    """
+    lagged = lim.tm > 0 or lim.ts > 0
+    if lagged:
+        delivered_into(lim, y, 16, w_cmd, a_cmd, w_del, a_del)
+        rotor_wrench_into(A_c, w_del, a_del, fw, held)
+    if not ready:
+        terms_at(par, y, 0, y, 8, M, hb, fr)
+    generalized_force_into(((fr[0, 0], fr[0, 1], fr[0, 2]), (fr[1, 0], fr[1, 1], fr[1, 2]),
+                            (fr[2, 0], fr[2, 1], fr[2, 2])), (fr[7, 0], fr[7, 1], fr[7, 2]), held, tau, gen)
+    for i in range(8):
+        xi_p[i] = y[P[i]]
+        dxi_p[i] = y[8 + P[i]]
+    wind_law(t, xi_p, dxi_p, wind_params, wind_data, wv)
+    for j in range(3):
+        F[j] = gen[j] + wv[j] - hb[j]
+    for j in range(3, 8):
+        F[j] = gen[P[j]] - hb[j]
+    solve_into(M, F, K, acc)
+    for i in range(8):
+        kbuf[st, i] = y[8 + i]
+        kbuf[st, 8 + i] = acc[i]
+    if lagged:
+        lag_derivative_into(lim, y, 16, w_cmd, a_cmd, kbuf[st], 16)
+
+
+@kernel
+def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
+    """Run the closed loop; fills ``logs`` (a :class:`~tiltquad.sim.result.Logs`) and returns
+    ``(stop code, samples done, final chain-order state)`` (:class:`~tiltquad.status.Stop`).
+
+    ``ctrl`` is a :class:`~tiltquad.control.ControllerPack`, ``wind`` a
+    :class:`~tiltquad.wind.WindPack`, ``alloc`` an :class:`~tiltquad.actuation.allocation.AllocationPack`;
+    the others are this module's records. The plant state is kept in chain order; the
+    controller and the logs use the paper's order. Every record is unpacked once, here.
+    """
+    lim, A_c, t_attach, ctrl_par = plant.limits, plant.A_c, plant.t_attach, plant.ctrl_par
+    ctrl_law, ctrl_params, ctrl_state = ctrl.law, ctrl.params, ctrl.state
+    wind_law, wind_params, wind_data = wind.law, wind.params, wind.data
+    alloc_law, alloc_params, alloc_data = alloc.law, alloc.params, alloc.data
+    x1d, dx1d, ddx1d, xi_ed, valid = ref.x1d, ref.dx1d, ref.ddx1d, ref.xi_ed, ref.valid
+    sensing, delay, noise_xi, noise_dxi = sense.on, sense.delay, sense.noise_xi, sense.noise_dxi
+    tab, Ts, n_steps, substeps = step.tableau, step.Ts, step.n_steps, step.substeps
+    tab_a, tab_a_den, tab_b, tab_b_den, c_nodes = tab.a, tab.a_den, tab.b, tab.b_den, tab.c
+    L_xi, L_dxi, L_x1d, L_dx1d, L_ddx1d, L_e1, L_s = logs.xi, logs.dxi, logs.x1d, logs.dx1d, logs.ddx1d, logs.e1, logs.s
+    L_fqm, L_fq, L_w, L_alpha, L_tau, L_wind = logs.f_qm, logs.f_q, logs.w, logs.alpha, logs.tau, logs.wind
+    L_xie, L_xied, L_wact, L_aact, L_tauact = logs.xi_e, logs.xi_ed, logs.w_act, logs.alpha_act, logs.tau_act
+    L_xim, L_dxim = logs.xi_meas, logs.dxi_meas
+    n_rot = A_c.shape[1] // 2
+    ny = 16 + n_states(lim, n_rot)
+    n_stages = c_nodes.shape[0]
+    # the plant's and the controller model's terms, and the right-hand side's scratch
+    M, hb, fr, K = np.zeros((8, 8)), np.zeros(8), np.zeros((8, 3)), np.zeros((5, 5))
+    cM, ch, cfr = np.zeros((8, 8)), np.zeros(8), np.zeros((8, 3))
+    xi_p, dxi_p, wv, gen, F, acc = np.zeros(8), np.zeros(8), np.zeros(3), np.zeros(8), np.zeros(8), np.zeros(8)
+    kbuf = np.zeros((n_stages, ny))
+    tmp = np.zeros(ny)
+    y = np.zeros(ny)
+    for i in range(8):
+        y[P[i]] = step.xi0[i]
+        y[8 + P[i]] = step.dxi0[i]
+    same0 = (not sensing) and np.all(plant.par == ctrl_par)
+    same1 = (not sensing) and np.all(plant.par_carrying == ctrl_par)
+    par = plant.par.copy()  # overwritten with the carrying parameters at the pick-up (no array rebinding)
+    same, carrying = same0, False
+    ring = np.zeros((delay + 1, 16))
+    xi, dxi, xm, dxm = np.zeros(8), np.zeros(8), np.zeros(8), np.zeros(8)
+    qm, qdm = np.zeros(8), np.zeros(8)
+    r_x, r_dx, r_ddx = np.zeros(8), np.zeros(8), np.zeros(8)
+    Mp, hp = np.zeros((8, 8)), np.zeros(8)
+    achieved = np.zeros(8)
+    f_qm, s_log = np.zeros(8), np.zeros(8)
+    wrench, tau = np.zeros(6), np.zeros(2)
+    w, alpha = np.zeros(n_rot), np.zeros(n_rot)
+    w_now, a_now = np.zeros(n_rot), np.zeros(n_rot)
+    held, tau_cmd = np.zeros(6), np.zeros(2)
+    w_cmd, a_cmd, w_del, a_del, fw = np.zeros(n_rot), np.zeros(n_rot), np.zeros(n_rot), np.zeros(n_rot), np.zeros(2 * n_rot)
+    wind_log = np.zeros(3)
+    tool_log = np.zeros(6)
+    h = Ts / substeps
+    done = 0
+    for k in range(n_steps + 1):
+        tk = k * Ts
+        for i in range(8):
+            xi[i] = y[P[i]]
+            dxi[i] = y[8 + P[i]]
+        code = state_stop(y)
+        if code != 0:
+            return code, done, y
+        if k >= valid:
+            return _REFERENCE_ENDS, done, y
+        if not carrying and carrying_at(tk, t_attach):
+            par[:] = plant.par_carrying
+            same, carrying = same1, True
+        # --- the measurement ---
+        if sensing:
+            measure_into(ring, k, delay, xi, dxi, noise_xi, noise_dxi, k, xm, dxm)
+        else:
+            for i in range(8):
+                xm[i], dxm[i] = xi[i], dxi[i]
+        # --- the plant's frames, M and h at y_k: reused by the tool log and the first RK stage ---
+        terms_at(par, y, 0, y, 8, M, hb, fr)
+        # --- controller, on its own model at what it measures (the plant's terms when they are equal) ---
+        if same:
+            for i in range(8):
+                hp[i] = hb[P[i]]
+                for j in range(8):
+                    Mp[i, j] = M[P[i], P[j]]
+        else:
+            for i in range(8):
+                qm[P[i]] = xm[i]
+                qdm[P[i]] = dxm[i]
+            terms_into(ctrl_par, qm, qdm, cM, ch, cfr)
+            for i in range(8):
+                hp[i] = ch[P[i]]
+                for j in range(8):
+                    Mp[i, j] = cM[P[i], P[j]]
+        for i in range(8):
+            r_x[i], r_dx[i], r_ddx[i] = x1d[k, i], dx1d[k, i], ddx1d[k, i]
+            s_log[i] = np.nan
+        failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_qm, s_log)
+        for i in range(8):
+            if not np.isfinite(f_qm[i]):
+                failed = 1
+        if failed != 0:
+            return _CONTROL_FAILED, done, y
+        # --- body wrench (with the measured attitude), allocation, actuator limits ---
+        body_wrench_into(euler_matrix(xm[3], xm[4], xm[5]), body_rate_inverse(xm[3], xm[4]), f_qm, wrench, tau)
+        if k == 0:
+            for i in range(n_rot):
+                w_now[i], a_now[i] = np.nan, np.nan
+        else:
+            delivered_into(lim, y, 16, w_cmd, a_cmd, w_now, a_now)
+        alloc_law(wrench, w_now, a_now, alloc_params, alloc_data, w, alpha)
+        limit_into(lim, w, alpha, tau, w_cmd, a_cmd, tau_cmd)
+        if k == 0:  # the lag states start at the first (limited) commands
+            start_states_into(lim, w_cmd, a_cmd, y, 16)
+        delivered_into(lim, y, 16, w_cmd, a_cmd, w_del, a_del)
+        # --- log ---
+        wind_law(tk, xi, dxi, wind_params, wind_data, wind_log)
+        tool_into(par, fr, tool_log)
+        for i in range(8):
+            L_xi[k, i] = xi[i]
+            L_dxi[k, i] = dxi[i]
+            L_xim[k, i] = xm[i]
+            L_dxim[k, i] = dxm[i]
+            L_x1d[k, i] = r_x[i]
+            L_dx1d[k, i] = r_dx[i]
+            L_ddx1d[k, i] = r_ddx[i]
+            L_e1[k, i] = r_x[i] - xi[i]
+            L_s[k, i] = s_log[i]
+            L_fqm[k, i] = f_qm[i]
+        for i in range(6):
+            L_fq[k, i] = wrench[i]
+            L_xied[k, i] = xi_ed[k, i]
+            L_xie[k, i] = tool_log[i]
+        for i in range(3):
+            L_wind[k, i] = wind_log[i]
+        for i in range(n_rot):
+            L_w[k, i] = w[i]
+            L_alpha[k, i] = alpha[i]
+            L_wact[k, i] = w_del[i]
+            L_aact[k, i] = a_del[i]
+        L_tau[k, 0], L_tau[k, 1] = tau[0], tau[1]
+        L_tauact[k, 0], L_tauact[k, 1] = tau_cmd[0], tau_cmd[1]
+        done = k + 1
+        if k == n_steps:
+            break
+        # --- plant over [t_k, t_k+1] with the commands held: substeps of the tableau's method ---
+        if ny == 16:
+            rotor_wrench_into(A_c, w_cmd, a_cmd, fw, held)
+        for j in range(substeps):
+            t0 = tk + j * h
+            for st in range(n_stages):
+                if st == 0:
+                    for m in range(ny):
+                        tmp[m] = y[m]
+                else:
+                    stage_input_into(tab_a, tab_a_den, st, y, kbuf, h, tmp)
+                _rhs(par, A_c, lim, wind_law, wind_params, wind_data, stage_time(t0, h, c_nodes[st], STAGE_INSET),
+                     tmp, held, tau_cmd, w_cmd, a_cmd, w_del, a_del, fw, M, hb, fr, K, xi_p, dxi_p, wv, gen, F, acc,
+                     kbuf, st, j == 0 and st == 0)
+            combine_into(tab_b, tab_b_den, y, kbuf, h)
+    return 0, done, y
+
+
+@kernel
+def reference_tool_coordinates(par, x1d, valid):
+    """Tool coordinates (N, 6) of the reference rows ``x1d`` (paper order) up to ``valid`` (NaN after)."""
+    fr = np.zeros((8, 3))
+    out = np.full((x1d.shape[0], 6), np.nan)
+    q = np.zeros(8)
+    for k in range(min(valid, x1d.shape[0])):
+        for i in range(8):
+            q[P[i]] = x1d[k, i]
+        frames_into(par, q, fr)
+        tool_into(par, fr, out[k])
+    return out

@@ -1,0 +1,93 @@
+"""The closed loop step by step in Python: any controller, wind or allocator, Pinocchio's dynamics.
+
+It calls, per sample and per stage, the same kernels as the compiled loop
+(:mod:`tiltquad.sim.compiled`), through the classes that wrap them: what differs between the
+two paths is only who composes the kernels and whose rigid-body dynamics (Pinocchio here).
+"""
+
+import numpy as np
+
+from ..dynamics import body_wrench
+from ..status import STAGE_INSET, Status, Stop, stop_message
+from .checks import carrying_at, state_stop
+from .integrators import rk_step
+
+
+def _rhs(plant, w_cmd, alpha_cmd, held, tau):
+    """Right-hand side of ``[xi, dxi, actuator states]`` with the commands held over a step."""
+    acts = plant.actuators
+    if acts.n_states == 0:
+        return lambda t, y: plant.derivative(t, y, held, tau)
+
+    def rhs(t, y):
+        state = y[16:]
+        w, alpha = acts.outputs(state, w_cmd, alpha_cmd)
+        body = plant.derivative(t, y[:16], plant.actuation.wrench(w, alpha), tau)
+        return np.concatenate([body, acts.derivative(state, w_cmd, alpha_cmd)])
+
+    return rhs
+
+
+def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time, tableau, substeps, logs, progress,
+                sensor=None):
+    """Fill the ``logs`` (a dict of arrays by signal name); returns ``(status, message, samples done)``."""
+    t = logs["t"]
+    n = n_steps + 1
+    status, message = Status.OK, f"completed {n_steps * sample_time:g} s ({n} samples)"
+    h = sample_time / substeps
+    y = np.concatenate([xi, dxi])
+    acts = plant.actuators
+    lagged = acts.n_states > 0
+    takes_achieved = getattr(controller, "takes_achieved", False)
+    w_l = alpha_l = None
+    done = 0
+    for k in range(n):
+        xi, dxi = y[:8], y[8:16]
+        code = state_stop(y)
+        if code != Stop.NONE:
+            status, message = stop_message(code, t[k], theta=float(xi[4]))
+            break
+        if k >= table.valid:
+            status, message = stop_message(Stop.REFERENCE_ENDS, t[k], reference=table.message)
+            break
+        if plant.payload is not None and not plant.carrying and carrying_at(t[k], float(plant.payload.t_attach)):
+            plant.attach_payload()
+        ref = table.sample(k)
+        xi_m, dxi_m = (xi.copy(), dxi.copy()) if sensor is None else sensor.measure(xi, dxi)
+        log_row = {"xi_meas": xi_m, "dxi_meas": dxi_m}
+        if takes_achieved:
+            out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref, achieved=None)
+        else:
+            out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref)
+        f_qm = np.asarray(out.f_qm, dtype=float)
+        if f_qm.shape != (8,) or not np.all(np.isfinite(f_qm)):
+            status, message = stop_message(Stop.CONTROL_FAILED, t[k], detail=f"({f_qm!r})")
+            break
+        wrench, tau = body_wrench(xi_m, f_qm)  # the controller maps F_QM with the attitude it measures
+        if k == 0:
+            w_now = alpha_now = None
+        else:
+            w_now, alpha_now = acts.outputs(y[16:], w_l, alpha_l)
+        w, alpha = allocation.allocate(wrench, w_now, alpha_now)
+        w_l, alpha_l, tau_l = acts.limit(w, alpha, tau)
+        if lagged and k == 0:
+            y = np.concatenate([y, acts.initial_state(w_l, alpha_l)])
+        w_d, alpha_d = acts.outputs(y[16:], w_l, alpha_l)
+        log_row.update(w_act=w_d, alpha_act=alpha_d, tau_act=tau_l, xi=xi, dxi=dxi, x1d=ref.x1d, dx1d=ref.dx1d,
+                       ddx1d=ref.ddx1d, e1=ref.x1d - xi, f_qm=f_qm, f_q=wrench, tau=tau, w=w, alpha=alpha,
+                       wind=plant.wind.force(t[k], xi, dxi), xi_e=plant.kinematics.tool_coordinates(xi),
+                       xi_ed=plant.kinematics.tool_coordinates(ref.x1d))
+        if out.s is not None:
+            log_row["s"] = out.s
+        for name, value in log_row.items():
+            logs[name][k] = value
+        done = k + 1
+        if k == n_steps:
+            break
+        held = None if lagged else plant.actuation.wrench(w_l, alpha_l)
+        rhs = _rhs(plant, w_l, alpha_l, held, tau_l)
+        for j in range(substeps):
+            y = rk_step(rhs, t[k] + j * h, y, h, tableau, STAGE_INSET)
+        if progress is not None and k % 1000 == 0:
+            progress(k, n)
+    return status, message, done

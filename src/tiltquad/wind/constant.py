@@ -1,0 +1,45 @@
+"""A constant force in F_W over a time window."""
+
+from typing import Literal, Optional
+
+import numpy as np
+
+from ..kernel import wind_law
+from ..numbers import Real, Vec3
+from .base import CompiledWind, _Strict
+
+
+@wind_law
+def constant_law(t, xi, dxi, params, data, force):
+    """``params = [F_x, F_y, F_z (N), t_on, t_off (s)]``."""
+    if params[3] <= t < params[4]:
+        for i in range(3):
+            force[i] = params[i]
+    else:
+        force[0] = force[1] = force[2] = 0.0
+    return 0
+
+
+class ConstantWind(CompiledWind):
+    """A constant force ``force`` (3,) N in F_W for ``t_on <= t < t_off`` (s)."""
+
+    law = constant_law
+
+    class Config(_Strict):
+        """A constant force (N, F_W) from t_on to t_off (s; no t_off: to the end)."""
+
+        kind: Literal["constant"] = "constant"
+        force: Vec3 = (1.0, 0.0, 0.0)
+        t_on: Real = 0.0
+        t_off: Optional[Real] = None
+
+    @classmethod
+    def from_config(cls, config, base_dir=None):
+        return cls(config.force, config.t_on, np.inf if config.t_off is None else config.t_off)
+
+    def __init__(self, force=(1.0, 0.0, 0.0), t_on=0.0, t_off=np.inf):
+        self.value = np.array(force, dtype=float)
+        self.t_on, self.t_off = float(t_on), float(t_off)
+        if self.value.shape != (3,):
+            raise ValueError(f"wind.force: need 3 values, got shape {self.value.shape}")
+        super().__init__([*self.value, self.t_on, self.t_off])

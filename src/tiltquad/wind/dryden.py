@@ -1,0 +1,130 @@
+"""Dryden turbulence (MIL-F-8785C, low altitude) on a mean wind, turned into a drag force."""
+
+from typing import Literal
+
+import numpy as np
+
+from ..kernel import wind_law
+from ..numbers import PositiveReal, Vec3
+from .base import CompiledWind, _Strict
+from .turbulence import BLOCK
+
+
+@wind_law
+def dryden_law(t, xi, dxi, params, data, force):
+    """Quadratic drag of the air moving at ``mean + gust(t)`` relative to the body's velocity.
+
+    ``params = [mean (3) m/s, 0.5 rho C_D A (kg/m), dt (s), axes (3x3, row c: the direction of
+    gust component c in F_W)]``; ``data`` (M, 3): gust samples (m/s) of the components u, v, w on
+    the grid ``k dt``, linear in between (held at the last sample past the table).
+    """
+    pos = max(t, 0.0) / params[4]
+    j = int(pos)
+    frac = pos - j
+    if j > data.shape[0] - 2:
+        j, frac = data.shape[0] - 2, 1.0
+    v0, v1, v2 = 0.0, 0.0, 0.0
+    for c in range(3):
+        g = (1.0 - frac) * data[j, c] + frac * data[j + 1, c]
+        v0 += g * params[5 + 3 * c]
+        v1 += g * params[6 + 3 * c]
+        v2 += g * params[7 + 3 * c]
+    v0, v1, v2 = params[0] + v0 - dxi[0], params[1] + v1 - dxi[1], params[2] + v2 - dxi[2]
+    s = params[3] * np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    force[0], force[1], force[2] = s * v0, s * v1, s * v2
+    return 0
+
+
+class DrydenWind(CompiledWind):
+    """Dryden turbulence (see :mod:`tiltquad.wind.turbulence`) on a mean wind, turned into a drag force.
+
+    The air moves at ``v = mean + gust(t)`` (m/s, F_W; gust axes: u along the mean wind's
+    horizontal direction, or x_W without mean wind; v across it; w along z_W); the force on the
+    vehicle is quadratic drag ``0.5 rho CdA |v - v_B| (v - v_B)`` with ``v_B`` the body's velocity.
+    The gusts are drawn in :meth:`reset` and sampled ahead in blocks of :data:`BLOCK` samples
+    per component, in time order.
+
+    Parameters
+    ----------
+    intensity : {'light', 'moderate', 'severe'}
+    altitude : float
+        Height above ground (m) for the low-altitude scales (clamped to 10-1000 ft).
+    mean : array_like (3,)
+        Mean wind (m/s, F_W).
+    drag_area : float
+        C_D A (m^2), > 0.
+    air_density : float
+        rho (kg/m^3), > 0.
+    min_speed : float
+        Floor of the convection speed (m/s), > 0 (the hover limit).
+    dt : float
+        Grid of the gust samples (s), > 0.
+    """
+
+    law = dryden_law
+
+    class Config(_Strict):
+        """Dryden turbulence (MIL-F-8785C, low altitude) on a mean wind, as quadratic drag (see
+        tiltquad.wind.turbulence): intensity, altitude (m), mean wind (m/s, F_W), C_D A (m^2),
+        air density (kg/m^3), the convection speed's floor (m/s) and the gust grid (s)."""
+
+        kind: Literal["dryden"] = "dryden"
+        intensity: Literal["light", "moderate", "severe"] = "light"
+        altitude: PositiveReal = 8.0
+        mean: Vec3 = (0.0, 0.0, 0.0)
+        drag_area: PositiveReal = 0.05
+        air_density: PositiveReal = 1.225
+        min_speed: PositiveReal = 1.0
+        dt: PositiveReal = 0.01
+
+    @classmethod
+    def from_config(cls, config, base_dir=None):
+        return cls(config.intensity, config.altitude, config.mean, config.drag_area, config.air_density,
+                   config.min_speed, config.dt)
+
+    def __init__(self, intensity="light", altitude=8.0, mean=(0.0, 0.0, 0.0), drag_area=0.05, air_density=1.225,
+                 min_speed=1.0, dt=0.01):
+        from .turbulence import low_altitude_parameters
+
+        self.sigma, self.length = low_altitude_parameters(altitude, intensity)
+        self.mean = np.asarray(mean, dtype=float)
+        self.drag_area, self.air_density, self.dt = float(drag_area), float(air_density), float(dt)
+        self.speed = max(float(np.linalg.norm(self.mean)), float(min_speed))
+        horizontal = np.array([self.mean[0], self.mean[1], 0.0])
+        u = horizontal / np.linalg.norm(horizontal) if np.linalg.norm(horizontal) > 1e-9 else np.array([1.0, 0.0, 0.0])
+        self.axes = np.array([u, np.cross([0.0, 0.0, 1.0], u), [0.0, 0.0, 1.0]])
+        self.components = None
+        super().__init__([*self.mean, 0.5 * self.air_density * self.drag_area, self.dt, *self.axes.ravel()],
+                         np.zeros((2, 3)))
+
+    def reset(self, rng=None):
+        from .turbulence import DrydenComponent
+
+        rng = np.random.default_rng() if rng is None else rng
+        self.components = [DrydenComponent(s, L, self.speed, order, self.dt, rng)
+                           for s, L, order in zip(self.sigma, self.length, (1, 2, 2))]
+        self.data = np.zeros((2, 3))
+
+    def cover(self, t):
+        """Draw gust samples (component by component, block by block) until the table covers ``t``."""
+        if self.components is None:
+            raise RuntimeError("DrydenWind: call reset(rng) before use")
+        for c in self.components:
+            c.at(max(t, 0.0))
+        if self.components[0].values.shape[0] != self.data.shape[0]:
+            self.data = np.ascontiguousarray(np.column_stack([c.values for c in self.components]))
+
+    def prepare(self, duration):
+        # what calls in time order over the run would have drawn, block by block
+        block = BLOCK * self.dt
+        t = 0.0
+        while True:
+            self.cover(t)
+            if t > duration:
+                break
+            t = min(t + block, duration + 2.0 * self.dt)
+
+    def gust(self, t):
+        """Gust velocity (3,) m/s in F_W at time ``t`` (s)."""
+        self.cover(t)
+        return sum(c.at(max(t, 0.0)) * axis for c, axis in zip(self.components, self.axes))
