@@ -169,10 +169,11 @@ def main():
     # the realistic tracking run (limits, lags, Dryden, payload) with the pseudo-inverse allocation, BC
     from tiltquad import scenarios
     from tiltquad.assemble import tabulate_reference
-    from tiltquad.config import AllocationConfig, BCConfig
+    from tiltquad.actuation import ALLOCATIONS
+    from tiltquad.config import BCConfig
 
     real = scenarios.load("realistic-tracking").model_copy(
-        update={"allocation": AllocationConfig(method="pinv"), "controller": BCConfig()})
+        update={"allocation": ALLOCATIONS["pinv"].Config(), "controller": BCConfig()})
     real_table = tabulate_reference(real)
     run_scenario(real.model_copy(update={"duration": 0.1}), reference=real_table)
     real_best = np.inf

@@ -24,10 +24,10 @@ def test_batch_keeps_order_records_failures_and_matches_serial():
     assert "theta" in par[2].message and par[2].metrics["settling_time_s"]
     for a, b in zip(par, ser):
         assert a.status == b.status
-        for key in ("settling_time_s", "final_error", "peak_w"):
+        for key in ("settling_time_s", "final_error", "peak"):
             assert a.metrics.get(key) == b.metrics.get(key)  # same runs, bit for bit
     # more wind, more final error
-    assert np.max(np.abs(par[3].metrics["final_error"])) > np.max(np.abs(par[0].metrics["final_error"]))
+    assert max(map(abs, par[3].metrics["final_error"].values())) > max(map(abs, par[0].metrics["final_error"].values()))
 
 
 def test_batch_can_return_whole_results_and_rejects_bad_jobs():
@@ -39,11 +39,11 @@ def test_batch_can_return_whole_results_and_rejects_bad_jobs():
 
 
 def test_one_job_runs_in_this_process(monkeypatch):
-    import tiltquad.batch as batch
+    import concurrent.futures
 
     def no_pool(*args, **kwargs):
         raise AssertionError("jobs=1 must not start a process pool")
 
-    monkeypatch.setattr(batch, "ProcessPoolExecutor", no_pool)
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", no_pool)
     items = run_batch(_scenarios()[:2], jobs=1)
     assert [i.status for i in items] == ["ok", "ok"]

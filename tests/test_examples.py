@@ -40,3 +40,32 @@ def test_custom_wind_is_seeded(tmp_path):
 def test_example_scenario_file(tmp_path):
     out = _run("-m", "tiltquad", "run", str(EXAMPLES / "my-scenario.toml"), "--out", str(tmp_path / "o"), cwd=tmp_path)
     assert "my-scenario: ok" in out
+
+
+def test_compiled_controller_runs_on_the_compiled_path(tmp_path):
+    out = _run(str(EXAMPLES / "compiled_controller.py"), cwd=tmp_path)
+    assert "computed-torque PD (compiled path): ok" in out and "x real time" in out
+
+
+def test_a_compiled_law_named_in_a_scenario_file(tmp_path):
+    out = _run("-m", "tiltquad", "run", str(EXAMPLES / "compiled-controller.toml"), "--out", str(tmp_path / "o"),
+               cwd=tmp_path)
+    assert "compiled-controller: ok" in out
+    from tiltquad.sim import load_result
+
+    assert load_result(tmp_path / "o" / "result.npz").meta["backend"] == "compiled"
+
+
+def test_a_bad_law_in_a_scenario_file_is_one_line_and_exit_2(tmp_path):
+    import subprocess
+
+    text = (EXAMPLES / "compiled-controller.toml").read_text()
+    for law, expected in (("nowhere.py:pd_law", "no such file"), ("pd_law.py:missing", "has no function"),
+                          ("math:sqrt", "not compiled with the signature")):
+        path = tmp_path / f"bad-{law.replace(':', '-')}.toml"
+        path.write_text(text.replace('law = "pd_law.py:pd_law"', f'law = "{str(EXAMPLES / law) if ".py" in law else law}"'))
+        out = subprocess.run([sys.executable, "-m", "tiltquad", "run", str(path), "--out", str(tmp_path / "x")],
+                             capture_output=True, text=True, cwd=tmp_path, env={"PATH": "/usr/bin:/bin", **_pythonpath()})
+        assert out.returncode == 2, out.stderr
+        lines = out.stderr.strip().splitlines()
+        assert len(lines) == 1 and "controller.law" in lines[0] and expected in lines[0], out.stderr

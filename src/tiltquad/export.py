@@ -42,7 +42,7 @@ def robot_to_urdf(robot, name="tiltquad"):
     Links: ``body`` (the base, origin at the body centre, axes of F_B), ``link1``,
     ``link2``, ``tool`` (fixed, the tool frame F_e) and ``rotor_i`` on a continuous
     ``tilt_i`` joint about its arm (x of the joint frame, positive as alpha_i).
-    Joints ``q1``/``q2`` turn about z of their frames, as in MODEL.md. The base has
+    Joints ``q1``/``q2`` turn about z of their frames, as in docs/model.md. The base has
     no joint to the world: load it with a free-flyer root (Pinocchio:
     ``buildModelFromXML(text, JointModelFreeFlyer())``). MuJoCo 3 loads the file
     as a fixed base (checked by hand with mujoco 3; add a free joint to fly it).

@@ -1,6 +1,7 @@
 """Performance measures of a run: settling time, RMS error (Eq. 43), input chattering and effort.
 
-Every function takes arrays (a result's signals), never a simulator object.
+Every function takes arrays (a result's signals) or a finished result, never a simulator object;
+:func:`measure_run` is the one place that turns a run into its table of measures.
 """
 
 import numpy as np
@@ -157,3 +158,54 @@ def saturation_time(t, w, alpha, tau, actuators):
         counts["alpha"] += at_a
         counts["tau"] += at_t
     return {name: (c * dt).tolist() for name, c in counts.items()}
+
+
+def _finite_or_none(values, labels):
+    return {c: (float(v) if np.isfinite(v) else None) for c, v in zip(labels, values)}
+
+
+def measure_run(scenario, result, full=False):
+    """The measures of one run, as a JSON-ready dict: the one builder the study, the batch API and
+    the campaigns use.
+
+    Always: ``status``, ``message``, ``samples``; for a run of two samples or more,
+    ``settling_time_s`` per coordinate (s; None where not settled at the end), ``final_error``
+    per coordinate (m, rad), ``peak`` of each commanded input (``w`` rad/s, ``alpha`` rad,
+    ``tau`` N m; lists), and, for a completed run, ``rms_e1`` over each of the scenario's RMS
+    windows (lists of 8). ``full`` adds ``inputs`` (:func:`input_metrics` of w, alpha, tau over the
+    last 10 s), ``saturated_s`` (:func:`saturation_time`), ``limits`` (the plant's actuators) and
+    ``limit_cycle`` (the rotor-speed jitter and peak-to-peak limit cycle over hover speed).
+
+    Parameters
+    ----------
+    scenario : tiltquad.config.Scenario
+    result : tiltquad.sim.SimResult
+    """
+    import dataclasses
+
+    from .sim.result import COORDS
+
+    out = {"status": str(result.status), "message": result.message, "samples": int(result.samples)}
+    if result.samples < 2:
+        return out
+    t = result.t
+    out["settling_time_s"] = _finite_or_none(settling_time(t, result.e1), COORDS)
+    out["final_error"] = {c: float(v) for c, v in zip(COORDS, result.e1[-1])}
+    out["peak"] = {name: np.max(np.abs(getattr(result, name)), axis=0).tolist() for name in ("w", "alpha", "tau")}
+    if result.ok and scenario.rms_windows:
+        out["rms_e1"] = {f"{a:g}-{b:g}": rms(t, result.e1, a, b).tolist() for a, b in scenario.rms_windows}
+    if not full:
+        return out
+    steady = max(0.0, scenario.duration - 10.0)
+    out["inputs"] = {name: input_metrics(t, getattr(result, name), steady_from=steady) for name in ("w", "alpha", "tau")}
+    actuators = scenario.plant_robot.actuators
+    out["limits"] = dataclasses.asdict(actuators)
+    out["saturated_s"] = saturation_time(t, result.w, result.alpha, result.tau, actuators)
+    hover = scenario.robot.hover_rotor_speed
+    out["limit_cycle"] = {
+        "from_s": steady,
+        "w_jitter_rms_over_hover": (np.array(out["inputs"]["w"]["jitter_rms"]) / hover).tolist(),
+        "w_pp_over_hover": (np.array(out["inputs"]["w"]["limit_cycle_pp"]) / hover).tolist(),
+        "hover_rotor_speed": hover,
+    }
+    return out

@@ -1,4 +1,4 @@
-"""The paper's published numbers (MODEL.md, Sec. IV), for side-by-side comparison."""
+"""The paper's published numbers (docs/model.md, Sec. IV), for side-by-side comparison."""
 
 #: Table III: RMS of each e1 component, per controller and window (s).
 TABLE_III = {

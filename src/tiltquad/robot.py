@@ -1,6 +1,6 @@
 """Robot description: frozen, validated dataclasses in SI units.
 
-The defaults are the paper's Table I with the geometry of MODEL.md. Every value
+The defaults are the paper's Table I with the geometry of docs/model.md. Every value
 can be changed, in code or in a scenario file (section ``[robot]``); nothing
 else in the package depends on these numbers being these numbers.
 
@@ -21,7 +21,7 @@ from .numbers import PositiveVec3, Real, Vec3, parse_number
 
 _CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-#: Default R_B0 of MODEL.md: x0 = -z_B, y0 = +x_B, z0 = -y_B (rows of the matrix).
+#: Default R_B0 of docs/model.md: x0 = -z_B, y0 = +x_B, z0 = -y_B (rows of the matrix).
 DEFAULT_R_B0 = ((0.0, 1.0, 0.0), (0.0, 0.0, -1.0), (-1.0, 0.0, 0.0))
 
 
@@ -44,7 +44,7 @@ class Body:
 
 @dataclass(frozen=True, config=_CONFIG)
 class Rotors:
-    """Tilting rotors in the body x-y plane (MODEL.md, "Rotors").
+    """Tilting rotors in the body x-y plane (docs/model.md, "Rotors").
 
     Attributes
     ----------
@@ -114,7 +114,7 @@ def _link2():
 
 @dataclass(frozen=True, config=_CONFIG)
 class Arm:
-    """The planar two-link arm (MODEL.md, "Manipulator").
+    """The planar two-link arm (docs/model.md, "Manipulator").
 
     Attributes
     ----------

@@ -7,7 +7,6 @@ and writes ``results.json``, every signal (CSV and NPZ) and the report.
 import json
 import sys
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -69,42 +68,24 @@ def scenario_for(spec, substeps=None):
 
 
 def run_metrics(spec, scenario, result):
-    """The measures of one run, as a JSON-ready dict in the shape of ``results.json``."""
-    import dataclasses
+    """The measures of one run, as a JSON-ready dict in the shape of ``results.json``
+    (:func:`tiltquad.metrics.measure_run` with the run's identity; settling times for the
+    stabilization runs, the gain conditions for the BSTSMC)."""
+    from .metrics import measure_run
 
-    from .metrics import input_metrics, rms, saturation_time, settling_time
-
-    entry = {"scenario": spec.scenario, "controller": spec.controller, "wind": spec.wind, "id": spec.run_id,
-             "status": result.status if result.ok else f"{result.status}: {result.message}",
-             "message": result.message, "samples": result.samples}
-    if result.samples < 2:
-        return entry
-    t = result.t
-    if spec.scenario == "stabilization":
-        st = settling_time(t, result.e1)
-        entry["settling_time_s"] = {c: (float(v) if np.isfinite(v) else None) for c, v in zip(COORDS, st)}
-    windows = scenario.rms_windows
-    if windows and result.ok:
-        entry["rms_e1"] = {f"{a:g}-{b:g}": rms(t, result.e1, a, b).tolist() for a, b in windows}
-    steady = max(0.0, scenario.duration - 10.0)
-    entry["inputs"] = {name: input_metrics(t, getattr(result, name), steady_from=steady) for name in ("w", "alpha", "tau")}
-    actuators = scenario.plant_robot.actuators
-    entry["limits"] = dataclasses.asdict(actuators)
-    if spec.controller == "bstsmc":
+    entry = {"scenario": spec.scenario, "controller": spec.controller, "wind": spec.wind, "id": spec.run_id}
+    entry.update(measure_run(scenario, result, full=True))
+    if not result.ok:
+        entry["status"] = f"{result.status}: {result.message}"
+    if spec.scenario != "stabilization":
+        entry.pop("settling_time_s", None)
+    if spec.controller == "bstsmc" and result.samples >= 2:
         from .control import SuperTwistingController
         from .dynamics import Dynamics
 
         c = scenario.controller
         ctrl = SuperTwistingController(Dynamics(scenario.robot), k1=c.k1, rho1=c.rho1, rho2=c.rho2)
         entry["gain_conditions"] = ctrl.gain_conditions(PAPER_DISTURBANCE_BOUND)
-    entry["saturated_s"] = saturation_time(t, result.w, result.alpha, result.tau, actuators)
-    hover = scenario.robot.hover_rotor_speed
-    entry["limit_cycle"] = {
-        "from_s": steady,
-        "w_jitter_rms_over_hover": (np.array(entry["inputs"]["w"]["jitter_rms"]) / hover).tolist(),
-        "w_pp_over_hover": (np.array(entry["inputs"]["w"]["limit_cycle_pp"]) / hover).tolist(),
-        "hover_rotor_speed": hover,
-    }
     return entry
 
 
@@ -169,43 +150,39 @@ def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, reference_table=
     reference : dict
         The tracking reference's table and IK statistics (if a tracking run was asked for).
     """
+    from .parallel import TaskRunner
+
     specs = study_specs() if specs is None else specs
     start = time.perf_counter()
     entries, results, reference = {}, {}, {}
-    total = len(specs) + any(s.scenario == "tracking" for s in specs)
+    tracking = [s for s in specs if s.scenario == "tracking"]
+    total = len(specs) + bool(tracking and reference_table is None)
     done = 0
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        pending = {}
-        tracking = [s for s in specs if s.scenario == "tracking"]
+    with TaskRunner(jobs=jobs) as runner:
         if tracking and reference_table is None:
-            pending[pool.submit(_tabulate, tracking[0].set_name)] = "ik"
+            runner.submit("ik", _tabulate, tracking[0].set_name)
             say(f"[{time.perf_counter() - start:6.1f} s] started: inverse kinematics of the tracking reference")
         elif tracking:
             reference = {"table": reference_table, "wall_s": None}
-            total -= 1
         for spec in specs:
             if spec.scenario != "tracking" or reference_table is not None:
-                pending[pool.submit(_run, spec, reference_table, runs_dir, substeps)] = spec
-        while pending:
-            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                what = pending.pop(fut)
-                done += 1
-                stamp = f"[{time.perf_counter() - start:6.1f} s] {done}/{total}"
-                if what == "ik":
-                    table, wall = fut.result()
-                    reference = {"table": table, "wall_s": wall}
-                    it = table.iterations[: table.valid]
-                    say(f"{stamp} IK reference: {table.valid} samples, {it.mean():.1f} LM steps per sample, {wall:.1f} s"
-                        + ("" if table.complete else f" -- {table.message}"))
-                    for spec in specs:
-                        if spec.scenario == "tracking":
-                            pending[pool.submit(_run, spec, table, runs_dir, substeps)] = spec
-                    continue
-                spec, entry, result = fut.result()
-                entries[spec.run_id], results[spec.run_id] = entry, result
-                say(f"{stamp} {spec.run_id}: {result.status}, {entry['wall_s']:.1f} s wall, "
-                    f"{entry['real_time_factor']:.1f}x real time")
+                runner.submit(spec, _run, spec, reference_table, runs_dir, substeps)
+        for what, value in runner.results():
+            done += 1
+            stamp = f"[{time.perf_counter() - start:6.1f} s] {done}/{total}"
+            if what == "ik":
+                table, wall = value
+                reference = {"table": table, "wall_s": wall}
+                it = table.iterations[: table.valid]
+                say(f"{stamp} IK reference: {table.valid} samples, {it.mean():.1f} LM steps per sample, {wall:.1f} s"
+                    + ("" if table.complete else f" -- {table.message}"))
+                for spec in tracking:
+                    runner.submit(spec, _run, spec, table, runs_dir, substeps)
+                continue
+            spec, entry, result = value
+            entries[spec.run_id], results[spec.run_id] = entry, result
+            say(f"{stamp} {spec.run_id}: {result.status}, {entry['wall_s']:.1f} s wall, "
+                f"{entry['real_time_factor']:.1f}x real time")
     return [entries[s.run_id] for s in specs], results, reference
 
 
@@ -235,7 +212,7 @@ def reproduce(out_dir, jobs=2, say=_say, set_name="paper"):
         "reference": {"ik_wall_s": reference.get("wall_s"),
                       "ik_mean_iterations": float(np.mean(reference["table"].iterations)) if reference else None,
                       "ik_max_iterations": int(np.max(reference["table"].iterations)) if reference else None},
-        "conventions": "MODEL.md of the tiltquad project; see report.md",
+        "conventions": "docs/model.md of the tiltquad project; see report.md",
         "integrator": _integrator_summary(set_name),
         "runs_wall_s": time.perf_counter() - start,
     }

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from ..parallel import TaskRunner
 from ..sim.result import COORDS
 
 _REFERENCE_CACHE = {}
@@ -32,7 +33,7 @@ def _reference_for(scenario):
 def run_row(task):
     """Simulate one run and return its row (a flat dict of JSON values). Never raises for a run's failure."""
     from ..assemble import run_scenario
-    from ..batch import summary_metrics
+    from ..metrics import measure_run
 
     run_id, seed, params, scenario, series_dir = task
     row = {"run_id": run_id, "seed": seed, **{f"param:{k}": v for k, v in params.items()}}
@@ -41,14 +42,14 @@ def run_row(task):
     except Exception as exc:  # recorded, the campaign goes on
         row.update(status="error", message=f"{type(exc).__name__}: {exc}")
         return row
-    row.update(status=result.status, message=result.message, samples=result.samples)
-    m = summary_metrics(scenario, result)
-    if m:
-        for c, v in zip(COORDS, m["settling_time_s"]):
-            row[f"settling_s:{c}"] = float(v) if np.isfinite(v) else None
-        row["final_abs_error_max"] = float(np.max(np.abs(m["final_error"])))
-        for name in ("w", "alpha", "tau"):
-            row[f"peak:{name}"] = float(max(m[f"peak_{name}"]))
+    m = measure_run(scenario, result)
+    row.update(status=m["status"], message=m["message"], samples=m["samples"])
+    if "final_error" in m:
+        for c in COORDS:
+            row[f"settling_s:{c}"] = m["settling_time_s"][c]
+        row["final_abs_error_max"] = float(max(abs(v) for v in m["final_error"].values()))
+        for name, values in m["peak"].items():
+            row[f"peak:{name}"] = float(max(values))
         for window, values in m.get("rms_e1", {}).items():
             for c, v in zip(COORDS, values):
                 row[f"rms:{window}:{c}"] = float(v)
@@ -93,31 +94,6 @@ def write_table(rows, out_dir):
     return table
 
 
-def _serial(tasks):
-    for task in tasks:
-        yield run_row(task)
-
-
-def _process(tasks, jobs):
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        pending = set()
-        queue = iter(tasks)
-        for task in queue:
-            pending.add(pool.submit(run_row, task))
-            if len(pending) >= 4 * jobs:
-                break
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                yield fut.result()
-            for task in queue:
-                pending.add(pool.submit(run_row, task))
-                if len(pending) >= 4 * jobs:
-                    break
-
-
 def dask_client(address=None, local_workers=None):
     """A ``distributed.Client``: to the scheduler at ``address``, or to a new LocalCluster of N workers."""
     try:
@@ -132,14 +108,6 @@ def dask_client(address=None, local_workers=None):
     cluster = LocalCluster(n_workers=int(local_workers), threads_per_worker=1, processes=True,
                            dashboard_address=None)
     return Client(cluster)
-
-
-def _dask(tasks, client):
-    from distributed import as_completed
-
-    futures = [client.submit(run_row, task, pure=False, retries=5) for task in tasks]
-    for fut in as_completed(futures):
-        yield fut.result()
 
 
 def run_campaign(plan, out_dir, jobs=None, client=None, progress=True):
@@ -178,20 +146,15 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True):
     todo = [i for i in range(plan.n_runs) if i not in rows]
     tasks = [(i, plan.seeds[i], plan.params_of(i), plan.scenario_of(i),
               series_dir if i in plan.spec.keep_series else None) for i in todo]
-    jobs = (os.cpu_count() or 1) if jobs is None else int(jobs)
-    if client is not None:
-        stream = _dask(tasks, client)
-    elif jobs <= 1:
-        stream = _serial(tasks)
-    else:
-        stream = _process(tasks, jobs)
     start = last_table = time.perf_counter()
     done = failed = 0
     total = len(tasks)
     current = lambda: {k: v for k, v in rows.items() if k < plan.n_runs}  # noqa: E731
     try:
-        with open(rows_path, "a") as fh:
-            for row in stream:
+        with TaskRunner(jobs=jobs, client=client) as runner, open(rows_path, "a") as fh:
+            for task in tasks:
+                runner.submit(task[0], run_row, task)
+            for _, row in runner.results():
                 if row["run_id"] in rows:
                     continue  # a retried task that finished twice: keep the first
                 fh.write(json.dumps(row) + "\n")

@@ -7,7 +7,6 @@ folder), ``params = [...]`` and the initial ``state = [...]``: the function must
 """
 
 import importlib
-import importlib.util
 import sys
 from pathlib import Path
 from typing import Literal
@@ -27,17 +26,21 @@ def load_law(spec, base_dir=None):
             path = Path(base_dir) / path
         if not path.is_file():
             raise ValueError(f"controller.law: no such file {str(path)!r}")
-        module_name = f"tiltquad_user_law_{abs(hash(str(path.resolve())))}"
-        module = sys.modules.get(module_name)
+        # Imported under its own name with its folder on the path, as a script beside it would
+        # import it: Numba's on-disk cache of the law then serves both.
+        name_of_module = path.stem
+        module = sys.modules.get(name_of_module)
+        if module is not None and Path(getattr(module, "__file__", "") or "").resolve() != path.resolve():
+            raise ValueError(f"controller.law: a module named {name_of_module!r} from another folder is already "
+                             f"imported; rename {str(path)!r}")
         if module is None:
-            spec_obj = importlib.util.spec_from_file_location(module_name, path)
-            module = importlib.util.module_from_spec(spec_obj)
-            sys.modules[module_name] = module
+            sys.path.insert(0, str(path.resolve().parent))
             try:
-                spec_obj.loader.exec_module(module)
+                module = importlib.import_module(name_of_module)
             except Exception as exc:  # the user's file: any error it raises is reported, not raised
-                del sys.modules[module_name]
                 raise ValueError(f"controller.law: importing {str(path)!r} failed ({type(exc).__name__}: {exc})") from None
+            finally:
+                sys.path.pop(0)
     else:
         try:
             module = importlib.import_module(where)

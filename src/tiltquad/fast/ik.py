@@ -10,7 +10,7 @@ from numba import njit
 
 from ..kinematics import lm_error_into, lm_step_into, min_norm_acceleration, min_norm_velocity
 from ..multibody import PIN_ORDER
-from ..reference import helix_into
+from ..trajectories import helix_into
 from ..rotations import euler_of, euler_rates_of_world
 from ..status import SINGULARITY_COS, IKStop
 from .model import chain_tuple, fk_into, tool_jacobian, workspace

@@ -1,0 +1,162 @@
+"""Independent tasks on worker processes, in this process or on a Dask cluster: the one runner.
+
+The study, the batch API and the campaigns all run their simulations through
+:class:`TaskRunner`: tasks are submitted with a key, at most ``window`` of them are in
+flight at a time (the rest wait here, so memory stays bounded and a stop loses only those
+in flight), and :meth:`TaskRunner.results` yields ``(key, result)`` as each finishes. A task
+may submit more tasks from the results it gets (the study's tracking runs wait for the IK).
+
+Worker processes die with their parent: on Linux each asks the kernel to kill it when its
+parent exits (``PR_SET_PDEATHSIG``), and every worker also watches its parent's pid, so a
+killed command leaves no orphan behind.
+"""
+
+import os
+import signal
+import threading
+from collections import deque
+
+#: How often (s) a worker checks that its parent still lives (where the kernel cannot tell it).
+PARENT_CHECK_S = 1.0
+
+
+def _die_with_parent(parent):
+    """Worker initializer: end this process when ``parent`` ends."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != parent:  # the parent died before the call above took effect
+        os._exit(1)
+
+    def watch():
+        import time
+
+        while True:
+            time.sleep(PARENT_CHECK_S)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+def default_jobs():
+    """Worker processes to use by default: the cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
+class TaskRunner:
+    """Run ``fn(*args)`` tasks serially (``jobs=1``), on ``jobs`` worker processes, or on a Dask ``client``.
+
+    Parameters
+    ----------
+    jobs : int, optional
+        Worker processes (default: the cores available); 1 runs every task in this process,
+        in submission order. Ignored with ``client``.
+    client : distributed.Client, optional
+        Run the tasks on this Dask cluster (each retried up to ``retries`` times if a worker dies).
+    window : int, optional
+        Tasks in flight at most (default: 4 per worker).
+    retries : int
+        Dask retries of a task whose worker died.
+
+    Use it as a context manager; the pool is shut down (tasks not started are dropped) on exit.
+    """
+
+    def __init__(self, jobs=None, client=None, window=None, retries=5):
+        jobs = default_jobs() if jobs is None else int(jobs)
+        if jobs < 1:
+            raise ValueError(f"jobs: must be >= 1, got {jobs}")
+        self.jobs, self.client, self.retries = jobs, client, int(retries)
+        workers = jobs if client is None else max(1, len(client.scheduler_info().get("workers", {})) or 1)
+        self.window = max(1, int(window) if window is not None else 4 * workers)
+        self._backlog = deque()
+        self._running = {}
+        self._pool = None
+
+    @property
+    def serial(self):
+        return self.client is None and self.jobs == 1
+
+    def __enter__(self):
+        if self.client is None and self.jobs > 1:
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(max_workers=self.jobs, initializer=_die_with_parent,
+                                             initargs=(os.getpid(),))
+        return self
+
+    def __exit__(self, *exc):
+        self._backlog.clear()
+        if self._pool is not None:
+            for fut in self._running:
+                fut.cancel()
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+        elif self.client is not None:
+            for fut in self._running:
+                fut.cancel()
+        self._running.clear()
+        return False
+
+    def submit(self, key, fn, *args):
+        """Queue ``fn(*args)``; its result comes back from :meth:`results` with ``key``."""
+        self._backlog.append((key, fn, args))
+        self._fill()
+
+    def _fill(self):
+        if self.serial:
+            return
+        while self._backlog and len(self._running) < self.window:
+            key, fn, args = self._backlog.popleft()
+            if self.client is not None:
+                fut = self.client.submit(fn, *args, pure=False, retries=self.retries)
+            else:
+                fut = self._pool.submit(fn, *args)
+            self._running[fut] = key
+
+    def results(self):
+        """Yield ``(key, result)`` as tasks finish (in submission order when serial); a task's
+        exception is raised here. Tasks submitted while iterating are run too."""
+        if self.serial:
+            while self._backlog:
+                key, fn, args = self._backlog.popleft()
+                yield key, fn(*args)
+            return
+        while self._running:
+            for fut in self._wait():
+                key = self._running.pop(fut)
+                result = fut.result()
+                self._fill()
+                yield key, result
+            self._fill()
+
+    def _wait(self):
+        """The futures that are done (at least one), waiting for them."""
+        if self.client is not None:
+            from distributed import wait
+
+            done, _ = wait(list(self._running), return_when="FIRST_COMPLETED")
+        else:
+            from concurrent.futures import FIRST_COMPLETED, wait
+
+            done, _ = wait(list(self._running), return_when=FIRST_COMPLETED)
+        return list(done)
+
+
+def run_all(fn, tasks, jobs=None, client=None):
+    """``[fn(*task) for task in tasks]`` in input order, on a :class:`TaskRunner`."""
+    tasks = list(tasks)
+    out = [None] * len(tasks)
+    with TaskRunner(jobs=jobs if len(tasks) > 1 else 1, client=client) as runner:
+        for i, task in enumerate(tasks):
+            runner.submit(i, fn, *task)
+        for i, result in runner.results():
+            out[i] = result
+    return out

@@ -1,0 +1,105 @@
+"""The package's layout is its architecture (docs/architecture.md): imports point one way, no cycles,
+and ``import tiltquad`` stays light."""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "tiltquad"
+
+#: Each module's layer, by the longest matching prefix; a module imports only from layers <= its own.
+LAYERS = {
+    "tiltquad": 0, "tiltquad.__main__": 9,
+    "tiltquad.numbers": 0, "tiltquad.status": 0, "tiltquad.errors": 0, "tiltquad.kernel": 0, "tiltquad.linalg": 0,
+    "tiltquad.registry": 0, "tiltquad.rotations": 0, "tiltquad.paper": 0, "tiltquad.shipped": 0, "tiltquad.robot": 0,
+    "tiltquad.multibody": 1, "tiltquad.dynamics": 1, "tiltquad.fast": 1, "tiltquad.fast.manipulator": 1,
+    "tiltquad.fast.model": 2, "tiltquad.kinematics": 2, "tiltquad.trajectories": 2, "tiltquad.fast.ik": 2,
+    "tiltquad.reference": 2, "tiltquad.actuation": 2, "tiltquad.wind": 2, "tiltquad.sensing": 2,
+    "tiltquad.control": 3,
+    "tiltquad.sim": 4,
+    "tiltquad.metrics": 5, "tiltquad.parallel": 5,
+    "tiltquad.config": 6, "tiltquad.assemble": 6, "tiltquad.scenarios": 6, "tiltquad.campaigns": 6,
+    "tiltquad.batch": 7, "tiltquad.campaign": 7, "tiltquad.export": 7,
+    "tiltquad.report": 8,
+    "tiltquad.study": 9, "tiltquad.cli": 9,
+}
+
+
+def _layer(module):
+    parts = module.split(".")
+    for n in range(len(parts), 0, -1):
+        key = ".".join(parts[:n])
+        if key in LAYERS:
+            return LAYERS[key]
+    raise AssertionError(f"{module}: no layer assigned in tests/test_layers.py")
+
+
+def _modules():
+    for path in sorted(SRC.rglob("*.py")):
+        rel = path.relative_to(SRC.parent).with_suffix("")
+        parts = list(rel.parts)
+        is_package = parts[-1] == "__init__"
+        if is_package:
+            parts = parts[:-1]
+        yield ".".join(parts), path, is_package
+
+
+def _imports(module, path, is_package):
+    """Modules of the package this file imports, at any depth (function-level imports included)."""
+    package = module if is_package else module.rsplit(".", 1)[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if target.startswith("tiltquad"):
+                out.add(target)
+                for alias in node.names:  # "from . import x" names a module
+                    if (SRC.parent / Path(*f"{target}.{alias.name}".split("."))).with_suffix(".py").exists():
+                        out.add(f"{target}.{alias.name}")
+        elif isinstance(node, ast.Import):
+            out |= {a.name for a in node.names if a.name.startswith("tiltquad")}
+    out.discard(module)
+    return out
+
+
+def test_imports_point_from_higher_layers_to_lower_ones():
+    wrong = []
+    for module, path, is_package in _modules():
+        for target in _imports(module, path, is_package):
+            if _layer(target) > _layer(module) and not module.startswith(target + "."):
+                wrong.append(f"{module} (layer {_layer(module)}) imports {target} (layer {_layer(target)})")
+    assert not wrong, "\n".join(wrong)
+
+
+def test_no_import_cycles():
+    graph = {m: {t for t in _imports(m, p, pkg)} for m, p, pkg in _modules()}
+    names = set(graph)
+    graph = {m: {t for t in ts if t in names and not m.startswith(t + ".")} for m, ts in graph.items()}
+    state, cycle = {}, []
+
+    def visit(m, stack):
+        state[m] = 1
+        for t in graph[m]:
+            if state.get(t) == 1:
+                cycle.append(stack[stack.index(t):] + [t])
+            elif t not in state:
+                visit(t, stack + [t])
+        state[m] = 2
+
+    for m in graph:
+        if m not in state:
+            visit(m, [m])
+    assert not cycle, " -> ".join(cycle[0])
+
+
+def test_import_tiltquad_is_light():
+    code = ("import sys, tiltquad; heavy = [m for m in ('numba', 'pinocchio', 'matplotlib', 'scipy', 'pydantic', "
+            "'dask') if m in sys.modules]; print(','.join(heavy))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""
