@@ -186,10 +186,28 @@ def _frames(par, q, o):
 @njit(cache=True, error_model="numpy", inline="always")
 def _store_frames(q, o, R, a4, R7, r1, fr):
     for i in range(3):
-        fr[i, 0], fr[i, 1], fr[i, 2] = R[i][0], R[i][1], R[i][2]
-        fr[3 + i, 0], fr[3 + i, 1], fr[3 + i, 2] = R7[i][0], R7[i][1], R7[i][2]
-        fr[6, i] = q[o + i] + r1[i]
-        fr[7, i] = a4[i]
+        fr[FR_R_WB + i, 0], fr[FR_R_WB + i, 1], fr[FR_R_WB + i, 2] = R[i][0], R[i][1], R[i][2]
+        fr[FR_R_W7 + i, 0], fr[FR_R_W7 + i, 1], fr[FR_R_W7 + i, 2] = R7[i][0], R7[i][1], R7[i][2]
+        fr[FR_P_W7, i] = q[o + i] + r1[i]
+        fr[FR_THETA_AXIS, i] = a4[i]
+
+
+#: Rows of the frames array ``fr`` (8, 3) that :func:`terms_into` fills.
+FR_R_WB, FR_R_W7, FR_P_W7, FR_THETA_AXIS = 0, 3, 6, 7
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def body_rotation(fr):
+    """``R_WB`` (row tuples) from a frames array."""
+    i = FR_R_WB
+    return ((fr[i, 0], fr[i, 1], fr[i, 2]), (fr[i + 1, 0], fr[i + 1, 1], fr[i + 1, 2]),
+            (fr[i + 2, 0], fr[i + 2, 1], fr[i + 2, 2]))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def theta_axis(fr):
+    """The theta joint's axis in F_W, ``(-sin psi, cos psi, 0)``, from a frames array."""
+    return fr[FR_THETA_AXIS, 0], fr[FR_THETA_AXIS, 1], fr[FR_THETA_AXIS, 2]
 
 
 @njit(cache=True, error_model="numpy")
@@ -318,11 +336,12 @@ def solve_into(M, b, K, x):
 @njit(cache=True, error_model="numpy")
 def tool_into(par, fr, out):
     """Tool coordinates ``[p_WE; phi, theta, psi]`` (6,) into ``out`` from the frames of :func:`terms_into`."""
-    R7 = ((fr[3, 0], fr[3, 1], fr[3, 2]), (fr[4, 0], fr[4, 1], fr[4, 2]), (fr[5, 0], fr[5, 1], fr[5, 2]))
+    j = FR_R_W7
+    R7 = ((fr[j, 0], fr[j, 1], fr[j, 2]), (fr[j + 1, 0], fr[j + 1, 1], fr[j + 1, 2]), (fr[j + 2, 0], fr[j + 2, 1], fr[j + 2, 2]))
     pe = _mv(R7, _v(par, _TT))
     Re = _mm(R7, _m(par, _RT))
     for i in range(3):
-        out[i] = fr[6, i] + pe[i]
+        out[i] = fr[FR_P_W7, i] + pe[i]
     out[3], out[4], out[5] = euler_of(Re[0][0], Re[1][0], Re[2][0], Re[2][1], Re[2][2])
 
 

@@ -22,7 +22,7 @@ import numpy as np
 from ..actuation.actuators import delivered_into, lag_derivative_into, limit_into, n_states, start_states_into
 from ..actuation.rotors import rotor_wrench_into
 from ..dynamics import body_wrench_into, generalized_force_into
-from ..fast.manipulator import frames_into, solve_into, terms_at, terms_into, tool_into
+from ..fast.manipulator import body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into
 from ..kernel import kernel
 from ..multibody import PIN_ORDER
 from ..rotations import body_rate_inverse, euler_matrix
@@ -110,8 +110,7 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, t, y, held, tau, w_cmd
         rotor_wrench_into(A_c, w_del, a_del, fw, held)
     if not ready:
         terms_at(par, y, 0, y, 8, M, hb, fr)
-    generalized_force_into(((fr[0, 0], fr[0, 1], fr[0, 2]), (fr[1, 0], fr[1, 1], fr[1, 2]),
-                            (fr[2, 0], fr[2, 1], fr[2, 2])), (fr[7, 0], fr[7, 1], fr[7, 2]), held, tau, gen)
+    generalized_force_into(body_rotation(fr), theta_axis(fr), held, tau, gen)
     for i in range(8):
         xi_p[i] = y[P[i]]
         dxi_p[i] = y[8 + P[i]]
