@@ -10,8 +10,8 @@ excluded) through
     with Pinocchio's;
   - python: our step-by-step loop calling Pinocchio;
   - compiled: the whole loop in Numba (warm, best of R);
-the realistic tracking run (limits, lags, Dryden, payload; pseudo-inverse allocation, BC) on
-both paths, the helix IK reference (Python and compiled), a batch of stabilization runs on 2 workers
+the realistic tracking run (limits, lags, Dryden, payload; BC) with the pseudo-inverse
+allocation on both paths and with the constrained allocation (a QP per sample) compiled, the helix IK reference (Python and compiled), a batch of stabilization runs on 2 workers
 that keeps only metrics (with its peak memory, in a fresh process), and the memory of one
 run's logs. Ratios are against the same run in this process.
 """
@@ -166,25 +166,31 @@ def main():
     gap_ivp = max(np.max(np.abs(base_xi - fast.xi[:n_short])), np.max(np.abs(np_xi - fast.xi[:n_short])))
     gap_py = np.max(np.abs(slow.xi - fast.xi[:n_short]))
 
-    # the realistic tracking run (limits, lags, Dryden, payload) with the pseudo-inverse allocation, BC
+    # the realistic tracking run (limits, lags, Dryden, payload), BC: the pseudo-inverse and the constrained
+    # allocation, interleaved; the pseudo-inverse run also on the Python path
     from tiltquad import scenarios
-    from tiltquad.assemble import tabulate_reference
     from tiltquad.actuation import ALLOCATIONS
+    from tiltquad.assemble import tabulate_reference
     from tiltquad.config import BCConfig
 
-    real = scenarios.load("realistic-tracking").model_copy(
-        update={"allocation": ALLOCATIONS["pinv"].Config(), "controller": BCConfig()})
-    real_table = tabulate_reference(real)
-    run_scenario(real.model_copy(update={"duration": 0.1}), reference=real_table)
-    real_best = np.inf
+    base = scenarios.load("realistic-tracking").model_copy(update={"controller": BCConfig()})
+    real_table = tabulate_reference(base)
+    real = {m: base.model_copy(update={"allocation": ALLOCATIONS[m].Config()}) for m in ("pinv", "constrained")}
+    real_best = {}
+    for m, sc in real.items():
+        run_scenario(sc.model_copy(update={"duration": 0.1}), reference=real_table)
+        real_best[m] = np.inf
     for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        real_fast = run_scenario(real, reference=real_table)
-        real_best = min(real_best, time.perf_counter() - t0)
+        for m, sc in real.items():
+            t0 = time.perf_counter()
+            real_fast = run_scenario(sc, reference=real_table)
+            real_best[m] = min(real_best[m], time.perf_counter() - t0)
+            assert real_fast.status == "ok" and real_fast.meta["backend"] == "compiled"
+    real_fast = run_scenario(real["pinv"], reference=real_table)
     t0 = time.perf_counter()
-    real_slow = run_scenario(real, reference=real_table, backend="python")
+    real_slow = run_scenario(real["pinv"], reference=real_table, backend="python")
     real_py = time.perf_counter() - t0
-    assert real_fast.status == real_slow.status == "ok"
+    assert real_slow.status == "ok"
     gap_real = np.max(np.abs(real_fast.xi - real_slow.xi))
 
     # batch of stabilization runs on 2 workers, in a fresh process so its memory is its own
@@ -203,8 +209,10 @@ def main():
     line(f"tracking, Python loop + Pinocchio ({short.duration:g} s)", py_wall, short.duration,
          f"{py_wall / fast_short_wall:.0f}x")
     line("tracking, compiled loop (22.5 s, warm, best)", best, sim, "1x")
-    line("realistic tracking, BC, pinv: Python loop (22.5 s)", real_py, sim, f"{real_py / real_best:.0f}x")
-    line("realistic tracking, BC, pinv: compiled (warm, best)", real_best, sim, "1x")
+    line("realistic tracking, BC, pinv: Python loop (22.5 s)", real_py, sim, f"{real_py / real_best['pinv']:.0f}x")
+    line("realistic tracking, BC, pinv: compiled (warm, best)", real_best["pinv"], sim, "1x")
+    line("realistic tracking, constrained: compiled (warm, best)", real_best["constrained"], sim,
+         f"{real_best['constrained'] / real_best['pinv']:.2f}x")
     line("IK reference of the helix, Python (22501 samples)", ik_py, 0, f"{ik_py / ik_fast:.0f}x")
     line("IK reference of the helix, compiled", ik_fast, 0, "1x")
     line("tracking with its IK reference, compiled", best + ik_fast, sim)

@@ -15,7 +15,7 @@ def _scenario(actuators=None, allocation=None, **extra):
     import tomllib
 
     data = tomllib.loads(scenarios.text("paper-stabilization"))
-    data.update(duration=2.0, **extra)
+    data.update({"duration": 2.0, **extra})
     if actuators is not None:
         data["robot"] = {"actuators": actuators}
     if allocation is not None:
@@ -61,12 +61,13 @@ def test_first_order_lags_and_the_rate_limit():
     np.testing.assert_allclose(np.abs(a[2:]), 0.1, rtol=1e-9)  # large steps: at 1 rad/s for 0.1 s
 
 
-def test_a_run_with_limits_and_lags_keeps_every_delivered_input_within_them():
+@pytest.mark.parametrize("method, backend", [("constrained", "compiled"), ("exact", "python")])
+def test_a_run_with_limits_and_lags_keeps_every_delivered_input_within_them(method, backend):
     lim = {"w_max": 700.0, "alpha_min": -0.6, "alpha_max": 0.6, "tilt_rate_max": 3.0, "servo_time_constant": 0.02,
            "motor_time_constant": 0.03, "torque_max": [1.0, 1.0]}
-    sc = _scenario(lim, {"method": "constrained"}, wind={"kind": "none"})
+    sc = _scenario(lim, {"method": method}, wind={"kind": "none"}, duration=0.6 if method == "exact" else 2.0)
     res = run_scenario(sc)
-    assert res.meta["backend"] == "python" and res.samples > 100
+    assert res.meta["backend"] == backend and res.samples > 100
     assert np.all(res.w_act <= 700 + 1e-9) and np.all(np.abs(res.alpha_act) <= 0.6 + 1e-9)
     assert np.all(np.abs(res.tau_act) <= 1.0 + 1e-12)
     rate = np.abs(np.diff(res.alpha_act, axis=0)) / sc.sample_time
@@ -90,7 +91,7 @@ def test_constrained_allocation_against_clipping_on_random_demands():
         err_clip = np.linalg.norm(alloc.weights * (act.wrench(wc, ac) - F))
         assert err <= err_clip * (1 + 1e-6) + 1e-6
         w_p, a_p = act.allocate(F)
-        if alloc.feasible(w_p, a_p):
+        if np.all(w_p <= 600.0) and np.all(np.abs(a_p) <= 0.6):
             np.testing.assert_array_equal(w, w_p)
             np.testing.assert_array_equal(a, a_p)
 

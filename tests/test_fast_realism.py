@@ -19,6 +19,7 @@ def _scenario(controller="bc", duration=3.0, **sections):
     data = tomllib.loads(text)
     data["duration"] = duration
     data["controller"] = {"kind": controller}
+    data["allocation"] = {"method": "pinv"}  # the paper's: limited robots default to the constrained one
     for key, value in sections.items():
         if key == "actuators":
             data.setdefault("robot", {})["actuators"] = value
@@ -45,7 +46,9 @@ def _agree(fast, slow, xi_tol=1e-9, input_tol=1e-7):
 
 @pytest.mark.parametrize("controller", ["bc", "bstsmc"])
 def test_actuator_limits_and_lags(controller):
-    fast, slow = _pair(_scenario(controller, actuators=ACTUATORS))
+    # 1.5 s: this aggressive manoeuvre with the pseudo-inverse under these limits hits the ground at
+    # 1.6 s (BSTSMC) and 2.5 s (BC)
+    fast, slow = _pair(_scenario(controller, duration=1.5, actuators=ACTUATORS))
     assert fast.status == "ok"
     _agree(fast, slow)
     # the limits were reached, and the delivered inputs lag the commands
@@ -103,8 +106,16 @@ def test_sensor_noise_and_delay_same_seed_same_run():
     assert np.std(fast.xi_meas[10:, 0] - fast.xi[7:-3, 0]) == pytest.approx(1e-3, rel=0.1)
 
 
-def test_the_constrained_allocation_stays_on_the_python_path():
-    sc = _scenario("bc", duration=0.2, actuators=ACTUATORS, allocation={"method": "constrained"})
+@pytest.mark.parametrize("controller", ["bc", "bstsmc"])
+def test_the_constrained_allocation_on_both_paths(controller):
+    fast, slow = _pair(_scenario(controller, duration=1.5, actuators=ACTUATORS, allocation={"method": "constrained"}))
+    # the allocation is one kernel on both paths; what differs is the rigid-body model's rounding
+    _agree(fast, slow, *((1e-9, 1e-7) if controller == "bc" else (1e-7, 1e-3)))
+    assert np.max(fast.w) <= 640.0 * (1 + 1e-9) and np.max(np.abs(fast.alpha)) <= 0.6 + 1e-9  # commands within limits
+
+
+def test_the_exact_allocation_stays_on_the_python_path():
+    sc = _scenario("bc", duration=0.2, actuators=ACTUATORS, allocation={"method": "exact"})
     assert run_scenario(sc).meta["backend"] == "python"
     with pytest.raises(ValueError, match="backend: the compiled path"):
         run_scenario(sc, backend="compiled")

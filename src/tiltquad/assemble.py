@@ -24,11 +24,12 @@ def make_wind(config, base_dir=None):
     return WINDS.build(config, base_dir=base_dir)
 
 
-def make_allocation(config, robot):
+def make_allocation(config, robot, sample_time=1e-3):
     """The controller side's allocation of an allocation section, for ``robot``'s rotors and actuators."""
     from .actuation import ALLOCATIONS, Actuation
 
-    return ALLOCATIONS.build(config, actuation=Actuation(robot.rotors), actuators=robot.actuators)
+    return ALLOCATIONS.build(config, actuation=Actuation(robot.rotors), actuators=robot.actuators,
+                             sample_time=sample_time)
 
 
 def make_reference(config, robot):
@@ -88,7 +89,8 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     from .sim import Plant, simulate
 
     robot = scenario.robot
-    plant = Plant(scenario.plant_robot, make_wind(scenario.wind), payload=scenario.payload)
+    ground = scenario.ground.altitude if scenario.ground.enabled else None
+    plant = Plant(scenario.plant_robot, make_wind(scenario.wind), payload=scenario.payload, ground=ground)
     if controller is None:
         controller = make_controller(scenario.controller, Dynamics(robot))
     if reference is None:
@@ -98,7 +100,8 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     meta = {"scenario": scenario.name, "controller": getattr(scenario.controller, "kind", "custom"),
             "wind": scenario.wind.kind, "robot": dataclasses.asdict(scenario.plant_robot),
             "controller_robot": dataclasses.asdict(robot)}
-    allocator = make_allocation(scenario.allocation, robot)
+    allocator = make_allocation(scenario.allocation_config, robot, scenario.sample_time)
+    meta["allocation"] = allocator.__class__.__name__
     sensor = None
     if not scenario.sensing.ideal:
         sensor = Sensor(scenario.sensing.noise_xi, scenario.sensing.noise_dxi, scenario.sensing.delay)

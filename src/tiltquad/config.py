@@ -109,6 +109,15 @@ class PayloadConfig(_Strict):
     t_attach: NonNegativeReal = 0.0
 
 
+class GroundConfig(_Strict):
+    """The ground: a horizontal plane ``altitude`` m above the world origin (z = -altitude, z down). A run
+    whose body, a rotor, the elbow or the tool reaches it stops as ``crashed``; ``enabled = false``:
+    no ground."""
+
+    enabled: bool = True
+    altitude: Real = 0.0
+
+
 class IntegratorConfig(_Strict):
     """Plant integration: a fixed-step method and the number of steps per controller sample."""
 
@@ -124,7 +133,10 @@ class Scenario(_Strict):
     duration: PositiveReal
     sample_time: PositiveReal = 0.001
     integrator: IntegratorConfig = IntegratorConfig()
-    allocation: AllocationConfig = ALLOCATIONS["pinv"].Config()
+    #: How the wrench becomes rotor commands; none given: the constrained allocation when the robot's
+    #: rotors have limits (speed range, tilt range or rate), else the paper's pseudo-inverse.
+    allocation: Optional[AllocationConfig] = None
+    ground: GroundConfig = GroundConfig()
     sensing: SensingConfig = SensingConfig()
     payload: Optional[PayloadConfig] = None
     robot: Robot = Field(default_factory=Robot)
@@ -155,6 +167,15 @@ class Scenario(_Strict):
         except TypeError as exc:
             raise ValueError(f"plant: {exc}") from None
         return self
+
+    @property
+    def allocation_config(self):
+        """The allocation section in force (see ``allocation``)."""
+        if self.allocation is not None:
+            return self.allocation
+        a = self.robot.actuators
+        limited = a.w_min > 0 or a.w_max is not None or a.alpha_min is not None or a.tilt_rate_max is not None
+        return ALLOCATIONS["constrained" if limited else "pinv"].Config()
 
     @property
     def plant_robot(self):

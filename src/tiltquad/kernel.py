@@ -23,9 +23,57 @@ Write one with :func:`controller_law`, :func:`wind_law` or :func:`allocation_law
 division by zero gives inf, not an exception: compiled laws must not raise).
 """
 
+import hashlib
+import os
+import shutil
+from pathlib import Path
+
+import numba
 import numpy as np
 from numba import njit, types
 from numba.core.types.function_type import CompileResultWAP
+
+#: Cache folders of other source versions kept (the newest ones); older ones are removed.
+KEEP_CACHES = 3
+
+
+def _source_stamp():
+    """A hash of every source file of the package (a compiled function's cache must change with any of them)."""
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256(numba.__version__.encode())
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _use_versioned_cache():
+    """Point Numba's on-disk cache at a folder named after the package's sources.
+
+    Numba invalidates a cached function when its own file changes, not when a kernel it calls
+    from another module does: after an upgrade or an edit, a cached loop would run the old
+    kernels. One cache folder per source version makes any change recompile (about 30 s once).
+    A cache folder the user chose (``NUMBA_CACHE_DIR``) is left as it is.
+    """
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tiltquad" / "numba"
+    folder = base / _source_stamp()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        os.utime(folder)
+        others = sorted((p for p in base.iterdir() if p.is_dir() and p != folder), key=lambda p: p.stat().st_mtime)
+        for old in others[:max(0, len(others) - (KEEP_CACHES - 1))]:
+            shutil.rmtree(old, ignore_errors=True)
+    except OSError:  # no writable home: a folder of its own under the system's temporary folder
+        import tempfile
+
+        folder = Path(tempfile.gettempdir()) / f"tiltquad-numba-{_source_stamp()}"
+        folder.mkdir(parents=True, exist_ok=True)
+    numba.config.CACHE_DIR = str(folder)
+
+
+_use_versioned_cache()
 
 _A1 = types.float64[::1]
 _A2 = types.float64[:, ::1]

@@ -160,6 +160,26 @@ def saturation_time(t, w, alpha, tau, actuators):
     return {name: (c * dt).tolist() for name, c in counts.items()}
 
 
+def shortfall(demand, achieved, threshold=0.01):
+    """How far the achieved generalized force fell short of the demand, both (N, 8) (N, N m).
+
+    A sample falls short when the force part (x, y, z; N) or the torque part (the angles and the
+    joints; N m) misses its demand by more than ``threshold`` of that part's magnitude.
+
+    Returns
+    -------
+    dict
+        ``fraction`` of such samples, the largest ``force_N`` and ``torque_Nm`` misses (norms).
+    """
+    demand, achieved = np.asarray(demand, dtype=float), np.asarray(achieved, dtype=float)
+    ef = np.linalg.norm(achieved[:, :3] - demand[:, :3], axis=1)
+    et = np.linalg.norm(achieved[:, 3:] - demand[:, 3:], axis=1)
+    short = (ef > threshold * np.linalg.norm(demand[:, :3], axis=1) + 1e-9) | (
+        et > threshold * np.linalg.norm(demand[:, 3:], axis=1) + 1e-9)
+    return {"fraction": float(np.mean(short)), "threshold": threshold, "force_N": float(ef.max()),
+            "torque_Nm": float(et.max())}
+
+
 def _finite_or_none(values, labels):
     return {c: (float(v) if np.isfinite(v) else None) for c, v in zip(labels, values)}
 
@@ -171,7 +191,7 @@ def measure_run(scenario, result, full=False):
     Always: ``status``, ``message``, ``samples``; for a run of two samples or more,
     ``settling_time_s`` per coordinate (s; None where not settled at the end), ``final_error``
     per coordinate (m, rad), ``peak`` of each commanded input (``w`` rad/s, ``alpha`` rad,
-    ``tau`` N m; lists), and, for a completed run, ``rms_e1`` over each of the scenario's RMS
+    ``tau`` N m; lists), ``shortfall`` (:func:`shortfall` of the achieved force), and, for a completed run, ``rms_e1`` over each of the scenario's RMS
     windows (lists of 8). ``full`` adds ``inputs`` (:func:`input_metrics` of w, alpha, tau over the
     last 10 s), ``saturated_s`` (:func:`saturation_time`), ``limits`` (the plant's actuators) and
     ``limit_cycle`` (the rotor-speed jitter and peak-to-peak limit cycle over hover speed).
@@ -192,6 +212,8 @@ def measure_run(scenario, result, full=False):
     out["settling_time_s"] = _finite_or_none(settling_time(t, result.e1), COORDS)
     out["final_error"] = {c: float(v) for c, v in zip(COORDS, result.e1[-1])}
     out["peak"] = {name: np.max(np.abs(getattr(result, name)), axis=0).tolist() for name in ("w", "alpha", "tau")}
+    if "f_qm_achieved" in result.signals:
+        out["shortfall"] = shortfall(result.f_qm, result.f_qm_achieved)
     if result.ok and scenario.rms_windows:
         out["rms_e1"] = {f"{a:g}-{b:g}": rms(t, result.e1, a, b).tolist() for a, b in scenario.rms_windows}
     if not full:

@@ -77,4 +77,5 @@ class Registry:
             raise
         except ValueError as exc:
             text = str(exc)
-            raise ConfigError(text if text.startswith(f"{self.what}.") else f"{self.what}: {text}") from None
+            named = text.startswith((f"{self.what}.", f"{self.what}:"))
+            raise ConfigError(text if named else f"{self.what}: {text}") from None

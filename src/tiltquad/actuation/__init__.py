@@ -6,16 +6,18 @@
 from ..registry import Registry
 from .actuators import ActuatorLimits, ActuatorModel
 from .allocation import AllocationPack, Allocator, CompiledAllocation, PseudoInverse
+from .constrained import ConstrainedAllocation
 from .exact import ExactAllocation
 from .rotors import Actuation, allocation_matrix, rotor_wrench_into
 
-#: Kept for code written against earlier releases.
+#: The name of the Clarabel allocation in earlier releases (now ``method = "exact"``).
 ConstrainedAllocator = ExactAllocation
 
 #: The allocation methods a scenario can name: one entry each.
 ALLOCATIONS = Registry("allocation", field="method")
 ALLOCATIONS.add(PseudoInverse)
+ALLOCATIONS.add(ConstrainedAllocation)
 ALLOCATIONS.add(ExactAllocation)
 
-__all__ = ["ALLOCATIONS", "AllocationPack", "Actuation", "ActuatorLimits", "ActuatorModel", "Allocator", "CompiledAllocation",
+__all__ = ["ALLOCATIONS", "AllocationPack", "ConstrainedAllocation", "Actuation", "ActuatorLimits", "ActuatorModel", "Allocator", "CompiledAllocation",
            "ConstrainedAllocator", "ExactAllocation", "PseudoInverse", "allocation_matrix", "rotor_wrench_into"]

@@ -101,6 +101,25 @@ def lag_derivative_into(lim, states, o, w_cmd, a_cmd, out, oo):
             out[oo + j + r] = min(max((a_cmd[r] - states[o + j + r]) / lim.ts, -lim.rate), lim.rate)
 
 
+@kernel(inline=True)
+def saturation_into(lim, w, alpha, tau_raw, alpha_now, sat_w, sat_a, sat_t):
+    """Flags (1.0 / 0.0) of the commands at a limit: a speed at its range's end (the lower one if
+    above 0); a tilt at its range's end, or far enough from the delivered tilt ``alpha_now`` that the
+    servo moves at its rate limit (``|alpha - alpha_now| >= rate T_servo``; NaN: not known); a
+    joint torque ``tau_raw`` (before the limit) at or beyond it. Relative tolerance 1e-9."""
+    eps = 1e-9
+    servo_band = lim.rate * lim.ts if lim.ts > 0 else np.inf
+    for i in range(w.shape[0]):
+        at = (lim.w_lo > 0 and w[i] <= lim.w_lo * (1.0 + eps)) or w[i] >= lim.w_hi * (1.0 - eps)
+        sat_w[i] = 1.0 if at else 0.0
+        at = alpha[i] <= lim.a_lo + eps or alpha[i] >= lim.a_hi - eps
+        if np.isfinite(servo_band) and np.isfinite(alpha_now[i]):
+            at = at or abs(alpha[i] - alpha_now[i]) >= servo_band * (1.0 - eps)
+        sat_a[i] = 1.0 if at else 0.0
+    sat_t[0] = 1.0 if abs(tau_raw[0]) >= lim.tau1_max * (1.0 - eps) else 0.0
+    sat_t[1] = 1.0 if abs(tau_raw[1]) >= lim.tau2_max * (1.0 - eps) else 0.0
+
+
 class ActuatorModel:
     """The actuators of a :class:`~tiltquad.robot.Actuators` description, calling the kernels above.
 
@@ -162,10 +181,13 @@ class ActuatorModel:
                             self._vec(alpha_cmd, self.n), out, 0)
         return out
 
-    def saturated(self, w, alpha, tau):
-        """Boolean masks of which commands are at (or beyond) a limit: ``(w (n,), alpha (n,), tau (2,))``."""
-        eps = 1e-9
-        at_w = (w <= self.w_lo + eps) & (self.w_lo > 0) | (w >= self.w_hi - eps)
-        at_a = (alpha <= self.a_lo + eps) | (alpha >= self.a_hi - eps)
-        at_t = np.abs(tau) >= self.tau_max - eps
-        return at_w, at_a, at_t
+    def saturated(self, w, alpha, tau, alpha_now=None):
+        """Boolean masks of which commands are at a limit (:func:`saturation_into`): ``(w (n,), alpha (n,), tau (2,))``.
+
+        ``w``, ``alpha``: the commands after the limits; ``tau``: the joint torques asked for (before
+        their limit); ``alpha_now``: the delivered tilts (None: not known, no rate check).
+        """
+        sw, sa, st = np.empty(self.n), np.empty(self.n), np.empty(2)
+        now = np.full(self.n, np.nan) if alpha_now is None else self._vec(alpha_now, self.n)
+        saturation_into(self.limits, self._vec(w, self.n), self._vec(alpha, self.n), self._vec(tau, 2), now, sw, sa, st)
+        return sw > 0, sa > 0, st > 0

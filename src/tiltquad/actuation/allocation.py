@@ -13,7 +13,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from ..kernel import ALLOCATION_SIGNATURE, allocation_law, contiguous, first_class
+from ..kernel import ALLOCATION_SIGNATURE, allocation_law, contiguous, first_class, kernel
 
 
 class _Strict(BaseModel):
@@ -66,26 +66,39 @@ class CompiledAllocation(Allocator):
         w_now = np.full(n, np.nan) if w_now is None else contiguous(w_now, (n,), "w_now", finite=False)
         alpha_now = np.full(n, np.nan) if alpha_now is None else contiguous(alpha_now, (n,), "alpha_now", finite=False)
         w, alpha = np.empty(n), np.empty(n)
-        self.law(contiguous(wrench_B, (6,), "wrench", finite=False), w_now, alpha_now, self.params, self.data, w,
-                 alpha)
+        #: The law's return code of the last call (0: exact; see the law).
+        self.status = int(self.law(contiguous(wrench_B, (6,), "wrench", finite=False), w_now, alpha_now, self.params,
+                                   self.data, w, alpha))
         return w, alpha
+
+
+@kernel(inline=True)
+def pinv_pair(data, r0, wrench, i):
+    """Rotor ``i``'s pair ``(s, c)`` of ``F_w = pinv(A_c) F_Q``, with ``pinv(A_c)^T`` (6, 2n) in ``data[r0:r0 + 6]``."""
+    s, c = 0.0, 0.0
+    for j in range(6):
+        s += data[r0 + j, 2 * i] * wrench[j]
+    for j in range(6):
+        c += data[r0 + j, 2 * i + 1] * wrench[j]
+    return s, c
+
+
+@kernel(inline=True)
+def speed_and_tilt(s, c):
+    """``(w, alpha)`` of a rotor's pair ``(s, c) = w^2 (sin alpha, cos alpha)`` (Eq. 36): rad/s, rad."""
+    return np.sqrt(np.hypot(s, c)), np.arctan2(s, c)
 
 
 @allocation_law
 def pinv_law(wrench, w_now, alpha_now, params, data, w, alpha):
-    """Pseudo-inverse allocation (Eqs. 34-36): ``F_w = pinv(A_c) F_Q``, ``data = pinv(A_c)`` (2n, 6).
+    """Pseudo-inverse allocation (Eqs. 34-36): ``F_w = pinv(A_c) F_Q``, ``data = pinv(A_c)^T`` (6, 2n).
 
     ``w_i^2 = hypot(F_w[2i], F_w[2i+1])`` and ``alpha_i = atan2(F_w[2i], F_w[2i+1])``, so that
     ``A_c F_w(w, alpha) = F_Q`` exactly; the limits are not looked at.
     """
     for i in range(w.shape[0]):
-        s, c = 0.0, 0.0
-        for j in range(6):
-            s += data[2 * i, j] * wrench[j]
-        for j in range(6):
-            c += data[2 * i + 1, j] * wrench[j]
-        w[i] = np.sqrt(np.hypot(s, c))
-        alpha[i] = np.arctan2(s, c)
+        s, c = pinv_pair(data, 0, wrench, i)
+        w[i], alpha[i] = speed_and_tilt(s, c)
     return 0
 
 
@@ -98,9 +111,9 @@ class PseudoInverse(CompiledAllocation):
         method: Literal["pinv"] = "pinv"
 
     def __init__(self, actuation):
-        super().__init__(pinv_law, actuation.rotors.count, data=actuation.A_c_pinv)
+        super().__init__(pinv_law, actuation.rotors.count, data=actuation.A_c_pinv.T)
         self.actuation = actuation
 
     @classmethod
-    def from_config(cls, config, actuation, actuators):
+    def from_config(cls, config, actuation, actuators, sample_time=1e-3):
         return cls(actuation)

@@ -1,115 +1,109 @@
-"""The constrained allocation as an exact convex program, solved with Clarabel at every sample.
+"""The constrained allocation's program solved exactly: the true speed disk as a second-order cone (Clarabel).
 
-Python path only (a solver call per sample).
+The reference for :class:`~tiltquad.actuation.constrained.ConstrainedAllocation`: the same
+objective, the same tilt arc (tilt range and rate wedge) and the same minimum-speed half-plane,
+but ``|v_i| <= w_max^2`` as a cone instead of a polygon. Python path only: a solver call per
+sample (``[allocation] method = "exact"``).
 """
 
-from typing import Literal
+from typing import Literal, Optional
 
 import numpy as np
 
-from ..numbers import PositiveReal
-from .actuators import ActuatorModel
-from .allocation import Allocator, PseudoInverse, _Strict
+from ..numbers import NonNegativeReal, PositiveReal
+from .allocation import Allocator, PseudoInverse, _Strict, pinv_pair
+from .constrained import _ALO, _EPS, _WHI, _WLO, ConstrainedAllocation, _within, rotor_arc
 
 
 class ExactAllocation(Allocator):
-    """Feasible ``(w, alpha)`` whose wrench is closest to the demand, as a convex program (Clarabel).
+    """Feasible ``(w, alpha)`` whose wrench is closest to the demand, by a convex program (Clarabel).
 
-    Per rotor, ``v_i = (w_i^2 sin a_i, w_i^2 cos a_i)`` must satisfy ``|v_i| <= w_max^2`` (a
-    second-order cone) and lie in the wedge ``alpha_min <= a_i <= alpha_max`` (two half-planes,
-    for a range narrower than pi). The program minimises ``|W (A_c F_w - F_Q)|^2 + eps |F_w|^2``;
-    the weights W (6,) say which wrench components to keep first (large) and which to give up.
-    When the pseudo-inverse solution is feasible it is returned unchanged. ``w_min`` (a non-convex
-    lower bound on the norm) is enforced by clipping afterwards.
-
-    Parameters
-    ----------
-    actuation : Actuation
-    actuators : tiltquad.robot.Actuators
-    weights : array_like (6,)
-        Weight of each wrench component [fx, fy, fz, mx, my, mz] (default: forces 1, torques 10).
+    Parameters: as :class:`~tiltquad.actuation.constrained.ConstrainedAllocation` (whose
+    tilt arcs, minimum-speed half-planes, weights and regularization it shares).
     """
 
     class Config(_Strict):
-        """The feasible commands whose wrench is closest to the demand (weighted), by a convex program."""
+        """The constrained allocation's program solved exactly (the speed disk as a cone, Clarabel):
+        a solver call per sample, on the Python path. Weights of [fx, fy, fz, mx, my, mz] and the
+        tilt-rate wedge's horizon (s; default: the servo time constant)."""
 
-        method: Literal["constrained"] = "constrained"
+        method: Literal["exact"] = "exact"
         weights: tuple[PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal] = (
             1.0, 1.0, 1.0, 10.0, 10.0, 10.0)
+        tilt_horizon: Optional[NonNegativeReal] = None
 
     @classmethod
-    def from_config(cls, config, actuation, actuators):
-        return cls(actuation, actuators, config.weights)
+    def from_config(cls, config, actuation, actuators, sample_time=1e-3):
+        return cls(actuation, actuators, config.weights, config.tilt_horizon, sample_time)
 
-    def __init__(self, actuation, actuators, weights=(1.0, 1.0, 1.0, 10.0, 10.0, 10.0)):
-        self.actuation = actuation
-        self.model = ActuatorModel(actuators, actuation.rotors.count)
-        self.weights = np.asarray(weights, dtype=float)
-        if self.weights.shape != (6,) or np.any(self.weights <= 0):
-            raise ValueError(f"allocation.weights: need 6 positive weights, got {weights}")
-        m = self.model
-        if np.isfinite(m.a_lo) and m.a_hi - m.a_lo >= np.pi:
-            raise ValueError("allocation: the constrained allocation needs a tilt range narrower than pi")
+    def __init__(self, actuation, actuators, weights=(1.0, 1.0, 1.0, 10.0, 10.0, 10.0), tilt_horizon=None,
+                 sample_time=1e-3):
+        self.polygon = ConstrainedAllocation(actuation, actuators, weights, tilt_horizon=tilt_horizon,
+                                             sample_time=sample_time)
+        self.actuation, self.weights = actuation, self.polygon.weights
+        self.n = actuation.rotors.count
+        p = self.polygon.params
+        n2 = 2 * self.n
+        A, W2 = actuation.A_c, np.diag(self.weights**2)
+        self.P = 2.0 * A.T @ W2 @ A + 2.0 * p[_EPS] * np.eye(n2)
+        self.G = 2.0 * A.T @ W2 + 2.0 * p[_EPS] * actuation.A_c_pinv
+        self.w_lo, self.w_hi, self.a_lo = p[_WLO], p[_WHI], p[_ALO]
         self._pinv = PseudoInverse(actuation)
-        self._build()
 
-    def _build(self):
+    def arcs(self, alpha_now, alpha_pinv):
+        """Each rotor's ``(lo, hi, full, alpha_p)`` (see :func:`~tiltquad.actuation.constrained.rotor_arc`)."""
+        return [rotor_arc(self.polygon.params, float(a), float(b)) for a, b in zip(alpha_now, alpha_pinv)]
+
+    def allocate(self, wrench_B, w_now=None, alpha_now=None):
+        """``(w (n,), alpha (n,))`` for the demanded body wrench ``F_Q`` (6,); ``alpha_now`` (n,): the
+        delivered tilts (NaN or None: unknown, no rate wedge)."""
+        import clarabel
         from scipy import sparse
 
-        A, W = self.actuation.A_c, np.diag(self.weights)
-        n2 = A.shape[1]
-        scale = np.linalg.norm(W @ A, 2) ** 2
-        self.P = sparse.csc_matrix(2 * (A.T @ W @ W @ A) + 2e-12 * scale * np.eye(n2))
-        self.WA = W @ A
+        n, params = self.n, self.polygon.params
+        alpha_now = np.full(n, np.nan) if alpha_now is None else np.asarray(alpha_now, dtype=float)
+        wrench_B = np.asarray(wrench_B, dtype=float)
+        w, alpha = self._pinv.allocate(wrench_B)
+        f_w = np.array([pinv_pair(self._pinv.data, 0, wrench_B, i) for i in range(n)]).ravel()
+        arcs = self.arcs(alpha_now, alpha)
+        if all(_within(params, f_w[2 * i], f_w[2 * i + 1], *arcs[i]) for i in range(n)):
+            return w, alpha
         rows, b, cones = [], [], []
-        import clarabel
-
-        m = self.model
-        n = self.actuation.rotors.count
-        if np.isfinite(m.a_lo):
-            # v = (s, c) = r (sin a, cos a) inside the wedge: cross(d(a_lo), v) >= 0 and cross(v, d(a_hi)) >= 0,
-            # with cross(p, q) = p_s q_c - p_c q_s in the (s, c) plane... written as -G v <= 0.
-            for i in range(n):
-                for sign, a in ((1.0, m.a_lo), (-1.0, m.a_hi)):
+        n2 = 2 * n
+        lin = []
+        for i, (lo, hi, full, ap) in enumerate(arcs):
+            if not full:
+                for cs, cc in ((-np.cos(lo), np.sin(lo)), (np.cos(hi), -np.sin(hi))):
                     row = np.zeros(n2)
-                    # angle measured from the c axis towards the s axis: a = atan2(s, c)
-                    row[2 * i] = -sign * np.cos(a)      # -( sin-component coefficient )
-                    row[2 * i + 1] = sign * np.sin(a)
-                    rows.append(row)
-                    b.append(0.0)
-            cones.append(clarabel.NonnegativeConeT(2 * n))
-        if np.isfinite(m.w_hi):
+                    row[2 * i], row[2 * i + 1] = cs, cc
+                    lin.append((row, 0.0))
+            if self.w_lo > 0:
+                row = np.zeros(n2)
+                row[2 * i], row[2 * i + 1] = -np.sin(ap), -np.cos(ap)
+                lin.append((row, -self.w_lo**2))
+        for row, h in lin:
+            rows.append(row)
+            b.append(h)
+        if lin:
+            cones.append(clarabel.NonnegativeConeT(len(lin)))
+        if np.isfinite(self.w_hi):
             for i in range(n):
                 for k in (None, 2 * i, 2 * i + 1):
                     row = np.zeros(n2)
                     if k is not None:
                         row[k] = -1.0
                     rows.append(row)
-                    b.append(m.w_hi**2 if k is None else 0.0)
+                    b.append(self.w_hi**2 if k is None else 0.0)
                 cones.append(clarabel.SecondOrderConeT(3))
-        self.G = sparse.csc_matrix(np.array(rows)) if rows else None
-        self.h = np.array(b)
-        self.cones = cones
-
-    def feasible(self, w, alpha, tol=1e-9):
-        """Whether rotor speeds ``w`` (n,) and tilts ``alpha`` (n,) meet the speed range's top and the tilt range."""
-        m = self.model
-        ok = np.all(w**2 <= m.w_hi**2 * (1 + tol))
-        if np.isfinite(m.a_lo):
-            ok &= np.all((alpha >= m.a_lo - tol) & (alpha <= m.a_hi + tol))
-        return bool(ok)
-
-    def allocate(self, wrench_B, w_now=None, alpha_now=None):
-        """``(w (n,), alpha (n,))`` for the demanded body wrench ``F_Q`` (6,) (``w_now``, ``alpha_now``: unused)."""
-        w, alpha = self._pinv.allocate(wrench_B)
-        if self.G is not None and not self.feasible(w, alpha):
-            import clarabel
-
-            q = -2 * self.WA.T @ (self.weights * wrench_B)
-            settings = clarabel.DefaultSettings()
-            settings.verbose = False
-            sol = clarabel.DefaultSolver(self.P, q, self.G, self.h, self.cones, settings).solve()
-            f_w = np.array(sol.x)
-            s, c = f_w[0::2], f_w[1::2]
-            w, alpha = np.sqrt(np.hypot(s, c)), np.arctan2(s, c)
-        return np.clip(w, self.model.w_lo, self.model.w_hi), alpha
+        q = -self.G @ wrench_B
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-12
+        sol = clarabel.DefaultSolver(sparse.csc_matrix(self.P), q, sparse.csc_matrix(np.array(rows)),
+                                     np.array(b), cones, settings).solve()
+        f_w = np.array(sol.x)
+        s, c = f_w[0::2], f_w[1::2]
+        # the interior-point solution meets the constraints to the solver's tolerance: put it on them
+        lo, hi = np.array([a[0] for a in arcs]), np.array([a[1] for a in arcs])
+        w = np.clip(np.sqrt(np.hypot(s, c)), self.w_lo, self.w_hi)
+        return w, np.clip(np.arctan2(s, c), lo, hi)

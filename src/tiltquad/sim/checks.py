@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from ..fast.manipulator import FR_P_W7, FR_R_WB, tool_into
 from ..kernel import kernel
 from ..status import ATTACH_TOLERANCE, DIVERGENCE_LIMIT, SINGULARITY_COS, Stop
 
@@ -36,3 +37,39 @@ def state_stop(y):
 def carrying_at(t, t_attach):
     """Whether the payload is carried at sample time ``t`` (s): from the first sample at or after ``t_attach``."""
     return t >= t_attach - ATTACH_TOLERANCE
+
+
+#: Ground contact codes of :func:`ground_stop` (a rotor i is ``ROTOR + i``).
+NO_CONTACT, BODY, ELBOW, TOOL, ROTOR = 0, 1, 2, 3, 10
+
+
+@kernel(inline=True)
+def ground_stop(par, q, fr, rotors, z_ground, point):
+    """The first point of the vehicle at or below the ground ``z >= z_ground`` (z down) at the chain-order
+    coordinates ``q`` (frames ``fr`` of :func:`~tiltquad.fast.manipulator.terms_into` at ``q``): its code
+    (0: none) and its position in ``point[:3]`` (``point`` (6,): the tool's coordinates need the room).
+
+    Points: the body origin, each rotor's centre (``rotors`` (n, 3) in F_B), the elbow (the end of
+    link 1) and the tool tip.
+    """
+    for i in range(3):
+        point[i] = q[i]
+    if q[2] >= z_ground:
+        return BODY
+    for r in range(rotors.shape[0]):
+        z = q[2]
+        for j in range(3):
+            z += fr[FR_R_WB + 2, j] * rotors[r, j]
+        if z >= z_ground:
+            for i in range(3):
+                row = FR_R_WB + i
+                point[i] = q[i] + fr[row, 0] * rotors[r, 0] + fr[row, 1] * rotors[r, 1] + fr[row, 2] * rotors[r, 2]
+            return ROTOR + r
+    if fr[FR_P_W7, 2] >= z_ground:
+        for i in range(3):
+            point[i] = fr[FR_P_W7, i]
+        return ELBOW
+    tool_into(par, fr, point)  # writes the tool's 6 coordinates; the position is the first 3
+    if point[2] >= z_ground:
+        return TOOL
+    return NO_CONTACT

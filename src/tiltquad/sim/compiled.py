@@ -19,7 +19,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..actuation.actuators import delivered_into, lag_derivative_into, limit_into, n_states, start_states_into
+from ..actuation.actuators import (delivered_into, lag_derivative_into, limit_into, n_states, saturation_into,
+                                   start_states_into)
 from ..actuation.rotors import rotor_wrench_into
 from ..dynamics import body_wrench_into, generalized_force_into
 from ..fast.manipulator import body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into
@@ -28,12 +29,12 @@ from ..multibody import PIN_ORDER
 from ..rotations import body_rate_inverse, euler_matrix
 from ..sensing import measure_into
 from ..status import STAGE_INSET, Stop
-from .checks import carrying_at, state_stop
+from .checks import carrying_at, ground_stop, state_stop
 from .integrators import combine_into, stage_input_into, stage_time
 
 #: Paper index of each chain position (and, the map being its own inverse, the reverse).
 P = tuple(int(i) for i in PIN_ORDER)
-_REFERENCE_ENDS, _CONTROL_FAILED = int(Stop.REFERENCE_ENDS), int(Stop.CONTROL_FAILED)
+_REFERENCE_ENDS, _CONTROL_FAILED, _CRASHED = int(Stop.REFERENCE_ENDS), int(Stop.CONTROL_FAILED), int(Stop.CRASHED)
 
 
 class PlantPack(NamedTuple):
@@ -50,7 +51,13 @@ class PlantPack(NamedTuple):
         The controller's model.
     A_c : ndarray (6, 2n)
         The plant's allocation matrix (its true rotors).
+    ctrl_A_c : ndarray (6, 2n)
+        The controller's allocation matrix (its nominal rotors): what it can know it achieved.
     limits : tiltquad.actuation.ActuatorLimits
+    rotors : ndarray (n, 3)
+        Rotor centres in F_B (m), for the ground check.
+    z_ground : float
+        The ground's z in F_W (m; z down); inf: no ground.
     """
 
     par: np.ndarray
@@ -58,7 +65,10 @@ class PlantPack(NamedTuple):
     t_attach: float
     ctrl_par: np.ndarray
     A_c: np.ndarray
+    ctrl_A_c: np.ndarray
     limits: tuple
+    rotors: np.ndarray
+    z_ground: float
 
 
 class ReferencePack(NamedTuple):
@@ -138,6 +148,7 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
     controller and the logs use the paper's order. Every record is unpacked once, here.
     """
     lim, A_c, t_attach, ctrl_par = plant.limits, plant.A_c, plant.t_attach, plant.ctrl_par
+    ctrl_A_c, rotors, z_ground = plant.ctrl_A_c, plant.rotors, plant.z_ground
     ctrl_law, ctrl_params, ctrl_state = ctrl.law, ctrl.params, ctrl.state
     wind_law, wind_params, wind_data = wind.law, wind.params, wind.data
     alloc_law, alloc_params, alloc_data = alloc.law, alloc.params, alloc.data
@@ -149,6 +160,8 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
     L_fqm, L_fq, L_w, L_alpha, L_tau, L_wind = logs.f_qm, logs.f_q, logs.w, logs.alpha, logs.tau, logs.wind
     L_xie, L_xied, L_wact, L_aact, L_tauact = logs.xi_e, logs.xi_ed, logs.w_act, logs.alpha_act, logs.tau_act
     L_xim, L_dxim = logs.xi_meas, logs.dxi_meas
+    L_fach, L_fdel, L_satw, L_sata, L_satt, L_alloc = (logs.f_qm_achieved, logs.f_qm_delivered, logs.sat_w,
+                                                       logs.sat_alpha, logs.sat_tau, logs.alloc_status)
     n_rot = A_c.shape[1] // 2
     ny = 16 + n_states(lim, n_rot)
     n_stages = c_nodes.shape[0]
@@ -180,6 +193,9 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
     w_cmd, a_cmd, w_del, a_del, fw = np.zeros(n_rot), np.zeros(n_rot), np.zeros(n_rot), np.zeros(n_rot), np.zeros(2 * n_rot)
     wind_log = np.zeros(3)
     tool_log = np.zeros(6)
+    wrench_ach, wrench_del, f_del = np.zeros(6), np.zeros(6), np.zeros(8)
+    sat_w, sat_a, sat_t = np.zeros(n_rot), np.zeros(n_rot), np.zeros(2)
+    contact = np.zeros(6)
     h = Ts / substeps
     done = 0
     for k in range(n_steps + 1):
@@ -195,14 +211,16 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
         if not carrying and carrying_at(tk, t_attach):
             par[:] = plant.par_carrying
             same, carrying = same1, True
+        # --- the plant's frames, M and h at y_k: reused by the ground check, the tool log and the first RK stage ---
+        terms_at(par, y, 0, y, 8, M, hb, fr)
+        if ground_stop(par, y, fr, rotors, z_ground, contact) != 0:
+            return _CRASHED, done, y
         # --- the measurement ---
         if sensing:
             measure_into(ring, k, delay, xi, dxi, noise_xi, noise_dxi, k, xm, dxm)
         else:
             for i in range(8):
                 xm[i], dxm[i] = xi[i], dxi[i]
-        # --- the plant's frames, M and h at y_k: reused by the tool log and the first RK stage ---
-        terms_at(par, y, 0, y, 8, M, hb, fr)
         # --- controller, on its own model at what it measures (the plant's terms when they are equal) ---
         if same:
             for i in range(8):
@@ -234,11 +252,19 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
                 w_now[i], a_now[i] = np.nan, np.nan
         else:
             delivered_into(lim, y, 16, w_cmd, a_cmd, w_now, a_now)
-        alloc_law(wrench, w_now, a_now, alloc_params, alloc_data, w, alpha)
+        alloc_code = alloc_law(wrench, w_now, a_now, alloc_params, alloc_data, w, alpha)
         limit_into(lim, w, alpha, tau, w_cmd, a_cmd, tau_cmd)
+        saturation_into(lim, w_cmd, a_cmd, tau, a_now, sat_w, sat_a, sat_t)
         if k == 0:  # the lag states start at the first (limited) commands
             start_states_into(lim, w_cmd, a_cmd, y, 16)
         delivered_into(lim, y, 16, w_cmd, a_cmd, w_del, a_del)
+        # --- what the commands achieve (the controller's model, measured attitude; fed back at the
+        # next sample) and what the actuators deliver now (the plant's rotors, true attitude) ---
+        rotor_wrench_into(ctrl_A_c, w_cmd, a_cmd, fw, wrench_ach)
+        generalized_force_into(euler_matrix(xm[3], xm[4], xm[5]), (-np.sin(xm[5]), np.cos(xm[5]), 0.0), wrench_ach,
+                               tau_cmd, achieved)
+        rotor_wrench_into(A_c, w_del, a_del, fw, wrench_del)
+        generalized_force_into(body_rotation(fr), theta_axis(fr), wrench_del, tau_cmd, f_del)
         # --- log ---
         wind_law(tk, xi, dxi, wind_params, wind_data, wind_log)
         tool_into(par, fr, tool_log)
@@ -253,6 +279,8 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
             L_e1[k, i] = r_x[i] - xi[i]
             L_s[k, i] = s_log[i]
             L_fqm[k, i] = f_qm[i]
+            L_fach[k, i] = achieved[i]
+            L_fdel[k, i] = f_del[i]
         for i in range(6):
             L_fq[k, i] = wrench[i]
             L_xied[k, i] = xi_ed[k, i]
@@ -264,8 +292,12 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
             L_alpha[k, i] = alpha[i]
             L_wact[k, i] = w_del[i]
             L_aact[k, i] = a_del[i]
+            L_satw[k, i] = sat_w[i]
+            L_sata[k, i] = sat_a[i]
         L_tau[k, 0], L_tau[k, 1] = tau[0], tau[1]
         L_tauact[k, 0], L_tauact[k, 1] = tau_cmd[0], tau_cmd[1]
+        L_satt[k, 0], L_satt[k, 1] = sat_t[0], sat_t[1]
+        L_alloc[k, 0] = alloc_code
         done = k + 1
         if k == n_steps:
             break

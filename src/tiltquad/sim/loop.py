@@ -120,7 +120,8 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         log = logs._asdict()
         log["t"] = t
         status, message, done = python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time,
-                                            tableau, substeps, log, progress, sensor)
+                                            tableau, substeps, log, progress, sensor,
+                                            _controller_actuation(plant, controller))
     log["t"] = t
     signals = {name: log[name][:done] for name in SIGNALS}
     meta = dict(meta or {})
@@ -151,22 +152,26 @@ def compiled_path_available(plant, controller, allocation=None, sensor=None):
     return True
 
 
-def _allocation_of(plant, controller):
-    """The rotor model the controller side allocates with: its own robot's, else the plant's.
+def _controller_actuation(plant, controller):
+    """The rotor model the controller side knows: its own robot's, else the plant's.
 
-    Under model mismatch the controller only knows its nominal K_f, K_d and geometry, so the
-    allocation uses them, while the plant turns the commands into its true wrench.
+    Under model mismatch the controller only knows its nominal K_f, K_d and geometry, so its
+    allocation and what it takes as achieved use them, while the plant turns the commands into
+    its true wrench.
     """
     robot = getattr(getattr(controller, "model", None), "robot", None)
     if robot is None or robot.rotors == plant.robot.rotors:
-        actuation = plant.actuation
-    elif robot.rotors.count != plant.robot.rotors.count:
+        return plant.actuation
+    if robot.rotors.count != plant.robot.rotors.count:
         raise ValueError("plant: the plant and the controller's model must have the same number of rotors")
-    else:
-        actuation = Actuation(robot.rotors)
+    return Actuation(robot.rotors)
+
+
+def _allocation_of(plant, controller):
+    """The default allocation: the pseudo-inverse of the controller's rotor model."""
     from ..actuation import PseudoInverse
 
-    return PseudoInverse(actuation)
+    return PseudoInverse(_controller_actuation(plant, controller))
 
 
 def _compiled(plant, controller, allocation, table, xi, dxi, n_steps, sample_time, tableau, substeps, logs, sensor):
@@ -187,7 +192,8 @@ def _compiled(plant, controller, allocation, table, xi, dxi, n_steps, sample_tim
     if getattr(allocation, "n", n_rot) != n_rot:
         raise ValueError(f"allocation: made for {allocation.n} rotors, the plant has {n_rot}")
     plant_pack = loop.PlantPack(par, carrying, t_attach, pack_params(pack(controller.model.robot)),
-                                plant.actuation.A_c, plant.actuators.limits)
+                                plant.actuation.A_c, _controller_actuation(plant, controller).A_c, plant.actuators.limits,
+                                plant.rotor_positions, float(plant.z_ground))
     x1d = table.x1d
     ref = loop.ReferencePack(x1d, table.dx1d, table.ddx1d, loop.reference_tool_coordinates(par, x1d, int(table.valid)),
                              int(table.valid))
@@ -207,5 +213,10 @@ def _compiled(plant, controller, allocation, table, xi, dxi, n_steps, sample_tim
     if code == Stop.NONE:
         return Status.OK, f"completed {n_steps * sample_time:g} s ({done} samples)", done
     t_stop = done * sample_time
-    status, message = stop_message(code, t_stop, theta=float(y[4]), reference=table.message)
+    detail = ""
+    if code == Stop.CRASHED:
+        from ..multibody import PIN_ORDER
+
+        detail = plant.contact_message(y[:8][PIN_ORDER], y[8:16][PIN_ORDER])
+    status, message = stop_message(code, t_stop, theta=float(y[4]), reference=table.message, detail=detail)
     return status, message, done

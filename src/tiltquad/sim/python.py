@@ -7,7 +7,7 @@ two paths is only who composes the kernels and whose rigid-body dynamics (Pinocc
 
 import numpy as np
 
-from ..dynamics import body_wrench
+from ..dynamics import body_wrench, generalized_force
 from ..status import STAGE_INSET, Status, Stop, stop_message
 from .checks import carrying_at, state_stop
 from .integrators import rk_step
@@ -29,8 +29,12 @@ def _rhs(plant, w_cmd, alpha_cmd, held, tau):
 
 
 def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time, tableau, substeps, logs, progress,
-                sensor=None):
-    """Fill the ``logs`` (a dict of arrays by signal name); returns ``(status, message, samples done)``."""
+                sensor=None, ctrl_actuation=None):
+    """Fill the ``logs`` (a dict of arrays by signal name); returns ``(status, message, samples done)``.
+
+    ``ctrl_actuation``: the controller's rotor model (what it can know the commands achieve;
+    default: the plant's).
+    """
     t = logs["t"]
     n = n_steps + 1
     status, message = Status.OK, f"completed {n_steps * sample_time:g} s ({n} samples)"
@@ -39,7 +43,8 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
     acts = plant.actuators
     lagged = acts.n_states > 0
     takes_achieved = getattr(controller, "takes_achieved", False)
-    w_l = alpha_l = None
+    ctrl_actuation = plant.actuation if ctrl_actuation is None else ctrl_actuation
+    w_l = alpha_l = achieved = None
     done = 0
     for k in range(n):
         xi, dxi = y[:8], y[8:16]
@@ -52,11 +57,16 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             break
         if plant.payload is not None and not plant.carrying and carrying_at(t[k], float(plant.payload.t_attach)):
             plant.attach_payload()
+        if plant.ground is not None:
+            contact = plant.contact_message(xi, dxi)
+            if contact:
+                status, message = stop_message(Stop.CRASHED, t[k], detail=contact)
+                break
         ref = table.sample(k)
         xi_m, dxi_m = (xi.copy(), dxi.copy()) if sensor is None else sensor.measure(xi, dxi)
         log_row = {"xi_meas": xi_m, "dxi_meas": dxi_m}
         if takes_achieved:
-            out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref, achieved=None)
+            out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref, achieved=achieved)
         else:
             out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref)
         f_qm = np.asarray(out.f_qm, dtype=float)
@@ -70,9 +80,16 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             w_now, alpha_now = acts.outputs(y[16:], w_l, alpha_l)
         w, alpha = allocation.allocate(wrench, w_now, alpha_now)
         w_l, alpha_l, tau_l = acts.limit(w, alpha, tau)
+        sat = acts.saturated(w_l, alpha_l, tau, alpha_now)
         if lagged and k == 0:
             y = np.concatenate([y, acts.initial_state(w_l, alpha_l)])
         w_d, alpha_d = acts.outputs(y[16:], w_l, alpha_l)
+        # what the commands achieve (the controller's model, measured attitude; fed back at the next
+        # sample) and what the actuators deliver now (the plant's rotors, true attitude)
+        achieved = generalized_force(xi_m, ctrl_actuation.wrench(w_l, alpha_l), tau_l)
+        delivered = generalized_force(xi, plant.actuation.wrench(w_d, alpha_d), tau_l)
+        log_row.update(f_qm_achieved=achieved, f_qm_delivered=delivered, sat_w=sat[0], sat_alpha=sat[1], sat_tau=sat[2],
+                       alloc_status=getattr(allocation, "status", 0))
         log_row.update(w_act=w_d, alpha_act=alpha_d, tau_act=tau_l, xi=xi, dxi=dxi, x1d=ref.x1d, dx1d=ref.dx1d,
                        ddx1d=ref.ddx1d, e1=ref.x1d - xi, f_qm=f_qm, f_q=wrench, tau=tau, w=w, alpha=alpha,
                        wind=plant.wind.force(t[k], xi, dxi), xi_e=plant.kinematics.tool_coordinates(xi),

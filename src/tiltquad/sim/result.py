@@ -41,6 +41,10 @@ SIGNALS = {
     "e1": _signal(COORDS, "m, rad", "tracking error x1d - xi"),
     "s": _signal(COORDS, "m/s, rad/s", "sliding variable K1 e1 + e2"),
     "f_qm": _signal(COORDS, "N, N m", "demanded generalized force F_QM"),
+    "f_qm_achieved": _signal(COORDS, "N, N m", "generalized force the allocation could achieve: its commands after "
+                             "the limits, by the controller's rotor model at the measured attitude"),
+    "f_qm_delivered": _signal(COORDS, "N, N m", "generalized force the actuators delivered (after their lags), by "
+                              "the plant's rotors at the true attitude"),
     "f_q": _signal(WRENCH, "N, N m", "demanded body wrench F_Q in F_B"),
     "w": _signal(None, "rad/s", "rotor speeds commanded", ROTORS),
     "alpha": _signal(None, "rad", "rotor tilt angles commanded", ROTORS),
@@ -51,6 +55,11 @@ SIGNALS = {
     "w_act": _signal(None, "rad/s", "rotor speeds delivered by the actuators", ROTORS),
     "alpha_act": _signal(None, "rad", "tilt angles delivered by the actuators", ROTORS),
     "tau_act": _signal(JOINTS, "N m", "joint torques delivered"),
+    "sat_w": _signal(None, "1", "1 where a rotor speed command is at its range's end", ROTORS),
+    "sat_alpha": _signal(None, "1", "1 where a tilt command is at its range's end or moves its servo at the rate "
+                         "limit", ROTORS),
+    "sat_tau": _signal(JOINTS, "1", "1 where a joint torque command is at its limit"),
+    "alloc_status": _signal(("code",), "1", "the allocation's return code (0: exact; 1: a fallback was used)"),
     "xi_meas": _signal(COORDS, "m, rad", "coordinates as the controller measured them"),
     "dxi_meas": _signal(COORDS, "m/s, rad/s", "rates as the controller measured them"),
 }
