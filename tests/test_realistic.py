@@ -19,15 +19,31 @@ def realistic(tmp_path_factory):
 
 def test_results_hold_every_run_with_its_limits_and_saturation(realistic):
     doc = json.loads((realistic.out / "results.json").read_text())
-    assert doc["set"] == "realistic" and doc["controllers"] == ["bc", "smc", "bstsmc"]
-    assert len(doc["runs"]) == 12 and {r["controller"] for r in doc["runs"]} == {"bc", "smc", "bstsmc"}
+    assert doc["set"] == "realistic" and doc["controllers"] == ["bc", "smc", "bstsmc", "bstsmc-conditioned"]
+    assert len(doc["runs"]) == 16 and {r["controller"] for r in doc["runs"]} == set(doc["controllers"])
     for r in doc["runs"]:
         assert r["limits"]["w_max"] == 900.0 and r["limits"]["alpha_max"] == 0.7
         assert set(r["saturated_s"]) == {"w", "alpha", "tau"} and len(r["saturated_s"]["w"]) == 4
         assert r["status"] == "ok" or ":" in r["status"]  # a failure is recorded with its reason
-    # the BC always completes; the limits are reached somewhere in the set
-    assert all(r["status"] == "ok" for r in doc["runs"] if r["controller"] == "bc")
+    # the BC and the conditioned BSTSMC always complete; the limits are reached somewhere in the set
+    assert all(r["status"] == "ok" for r in doc["runs"] if r["controller"] in ("bc", "bstsmc-conditioned"))
     assert any(max(r["saturated_s"]["alpha"]) > 0 for r in doc["runs"])
+    for r in doc["runs"]:
+        if r["kind"] == "bstsmc":
+            aw = "conditioned" if r["controller"] == "bstsmc-conditioned" else "none"
+            assert r["variant"] == {"discretization": "explicit", "anti_windup": aw}
+        assert set(r["shortfall"]) >= {"fraction", "force_N", "torque_Nm"}
+
+
+def test_the_lag_sweep_is_recorded_and_reported(realistic):
+    doc = json.loads((realistic.out / "results.json").read_text())
+    rows = doc["lag_sweep"]["rows"]
+    assert len(rows) == 4 * len(doc["lag_sweep"]["lags_s"])
+    free = {(r["tau_s"], r["discretization"]): r for r in rows if not r["limits"]}
+    assert free[(0.0, "implicit")]["w_jitter_rms"] < 0.2 * free[(0.0, "explicit")]["w_jitter_rms"]
+    assert all(r["status"] == "ok" for r in rows if r["discretization"] == "explicit")
+    md = (realistic.out / "report.md").read_text()
+    assert "where the implicit super-twisting law stops paying" in md and "Flying with real actuators" in md
 
 
 def test_report_shows_the_saturation_timeline(realistic):

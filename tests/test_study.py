@@ -18,16 +18,26 @@ def _runs(study):
     return {(r["scenario"], r["controller"], r["wind"]): r for r in study.doc["runs"]}
 
 
+def _paper_runs(doc):
+    """The paper's eight runs (the study adds the implicit BSTSMC beside them)."""
+    return [r for r in doc["runs"] if r["controller"] in ("bc", "bstsmc")]
+
+
 def test_every_run_completes(study):
-    assert len(study.doc["runs"]) == 8
+    assert len(_paper_runs(study.doc)) == 8 and len(study.doc["runs"]) == 12
     assert all(r["status"] == "ok" for r in study.doc["runs"]), [r["message"] for r in study.doc["runs"]]
+    assert study.doc["controllers"] == ["bc", "bstsmc"] and study.doc["variants"] == ["bstsmc-implicit"]
+    for r in study.doc["runs"]:
+        if r["kind"] == "bstsmc":
+            expected = "implicit" if r["controller"] == "bstsmc-implicit" else "explicit"
+            assert r["variant"] == {"discretization": expected, "anti_windup": "none"}
 
 
 def test_results_json_has_the_promised_shape(study):
     doc = json.loads((study.out / "results.json").read_text())
     assert set(doc) >= {"runs"}
     seen = set()
-    for r in doc["runs"]:
+    for r in _paper_runs(doc):
         assert r["scenario"] in ("stabilization", "tracking") and r["controller"] in ("bc", "bstsmc")
         assert isinstance(r["wind"], bool) and r["status"] == "ok"
         seen.add((r["scenario"], r["controller"], r["wind"]))
@@ -70,6 +80,7 @@ def test_report_shows_every_figure_and_the_paper_numbers(study):
         assert "1.223e-02" in text and "2.441e-03" in text  # Table III's first row, beside ours
         assert "2.3" in text and "1.7" in text
         assert "limit cycle" in text and "RK4" in text
+        assert "The implicit discretization of the super-twisting law" in text and "BSTSMC implicit" in text
 
 
 def test_bstsmc_position_settles_faster_than_bc(study):
@@ -113,7 +124,7 @@ def test_wind_raises_the_bc_rms_far_more_than_the_bstsmc_rms(study):
 
 def test_inputs_show_no_chattering_at_the_scale_of_the_plots(study):
     """The BSTSMC's sampled limit cycle is measured and small against each input's plotted range."""
-    for r in study.doc["runs"]:
+    for r in _paper_runs(study.doc):
         for name in ("w", "alpha", "tau"):
             m = r["inputs"][name]
             share = np.array(m["limit_cycle_pp"]) / np.array(m["range"])

@@ -24,16 +24,19 @@ def cmd_reproduce(args):
     doc = reproduce(args.out, jobs=args.jobs, set_name=args.set).doc
     print(summary_table(doc))
     print(f"\nreport: {Path(args.out) / 'report.html'}  (also report.md, results.json, runs/)")
-    return 0 if all(r["status"] == "ok" for r in doc["runs"]) else 1
+    # every run was computed: a run that stopped early is a finding of the study (named in the
+    # report and results.json), not a failure of the command
+    return 0
 
 
 def summary_table(doc):
     """A plain-text summary of a study's results.json document."""
     from .sim.result import COORDS
 
-    lines = [f"{'run':28s} {'status':8s} {'wall s':>7s}  measures"]
+    width = max([28] + [len(r["id"]) + 1 for r in doc["runs"]])
+    lines = [f"{'run':{width}s} {'status':12s} {'wall s':>7s}  measures"]
     for r in doc["runs"]:
-        status = "ok" if r["status"] == "ok" else "FAILED"
+        status = r["status"].split(":")[0]
         if "settling_time_s" in r:
             st = r["settling_time_s"]
             pos = [st[k] for k in "xyz"]
@@ -42,7 +45,7 @@ def summary_table(doc):
             what = "  ".join(f"RMS {w}: max {max(v):.2e}" for w, v in r["rms_e1"].items())
         else:
             what = r.get("message", "")
-        lines.append(f"{r['id']:28s} {status:8s} {r.get('wall_s', 0):7.1f}  {what}")
+        lines.append(f"{r['id']:{width}s} {status:12s} {r.get('wall_s', 0):7.1f}  {what}")
     runs = {(r["scenario"], r["controller"]): r for r in doc["runs"] if r["wind"]}
     bc, st = runs.get(("tracking", "bc"), {}).get("rms_e1"), runs.get(("tracking", "bstsmc"), {}).get("rms_e1")
     if bc and st:

@@ -180,6 +180,26 @@ def shortfall(demand, achieved, threshold=0.01):
             "torque_Nm": float(et.max())}
 
 
+def settling_after(t, error, t0, band):
+    """Seconds after ``t0`` until the error's norm (rows of ``error`` (N, m)) is within ``band`` for good;
+    None if it is outside at the end (or the run ends before ``t0``)."""
+    t = np.asarray(t)
+    norm = np.linalg.norm(np.asarray(error, dtype=float), axis=1)
+    after = t >= t0 - 1e-12
+    if not after.any():
+        return None
+    outside = np.flatnonzero(after & (norm > band))
+    if outside.size == 0:
+        return 0.0
+    if outside[-1] == len(t) - 1:
+        return None
+    return float(t[outside[-1] + 1] - t0)
+
+
+#: Band of the position error (m) within which a run counts as settled after the payload pick-up.
+PAYLOAD_BAND_M = 0.02
+
+
 def _finite_or_none(values, labels):
     return {c: (float(v) if np.isfinite(v) else None) for c, v in zip(labels, values)}
 
@@ -193,8 +213,9 @@ def measure_run(scenario, result, full=False):
     per coordinate (m, rad), ``peak`` of each commanded input (``w`` rad/s, ``alpha`` rad,
     ``tau`` N m; lists), ``shortfall`` (:func:`shortfall` of the achieved force), and, for a completed run, ``rms_e1`` over each of the scenario's RMS
     windows (lists of 8). ``full`` adds ``inputs`` (:func:`input_metrics` of w, alpha, tau over the
-    last 10 s), ``saturated_s`` (:func:`saturation_time`), ``limits`` (the plant's actuators) and
-    ``limit_cycle`` (the rotor-speed jitter and peak-to-peak limit cycle over hover speed).
+    last 10 s), ``saturated_s`` (:func:`saturation_time`), ``limits`` (the plant's actuators),
+    ``settling_after_payload_s`` (:func:`settling_after` the pick-up, in :data:`PAYLOAD_BAND_M` of
+    position error) and ``limit_cycle`` (the rotor-speed jitter and peak-to-peak limit cycle over hover speed).
 
     Parameters
     ----------
@@ -223,6 +244,9 @@ def measure_run(scenario, result, full=False):
     actuators = scenario.plant_robot.actuators
     out["limits"] = dataclasses.asdict(actuators)
     out["saturated_s"] = saturation_time(t, result.w, result.alpha, result.tau, actuators)
+    if scenario.payload is not None and scenario.payload.t_attach < t[-1]:
+        out["settling_after_payload_s"] = settling_after(t, result.e1[:, :3], scenario.payload.t_attach, PAYLOAD_BAND_M)
+        out["payload_band_m"] = PAYLOAD_BAND_M
     hover = scenario.robot.hover_rotor_speed
     out["limit_cycle"] = {
         "from_s": steady,

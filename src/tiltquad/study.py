@@ -13,19 +13,24 @@ from pathlib import Path
 import numpy as np
 
 from .sim.result import COORDS
+from .variants import label, section
 
-#: The study sets: their shipped scenario files and controllers. 'paper' is the paper's idealised
-#: study; 'realistic' adds actuator limits and lags, Dryden wind and a payload, and the first-order SMC.
+#: The study sets: their shipped scenario files, controllers (the main tables) and variants (runs
+#: compared beside them). 'paper' is the paper's idealised study, with the implicit BSTSMC beside
+#: the paper's law; 'realistic' adds actuator limits and lags, Dryden wind and a payload, the
+#: first-order SMC and the conditioned BSTSMC, and a sweep of the actuator lags.
 SETS = {
     "paper": {"files": {"stabilization": "paper-stabilization", "tracking": "paper-tracking"},
-              "controllers": ("bc", "bstsmc")},
+              "controllers": ("bc", "bstsmc"), "variants": ("bstsmc-implicit",), "lag_sweep": False},
     "realistic": {"files": {"stabilization": "realistic-stabilization", "tracking": "realistic-tracking"},
-                  "controllers": ("bc", "smc", "bstsmc")},
+                  "controllers": ("bc", "smc", "bstsmc", "bstsmc-conditioned"), "variants": (), "lag_sweep": True},
 }
 CONTROLLERS = SETS["paper"]["controllers"]
 #: The paper's estimate of the disturbance bound ("||dZ|| < 80"), for the gain conditions (27)/(33).
 PAPER_DISTURBANCE_BOUND = 80.0
 SCENARIOS = SETS["paper"]["files"]
+#: The motor and servo time constants of the lag sweep (s).
+LAG_SWEEP_S = (0.0, 0.001, 0.002, 0.005, 0.01, 0.02, 0.03)
 
 
 @dataclass(frozen=True)
@@ -49,17 +54,19 @@ def study_specs(set_name="paper"):
 
         raise UserError(f"--set: unknown study set {set_name!r}; choose one of {', '.join(SETS)}")
     spec = SETS[set_name]
-    return [RunSpec(s, c, w, set_name) for s in spec["files"] for w in (True, False) for c in spec["controllers"]]
+    ctrls = spec["controllers"] + spec["variants"]
+    return [RunSpec(s, c, w, set_name) for s in spec["files"] for w in (True, False) for c in ctrls]
 
 
 def scenario_for(spec, substeps=None):
     """The validated scenario of a run: the shipped paper file with the run's controller and wind."""
     from . import scenarios
-    from .config import BCConfig, BSTSMCConfig, IntegratorConfig, NoWindConfig, SMCConfig
+    from .config import IntegratorConfig, NoWindConfig
+    from .control import CONTROLLERS as REGISTRY
 
     base = scenarios.load(SETS[spec.set_name]["files"][spec.scenario])
-    controllers = {"bc": BCConfig(), "bstsmc": BSTSMCConfig(), "smc": SMCConfig()}
-    update = {"name": spec.run_id, "controller": controllers[spec.controller]}
+    fields = section(spec.controller)
+    update = {"name": spec.run_id, "controller": REGISTRY[fields["kind"]].Config(**fields)}
     if not spec.wind:
         update["wind"] = NoWindConfig()
     if substeps is not None:
@@ -73,13 +80,17 @@ def run_metrics(spec, scenario, result):
     stabilization runs, the gain conditions for the BSTSMC)."""
     from .metrics import measure_run
 
-    entry = {"scenario": spec.scenario, "controller": spec.controller, "wind": spec.wind, "id": spec.run_id}
+    entry = {"scenario": spec.scenario, "controller": spec.controller, "wind": spec.wind, "id": spec.run_id,
+             "label": label(spec.controller), "kind": scenario.controller.kind}
+    if scenario.controller.kind == "bstsmc":
+        entry["variant"] = {"discretization": scenario.controller.discretization,
+                            "anti_windup": scenario.controller.anti_windup}
     entry.update(measure_run(scenario, result, full=True))
     if not result.ok:
         entry["status"] = f"{result.status}: {result.message}"
     if spec.scenario != "stabilization":
         entry.pop("settling_time_s", None)
-    if spec.controller == "bstsmc" and result.samples >= 2:
+    if scenario.controller.kind == "bstsmc" and result.samples >= 2:
         from .control import SuperTwistingController
         from .dynamics import Dynamics
 
@@ -186,6 +197,67 @@ def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, reference_table=
     return [entries[s.run_id] for s in specs], results, reference
 
 
+def _sweep_scenario(set_name, tau, limits, discretization, anti_windup):
+    """The realistic stabilization (no payload) with motor and servo lags ``tau`` (s), the realistic limits
+    or none, and a BSTSMC variant."""
+    import dataclasses
+
+    from . import scenarios
+    from .actuation import ALLOCATIONS
+    from .config import BSTSMCConfig
+    from .robot import Actuators
+
+    base = scenarios.load(SETS[set_name]["files"]["stabilization"])
+    a = base.robot.actuators
+    if limits:
+        acts = dataclasses.replace(a, motor_time_constant=tau, servo_time_constant=tau,
+                                   tilt_rate_max=a.tilt_rate_max if tau > 0 else None)
+    else:
+        acts = Actuators(motor_time_constant=tau, servo_time_constant=tau)
+    robot = dataclasses.replace(base.robot, actuators=acts)
+    return base.model_copy(update={
+        "name": f"lag-{tau * 1e3:g}ms-{'limits' if limits else 'free'}-{discretization}-{anti_windup}",
+        "robot": robot, "payload": None,
+        "allocation": ALLOCATIONS["constrained" if limits else "pinv"].Config(),
+        "controller": BSTSMCConfig(discretization=discretization, anti_windup=anti_windup)})
+
+
+def _sweep_run(set_name, tau, limits, discretization, anti_windup):
+    from .assemble import run_scenario
+    from .metrics import sample_jitter, total_variation_rate
+
+    scenario = _sweep_scenario(set_name, tau, limits, discretization, anti_windup)
+    result = run_scenario(scenario)
+    row = {"tau_s": tau, "limits": limits, "discretization": discretization, "anti_windup": anti_windup,
+           "status": str(result.status), "message": result.message, "t_end_s": float(result.t[-1])}
+    if result.ok:
+        k = int(round(15.0 / scenario.sample_time))
+        row["w_jitter_rms"] = float(np.max(sample_jitter(result.w, k)))
+        row["w_tv_per_s"] = float(np.max(total_variation_rate(result.t[k:], result.w[k:])))
+    return row
+
+
+def lag_sweep(set_name="realistic", jobs=2, say=None):
+    """The actuator-lag sweep of the BSTSMC's discretizations: the realistic stabilization (no payload)
+    with equal motor and servo time constants :data:`LAG_SWEEP_S`, without limits (the paper's law and
+    the implicit one) and with the limits (both conditioned). Each row: status, and the rotor-speed
+    jitter (max over rotors of the RMS sample-to-sample change after 15 s, rad/s) and total
+    variation per second where the run completed."""
+    from .parallel import TaskRunner
+
+    cases = [(tau, limits, disc, "conditioned" if limits else "none") for limits in (False, True)
+             for tau in LAG_SWEEP_S for disc in ("explicit", "implicit")]
+    rows = [None] * len(cases)
+    with TaskRunner(jobs=jobs) as runner:
+        for i, case in enumerate(cases):
+            runner.submit(i, _sweep_run, set_name, *case)
+        for i, row in runner.results():
+            rows[i] = row
+    if say is not None:
+        say(f"lag sweep: {len(rows)} runs, {sum(r['status'] == 'ok' for r in rows)} completed")
+    return {"lags_s": list(LAG_SWEEP_S), "rows": rows}
+
+
 @dataclass
 class Study:
     """A finished study: the ``results.json`` document, the runs by id, the tracking reference table."""
@@ -207,6 +279,8 @@ def reproduce(out_dir, jobs=2, say=_say, set_name="paper"):
     doc = {
         "set": set_name,
         "controllers": list(SETS[set_name]["controllers"]),
+        "variants": list(SETS[set_name]["variants"]),
+        "labels": {name: label(name) for name in SETS[set_name]["controllers"] + SETS[set_name]["variants"]},
         "runs": entries,
         "paper": _paper_numbers(),
         "reference": {"ik_wall_s": reference.get("wall_s"),
@@ -216,6 +290,9 @@ def reproduce(out_dir, jobs=2, say=_say, set_name="paper"):
         "integrator": _integrator_summary(set_name),
         "runs_wall_s": time.perf_counter() - start,
     }
+    if SETS[set_name]["lag_sweep"]:
+        say(f"[{time.perf_counter() - start:6.1f} s] lag sweep: {4 * len(LAG_SWEEP_S)} runs")
+        doc["lag_sweep"] = lag_sweep(set_name, jobs=jobs)
     (out / "results.json").write_text(json.dumps(doc, indent=1))
     say(f"[{time.perf_counter() - start:6.1f} s] writing report")
     write_report(out, doc, results)

@@ -1,44 +1,144 @@
-"""Backstepping-based super-twisting sliding mode controller (BSTSMC), Eqs. (21)-(26)."""
+"""Backstepping-based super-twisting sliding mode controller (BSTSMC), Eqs. (21)-(26), and its variants.
+
+The law is ``F_QM = M v + h`` with ``v = K1 e2 + ddx1d + u`` and the super-twisting input ``u``;
+with it, each channel of ``S = K1 e1 + e2`` obeys ``dS_i/dt = -u_i - d_i`` (``d`` what the model
+does not know: wind, mismatch, payload, the actuators' shortfall). Two discretizations of ``u``
+at the sample time ``T`` and three ways to treat the integral when the actuators cannot deliver
+(docs/supertwisting.md derives each and says what it does):
+
+``discretization = "explicit"`` (the paper's)
+    The vector law sampled with explicit Euler: ``u = rho1 S/|S|^(1/2) + rho2 z``,
+    ``z <- z + T S/|S|`` (norms over the 8 channels; both terms 0 at S = 0).
+
+``discretization = "implicit"``
+    Per channel, the implicit Euler step of the super-twisting closed loop, predicted with the
+    disturbance estimate the integral holds: solve ``s' + T rho1 |s'|^(1/2) sgn(s') + T^2 rho2 w = s``
+    with ``w in Sgn(s')`` (``s'`` the predicted next value of ``S_i``; in closed form), then
+    ``z_i <- z_i + T w`` and ``u_i = (s - s')/T + rho2 z_i``. Without disturbance ``S`` reaches 0
+    exactly in finitely many samples and stays there; under a disturbance of slope at most ``L`` the
+    steady ``|S_i|`` is at most ``L T^2``, the best any sampled law can do.
+
+``anti_windup = "none" | "conditioned" | "clamp"``
+    From the second sample on the law receives the generalized force the actuators could achieve
+    at the previous sample; through its own input map of that sample (``v = M^-1 (F - h)``) it
+    becomes the super-twisting input ``u_ach`` that was really applied. ``conditioned`` sets the
+    integral to the value that would have produced it (``z += (u_ach - u)/rho2``: the conditioning
+    technique of Seeber and Reichhartinger, Automatica 2020, one sample late); ``clamp`` (conditional
+    integration) undoes the last integral step of each channel whose demand was not achieved and
+    which that step pushed further.
+"""
 
 from typing import Literal
 
 import numpy as np
 
 from ..dynamics import inverse_dynamics_into
-from ..kernel import controller_law
+from ..kernel import controller_law, kernel
+from ..linalg import cholesky_solve_into
 from ..numbers import Gain, PositiveReal
 from .base import CompiledController, _Strict, gain_vector
+
+#: Codes of the variants in the law's parameters.
+DISCRETIZATIONS = {"explicit": 0, "implicit": 1}
+ANTI_WINDUPS = {"none": 0, "conditioned": 1, "clamp": 2}
+
+# parameter layout: K1 (8), rho1, rho2, discretization, anti-windup
+_RHO1, _RHO2, _DISC, _AW = 8, 9, 10, 11
+N_PARAMS = 12
+# state layout: z (8), then what the anti-windup needs of the previous sample
+_Z, _HAS, _U, _DZ, _P, _H, _M = 0, 8, 9, 17, 25, 33, 41
+N_STATE = 105
+
+
+@kernel(inline=True)
+def implicit_step(s, T, rho1, rho2):
+    """The implicit super-twisting step of one channel: ``(s', w)`` with
+    ``s' + T rho1 |s'|^(1/2) sgn(s') + T^2 rho2 w = s`` and ``w in Sgn(s')``.
+
+    Inside the band ``|s| <= T^2 rho2``: ``s' = 0``, ``w = s / (T^2 rho2)``; outside, ``w = sgn(s)`` and
+    ``s' = sgn(s) r^2`` with ``r`` the positive root of ``r^2 + T rho1 r + T^2 rho2 - |s| = 0``.
+    """
+    band = T * T * rho2
+    if abs(s) <= band:
+        return 0.0, s / band
+    a = T * rho1
+    r = 0.5 * (-a + np.sqrt(a * a + 4.0 * (abs(s) - band)))
+    sg = 1.0 if s > 0.0 else -1.0
+    return sg * r * r, sg
+
+
+@kernel(inline=True)
+def _windup_correction(params, state, achieved, Ts):
+    """Condition or clamp the integral with what the actuators achieved at the previous sample."""
+    rho2, mode = params[_RHO2], params[_AW]
+    # the achieved force in the previous sample's channels: v_ach = M^-1 (F_ach - h), u_ach = v_ach - p
+    M = np.empty((8, 8))
+    rhs = np.empty(8)
+    for i in range(8):
+        rhs[i] = achieved[i] - state[_H + i]
+        for j in range(8):
+            M[i, j] = state[_M + 8 * i + j]
+    v_ach = np.empty(8)
+    cholesky_solve_into(M, rhs, np.empty((8, 8)), np.empty(8), v_ach)
+    for i in range(8):
+        miss = (v_ach[i] - state[_P + i]) - state[_U + i]  # achieved minus demanded input
+        if mode == 1:
+            state[_Z + i] += miss / rho2
+        elif abs(miss) > 1e-9 * (1.0 + abs(state[_U + i])) and miss * state[_DZ + i] < 0.0:
+            state[_Z + i] -= state[_DZ + i]  # that step pushed the demand further from what was achieved
 
 
 @controller_law
 def bstsmc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
-    """The paper's law sampled at ``Ts`` (explicit Euler of the integral).
+    """The BSTSMC in the variant its parameters name (see the module).
 
-    ``params = [K1 (8), rho1, rho2]``; ``state = z`` (8,), the integral of ``S/||S||``:
-    ``v = K1 e2 + ddx1d + rho1 S/||S||^(1/2) + rho2 z``, ``F_QM = M v + h``, then
-    ``z += Ts S/||S||`` (both terms 0 at S = 0).
+    ``params = [K1 (8), rho1, rho2, discretization, anti_windup]``; ``state = [z (8), then, for the
+    anti-windup, the previous sample's demanded input, integral step, v - u, h and M]``.
     """
+    rho1, rho2 = params[_RHO1], params[_RHO2]
+    disc, mode = int(params[_DISC]), int(params[_AW])
+    if mode != 0 and state[_HAS] > 0.0:
+        _windup_correction(params, state, achieved, Ts)
     norm2 = 0.0
     for i in range(8):
         s[i] = params[i] * (x1d[i] - xi[i]) + (dx1d[i] - dxi[i])
         norm2 += s[i] * s[i]
-    norm = np.sqrt(norm2)
-    root = np.sqrt(norm)
-    rho1, rho2 = params[8], params[9]
     v = np.empty(8)
-    for i in range(8):
-        v[i] = params[i] * (dx1d[i] - dxi[i]) + ddx1d[i] + rho2 * state[i]
-        if norm > 0.0:
-            v[i] += rho1 * s[i] / root
-    inverse_dynamics_into(M, h, v, f_qm)
-    if norm > 0.0:
+    dz = np.empty(8)
+    if disc == 0:
+        norm = np.sqrt(norm2)
+        root = np.sqrt(norm)
         for i in range(8):
-            state[i] += Ts * s[i] / norm
+            v[i] = params[i] * (dx1d[i] - dxi[i]) + ddx1d[i] + rho2 * state[_Z + i]
+            if norm > 0.0:
+                v[i] += rho1 * s[i] / root
+        inverse_dynamics_into(M, h, v, f_qm)
+        for i in range(8):
+            dz[i] = Ts * s[i] / norm if norm > 0.0 else 0.0
+            if norm > 0.0:
+                state[_Z + i] += dz[i]
+    else:
+        for i in range(8):
+            s_next, w = implicit_step(s[i], Ts, rho1, rho2)
+            dz[i] = Ts * w
+            state[_Z + i] += dz[i]
+            v[i] = params[i] * (dx1d[i] - dxi[i]) + ddx1d[i] + (s[i] - s_next) / Ts + rho2 * state[_Z + i]
+        inverse_dynamics_into(M, h, v, f_qm)
+    if mode != 0:  # what the next sample's correction needs of this one
+        state[_HAS] = 1.0
+        for i in range(8):
+            p = params[i] * (dx1d[i] - dxi[i]) + ddx1d[i]
+            state[_U + i] = v[i] - p
+            state[_P + i] = p
+            state[_DZ + i] = dz[i]
+            state[_H + i] = h[i]
+            for j in range(8):
+                state[_M + 8 * i + j] = M[i, j]
     return 0
 
 
 class SuperTwistingController(CompiledController):
-    """``F_QM = g^-1 (K1 e2 + ddx1d - f) + g^-1 (rho1 S/||S||^(1/2) + rho2 z)``.
+    """``F_QM = g^-1 (K1 e2 + ddx1d - f) + g^-1 (rho1 S/||S||^(1/2) + rho2 z)``, and its variants.
 
     ``S = K1 e1 + e2``; ``z`` is the super-twisting integral of ``S/||S||``, a
     controller state updated at the samples: ``z_{k+1} = z_k + T_s S_k/||S_k||``
@@ -51,35 +151,55 @@ class SuperTwistingController(CompiledController):
         Diagonal gain K1 (1/s), > 0; the paper uses 8.
     rho1, rho2 : float
         Super-twisting gains, > 0; the paper uses 14.5 and 100.
+    discretization : {'explicit', 'implicit'}
+        The paper's explicit vector law, or the implicit per-channel law (see the module).
+    anti_windup : {'none', 'conditioned', 'clamp'}
+        What the integral does when the actuators could not deliver (see the module).
     """
 
     law = bstsmc_law
 
     class Config(_Strict):
-        """Super-twisting controller (Eqs. 21-26): K1 (1/s), rho1, rho2."""
+        """Super-twisting controller (Eqs. 21-26): K1 (1/s), rho1 (m^(1/2)/s^(3/2), rad^(1/2)/s^(3/2)),
+        rho2 (m/s^2, rad/s^2); the discretization ('explicit': the paper's; 'implicit') and the
+        anti-windup ('none': the paper's; 'conditioned'; 'clamp') (docs/supertwisting.md)."""
 
         kind: Literal["bstsmc"] = "bstsmc"
         k1: Gain = 8.0
         rho1: PositiveReal = 14.5
         rho2: PositiveReal = 100.0
+        discretization: Literal["explicit", "implicit"] = "explicit"
+        anti_windup: Literal["none", "conditioned", "clamp"] = "none"
 
     @classmethod
     def from_config(cls, config, model, base_dir=None):
-        return cls(model, k1=config.k1, rho1=config.rho1, rho2=config.rho2)
+        return cls(model, k1=config.k1, rho1=config.rho1, rho2=config.rho2, discretization=config.discretization,
+                   anti_windup=config.anti_windup)
 
-    def __init__(self, model, k1=8.0, rho1=14.5, rho2=100.0):
+    def __init__(self, model, k1=8.0, rho1=14.5, rho2=100.0, discretization="explicit", anti_windup="none"):
         self.k1 = gain_vector(k1, "controller.k1")
         for name, value in (("rho1", rho1), ("rho2", rho2)):
             if not (np.isfinite(value) and value > 0):
                 raise ValueError(f"controller.{name}: must be finite and > 0, got {value}")
-        self.rho1 = float(rho1)
-        self.rho2 = float(rho2)
-        super().__init__(model, params=np.concatenate([self.k1, [self.rho1, self.rho2]]), state=np.zeros(8))
+        if discretization not in DISCRETIZATIONS:
+            raise ValueError(f"controller.discretization: one of {list(DISCRETIZATIONS)}, got {discretization!r}")
+        if anti_windup not in ANTI_WINDUPS:
+            raise ValueError(f"controller.anti_windup: one of {list(ANTI_WINDUPS)}, got {anti_windup!r}")
+        self.rho1, self.rho2 = float(rho1), float(rho2)
+        self.discretization, self.anti_windup = discretization, anti_windup
+        params = np.concatenate([self.k1, [self.rho1, self.rho2, DISCRETIZATIONS[discretization],
+                                           ANTI_WINDUPS[anti_windup]]])
+        super().__init__(model, params=params, state=np.zeros(N_STATE))
+
+    @property
+    def variant(self):
+        """``{"discretization": ..., "anti_windup": ...}``."""
+        return {"discretization": self.discretization, "anti_windup": self.anti_windup}
 
     @property
     def z(self):
-        """The super-twisting integral (8,) (the controller's state)."""
-        return self.state
+        """The super-twisting integral (8,)."""
+        return self.state[_Z:_Z + 8]
 
     def gain_conditions(self, disturbance_bound):
         """Which of the paper's sufficient conditions the gains meet for ``||Xi|| < d``.

@@ -10,7 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import UserError
-from .figures import COLORS, LABELS, _plt
+from ..variants import colour
+from ..variants import label as controller_label
+from .figures import _plt
 
 
 def _load(out):
@@ -53,7 +55,7 @@ def _hist(rows, value, label, path, log=False):
         vals = vals[np.isfinite(vals)]
         if vals.size:
             bins = np.logspace(np.log10(vals.min() + 1e-300), np.log10(vals.max() + 1e-300), 30) if log else 30
-            ax.hist(vals, bins=bins, alpha=0.6, color=COLORS.get(ctrl), label=LABELS.get(ctrl, ctrl or "runs"))
+            ax.hist(vals, bins=bins, alpha=0.6, color=colour(ctrl), label=controller_label(ctrl) if ctrl else "runs")
     if log:
         ax.set_xscale("log")
     ax.set_xlabel(label)
@@ -74,7 +76,7 @@ def _success(rows, param, path):
         ok = np.array([r["status"] == "ok" and np.isfinite(_position_settling(r)) for r in group])
         idx = np.clip(np.digitize(x, edges) - 1, 0, len(edges) - 2)
         rate = [ok[idx == b].mean() if np.any(idx == b) else np.nan for b in range(len(edges) - 1)]
-        ax.plot(0.5 * (edges[1:] + edges[:-1]), rate, "o-", color=COLORS.get(ctrl), label=LABELS.get(ctrl, ctrl or "runs"))
+        ax.plot(0.5 * (edges[1:] + edges[:-1]), rate, "o-", color=colour(ctrl), label=controller_label(ctrl) if ctrl else "runs")
     ax.set_ylim(-0.05, 1.05)
     ax.set_xlabel(param[len("param:"):])
     ax.set_ylabel("share completed and settled")
@@ -149,7 +151,7 @@ def write_campaign_report(out):
         ok = [r for r in group if r["status"] == "ok"]
         st = np.array([_position_settling(r) for r in ok])
         st = st[np.isfinite(st)]
-        summary.append([LABELS.get(ctrl, ctrl or "all"), str(len(group)), str(len(group) - len(ok)),
+        summary.append([controller_label(ctrl) if ctrl else "all", str(len(group)), str(len(group) - len(ok)),
                         f"{np.median(st):.3f}" if st.size else "n/a", f"{np.percentile(st, 95):.3f}" if st.size else "n/a"])
     name = ident.get("name", out.name)
     md = [f"# Campaign {name}", "", ident.get("description", ""), "",

@@ -2,47 +2,15 @@
 
 import html
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..sim.result import COORDS
+from ..variants import label
 from . import figures
+from .tables import Section, Table, fmt as _fmt
 
-LABEL = {"bc": "BC", "bstsmc": "BSTSMC", "smc": "SMC"}
-
-
-@dataclass
-class Table:
-    """A table rendered both as Markdown and HTML."""
-
-    caption: str
-    header: list
-    rows: list
-    note: str = ""
-
-
-@dataclass
-class Section:
-    """A titled part of the report: paragraphs, tables and figures (file name, caption)."""
-
-    title: str
-    paragraphs: list = field(default_factory=list)
-    tables: list = field(default_factory=list)
-    figures: list = field(default_factory=list)
-
-
-def _fmt(v, digits=4):
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "n/a"
-    if isinstance(v, str):
-        return v
-    if v == 0:
-        return "0"
-    if abs(v) >= 1e4 or abs(v) < 0.1:
-        return f"{v:.{digits - 1}e}"
-    return f"{v:.{digits}g}"
 
 
 def _ctrls(doc):
@@ -63,7 +31,7 @@ def _stabilization_section(doc, results, fig_dir):
         "on 0-12.5 s. Settling time: the first sample after the last one whose error lies outside 2 % of "
         "its initial error. The paper reports about 1.7 s (BSTSMC) and 2.3 s (BC) for the position.")
     ctrls = _ctrls(doc)
-    header = ["coordinate"] + [f"{LABEL[c]} {'wind' if w else 'no wind'} [s]" for w in (True, False) for c in ctrls]
+    header = ["coordinate"] + [f"{label(c)} {'wind' if w else 'no wind'} [s]" for w in (True, False) for c in ctrls]
     rows = []
     for coord in COORDS:
         row = [coord]
@@ -130,7 +98,7 @@ def _tracking_section(doc, results, fig_dir):
         wind = "with wind" if window == "2.5-12.5" else "wind off"
         sec.tables.append(Table(f"Table III, {window} s ({wind}): ours beside the paper's, ratio = ours / paper", header, rows))
     ctrls = _ctrls(doc)
-    header = ["RMS"] + [f"{LABEL[c]} {w}" for c in ctrls for w in ("2.5-12.5", "12.5-22.5")]
+    header = ["RMS"] + [f"{label(c)} {w}" for c in ctrls for w in ("2.5-12.5", "12.5-22.5")]
     rows = []
     for i in range(8):
         row = [f"e1({i + 1}) {COORDS[i]}"]
@@ -155,7 +123,7 @@ def _tracking_section(doc, results, fig_dir):
         a = (runs.get(("tracking", c, True), {}).get("rms_e1") or {}).get("2.5-12.5")
         b = (runs.get(("tracking", c, False), {}).get("rms_e1") or {}).get("2.5-12.5")
         if a and b:
-            rows.append([LABEL[c]] + [_fmt(x / y, 3) for x, y in zip(a, b)])
+            rows.append([label(c)] + [_fmt(x / y, 3) for x, y in zip(a, b)])
     if rows:
         sec.tables.append(Table("How much the wind raises the RMS in 2.5-12.5 s: RMS(wind) / RMS(no wind)",
                                 ["controller"] + [f"e1({i + 1})" for i in range(8)], rows))
@@ -182,7 +150,7 @@ def _tracking_section(doc, results, fig_dir):
         for ctrl, res in wind_runs.items():
             name = f"anim-tracking-{ctrl}-wind.gif"
             animate(res, fig_dir / name, fps=8, speed=3.0, camera="follow", size=(5.0, 4.0), dpi=80)
-            sec.figures.append((name, f"Animation: tracking with wind, {LABEL[ctrl]} (3x real time)"))
+            sec.figures.append((name, f"Animation: tracking with wind, {label(ctrl)} (3x real time)"))
     return sec
 
 
@@ -299,11 +267,16 @@ def _sections(doc, results, fig_dir):
                                _fmt(r.get("real_time_factor"), 3)] for r in doc["runs"]]))
     runs.paragraphs.append("Every signal of every run is in runs/<run>.csv (one column per component) and "
                            "runs/<run>.npz (numpy.load); results.json holds the measures.")
-    out = [_claims_section(doc), _stabilization_section(doc, results, fig_dir),
-           _tracking_section(doc, results, fig_dir), _inputs_section(doc)]
+    from .supertwisting import implicit_section, lag_sweep_section, variants_section
+
+    out = [_claims_section(doc)]
+    if doc.get("set") == "realistic":
+        out += [variants_section(doc), lag_sweep_section(doc)]
+    out += [_stabilization_section(doc, results, fig_dir), _tracking_section(doc, results, fig_dir),
+            implicit_section(doc), _inputs_section(doc)]
     if any(any(any(v) for v in (r.get("saturated_s") or {}).values()) for r in doc["runs"]) or doc.get("set") == "realistic":
         out.append(_saturation_section(doc, results, fig_dir))
-    return out + [conv, runs]
+    return [sec for sec in out if sec is not None] + [conv, runs]
 
 
 def _markdown(title, sections):
@@ -359,7 +332,8 @@ def write_report(out_dir, doc, results):
     fig_dir.mkdir(parents=True, exist_ok=True)
     sections = _sections(doc, results, fig_dir)
     title = ("tiltquad: the BSTSMC paper's simulation study, re-done" if doc.get("set", "paper") == "paper" else
-             f"tiltquad: the paper's study, {doc['set']} set (limits, lags, Dryden wind, payload; BC, SMC, BSTSMC)")
+             f"tiltquad: the paper's study, {doc['set']} set (limits, lags, Dryden wind, payload; "
+             + ", ".join(label(c) for c in doc.get("controllers", [])) + ")")
     (out / "report.md").write_text(_markdown(title, sections))
     (out / "report.html").write_text(_html(title, sections))
     return out / "report.html"

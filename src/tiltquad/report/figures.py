@@ -2,8 +2,7 @@
 
 import numpy as np
 
-COLORS = {"bc": "tab:blue", "bstsmc": "tab:red", "smc": "tab:purple"}
-LABELS = {"bc": "BC", "bstsmc": "BSTSMC", "smc": "SMC"}
+from ..variants import colour, label
 
 PANELS = {
     "position": (slice(0, 3), ("x [m]", "y [m]", "z [m]"), "xi"),
@@ -44,7 +43,7 @@ def state_figure(runs, kind, title, path):
         idx = range(8)[cols][i]
         ref_drawn = False
         for ctrl, res in runs.items():
-            ax.plot(res.t, res.xi[:, idx], color=COLORS[ctrl], lw=1.1, label=LABELS[ctrl])
+            ax.plot(res.t, res.xi[:, idx], color=colour(ctrl), lw=1.1, label=label(ctrl))
             if not ref_drawn:
                 ax.plot(res.t, res.x1d[:, idx], "k--", lw=0.9, label="reference")
                 ref_drawn = True
@@ -61,7 +60,7 @@ def input_figure(runs, signal, unit, title, path, scale=1.0):
     fig, axes = plt.subplots(m, 1, figsize=(7, 1.6 * m + 0.6), sharex=True)
     for i, ax in enumerate(np.atleast_1d(axes)):
         for ctrl, res in runs.items():
-            ax.plot(res.t, getattr(res, signal)[:, i] * scale, color=COLORS[ctrl], lw=0.9, label=LABELS[ctrl])
+            ax.plot(res.t, getattr(res, signal)[:, i] * scale, color=colour(ctrl), lw=0.9, label=label(ctrl))
         ax.set_ylabel(f"{signal}{i + 1} [{unit}]")
         ax.grid(alpha=0.3)
     _finish_panels(plt, fig, axes, title, path)
@@ -78,7 +77,7 @@ def path_figure(runs, tool_paths, target_path, title, path):
     ax = fig.add_subplot(projection="3d")
     ax.plot(target_path[:, 0], target_path[:, 1], -target_path[:, 2], "k--", lw=1.0, label="desired")
     for ctrl, p in tool_paths.items():
-        ax.plot(p[:, 0], p[:, 1], -p[:, 2], color=COLORS[ctrl], lw=1.0, label=LABELS[ctrl])
+        ax.plot(p[:, 0], p[:, 1], -p[:, 2], color=colour(ctrl), lw=1.0, label=label(ctrl))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("altitude -z [m]")
@@ -97,7 +96,7 @@ def error_figure(runs, title, path):
     fig, axes = plt.subplots(4, 2, figsize=(9, 7.5), sharex=True)
     for i, ax in enumerate(axes.T.ravel()):
         for ctrl, res in runs.items():
-            ax.semilogy(res.t, np.abs(res.e1[:, i]) + 1e-12, color=COLORS[ctrl], lw=0.7, label=LABELS[ctrl])
+            ax.semilogy(res.t, np.abs(res.e1[:, i]) + 1e-12, color=colour(ctrl), lw=0.7, label=label(ctrl))
         ax.set_ylabel(f"|e1| {COORDS[i]}")
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8)
