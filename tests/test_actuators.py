@@ -98,7 +98,7 @@ def test_constrained_allocation_against_clipping_on_random_demands():
 
 @pytest.mark.parametrize("actuators, expected", [
     ({"w_min": 800.0, "w_max": 700.0}, "w_min (800.0) must be below w_max (700.0)"),
-    ({"motor_time_constant": -0.1}, "actuators.motor_time_constant: Input should be greater than or equal to 0"),
+    ({"motor_time_constant": -0.1}, "actuators.motor_time_constant: must be greater than or equal to 0"),
     ({"alpha_min": 0.5, "alpha_max": -0.5}, "alpha_min, alpha_max"),
     ({"w_max": 200.0}, "less than the weight"),
     ({"tilt_rate_max": 2.0}, "needs servo_time_constant > 0"),

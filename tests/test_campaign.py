@@ -155,11 +155,11 @@ def test_a_dask_worker_killed_mid_campaign_loses_nothing(long_file, long_serial)
 
 
 @pytest.mark.parametrize("edit, expected", [
-    (lambda t: t.replace("runs = 6", "runs = 0"), "runs: Input should be greater than or equal to 1"),
+    (lambda t: t.replace("runs = 6", "runs = 0"), "runs: must be greater than or equal to 1"),
     (lambda t: t.replace("low = 0.0\nhigh = 3.0", "low = 3.0\nhigh = 0.0"), "low (3.0) is above high (0.0)"),
     (lambda t: t.replace('field = "robot.body.mass"', 'field = "robot.body.weight"'), "field 'robot.body.weight' does not exist"),
-    (lambda t: t.replace('distribution = "scale"\nspread = 0.2', 'distribution = "normal"\nmean = 1.0\nsigma = -0.1'), "sigma: Input should be greater than or equal to 0"),
-    (lambda t: t.replace("values = [1.5]", "values = [-1.0]"), "duration: Input should be greater than 0"),
+    (lambda t: t.replace('distribution = "scale"\nspread = 0.2', 'distribution = "normal"\nmean = 1.0\nsigma = -0.1'), "sigma: must be greater than or equal to 0"),
+    (lambda t: t.replace("values = [1.5]", "values = [-1.0]"), "duration: must be greater than 0"),
 ])
 def test_bad_campaigns_are_refused_before_any_run(tmp_path, edit, expected):
     path = tmp_path / "bad.toml"

@@ -33,10 +33,12 @@ def test_scenario_list_and_show():
 
 def test_run_a_short_scenario(tmp_path):
     path = _write(tmp_path, "short.toml", lambda d: d.update(duration=0.5))
-    out = tiltquad("run", str(path), "--out", str(tmp_path / "o"))
+    out = tiltquad("run", str(path), "--out", str(tmp_path / "o"), "--csv")
     assert out.returncode == 0, out.stderr
     res = load_result(tmp_path / "o" / "result.npz")
     assert res.ok and res.samples == 501
+    assert tiltquad("run", str(path), "--out", str(tmp_path / "npz-only")).returncode == 0
+    assert [p.name for p in (tmp_path / "npz-only").iterdir()] == ["result.npz"]  # CSV only on request
     header = (tmp_path / "o" / "result.csv").read_text().splitlines()[0].split(",")
     assert header[0] == "t" and "xi_theta" in header and "w_4" in header and "tau_tau2" in header
 
@@ -45,7 +47,7 @@ def test_user_error_is_one_line_without_traceback(tmp_path):
     path = _write(tmp_path, "neg.toml", lambda d: d.setdefault("robot", {}).setdefault("body", {}).update(mass=-1.0))
     out = tiltquad("run", str(path), "--out", str(tmp_path / "o"))
     assert out.returncode == 2
-    assert out.stderr.strip().splitlines() == [f"error: {path}: robot.body.mass: Input should be greater than 0"]
+    assert out.stderr.strip().splitlines() == [f"error: {path}: robot.body.mass: must be greater than 0"]
     assert not (tmp_path / "o").exists()
 
 
@@ -67,6 +69,7 @@ def test_unreachable_reference_exits_nonzero_and_keeps_its_samples(tmp_path):
         d["reference"]["attitude_rate"] = 50.0
         d["reference"]["t_start"] = 0.0
         d["duration"] = 0.2
+        d["rms_windows"] = []
 
     out = tiltquad("run", str(_write(tmp_path, "unr.toml", edit, base="paper-tracking")), "--out", str(tmp_path / "o"))
     assert out.returncode == 1 and "unreachable_reference" in out.stdout and "Euler chart" in out.stdout
@@ -77,7 +80,7 @@ def test_unreachable_reference_exits_nonzero_and_keeps_its_samples(tmp_path):
 def test_nan_in_a_file_is_rejected(tmp_path):
     path = _write(tmp_path, "nan.toml", lambda d: d["controller"].update(rho1=float("nan")))
     out = tiltquad("run", str(path))
-    assert out.returncode == 2 and "controller.rho1: Input should be a finite number" in out.stderr
+    assert out.returncode == 2 and "controller.rho1: must be a finite number" in out.stderr
 
 
 def test_import_tiltquad_stays_light():

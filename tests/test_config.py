@@ -39,16 +39,16 @@ def _error(data):
 
 
 @pytest.mark.parametrize("edit, expected", [
-    (lambda d: d.setdefault("robot", {}).setdefault("body", {}).update(mass=-1.0), "robot.body.mass: Input should be greater than 0"),
+    (lambda d: d.setdefault("robot", {}).setdefault("body", {}).update(mass=-1.0), "robot.body.mass: must be greater than 0"),
     (lambda d: d["initial"].update(xi=[0.0] * 7), "initial.xi: too few values"),
     (lambda d: d["initial"].update(dxi=[0.0] * 9), "initial.dxi: Tuple should have at most 8 items"),
     (lambda d: d["controller"].update(kind="pid"), "controller: unknown kind 'pid'"),
     (lambda d: d["controller"].update(rho3=1.0), "controller.rho3: unknown key"),
     (lambda d: d.update(colour="red"), "colour: unknown key"),
-    (lambda d: d["controller"].update(rho1=float("nan")), "controller.rho1: Input should be a finite number"),
+    (lambda d: d["controller"].update(rho1=float("nan")), "controller.rho1: must be a finite number"),
     (lambda d: d["controller"].update(k1=[8.0, 8.0]), "controller.k1"),
-    (lambda d: d.update(sample_time=0.0), "sample_time: Input should be greater than 0"),
-    (lambda d: d.update(sample_time=-0.001), "sample_time: Input should be greater than 0"),
+    (lambda d: d.update(sample_time=0.0), "sample_time: must be greater than 0"),
+    (lambda d: d.update(sample_time=-0.001), "sample_time: must be greater than 0"),
     (lambda d: d["wind"].update(t_on=5.0, t_off=1.0), "wind: t_off (1.0) is before t_on (5.0)"),
     (lambda d: d["reference"].update(xi=[0, 0, 0, 0, "2*pie", 0, 0, 0]), "reference.xi.4: cannot read '2*pie'"),
     (lambda d: d.setdefault("robot", {}).setdefault("rotors", {}).update(spin=[1, -1]), "robot.rotors: spin: 2 entries for 4 rotors"),

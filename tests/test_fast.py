@@ -123,10 +123,11 @@ def test_compiled_and_python_stop_the_same_way():
     fast, slow = _pair(Robot(), BacksteppingController, NoWind(), Setpoint(target), XI0_STAB, 5.0)
     assert fast.status == slow.status == "singularity"
     assert fast.samples == slow.samples and fast.message == slow.message
-    bad = XI0_STAB.copy()
-    bad[1] = np.nan
-    fast, slow = _pair(Robot(), BacksteppingController, NoWind(), Setpoint(XI0_STAB), bad, 1.0)
-    assert fast.status == slow.status == "diverged" and fast.message == slow.message and fast.samples == 0
+    # a state that overflows in the first step: both stop it as diverged at the same sample
+    fast, slow = _pair(Robot(), BacksteppingController, NoWind(), Setpoint(XI0_STAB), XI0_STAB, 1.0,
+                       dxi0=np.full(8, 1e200))
+    assert fast.status == slow.status == "diverged" and fast.message == slow.message
+    assert fast.samples == slow.samples
 
 
 def test_compiled_ik_matches_python_ik():

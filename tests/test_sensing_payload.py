@@ -74,8 +74,8 @@ def test_noisy_delayed_runs_repeat_with_their_seed_and_differ_without_noise():
 
 @pytest.mark.parametrize("edit, expected", [
     ({"sensing": {"noise_xi": -0.1}}, "sensing.noise_xi"),
-    ({"sensing": {"delay": -1}}, "sensing.delay: Input should be greater than or equal to 0"),
-    ({"payload": {"mass": -0.2}}, "payload.mass: Input should be greater than 0"),
+    ({"sensing": {"delay": -1}}, "sensing.delay: must be greater than or equal to 0"),
+    ({"payload": {"mass": -0.2}}, "payload.mass: must be greater than 0"),
 ])
 def test_bad_sensing_and_payload_name_the_field(edit, expected):
     with pytest.raises(ConfigError) as info:

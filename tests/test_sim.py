@@ -63,11 +63,15 @@ def test_a_run_through_theta_pi_2_stops_with_a_status(robot, tmp_path):
     np.testing.assert_array_equal(back.xi, res.xi)
 
 
-def test_a_nan_state_stops_the_run(robot):
+def test_a_nan_initial_state_is_refused_and_a_state_that_overflows_stops_the_run(robot):
     xi0 = XI0_STAB.copy()
     xi0[0] = np.nan
-    res = simulate(Plant(robot), BacksteppingController(Dynamics(robot)), Setpoint(XI0_STAB), xi0=xi0, duration=1.0, sample_time=1e-3)
-    assert res.status == "diverged" and "NaN" in res.message and res.samples == 0
+    with pytest.raises(ValueError, match="xi0: values must be finite"):
+        simulate(Plant(robot), BacksteppingController(Dynamics(robot)), Setpoint(XI0_STAB), xi0=xi0, duration=1.0,
+                 sample_time=1e-3)
+    res = simulate(Plant(robot), BacksteppingController(Dynamics(robot)), Setpoint(XI0_STAB), xi0=XI0_STAB,
+                   dxi0=np.full(8, 1e200), duration=1.0, sample_time=1e-3)
+    assert res.status == "diverged" and res.samples < 3
 
 
 class Exploding(Controller):

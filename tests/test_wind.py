@@ -82,9 +82,9 @@ def test_scenarios_with_each_wind_run_and_a_seed_repeats_bit_for_bit(tmp_path):
 
 
 @pytest.mark.parametrize("wind, expected", [
-    ({"kind": "gust", "length": -1.0}, "wind.length: Input should be greater than 0"),
+    ({"kind": "gust", "length": -1.0}, "wind.length: must be greater than 0"),
     ({"kind": "dryden", "intensity": "hurricane"}, "wind.intensity"),
-    ({"kind": "dryden", "drag_area": 0.0}, "wind.drag_area: Input should be greater than 0"),
+    ({"kind": "dryden", "drag_area": 0.0}, "wind.drag_area: must be greater than 0"),
     ({"kind": "tornado"}, "wind: unknown kind 'tornado'"),
 ])
 def test_bad_wind_names_the_field(wind, expected):

@@ -8,6 +8,8 @@ result). A run that fails is reported, not raised.
 
 from dataclasses import dataclass, field
 
+from .errors import interrupted
+
 
 @dataclass
 class BatchItem:
@@ -42,6 +44,8 @@ def _one(index, scenario, reference, keep):
     try:
         result = run_scenario(scenario, reference=reference)
     except Exception as exc:  # a run that raises is recorded, the batch goes on
+        if interrupted(exc):  # Ctrl-C or SIGTERM: the campaign stops; this run is not a failed one
+            raise KeyboardInterrupt from None
         return BatchItem(index, "error", f"{type(exc).__name__}: {exc}")
     metrics = measure_run(scenario, result)
     metrics["wall_s"] = time.perf_counter() - start

@@ -1,12 +1,17 @@
 """The ``tiltquad`` command.
 
-Exit codes: 0 success; 1 a run did not complete (its partial results are
-saved); 2 bad input (one line on stderr, no traceback).
+Exit codes: 0 success; 1 a run stopped early (everything computed up to then is saved);
+2 bad input, refused before any work (one line per problem on stderr, naming the file, the
+field and the reason); 3 the command could not finish (a result it could not write where asked,
+saved elsewhere and named; or an internal error, with the traceback behind ``--debug``);
+130 interrupted.
 """
 
 import argparse
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from .errors import UserError
 
@@ -19,8 +24,10 @@ def _progress(label):
 
 
 def cmd_reproduce(args):
+    from .outputs import prepare_dir
     from .study import reproduce
 
+    prepare_dir(args.out)
     doc = reproduce(args.out, jobs=args.jobs, set_name=args.set).doc
     print(summary_table(doc))
     print(f"\nreport: {Path(args.out) / 'report.html'}  (also report.md, results.json, runs/)")
@@ -61,24 +68,27 @@ def cmd_run(args):
     from .assemble import run_scenario
     from .config import load_scenario
     from .metrics import rms, settling_time
+    from .outputs import prepare_dir, save_files
 
     scenario = load_scenario(args.file)
-    out = Path(args.out or f"out/{scenario.name}")
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_dir(args.out or f"out/{scenario.name}")
     result = run_scenario(scenario, progress=_progress(scenario.name))
     print(file=sys.stderr)
-    result.save_npz(out / "result.npz")
-    result.save_csv(out / "result.csv")
+    writers = {"result.npz": result.save_npz}
+    if args.csv:
+        writers["result.csv"] = result.save_csv
+    paths = save_files(writers, out)
     print(f"{scenario.name}: {result.status}: {result.message}")
     if result.samples > 1:
         from .sim.result import COORDS
 
         st = settling_time(result.t, result.e1)
-        print("settling time [s]: " + ", ".join(f"{c} {v:.3f}" for c, v in zip(COORDS, st)))
+        print("settling time [s]: " + ", ".join(f"{c} {v:.3f}" if np.isfinite(v) else f"{c} not settled"
+                                                for c, v in zip(COORDS, st)))
         for a, b in scenario.rms_windows:
             if result.ok:
                 print(f"RMS e1 {a:g}-{b:g} s: " + " ".join(f"{v:.3e}" for v in rms(result.t, result.e1, a, b)))
-    print(f"signals: {out / 'result.npz'}, {out / 'result.csv'}")
+    print("signals: " + ", ".join(str(p) for p in paths))
     return 0 if result.ok else 1
 
 
@@ -118,27 +128,34 @@ def _robot_of(arg):
 
 def cmd_export_urdf(args):
     from .export import robot_to_urdf
+    from .outputs import prepare_file, write_atomic
 
-    Path(args.out).write_text(robot_to_urdf(_robot_of(args.scenario)))
-    print(f"wrote {args.out}")
+    out = prepare_file(args.out, suffixes=(".urdf", ".xml"))
+    text = robot_to_urdf(_robot_of(args.scenario))
+    write_atomic(out, lambda p: Path(p).write_text(text))
+    print(f"wrote {out}")
     return 0
 
 
 def cmd_export_mat(args):
-    from .export import results_to_mat
+    from .export import result_names, results_to_mat
+    from .outputs import prepare_file, write_atomic
     from .sim import load_result
 
+    out = prepare_file(args.out, suffixes=(".mat",))
+    paths = [Path(name) for name in args.results]
+    for path in paths:
+        if not path.is_file():
+            raise UserError(f"export-mat: no such result file {path}")
     runs = {}
-    for name in args.results:
-        path = Path(name)
-        if not path.exists():
-            raise UserError(f"export-mat: no such result file {name}")
+    for name, path in zip(result_names(paths), paths):
         try:
-            runs[path.stem] = load_result(path)
+            runs[name] = load_result(path)
         except (OSError, ValueError, KeyError) as exc:
-            raise UserError(f"export-mat: {name} is not a tiltquad result (.npz): {exc}") from None
-    structs = results_to_mat(runs, args.out)
-    print(f"wrote {args.out}: {', '.join(structs)}")
+            raise UserError(f"export-mat: {path} is not a tiltquad result (.npz): {exc}") from None
+    structs = {}
+    write_atomic(out, lambda p: structs.update(names=results_to_mat(runs, p)))
+    print(f"wrote {out}: " + ", ".join(f"{s} ({p})" for s, p in zip(structs["names"], paths)))
     return 0
 
 
@@ -146,16 +163,26 @@ def cmd_animate(args):
     from .report.animation import animate
     from .sim import load_result
 
+    from .outputs import prepare_file, write_atomic
+
     path = Path(args.result)
-    if not path.exists():
+    if not path.is_file():
         raise UserError(f"animate: no such result file {args.result}")
-    if Path(args.out).suffix.lower() not in (".gif", ".mp4"):
-        raise UserError(f"animate: --out must end in .gif or .mp4, got {args.out}")
-    if not (args.fps > 0 and args.speed > 0):
-        raise UserError(f"animate: --fps and --speed must be > 0, got {args.fps} and {args.speed}")
-    result = load_result(path)
-    frames = animate(result, args.out, fps=args.fps, speed=args.speed, camera=args.camera, start=args.start, end=args.end)
-    print(f"wrote {args.out}: {frames} frames at {args.fps:g} fps, {args.speed:g}x speed")
+    out = prepare_file(args.out, suffixes=(".gif", ".mp4"))
+    for flag, v in (("--fps", args.fps), ("--speed", args.speed)):
+        if not (np.isfinite(v) and v > 0):
+            raise UserError(f"animate: {flag}: must be a finite number > 0, got {v}")
+    for flag, v in (("--start", args.start), ("--end", args.end)):
+        if v is not None and not np.isfinite(v):
+            raise UserError(f"animate: {flag}: must be a finite time in seconds, got {v}")
+    try:
+        result = load_result(path)
+    except (OSError, ValueError, KeyError) as exc:
+        raise UserError(f"animate: {path} is not a tiltquad result (.npz): {exc}") from None
+    got = {}
+    write_atomic(out, lambda p: got.update(frames=animate(result, p, fps=args.fps, speed=args.speed, camera=args.camera,
+                                                          start=args.start, end=args.end)))
+    print(f"wrote {out}: {got['frames']} frames at {args.fps:g} fps, {args.speed:g}x speed")
     return 0
 
 
@@ -185,15 +212,17 @@ def cmd_campaign(args):
         raise UserError(f"--dask-local: must be >= 1, got {args.dask_local}")
     from .campaign import load_campaign, run_campaign
     from .campaign.runner import dask_client
+    from .outputs import prepare_dir
 
     plan = load_campaign(args.target, runs=args.runs)
+    prepare_dir(args.out)
     if args.run_id is not None:
         return _campaign_one(plan, args.run_id, Path(args.out))
     client = None
     if args.dask_scheduler or args.dask_local:
         client = dask_client(args.dask_scheduler, args.dask_local)
     try:
-        table = run_campaign(plan, args.out, jobs=args.jobs, client=client)
+        table = run_campaign(plan, args.out, jobs=args.jobs, client=client, force_new=args.force_new)
     finally:
         if client is not None:
             cluster = client.cluster if args.dask_local else None
@@ -215,10 +244,10 @@ def _campaign_one(plan, run_id, out):
     if not 0 <= run_id < plan.n_runs:
         raise UserError(f"--run-id: must be in 0 .. {plan.n_runs - 1}, got {run_id}")
     scenario = plan.scenario_of(run_id)
+    from .outputs import save_files
+
     result = run_scenario(scenario, reference=_reference_for(scenario), rng=np.random.default_rng(plan.seeds[run_id]))
-    out.mkdir(parents=True, exist_ok=True)
-    result.save_npz(out / f"run-{run_id}.npz")
-    result.save_csv(out / f"run-{run_id}.csv")
+    save_files({f"run-{run_id}.npz": result.save_npz, f"run-{run_id}.csv": result.save_csv}, out)
     print(f"{plan.spec.name} run {run_id} (seed {plan.seeds[run_id]}): {result.status}: {result.message}")
     print("parameters: " + ", ".join(f"{k} = {v}" for k, v in plan.params_of(run_id).items()))
     print(f"signals: {out / f'run-{run_id}.npz'}")
@@ -246,6 +275,7 @@ def build_parser():
     p = sub.add_parser("run", help="run one scenario file")
     p.add_argument("file", help="a TOML scenario file")
     p.add_argument("--out", help="output folder (default out/NAME)")
+    p.add_argument("--csv", action="store_true", help="also write result.csv (every signal, one column each)")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("campaign", help="run a campaign file (or 'list' / 'show NAME' the shipped ones)")
     p.add_argument("target", help="a campaign file, a shipped campaign name, 'list' or 'show'")
@@ -256,6 +286,9 @@ def build_parser():
     p.add_argument("--dask-scheduler", help="address of a running Dask scheduler (tcp://host:port)")
     p.add_argument("--dask-local", type=int, help="start a local Dask cluster of N workers")
     p.add_argument("--run-id", type=int, help="re-run this one run alone, with its full time series, into --out")
+    p.add_argument("--force-new", action="store_true",
+                   help="start afresh in an --out folder that holds another campaign (or this one with its base "
+                        "scenario changed); its old files are renamed *.old-TIME")
     p.set_defaults(func=cmd_campaign)
     p = sub.add_parser("campaign-report", help="plots and tables of a campaign's results folder")
     p.add_argument("dir", help="the campaign's --out folder (holding runs.parquet)")
@@ -285,19 +318,43 @@ def build_parser():
 
 
 def main(argv=None):
+    """Run the command; returns its exit code (see the module)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
     args = build_parser().parse_args(argv)
     if getattr(args, "jobs", 1) is not None and getattr(args, "jobs", 1) < 1:
         print("error: --jobs: must be >= 1", file=sys.stderr)
         return 2
+    from .outputs import OutputError
+
     try:
         return args.func(args)
     except UserError as exc:
         for line in str(exc).splitlines():
             print(f"error: {line}", file=sys.stderr)
         return 2
+    except OutputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug of ours: one line, and the traceback on request
+        from .errors import interrupted
+
+        if interrupted(exc):
+            print("interrupted", file=sys.stderr)
+            return 130
+        if debug:
+            raise
+        where = exc.__traceback__
+        while where.tb_next is not None:
+            where = where.tb_next
+        print(f"error: internal error ({type(exc).__name__}: {exc}) at {Path(where.tb_frame.f_code.co_filename).name}:"
+              f"{where.tb_lineno}; please report it with the command and its input (--debug shows the traceback)",
+              file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

@@ -51,7 +51,8 @@ class IKConfig(_Strict):
 
     damping: PositiveReal = 1.0
     tol: PositiveReal = 1e-12
-    max_iterations: Annotated[int, Field(ge=1)] = 2000
+    # bounded so that a reference that never converges (tol below round-off) ends in seconds
+    max_iterations: Annotated[int, Field(ge=1, le=100_000)] = 2000
 
 
 class HelixConfig(_Strict):
@@ -119,10 +120,11 @@ class GroundConfig(_Strict):
 
 
 class IntegratorConfig(_Strict):
-    """Plant integration: a fixed-step method and the number of steps per controller sample."""
+    """Plant integration: a fixed-step method and the number of steps per controller sample
+    (1 .. 1000: past a step of T_s / 1000 round-off, not the step, limits the accuracy)."""
 
     method: Literal["rk4", "rk2", "euler"] = "rk4"
-    substeps: Annotated[int, Field(ge=1)] = 1
+    substeps: Annotated[int, Field(ge=1, le=1000)] = 1
 
 
 class Scenario(_Strict):
@@ -161,12 +163,43 @@ class Scenario(_Strict):
     @model_validator(mode="after")
     def _plant_robot(self):
         try:
-            self.plant_robot
+            plant = self.plant_robot
         except ValidationError as exc:
             raise ValueError(format_validation_error(exc).replace("\n", "; ").join(["plant: ", ""])) from None
         except TypeError as exc:
             raise ValueError(f"plant: {exc}") from None
+        if plant.rotors.count != self.robot.rotors.count:
+            raise ValueError(f"plant.rotors: the plant has {plant.rotors.count} rotors and the controller's robot "
+                             f"{self.robot.rotors.count}; model mismatch may change the rotors' values, not their number")
         return self
+
+    @model_validator(mode="after")
+    def _windows(self):
+        for i, (a, b) in enumerate(self.rms_windows):
+            if not 0 <= a < b:
+                raise ValueError(f"rms_windows.{i}: [{a}, {b}) must satisfy 0 <= start < end (s)")
+            if b > self.duration + 1e-9:
+                raise ValueError(f"rms_windows.{i}: [{a}, {b}) s ends after the run (duration {self.duration} s)")
+        return self
+
+    @model_validator(mode="after")
+    def _fits_in_memory(self):
+        from .sim.result import check_fits
+
+        check_fits(self.samples, self.robot.rotors.count, self.sample_time)
+        return self
+
+    @property
+    def samples(self):
+        """Samples of a complete run (the first at t = 0 included)."""
+        return int(round(self.duration / self.sample_time)) + 1
+
+    @property
+    def log_bytes(self):
+        """Bytes the logs of a complete run take in memory."""
+        from .sim.result import log_bytes
+
+        return log_bytes(self.samples, self.robot.rotors.count)
 
     @property
     def allocation_config(self):
@@ -198,6 +231,7 @@ def _deep_merge(base, overrides):
 
 
 _UNION_FIELDS = ("controller", "wind", "reference", "allocation")
+_TAGS = ("grid", "uniform", "normal", "scale")
 
 
 def format_validation_error(error, source=""):
@@ -207,19 +241,27 @@ def format_validation_error(error, source=""):
         loc = [p for p in item["loc"] if not str(p).startswith("function-")]
         # Drop the tags pydantic adds for the member of a tagged union ('controller.bstsmc.rho1').
         loc = [p for i, p in enumerate(loc) if not (i > 0 and loc[i - 1] in _UNION_FIELDS and isinstance(p, str))]
+        loc = [p for i, p in enumerate(loc) if not (i > 0 and p in _TAGS and isinstance(loc[i - 1], int))]
         loc = [p for p in loc if not (isinstance(p, str) and p.startswith("tuple["))]
         kind, msg = item["type"], item["msg"]
         if kind in ("extra_forbidden", "unexpected_keyword_argument"):
             msg = "unknown key"
         elif kind == "union_tag_invalid":
             msg = f"unknown kind {item['ctx']['tag']!r}; expected one of {item['ctx']['expected_tags']}"
+            loc = loc[:-1] if loc and loc[-1] == item["ctx"]["tag"] else loc
         elif kind == "missing" and loc and isinstance(loc[-1], int):
             msg = f"too few values (no item {loc[-1]})"
             loc = loc[:-1]
         elif msg.startswith("Value error, "):
             msg = msg[len("Value error, "):]
-        where = ".".join(str(p) for p in loc) or "(top level)"
-        line = f"{where}: {msg}"
+        elif kind in ("tuple_type", "list_type"):
+            msg = "must be a list"
+        elif kind in ("model_type", "dict_type", "model_attributes_type"):
+            msg = "must be a table (a [section] or { key = value, ... })"
+        elif msg.startswith("Input should be "):
+            msg = "must be " + msg[len("Input should be "):]
+        where = ".".join(str(p) for p in loc)
+        line = f"{where}: {msg}" if where else msg  # a whole-model check names its own field
         if line not in lines:
             lines.append(line)
     prefix = f"{source}: " if source else ""
@@ -240,9 +282,11 @@ def read_toml(path, what="scenario"):
     from pathlib import Path
 
     try:
-        text = Path(path).read_text()
+        text = Path(path).read_text(encoding="utf-8")
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the {what} file ({exc.strerror})") from None
+        raise ConfigError(f"{path}: cannot read the {what} file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not a text (UTF-8) {what} file (byte {exc.start} cannot be decoded)") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -277,7 +321,21 @@ def load_scenario(path):
     """Read and validate a TOML scenario file (files it names are read from its folder: :func:`resolve_paths`)."""
     from pathlib import Path
 
-    return scenario_from_dict(resolve_paths(read_toml(path), Path(path).resolve().parent), str(path))
+    scenario = scenario_from_dict(resolve_paths(read_toml(path), Path(path).resolve().parent), str(path))
+    check_files(scenario, str(path))
+    return scenario
+
+
+def check_files(scenario, source=""):
+    """Read the files a scenario names now (a CSV wind), so that a bad one is refused before any run,
+    as bad input naming ``source`` and the field, not later as a failed run."""
+    if getattr(scenario.wind, "kind", None) == "csv":
+        from .wind.tabulated import TabulatedWind
+
+        try:
+            TabulatedWind.from_config(scenario.wind)
+        except ValueError as exc:
+            raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
 
 
 def _drop_none(obj):

@@ -28,3 +28,19 @@ class UnreachableReference(UserError):
     def __init__(self, message, index=0):
         super().__init__(message)
         self.index = index
+
+
+def interrupted(exc):
+    """Whether ``exc`` is, or was raised because of, a Ctrl-C (:class:`KeyboardInterrupt`).
+
+    A signal that arrives while compiled code runs is raised when that code returns, and CPython
+    then reports it as a ``SystemError`` ("returned a result with an exception set") caused by the
+    ``KeyboardInterrupt``: such an error is an interruption, never a run's failure.
+    """
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False

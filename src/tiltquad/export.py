@@ -71,9 +71,26 @@ def robot_to_urdf(robot, name="tiltquad"):
     return "\n".join(lines) + "\n"
 
 
-def _matlab_name(name):
-    clean = re.sub(r"\W", "_", name)
-    return clean if clean[:1].isalpha() else f"run_{clean}"
+def _matlab_name(name, taken=()):
+    """A MATLAB variable name for ``name`` (word characters, a letter first, at most 63 long), not in ``taken``."""
+    clean = re.sub(r"\W", "_", str(name))
+    clean = clean if clean[:1].isalpha() else f"run_{clean}"
+    base, k = clean[:63], 2
+    while clean[:63] in taken:
+        suffix = f"_{k}"
+        clean, k = base[:63 - len(suffix)] + suffix, k + 1
+    return clean[:63]
+
+
+def result_names(paths):
+    """A name per result file: its stem, or (where stems repeat, as every ``tiltquad run``'s
+    ``result.npz`` does) its folder and stem."""
+    from collections import Counter
+    from pathlib import Path
+
+    paths = [Path(p) for p in paths]
+    stems = Counter(p.stem for p in paths)
+    return [p.stem if stems[p.stem] == 1 else f"{p.resolve().parent.name}_{p.stem}" for p in paths]
 
 
 def results_to_mat(results, path):
@@ -82,7 +99,8 @@ def results_to_mat(results, path):
     Parameters
     ----------
     results : dict of str to SimResult
-        Runs by name; names become struct names (non-word characters -> '_').
+        Runs by name; names become struct names (non-word characters -> '_'; a name that would
+        repeat another gets ``_2``, ``_3`` ...: no run overwrites another).
     path : path
         The file to write (MATLAB 5 format, compressed): ``load('file.mat')`` in MATLAB,
         ``scipy.io.loadmat`` in Python.
@@ -93,6 +111,6 @@ def results_to_mat(results, path):
     for name, res in results.items():
         fields = {k: np.asarray(v) for k, v in res.signals.items()}
         fields.update(status=str(res.status), message=res.message)
-        structs[_matlab_name(name)] = fields
+        structs[_matlab_name(name, structs)] = fields
     savemat(path, structs, do_compression=True, oned_as="column")
     return list(structs)

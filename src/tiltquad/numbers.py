@@ -31,8 +31,10 @@ def parse_number(value):
     if isinstance(value, str):
         try:
             return _evaluate(ast.parse(value, mode="eval").body)
-        except (SyntaxError, ValueError, ZeroDivisionError) as exc:
+        except (SyntaxError, ValueError, ZeroDivisionError, TypeError, MemoryError, RecursionError) as exc:
             raise ValueError(f"cannot read {value!r} as a number: {exc}") from None
+        except OverflowError:
+            raise ValueError(f"cannot read {value!r} as a number: it is too large") from None
     return value
 
 

@@ -77,6 +77,7 @@ class TaskRunner:
         workers = jobs if client is None else max(1, len(client.scheduler_info().get("workers", {})) or 1)
         self.window = max(1, int(window) if window is not None else 4 * workers)
         self._backlog = deque()
+        self._source = None
         self._running = {}
         self._pool = None
 
@@ -94,6 +95,7 @@ class TaskRunner:
 
     def __exit__(self, *exc):
         self._backlog.clear()
+        self._source = None
         if self._pool is not None:
             for fut in self._running:
                 fut.cancel()
@@ -110,11 +112,29 @@ class TaskRunner:
         self._backlog.append((key, fn, args))
         self._fill()
 
+    def submit_from(self, tasks):
+        """Queue the ``(key, fn, args)`` of an iterable (``args`` a tuple), drawn only as the window has room (a campaign's
+        million tasks are never all in memory)."""
+        self._source = iter(tasks)
+        self._fill()
+
+    def _next(self):
+        if self._backlog:
+            return self._backlog.popleft()
+        if self._source is not None:
+            for key, fn, args in self._source:
+                return key, fn, tuple(args)
+            self._source = None
+        return None
+
     def _fill(self):
         if self.serial:
             return
-        while self._backlog and len(self._running) < self.window:
-            key, fn, args = self._backlog.popleft()
+        while len(self._running) < self.window:
+            task = self._next()
+            if task is None:
+                return
+            key, fn, args = task
             if self.client is not None:
                 fut = self.client.submit(fn, *args, pure=False, retries=self.retries)
             else:
@@ -125,10 +145,12 @@ class TaskRunner:
         """Yield ``(key, result)`` as tasks finish (in submission order when serial); a task's
         exception is raised here. Tasks submitted while iterating are run too."""
         if self.serial:
-            while self._backlog:
-                key, fn, args = self._backlog.popleft()
+            while True:
+                task = self._next()
+                if task is None:
+                    return
+                key, fn, args = task
                 yield key, fn(*args)
-            return
         while self._running:
             for fut in self._wait():
                 key = self._running.pop(fut)

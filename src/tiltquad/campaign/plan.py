@@ -1,6 +1,8 @@
 """Expanding a campaign into runs: each run's seed, parameter values and scenario."""
 
+import json
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import product
 from pathlib import Path
@@ -91,6 +93,51 @@ def _thaw(obj):
     return obj
 
 
+class RunSeeds(Sequence):
+    """Run ``i``'s seed: the i-th child of ``numpy.random.SeedSequence(seed)`` (as ``spawn`` gives it),
+    computed when asked, so a campaign of many runs holds no list of them."""
+
+    def __init__(self, seed, n):
+        self.seed, self.n = int(seed), int(n)
+
+    def __len__(self):
+        return self.n
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(self.n))]
+        if not -self.n <= i < self.n:
+            raise IndexError(i)
+        child = np.random.SeedSequence(self.seed, spawn_key=(int(i) % self.n,))
+        return int(child.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
+
+
+def _files_named(data):
+    """The files a scenario mapping reads (a CSV wind, a compiled law's module file)."""
+    out = []
+    wind, ctrl = data.get("wind") or {}, data.get("controller") or {}
+    if isinstance(wind.get("file"), str):
+        out.append(wind["file"])
+    law = ctrl.get("law")
+    if isinstance(law, str) and ".py:" in law:
+        out.append(law.rsplit(":", 1)[0])
+    return out
+
+
+def progress_line(label, total, every):
+    """A callable ``say(done)`` printing ``label: done/total`` on stderr every ``every`` items (for long checks)."""
+    import sys
+
+    if total < every:
+        return lambda done: None
+
+    def say(done):
+        if done % every == 0 or done == total:
+            print(f"\r{label}: {done}/{total}", end="\n" if done == total else "", file=sys.stderr, flush=True)
+
+    return say
+
+
 @dataclass(frozen=True)
 class RunPlan:
     """One run of a campaign: its id, seed and the values of the varied fields."""
@@ -126,11 +173,25 @@ class CampaignPlan:
         grids = [v for v in spec.vary if isinstance(v, GridVary)]
         self._grid = list(product(*[v.values for v in grids])) if grids else [()]
         self._grid_fields = [v.field for v in grids]
-        seeds = np.random.SeedSequence(spec.seed).spawn(spec.runs)
-        self.seeds = [int(s.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1)) for s in seeds]
+        self.seeds = RunSeeds(spec.seed, spec.runs)
         # Validate every run's scenario now: a bad combination is an error before any run starts.
+        say = progress_line(f"checking the {spec.runs} runs of {spec.name}", spec.runs, every=20000)
         for i in range(spec.runs):
             self.scenario_of(i)
+            say(i + 1)
+
+    def content_hash(self):
+        """A hash of everything the runs read: the resolved base scenario and any file it names (a CSV wind,
+        a compiled law's module). A campaign folder keeps it, so that resuming after an edit is refused."""
+        import hashlib
+
+        digest = hashlib.sha256(json.dumps(self._base_dict, sort_keys=True).encode())
+        for path in _files_named(self._base_dict):
+            try:
+                digest.update(Path(path).read_bytes())
+            except OSError as exc:
+                raise ConfigError(f"base: cannot read {path} ({exc.strerror or exc})") from None
+        return digest.hexdigest()
 
     @property
     def n_runs(self):
@@ -181,12 +242,17 @@ def load_campaign(path, runs=None):
     if not p.exists() and str(path) in campaigns.names():
         p = campaigns.path(str(path))
         data = tomllib.loads(p.read_text())
+    elif not p.exists() and p.suffix != ".toml":
+        raise ConfigError(f"campaign: {str(path)!r} is neither a campaign file nor a shipped campaign "
+                          f"({', '.join(campaigns.names())})")
     else:
         origin = str(p.resolve())
         data = read_toml(p, "campaign")
     if runs is not None:
-        if runs < 1:
-            raise ConfigError(f"--runs: must be >= 1, got {runs}")
+        from .spec import MAX_RUNS
+
+        if not 1 <= runs <= MAX_RUNS:
+            raise ConfigError(f"--runs: must be in 1 .. {MAX_RUNS}, got {runs}")
         data["runs"] = runs
     try:
         spec = CampaignSpec.model_validate(data)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, interrupted
 from ..parallel import TaskRunner
 from ..sim.result import COORDS
 
@@ -40,6 +40,8 @@ def run_row(task):
     try:
         result = run_scenario(scenario, reference=_reference_for(scenario), rng=np.random.default_rng(seed))
     except Exception as exc:  # recorded, the campaign goes on
+        if interrupted(exc):  # Ctrl-C or SIGTERM: the campaign stops; this run is not a failed one
+            raise KeyboardInterrupt from None
         row.update(status="error", message=f"{type(exc).__name__}: {exc}")
         return row
     m = measure_run(scenario, result)
@@ -59,18 +61,90 @@ def run_row(task):
 
 
 def read_rows(path):
-    """Rows already logged in ``rows.jsonl`` by run id (a torn last line from a kill is ignored)."""
+    """Rows already logged in ``rows.jsonl`` by run id.
+
+    A last line torn by a crash mid-write (not JSON, or no newline) is cut off the file, so the
+    rows appended next start on a line of their own.
+    """
     rows = {}
-    if not Path(path).exists():
+    path = Path(path)
+    if not path.exists():
         return rows
-    with open(path) as fh:
-        for line in fh:
-            try:
-                row = json.loads(line)
-            except json.JSONDecodeError:
-                continue
-            rows.setdefault(row["run_id"], row)
+    data = path.read_bytes()
+    good = 0  # bytes up to the end of the last whole row
+    for line in data.splitlines(keepends=True):
+        if not line.endswith(b"\n"):
+            break
+        try:
+            row = json.loads(line)
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            break
+        if not isinstance(row, dict) or "run_id" not in row:
+            break
+        rows.setdefault(row["run_id"], row)
+        good += len(line)
+    if good < len(data):
+        with open(path, "r+b") as fh:
+            fh.truncate(good)
+        print(f"{path}: cut a torn last row ({len(data) - good} bytes) left by an interrupted run", file=sys.stderr)
     return rows
+
+
+class FolderLock:
+    """An exclusive lock on a campaign folder for as long as a campaign writes into it."""
+
+    def __init__(self, folder):
+        self.path = Path(folder) / ".lock"
+        self._fh = None
+
+    def __enter__(self):
+        import fcntl
+
+        self._fh = open(self.path, "a+")
+        try:
+            fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._fh.seek(0)
+            holder = self._fh.read().strip() or "another process"
+            self._fh.close()
+            raise ConfigError(f"--out: {self.path.parent} is in use by a campaign running now ({holder}); "
+                              "wait for it, or give another folder") from None
+        self._fh.seek(0)
+        self._fh.truncate()
+        self._fh.write(f"pid {os.getpid()}")
+        self._fh.flush()
+        return self
+
+    def __exit__(self, *exc):
+        if self._fh is not None:
+            self._fh.close()
+        return False
+
+
+def _terminate_as_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _check_identity(out, ident, force_new):
+    """The folder's record of what it holds; refuse to mix campaigns, or (``force_new``) set the old rows aside."""
+    ident_path = out / "campaign.json"
+    if ident_path.exists():
+        try:
+            held = json.loads(ident_path.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise ConfigError(f"{ident_path}: not a campaign record ({exc}); use another folder") from None
+        if held != ident:
+            if not force_new:
+                what = ("its base scenario (or a file it reads) changed since"
+                        if {k: v for k, v in held.items() if k != "base_hash"} == {k: v for k, v in ident.items() if k != "base_hash"}
+                        else "it holds another campaign (different base, seed or vary)")
+                raise ConfigError(f"--out: {out}: {what}; resuming would mix two campaigns: give a new folder, "
+                                  "or --force-new to set the old rows aside")
+            stamp = time.strftime("%Y%m%d-%H%M%S")
+            for name in ("rows.jsonl", "runs.parquet", "runs.csv", "campaign.json"):
+                if (out / name).exists():
+                    (out / name).rename(out / f"{name}.old-{stamp}")
+    ident_path.write_text(json.dumps(ident, indent=1))
 
 
 def write_table(rows, out_dir):
@@ -110,7 +184,7 @@ def dask_client(address=None, local_workers=None):
     return Client(cluster)
 
 
-def run_campaign(plan, out_dir, jobs=None, client=None, progress=True):
+def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new=False):
     """Run the campaign's missing runs into ``out_dir``; returns the result table (pyarrow).
 
     Parameters
@@ -118,61 +192,73 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True):
     plan : CampaignPlan
     out_dir : path
         Holds ``campaign.json``, ``rows.jsonl``, ``runs.parquet``, ``runs.csv`` (and ``series/``).
+        The same campaign into the same folder resumes it; a different one (or the same one after
+        its base scenario changed) is refused.
     jobs : int, optional
         Local worker processes (default: all cores; 1 runs serially). Ignored with ``client``.
     client : distributed.Client, optional
         Run on this Dask cluster instead.
     progress : bool
         Print a progress line with runs done/failed and the ETA on stderr.
+    force_new : bool
+        Start afresh in a folder that holds another campaign (its files are renamed ``*.old-<time>``).
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    import signal
+    import threading
+
+    from ..outputs import prepare_dir
+
+    out = prepare_dir(out_dir)
     ident = plan.spec.model_dump(mode="json")
     ident.pop("runs")
-    ident_path = out / "campaign.json"
-    if ident_path.exists():
-        if json.loads(ident_path.read_text()) != ident:
-            raise ConfigError(f"--out: {out} holds another campaign (different base, seed or vary); use a new folder")
-    else:
-        ident_path.write_text(json.dumps(ident, indent=1))
-    if plan.origin:
-        (out / "source.json").write_text(json.dumps({"campaign": plan.origin}))
-    rows_path = out / "rows.jsonl"
-    rows = read_rows(rows_path)
-    series_dir = None
-    if plan.spec.keep_series:
-        series_dir = out / "series"
-        series_dir.mkdir(exist_ok=True)
-    todo = [i for i in range(plan.n_runs) if i not in rows]
-    tasks = [(i, plan.seeds[i], plan.params_of(i), plan.scenario_of(i),
-              series_dir if i in plan.spec.keep_series else None) for i in todo]
-    start = last_table = time.perf_counter()
-    done = failed = 0
-    total = len(tasks)
-    current = lambda: {k: v for k, v in rows.items() if k < plan.n_runs}  # noqa: E731
-    try:
-        with TaskRunner(jobs=jobs, client=client) as runner, open(rows_path, "a") as fh:
-            for task in tasks:
-                runner.submit(task[0], run_row, task)
-            for _, row in runner.results():
-                if row["run_id"] in rows:
-                    continue  # a retried task that finished twice: keep the first
-                fh.write(json.dumps(row) + "\n")
-                fh.flush()
-                os.fsync(fh.fileno())
-                rows[row["run_id"]] = row
-                if time.perf_counter() - last_table > TABLE_EVERY_S:
-                    write_table(current(), out)  # the table follows the runs, not only at the end
-                    last_table = time.perf_counter()
-                done += 1
-                failed += row["status"] != "ok"
-                if progress:
-                    rate = done / max(time.perf_counter() - start, 1e-9)
-                    eta = (total - done) / rate if rate > 0 else float("inf")
-                    print(f"\r{plan.spec.name}: {done}/{total} runs, {failed} failed, ETA {eta:6.0f} s",
-                          end="", file=sys.stderr, flush=True)
-    finally:
-        if progress and total:
-            print(file=sys.stderr)
-        table = write_table(current(), out)
+    ident["base_hash"] = plan.content_hash()
+    with FolderLock(out):
+        _check_identity(out, ident, force_new)
+        if plan.origin:
+            (out / "source.json").write_text(json.dumps({"campaign": plan.origin}))
+        rows_path = out / "rows.jsonl"
+        rows = read_rows(rows_path)
+        series_dir = None
+        if plan.spec.keep_series:
+            series_dir = out / "series"
+            series_dir.mkdir(exist_ok=True)
+        todo = [i for i in range(plan.n_runs) if i not in rows]
+        tasks = ((i, plan.seeds[i], plan.params_of(i), plan.scenario_of(i),
+                  series_dir if i in plan.spec.keep_series else None) for i in todo)
+        start = last_table = time.perf_counter()
+        done = failed = 0
+        total = len(todo)
+        current = lambda: {k: v for k, v in rows.items() if k < plan.n_runs}  # noqa: E731
+        # SIGTERM ends the campaign as Ctrl-C does: the rows so far are kept and the table written
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+        try:
+            with TaskRunner(jobs=jobs, client=client) as runner, open(rows_path, "a") as fh:
+                runner.submit_from((task[0], run_row, (task,)) for task in tasks)
+                for _, row in runner.results():
+                    if row["run_id"] in rows:
+                        continue  # a retried task that finished twice: keep the first
+                    fh.write(json.dumps(row) + "\n")
+                    fh.flush()
+                    os.fsync(fh.fileno())
+                    rows[row["run_id"]] = row
+                    if time.perf_counter() - last_table > TABLE_EVERY_S:
+                        write_table(current(), out)  # the table follows the runs, not only at the end
+                        last_table = time.perf_counter()
+                    done += 1
+                    failed += row["status"] != "ok"
+                    if progress:
+                        rate = done / max(time.perf_counter() - start, 1e-9)
+                        eta = (total - done) / rate if rate > 0 else float("inf")
+                        print(f"\r{plan.spec.name}: {done}/{total} runs, {failed} failed, ETA {eta:6.0f} s",
+                              end="", file=sys.stderr, flush=True)
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
+            if progress and total:
+                print(file=sys.stderr)
+            # the file is the record (a signal may land between its write and the dict's update)
+            rows = read_rows(rows_path)
+            table = write_table(current(), out)
     return table

@@ -2,7 +2,7 @@
 
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
 from ..numbers import Real
 
@@ -50,7 +50,21 @@ class ScaleVary(_Strict):
     spread: Annotated[float, Field(ge=0.0, lt=1.0)]
 
 
-Vary = Union[GridVary, UniformVary, NormalVary, ScaleVary]
+def _vary_kind(value):
+    """Which kind of [[vary]] entry a mapping is: its ``distribution``, or a grid (``values``)."""
+    if isinstance(value, dict):
+        return value.get("distribution", "grid")
+    return getattr(value, "distribution", "grid")
+
+
+#: A [[vary]] entry: a grid without ``distribution``, else the named distribution (so that an error
+#: names the fields of the kind meant, not those of every kind).
+Vary = Annotated[Union[Annotated[GridVary, Tag("grid")], Annotated[UniformVary, Tag("uniform")],
+                       Annotated[NormalVary, Tag("normal")], Annotated[ScaleVary, Tag("scale")]],
+                 Discriminator(_vary_kind)]
+
+#: Runs a campaign may have at most (each is validated before any runs).
+MAX_RUNS = 1_000_000
 
 
 class CampaignSpec(_Strict):
@@ -59,7 +73,7 @@ class CampaignSpec(_Strict):
     name: str = "campaign"
     description: str = ""
     base: str
-    runs: Annotated[int, Field(ge=1)]
+    runs: Annotated[int, Field(ge=1, le=MAX_RUNS)]
     seed: Annotated[int, Field(ge=0)] = 0
     vary: tuple[Vary, ...] = ()
     #: run ids whose whole time series are kept (as DIR/series/<run_id>.npz)

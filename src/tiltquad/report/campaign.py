@@ -23,7 +23,10 @@ def _load(out):
     path = out / "runs.parquet"
     if not path.exists():
         raise UserError(f"campaign-report: {out} has no runs.parquet (run 'tiltquad campaign FILE --out {out}' first)")
-    return pq.read_table(path).to_pylist()
+    try:
+        return pq.read_table(path).to_pylist()
+    except Exception as exc:  # pyarrow's errors have no common base: any failure to read is the file's
+        raise UserError(f"campaign-report: {path} is not a campaign table ({type(exc).__name__}: {exc})") from None
 
 
 def _position_settling(row):

@@ -17,6 +17,7 @@ import numpy as np
 from ..actuation import Actuation, CompiledAllocation
 from ..control import CompiledController
 from ..dynamics import Dynamics
+from ..errors import interrupted
 from ..reference import ReferenceTable
 from ..sensing import Sensor
 from ..status import Status, Stop, stop_message
@@ -25,7 +26,7 @@ from .checks import carrying_at
 from .integrators import get_tableau
 from .plant import Plant
 from .python import python_loop
-from .result import SIGNALS, SimResult, new_logs
+from .result import SIGNALS, SimResult, check_fits, new_logs
 
 BACKENDS = ("auto", "compiled", "python")
 
@@ -85,11 +86,10 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     substeps = int(substeps)
     n_steps = int(round(duration / sample_time))
     n = n_steps + 1
+    check_fits(n, plant.actuation.rotors.count, sample_time)
+    xi = _state_vector(xi0, "xi0")
+    dxi = np.zeros(8) if dxi0 is None else _state_vector(dxi0, "dxi0")
     t = np.arange(n) * sample_time
-    xi = np.array(xi0, dtype=float)
-    dxi = np.zeros(8) if dxi0 is None else np.array(dxi0, dtype=float)
-    if xi.shape != (8,) or dxi.shape != (8,):
-        raise ValueError(f"initial state: xi and dxi need 8 values, got {xi.shape} and {dxi.shape}")
 
     table = reference if isinstance(reference, ReferenceTable) else reference.tabulate(t, xi)
     table.check(n)
@@ -128,6 +128,19 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration,
                 backend="compiled" if compiled else "python")
     return SimResult(status, message, signals, meta)
+
+
+def _state_vector(value, name):
+    """``value`` as 8 finite real floats, or ValueError naming ``name``."""
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "biuf":
+        raise ValueError(f"{name}: must be real numbers, got dtype {arr.dtype}")
+    arr = np.array(arr, dtype=float)
+    if arr.shape != (8,):
+        raise ValueError(f"{name}: need 8 values (x, y, z, phi, theta, psi, q1, q2), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: values must be finite, got {arr}")
+    return arr
 
 
 def compiled_path_available(plant, controller, allocation=None, sensor=None):
@@ -203,8 +216,13 @@ def _compiled(plant, controller, allocation, table, xi, dxi, n_steps, sample_tim
         noise_xi, noise_dxi = sensor.noise(n)
         sense = loop.SensorPack(True, int(sensor.delay), noise_xi, noise_dxi)
     step = loop.StepPack(xi, dxi, int(n_steps), float(sample_time), int(substeps), tableau)
-    code, done, y = loop.run_loop(plant_pack, controller.pack(), plant.wind.pack(n_steps * sample_time),
-                                  allocation.pack(), ref, sense, step, logs)
+    try:
+        code, done, y = loop.run_loop(plant_pack, controller.pack(), plant.wind.pack(n_steps * sample_time),
+                                      allocation.pack(), ref, sense, step, logs)
+    except SystemError as exc:
+        if interrupted(exc):  # Ctrl-C during the compiled loop: an interruption, not an internal error
+            raise KeyboardInterrupt from None
+        raise
     # Leave the plant as the Python loop would: carrying, if a sample at or past t_attach got as far
     # as the pick-up (the last such sample is the one that failed its control, or the last one logged).
     last = done if code == Stop.CONTROL_FAILED else done - 1

@@ -82,6 +82,22 @@ def new_logs(n, n_rotors, fill=np.nan):
     return Logs(*(make((n, signal_width(name, n_rotors))) for name in LOG_NAMES))
 
 
+def log_bytes(n, n_rotors):
+    """Bytes the logs of ``n`` samples take in memory (the time column and the reference table included)."""
+    width = 1 + 3 * 8 + sum(signal_width(name, n_rotors) for name in LOG_NAMES)
+    return 8 * width * int(n)
+
+
+def check_fits(n, n_rotors, sample_time):
+    """Raise ValueError (naming ``duration``) if ``n`` samples of logs cannot fit in this machine's memory."""
+    from ..system import available_memory, gib
+
+    need, have = log_bytes(n, n_rotors), available_memory()
+    if have is not None and need > 0.8 * have:
+        raise ValueError(f"duration: {(n - 1) * sample_time:g} s at {sample_time:g} s a sample logs {n:.3g} samples, "
+                         f"{gib(need)}; this machine has {gib(have)} available")
+
+
 STATUS_OK = Status.OK
 
 

@@ -1,0 +1,106 @@
+"""Writing results so that nothing computed is lost: output folders checked before any work, atomic writes,
+and a fallback folder when the one asked for fails after the work was done."""
+
+import os
+import tempfile
+from pathlib import Path
+
+from .errors import UserError
+
+
+class OutputError(OSError):
+    """Results could not be written where asked; ``saved`` lists where they were saved instead."""
+
+    def __init__(self, message, saved=()):
+        super().__init__(message)
+        self.saved = list(saved)
+
+
+def prepare_dir(path, what="--out"):
+    """The folder ``path``, created if need be, checked writable now (before any work).
+
+    Raises
+    ------
+    UserError
+        Naming ``what``: the path is a file, cannot be created, or cannot be written.
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise UserError(f"{what}: {p} exists and is not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".tiltquad-write-test-", dir=p)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UserError(f"{what}: cannot write in {p} ({exc.strerror or exc})") from None
+    return p
+
+
+def prepare_file(path, what="--out", suffixes=None):
+    """The file ``path`` to be written later: its folder created and checked writable now, and the
+    path itself not a folder. ``suffixes``: the endings allowed (e.g. ``(".gif", ".mp4")``).
+
+    Raises
+    ------
+    UserError
+        Naming ``what`` and the reason.
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise UserError(f"{what}: {p} is a folder; give a file name")
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        raise UserError(f"{what}: must end in {' or '.join(suffixes)}, got {p}")
+    prepare_dir(p.parent if str(p.parent) else ".", what)
+    return p
+
+
+def fallback_dir():
+    """A fresh folder for results that could not be written where asked (under the system's temporary folder)."""
+    return Path(tempfile.mkdtemp(prefix="tiltquad-saved-"))
+
+
+def write_atomic(path, write):
+    """Call ``write(tmp_path)`` then move the file into place, so that ``path`` is either whole or absent.
+
+    The temporary file keeps ``path``'s suffix (numpy and matplotlib choose the format by it).
+    """
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.part-{os.getpid()}{path.suffix}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+        raise
+    return path
+
+
+def save_files(writers, out_dir):
+    """Write each ``name -> write(path)`` into ``out_dir``; any that fails goes to a fallback folder instead.
+
+    Returns the paths written. Raises :class:`OutputError` (after saving everything it could) if a
+    file had to go elsewhere; its message says what failed and where the files are.
+    """
+    written, failed = [], []
+    for name, write in writers.items():
+        try:
+            written.append(write_atomic(Path(out_dir) / name, write))
+        except OSError as exc:
+            failed.append((name, write, exc))
+    if not failed:
+        return written
+    spare = fallback_dir()
+    saved = []
+    for name, write, _ in failed:
+        try:
+            saved.append(write_atomic(spare / name, write))
+        except OSError:
+            pass
+    name, _, exc = failed[0]
+    raise OutputError(f"could not write {Path(out_dir) / name} ({exc.strerror or exc}); saved "
+                      + (", ".join(str(p) for p in saved) if saved else "nothing: the fallback failed too"),
+                      written + saved)

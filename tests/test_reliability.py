@@ -1,0 +1,385 @@
+"""Nothing wrong, nothing lost: each input a careless user can give either runs or is refused
+before any work (exit 2, one line naming the file and the field); results computed survive a
+failed write; campaigns refuse to mix, take a lock, and leave no orphan workers."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+
+import numpy as np
+import pytest
+
+from tiltquad import scenarios
+from tiltquad.cli import main
+
+
+def _scenario(tmp_path, name="s.toml", base="paper-stabilization", **top):
+    import tomli_w
+
+    data = tomllib.loads(scenarios.text(base))
+    data.update(top)
+    path = tmp_path / name
+    path.write_text(tomli_w.dumps(data))
+    return path
+
+
+def refused(capsys, *argv):
+    """Run the command in this process; assert exit 2 with exactly one line; return that line."""
+    code = main([str(a) for a in argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2, err
+    assert len(err) == 1 and err[0].startswith("error: ") and "Traceback" not in err[0], err
+    return err[0]
+
+
+# --- silently wrong results, now refused ---------------------------------------------------------
+
+
+def test_api_arrays_that_would_reach_compiled_code_are_checked():
+    from tiltquad.control import BacksteppingController
+    from tiltquad.dynamics import Dynamics
+    from tiltquad.reference import Setpoint
+    from tiltquad.robot import Robot
+    from tiltquad.sim import Plant, simulate
+
+    r = Robot()
+    xi0 = np.array([0, 0, -8, 0, 0, 0, 3 * np.pi / 4, np.pi / 2])
+    with pytest.raises(ValueError, match=r"reference.xi: expected shape \(8,\)"):
+        Setpoint([0, 0, -9])  # the issue's example: three values read as eight
+    with pytest.raises(ValueError, match="reference.xi: values must be finite"):
+        Setpoint([0, 0, -9, 0, 0, 0, 1, np.nan])
+    run = lambda **kw: simulate(Plant(r), BacksteppingController(Dynamics(r)), Setpoint(xi0 + 0.1),  # noqa: E731
+                                **{"xi0": xi0, "duration": 0.05, "sample_time": 1e-3, **kw})
+    for kw, match in [({"xi0": xi0[:5]}, "xi0: need 8 values"), ({"xi0": xi0 * np.nan}, "xi0: values must be finite"),
+                      ({"dxi0": np.full(8, np.inf)}, "dxi0: values must be finite"),
+                      ({"xi0": xi0.astype(complex)}, "xi0: must be real numbers"),
+                      ({"duration": 1e9}, "duration: .* samples, .* GiB; this machine has"),
+                      ({"substeps": 2.5}, "substeps: must be a whole number")]:
+        with pytest.raises(ValueError, match=match):
+            run(**kw)
+    assert run().ok
+
+
+def test_rms_windows_outside_the_run_are_refused(tmp_path, capsys):
+    path = _scenario(tmp_path, duration=0.5, rms_windows=[[2.0, 3.0]])
+    line = refused(capsys, "run", path, "--out", tmp_path / "o")
+    assert f"{path}: rms_windows.0: [2.0, 3.0) s ends after the run (duration 0.5 s)" in line
+    assert not (tmp_path / "o").exists()
+    line = refused(capsys, "run", _scenario(tmp_path, "rev.toml", rms_windows=[[3.0, 2.0]]), "--out", tmp_path / "o")
+    assert "rms_windows.0: [3.0, 2.0) must satisfy 0 <= start < end" in line
+
+
+def test_export_mat_keeps_runs_whose_files_share_a_name(tmp_path, capsys):
+    from scipy.io import loadmat
+
+    for folder, xi in (("A", 0.1), ("B", 0.3)):
+        path = _scenario(tmp_path, f"{folder}.toml", duration=0.2)
+        assert main(["run", str(path), "--out", str(tmp_path / folder)]) == 0
+    capsys.readouterr()
+    assert main(["export-mat", str(tmp_path / "A" / "result.npz"), str(tmp_path / "B" / "result.npz"),
+                 "--out", str(tmp_path / "both.mat")]) == 0
+    names = sorted(k for k in loadmat(tmp_path / "both.mat") if not k.startswith("__"))
+    assert names == ["A_result", "B_result"]
+
+
+def test_matlab_names_never_collide():
+    from tiltquad.export import _matlab_name
+
+    taken = {}
+    for name in ("a-b", "a_b", "a b", "1x", "x" * 80, "x" * 81):
+        taken[_matlab_name(name, taken)] = name
+    assert len(taken) == 6 and all(len(k) <= 63 and k[0].isalpha() for k in taken)
+
+
+def test_csv_wind_with_nan_times_is_bad_input_not_a_divergence(tmp_path, capsys):
+    (tmp_path / "w.csv").write_text("t,fx,fy,fz\n0,1,0,0\nnan,1,0,0\n2,0,0,0\n")
+    path = _scenario(tmp_path, wind={"kind": "csv", "file": "w.csv"})
+    line = refused(capsys, "run", path, "--out", tmp_path / "o")
+    assert "wind.file" in line and "finite" in line and str(path) in line
+
+
+# --- tracebacks with exit 1, now one line with exit 2 --------------------------------------------
+
+
+@pytest.mark.parametrize("content, expected", [
+    (b"\x00\x01\x02\xff\xfe binary", "not a text (UTF-8) scenario file"),
+    ("duration = 1.0 # caf\u00e9\n".encode("latin-1"), "not a text (UTF-8) scenario file"),
+    (scenarios.text("paper-stabilization").replace("duration = ", 'duration = "10**400" #', 1).encode(),
+     "duration: cannot read '10**400'"),
+])
+def test_unreadable_or_overflowing_files_are_refused(tmp_path, capsys, content, expected):
+    path = tmp_path / "bad.toml"
+    path.write_bytes(content)
+    assert expected in refused(capsys, "run", path, "--out", tmp_path / "o")
+    if expected.startswith("not a text"):
+        camp = tmp_path / "bad-campaign.toml"
+        camp.write_bytes(content)
+        assert f"{camp}: not a text (UTF-8) campaign file" in refused(capsys, "campaign", camp, "--out", tmp_path / "c")
+
+
+def test_an_overflowing_campaign_value_is_refused(tmp_path, capsys):
+    camp = tmp_path / "c.toml"
+    camp.write_text('name = "c"\nbase = "paper-stabilization"\nruns = 2\n'
+                    '[[vary]]\nfield = "duration"\nvalues = ["10**400"]\n')
+    line = refused(capsys, "campaign", camp, "--out", tmp_path / "o")
+    assert str(camp) in line and "10**400" in line
+
+
+def test_a_plant_with_another_rotor_count_is_refused(tmp_path, capsys):
+    path = _scenario(tmp_path, plant={"rotors": {"positions": [[0.3, 0, 0], [0, 0.3, 0], [-0.3, 0, 0]]}})
+    line = refused(capsys, "run", path, "--out", tmp_path / "o")
+    assert "plant" in line and str(path) in line
+
+
+def test_bad_out_paths_are_refused_before_running(tmp_path, capsys):
+    path = _scenario(tmp_path, duration=0.2)
+    (tmp_path / "afile").write_text("x")
+    assert "exists and is not a folder" in refused(capsys, "run", path, "--out", tmp_path / "afile")
+    assert "cannot write in /proc/tiltquad" in refused(capsys, "run", path, "--out", "/proc/tiltquad")
+    assert "--out" in refused(capsys, "campaign", "bc-vs-bstsmc-wind", "--runs", "2", "--out", tmp_path / "afile")
+    assert "--out" in refused(capsys, "reproduce", "--out", tmp_path / "afile")
+    assert "is a folder" in refused(capsys, "export-urdf", "--out", tmp_path)
+    assert "must end in .urdf" in refused(capsys, "export-urdf", "--out", tmp_path / "robot.txt")
+
+
+def test_work_that_cannot_fit_in_memory_is_refused_at_once(tmp_path, capsys):
+    start = time.perf_counter()
+    line = refused(capsys, "run", _scenario(tmp_path, duration=1e6), "--out", tmp_path / "o")
+    assert "duration" in line and "GiB" in line
+    assert "--runs: must be in 1 .. 1000000" in refused(capsys, "campaign", "bc-vs-bstsmc-wind", "--runs",
+                                                         "1000000000", "--out", tmp_path / "c")
+    assert time.perf_counter() - start < 30
+
+
+def test_a_corrupt_campaign_record_is_refused(tmp_path, capsys):
+    out = tmp_path / "c"
+    out.mkdir()
+    (out / "campaign.json").write_text("{not json")
+    line = refused(capsys, "campaign", "bc-vs-bstsmc-wind", "--runs", "2", "--out", out)
+    assert "campaign.json: not a campaign record" in line
+
+
+def test_a_bad_vary_is_one_line_naming_it(tmp_path, capsys):
+    camp = tmp_path / "c.toml"
+    camp.write_text('name = "c"\nbase = "paper-stabilization"\nruns = 2\n'
+                    '[[vary]]\nfield = "wind.amplitude.0"\ndistribution = "uniform"\nlow = 3.0\nhigh = "x"\n')
+    line = refused(capsys, "campaign", camp, "--out", tmp_path / "o")
+    assert str(camp) in line and "vary.0.high" in line
+
+
+def test_a_base_with_a_bad_field_refuses_the_campaign_before_any_row(tmp_path, capsys):
+    base = _scenario(tmp_path, "base.toml", rms_windows=[[3.0, 2.0]])
+    camp = tmp_path / "c.toml"
+    camp.write_text(f'name = "c"\nbase = "{base}"\nruns = 2\n[[vary]]\nfield = "duration"\nvalues = [0.2]\n')
+    assert "rms_windows.0" in refused(capsys, "campaign", camp, "--out", tmp_path / "o")
+    assert not (tmp_path / "o" / "rows.jsonl").exists()
+
+
+# --- results survive a failed write --------------------------------------------------------------
+
+
+def test_a_result_that_cannot_be_written_is_saved_elsewhere(tmp_path, capsys):
+    path = _scenario(tmp_path, duration=0.2)
+    out = tmp_path / "o"
+    (out / "result.npz").mkdir(parents=True)  # the issue's example: the file's place is a folder
+    code = main(["run", str(path), "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 3 and len(err) == 1 and f"could not write {out / 'result.npz'}" in err[0], err
+    saved = err[0].split("saved ")[-1]
+    from tiltquad.sim import load_result
+
+    assert load_result(saved).ok and load_result(saved).samples == 201
+
+
+def test_a_full_disk_loses_nothing(tmp_path, monkeypatch):
+    import errno
+
+    from tiltquad.outputs import OutputError, save_files
+
+    def full(path):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    def fine(path):
+        path.write_text("kept")
+
+    target = tmp_path / "o"
+    target.mkdir()
+    calls = {"n": 0}
+
+    def full_only_here(path):
+        calls["n"] += 1
+        if path.parent == target:
+            full(path)
+        fine(path)
+
+    with pytest.raises(OutputError) as exc:
+        save_files({"a.txt": fine, "b.txt": full_only_here}, target)
+    assert (target / "a.txt").read_text() == "kept"
+    assert "No space left on device" in str(exc.value)
+    assert [p.read_text() for p in exc.value.saved] == ["kept", "kept"]
+    assert not list(target.glob(".b.part-*"))  # no half-written temporary left behind
+
+
+# --- campaigns ---------------------------------------------------------------------------------------
+
+CAMPAIGN = """
+name = "rel"
+base = "{base}"
+runs = {runs}
+seed = 3
+
+[[vary]]
+field = "controller.kind"
+values = ["bc", "bstsmc"]
+
+[[vary]]
+field = "duration"
+values = [{duration}]
+"""
+
+
+def _campaign(tmp_path, runs=6, duration=0.3):
+    base = _scenario(tmp_path, "base.toml", duration=2.0)
+    path = tmp_path / "camp.toml"
+    path.write_text(CAMPAIGN.format(base=base, runs=runs, duration=duration))
+    return path, base
+
+
+def test_resuming_after_the_base_changed_is_refused_or_starts_anew(tmp_path, capsys):
+    camp, base = _campaign(tmp_path, runs=3)
+    out = tmp_path / "o"
+    assert main(["campaign", str(camp), "--out", str(out), "--jobs", "1"]) == 0
+    capsys.readouterr()
+    import tomli_w
+
+    data = tomllib.loads(base.read_text())
+    data["reference"]["xi"][0] += 0.1  # the base edited between two sessions of the campaign
+    base.write_text(tomli_w.dumps(data))
+    line = refused(capsys, "campaign", camp, "--out", out, "--jobs", "1", "--runs", "6")
+    assert "base scenario (or a file it reads) changed" in line and "--force-new" in line
+    assert len((out / "rows.jsonl").read_text().splitlines()) == 3  # nothing added to the old rows
+    assert main(["campaign", str(camp), "--out", str(out), "--jobs", "1", "--force-new"]) == 0
+    assert len((out / "rows.jsonl").read_text().splitlines()) == 3
+    assert len(list(out.glob("rows.jsonl.old-*"))) == 1
+
+
+def test_a_csv_the_base_reads_is_part_of_its_identity(tmp_path, capsys):
+    (tmp_path / "w.csv").write_text("t,fx,fy,fz\n0,1,0,0\n2,0,0,0\n")
+    base = _scenario(tmp_path, "base.toml", wind={"kind": "csv", "file": "w.csv"})
+    camp = tmp_path / "camp.toml"
+    camp.write_text(CAMPAIGN.format(base=base, runs=2, duration=0.2))
+    out = tmp_path / "o"
+    assert main(["campaign", str(camp), "--out", str(out), "--jobs", "1"]) == 0
+    capsys.readouterr()
+    (tmp_path / "w.csv").write_text("t,fx,fy,fz\n0,2,0,0\n2,0,0,0\n")
+    assert "changed" in refused(capsys, "campaign", camp, "--out", out, "--jobs", "1")
+
+
+def test_a_torn_last_row_is_cut_and_the_run_redone(tmp_path):
+    from tiltquad.campaign import load_campaign, run_campaign
+
+    camp, _ = _campaign(tmp_path, runs=4)
+    out = tmp_path / "o"
+    whole = run_campaign(load_campaign(camp), tmp_path / "whole", jobs=1, progress=False).to_pylist()
+    run_campaign(load_campaign(camp, runs=2), out, jobs=1, progress=False)
+    rows = out / "rows.jsonl"
+    lines = rows.read_text().splitlines(keepends=True)
+    rows.write_text(lines[0] + lines[1][: len(lines[1]) // 2])  # a crash in the middle of row 1
+    again = run_campaign(load_campaign(camp), out, jobs=1, progress=False).to_pylist()
+    assert again == whole
+    ids = [json.loads(line)["run_id"] for line in rows.read_text().splitlines()]
+    assert sorted(ids) == [0, 1, 2, 3]
+
+
+def _children(pid):
+    """PIDs whose parent is ``pid`` (Linux /proc)."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    if int(fh.read().rsplit(")", 1)[1].split()[1]) == pid:
+                        out.append(int(entry))
+            except (OSError, IndexError, ValueError):
+                pass
+    return out
+
+
+def _alive(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def _start_campaign(camp, out, *extra):
+    proc = subprocess.Popen([sys.executable, "-m", "tiltquad", "campaign", str(camp), "--out", str(out), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    rows = out / "rows.jsonl"
+    deadline = time.time() + 240
+    while time.time() < deadline and not (rows.exists() and rows.read_text().count("\n") >= 1):
+        time.sleep(0.05)
+    assert rows.exists(), proc.stderr.read() if proc.poll() is not None else "no row in 240 s"
+    return proc
+
+
+@pytest.mark.parametrize("sig, jobs", [(signal.SIGTERM, 2), (signal.SIGKILL, 2), (signal.SIGINT, 1), (signal.SIGTERM, 1)])
+def test_workers_die_with_the_campaign_and_no_run_is_lost(tmp_path, sig, jobs):
+    camp, _ = _campaign(tmp_path, runs=400, duration=6.0)
+    out = tmp_path / "o"
+    proc = _start_campaign(camp, out, "--jobs", str(jobs))
+    time.sleep(0.5)  # let it be inside a run (a signal mid compiled loop must not be taken for a failure)
+    workers = _children(proc.pid)
+    assert proc.poll() is None, "the campaign ended before it could be signalled"
+    assert jobs == 1 or workers, "no worker processes"
+    proc.send_signal(sig)
+    proc.wait(timeout=60)
+    deadline = time.time() + 20
+    while time.time() < deadline and any(_alive(w) for w in workers):
+        time.sleep(0.1)
+    assert not any(_alive(w) for w in workers), "orphan workers left running"
+    rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
+    assert rows and all(r["status"] == "ok" for r in rows), [r for r in rows if r["status"] != "ok"][:1]
+    if sig != signal.SIGKILL:
+        assert proc.returncode == 130 and proc.stderr.read().strip().endswith("interrupted")
+        import pyarrow.parquet as pq
+
+        assert pq.read_table(out / "runs.parquet").num_rows == len(rows)
+
+
+def test_a_locked_folder_is_refused_at_once(tmp_path):
+    from tiltquad.campaign.runner import FolderLock
+
+    camp, _ = _campaign(tmp_path, runs=2)
+    out = tmp_path / "o"
+    out.mkdir()
+    with FolderLock(out):
+        other = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(camp), "--out", str(out), "--jobs", "1"],
+                               capture_output=True, text=True, timeout=120)
+    assert other.returncode == 2 and other.stderr.count("\n") == 1, other.stderr
+    assert f"{out} is in use by a campaign running now (pid {os.getpid()})" in other.stderr
+    assert not (out / "rows.jsonl").exists()
+
+
+def test_a_second_writer_is_refused_at_once(tmp_path):
+    camp, _ = _campaign(tmp_path, runs=400, duration=6.0)
+    out = tmp_path / "o"
+    first = _start_campaign(camp, out, "--jobs", "1")
+    try:
+        assert first.poll() is None, "the first campaign ended before the second started"
+        start = time.perf_counter()
+        second = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(camp), "--out", str(out), "--jobs", "1"],
+                                capture_output=True, text=True, timeout=120)
+        assert second.returncode == 2 and "in use by a campaign running now" in second.stderr
+        assert len(second.stderr.strip().splitlines()) == 1 and time.perf_counter() - start < 60
+        assert first.poll() is None  # the refusal came while the first one held the folder
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.wait(timeout=60)
+    ids = [json.loads(line)["run_id"] for line in (out / "rows.jsonl").read_text().splitlines()]
+    assert len(ids) == len(set(ids))  # no run done twice
