@@ -26,7 +26,7 @@ class ComputedTorquePD(Controller):
         return ControlOutput(M @ (ref.ddx1d + self.kd * e2 + self.kp * e1) + h)
 
 
-scenario = scenarios.load("paper-stabilization").model_copy(update={"duration": 3.0})
+scenario = scenarios.load("paper-stabilization").with_changes(duration=3.0)
 mine = run_scenario(scenario, controller=ComputedTorquePD(Dynamics(scenario.robot)))
 paper = run_scenario(scenario)
 for name, res in (("computed-torque PD", mine), ("BSTSMC", paper)):

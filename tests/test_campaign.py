@@ -197,6 +197,16 @@ def test_campaign_report_and_rerun_of_one_run(campaign_file, tmp_path):
     assert rep.returncode == 0, rep.stderr
     md = (out / "campaign-report.md").read_text()
     assert "| BC | 3 |" in md and "| BSTSMC | 3 |" in md and "--run-id" in md
+    assert "completed, not settled" in md and "by the RMS of the tool's position error" in md
+    worst = [line.split(" | ") for line in md.split("## Worst runs")[1].splitlines() if line.startswith("| ") and "`" in line]
+    status = [w[1] for w in worst]
+    assert status == sorted(status, key=lambda s: s == "ok")  # the failed runs first
+    tool = [float(w[2]) for w in worst if w[1] == "ok"]
+    assert tool == sorted(tool, reverse=True) and tool  # then the largest tool error first
+    from tiltquad.report.campaign import field_label
+
+    assert field_label("param:robot.body.mass") == "robot.body.mass [kg]"
+    assert field_label("param:wind.amplitude.0") == "wind.amplitude.0 [N]"
     figures = list((out / "campaign-figures").glob("*.png"))
     assert any(f.name.startswith("success-") for f in figures) and (out / "campaign-figures" / "settling.png").exists()
     # the worst run's command re-runs it alone, with its series

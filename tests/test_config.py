@@ -82,3 +82,37 @@ def test_round_trip_of_a_realistic_scenario(tmp_path):
     save_scenario(sc, tmp_path / "r.toml")
     back = load_scenario(tmp_path / "r.toml")
     assert back == sc and back.payload.mass == 0.15 and back.robot.actuators.w_max == 900.0
+
+
+def test_with_changes_validates_what_model_copy_would_keep():
+    from tiltquad.errors import ConfigError
+
+    base = scenarios.load("paper-stabilization")
+    sc = base.with_changes(duration=5.0, robot={"body": {"mass": 1.5}})
+    assert sc.duration == 5.0 and sc.robot.body.mass == 1.5 and sc.robot.arm == base.robot.arm
+    sc = base.with_changes({"initial.xi.2": -9.0, "plant.rotors.kf": 1.1e-5})
+    assert sc.initial.xi[2] == -9.0 and sc.plant_robot.rotors.kf == 1.1e-5 and sc.robot.rotors.kf == base.robot.rotors.kf
+    for bad, message in [({"durration": 5.0}, "durration: unknown key"), ({"duration": -1.0}, "duration: must be greater than 0")]:
+        with pytest.raises(ConfigError, match=message):
+            base.with_changes(**bad)
+    with pytest.raises(ConfigError, match="robot.nope.x: no such field"):
+        base.with_changes({"robot.nope.x": 1.0})
+
+
+def test_shipped_files_name_every_kind_where_they_choose_one():
+    import re
+
+    from tiltquad.actuation import ALLOCATIONS
+    from tiltquad.control import CONTROLLERS
+    from tiltquad.wind import WINDS
+
+    kinds = {"controller": CONTROLLERS.names(), "wind": WINDS.names(), "allocation": ALLOCATIONS.names(),
+             "reference": ["setpoint", "helix"], "integrator": ["rk4", "rk2", "euler"]}
+    for name in scenarios.names():
+        section = None
+        for line in scenarios.text(name).splitlines():
+            head = re.match(r"^\[([a-z_.]+)\]", line)
+            section = head.group(1) if head else section
+            if section in kinds and re.match(r"^(kind|method) = ", line):
+                for kind in kinds[section]:
+                    assert f'"{kind}"' in line.split("#", 1)[1], f"{name}: [{section}] does not name {kind!r}"

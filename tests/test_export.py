@@ -82,3 +82,21 @@ def test_export_commands(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "tiltquad", "export-mat", str(tmp_path / "nope.npz"), "--out",
                           str(tmp_path / "x.mat")], capture_output=True, text=True)
     assert bad.returncode == 2 and "no such result file" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_urdf_has_visual_shapes_and_short_numbers(robot):
+    import re
+
+    import pinocchio as pin
+
+    from tiltquad.export import robot_to_urdf
+
+    text = robot_to_urdf(robot)
+    model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
+    visual = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL)
+    owners = {model.frames[g.parentFrame].name for g in visual.geometryObjects}
+    assert {"body", "link1", "link2", "tool", "rotor_1", "rotor_2", "rotor_3", "rotor_4"} <= owners
+    numbers = re.findall(r"-?\d+\.\d+(?:e-?\d+)?", text)
+    significant = [re.sub(r"\D", "", n.split("e")[0]).lstrip("0") for n in numbers]
+    assert numbers and max(len(d) for d in significant) <= 15
+    assert "0.8310000000000001" not in text and "00000000000" not in text

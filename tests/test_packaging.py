@@ -36,3 +36,60 @@ def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
                          cwd=tmp_path, timeout=300)
     assert run.returncode == 0, run.stderr
     assert "paper-stabilization: ok" in run.stdout and (tmp_path / "o" / "result.npz").exists()
+
+
+def _copy_of_the_project(dest):
+    """The project's files as a clone would have them (tracked and new, not ignored), without .venv or outputs."""
+    import shutil
+
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, capture_output=True, text=True,
+                           check=True).stdout.splitlines()
+    for name in files:
+        src = ROOT / name
+        if src.is_file():
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / name)
+    return dest
+
+
+@pytest.mark.slow
+def test_the_readme_commands_work_after_its_setup_command(tmp_path):
+    """The README's quick start sets up a fresh .venv; its campaign, report and animation commands then
+    work in it, the MP4 included (the extras come with the setup)."""
+    import time
+
+    readme = (ROOT / "README.md").read_text()
+    setup = "tools/reproduce.sh results"
+    campaign = "tiltquad campaign bc-vs-bstsmc-wind --out camp --runs 200"
+    report = "tiltquad campaign-report camp"
+    animate = "tiltquad animate DIR/runs/tracking-bstsmc-wind.npz --out fly.gif"
+    for command in (setup, campaign, report, animate):
+        assert command in readme, f"the README no longer shows: {command}"
+    project = _copy_of_the_project(tmp_path / "clone")
+    env = {k: v for k, v in __import__("os").environ.items() if not k.startswith("VIRTUAL_ENV")}
+    env["PYTHON"] = sys.executable
+    walls = {}
+
+    def run(command, timeout=900):
+        start = time.perf_counter()
+        out = subprocess.run(command, shell=True, cwd=project, env=env, capture_output=True, text=True, timeout=timeout)
+        walls[command] = time.perf_counter() - start
+        assert out.returncode == 0, f"{command}: exit {out.returncode}\n{out.stderr[-2000:]}"
+        return out
+
+    run(setup, timeout=1500)
+    assert (project / "results" / "report.html").exists()
+    exe = project / ".venv" / "bin" / "tiltquad"
+    run(f"{exe} {campaign.removeprefix('tiltquad ')}")
+    import pyarrow.parquet as pq
+
+    assert pq.read_table(project / "camp" / "runs.parquet").num_rows == 200
+    run(f"{exe} {report.removeprefix('tiltquad ')}")
+    assert (project / "camp" / "campaign-report.html").exists()
+    run(f"{exe} animate results/runs/tracking-bstsmc-wind.npz --out x.mp4 --end 4")
+    import imageio_ffmpeg
+
+    frames, _ = imageio_ffmpeg.count_frames_and_secs(str(project / "x.mp4"))
+    assert frames == 61
+    size = sum(p.stat().st_size for p in (project / "results").rglob("*") if p.is_file())
+    print("\n".join(f"{w:7.1f} s  {c}" for c, w in walls.items()) + f"\nresults/: {size / 1e6:.1f} MB")

@@ -41,6 +41,26 @@ def test_report_opens_from_its_folder_with_every_image_and_no_console_error(stud
         tables = browser.execute_script(
             "return Array.from(document.querySelectorAll('table')).map(t => [t.querySelectorAll('th').length, t.rows.length]);")
         assert len(tables) >= 6 and all(th > 0 and rows > 1 for th, rows in tables)
+        # the tool-space error figure and the section on the paper's partial claims are there and visible
+        for element_id in ("fig-fig08b-tracking-tool-error", "where-the-paper-s-claims-hold-only-in-part"):
+            shown = browser.execute_script(
+                "const e = document.getElementById(arguments[0]); if (!e) return null; e.scrollIntoView();"
+                "const r = e.getBoundingClientRect(); const s = getComputedStyle(e);"
+                "return [r.width, r.height, s.visibility, s.display];", element_id)
+            assert shown is not None, f"no #{element_id} in the report"
+            width, height, visibility, display = shown
+            assert width > 100 and height > 10 and visibility == "visible" and display != "none", (element_id, shown)
+        tool = browser.execute_script("const i = document.querySelector('#fig-fig08b-tracking-tool-error img');"
+                                      "return [i.complete, i.naturalWidth];")
+        assert tool[0] and tool[1] > 300
+        section = browser.execute_script(
+            "const h = document.getElementById('where-the-paper-s-claims-hold-only-in-part'); let n = h.nextElementSibling, t = '';"
+            "while (n && n.tagName !== 'H2') { t += n.innerText + ' '; n = n.nextElementSibling; } return t;")
+        import re
+
+        for finding in (r"tilts rotor \d to \+1\d\d deg", r"asks 1\d\d\d rad/s", r"jumps at t = 2\.500 s",
+                        r"meets the relaxed condition \(33\)"):
+            assert re.search(finding, section), finding
         errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
         assert not errors, errors
         shot = study.out / "report-screenshot.png"

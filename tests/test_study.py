@@ -54,17 +54,21 @@ def test_results_json_has_the_promised_shape(study):
     assert len(seen) == 8
 
 
-def test_every_signal_is_saved_as_csv_and_npz(study):
+def test_every_signal_is_saved_compactly_and_measured_in_float64(study):
+    total = 0
     for r in study.doc["runs"]:
-        res = load_result(study.out / "runs" / f"{r['id']}.npz")
-        assert res.ok and res.samples == r["samples"]
+        path = study.out / "runs" / f"{r['id']}.npz"
+        total += path.stat().st_size
+        res = load_result(path)
+        assert res.ok and res.samples == r["samples"] and res.meta["stored_precision"] == "float32"
         for name in ("t", "xi", "dxi", "x1d", "dx1d", "ddx1d", "e1", "s", "f_qm", "f_q", "w", "alpha", "tau", "wind"):
             assert np.all(np.isfinite(getattr(res, name))), name
-        with open(study.out / "runs" / f"{r['id']}.csv") as fh:
-            header = fh.readline().strip().split(",")
-            first = np.array(fh.readline().split(","), dtype=float)
-        assert len(header) == len(first) and header[:2] == ["t", "xi_x"]
-        np.testing.assert_allclose(first[1:9], res.xi[0], rtol=1e-9)
+        # the measures come from the float64 run; the float32 file gives them back to float32 rounding
+        final = np.array([r["final_error"][c] for c in ("x", "y", "z", "phi", "theta", "psi", "q1", "q2")])
+        np.testing.assert_allclose(res.e1[-1], final, rtol=1e-6, atol=1e-12)
+    assert not list((study.out / "runs").glob("*.csv"))  # CSV only on request (--csv)
+    size = sum(p.stat().st_size for p in study.out.rglob("*") if p.is_file())
+    assert size < 60e6, f"the study wrote {size / 1e6:.0f} MB"
 
 
 def test_report_shows_every_figure_and_the_paper_numbers(study):

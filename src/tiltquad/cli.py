@@ -16,19 +16,39 @@ import numpy as np
 from .errors import UserError
 
 
-def _progress(label):
-    def report(k, n):
-        print(f"\r{label}: {100 * k / n:5.1f} %", end="", file=sys.stderr, flush=True)
+def require(module, extra, what):
+    """Refuse (exit 2, before any work) a command that needs an optional extra that is not installed."""
+    import importlib.util
 
-    return report
+    if importlib.util.find_spec(module) is None:
+        raise UserError(f"{what} needs the '{extra}' extra: pip install -e '.[{extra}]' (or: pip install "
+                        f"'tiltquad[{extra}]'); tools/reproduce.sh installs it")
+
+
+class _RunProgress:
+    """``progress(k, n)`` for a run in the Python loop: a bar of samples (nothing when not at a terminal)."""
+
+    def __init__(self, label):
+        self.label, self.bar = label, None
+
+    def __call__(self, k, n):
+        from .progress import bar
+
+        if self.bar is None:
+            self.bar = bar(n, self.label, unit="sample")
+        self.bar.update(k - self.bar.n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 def cmd_reproduce(args):
     from .outputs import prepare_dir
-    from .study import reproduce
+    from .study import Storage, reproduce
 
     prepare_dir(args.out)
-    doc = reproduce(args.out, jobs=args.jobs, set_name=args.set).doc
+    doc = reproduce(args.out, jobs=args.jobs, set_name=args.set, storage=Storage(args.precision, args.csv)).doc
     print(summary_table(doc))
     print(f"\nreport: {Path(args.out) / 'report.html'}  (also report.md, results.json, runs/)")
     # every run was computed: a run that stopped early is a finding of the study (named in the
@@ -72,8 +92,11 @@ def cmd_run(args):
 
     scenario = load_scenario(args.file)
     out = prepare_dir(args.out or f"out/{scenario.name}")
-    result = run_scenario(scenario, progress=_progress(scenario.name))
-    print(file=sys.stderr)
+    progress = _RunProgress(scenario.name)
+    try:
+        result = run_scenario(scenario, progress=progress)
+    finally:
+        progress.close()
     writers = {"result.npz": result.save_npz}
     if args.csv:
         writers["result.csv"] = result.save_csv
@@ -147,14 +170,20 @@ def cmd_export_mat(args):
     for path in paths:
         if not path.is_file():
             raise UserError(f"export-mat: no such result file {path}")
+    from .progress import bar, step
+
     runs = {}
+    reading = bar(len(paths), "reading results", unit="file")
     for name, path in zip(result_names(paths), paths):
         try:
             runs[name] = load_result(path)
         except (OSError, ValueError, KeyError) as exc:
-            raise UserError(f"export-mat: {path} is not a tiltquad result (.npz): {exc}") from None
+            raise UserError(f"export-mat: {exc}") from None
+        reading.update(1)
+    reading.close()
     structs = {}
-    write_atomic(out, lambda p: structs.update(names=results_to_mat(runs, p)))
+    with step(f"writing {out}"):
+        write_atomic(out, lambda p: structs.update(names=results_to_mat(runs, p)))
     print(f"wrote {out}: " + ", ".join(f"{s} ({p})" for s, p in zip(structs["names"], paths)))
     return 0
 
@@ -175,13 +204,18 @@ def cmd_animate(args):
     for flag, v in (("--start", args.start), ("--end", args.end)):
         if v is not None and not np.isfinite(v):
             raise UserError(f"animate: {flag}: must be a finite time in seconds, got {v}")
+    if out.suffix.lower() == ".mp4":
+        require("imageio_ffmpeg", "video", "animate --out FILE.mp4")
     try:
         result = load_result(path)
     except (OSError, ValueError, KeyError) as exc:
-        raise UserError(f"animate: {path} is not a tiltquad result (.npz): {exc}") from None
+        raise UserError(f"animate: {exc}") from None
+    from .parallel import default_jobs
+
     got = {}
+    jobs = default_jobs() if args.jobs is None else args.jobs
     write_atomic(out, lambda p: got.update(frames=animate(result, p, fps=args.fps, speed=args.speed, camera=args.camera,
-                                                          start=args.start, end=args.end)))
+                                                          start=args.start, end=args.end, jobs=jobs)))
     print(f"wrote {out}: {got['frames']} frames at {args.fps:g} fps, {args.speed:g}x speed")
     return 0
 
@@ -210,6 +244,9 @@ def cmd_campaign(args):
         raise UserError(f"--jobs: must be >= 1, got {args.jobs}")
     if args.dask_local is not None and args.dask_local < 1:
         raise UserError(f"--dask-local: must be >= 1, got {args.dask_local}")
+    require("pyarrow", "campaign", "campaign")
+    if args.dask_scheduler or args.dask_local:
+        require("distributed", "campaign", "campaign --dask-*")
     from .campaign import load_campaign, run_campaign
     from .campaign.runner import dask_client
     from .outputs import prepare_dir
@@ -255,6 +292,7 @@ def _campaign_one(plan, run_id, out):
 
 
 def cmd_campaign_report(args):
+    require("pyarrow", "campaign", "campaign-report")
     from .report.campaign import write_campaign_report
 
     path = write_campaign_report(Path(args.dir))
@@ -263,11 +301,18 @@ def cmd_campaign_report(args):
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(prog="tiltquad", description="Tilt-rotor quadrotor manipulator simulation.")
+    parser = argparse.ArgumentParser(
+        prog="tiltquad", description="Tilt-rotor quadrotor manipulator simulation.",
+        epilog="Any command also takes --quiet (no progress display; progress shows only on a terminal anyway) "
+               "and --debug (a traceback instead of one line for an internal error).")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("reproduce", help="re-do the paper's simulation study and write a report")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--precision", default="float32", choices=["float32", "float64"],
+                   help="of the runs' series in DIR/runs/*.npz: float32 (default, ~7 digits, a quarter of the size) "
+                        "or float64 (every bit); the measures are computed in float64 either way")
+    p.add_argument("--csv", action="store_true", help="also write each run's series as DIR/runs/*.csv (large)")
     p.add_argument("--set", default="paper", choices=["paper", "realistic"],
                    help="'paper' (default): the paper's idealised study; 'realistic': limits, lags, Dryden wind, "
                         "payload, and the SMC beside BC and BSTSMC")
@@ -279,7 +324,8 @@ def build_parser():
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("campaign", help="run a campaign file (or 'list' / 'show NAME' the shipped ones)")
     p.add_argument("target", help="a campaign file, a shipped campaign name, 'list' or 'show'")
-    p.add_argument("name", nargs="?", help="with 'show': the shipped campaign to print")
+    p.add_argument("name", nargs="?", metavar="NAME",
+                   help="with 'show': a shipped campaign's name, as 'tiltquad campaign list' prints it")
     p.add_argument("--out", help="results folder (resumable: the same folder skips runs already done)")
     p.add_argument("--runs", type=int, help="run only the first N runs of the campaign's seeded sequence")
     p.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
@@ -301,6 +347,7 @@ def build_parser():
     p.add_argument("--camera", choices=["follow", "fixed"], default="follow")
     p.add_argument("--start", type=float, help="first simulated time (s)")
     p.add_argument("--end", type=float, help="last simulated time (s)")
+    p.add_argument("--jobs", type=int, help="processes drawing frames (default: all cores)")
     p.set_defaults(func=cmd_animate)
     p = sub.add_parser("export-urdf", help="write the robot description as URDF")
     p.add_argument("--scenario", help="scenario file or shipped name whose robot to export (default: Table I)")
@@ -311,8 +358,10 @@ def build_parser():
     p.add_argument("--out", required=True, help="the .mat file to write")
     p.set_defaults(func=cmd_export_mat)
     p = sub.add_parser("scenario", help="list or print the shipped scenario files")
-    p.add_argument("action", choices=["list", "show"])
-    p.add_argument("name", nargs="?")
+    p.add_argument("action", choices=["list", "show"], help="list: the shipped scenarios; show: print one")
+    p.add_argument("name", nargs="?", metavar="NAME",
+                   help="with 'show': a shipped scenario's name, as 'tiltquad scenario list' prints it "
+                        "(e.g. paper-tracking); save the text to a file, edit it, and 'tiltquad run' it")
     p.set_defaults(func=cmd_scenario)
     return parser
 
@@ -321,7 +370,11 @@ def main(argv=None):
     """Run the command; returns its exit code (see the module)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
-    argv = [a for a in argv if a != "--debug"]
+    if "--quiet" in argv:
+        from .progress import set_quiet
+
+        set_quiet()
+    argv = [a for a in argv if a not in ("--debug", "--quiet")]
     args = build_parser().parse_args(argv)
     if getattr(args, "jobs", 1) is not None and getattr(args, "jobs", 1) < 1:
         print("error: --jobs: must be >= 1", file=sys.stderr)

@@ -189,6 +189,33 @@ class Scenario(_Strict):
         check_fits(self.samples, self.robot.rotors.count, self.sample_time)
         return self
 
+    def with_changes(self, changes=None, /, **fields):
+        """A new scenario with some fields changed, validated as a scenario file is.
+
+        ``fields`` are top-level fields (``duration=5.0``; a mapping for a section is merged into
+        it: ``robot={"body": {"mass": 1.5}}``); ``changes`` maps dotted paths to values
+        (``{"robot.body.mass": 1.5, "initial.xi.2": -9.0, "plant.rotors.kf": 1.1e-5}``), as a
+        campaign's ``[[vary]]`` fields. A typo or a bad value raises :class:`ConfigError` naming
+        the field, where ``model_copy(update=...)`` would keep it silently.
+        """
+        import dataclasses
+
+        data = thaw(self.model_dump(mode="json"))
+        for key, value in fields.items():
+            if dataclasses.is_dataclass(value) and not isinstance(value, type):
+                value = thaw(dataclasses.asdict(value))
+            elif isinstance(value, BaseModel):
+                value = thaw(value.model_dump(mode="json"))
+            if isinstance(value, dict) and isinstance(data.get(key), dict) and "kind" not in value:
+                value = _deep_merge(data[key], value)
+            data[key] = value
+        for field, value in (changes or {}).items():
+            try:
+                set_field(data, parse_path(field), value)
+            except (KeyError, IndexError, TypeError):
+                raise ConfigError(f"with_changes: {field}: no such field in this scenario") from None
+        return scenario_from_dict(data, "with_changes")
+
     @property
     def samples(self):
         """Samples of a complete run (the first at t = 0 included)."""
@@ -228,6 +255,70 @@ def _deep_merge(base, overrides):
         else:
             out[key] = value
     return out
+
+
+# --- dotted fields of a scenario mapping (campaigns' [[vary]], Scenario.with_changes) ------------
+
+def parse_path(field):
+    """A dotted field (``robot.body.mass``, ``initial.xi.2``) as its keys and list indices."""
+    parts = []
+    for part in field.split("."):
+        parts.append(int(part) if part.isdigit() else part)
+    return parts
+
+
+#: What a ``payload.*`` field reads when the base scenario carries no payload: no mass, the
+#: other fields at their defaults (those a created payload section gets).
+NO_PAYLOAD = {"mass": 0.0, **{name: list(f.default) if isinstance(f.default, tuple) else f.default
+                              for name, f in PayloadConfig.model_fields.items() if name != "mass"}}
+
+
+def get_field(data, path):
+    """The value at ``path``; a ``plant.*`` field not overridden reads the robot's (the nominal value),
+    a ``payload.*`` field of a base without a payload reads :data:`NO_PAYLOAD`."""
+    if path and path[0] == "plant":
+        try:
+            return _get_plain(data, path)
+        except (KeyError, IndexError, TypeError):
+            return _get_plain(data, ["robot", *path[1:]])
+    if path and path[0] == "payload" and data.get("payload") is None:
+        return _get_plain(NO_PAYLOAD, path[1:])
+    return _get_plain(data, path)
+
+
+def _get_plain(data, path):
+    for p in path:
+        data = data[p]
+    return data
+
+
+def set_field(data, path, value):
+    """Set ``path`` to ``value``; ``plant.*`` overrides are created (from the robot's values) as needed,
+    and a ``payload`` section when the base has none (its other fields keep their defaults)."""
+    if path and path[0] == "payload" and data.get("payload") is None:
+        data["payload"] = {}
+    if path and path[0] == "plant":
+        node = data.setdefault("plant", {})
+        robot = data["robot"]
+        for p in path[1:-1]:
+            robot = robot[p]
+            if p not in node:
+                node[p] = thaw(robot) if not isinstance(robot, dict) else {}
+            node = node[p]
+        node[path[-1]] = value
+        return
+    for p in path[:-1]:
+        data = data[p]
+    data[path[-1]] = value
+
+
+def thaw(obj):
+    """model_dump output with tuples turned into lists, so fields can be set in place."""
+    if isinstance(obj, dict):
+        return {k: thaw(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [thaw(v) for v in obj]
+    return obj
 
 
 _UNION_FIELDS = ("controller", "wind", "reference", "allocation")

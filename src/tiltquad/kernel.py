@@ -75,6 +75,22 @@ def _use_versioned_cache():
 
 _use_versioned_cache()
 
+
+def compile_note(dispatcher, what):
+    """A context for the first call of a compiled entry point: a progress note when that call
+    will compile (not yet compiled in this process, and no cache entry on disk), else nothing."""
+    from contextlib import nullcontext
+
+    from .progress import step
+
+    if getattr(dispatcher, "signatures", None):
+        return nullcontext()
+    name = getattr(getattr(dispatcher, "py_func", None), "__name__", "")
+    cache = Path(numba.config.CACHE_DIR or ".")
+    if name and any(cache.glob(f"*/*.{name}-*.nbi")):
+        return nullcontext()
+    return step(f"compiling {what} (once per install or upgrade, about a minute; cached in {cache})")
+
 _A1 = types.float64[::1]
 _A2 = types.float64[:, ::1]
 _F8 = types.float64

@@ -200,6 +200,31 @@ def settling_after(t, error, t0, band):
 PAYLOAD_BAND_M = 0.02
 
 
+def tool_error(xi_e, xi_ed):
+    """The tool's error in task space, per sample: position ``|p_e - p_ed|`` (m) and orientation,
+    the angle of ``R_ed^T R_e`` (rad), from tool coordinates (n, 6) [x, y, z, phi, theta, psi]."""
+    from .rotations import euler_matrix
+
+    xi_e, xi_ed = np.asarray(xi_e, dtype=float), np.asarray(xi_ed, dtype=float)
+    position = np.linalg.norm(xi_e[:, :3] - xi_ed[:, :3], axis=1)
+    # the numpy body of the compiled kernel, on whole columns: one formula for R_WB everywhere
+    Re = np.array(euler_matrix.py_func(*xi_e[:, 3:6].T))     # (3, 3, n)
+    Rd = np.array(euler_matrix.py_func(*xi_ed[:, 3:6].T))
+    cos = (np.einsum("ijn,ijn->n", Rd, Re) - 1.0) / 2.0
+    return position, np.arccos(np.clip(cos, -1.0, 1.0))
+
+
+def tool_error_summary(t, xi_e, xi_ed, start=0.0):
+    """Max and RMS of :func:`tool_error` from ``start`` (s) on: ``position_max_m``, ``position_rms_m``,
+    ``orientation_max_rad``, ``orientation_rms_rad``, ``from_s``."""
+    mask = np.asarray(t) >= start
+    pos, ang = tool_error(np.asarray(xi_e)[mask], np.asarray(xi_ed)[mask])
+    if not pos.size:
+        return None
+    return {"from_s": float(start), "position_max_m": float(pos.max()), "position_rms_m": float(np.sqrt(np.mean(pos**2))),
+            "orientation_max_rad": float(ang.max()), "orientation_rms_rad": float(np.sqrt(np.mean(ang**2)))}
+
+
 def _finite_or_none(values, labels):
     return {c: (float(v) if np.isfinite(v) else None) for c, v in zip(labels, values)}
 
@@ -211,8 +236,9 @@ def measure_run(scenario, result, full=False):
     Always: ``status``, ``message``, ``samples``; for a run of two samples or more,
     ``settling_time_s`` per coordinate (s; None where not settled at the end), ``final_error``
     per coordinate (m, rad), ``peak`` of each commanded input (``w`` rad/s, ``alpha`` rad,
-    ``tau`` N m; lists), ``shortfall`` (:func:`shortfall` of the achieved force), and, for a completed run, ``rms_e1`` over each of the scenario's RMS
-    windows (lists of 8). ``full`` adds ``inputs`` (:func:`input_metrics` of w, alpha, tau over the
+    ``tau`` N m; lists), ``shortfall`` (:func:`shortfall` of the achieved force), ``tool_error``
+    (:func:`tool_error_summary` from the first RMS window's start, or over the whole run: the
+    tool's position and orientation error in task space), and, for a completed run, ``rms_e1`` over each of the scenario's RMS windows (lists of 8). ``full`` adds ``inputs`` (:func:`input_metrics` of w, alpha, tau over the
     last 10 s), ``saturated_s`` (:func:`saturation_time`), ``limits`` (the plant's actuators),
     ``settling_after_payload_s`` (:func:`settling_after` the pick-up, in :data:`PAYLOAD_BAND_M` of
     position error) and ``limit_cycle`` (the rotor-speed jitter and peak-to-peak limit cycle over hover speed).
@@ -237,6 +263,10 @@ def measure_run(scenario, result, full=False):
         out["shortfall"] = shortfall(result.f_qm, result.f_qm_achieved)
     if result.ok and scenario.rms_windows:
         out["rms_e1"] = {f"{a:g}-{b:g}": rms(t, result.e1, a, b).tolist() for a, b in scenario.rms_windows}
+    if np.all(np.isfinite(result.xi_e)) and np.all(np.isfinite(result.xi_ed)):
+        # from the first RMS window on (the tracking runs start away from the reference), else the whole run
+        start = min((a for a, _ in scenario.rms_windows), default=0.0)
+        out["tool_error"] = tool_error_summary(t, result.xi_e, result.xi_ed, start)
     if not full:
         return out
     steady = max(0.0, scenario.duration - 10.0)

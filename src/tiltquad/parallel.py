@@ -20,8 +20,15 @@ from collections import deque
 PARENT_CHECK_S = 1.0
 
 
+def _init_worker(parent, setup=None, setup_args=()):
+    """Worker initializer: die with ``parent``, then run the caller's ``setup(*setup_args)``."""
+    _die_with_parent(parent)
+    if setup is not None:
+        setup(*setup_args)
+
+
 def _die_with_parent(parent):
-    """Worker initializer: end this process when ``parent`` ends."""
+    """End this process when ``parent`` ends."""
     try:
         import ctypes
 
@@ -65,17 +72,23 @@ class TaskRunner:
         Tasks in flight at most (default: 4 per worker).
     retries : int
         Dask retries of a task whose worker died.
+    setup : callable, optional
+        Run once in each local worker process (and here when serial) before its first task, with
+        ``setup_args``: what every task needs (an animation's figure) is built once per worker.
 
     Use it as a context manager; the pool is shut down (tasks not started are dropped) on exit.
     """
 
-    def __init__(self, jobs=None, client=None, window=None, retries=5):
+    def __init__(self, jobs=None, client=None, window=None, retries=5, setup=None, setup_args=()):
         jobs = default_jobs() if jobs is None else int(jobs)
         if jobs < 1:
             raise ValueError(f"jobs: must be >= 1, got {jobs}")
         self.jobs, self.client, self.retries = jobs, client, int(retries)
         workers = jobs if client is None else max(1, len(client.scheduler_info().get("workers", {})) or 1)
         self.window = max(1, int(window) if window is not None else 4 * workers)
+        self._setup, self._setup_args = setup, tuple(setup_args)
+        if setup is not None and client is not None:
+            raise ValueError("setup: runs in local workers only, not on a Dask cluster")
         self._backlog = deque()
         self._source = None
         self._running = {}
@@ -89,8 +102,10 @@ class TaskRunner:
         if self.client is None and self.jobs > 1:
             from concurrent.futures import ProcessPoolExecutor
 
-            self._pool = ProcessPoolExecutor(max_workers=self.jobs, initializer=_die_with_parent,
-                                             initargs=(os.getpid(),))
+            self._pool = ProcessPoolExecutor(max_workers=self.jobs, initializer=_init_worker,
+                                             initargs=(os.getpid(), self._setup, self._setup_args))
+        elif self.serial and self._setup is not None:
+            self._setup(*self._setup_args)
         return self
 
     def __exit__(self, *exc):

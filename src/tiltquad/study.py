@@ -9,6 +9,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -81,7 +82,8 @@ def run_metrics(spec, scenario, result):
     from .metrics import measure_run
 
     entry = {"scenario": spec.scenario, "controller": spec.controller, "wind": spec.wind, "id": spec.run_id,
-             "label": label(spec.controller), "kind": scenario.controller.kind}
+             "label": label(spec.controller), "kind": scenario.controller.kind,
+             "wind_description": scenario.wind.describe()}
     if scenario.controller.kind == "bstsmc":
         entry["variant"] = {"discretization": scenario.controller.discretization,
                             "anti_windup": scenario.controller.anti_windup}
@@ -123,7 +125,15 @@ def _warm_up(scenario, table):
         _WARM.add(key)
 
 
-def _run(spec, table, runs_dir, substeps=None):
+class Storage(NamedTuple):
+    """How a study keeps its runs' series: the precision of ``runs/*.npz`` ('float32': about 7
+    significant digits, a quarter of the size; 'float64': every bit) and whether a CSV is written too."""
+
+    precision: str = "float32"
+    csv: bool = False
+
+
+def _run(spec, table, runs_dir, substeps=None, storage=Storage()):
     from .assemble import run_scenario
 
     scenario = scenario_for(spec, substeps)
@@ -136,17 +146,22 @@ def _run(spec, table, runs_dir, substeps=None):
     entry["wall_s"] = wall
     entry["real_time_factor"] = float(result.t[-1] / wall) if result.samples else 0.0
     if runs_dir is not None:
-        result.save_npz(Path(runs_dir) / f"{spec.run_id}.npz")
-        result.save_csv(Path(runs_dir) / f"{spec.run_id}.csv")
+        result.save_npz(Path(runs_dir) / f"{spec.run_id}.npz", precision=storage.precision)
+        if storage.csv:
+            result.save_csv(Path(runs_dir) / f"{spec.run_id}.csv")
     return spec, entry, result
 
 
 def _say(msg):
-    print(msg, file=sys.stderr, flush=True)
+    """The study's log lines: shown to a person at a terminal (see :mod:`tiltquad.progress`)."""
+    from .progress import shown
+
+    if shown():
+        print(msg, file=sys.stderr, flush=True)
 
 
-def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, reference_table=None, say=_say):
-    """Run the study's runs in ``jobs`` processes.
+def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, reference_table=None, say=_say, storage=Storage()):
+    """Run the study's runs in ``jobs`` processes (each run's series saved in ``runs_dir`` as ``storage`` says).
 
     ``reference_table`` reuses a tabulated tracking reference instead of
     solving the inverse kinematics again; ``substeps`` overrides the plant
@@ -177,7 +192,7 @@ def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, reference_table=
             reference = {"table": reference_table, "wall_s": None}
         for spec in specs:
             if spec.scenario != "tracking" or reference_table is not None:
-                runner.submit(spec, _run, spec, reference_table, runs_dir, substeps)
+                runner.submit(spec, _run, spec, reference_table, runs_dir, substeps, storage)
         for what, value in runner.results():
             done += 1
             stamp = f"[{time.perf_counter() - start:6.1f} s] {done}/{total}"
@@ -188,7 +203,7 @@ def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, reference_table=
                 say(f"{stamp} IK reference: {table.valid} samples, {it.mean():.1f} LM steps per sample, {wall:.1f} s"
                     + ("" if table.complete else f" -- {table.message}"))
                 for spec in tracking:
-                    runner.submit(spec, _run, spec, table, runs_dir, substeps)
+                    runner.submit(spec, _run, spec, table, runs_dir, substeps, storage)
                 continue
             spec, entry, result = value
             entries[spec.run_id], results[spec.run_id] = entry, result
@@ -267,15 +282,19 @@ class Study:
     reference_table: object = None
 
 
-def reproduce(out_dir, jobs=2, say=_say, set_name="paper"):
-    """Re-do a study set (default: the paper's) and write everything to ``out_dir``; returns a :class:`Study`."""
+def reproduce(out_dir, jobs=2, say=_say, set_name="paper", storage=Storage()):
+    """Re-do a study set (default: the paper's) and write everything to ``out_dir``; returns a :class:`Study`.
+
+    ``storage``: the precision of the runs' series in ``out_dir/runs`` and whether CSV copies are
+    written (:class:`Storage`; the measures in ``results.json`` are computed in float64 whatever it is).
+    """
     from .report import write_report
 
     out = Path(out_dir)
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    entries, results, reference = run_study(study_specs(set_name), jobs=jobs, runs_dir=runs_dir, say=say)
+    entries, results, reference = run_study(study_specs(set_name), jobs=jobs, runs_dir=runs_dir, say=say, storage=storage)
     doc = {
         "set": set_name,
         "controllers": list(SETS[set_name]["controllers"]),
@@ -289,13 +308,15 @@ def reproduce(out_dir, jobs=2, say=_say, set_name="paper"):
         "conventions": "docs/model.md of the tiltquad project; see report.md",
         "integrator": _integrator_summary(set_name),
         "runs_wall_s": time.perf_counter() - start,
+        "series": {"folder": "runs", "precision": storage.precision, "csv": storage.csv},
     }
     if SETS[set_name]["lag_sweep"]:
         say(f"[{time.perf_counter() - start:6.1f} s] lag sweep: {4 * len(LAG_SWEEP_S)} runs")
         doc["lag_sweep"] = lag_sweep(set_name, jobs=jobs)
     (out / "results.json").write_text(json.dumps(doc, indent=1))
-    say(f"[{time.perf_counter() - start:6.1f} s] writing report")
-    write_report(out, doc, results)
+    say(f"[{time.perf_counter() - start:6.1f} s] writing the report: figures and animations")
+    write_report(out, doc, results, jobs=jobs)
+    say(f"[{time.perf_counter() - start:6.1f} s] report written")
     doc["total_wall_s"] = time.perf_counter() - start
     (out / "results.json").write_text(json.dumps(doc, indent=1))
     return Study(doc, results, reference.get("table"))

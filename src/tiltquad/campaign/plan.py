@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from ..config import PayloadConfig, format_validation_error, load_scenario, read_toml, scenario_from_dict
+from ..config import format_validation_error, get_field, load_scenario, parse_path, read_toml, \
+    scenario_from_dict, set_field, thaw
 from ..errors import ConfigError
 from .spec import GridVary, NormalVary, ScaleVary, UniformVary, CampaignSpec
 
@@ -27,70 +28,6 @@ def _load_base(base, relative_to):
         return scenarios.load(base)
     raise ConfigError(f"base: {base!r} is neither a scenario file nor a shipped scenario "
                       f"({', '.join(scenarios.names())})")
-
-
-def _parse_path(field):
-    parts = []
-    for part in field.split("."):
-        parts.append(int(part) if part.isdigit() else part)
-    return parts
-
-
-#: What a ``payload.*`` field reads when the base scenario carries no payload: no mass, the
-#: other fields at their defaults (those a created payload section gets).
-NO_PAYLOAD = {"mass": 0.0, **{name: list(f.default) if isinstance(f.default, tuple) else f.default
-                              for name, f in PayloadConfig.model_fields.items() if name != "mass"}}
-
-
-def _get(data, path):
-    """The value at ``path``; a ``plant.*`` field not overridden reads the robot's (the nominal value),
-    a ``payload.*`` field of a base without a payload reads :data:`NO_PAYLOAD`."""
-    if path and path[0] == "plant":
-        try:
-            return _get_plain(data, path)
-        except (KeyError, IndexError, TypeError):
-            return _get_plain(data, ["robot", *path[1:]])
-    if path and path[0] == "payload" and data.get("payload") is None:
-        return _get_plain(NO_PAYLOAD, path[1:])
-    return _get_plain(data, path)
-
-
-def _get_plain(data, path):
-    for p in path:
-        data = data[p]
-    return data
-
-
-def _set(data, path, value):
-    """Set ``path`` to ``value``; ``plant.*`` overrides are created (from the robot's values) as needed,
-    and a ``payload`` section when the base has none (its other fields keep their defaults)."""
-    if path and path[0] == "payload" and data.get("payload") is None:
-        data["payload"] = {}
-    if path and path[0] == "plant":
-        node = data.setdefault("plant", {})
-        robot = data["robot"]
-        for p in path[1:-1]:
-            robot = robot[p]
-            if p not in node:
-                node[p] = _thaw(robot) if not isinstance(robot, dict) else {}
-            node = node[p]
-        if isinstance(node, list):
-            node[path[-1]] = value
-        else:
-            node[path[-1]] = value
-        return
-    for p in path[:-1]:
-        data = data[p]
-    data[path[-1]] = value
-
-
-def _thaw(obj):
-    """model_dump output with tuples turned into lists, so fields can be set in place."""
-    if isinstance(obj, dict):
-        return {k: _thaw(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_thaw(v) for v in obj]
-    return obj
 
 
 class RunSeeds(Sequence):
@@ -162,10 +99,10 @@ class CampaignPlan:
         self.source = source
         self.origin = source
         self.base = _load_base(spec.base, source)
-        self._base_dict = _thaw(self.base.model_dump(mode="json"))
+        self._base_dict = thaw(self.base.model_dump(mode="json"))
         for v in spec.vary:
             try:
-                current = _get(self._base_dict, _parse_path(v.field))
+                current = get_field(self._base_dict, parse_path(v.field))
             except (KeyError, IndexError, TypeError):
                 raise ConfigError(f"vary: field {v.field!r} does not exist in the base scenario {spec.base!r}") from None
             if not isinstance(v, GridVary) and not isinstance(current, (int, float)):
@@ -208,7 +145,7 @@ class CampaignPlan:
             elif isinstance(v, NormalVary):
                 params[v.field] = float(rng.normal(v.mean, v.sigma))
             elif isinstance(v, ScaleVary):
-                base = _get(self._base_dict, _parse_path(v.field))
+                base = get_field(self._base_dict, parse_path(v.field))
                 params[v.field] = float(base * rng.uniform(1 - v.spread, 1 + v.spread))
         return params
 
@@ -217,15 +154,15 @@ class CampaignPlan:
 
     def scenario_of(self, run_id):
         """The validated scenario of run ``run_id`` (re-run it alone with ``run_scenario``)."""
-        data = _thaw(self.base.model_dump(mode="json"))
+        data = thaw(self.base.model_dump(mode="json"))
         for field, value in self.params_of(run_id).items():
-            path = _parse_path(field)
+            path = parse_path(field)
             if path == ["controller", "kind"]:
                 data["controller"] = {"kind": value}
             elif path == ["wind", "kind"]:
                 data["wind"] = {"kind": value}
             else:
-                _set(data, path, value)
+                set_field(data, path, value)
         data["name"] = f"{self.spec.name}-{run_id}"
         try:
             return scenario_from_dict(data, f"{self.source or self.spec.name} run {run_id}")

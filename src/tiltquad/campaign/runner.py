@@ -55,6 +55,10 @@ def run_row(task):
         for window, values in m.get("rms_e1", {}).items():
             for c, v in zip(COORDS, values):
                 row[f"rms:{window}:{c}"] = float(v)
+        if m.get("tool_error"):
+            row["tool_position_rms_m"] = m["tool_error"]["position_rms_m"]
+            row["tool_position_max_m"] = m["tool_error"]["position_max_m"]
+            row["tool_orientation_rms_rad"] = m["tool_error"]["orientation_rms_rad"]
     if series_dir is not None:
         result.save_npz(Path(series_dir) / f"run-{run_id}.npz")
     return row
@@ -151,7 +155,6 @@ def write_table(rows, out_dir):
     """Write ``runs.parquet`` and ``runs.csv`` (one row per run, sorted by run id)."""
     try:
         import pyarrow as pa
-        import pyarrow.csv as pacsv
         import pyarrow.parquet as pq
     except ImportError:
         raise ConfigError("campaign: install the 'campaign' extra (pyarrow) to write the results table") from None
@@ -164,8 +167,29 @@ def write_table(rows, out_dir):
                 columns.append(key)
     table = pa.table({c: [row.get(c) for row in ordered] for c in columns}) if ordered else pa.table({})
     pq.write_table(table, Path(out_dir) / "runs.parquet")
-    pacsv.write_csv(table, Path(out_dir) / "runs.csv")
+    _write_csv(columns, ordered, Path(out_dir) / "runs.csv")
     return table
+
+
+def _csv_value(v):
+    """A CSV cell: numbers to 15 significant digits (0.831, not 0.8310000000000001; runs.parquet keeps every bit)."""
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.15g}"
+    return str(v)
+
+
+def _write_csv(columns, rows, path):
+    import csv
+
+    with open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(columns)
+        for row in rows:
+            writer.writerow([_csv_value(row.get(c)) for c in columns])
 
 
 def dask_client(address=None, local_workers=None):
@@ -199,7 +223,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
     client : distributed.Client, optional
         Run on this Dask cluster instead.
     progress : bool
-        Print a progress line with runs done/failed and the ETA on stderr.
+        Show a progress bar (runs done, not ok, rate and ETA) on stderr when it is a terminal.
     force_new : bool
         Start afresh in a folder that holds another campaign (its files are renamed ``*.old-<time>``).
     """
@@ -225,9 +249,12 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         todo = [i for i in range(plan.n_runs) if i not in rows]
         tasks = ((i, plan.seeds[i], plan.params_of(i), plan.scenario_of(i),
                   series_dir if i in plan.spec.keep_series else None) for i in todo)
-        start = last_table = time.perf_counter()
-        done = failed = 0
+        from ..progress import bar
+
+        last_table = time.perf_counter()
+        failed = 0
         total = len(todo)
+        shown = bar(total, plan.spec.name, unit="run", enabled=progress)
         current = lambda: {k: v for k, v in rows.items() if k < plan.n_runs}  # noqa: E731
         # SIGTERM ends the campaign as Ctrl-C does: the rows so far are kept and the table written
         previous = None
@@ -246,18 +273,13 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
                     if time.perf_counter() - last_table > TABLE_EVERY_S:
                         write_table(current(), out)  # the table follows the runs, not only at the end
                         last_table = time.perf_counter()
-                    done += 1
                     failed += row["status"] != "ok"
-                    if progress:
-                        rate = done / max(time.perf_counter() - start, 1e-9)
-                        eta = (total - done) / rate if rate > 0 else float("inf")
-                        print(f"\r{plan.spec.name}: {done}/{total} runs, {failed} failed, ETA {eta:6.0f} s",
-                              end="", file=sys.stderr, flush=True)
+                    shown.set_postfix_str(f"{failed} not ok", refresh=False)
+                    shown.update(1)
         finally:
             if previous is not None:
                 signal.signal(signal.SIGTERM, previous)
-            if progress and total:
-                print(file=sys.stderr)
+            shown.close()
             # the file is the record (a signal may land between its write and the dict's update)
             rows = read_rows(rows_path)
             table = write_table(current(), out)

@@ -1,6 +1,8 @@
 """3-D animation of a finished run (matplotlib): body, tilted rotors with thrust arrows, arm,
-tool frame, reference path and trace, wind arrow and clock. GIF through Pillow, MP4 through
-the ffmpeg that imageio-ffmpeg ships. Reads results only.
+tool frame, reference path and trace, wind arrow and clock, each named in a legend. GIF through
+Pillow (one fixed palette, so colours do not flicker; frame durations that keep the stated frame
+rate exactly), MP4 through the ffmpeg that imageio-ffmpeg ships. Frames are drawn on several
+worker processes when asked (``jobs``); the file is the same either way. Reads results only.
 
 Plots use altitude up: a world point ``[x, y, z]`` (z down) is drawn at ``[x, y, -z]``.
 """
@@ -11,7 +13,22 @@ import numpy as np
 
 from ..rotations import euler_to_matrix, rot_z
 
-BODY_COLOR = "#000000"
+#: (label, colour) of each drawn element, in legend order.
+ELEMENTS = {
+    "reference": ("reference path of the tool", "k"),
+    "trace": ("tool path flown", "tab:red"),
+    "center": ("body centre", "#000000"),
+    "arms": ("body and rotor arms", "0.3"),
+    "discs": ("rotor discs (tilted)", "tab:blue"),
+    "thrusts": ("thrust (hover thrust = 0.25 m)", "tab:orange"),
+    "links": ("arm links and joints", "tab:green"),
+    "tool": ("tool frame x, y, z (0.1 m)", ("r", "g", "b")),
+    "wind": ("wind force (0.1 m per N)", "tab:cyan"),
+}
+#: Points of a path drawn per frame at most (a 22.5 s run logs 22,501).
+PATH_POINTS = 1500
+GRID_M = 0.4  # m, the squares of the follow camera's grid
+CHUNK = 8  # frames a worker draws per task
 
 
 def _plot(points):
@@ -59,6 +76,13 @@ def vehicle_geometry(robot, xi, alpha, xi_e):
     return VehicleGeometry(p, np.array(rotors), np.array(normals), joints, tool_axes)
 
 
+def _inside(points, lo, hi):
+    """``points`` (n, 3) with those outside the box [lo, hi] set to NaN (mplot3d does not clip lines)."""
+    out = np.array(points, dtype=float)
+    out[~np.all((out >= lo) & (out <= hi), axis=1)] = np.nan
+    return out
+
+
 class Animator:
     """Draws one run frame by frame.
 
@@ -73,14 +97,17 @@ class Animator:
     span : float
         Width of the followed box (m).
     size : (float, float)
-        Figure size (inches); with ``dpi`` it sets the frame size in pixels.
+        Figure size (inches); with ``dpi`` it sets the frame size in pixels (default 800 x 600).
+    title : str, optional
+        Above the plot (default: the run's scenario and controller, as recorded).
     """
 
-    def __init__(self, result, robot=None, camera="follow", span=1.6, size=(6.4, 4.8), dpi=100):
+    def __init__(self, result, robot=None, camera="follow", span=1.6, size=(8.0, 6.0), dpi=100, title=None):
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        from matplotlib.ticker import MaxNLocator, MultipleLocator
 
         if camera not in ("follow", "fixed"):
             raise ValueError(f"camera: must be 'follow' or 'fixed', got {camera!r}")
@@ -90,37 +117,80 @@ class Animator:
         self.robot = robot or robot_of(result)
         self.camera, self.span = camera, float(span)
         self.fig = plt.figure(figsize=size, dpi=dpi)
-        self.ax = self.fig.add_subplot(projection="3d")
+        self.ax = self.fig.add_axes((0.0, 0.02, 0.70, 0.90), projection="3d")
         ax = self.ax
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-        ax.set_zlabel("altitude [m]")
-        ref = _plot(result.xi_ed[:, :3])
-        ax.plot(ref[:, 0], ref[:, 1], ref[:, 2], "k--", lw=0.8, label="reference")
-        (self.trace,) = ax.plot([], [], [], color="tab:red", lw=1.0, label="tool")
+        for axis, label in ((ax.xaxis, "x [m]"), (ax.yaxis, "y [m]"), (ax.zaxis, "altitude [m]")):
+            # fixed: three labelled ticks; follow: a grid of GRID_M squares (its numbers would change every frame)
+            axis.set_major_locator(MaxNLocator(3) if camera == "fixed" else MultipleLocator(GRID_M))
+            axis.set_label_text(label, fontsize=8)
+        ax.tick_params(labelsize=7)
+        if camera == "follow":
+            ax.set_xticklabels([])
+            ax.set_yticklabels([])
+            ax.set_zticklabels([])
+        stride = max(1, result.samples // PATH_POINTS)
+        self._stride = stride
+        self._ref = _plot(result.xi_ed[::stride, :3])
+        self._path = _plot(result.xi_e[:, :3])
+        color = {k: c for k, (_, c) in ELEMENTS.items()}
+        (self.reference,) = ax.plot([], [], [], "--", color=color["reference"], lw=0.8)
+        (self.trace,) = ax.plot([], [], [], color=color["trace"], lw=1.0)
         n = self.robot.rotors.count
-        self.arms = [ax.plot([], [], [], color="0.3", lw=2.0)[0] for _ in range(n)]
-        self.discs = [ax.plot([], [], [], color="tab:blue", lw=1.0)[0] for _ in range(n)]
-        self.thrusts = [ax.plot([], [], [], color="tab:orange", lw=1.5)[0] for _ in range(n)]
-        (self.links,) = ax.plot([], [], [], color="tab:green", lw=2.5, marker="o", ms=3)
-        self.tool = [ax.plot([], [], [], color=c, lw=1.2)[0] for c in ("r", "g", "b")]
-        (self.wind,) = ax.plot([], [], [], color="tab:cyan", lw=1.5, label="wind")
-        (self.center,) = ax.plot([], [], [], "o", color=BODY_COLOR, ms=6)
-        self.clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes)
-        ax.legend(loc="upper right", fontsize=7)
+        self.arms = [ax.plot([], [], [], color=color["arms"], lw=2.0)[0] for _ in range(n)]
+        self.discs = [ax.plot([], [], [], color=color["discs"], lw=1.0)[0] for _ in range(n)]
+        self.thrusts = [ax.plot([], [], [], color=color["thrusts"], lw=1.5)[0] for _ in range(n)]
+        (self.links,) = ax.plot([], [], [], color=color["links"], lw=2.5, marker="o", ms=3)
+        self.tool = [ax.plot([], [], [], color=c, lw=1.2)[0] for c in color["tool"]]
+        (self.wind,) = ax.plot([], [], [], color=color["wind"], lw=1.5)
+        (self.center,) = ax.plot([], [], [], "o", color=color["center"], ms=6)
+        self.clock = self.fig.text(0.72, 0.12, "", fontsize=10, family="monospace")
+        self.fig.suptitle(title if title is not None else self._title(), fontsize=10)
+        self._legend()
         if camera == "fixed":
-            pts = np.vstack([_plot(result.xi[:, :3]), ref])
+            pts = np.vstack([_plot(result.xi[:, :3]), self._ref])
             lo, hi = pts.min(axis=0) - 0.5, pts.max(axis=0) + 0.5
             mid, half = (lo + hi) / 2, (hi - lo).max() / 2
             self._limits(mid, half)
         hover = self.robot.hover_rotor_speed
         self.thrust_scale = 0.25 / max(hover * hover, 1e-9)  # hover thrust drawn 0.25 m long
         self.wind_scale = 0.1                                 # m per N
+        self._background = None
+
+    def _static(self):
+        """The figure without the plot and the clock (title, legend), drawn once and reused by every frame."""
+        self.ax.set_visible(False)
+        self.clock.set_visible(False)
+        self.fig.canvas.draw()
+        self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+        self.ax.set_visible(True)
+        self.clock.set_visible(True)
+
+    def _title(self):
+        meta = self.result.meta
+        parts = [str(meta[k]) for k in ("scenario", "controller") if meta.get(k)]
+        return " / ".join(parts) if parts else "tiltquad run"
+
+    def _legend(self):
+        from matplotlib.legend_handler import HandlerTuple
+        from matplotlib.lines import Line2D
+
+        handles, labels = [], []
+        for key, (label, color) in ELEMENTS.items():
+            style = {"reference": dict(ls="--", lw=0.8), "center": dict(ls="", marker="o", ms=6),
+                     "links": dict(lw=2.5, marker="o", ms=3)}.get(key, dict(lw=1.5))
+            if isinstance(color, tuple):
+                handles.append(tuple(Line2D([], [], color=c, **style) for c in color))
+            else:
+                handles.append(Line2D([], [], color=color, **style))
+            labels.append(label)
+        self.fig.legend(handles, labels, loc="upper left", bbox_to_anchor=(0.70, 0.90), fontsize=8, frameon=False,
+                        handler_map={tuple: HandlerTuple(ndivide=None)}, handlelength=2.5)
 
     def _limits(self, mid, half):
         self.ax.set_xlim(mid[0] - half, mid[0] + half)
         self.ax.set_ylim(mid[1] - half, mid[1] + half)
         self.ax.set_zlim(mid[2] - half, mid[2] + half)
+        self._box = (np.asarray(mid) - half, np.asarray(mid) + half)
 
     @staticmethod
     def _set(line, pts):
@@ -136,6 +206,9 @@ class Animator:
         res, L = self.result, self.robot.rotors.arm_length
         geo = vehicle_geometry(self.robot, res.xi[k], res.alpha[k], res.xi_e[k])
         c = geo.center
+        if self.camera == "follow":
+            self._limits(_plot(c), self.span / 2)
+        lo, hi = self._box
         for i in range(len(self.arms)):
             self._set(self.arms[i], _plot([c, geo.rotors[i]]))
             n = geo.normals[i]
@@ -154,19 +227,17 @@ class Animator:
             self._set(line, _plot([geo.joints[-1], geo.joints[-1] + 0.1 * axis]))
         self._set(self.wind, _plot([c, c + self.wind_scale * res.wind[k]]))
         self._set(self.center, _plot([c]))
-        self._set(self.trace, _plot(res.xi_e[: k + 1, :3]))
-        self.clock.set_text(f"t = {res.t[k]:6.2f} s")
-        if self.camera == "follow":
-            self._limits(_plot(c), self.span / 2)
+        self._set(self.reference, _inside(self._ref, lo, hi))
+        flown = np.vstack([self._path[: k + 1: self._stride], self._path[k: k + 1]])
+        self._set(self.trace, _inside(flown, lo, hi))
+        w = res.wind[k]
+        grid = f"\ngrid {GRID_M:g} m" if self.camera == "follow" else ""
+        self.clock.set_text(f"t = {res.t[k]:6.2f} s\n|wind| = {np.linalg.norm(w):5.2f} N{grid}")
 
     def frame_times(self, fps, speed, start=None, end=None):
         """Simulated times of the frames: every ``speed / fps`` s from ``start`` to ``end``."""
         t = self.result.t
-        start = t[0] if start is None else start
-        end = t[-1] if end is None else end
-        if not (fps > 0 and speed > 0):
-            raise ValueError(f"fps and speed must be > 0, got {fps} and {speed}")
-        return np.arange(start, end + 1e-9, speed / fps)
+        return frame_times(t[0] if start is None else start, t[-1] if end is None else end, fps, speed)
 
     def project(self, k, point):
         """Pixel (column, row from the top) where world point ``point`` (3,) appears in the frame of sample ``k``."""
@@ -182,32 +253,14 @@ class Animator:
 
     def frame(self, k):
         """The frame of sample ``k`` as an RGB array (rows, columns, 3)."""
+        if self._background is None:
+            self._static()
         self.draw(k)
-        self.fig.canvas.draw()
-        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
-
-    def save(self, path, fps=15, speed=1.0, start=None, end=None):
-        """Write the animation to ``path`` (.gif or .mp4); returns the number of frames."""
-        from pathlib import Path
-
-        from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
-
-        times = self.frame_times(fps, speed, start, end)
-        indices = [self.sample_at(t) for t in times]
-        suffix = Path(path).suffix.lower()
-        if suffix == ".gif":
-            writer = PillowWriter(fps=fps)
-        elif suffix == ".mp4":
-            import matplotlib
-            import imageio_ffmpeg
-
-            matplotlib.rcParams["animation.ffmpeg_path"] = imageio_ffmpeg.get_ffmpeg_exe()
-            writer = FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])
-        else:
-            raise ValueError(f"out: the animation file must end in .gif or .mp4, got {path}")
-        anim = FuncAnimation(self.fig, lambda i: self.draw(indices[i]), frames=len(indices), blit=False)
-        anim.save(str(path), writer=writer)
-        return len(indices)
+        canvas = self.fig.canvas
+        canvas.restore_region(self._background)
+        self.fig.draw_artist(self.ax)
+        self.fig.draw_artist(self.clock)
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
     def close(self):
         import matplotlib.pyplot as plt
@@ -215,10 +268,136 @@ class Animator:
         plt.close(self.fig)
 
 
-def animate(result, path, fps=15, speed=1.0, camera="follow", start=None, end=None, robot=None, size=(6.4, 4.8), dpi=100):
-    """Render ``result`` to ``path`` (.gif or .mp4); returns the number of frames written."""
-    anim = Animator(result, robot=robot, camera=camera, size=size, dpi=dpi)
+def frame_times(start, end, fps, speed):
+    """Simulated times of the frames: every ``speed / fps`` s from ``start`` to ``end`` (s)."""
+    if not (fps > 0 and speed > 0):
+        raise ValueError(f"fps and speed must be > 0, got {fps} and {speed}")
+    return np.arange(start, end + 1e-9, speed / fps)
+
+
+def gif_durations(n, fps):
+    """Frame durations (ms, multiples of 10: GIF counts hundredths) whose running sum stays within
+    5 ms of ``i / fps``: 15 fps plays at 15 fps (70, 70, 60 ms ...), not at the 16.7 of 60 ms frames."""
+    edges = np.round(np.arange(n + 1) * 100.0 / fps).astype(int)
+    return [int(10 * max(1, d)) for d in np.diff(edges)]
+
+
+def _palette_image(first):
+    """A fixed 255-colour palette for the whole GIF: the first frame's colours and every drawn
+    colour blended toward white (anti-aliased edges), so that no frame needs a palette of its own."""
+    from matplotlib.colors import to_rgb
+    from PIL import Image
+
+    colors = []
+    for _, c in ELEMENTS.values():
+        colors += [to_rgb(x) for x in (c if isinstance(c, tuple) else (c,))]
+    blend = np.linspace(0.0, 1.0, 16)[:, None]
+    swatch = (255 * np.vstack([(1 - blend) * np.array(c) + blend for c in colors])).astype(np.uint8)  # (m, 3)
+    width = first.shape[1]
+    strip = np.full((8, width, 3), 255, np.uint8)  # 8 rows of swatches under the frame
+    m = min(width, len(swatch))
+    strip[:, :m] = swatch[None, :m]
+    mosaic = np.vstack([first, strip])
+    return Image.fromarray(mosaic).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+
+
+_WORKER = {}
+
+
+def _worker_setup(result, options):
+    _WORKER["animator"] = Animator(result, **options)
+
+
+def _worker_frames(indices):
+    anim = _WORKER["animator"]
+    return [anim.frame(k) for k in indices]
+
+
+def _frames(result, indices, options, jobs):
+    """Yield the RGB frames of samples ``indices`` in order, drawn here or on ``jobs`` processes."""
+    from ..parallel import TaskRunner
+
+    chunks = [indices[i: i + CHUNK] for i in range(0, len(indices), CHUNK)]
+    jobs = max(1, min(int(jobs), len(chunks)))
+    if jobs == 1:
+        anim = Animator(result, **options)
+        try:
+            for k in indices:
+                yield anim.frame(k)
+        finally:
+            anim.close()
+        return
+    done, next_chunk = {}, 0
+    with TaskRunner(jobs=jobs, window=2 * jobs, setup=_worker_setup, setup_args=(result, options)) as runner:
+        runner.submit_from((i, _worker_frames, (chunk,)) for i, chunk in enumerate(chunks))
+        for i, frames in runner.results():
+            done[i] = frames
+            while next_chunk in done:
+                yield from done.pop(next_chunk)
+                next_chunk += 1
+
+
+def animate(result, path, fps=15, speed=1.0, camera="follow", start=None, end=None, robot=None,
+            size=(8.0, 6.0), dpi=100, jobs=1, title=None):
+    """Render ``result`` to ``path`` (.gif or .mp4); returns the number of frames written.
+
+    ``fps`` frames per second of the file, ``speed`` simulated seconds per second of video,
+    ``start``/``end`` the simulated times shown (s), ``size`` in inches at ``dpi`` (800 x 600
+    by default), ``jobs`` processes drawing frames.
+    """
+    from pathlib import Path
+
+    from ..progress import bar
+
+    suffix = Path(path).suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise ValueError(f"out: the animation file must end in .gif or .mp4, got {path}")
+    t = result.t
+    times = frame_times(t[0] if start is None else start, t[-1] if end is None else end, fps, speed)
+    indices = [int(np.clip(np.searchsorted(t, x - 1e-12), 0, result.samples - 1)) for x in times]
+    if not indices:
+        raise ValueError(f"start/end: no frame between {start} and {end} s")
+    options = dict(robot=robot, camera=camera, size=size, dpi=dpi, title=title)
+    progress = bar(len(indices), f"animation {Path(path).name}", unit="frame")
+    frames = _frames(result, indices, options, jobs)
     try:
-        return anim.save(path, fps=fps, speed=speed, start=start, end=end)
+        if suffix == ".gif":
+            _write_gif(path, frames, fps, len(indices), progress)
+        else:
+            _write_mp4(path, frames, fps, progress)
     finally:
-        anim.close()
+        frames.close()
+        progress.close()
+    return len(indices)
+
+
+def _write_gif(path, frames, fps, n, progress):
+    from PIL import Image
+
+    palette, images = None, []
+    for rgb in frames:
+        if palette is None:
+            palette = _palette_image(rgb)
+        images.append(Image.fromarray(rgb).quantize(palette=palette, dither=Image.Dither.NONE))
+        progress.update(1)
+    images[0].save(path, format="GIF", save_all=True, append_images=images[1:], duration=gif_durations(n, fps),
+                   loop=0, optimize=False, disposal=1)
+
+
+def _write_mp4(path, frames, fps, progress):
+    import imageio_ffmpeg
+
+    writer = None
+    try:
+        for rgb in frames:
+            if writer is None:
+                h, w = rgb.shape[:2]
+                writer = imageio_ffmpeg.write_frames(str(path), (w, h), fps=fps, codec="libx264", pix_fmt_in="rgb24",
+                                                     pix_fmt_out="yuv420p", macro_block_size=2, ffmpeg_log_level="error",
+                                                     output_params=["-f", "mp4"])
+                writer.send(None)
+            writer.send(np.ascontiguousarray(rgb))
+            progress.update(1)
+    finally:
+        if writer is not None:
+            writer.close()

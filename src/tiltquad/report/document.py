@@ -9,6 +9,7 @@ import numpy as np
 from ..sim.result import COORDS
 from ..variants import label
 from . import figures
+from .findings import partial_claims_section, tool_error_table, tool_space_figure
 from .tables import Section, Table, fmt as _fmt
 
 
@@ -19,6 +20,17 @@ def _ctrls(doc):
 
 def _runs_by(doc):
     return {(r["scenario"], r["controller"], r["wind"]): r for r in doc["runs"]}
+
+
+def _wind_text(doc, scenario):
+    """The wind of a scenario's runs with wind, as the runs recorded it."""
+    return next((r["wind_description"] for r in doc["runs"] if r["scenario"] == scenario and r["wind"]
+                 and r.get("wind_description")), "wind")
+
+
+def _drawn(kind, runs):
+    """Caption tail naming the runs a figure draws."""
+    return f" - runs {', '.join(f'{kind}-{c}-wind' for c in runs)}"
 
 
 def _stabilization_section(doc, results, fig_dir):
@@ -53,13 +65,15 @@ def _stabilization_section(doc, results, fig_dir):
     wind_runs = {c: results.get(f"stabilization-{c}-wind") for c in ctrls}
     wind_runs = {c: r for c, r in wind_runs.items() if r is not None and r.samples > 1}
     if wind_runs:
+        wind = _wind_text(doc, "stabilization")
+        tail = _drawn("stabilization", wind_runs)
         items = [
-            ("fig02-stabilization-position.png", "Fig. 2: position", lambda p: figures.state_figure(wind_runs, "position", "Stabilization: position (wind 0-12.5 s)", p)),
-            ("fig03-stabilization-orientation.png", "Fig. 3: orientation", lambda p: figures.state_figure(wind_runs, "orientation", "Stabilization: orientation", p)),
-            ("fig04-stabilization-joints.png", "Fig. 4: joint angles", lambda p: figures.state_figure(wind_runs, "joints", "Stabilization: joint angles", p)),
-            ("fig05-stabilization-rotor-speed.png", "Fig. 5: rotor speeds", lambda p: figures.input_figure(wind_runs, "w", "rad/s", "Stabilization: rotor speeds", p)),
-            ("fig06-stabilization-tilt.png", "Fig. 6: tilt angles", lambda p: figures.input_figure(wind_runs, "alpha", "deg", "Stabilization: tilt angles", p, scale=180 / np.pi)),
-            ("fig07-stabilization-torque.png", "Fig. 7: joint torques", lambda p: figures.input_figure(wind_runs, "tau", "N m", "Stabilization: joint torques", p)),
+            ("fig02-stabilization-position.png", "Fig. 2: position" + tail, lambda p: figures.state_figure(wind_runs, "position", f"Stabilization: position ({wind})", p)),
+            ("fig03-stabilization-orientation.png", "Fig. 3: orientation" + tail, lambda p: figures.state_figure(wind_runs, "orientation", f"Stabilization: orientation ({wind})", p)),
+            ("fig04-stabilization-joints.png", "Fig. 4: joint angles" + tail, lambda p: figures.state_figure(wind_runs, "joints", f"Stabilization: joint angles ({wind})", p)),
+            ("fig05-stabilization-rotor-speed.png", "Fig. 5: rotor speeds" + tail, lambda p: figures.input_figure(wind_runs, "w", "rad/s", f"Stabilization: rotor speeds ({wind})", p)),
+            ("fig06-stabilization-tilt.png", "Fig. 6: tilt angles" + tail, lambda p: figures.input_figure(wind_runs, "alpha", "deg", f"Stabilization: tilt angles ({wind})", p, scale=180 / np.pi)),
+            ("fig07-stabilization-torque.png", "Fig. 7: joint torques" + tail, lambda p: figures.input_figure(wind_runs, "tau", "N m", f"Stabilization: joint torques ({wind})", p)),
         ]
         for name, caption, draw in items:
             draw(fig_dir / name)
@@ -67,7 +81,7 @@ def _stabilization_section(doc, results, fig_dir):
     return sec
 
 
-def _tracking_section(doc, results, fig_dir):
+def _tracking_section(doc, results, fig_dir, jobs=1):
     from ..paper import TABLE_III
 
     runs = _runs_by(doc)
@@ -132,58 +146,77 @@ def _tracking_section(doc, results, fig_dir):
     if wind_runs:
         target = next(iter(wind_runs.values())).xi_ed[:, :3]
         paths = {c: r.xi_e[:, :3] for c, r in wind_runs.items()}
+        wind = _wind_text(doc, "tracking")
+        tail = _drawn("tracking", wind_runs)
         items = [
-            ("fig08-tracking-tool-path.png", "Fig. 8: tool path in 3-D", lambda p: figures.path_figure(wind_runs, paths, target, "Tracking: tool path", p)),
-            ("fig09-tracking-position.png", "Fig. 9: position", lambda p: figures.state_figure(wind_runs, "position", "Tracking: position (wind 0-12.5 s)", p)),
-            ("fig10-tracking-orientation.png", "Fig. 10: orientation", lambda p: figures.state_figure(wind_runs, "orientation", "Tracking: orientation", p)),
-            ("fig11-tracking-joints.png", "Fig. 11: joint angles", lambda p: figures.state_figure(wind_runs, "joints", "Tracking: joint angles", p)),
-            ("fig12-tracking-rotor-speed.png", "Fig. 12: rotor speeds", lambda p: figures.input_figure(wind_runs, "w", "rad/s", "Tracking: rotor speeds", p)),
-            ("fig13-tracking-tilt.png", "Fig. 13: tilt angles", lambda p: figures.input_figure(wind_runs, "alpha", "deg", "Tracking: tilt angles", p, scale=180 / np.pi)),
-            ("fig14-tracking-torque.png", "Fig. 14: joint torques", lambda p: figures.input_figure(wind_runs, "tau", "N m", "Tracking: joint torques", p)),
-            ("fig15-tracking-errors.png", "Tracking errors |e1| (log scale; the data of Table III)", lambda p: figures.error_figure(wind_runs, "Tracking: |e1|", p)),
+            ("fig08-tracking-tool-path.png", "Fig. 8: tool path in 3-D" + tail, lambda p: figures.path_figure(wind_runs, paths, target, f"Tracking: tool path ({wind})", p)),
+            ("fig08b-tracking-tool-error.png", "The tool's error in task space, position and orientation (log scale; "
+             "what Fig. 8 shows at full scale, where the paths overlap)" + tail,
+             lambda p: tool_space_figure(wind_runs, p, t_mark=2.5)),
+            ("fig09-tracking-position.png", "Fig. 9: position" + tail, lambda p: figures.state_figure(wind_runs, "position", f"Tracking: position ({wind})", p)),
+            ("fig10-tracking-orientation.png", "Fig. 10: orientation" + tail, lambda p: figures.state_figure(wind_runs, "orientation", f"Tracking: orientation ({wind})", p)),
+            ("fig11-tracking-joints.png", "Fig. 11: joint angles" + tail, lambda p: figures.state_figure(wind_runs, "joints", f"Tracking: joint angles ({wind})", p)),
+            ("fig12-tracking-rotor-speed.png", "Fig. 12: rotor speeds" + tail, lambda p: figures.input_figure(wind_runs, "w", "rad/s", f"Tracking: rotor speeds ({wind})", p)),
+            ("fig13-tracking-tilt.png", "Fig. 13: tilt angles" + tail, lambda p: figures.input_figure(wind_runs, "alpha", "deg", f"Tracking: tilt angles ({wind})", p, scale=180 / np.pi)),
+            ("fig14-tracking-torque.png", "Fig. 14: joint torques" + tail, lambda p: figures.input_figure(wind_runs, "tau", "N m", f"Tracking: joint torques ({wind})", p)),
+            ("fig15-tracking-errors.png", "Tracking errors |e1| per coordinate (log scale; the data of Table III)" + tail,
+             lambda p: figures.error_figure(wind_runs, f"Tracking: |e1| ({wind})", p)),
         ]
         for name, caption, draw in items:
             draw(fig_dir / name)
             sec.figures.append((name, caption))
+        table = tool_error_table(doc)
+        if table is not None:
+            sec.tables.append(table)
         from .animation import animate
 
         for ctrl, res in wind_runs.items():
             name = f"anim-tracking-{ctrl}-wind.gif"
-            animate(res, fig_dir / name, fps=8, speed=3.0, camera="follow", size=(5.0, 4.0), dpi=80)
-            sec.figures.append((name, f"Animation: tracking with wind, {label(ctrl)} (3x real time)"))
+            animate(res, fig_dir / name, fps=8, speed=3.0, camera="follow", jobs=jobs,
+                    title=f"tracking-{ctrl}-wind ({label(ctrl)}), 3x real time")
+            sec.figures.append((name, f"Animation: run tracking-{ctrl}-wind, {label(ctrl)}, {wind}, 3x real time, "
+                                      "the camera following the vehicle"))
     return sec
+
+
+MEASURES = [
+    "peak: the largest |u| of the run.",
+    "RMS (effort): the root mean square of u over the run; what the actuator spends.",
+    "TV per s (total variation per second): the sum of |u[k+1] - u[k]| over the run divided by its "
+    "duration; a chattering input moves a lot without going anywhere, and this counts every move.",
+    "share > 50 Hz: the fraction of the input's power (its variance after removing each 1 s segment's trend) "
+    "at frequencies above 50 Hz, from a Welch estimate over 1 s Hann segments; 0 for a smooth input, near 1 "
+    "for one that is all chattering. A sustained oscillation counts in every segment, a transient in one.",
+    "limit cycle: over the last 10 s of a run, the RMS sample-to-sample change of the rotor speeds and the "
+    "peak-to-peak of their fast part (the signal minus its 21-sample moving average), both relative to the "
+    "hover rotor speed: the small oscillation the sampled super-twisting law keeps around S = 0 at 1 kHz.",
+]
 
 
 def _inputs_section(doc):
     sec = Section("Inputs: chattering, effort and the sampled limit cycle")
-    sec.paragraphs.append(
-        "Per actuator (rotors 1-4, tilts 1-4, joints 1-2): peak |u|; RMS over the run (effort); total variation per second; share of the "
-        "input's power above 50 Hz (Welch estimate over 1 s Hann segments with their trend removed, so a sustained "
-        "oscillation counts in every segment and a transient in one). The digital super-twisting "
-        "law keeps a small limit cycle around S = 0 when sampled at 1 kHz; it is measured over the last 10 s "
-        "of each run as the RMS sample-to-sample change of the rotor speeds and as the peak-to-peak of their "
-        "fast part (the signal minus its 21-sample moving average), both relative to the hover rotor speed.")
-    header = ["run", "input", "peak", "RMS (effort)", "TV per s", "share > 50 Hz"]
+    sec.paragraphs.append("Per actuator (rotors 1-4, tilts 1-4, joints 1-2), one row each. The measures:")
+    sec.paragraphs += MEASURES
+    header = ["run", "actuator", "peak", "RMS (effort)", "TV per s", "share > 50 Hz"]
+    units = {"w": ("w", "rad/s"), "alpha": ("alpha", "rad"), "tau": ("tau", "N m")}
     rows = []
-    units = {"w": "rad/s", "alpha": "rad", "tau": "N m"}
     for r in doc["runs"]:
         for name in ("w", "alpha", "tau"):
             m = (r.get("inputs") or {}).get(name)
             if not m:
                 continue
-            rows.append([r["id"], f"{name} [{units[name]}]", " ".join(_fmt(v, 3) for v in m["peak"]),
-                         " ".join(_fmt(v, 3) for v in m["rms"]), " ".join(_fmt(v, 3) for v in m["tv_per_s"]), " ".join(_fmt(v, 2) for v in m["hf_share"])])
+            sym, unit = units[name]
+            for i in range(len(m["peak"])):
+                rows.append([r["id"], f"{sym}{i + 1} [{unit}]", _fmt(m["peak"][i], 3), _fmt(m["rms"][i], 3),
+                             _fmt(m["tv_per_s"][i], 3), _fmt(m["hf_share"][i], 2)])
     sec.tables.append(Table("Input measures, per actuator", header, rows))
-    header = ["run", "RMS sample-to-sample change of w / hover speed", "peak-to-peak of fast part / hover speed",
-              "fast part p-p / plotted range: w", "alpha", "tau"]
+    header = ["run", "rotor", "RMS sample-to-sample change / hover speed", "fast part peak-to-peak / hover speed"]
     rows = []
     for r in doc["runs"]:
         lc = r.get("limit_cycle")
         if lc:
-            share = [" ".join(f"{100 * p / max(g, 1e-300):.2f}%" for p, g in zip(r["inputs"][k]["limit_cycle_pp"], r["inputs"][k]["range"]))
-                     for k in ("w", "alpha", "tau")]
-            rows.append([r["id"], " ".join(f"{100 * v:.3f}%" for v in lc["w_jitter_rms_over_hover"]),
-                         " ".join(f"{100 * v:.3f}%" for v in lc["w_pp_over_hover"])] + share)
+            for i, (j, pp) in enumerate(zip(lc["w_jitter_rms_over_hover"], lc["w_pp_over_hover"])):
+                rows.append([r["id"], f"w{i + 1}", f"{100 * j:.3f} %", f"{100 * pp:.3f} %"])
     if rows:
         hover = doc["runs"][0].get("limit_cycle", {}).get("hover_rotor_speed", float("nan"))
         sec.tables.append(Table(f"Rotor-speed limit cycle over the last 10 s (hover speed {hover:.1f} rad/s)", header, rows))
@@ -250,29 +283,34 @@ def _saturation_section(doc, results, fig_dir):
                          " ".join(f"{v:.2f}" for v in sat["alpha"]), " ".join(f"{v:.2f}" for v in sat["tau"])])
     sec.tables.append(Table("Time at a limit [s], per actuator", ["run", "status", "w", "alpha", "tau"], rows))
     runs = {k: v for k, v in results.items() if k.endswith("-wind") and v.samples > 1}
-    limits = next((r["limits"] for r in doc["runs"] if r.get("limits")), None)
-    if runs and limits:
-        from ..robot import Actuators
-
-        figures.saturation_figure(runs, Actuators(**limits), fig_dir / "saturation-timeline.png")
+    if runs:
+        figures.saturation_figure(runs, fig_dir / "saturation-timeline.png")
         sec.figures.append(("saturation-timeline.png", "Saturation timeline of the runs with wind"))
     return sec
 
 
-def _sections(doc, results, fig_dir):
+def _sections(doc, results, fig_dir, jobs=1):
     conv = Section("Conventions and integrator", paragraphs=list(CONVENTIONS))
     runs = Section("Runs")
     runs.tables.append(Table("Runs, status and cost", ["run", "status", "samples", "wall [s]", "real-time factor"],
                              [[r["id"], r["status"], str(r["samples"]), _fmt(r.get("wall_s"), 3),
                                _fmt(r.get("real_time_factor"), 3)] for r in doc["runs"]]))
-    runs.paragraphs.append("Every signal of every run is in runs/<run>.csv (one column per component) and "
-                           "runs/<run>.npz (numpy.load); results.json holds the measures.")
+    series = doc.get("series") or {}
+    runs.paragraphs.append(
+        f"Every signal of every run is in runs/<run>.npz ({series.get('precision', 'float64')}; "
+        "tiltquad.sim.load_result reads it, and `tiltquad export-mat` writes it for MATLAB)"
+        + ("; runs/<run>.csv holds the same, one column per component" if series.get("csv") else
+           " (CSV copies with `tiltquad reproduce --csv`)") + ". results.json holds the measures, computed in float64.")
     from .supertwisting import implicit_section, lag_sweep_section, variants_section
 
-    out = [_claims_section(doc)]
+    from .. import scenarios
+    from ..robot import Robot
+
+    w_max = scenarios.load("realistic-stabilization").robot.actuators.w_max
+    out = [_claims_section(doc), partial_claims_section(doc, results, Robot().hover_rotor_speed, w_max)]
     if doc.get("set") == "realistic":
         out += [variants_section(doc), lag_sweep_section(doc)]
-    out += [_stabilization_section(doc, results, fig_dir), _tracking_section(doc, results, fig_dir),
+    out += [_stabilization_section(doc, results, fig_dir), _tracking_section(doc, results, fig_dir, jobs),
             implicit_section(doc), _inputs_section(doc)]
     if any(any(any(v) for v in (r.get("saturated_s") or {}).values()) for r in doc["runs"]) or doc.get("set") == "realistic":
         out.append(_saturation_section(doc, results, fig_dir))
@@ -294,29 +332,36 @@ def _markdown(title, sections):
     return "\n".join(out)
 
 
+def _slug(text):
+    """An HTML id for a section title: lower case words joined by '-'."""
+    import re
+
+    return "-".join(re.findall(r"[a-z0-9]+", text.lower()))
+
+
 def _html(title, sections):
     e = html.escape
     out = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">", f"<title>{e(title)}</title>",
            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.4}"
-           "table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.85em}th,td{border:1px solid #bbb;"
+           ".wide{overflow-x:auto}table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.85em}td{white-space:nowrap}th,td{border:1px solid #bbb;"
            "padding:3px 7px;text-align:right}th{background:#eee}td:first-child{text-align:left}"
            "figure{margin:1em 0}img{max-width:100%}figcaption{font-style:italic}</style></head><body>",
            f"<h1>{e(title)}</h1>"]
     for sec in sections:
-        out.append(f"<h2>{e(sec.title)}</h2>")
+        out.append(f"<h2 id=\"{_slug(sec.title)}\">{e(sec.title)}</h2>")
         out += [f"<p>{e(p)}</p>" for p in sec.paragraphs]
         for tab in sec.tables:
-            out.append(f"<table><caption>{e(tab.caption)}</caption><thead><tr>"
+            out.append(f"<div class=\"wide\"><table><caption>{e(tab.caption)}</caption><thead><tr>"
                        + "".join(f"<th>{e(h)}</th>" for h in tab.header) + "</tr></thead><tbody>")
             out += ["<tr>" + "".join(f"<td>{e(str(c))}</td>" for c in row) + "</tr>" for row in tab.rows]
-            out.append("</tbody></table>")
+            out.append("</tbody></table></div>")
         for name, caption in sec.figures:
-            out.append(f"<figure><img src=\"figures/{e(name)}\" alt=\"{e(caption)}\"><figcaption>{e(caption)}</figcaption></figure>")
+            out.append(f"<figure id=\"fig-{_slug(name.rsplit('.', 1)[0])}\"><img src=\"figures/{e(name)}\" alt=\"{e(caption)}\"><figcaption>{e(caption)}</figcaption></figure>")
     out.append("</body></html>")
     return "\n".join(out)
 
 
-def write_report(out_dir, doc, results):
+def write_report(out_dir, doc, results, jobs=1):
     """Draw the figures into ``out_dir/figures`` and write ``report.md`` and ``report.html``.
 
     Parameters
@@ -326,11 +371,13 @@ def write_report(out_dir, doc, results):
         The ``results.json`` document.
     results : dict of str to SimResult
         The runs by id (for the figures).
+    jobs : int
+        Processes drawing the animations' frames.
     """
     out = Path(out_dir)
     fig_dir = out / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
-    sections = _sections(doc, results, fig_dir)
+    sections = _sections(doc, results, fig_dir, jobs)
     title = ("tiltquad: the BSTSMC paper's simulation study, re-done" if doc.get("set", "paper") == "paper" else
              f"tiltquad: the paper's study, {doc['set']} set (limits, lags, Dryden wind, payload; "
              + ", ".join(label(c) for c in doc.get("controllers", [])) + ")")

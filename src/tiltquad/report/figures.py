@@ -108,19 +108,14 @@ def error_figure(runs, title, path):
     plt.close(fig)
 
 
-def saturation_figure(runs, actuators, path):
-    """One raster row per actuator (rotors, tilts, joints) per run: dark where its command is at a limit.
-
-    ``runs`` maps a run name to a SimResult; ``actuators`` is a :class:`~tiltquad.robot.Actuators`.
-    """
+def saturation_figure(runs, path):
+    """One raster row per actuator (rotors, tilts, joints) per run: dark where its command is at a limit
+    (the logged ``sat_w``, ``sat_alpha``, ``sat_tau``). ``runs`` maps a run name to a SimResult."""
     plt = _plt()
-    from ..actuation import ActuatorModel
 
     fig, axes = plt.subplots(len(runs), 1, figsize=(8, 1.2 + 1.1 * len(runs)), sharex=True, squeeze=False)
     for ax, (name, res) in zip(axes[:, 0], runs.items()):
-        model = ActuatorModel(actuators, res.w.shape[1])
-        rows = [np.concatenate(model.saturated(res.w[k], res.alpha[k], res.tau[k])) for k in range(res.samples)]
-        grid = np.array(rows, dtype=float).T
+        grid = np.hstack([res.sat_w, res.sat_alpha, res.sat_tau]).T.astype(float)
         ax.imshow(grid, aspect="auto", cmap="Greys", vmin=0, vmax=1, interpolation="nearest",
                   extent=(res.t[0], res.t[-1], grid.shape[0] - 0.5, -0.5))
         n = res.w.shape[1]

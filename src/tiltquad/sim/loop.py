@@ -216,9 +216,12 @@ def _compiled(plant, controller, allocation, table, xi, dxi, n_steps, sample_tim
         noise_xi, noise_dxi = sensor.noise(n)
         sense = loop.SensorPack(True, int(sensor.delay), noise_xi, noise_dxi)
     step = loop.StepPack(xi, dxi, int(n_steps), float(sample_time), int(substeps), tableau)
+    from ..kernel import compile_note
+
     try:
-        code, done, y = loop.run_loop(plant_pack, controller.pack(), plant.wind.pack(n_steps * sample_time),
-                                      allocation.pack(), ref, sense, step, logs)
+        with compile_note(loop.run_loop, "the simulation loop"):
+            code, done, y = loop.run_loop(plant_pack, controller.pack(), plant.wind.pack(n_steps * sample_time),
+                                          allocation.pack(), ref, sense, step, logs)
     except SystemError as exc:
         if interrupted(exc):  # Ctrl-C during the compiled loop: an interruption, not an internal error
             raise KeyboardInterrupt from None

@@ -157,11 +157,20 @@ class SimResult:
             blocks.append(arr)
         return labels, np.hstack(blocks)
 
-    def save_npz(self, path):
-        """Save every signal, the status, message and meta to a ``.npz`` file (``numpy.load``)."""
+    def save_npz(self, path, precision="float64"):
+        """Save every signal, the status, message and meta to a compressed ``.npz`` file.
+
+        ``precision``: 'float64' (default) stores every bit; 'float32' rounds the series to about
+        7 significant digits, for a quarter of the size (see :mod:`tiltquad.sim.store`). Read it
+        back with :func:`load_result`.
+        """
         import json
 
-        np.savez_compressed(path, status=str(self.status), message=self.message, meta=json.dumps(self.meta), **self.signals)
+        from .store import save
+
+        meta = dict(self.meta, stored_precision=precision)
+        save(path, self.signals, {"status": str(self.status), "message": self.message, "meta": json.dumps(meta)},
+             precision)
 
     def save_csv(self, path, fmt="%.10g"):
         """Save every signal as one CSV table (header: ``signal_component``)."""
@@ -173,6 +182,16 @@ def load_result(path):
     """Load a :class:`SimResult` saved by :meth:`SimResult.save_npz`."""
     import json
 
-    with np.load(path, allow_pickle=False) as data:
-        signals = {k: data[k] for k in data.files if k not in ("status", "message", "meta")}
-        return SimResult(str(data["status"]), str(data["message"]), signals, json.loads(str(data["meta"])))
+    from .store import load
+
+    import pickle
+    import zipfile
+
+    try:
+        signals, extra = load(path, ("status", "message", "meta"))
+    except (ValueError, KeyError, EOFError, zipfile.BadZipFile, pickle.UnpicklingError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a tiltquad result ({type(exc).__name__}: {exc})") from None
+    missing = [k for k in ("status", "message", "meta", "t") if k not in extra and k not in signals]
+    if missing:
+        raise ValueError(f"{path}: not a tiltquad result (no {', '.join(missing)})")
+    return SimResult(extra["status"], extra["message"], signals, json.loads(extra["meta"]))

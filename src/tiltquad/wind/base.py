@@ -18,6 +18,10 @@ from ..kernel import WIND_SIGNATURE, contiguous, first_class, wind_law
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
+    def describe(self):
+        """The wind in a few words, for plot titles and captions."""
+        return f"{self.kind} wind"
+
 
 class WindModel(ABC):
     """Contract for wind models.
@@ -96,6 +100,9 @@ class NoWind(CompiledWind):
         """No wind."""
 
         kind: Literal["none"] = "none"
+
+        def describe(self):
+            return "no wind"
 
     @classmethod
     def from_config(cls, config, base_dir=None):

@@ -33,6 +33,10 @@ class ConstantWind(CompiledWind):
         t_on: Real = 0.0
         t_off: Optional[Real] = None
 
+        def describe(self):
+            end = "the end" if self.t_off is None else f"{self.t_off:g} s"
+            return f"constant wind force {list(self.force)} N from {self.t_on:g} s to {end}"
+
     @classmethod
     def from_config(cls, config, base_dir=None):
         return cls(config.force, config.t_on, np.inf if config.t_off is None else config.t_off)

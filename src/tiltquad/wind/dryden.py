@@ -77,6 +77,9 @@ class DrydenWind(CompiledWind):
         min_speed: PositiveReal = 1.0
         dt: PositiveReal = 0.01
 
+        def describe(self):
+            return f"Dryden turbulence ({self.intensity}) on a mean wind of {list(self.mean)} m/s"
+
     @classmethod
     def from_config(cls, config, base_dir=None):
         return cls(config.intensity, config.altitude, config.mean, config.drag_area, config.air_density,

@@ -44,6 +44,9 @@ class OneMinusCosineGust(CompiledWind):
         start: Real = 1.0
         length: PositiveReal = 1.0
 
+        def describe(self):
+            return f"1-cosine gust of {list(self.amplitude)} N at {self.start:g}-{self.start + self.length:g} s"
+
     @classmethod
     def from_config(cls, config, base_dir=None):
         return cls(config.amplitude, config.start, config.length)

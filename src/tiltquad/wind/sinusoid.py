@@ -47,6 +47,9 @@ class SinusoidalWind(CompiledWind):
         t_on: Real = 0.0
         t_off: Real = 12.5
 
+        def describe(self):
+            return f"sinusoidal wind (Eq. 37) of {list(self.amplitude)} N on {self.t_on:g}-{self.t_off:g} s"
+
         @model_validator(mode="after")
         def _window(self):
             if self.t_off < self.t_on:

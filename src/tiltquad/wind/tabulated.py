@@ -53,6 +53,11 @@ class TabulatedWind(CompiledWind):
         kind: Literal["csv"] = "csv"
         file: str
 
+        def describe(self):
+            from pathlib import Path
+
+            return f"wind force from {Path(self.file).name}"
+
     @classmethod
     def from_config(cls, config, base_dir=None):
         path = Path(config.file)
