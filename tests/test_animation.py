@@ -61,3 +61,22 @@ def test_animate_command(short_run, tmp_path):
     bad = subprocess.run([sys.executable, "-m", "tiltquad", "animate", str(tmp_path / "r.npz"), "--out",
                           str(tmp_path / "r.avi")], capture_output=True, text=True)
     assert bad.returncode == 2 and "must end in .gif or .mp4" in bad.stderr
+
+
+def test_frames_are_800_by_600_with_a_legend_entry_for_every_drawn_element(short_run):
+    from tiltquad.report.animation import ELEMENTS
+
+    anim = Animator(short_run)
+    try:
+        frame = anim.frame(anim.sample_at(1.0))
+        assert frame.shape == (600, 800, 3)
+        legend = [t.get_text() for t in anim.fig.legends[0].get_texts()]
+        assert legend == [label for label, _ in ELEMENTS.values()]
+        # the reference path is cut at the followed box: mplot3d would draw it outside the axes
+        lo, hi = anim._box
+        xs, ys, zs = anim.reference.get_data_3d()
+        pts = np.column_stack([xs, ys, zs])
+        inside = pts[np.all(np.isfinite(pts), axis=1)]
+        assert len(inside) and np.all((inside >= lo - 1e-12) & (inside <= hi + 1e-12))
+    finally:
+        anim.close()

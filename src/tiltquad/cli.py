@@ -215,7 +215,8 @@ def cmd_animate(args):
     got = {}
     jobs = default_jobs() if args.jobs is None else args.jobs
     write_atomic(out, lambda p: got.update(frames=animate(result, p, fps=args.fps, speed=args.speed, camera=args.camera,
-                                                          start=args.start, end=args.end, jobs=jobs)))
+                                                          start=args.start, end=args.end, jobs=jobs,
+                                                          label=out.name)))
     print(f"wrote {out}: {got['frames']} frames at {args.fps:g} fps, {args.speed:g}x speed")
     return 0
 

@@ -338,12 +338,13 @@ def _frames(result, indices, options, jobs):
 
 
 def animate(result, path, fps=15, speed=1.0, camera="follow", start=None, end=None, robot=None,
-            size=(8.0, 6.0), dpi=100, jobs=1, title=None):
+            size=(8.0, 6.0), dpi=100, jobs=1, title=None, label=None):
     """Render ``result`` to ``path`` (.gif or .mp4); returns the number of frames written.
 
     ``fps`` frames per second of the file, ``speed`` simulated seconds per second of video,
     ``start``/``end`` the simulated times shown (s), ``size`` in inches at ``dpi`` (800 x 600
-    by default), ``jobs`` processes drawing frames.
+    by default), ``jobs`` processes drawing frames, ``label`` the name its progress bar shows
+    (default: the file's).
     """
     from pathlib import Path
 
@@ -358,7 +359,7 @@ def animate(result, path, fps=15, speed=1.0, camera="follow", start=None, end=No
     if not indices:
         raise ValueError(f"start/end: no frame between {start} and {end} s")
     options = dict(robot=robot, camera=camera, size=size, dpi=dpi, title=title)
-    progress = bar(len(indices), f"animation {Path(path).name}", unit="frame")
+    progress = bar(len(indices), f"animation {label or Path(path).name}", unit="frame")
     frames = _frames(result, indices, options, jobs)
     try:
         if suffix == ".gif":

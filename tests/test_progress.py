@@ -1,0 +1,61 @@
+"""Progress is shown to a person at a terminal and to nobody else; GIFs keep the frame rate they state."""
+
+import os
+import pty
+import subprocess
+import sys
+
+from tiltquad import scenarios
+
+
+def _run_with_terminal_stderr(args, cwd):
+    """Run the CLI with stderr on a pseudo-terminal; return (exit code, what the terminal got)."""
+    import fcntl
+    import struct
+    import termios
+
+    leader, follower = pty.openpty()
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # a terminal 100 columns wide
+    proc = subprocess.Popen([sys.executable, "-m", "tiltquad", *args], cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=follower, stdin=subprocess.DEVNULL)
+    os.close(follower)
+    chunks = []
+    while True:
+        try:
+            data = os.read(leader, 4096)
+        except OSError:
+            break
+        if not data:
+            break
+        chunks.append(data)
+    proc.wait(timeout=300)
+    os.close(leader)
+    return proc.returncode, b"".join(chunks).decode(errors="replace")
+
+
+def test_progress_shows_on_a_terminal_only_and_quiet_silences_it(tmp_path):
+    text = scenarios.text("paper-stabilization").replace("duration = 25.0", "duration = 2.0")
+    (tmp_path / "s.toml").write_text(text)
+    from tiltquad.assemble import run_scenario
+    from tiltquad.config import load_scenario
+
+    result = run_scenario(load_scenario(tmp_path / "s.toml"))
+    result.save_npz(tmp_path / "r.npz")
+    args = ["animate", str(tmp_path / "r.npz"), "--out", str(tmp_path / "a.gif"), "--jobs", "1"]
+    code, seen = _run_with_terminal_stderr(args, tmp_path)
+    assert code == 0 and "frame" in seen and "a.gif" in seen  # tqdm's bar: "animation a.gif: ... frame/s"
+    code, seen = _run_with_terminal_stderr(["--quiet", *args], tmp_path)
+    assert code == 0 and "frame" not in seen
+    piped = subprocess.run([sys.executable, "-m", "tiltquad", *args], cwd=tmp_path, capture_output=True, text=True)
+    assert piped.returncode == 0 and piped.stderr == ""  # not a terminal: nothing
+
+
+def test_gif_frame_durations_keep_the_stated_rate():
+    from tiltquad.report.animation import gif_durations
+
+    for fps in (15, 8, 10, 12.5, 24, 30):
+        d = gif_durations(300, fps)
+        assert all(x % 10 == 0 and x >= 10 for x in d)
+        elapsed = __import__("numpy").cumsum(d)
+        ideal = 1000 * __import__("numpy").arange(1, 301) / fps
+        assert abs(elapsed - ideal).max() <= 5.0 + 1e-9, fps
