@@ -13,6 +13,11 @@ The plant's dynamics are the structure-specialised kernels of :mod:`tiltquad.fas
 The controller, wind and allocation laws are first-class functions of fixed signatures
 (:mod:`tiltquad.kernel`), so this loop is compiled once, and cached, for every law.
 Its inputs are named records (:class:`PlantPack` ...), checked before they get here.
+
+What a run carries from one sample to the next is one record, :class:`Work`, so the samples
+(:func:`run_samples`) can be run all at once (:func:`run_loop`) or a few at a time, with the
+commands given in part or whole from outside: the learning environments of :mod:`tiltquad.envs`
+step the same loop.
 """
 
 from typing import NamedTuple
@@ -137,18 +142,125 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, t, y, held, tau, w_cmd
         lag_derivative_into(lim, y, 16, w_cmd, a_cmd, kbuf[st], 16)
 
 
-@kernel
-def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
-    """Run the closed loop; fills ``logs`` (a :class:`~tiltquad.sim.result.Logs`) and returns
-    ``(stop code, samples done, final chain-order state)`` (:class:`~tiltquad.status.Stop`).
+#: What drives the actuators at a sample (:func:`control_at`'s ``mode``): the controller's law alone,
+#: the law plus an added F_QM (N, N m; paper order), an F_QM given in place of the law (through the
+#: allocation), or the actuator commands given directly (speeds rad/s, tilts rad, joint torques N m).
+CONTROLLER, RESIDUAL, WRENCH, ACTUATORS = 0, 1, 2, 3
 
-    ``ctrl`` is a :class:`~tiltquad.control.ControllerPack`, ``wind`` a
-    :class:`~tiltquad.wind.WindPack`, ``alloc`` an :class:`~tiltquad.actuation.allocation.AllocationPack`;
-    the others are this module's records. The plant state is kept in chain order; the
-    controller and the logs use the paper's order. Every record is unpacked once, here.
+
+class Work(NamedTuple):
+    """What the loop carries from one sample to the next, and its scratch arrays: one record, made once
+    per run by :func:`new_work`, so that a run can be stepped a few samples at a time and resumed
+    (:mod:`tiltquad.envs` does). Paper order unless named chain order; shapes for ``n`` rotors.
+
+    The state: ``y`` (16 + actuator states,) the plant in chain order; ``par`` (78,) the plant's
+    parameters now (the carrying ones from the pick-up on); ``flags`` int64 (4,): carrying, the
+    controller may reuse the plant's terms now, before and after the pick-up; ``ring`` (delay + 1, 16)
+    the sensor's delay line; ``achieved`` (8,) the F_QM the last commands achieve; ``w_cmd, a_cmd``
+    (n,), ``tau_cmd`` (2,) the commands held; ``held`` (6,) their body wrench. The rest is scratch,
+    valid after :func:`sense_at` (``xi, dxi`` true and ``xm, dxm`` measured state of the sample; the
+    plant's ``M, hb, fr`` there) and :func:`control_at` (the sample's signals as logged).
+    """
+
+    y: np.ndarray
+    par: np.ndarray
+    flags: np.ndarray
+    ring: np.ndarray
+    achieved: np.ndarray
+    w_cmd: np.ndarray
+    a_cmd: np.ndarray
+    tau_cmd: np.ndarray
+    held: np.ndarray
+    xi: np.ndarray
+    dxi: np.ndarray
+    xm: np.ndarray
+    dxm: np.ndarray
+    qm: np.ndarray
+    qdm: np.ndarray
+    r_x: np.ndarray
+    r_dx: np.ndarray
+    r_ddx: np.ndarray
+    Mp: np.ndarray
+    hp: np.ndarray
+    f_qm: np.ndarray
+    s_log: np.ndarray
+    wrench: np.ndarray
+    tau: np.ndarray
+    w: np.ndarray
+    alpha: np.ndarray
+    w_now: np.ndarray
+    a_now: np.ndarray
+    w_del: np.ndarray
+    a_del: np.ndarray
+    fw: np.ndarray
+    wind_log: np.ndarray
+    tool_log: np.ndarray
+    wrench_ach: np.ndarray
+    wrench_del: np.ndarray
+    f_del: np.ndarray
+    sat_w: np.ndarray
+    sat_a: np.ndarray
+    sat_t: np.ndarray
+    contact: np.ndarray
+    M: np.ndarray
+    hb: np.ndarray
+    fr: np.ndarray
+    K: np.ndarray
+    cM: np.ndarray
+    ch: np.ndarray
+    cfr: np.ndarray
+    xi_p: np.ndarray
+    dxi_p: np.ndarray
+    wv: np.ndarray
+    gen: np.ndarray
+    F: np.ndarray
+    acc: np.ndarray
+    kbuf: np.ndarray
+    tmp: np.ndarray
+
+
+@kernel
+def new_work(plant, sense, step):
+    """The :class:`Work` of a run at its start: the plant at ``step.xi0, step.dxi0``, nothing carried."""
+    n_rot = plant.A_c.shape[1] // 2
+    ny = 16 + n_states(plant.limits, n_rot)
+    y = np.zeros(ny)
+    for i in range(8):
+        y[P[i]] = step.xi0[i]
+        y[8 + P[i]] = step.dxi0[i]
+    flags = np.zeros(4, dtype=np.int64)
+    flags[2] = (not sense.on) and np.all(plant.par == plant.ctrl_par)
+    flags[3] = (not sense.on) and np.all(plant.par_carrying == plant.ctrl_par)
+    flags[1] = flags[2]
+    z8, zn = np.zeros(8), np.zeros(n_rot)
+    return Work(y, plant.par.copy(), flags, np.zeros((sense.delay + 1, 16)), z8.copy(), zn.copy(), zn.copy(),
+                np.zeros(2), np.zeros(6), z8.copy(), z8.copy(), z8.copy(), z8.copy(), z8.copy(), z8.copy(), z8.copy(),
+                z8.copy(), z8.copy(), np.zeros((8, 8)), z8.copy(), z8.copy(), z8.copy(), np.zeros(6), np.zeros(2),
+                zn.copy(), zn.copy(), zn.copy(), zn.copy(), zn.copy(), zn.copy(), np.zeros(2 * n_rot), np.zeros(3),
+                np.zeros(6), np.zeros(6), np.zeros(6), z8.copy(), zn.copy(), zn.copy(), np.zeros(2), np.zeros(6),
+                np.zeros((8, 8)), z8.copy(), np.zeros((8, 3)), np.zeros((5, 5)), np.zeros((8, 8)), z8.copy(),
+                np.zeros((8, 3)), z8.copy(), z8.copy(), np.zeros(3), z8.copy(), z8.copy(), z8.copy(),
+                np.zeros((step.tableau.c.shape[0], ny)), np.zeros(ny))
+
+
+@kernel
+def run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, work, k_begin, k_end, sense_last, mode, command):
+    """Samples ``k_begin .. k_end`` of a run whose :class:`Work` is ``work``; returns ``(stop code, samples
+    done)`` (:class:`~tiltquad.status.Stop`; done counts from 0).
+
+    A sample ``k``: the checks, the payload switch, the plant's terms at ``y_k`` (reused by the
+    ground check, the tool log and the first RK stage), the measurement; the controller on its own
+    model at what it measures, the body wrench, the allocation, the actuator limits, what the
+    commands achieve and deliver, the log's row ``k`` (modulo its length); then the plant over
+    ``[t_k, t_k+1]`` with the commands held. Sample ``step.n_steps`` is not integrated past, and
+    with ``sense_last`` sample ``k_end`` stops after its measurement (the next call begins there;
+    measuring a sample twice changes nothing). ``mode`` (:data:`CONTROLLER` ...) says what
+    ``command`` holds: nothing, F_QM to add or to use (8,), or ``[w (n), alpha (n), tau (2)]``.
+
+    Every record is unpacked once, here: the loop body reads locals only.
     """
     lim, A_c, t_attach, ctrl_par = plant.limits, plant.A_c, plant.t_attach, plant.ctrl_par
-    ctrl_A_c, rotors, z_ground = plant.ctrl_A_c, plant.rotors, plant.z_ground
+    ctrl_A_c, rotors, z_ground, par_carrying = plant.ctrl_A_c, plant.rotors, plant.z_ground, plant.par_carrying
     ctrl_law, ctrl_params, ctrl_state = ctrl.law, ctrl.params, ctrl.state
     wind_law, wind_params, wind_data = wind.law, wind.params, wind.data
     alloc_law, alloc_params, alloc_data = alloc.law, alloc.params, alloc.data
@@ -162,67 +274,50 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
     L_xim, L_dxim = logs.xi_meas, logs.dxi_meas
     L_fach, L_fdel, L_satw, L_sata, L_satt, L_alloc = (logs.f_qm_achieved, logs.f_qm_delivered, logs.sat_w,
                                                        logs.sat_alpha, logs.sat_tau, logs.alloc_status)
+    y, par, flags, ring, achieved = work.y, work.par, work.flags, work.ring, work.achieved
+    w_cmd, a_cmd, tau_cmd, held = work.w_cmd, work.a_cmd, work.tau_cmd, work.held
+    xi, dxi, xm, dxm, qm, qdm = work.xi, work.dxi, work.xm, work.dxm, work.qm, work.qdm
+    r_x, r_dx, r_ddx, Mp, hp, f_qm, s_log = work.r_x, work.r_dx, work.r_ddx, work.Mp, work.hp, work.f_qm, work.s_log
+    wrench, tau, w, alpha, w_now, a_now = work.wrench, work.tau, work.w, work.alpha, work.w_now, work.a_now
+    w_del, a_del, fw, wind_log, tool_log = work.w_del, work.a_del, work.fw, work.wind_log, work.tool_log
+    wrench_ach, wrench_del, f_del = work.wrench_ach, work.wrench_del, work.f_del
+    sat_w, sat_a, sat_t, contact = work.sat_w, work.sat_a, work.sat_t, work.contact
+    M, hb, fr, K, cM, ch, cfr = work.M, work.hb, work.fr, work.K, work.cM, work.ch, work.cfr
+    xi_p, dxi_p, wv, gen, F, acc, kbuf, tmp = (work.xi_p, work.dxi_p, work.wv, work.gen, work.F, work.acc, work.kbuf,
+                                               work.tmp)
     n_rot = A_c.shape[1] // 2
-    ny = 16 + n_states(lim, n_rot)
+    ny = y.shape[0]
     n_stages = c_nodes.shape[0]
-    # the plant's and the controller model's terms, and the right-hand side's scratch
-    M, hb, fr, K = np.zeros((8, 8)), np.zeros(8), np.zeros((8, 3)), np.zeros((5, 5))
-    cM, ch, cfr = np.zeros((8, 8)), np.zeros(8), np.zeros((8, 3))
-    xi_p, dxi_p, wv, gen, F, acc = np.zeros(8), np.zeros(8), np.zeros(3), np.zeros(8), np.zeros(8), np.zeros(8)
-    kbuf = np.zeros((n_stages, ny))
-    tmp = np.zeros(ny)
-    y = np.zeros(ny)
-    for i in range(8):
-        y[P[i]] = step.xi0[i]
-        y[8 + P[i]] = step.dxi0[i]
-    same0 = (not sensing) and np.all(plant.par == ctrl_par)
-    same1 = (not sensing) and np.all(plant.par_carrying == ctrl_par)
-    par = plant.par.copy()  # overwritten with the carrying parameters at the pick-up (no array rebinding)
-    same, carrying = same0, False
-    ring = np.zeros((delay + 1, 16))
-    xi, dxi, xm, dxm = np.zeros(8), np.zeros(8), np.zeros(8), np.zeros(8)
-    qm, qdm = np.zeros(8), np.zeros(8)
-    r_x, r_dx, r_ddx = np.zeros(8), np.zeros(8), np.zeros(8)
-    Mp, hp = np.zeros((8, 8)), np.zeros(8)
-    achieved = np.zeros(8)
-    f_qm, s_log = np.zeros(8), np.zeros(8)
-    wrench, tau = np.zeros(6), np.zeros(2)
-    w, alpha = np.zeros(n_rot), np.zeros(n_rot)
-    w_now, a_now = np.zeros(n_rot), np.zeros(n_rot)
-    held, tau_cmd = np.zeros(6), np.zeros(2)
-    w_cmd, a_cmd, w_del, a_del, fw = np.zeros(n_rot), np.zeros(n_rot), np.zeros(n_rot), np.zeros(n_rot), np.zeros(2 * n_rot)
-    wind_log = np.zeros(3)
-    tool_log = np.zeros(6)
-    wrench_ach, wrench_del, f_del = np.zeros(6), np.zeros(6), np.zeros(8)
-    sat_w, sat_a, sat_t = np.zeros(n_rot), np.zeros(n_rot), np.zeros(2)
-    contact = np.zeros(6)
+    n_rows = L_xi.shape[0]
     h = Ts / substeps
-    done = 0
-    for k in range(n_steps + 1):
+    done = k_begin
+    for k in range(k_begin, k_end + 1):
         tk = k * Ts
         for i in range(8):
             xi[i] = y[P[i]]
             dxi[i] = y[8 + P[i]]
         code = state_stop(y)
         if code != 0:
-            return code, done, y
+            return code, done
         if k >= valid:
-            return _REFERENCE_ENDS, done, y
-        if not carrying and carrying_at(tk, t_attach):
-            par[:] = plant.par_carrying
-            same, carrying = same1, True
+            return _REFERENCE_ENDS, done
+        if flags[0] == 0 and carrying_at(tk, t_attach):
+            par[:] = par_carrying
+            flags[0], flags[1] = 1, flags[3]
         # --- the plant's frames, M and h at y_k: reused by the ground check, the tool log and the first RK stage ---
         terms_at(par, y, 0, y, 8, M, hb, fr)
         if ground_stop(par, y, fr, rotors, z_ground, contact) != 0:
-            return _CRASHED, done, y
+            return _CRASHED, done
         # --- the measurement ---
         if sensing:
             measure_into(ring, k, delay, xi, dxi, noise_xi, noise_dxi, k, xm, dxm)
         else:
             for i in range(8):
                 xm[i], dxm[i] = xi[i], dxi[i]
+        if sense_last and k == k_end:
+            break
         # --- controller, on its own model at what it measures (the plant's terms when they are equal) ---
-        if same:
+        if flags[1] != 0:
             for i in range(8):
                 hp[i] = hb[P[i]]
                 for j in range(8):
@@ -239,20 +334,40 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
         for i in range(8):
             r_x[i], r_dx[i], r_ddx[i] = x1d[k, i], dx1d[k, i], ddx1d[k, i]
             s_log[i] = np.nan
-        failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_qm, s_log)
-        for i in range(8):
-            if not np.isfinite(f_qm[i]):
-                failed = 1
-        if failed != 0:
-            return _CONTROL_FAILED, done, y
-        # --- body wrench (with the measured attitude), allocation, actuator limits ---
-        body_wrench_into(euler_matrix(xm[3], xm[4], xm[5]), body_rate_inverse(xm[3], xm[4]), f_qm, wrench, tau)
+        failed = 0
+        if mode == CONTROLLER or mode == RESIDUAL:
+            failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_qm,
+                              s_log)
+            if mode == RESIDUAL:
+                for i in range(8):
+                    f_qm[i] += command[i]
+        elif mode == WRENCH:
+            for i in range(8):
+                f_qm[i] = command[i]
+        if mode != ACTUATORS:
+            for i in range(8):
+                if not np.isfinite(f_qm[i]):
+                    failed = 1
+            if failed != 0:
+                return _CONTROL_FAILED, done
+            # --- body wrench (with the measured attitude), allocation, actuator limits ---
+            body_wrench_into(euler_matrix(xm[3], xm[4], xm[5]), body_rate_inverse(xm[3], xm[4]), f_qm, wrench, tau)
         if k == 0:
             for i in range(n_rot):
                 w_now[i], a_now[i] = np.nan, np.nan
         else:
             delivered_into(lim, y, 16, w_cmd, a_cmd, w_now, a_now)
-        alloc_code = alloc_law(wrench, w_now, a_now, alloc_params, alloc_data, w, alpha)
+        if mode != ACTUATORS:
+            alloc_code = alloc_law(wrench, w_now, a_now, alloc_params, alloc_data, w, alpha)
+        else:  # the commands given: no F_QM, no allocation
+            alloc_code = 0
+            for i in range(n_rot):
+                w[i], alpha[i] = command[i], command[n_rot + i]
+            tau[0], tau[1] = command[2 * n_rot], command[2 * n_rot + 1]
+            for i in range(8):
+                f_qm[i] = np.nan
+            for i in range(6):
+                wrench[i] = np.nan
         limit_into(lim, w, alpha, tau, w_cmd, a_cmd, tau_cmd)
         saturation_into(lim, w_cmd, a_cmd, tau, a_now, sat_w, sat_a, sat_t)
         if k == 0:  # the lag states start at the first (limited) commands
@@ -268,36 +383,37 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
         # --- log ---
         wind_law(tk, xi, dxi, wind_params, wind_data, wind_log)
         tool_into(par, fr, tool_log)
+        row = k % n_rows
         for i in range(8):
-            L_xi[k, i] = xi[i]
-            L_dxi[k, i] = dxi[i]
-            L_xim[k, i] = xm[i]
-            L_dxim[k, i] = dxm[i]
-            L_x1d[k, i] = r_x[i]
-            L_dx1d[k, i] = r_dx[i]
-            L_ddx1d[k, i] = r_ddx[i]
-            L_e1[k, i] = r_x[i] - xi[i]
-            L_s[k, i] = s_log[i]
-            L_fqm[k, i] = f_qm[i]
-            L_fach[k, i] = achieved[i]
-            L_fdel[k, i] = f_del[i]
+            L_xi[row, i] = xi[i]
+            L_dxi[row, i] = dxi[i]
+            L_xim[row, i] = xm[i]
+            L_dxim[row, i] = dxm[i]
+            L_x1d[row, i] = r_x[i]
+            L_dx1d[row, i] = r_dx[i]
+            L_ddx1d[row, i] = r_ddx[i]
+            L_e1[row, i] = r_x[i] - xi[i]
+            L_s[row, i] = s_log[i]
+            L_fqm[row, i] = f_qm[i]
+            L_fach[row, i] = achieved[i]
+            L_fdel[row, i] = f_del[i]
         for i in range(6):
-            L_fq[k, i] = wrench[i]
-            L_xied[k, i] = xi_ed[k, i]
-            L_xie[k, i] = tool_log[i]
+            L_fq[row, i] = wrench[i]
+            L_xied[row, i] = xi_ed[k, i]
+            L_xie[row, i] = tool_log[i]
         for i in range(3):
-            L_wind[k, i] = wind_log[i]
+            L_wind[row, i] = wind_log[i]
         for i in range(n_rot):
-            L_w[k, i] = w[i]
-            L_alpha[k, i] = alpha[i]
-            L_wact[k, i] = w_del[i]
-            L_aact[k, i] = a_del[i]
-            L_satw[k, i] = sat_w[i]
-            L_sata[k, i] = sat_a[i]
-        L_tau[k, 0], L_tau[k, 1] = tau[0], tau[1]
-        L_tauact[k, 0], L_tauact[k, 1] = tau_cmd[0], tau_cmd[1]
-        L_satt[k, 0], L_satt[k, 1] = sat_t[0], sat_t[1]
-        L_alloc[k, 0] = alloc_code
+            L_w[row, i] = w[i]
+            L_alpha[row, i] = alpha[i]
+            L_wact[row, i] = w_del[i]
+            L_aact[row, i] = a_del[i]
+            L_satw[row, i] = sat_w[i]
+            L_sata[row, i] = sat_a[i]
+        L_tau[row, 0], L_tau[row, 1] = tau[0], tau[1]
+        L_tauact[row, 0], L_tauact[row, 1] = tau_cmd[0], tau_cmd[1]
+        L_satt[row, 0], L_satt[row, 1] = sat_t[0], sat_t[1]
+        L_alloc[row, 0] = alloc_code
         done = k + 1
         if k == n_steps:
             break
@@ -316,7 +432,23 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
                      tmp, held, tau_cmd, w_cmd, a_cmd, w_del, a_del, fw, M, hb, fr, K, xi_p, dxi_p, wv, gen, F, acc,
                      kbuf, st, j == 0 and st == 0)
             combine_into(tab_b, tab_b_den, y, kbuf, h)
-    return 0, done, y
+    return 0, done
+
+
+@kernel
+def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
+    """Run the closed loop; fills ``logs`` (a :class:`~tiltquad.sim.result.Logs`) and returns
+    ``(stop code, samples done, final chain-order state)`` (:class:`~tiltquad.status.Stop`).
+
+    ``ctrl`` is a :class:`~tiltquad.control.ControllerPack`, ``wind`` a
+    :class:`~tiltquad.wind.WindPack`, ``alloc`` an :class:`~tiltquad.actuation.allocation.AllocationPack`;
+    the others are this module's records. The plant state is kept in chain order; the
+    controller and the logs use the paper's order. Its samples are :func:`run_samples`'.
+    """
+    work = new_work(plant, sense, step)
+    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, work, 0, step.n_steps, False,
+                             CONTROLLER, np.zeros(1))
+    return code, done, work.y
 
 
 @kernel
