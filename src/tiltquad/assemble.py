@@ -82,11 +82,21 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     backend : {'auto', 'compiled', 'python'}
         As in :func:`tiltquad.sim.simulate`.
     """
+    from .sim import simulate
+
+    return simulate(**simulation_arguments(scenario, reference=reference, controller=controller, rng=rng),
+                    progress=progress, backend=backend)
+
+
+def simulation_arguments(scenario, *, reference=None, controller=None, rng=None):
+    """The arguments of :func:`tiltquad.sim.simulate` for a scenario (a dict; the parameters are
+    :func:`run_scenario`'s): its plant, controller, reference, allocation and sensor built, the
+    generator seeded from the scenario's seed when none is given."""
     import dataclasses
 
     from .dynamics import Dynamics
     from .sensing import Sensor
-    from .sim import Plant, simulate
+    from .sim import Plant
 
     robot = scenario.robot
     ground = scenario.ground.altitude if scenario.ground.enabled else None
@@ -105,7 +115,7 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     sensor = None
     if not scenario.sensing.ideal:
         sensor = Sensor(scenario.sensing.noise_xi, scenario.sensing.noise_dxi, scenario.sensing.delay)
-    return simulate(plant, controller, reference, allocator=allocator, sensor=sensor, xi0=scenario.initial.xi,
-                    dxi0=scenario.initial.dxi, duration=scenario.duration, sample_time=scenario.sample_time,
-                    integrator=scenario.integrator.method, substeps=scenario.integrator.substeps,
-                    rng=rng, progress=progress, meta=meta, backend=backend)
+    return dict(plant=plant, controller=controller, reference=reference, allocator=allocator, sensor=sensor,
+                xi0=scenario.initial.xi, dxi0=scenario.initial.dxi, duration=scenario.duration,
+                sample_time=scenario.sample_time, integrator=scenario.integrator.method,
+                substeps=scenario.integrator.substeps, rng=rng, meta=meta)

@@ -101,14 +101,17 @@ WIND_SIGNATURE = types.int64(_F8, _A1, _A1, _A1, _A2, _A1)
 ALLOCATION_SIGNATURE = types.int64(_A1, _A1, _A1, _A1, _A2, _A1, _A1)
 
 
-def kernel(fn=None, *, inline=False):
+def kernel(fn=None, *, inline=False, parallel=False):
     """Compile ``fn`` as a kernel: ``njit`` with on-disk caching and the numpy error model.
 
     ``inline=True`` inlines it into its compiled callers (hot paths); it stays callable from Python.
+    ``parallel=True`` runs its ``numba.prange`` loops on all cores (iterations must be independent).
     """
     opts = {"cache": True, "error_model": "numpy"}
     if inline:
         opts["inline"] = "always"
+    if parallel:
+        opts["parallel"] = True
     if fn is None:
         return lambda f: njit(**opts)(f)
     return njit(**opts)(fn)

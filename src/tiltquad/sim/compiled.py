@@ -142,6 +142,20 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, t, y, held, tau, w_cmd
         lag_derivative_into(lim, y, 16, w_cmd, a_cmd, kbuf[st], 16)
 
 
+class CompiledRun(NamedTuple):
+    """Every record :func:`run_loop` reads (its arguments but the logs, in order), and the message of a
+    reference that ends early."""
+
+    plant: PlantPack
+    ctrl: tuple
+    wind: tuple
+    alloc: tuple
+    ref: ReferencePack
+    sense: SensorPack
+    step: StepPack
+    reference_message: str
+
+
 #: What drives the actuators at a sample (:func:`control_at`'s ``mode``): the controller's law alone,
 #: the law plus an added F_QM (N, N m; paper order), an F_QM given in place of the law (through the
 #: allocation), or the actuator commands given directly (speeds rad/s, tilts rad, joint torques N m).

@@ -12,6 +12,8 @@ driven by the actuators, not by ``F_QM``: it rebuilds the wrench from
 (:mod:`tiltquad.sim.python`).
 """
 
+from typing import NamedTuple
+
 import numpy as np
 
 from ..actuation import Actuation, CompiledAllocation
@@ -74,6 +76,51 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     SimResult
         Status 'ok', or the reason the run stopped, with every sample logged up to then.
     """
+    setup = _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integrator, substeps, rng,
+                   backend, allocator, sensor)
+    table, xi, dxi, n_steps, tableau, substeps, allocation, compiled = setup
+    n = n_steps + 1
+    t = np.arange(n) * sample_time
+    n_rotors = plant.actuation.rotors.count
+    # The compiled loop writes every row it keeps (rows past a stop are cut off below), so it
+    # skips the NaN fill.
+    logs = new_logs(n, n_rotors, fill=None if compiled else np.nan)
+    if compiled:
+        status, message, done = _compiled(plant, compiled_inputs(plant, controller, setup, sample_time, sensor), logs)
+        log = logs._asdict()
+    else:
+        log = logs._asdict()
+        log["t"] = t
+        status, message, done = python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time,
+                                            tableau, substeps, log, progress, sensor,
+                                            _controller_actuation(plant, controller))
+    log["t"] = t
+    signals = {name: log[name][:done] for name in SIGNALS}
+    meta = dict(meta or {})
+    meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration,
+                backend="compiled" if compiled else "python")
+    return SimResult(status, message, signals, meta)
+
+
+class Setup(NamedTuple):
+    """A run checked and ready: the reference table on its grid, the initial state (8,) + (8,), the
+    samples after the first, the tableau, the substeps, the controller side's allocation and whether
+    it takes the compiled path."""
+
+    table: ReferenceTable
+    xi: np.ndarray
+    dxi: np.ndarray
+    n_steps: int
+    tableau: tuple
+    substeps: int
+    allocation: object
+    compiled: bool
+
+
+def _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integrator, substeps, rng, backend,
+           allocator, sensor):
+    """Check a run's inputs (ValueError naming the argument), tabulate its reference, reset its pieces
+    (spawning their generators from ``rng``) and choose its path: :func:`simulate`'s first half."""
     if not (np.isfinite(sample_time) and sample_time > 0):
         raise ValueError(f"sample_time: must be > 0, got {sample_time}")
     if not (np.isfinite(duration) and duration > 0):
@@ -90,7 +137,6 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     xi = _state_vector(xi0, "xi0")
     dxi = np.zeros(8) if dxi0 is None else _state_vector(dxi0, "dxi0")
     t = np.arange(n) * sample_time
-
     table = reference if isinstance(reference, ReferenceTable) else reference.tabulate(t, xi)
     table.check(n)
     if len(table.t) < n or not np.allclose(table.t[:n], t):
@@ -108,26 +154,20 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         raise ValueError("backend: the compiled path runs compiled controllers, winds and allocations "
                          "(the built-in ones, or CompiledController, CompiledWind and CompiledAllocation "
                          "of your own) with the built-in plant and sensor; use backend='python'")
-    n_rotors = plant.actuation.rotors.count
-    # The compiled loop writes every row it keeps (rows past a stop are cut off below), so it
-    # skips the NaN fill.
-    logs = new_logs(n, n_rotors, fill=None if compiled else np.nan)
-    if compiled:
-        status, message, done = _compiled(plant, controller, allocation, table, xi, dxi, n_steps, sample_time,
-                                          tableau, substeps, logs, None if sensor is None or sensor.ideal else sensor)
-        log = logs._asdict()
-    else:
-        log = logs._asdict()
-        log["t"] = t
-        status, message, done = python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time,
-                                            tableau, substeps, log, progress, sensor,
-                                            _controller_actuation(plant, controller))
-    log["t"] = t
-    signals = {name: log[name][:done] for name in SIGNALS}
-    meta = dict(meta or {})
-    meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration,
-                backend="compiled" if compiled else "python")
-    return SimResult(status, message, signals, meta)
+    return Setup(table, xi, dxi, n_steps, tableau, substeps, allocation, compiled)
+
+
+def prepare_compiled(plant, controller, reference, *, xi0, dxi0=None, duration, sample_time, integrator="rk4",
+                     substeps=1, rng=None, allocator=None, sensor=None, tool_reference=None):
+    """The records the compiled loop runs (a :class:`~tiltquad.sim.compiled.CompiledRun`), for the
+    arguments of :func:`simulate` on its compiled path: what steps a run from outside
+    (:func:`~tiltquad.sim.compiled.run_samples`). ValueError if a piece is not compiled.
+
+    ``tool_reference`` (N, 6): the reference's tool coordinates by the plant's kinematics, when a
+    caller already has them from an earlier run of the same reference and plant (else computed)."""
+    setup = _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integrator, substeps, rng,
+                   "compiled", allocator, sensor)
+    return compiled_inputs(plant, controller, setup, sample_time, sensor, tool_reference)
 
 
 def _state_vector(value, name):
@@ -187,13 +227,15 @@ def _allocation_of(plant, controller):
     return PseudoInverse(_controller_actuation(plant, controller))
 
 
-def _compiled(plant, controller, allocation, table, xi, dxi, n_steps, sample_time, tableau, substeps, logs, sensor):
-    """Pack everything for :func:`tiltquad.sim.compiled.run_loop` (arrays checked), run it, say how it ended."""
+def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_reference=None):
+    """Pack a run's pieces for the compiled loop (arrays checked): a :class:`~tiltquad.sim.compiled.CompiledRun`."""
     from ..fast.manipulator import pack_params
     from ..fast.model import pack
     from ..robot import with_payload
     from . import compiled as loop
 
+    table, xi, dxi, n_steps, tableau, substeps, allocation, _ = setup
+    sensor = None if sensor is None or sensor.ideal else sensor
     n = n_steps + 1
     par = pack_params(pack(plant.robot))
     if plant.payload is not None:
@@ -208,20 +250,28 @@ def _compiled(plant, controller, allocation, table, xi, dxi, n_steps, sample_tim
                                 plant.actuation.A_c, _controller_actuation(plant, controller).A_c, plant.actuators.limits,
                                 plant.rotor_positions, float(plant.z_ground))
     x1d = table.x1d
-    ref = loop.ReferencePack(x1d, table.dx1d, table.ddx1d, loop.reference_tool_coordinates(par, x1d, int(table.valid)),
-                             int(table.valid))
+    if tool_reference is None:
+        tool_reference = loop.reference_tool_coordinates(par, x1d, int(table.valid))
+    ref = loop.ReferencePack(x1d, table.dx1d, table.ddx1d, tool_reference, int(table.valid))
     if sensor is None:
         sense = loop.SensorPack(False, 0, np.zeros((1, 8)), np.zeros((1, 8)))
     else:
         noise_xi, noise_dxi = sensor.noise(n)
         sense = loop.SensorPack(True, int(sensor.delay), noise_xi, noise_dxi)
     step = loop.StepPack(xi, dxi, int(n_steps), float(sample_time), int(substeps), tableau)
-    from ..kernel import compile_note
+    return loop.CompiledRun(plant_pack, controller.pack(), plant.wind.pack(n_steps * sample_time), allocation.pack(),
+                            ref, sense, step, table.message)
 
+
+def _compiled(plant, run, logs):
+    """Run :func:`tiltquad.sim.compiled.run_loop` on ``run``'s records and say how it ended."""
+    from ..kernel import compile_note
+    from . import compiled as loop
+
+    sample_time, n_steps = run.step.Ts, run.step.n_steps
     try:
         with compile_note(loop.run_loop, "the simulation loop"):
-            code, done, y = loop.run_loop(plant_pack, controller.pack(), plant.wind.pack(n_steps * sample_time),
-                                          allocation.pack(), ref, sense, step, logs)
+            code, done, y = loop.run_loop(*run[:7], logs)
     except SystemError as exc:
         if interrupted(exc):  # Ctrl-C during the compiled loop: an interruption, not an internal error
             raise KeyboardInterrupt from None
@@ -239,5 +289,5 @@ def _compiled(plant, controller, allocation, table, xi, dxi, n_steps, sample_tim
         from ..multibody import PIN_ORDER
 
         detail = plant.contact_message(y[:8][PIN_ORDER], y[8:16][PIN_ORDER])
-    status, message = stop_message(code, t_stop, theta=float(y[4]), reference=table.message, detail=detail)
+    status, message = stop_message(code, t_stop, theta=float(y[4]), reference=run.reference_message, detail=detail)
     return status, message, done

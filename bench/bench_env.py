@@ -1,0 +1,76 @@
+"""Environment steps per second: one TiltquadEnv (through gymnasium.make's wrappers, and bare) and a
+vector of N copies in one compiled call, the paper's helix at 1 kHz (action_repeat 1), side by side.
+
+Run: python bench/bench_env.py [--num-envs 256] [--seconds 3]
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+
+def stepper(env, action):
+    """One step of ``env``, resetting it when its episode ends (a single env's episode of 22 500 steps
+    ends within a round)."""
+
+    def step():
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+
+    return step
+
+
+def rate(step, seconds):
+    """Calls per second of ``step()`` over about ``seconds`` (best of three rounds)."""
+    n = 200
+    while True:  # size a round to about a third of the time
+        start = time.perf_counter()
+        for _ in range(n):
+            step()
+        took = time.perf_counter() - start
+        if took > seconds / 6:
+            break
+        n *= 2
+    best = 0.0
+    for _ in range(3):
+        start = time.perf_counter()
+        for _ in range(n):
+            step()
+        best = max(best, n / (time.perf_counter() - start))
+    return best
+
+
+def main():
+    parser = argparse.ArgumentParser(description="environment steps per second")
+    parser.add_argument("--num-envs", type=int, default=256)
+    parser.add_argument("--seconds", type=float, default=3.0)
+    args = parser.parse_args()
+    import gymnasium
+
+    import tiltquad.envs  # noqa: F401  (registers the environments)
+    from tiltquad.envs import TiltquadEnv
+
+    rows = []
+    for mode in ("residual", "wrench", "actuators"):
+        env = gymnasium.make("tiltquad/TrackHelix-v0", action=mode)
+        env.reset(seed=0)
+        zero = np.zeros(env.action_space.shape, np.float32)
+        rows.append((f"single env, gymnasium.make, {mode}", rate(stepper(env, zero), args.seconds), 1))
+    bare = TiltquadEnv("paper-tracking")
+    bare.reset(seed=0)
+    zero = np.zeros(8, np.float32)
+    rows.append(("single env, bare, residual", rate(stepper(bare, zero), args.seconds), 1))
+    n = args.num_envs
+    venv = gymnasium.make_vec("tiltquad/TrackHelix-v0", num_envs=n, vectorization_mode="vector_entry_point")
+    venv.reset(seed=0)
+    zeros = np.zeros((n, 8), np.float32)
+    rows.append((f"vector env, {n} copies, residual", rate(lambda: venv.step(zeros), args.seconds) * n, n))
+    print(f"{'what (paper helix, 1 kHz: action_repeat 1)':46s} {'env steps/s':>12s} {'x real time':>12s}")
+    for label, steps, copies in rows:
+        print(f"{label:46s} {steps:12.0f} {steps * 1e-3:12.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,34 @@
+"""Gymnasium environments of the tilt-rotor aerial manipulator (extra ``gym``): ``import tiltquad.envs`` registers them.
+
+=========================  ======================  ==================================================
+id                         scenario (default)      task
+=========================  ======================  ==================================================
+``tiltquad/Hover-v0``      ``paper-stabilization``  reach and hold a pose, the paper's wind on
+``tiltquad/TrackHelix-v0`` ``paper-tracking``       the paper's tool helix, its wind on
+=========================  ======================  ==================================================
+
+``gymnasium.make("tiltquad/TrackHelix-v0", scenario="my.toml", action="residual")`` makes one
+(any scenario: robot, wind, actuators, payload, noise are the file's); ``gymnasium.make_vec(id,
+num_envs=256, vectorization_mode="vector_entry_point")`` steps 256 in one compiled call. Options,
+observation and reward: :mod:`tiltquad.envs.spaces`; docs/envs.md.
+"""
+
+try:
+    import gymnasium
+except ImportError:  # pragma: no cover - the message is the point
+    raise ImportError("tiltquad.envs needs the 'gym' extra: pip install 'tiltquad[gym]'") from None
+
+from .env import TiltquadEnv, TiltquadVectorEnv
+from .kernels import Outcome
+from .spaces import OBSERVATION, REWARD, EnvConfig
+
+#: The registered environments: id -> default scenario.
+ENVIRONMENTS = {"tiltquad/Hover-v0": "paper-stabilization", "tiltquad/TrackHelix-v0": "paper-tracking"}
+
+for _id, _scenario in ENVIRONMENTS.items():
+    if _id not in gymnasium.registry:
+        gymnasium.register(id=_id, entry_point="tiltquad.envs.env:TiltquadEnv",
+                           vector_entry_point="tiltquad.envs.env:TiltquadVectorEnv",
+                           kwargs={"scenario": _scenario}, disable_env_checker=False)
+
+__all__ = ["ENVIRONMENTS", "EnvConfig", "OBSERVATION", "Outcome", "REWARD", "TiltquadEnv", "TiltquadVectorEnv"]

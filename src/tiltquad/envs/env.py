@@ -1,0 +1,204 @@
+"""The Gymnasium environments: one episode (:class:`TiltquadEnv`) or many stepped in one call (:class:`TiltquadVectorEnv`).
+
+Both step the same compiled kernel (:func:`tiltquad.envs.kernels.step_all`) over a typed list of
+episodes: the single environment's list holds one. Options: :class:`~tiltquad.envs.spaces.EnvConfig`.
+"""
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+from ..errors import ConfigError
+from .episodes import EpisodeMaker
+from .kernels import N_REWARD_TERMS, Outcome, first_episode, start_episode, step_all, step_all_parallel
+from .spaces import REWARD, env_config
+
+_TERMINATED = (int(Outcome.STOPPED), int(Outcome.LEFT_BOX))
+_TRUNCATED = (int(Outcome.TIME_UP), int(Outcome.REFERENCE_ENDS))
+
+
+def _spaces(maker):
+    action = spaces.Box(-1.0, 1.0, (maker.action_size,), np.float32)
+    observation = spaces.Box(-np.inf, np.inf, (maker.observation_size,), np.float32)
+    return action, observation
+
+
+class _Batch:
+    """N episodes, their typed list and the buffers the compiled step reads and writes."""
+
+    #: From this many episodes on, a step spreads them over the cores.
+    PARALLEL_FROM = 8
+
+    def __init__(self, maker, n):
+        self.maker, self.n = maker, n
+        self._kernel = step_all_parallel if n >= self.PARALLEL_FROM else step_all
+        d, m = maker.action_size, maker.observation_size
+        self.actions = np.zeros((n, d))
+        self.active = np.ones(n, dtype=np.bool_)
+        self.obs = np.zeros((n, m))
+        self.rewards = np.zeros(n)
+        self.terms = np.zeros((n, N_REWARD_TERMS))
+        self.outcomes = np.zeros(n, dtype=np.int64)
+        self.samples = np.zeros(n, dtype=np.int64)
+        self.works = [None] * n
+        self.list = None
+        self._stepped = False
+
+    def start(self, i, rng):
+        """A new episode in slot ``i`` (seeds from ``rng``); its first observation in ``obs[i]``; its info."""
+        from ..kernel import compile_note
+
+        records, info = self.maker.make(rng)
+        if self.list is None:
+            with compile_note(first_episode, "the environment's start"):
+                self.list, self.outcomes[i], self.works[i] = first_episode(*records, self.obs[i])
+        else:
+            self.outcomes[i], self.works[i] = start_episode(self.list, i, *records, self.obs[i])
+        self.samples[i] = 0
+        return info
+
+    def step(self, actions, what="action"):
+        """Check ``actions`` (N, d) and step the active episodes (one compiled call)."""
+        a = np.asarray(actions)
+        if a.shape != self.actions.shape:
+            raise ValueError(f"{what}: need shape {self.actions.shape[1:] if self.n == 1 and what == 'action' else self.actions.shape}, "
+                             f"got {a.shape}")
+        if a.dtype.kind not in "biuf" or not np.all(np.isfinite(a)):
+            raise ValueError(f"{what}: must be finite real numbers, got {a!r}")
+        self.actions[:] = a
+        if not self._stepped:
+            from ..kernel import compile_note
+
+            with compile_note(self._kernel, "the environment step"):
+                self._step()
+            self._stepped = True
+        else:
+            self._step()
+
+    def _step(self):
+        self._kernel(self.list, self.actions, self.active, self.obs, self.rewards, self.terms, self.outcomes,
+                     self.samples)
+
+
+def _reward_terms(terms):
+    return dict(zip(REWARD, terms.tolist()))
+
+
+class TiltquadEnv(gymnasium.Env):
+    """The tilt-rotor aerial manipulator of a scenario as a Gymnasium environment.
+
+    Parameters
+    ----------
+    scenario : str, path or tiltquad.config.Scenario
+        A shipped scenario's name, a TOML file, or a scenario.
+    render_mode : None
+        No rendering (the episode's states are in :meth:`state`).
+    **options
+        :class:`~tiltquad.envs.spaces.EnvConfig`'s fields (``action``, ``action_repeat`` ...).
+
+    A step holds the action for ``action_repeat`` samples of the scenario's loop. ``info`` at reset:
+    ``episode_seed`` (the run's seed: ``run_scenario(scenario, rng=np.random.default_rng(seed))`` is
+    this episode under the scenario's own controller) and ``randomized`` (the drawn fields); at each
+    step: ``t`` (s), ``outcome`` (:class:`~tiltquad.envs.kernels.Outcome` name) and ``reward_terms``.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario="paper-tracking", render_mode=None, **options):
+        if render_mode is not None:
+            raise ConfigError(f"render_mode: these environments do not render, got {render_mode!r}")
+        self.config = env_config(**options)
+        self.maker = EpisodeMaker(scenario, self.config)
+        self.action_space, self.observation_space = _spaces(self.maker)
+        self._batch = _Batch(self.maker, 1)
+        self._done = True
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        info = self._batch.start(0, self.np_random)
+        self._done = self._batch.outcomes[0] != int(Outcome.RUNNING)
+        return self._batch.obs[0].astype(np.float32), info
+
+    def step(self, action):
+        if self._done:
+            raise RuntimeError("step: the episode has ended (or not begun); call reset()")
+        batch = self._batch
+        batch.step(np.asarray(action).reshape(1, -1) if np.ndim(action) == 1 else action, "action")
+        outcome = int(batch.outcomes[0])
+        self._done = outcome != int(Outcome.RUNNING)
+        info = {"t": float(batch.samples[0]) * self.maker.sample_time, "outcome": Outcome(outcome).name.lower(), "reward_terms": _reward_terms(batch.terms[0])}
+        return (batch.obs[0].astype(np.float32), float(batch.rewards[0]), outcome in _TERMINATED,
+                outcome in _TRUNCATED, info)
+
+    def state(self):
+        """``(t, xi, dxi)``: the time (s) and the true state (8,) + (8,) (m, rad; m/s, rad/s) of the
+        current sample (copies)."""
+        work = self._batch.works[0]
+        return float(self._batch.samples[0]) * self.maker.sample_time, work.xi.copy(), work.dxi.copy()
+
+
+class TiltquadVectorEnv(VectorEnv):
+    """``num_envs`` episodes of one scenario stepped in one compiled call (Gymnasium's vector API).
+
+    Autoreset is Gymnasium's ``NEXT_STEP``: the step after an episode ends resets it (that copy's
+    action is ignored, its reward is 0). ``reset(seed=s)`` seeds copy ``i`` with ``s + i``, as
+    Gymnasium's own vector environments do, so copy ``i`` runs the episodes of a
+    :class:`TiltquadEnv` reset with seed ``s + i``. Randomised fields (``randomize``) are drawn
+    per copy and per episode. ``infos``: ``t`` (N,) s, ``outcome`` (N,) and ``reward_terms`` (N, 7).
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs=16, scenario="paper-tracking", render_mode=None, **options):
+        if render_mode is not None:
+            raise ConfigError(f"render_mode: these environments do not render, got {render_mode!r}")
+        if int(num_envs) != num_envs or num_envs < 1:
+            raise ConfigError(f"num_envs: must be a whole number >= 1, got {num_envs!r}")
+        self.num_envs = int(num_envs)
+        self.config = env_config(**options)
+        self.maker = EpisodeMaker(scenario, self.config)
+        self.single_action_space, self.single_observation_space = _spaces(self.maker)
+        self.action_space = gymnasium.vector.utils.batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = gymnasium.vector.utils.batch_space(self.single_observation_space, self.num_envs)
+        self._batch = _Batch(self.maker, self.num_envs)
+        self._rngs = None
+        self._ended = np.zeros(self.num_envs, dtype=np.bool_)
+
+    def reset(self, *, seed=None, options=None):
+        from gymnasium.utils import seeding
+
+        if seed is None:
+            seeds = [None] * self.num_envs
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed: need {self.num_envs} seeds, got {len(seeds)}")
+        if self._rngs is None or seed is not None:
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        infos = [self._batch.start(i, self._rngs[i]) for i in range(self.num_envs)]
+        self._ended[:] = self._batch.outcomes != int(Outcome.RUNNING)
+        info = {"episode_seed": np.array([i["episode_seed"] for i in infos], dtype=np.int64)}
+        return self._batch.obs.astype(np.float32), info
+
+    def step(self, actions):
+        batch = self._batch
+        if batch.list is None:
+            raise RuntimeError("step: call reset() first")
+        restart = np.flatnonzero(self._ended)
+        batch.active[:] = ~self._ended
+        batch.step(actions, "actions")
+        for i in restart:
+            batch.start(i, self._rngs[i])
+            batch.rewards[i] = 0.0
+            batch.terms[i] = 0.0
+        outcomes = batch.outcomes
+        terminated = (outcomes == _TERMINATED[0]) | (outcomes == _TERMINATED[1])
+        truncated = (outcomes == _TRUNCATED[0]) | (outcomes == _TRUNCATED[1])
+        terminated[restart] = truncated[restart] = False
+        self._ended[:] = terminated | truncated
+        infos = {"t": batch.samples * self.maker.sample_time, "outcome": outcomes.copy(),
+                 "reward_terms": batch.terms.copy()}
+        return batch.obs.astype(np.float32), batch.rewards.copy(), terminated, truncated, infos

@@ -1,0 +1,139 @@
+"""From a scenario and a seed to an :class:`~tiltquad.envs.kernels.Episode`: the environments' Python side.
+
+An episode is the scenario's run on the compiled path, built by the same functions as
+``tiltquad run`` (:func:`tiltquad.assemble.simulation_arguments`,
+:func:`tiltquad.sim.loop.prepare_compiled`): the robot, wind, actuators, payload, sensor and
+controller are the scenario's. Each reset draws two seeds from the environment's generator: one
+for the scenario's randomised fields, one for the run (its wind and sensor noise, as
+``run_scenario(scenario, rng=np.random.default_rng(seed))`` would use it).
+"""
+
+import json
+
+import numpy as np
+
+from ..errors import ConfigError
+from .kernels import ActionMap, StepSpec
+from .spaces import ACTION_MODES, REWARD, observation_size
+
+
+def load_scenario(scenario):
+    """A :class:`~tiltquad.config.Scenario`, the name of a shipped one, or a TOML file's path."""
+    from pathlib import Path
+
+    from .. import scenarios
+    from ..config import Scenario, load_scenario as load_file
+
+    if isinstance(scenario, Scenario):
+        return scenario
+    if not isinstance(scenario, (str, Path)):
+        raise ConfigError(f"scenario: need a Scenario, a shipped scenario's name or a TOML file, got {scenario!r}")
+    text = str(scenario)
+    if text in scenarios.names():
+        return scenarios.load(text)
+    if not Path(text).is_file():
+        raise ConfigError(f"scenario: {text!r} is neither a shipped scenario ({', '.join(scenarios.names())}) "
+                          "nor a file")
+    return load_file(text)
+
+
+class EpisodeMaker:
+    """Builds the episodes of one environment's scenario and options (:class:`~tiltquad.envs.spaces.EnvConfig`).
+
+    Attributes
+    ----------
+    scenario : tiltquad.config.Scenario
+        The scenario after ``config.changes``.
+    action_size, observation_size : int
+    sample_time : float
+        s; a step is ``config.action_repeat`` of them.
+    """
+
+    def __init__(self, scenario, config):
+        scenario = load_scenario(scenario)
+        self.config = config
+        changes = dict(config.changes)
+        if "duration" in changes and "rms_windows" not in changes:  # the reports' windows: not used here
+            changes["rms_windows"] = [w for w in scenario.rms_windows if w[1] <= float(changes["duration"])]
+        self.scenario = scenario.with_changes(changes) if changes else scenario
+        for path in config.randomize:  # a typo is refused now, not at the first reset
+            self._draw(self.scenario, {path: config.randomize[path][0]})
+        self.sample_time = self.scenario.sample_time
+        robot = self.scenario.robot
+        self.n_rotors = robot.rotors.count
+        self.action_size = 8 if config.action != "actuators" else 2 * self.n_rotors + 2
+        self.observation_size = observation_size(config, self.action_size)
+        self._references, self._tools = {}, {}
+        self.action_map = ActionMap(ACTION_MODES[config.action], *self._action_range())
+        weights = np.array([getattr(config.reward, name) for name in REWARD], dtype=float)
+        self.spec = StepSpec(int(config.action_repeat), int(config.horizon), bool(config.previous_action),
+                             float(config.max_position_error), weights)
+        self.make(np.random.default_rng(0))  # refuse a scenario the compiled loop cannot run, now
+
+    def _action_range(self):
+        """``(offset, scale)`` (d,) of the action's map (see :class:`~tiltquad.envs.spaces.EnvConfig`)."""
+        config, robot = self.config, self.scenario.robot
+        if config.action == "residual":
+            return np.zeros(8), np.array(config.residual_scale, dtype=float)
+        if config.action == "wrench":
+            from ..dynamics import Dynamics
+
+            gravity = Dynamics(robot).bias(np.array(self.scenario.initial.xi, dtype=float), np.zeros(8))
+            return np.ascontiguousarray(gravity, dtype=float), np.array(config.wrench_scale, dtype=float)
+        from ..actuation import ActuatorModel
+
+        lim = ActuatorModel(robot.actuators, self.n_rotors).limits  # infinite where unlimited
+        weight = robot.gravity * (robot.body.mass + robot.arm.link1.mass + robot.arm.link2.mass)
+        w_hover = np.sqrt(weight / (self.n_rotors * robot.rotors.kf))
+
+        def bounded(value, default):
+            return value if np.isfinite(value) else default
+
+        n = self.n_rotors
+        t1, t2 = bounded(lim.tau1_max, config.torque_scale), bounded(lim.tau2_max, config.torque_scale)
+        lo = np.concatenate([np.full(n, lim.w_lo), np.full(n, bounded(lim.a_lo, -np.pi / 2)), [-t1, -t2]])
+        hi = np.concatenate([np.full(n, bounded(lim.w_hi, 2.0 * w_hover)), np.full(n, bounded(lim.a_hi, np.pi / 2)),
+                             [t1, t2]])
+        return (lo + hi) / 2, (hi - lo) / 2
+
+    @staticmethod
+    def _draw(scenario, values):
+        try:
+            return scenario.with_changes(values)
+        except ConfigError as exc:
+            raise ConfigError(f"randomize: {exc}") from None
+
+    def _reference(self, scenario):
+        """The scenario's tabulated reference and its key: computed once per robot, reference, start and grid."""
+        from ..assemble import tabulate_reference
+
+        key = json.dumps([repr(scenario.robot), scenario.reference.model_dump(mode="json"),
+                          list(scenario.initial.xi), scenario.duration, scenario.sample_time])
+        if key not in self._references:
+            self._references[key] = tabulate_reference(scenario)
+        return self._references[key], key
+
+    def make(self, rng):
+        """The records of a new episode (what :func:`~tiltquad.envs.kernels.start_episode` takes after
+        the list and slot, but the observation) and its reset info; seeds drawn from ``rng``."""
+        from ..assemble import simulation_arguments
+        from ..sim.loop import prepare_compiled
+        from ..sim.result import new_logs
+
+        scenario_seed, run_seed = (int(s) for s in rng.integers(0, 2**63 - 1, size=2))
+        scenario, drawn = self.scenario, {}
+        if self.config.randomize:
+            draw = np.random.default_rng(scenario_seed)
+            drawn = {path: float(draw.uniform(low, high)) for path, (low, high) in self.config.randomize.items()}
+            scenario = self._draw(scenario, drawn)
+        table, key = self._reference(scenario)
+        args = simulation_arguments(scenario, reference=table, rng=np.random.default_rng(run_seed))
+        args.pop("meta")
+        tool_key = (key, repr(scenario.plant_robot))
+        try:
+            run = prepare_compiled(**args, tool_reference=self._tools.get(tool_key))
+        except ValueError as exc:
+            raise ConfigError(f"scenario {scenario.name}: {exc}") from None
+        self._tools[tool_key] = run.ref.xi_ed
+        logs = new_logs(self.spec.repeat, self.n_rotors, fill=np.nan)
+        return (*run[:7], logs, self.action_map, self.spec), {"episode_seed": run_seed, "randomized": drawn}

@@ -1,0 +1,262 @@
+"""The environments' step in compiled code: many episodes advanced in one call, each on the simulation's loop.
+
+An :class:`Episode` is a run of the compiled loop (:mod:`tiltquad.sim.compiled`: its records,
+its :class:`~tiltquad.sim.compiled.Work`, logs of one step's samples) with what the environment
+adds: the action's map (:class:`ActionMap`), the observation's and reward's options
+(:class:`StepSpec`), a clock and the last action. Episodes live in a Numba typed list, so one
+call steps them all (:func:`step_all`) with no Python per episode; the single environment is a
+list of one. :func:`run_samples` is the simulation's own loop: nothing of the plant, the
+controller or the actuators is written here again.
+"""
+
+from enum import IntEnum
+from typing import NamedTuple
+
+import numpy as np
+from numba import prange
+from numba.typed import List
+
+from ..kernel import kernel
+from ..rotations import euler_matrix
+from ..sim.compiled import new_work, run_samples
+from ..status import Stop
+
+
+class Outcome(IntEnum):
+    """How an episode stands after a step (the compiled step's return code)."""
+
+    RUNNING = 0
+    TIME_UP = 1       # the scenario's duration reached: truncated
+    STOPPED = 2       # the loop stopped (crash, divergence, singularity, failed control): terminated
+    LEFT_BOX = 3      # the position error passed max_position_error: terminated
+    REFERENCE_ENDS = 4  # the reference ends early: truncated
+
+
+_RUNNING, _TIME_UP, _STOPPED, _LEFT_BOX, _REF_ENDS = (int(o) for o in Outcome)
+_STOP_REFERENCE = int(Stop.REFERENCE_ENDS)
+#: Entries of :data:`~tiltquad.envs.spaces.REWARD`, in order (the kernel writes them so).
+N_REWARD_TERMS = 7
+
+
+class ActionMap(NamedTuple):
+    """``command = offset + scale * clip(a, -1, 1)`` (d,) and the loop's mode for it."""
+
+    mode: int
+    offset: np.ndarray
+    scale: np.ndarray
+
+
+class StepSpec(NamedTuple):
+    """A step's samples (``repeat``), the observation's options and the reward's weights (7,), in
+    :data:`~tiltquad.envs.spaces.REWARD` order."""
+
+    repeat: int
+    horizon: int
+    previous_action: bool
+    max_position_error: float
+    weights: np.ndarray
+
+
+class Episode(NamedTuple):
+    """One episode as :func:`step_all` holds it. ``clock`` int64 (3,): the current sample, the
+    outcome, the loop's stop code; ``action`` (d,): the last action (clipped)."""
+
+    plant: tuple
+    ctrl: tuple
+    wind: tuple
+    alloc: tuple
+    ref: tuple
+    sense: tuple
+    step: tuple
+    logs: tuple
+    work: tuple
+    actions: ActionMap
+    spec: StepSpec
+    clock: np.ndarray
+    action: np.ndarray
+
+
+@kernel(inline=True)
+def _wrap(a):
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@kernel(inline=True)
+def observe_into(ep, obs):
+    """The observation of ``ep`` at its current sample into ``obs`` (n,): see
+    :data:`~tiltquad.envs.spaces.OBSERVATION`."""
+    work, ref, spec = ep.work, ep.ref, ep.spec
+    xm, dxm = work.xm, work.dxm
+    k = ep.clock[0]
+    last = ref.valid - 1
+    kr = min(k, last)
+    x1d, dx1d = ref.x1d, ref.dx1d
+    R = euler_matrix(xm[3], xm[4], xm[5])
+    n = 0
+    for block in range(2):  # the position error and the velocity error, each in F_B: R^T (d - m)
+        src, dst = (xm, x1d) if block == 0 else (dxm, dx1d)
+        for i in range(3):
+            v = 0.0
+            for j in range(3):
+                v += R[j][i] * (dst[kr, j] - src[j])
+            obs[n] = v
+            n += 1
+    for i in range(3, 6):
+        obs[n] = _wrap(x1d[kr, i] - xm[i]) if i == 5 else x1d[kr, i] - xm[i]
+        n += 1
+    for i in range(3, 6):
+        obs[n] = dx1d[kr, i] - dxm[i]
+        n += 1
+    for i in range(3):
+        obs[n] = R[2][i]
+        n += 1
+    for i in range(6, 8):
+        obs[n] = x1d[kr, i] - xm[i]
+        n += 1
+    for i in range(6, 8):
+        obs[n] = dx1d[kr, i] - dxm[i]
+        n += 1
+    for j in range(1, spec.horizon + 1):
+        ka = min(k + j * spec.repeat, last)
+        for i in range(3):
+            v = 0.0
+            for m in range(3):
+                v += R[m][i] * (x1d[ka, m] - x1d[kr, m])
+            obs[n] = v
+            n += 1
+        for i in range(3, 8):
+            obs[n] = x1d[ka, i] - x1d[kr, i]
+            n += 1
+    if spec.previous_action:
+        for i in range(ep.action.shape[0]):
+            obs[n] = ep.action[i]
+            n += 1
+
+
+@kernel(inline=True)
+def _begin(plant, ctrl, wind, alloc, ref, sense, step, logs, actions, spec, obs):
+    """A new :class:`Episode` of these records (its :class:`~tiltquad.sim.compiled.Work` fresh), sample 0
+    sensed and observed into ``obs``; returns it and its :class:`Outcome` (RUNNING unless the initial
+    state already stops the loop)."""
+    ep = Episode(plant, ctrl, wind, alloc, ref, sense, step, logs, new_work(plant, sense, step), actions, spec,
+                 np.zeros(3, dtype=np.int64), np.zeros(actions.offset.shape[0]))
+    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, ep.work, 0, 0, True, actions.mode,
+                             actions.offset)
+    observe_into(ep, obs)
+    if code != 0:
+        ep.clock[1], ep.clock[2] = _STOPPED, code
+    return ep, ep.clock[1]
+
+
+@kernel
+def first_episode(plant, ctrl, wind, alloc, ref, sense, step, logs, actions, spec, obs):
+    """Begin an episode (:func:`_begin`) in a new typed list: ``(list, outcome, work)``. The list is
+    made in compiled code, so its methods are compiled once and cached."""
+    ep, outcome = _begin(plant, ctrl, wind, alloc, ref, sense, step, logs, actions, spec, obs)
+    episodes = List()
+    episodes.append(ep)
+    return episodes, outcome, ep.work
+
+
+@kernel
+def start_episode(episodes, i, plant, ctrl, wind, alloc, ref, sense, step, logs, actions, spec, obs):
+    """Begin an episode in slot ``i`` of ``episodes`` (appended when ``i`` is its length): ``(outcome, work)``."""
+    ep, outcome = _begin(plant, ctrl, wind, alloc, ref, sense, step, logs, actions, spec, obs)
+    if i == len(episodes):
+        episodes.append(ep)
+    else:
+        episodes[i] = ep
+    return outcome, ep.work
+
+
+@kernel
+def step_episode(ep, action, obs, terms):
+    """One environment step of ``ep``: the action (d,) mapped and held over ``spec.repeat`` samples of
+    the loop, then the observation (n,) and the reward's terms (7,). Returns the :class:`Outcome`."""
+    amap, spec, work, clock = ep.actions, ep.spec, ep.work, ep.clock
+    d = action.shape[0]
+    command = np.empty(d)
+    effort = 0.0
+    for i in range(d):
+        a = min(max(action[i], -1.0), 1.0)
+        ep.action[i] = a
+        command[i] = amap.offset[i] + amap.scale[i] * a
+        effort += a * a
+    k0 = clock[0]
+    n_steps = ep.step.n_steps
+    k1 = min(k0 + spec.repeat, n_steps)
+    code, done = run_samples(ep.plant, ep.ctrl, ep.wind, ep.alloc, ep.ref, ep.sense, ep.step, ep.logs, work, k0, k1,
+                             True, amap.mode, command)
+    # the fraction of actuator commands at a limit over the samples this step controlled
+    logs = ep.logs
+    n_rows = logs.sat_w.shape[0]
+    n_rot = logs.sat_w.shape[1]
+    at_limit = 0.0
+    for k in range(k0, done):
+        row = k % n_rows
+        for i in range(n_rot):
+            at_limit += logs.sat_w[row, i] + logs.sat_alpha[row, i]
+        at_limit += logs.sat_tau[row, 0] + logs.sat_tau[row, 1]
+    limit_fraction = at_limit / max(1, done - k0) / (2 * n_rot + 2)
+    outcome = _RUNNING
+    if code == 0:
+        clock[0] = k1
+        if k1 >= n_steps:
+            outcome = _TIME_UP
+    else:
+        clock[0] = done
+        clock[2] = code
+        outcome = _REF_ENDS if code == _STOP_REFERENCE else _STOPPED
+    observe_into(ep, obs)
+    # the reward's errors: the true state (work.xi, dxi of the last sample sensed) against the reference
+    xi, x1d, kr = work.xi, ep.ref.x1d, min(clock[0], ep.ref.valid - 1)
+    e_pos = 0.0
+    for i in range(3):
+        e_pos += (x1d[kr, i] - xi[i]) ** 2
+    e_att = (x1d[kr, 3] - xi[3]) ** 2 + (x1d[kr, 4] - xi[4]) ** 2 + _wrap(x1d[kr, 5] - xi[5]) ** 2
+    e_q = (x1d[kr, 6] - xi[6]) ** 2 + (x1d[kr, 7] - xi[7]) ** 2
+    if outcome == _RUNNING and (not np.isfinite(e_pos) or e_pos > spec.max_position_error ** 2):
+        outcome = _LEFT_BOX
+    wt = spec.weights
+    terms[0] = wt[0]
+    terms[1] = -wt[1] * e_pos
+    terms[2] = -wt[2] * e_att
+    terms[3] = -wt[3] * e_q
+    terms[4] = -wt[4] * effort / max(1, d)
+    terms[5] = -wt[5] * limit_fraction
+    terms[6] = -wt[6] if (outcome == _STOPPED or outcome == _LEFT_BOX) else 0.0
+    if outcome == _STOPPED or outcome == _LEFT_BOX:  # the errors of a state that blew up carry no information
+        for i in range(1, 4):
+            if not np.isfinite(terms[i]):
+                terms[i] = 0.0
+    clock[1] = outcome
+    return outcome
+
+
+@kernel(inline=True)
+def _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples):
+    ep = episodes[i]
+    outcomes[i] = step_episode(ep, actions[i], obs[i], terms[i])
+    total = 0.0
+    for j in range(terms.shape[1]):
+        total += terms[i, j]
+    rewards[i] = total
+    samples[i] = ep.clock[0]
+
+
+@kernel
+def step_all(episodes, actions, active, obs, rewards, terms, outcomes, samples):
+    """:func:`step_episode` for every episode ``i`` with ``active[i]``: actions (N, d), observations
+    (N, n), rewards (N,), reward terms (N, 7), outcomes (N,) and current samples (N,) int64."""
+    for i in range(len(episodes)):
+        if active[i]:
+            _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples)
+
+
+@kernel(parallel=True)
+def step_all_parallel(episodes, actions, active, obs, rewards, terms, outcomes, samples):
+    """:func:`step_all` with the episodes spread over the cores (each is independent: same results)."""
+    for j in prange(len(episodes)):
+        i = np.int64(j)
+        if active[i]:
+            _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples)

@@ -1,0 +1,153 @@
+"""What a policy sees, does and is paid: the environments' options, observation and reward, one table each.
+
+:class:`EnvConfig` is every option of :mod:`tiltquad.envs`' environments (keyword arguments of
+``gymnasium.make``), validated as a scenario file is. :data:`OBSERVATION` and :data:`REWARD`
+are the tables the compiled step (:mod:`tiltquad.envs.kernels`) fills, the docs print and the
+environments' ``info`` names: change them there and nowhere else.
+"""
+
+from typing import Literal, NamedTuple
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from ..errors import ConfigError
+
+#: What an action drives, by name, and the code the compiled loop reads (:mod:`tiltquad.sim.compiled`).
+ACTION_MODES = {"residual": 1, "wrench": 2, "actuators": 3}
+
+
+class Term(NamedTuple):
+    """One block of the observation or one term of the reward: its size (``"horizon"``: 8 per
+    reference sample ahead; ``"action"``: the action's size), unit and meaning."""
+
+    size: object
+    unit: str
+    meaning: str
+
+
+#: The observation, in order (float32). Errors are reference minus measured state (what the
+#: sensor gives: noise and delay included); ``R_WB`` is the measured attitude.
+OBSERVATION = {
+    "position_error_B": Term(3, "m", "R_WB^T (p_d - p): the position error in the body frame"),
+    "velocity_error_B": Term(3, "m/s", "R_WB^T (v_d - v): the velocity error in the body frame"),
+    "attitude_error": Term(3, "rad", "phi_d - phi, theta_d - theta, psi_d - psi (wrapped to [-pi, pi))"),
+    "attitude_rate_error": Term(3, "rad/s", "the Euler-rate errors"),
+    "gravity_B": Term(3, "1", "R_WB^T e_z: the direction of gravity in the body frame (z down)"),
+    "joint_error": Term(2, "rad", "q1_d - q1, q2_d - q2"),
+    "joint_rate_error": Term(2, "rad/s", "the joint-rate errors"),
+    "reference_ahead": Term("horizon", "m, rad", "for j = 1 .. horizon: x1d(t + j T) - x1d(t), T the control "
+                            "period, its position part in the body frame (the reference's last row past its end)"),
+    "previous_action": Term("action", "1", "the last action (zeros after a reset); only with previous_action"),
+}
+
+#: The reward of a step, term by term (their sum; ``info["reward_terms"]`` gives each): errors of
+#: the true state at the step's end, the action and the actuators over the step.
+REWARD = {
+    "alive": Term(1, "1", "+alive every step"),
+    "position": Term(1, "1", "-position |p_d - p|^2 (m^2)"),
+    "attitude": Term(1, "1", "-attitude |attitude error|^2 (rad^2)"),
+    "joints": Term(1, "1", "-joints |q_d - q|^2 (rad^2)"),
+    "effort": Term(1, "1", "-effort mean(a^2) over the action's entries"),
+    "limits": Term(1, "1", "-limits x the fraction of actuator commands at a limit over the step's samples"),
+    "termination": Term(1, "1", "-termination on the step the episode is terminated (not truncated)"),
+}
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class RewardWeights(_Strict):
+    """Weights of :data:`REWARD` (all >= 0)."""
+
+    alive: float = Field(1.0, ge=0, description="per step")
+    position: float = Field(10.0, ge=0, description="1/m^2")
+    attitude: float = Field(1.0, ge=0, description="1/rad^2")
+    joints: float = Field(0.1, ge=0, description="1/rad^2")
+    effort: float = Field(0.01, ge=0, description="per mean squared action")
+    limits: float = Field(0.1, ge=0, description="per fraction of commands at a limit")
+    termination: float = Field(100.0, ge=0, description="once, when terminated")
+
+
+Vec8 = tuple[float, float, float, float, float, float, float, float]
+
+
+class EnvConfig(_Strict):
+    """The options of an environment (keyword arguments of ``gymnasium.make``).
+
+    Actions are normalised to [-1, 1] (clipped there); what they drive:
+
+    - ``"residual"``: F_QM = the scenario's controller's F_QM + a * residual_scale (N, N m; x, y, z,
+      phi, theta, psi, q1, q2), the way learning is put on a model-based law. ``a = 0`` is the
+      controller's own run, exactly.
+    - ``"wrench"``: F_QM = G(xi0) + a * wrench_scale, through the scenario's allocation (no
+      controller); ``G(xi0)`` is the controller model's gravity force at the initial pose, so
+      ``a = 0`` holds that pose against gravity.
+    - ``"actuators"``: the rotor speeds (rad/s), tilts (rad) and joint torques (N m) themselves
+      (``2 n + 2`` entries), each range mapped onto [-1, 1]: the actuators' limits where the
+      scenario sets them, else speeds [0, 2 x hover], tilts [-pi/2, pi/2], torques
+      +-torque_scale. Then the actuator model (limits, lags) as always.
+    """
+
+    action: Literal["residual", "wrench", "actuators"] = Field(
+        "residual", description="what an action drives: 'residual', 'wrench' or 'actuators'")
+    action_repeat: int = Field(1, ge=1, le=10000, description="samples of the scenario's sample time per step")
+    horizon: int = Field(2, ge=0, le=100, description="reference samples ahead in the observation")
+    previous_action: bool = Field(False, description="append the last action to the observation")
+    residual_scale: Vec8 = Field((2.0, 2.0, 2.0, 0.2, 0.2, 0.2, 0.1, 0.1),
+                                 description="N (x, y, z), N m (phi, theta, psi, q1, q2) at a = 1")
+    wrench_scale: Vec8 = Field((10.0, 10.0, 10.0, 1.0, 1.0, 1.0, 0.5, 0.5),
+                               description="N (x, y, z), N m (phi, theta, psi, q1, q2) at a = 1")
+    torque_scale: float = Field(1.0, gt=0, description="N m: joint torque at a = 1 where the scenario sets no limit")
+    max_position_error: float = Field(2.0, gt=0, description="m: terminate when |p_d - p| exceeds it")
+    reward: RewardWeights = Field(default_factory=RewardWeights)
+    changes: dict[str, object] = Field(default_factory=dict, description="scenario fields changed once, by dotted "
+                                       "path (Scenario.with_changes): {'duration': 5.0} (the scenario's rms_windows past a new duration "
+                                       "are dropped: the environments do not use them)")
+    randomize: dict[str, tuple[float, float]] = Field(
+        default_factory=dict, description="scenario fields drawn uniformly from [low, high] at every reset, by "
+        "dotted path: {'payload.mass': (0.02, 0.3), 'plant.body.mass': (1.1, 1.3)}")
+
+    def scales_positive(self):
+        for name in ("residual_scale", "wrench_scale"):
+            if min(getattr(self, name)) <= 0:
+                raise ConfigError(f"{name}: every entry must be > 0, got {getattr(self, name)}")
+        for path, (low, high) in self.randomize.items():
+            if not low <= high:
+                raise ConfigError(f"randomize.{path}: need low <= high, got ({low}, {high})")
+
+
+def env_config(**options):
+    """:class:`EnvConfig` of keyword options; ConfigError names the option and the reason."""
+    from ..config import format_validation_error
+
+    try:
+        config = EnvConfig(**options)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, "environment")) from None
+    config.scales_positive()
+    return config
+
+
+def term_size(term, horizon, n_action):
+    """The size of an :data:`OBSERVATION` term."""
+    if term.size == "horizon":
+        return 8 * horizon
+    if term.size == "action":
+        return n_action
+    return term.size
+
+
+def observation_size(config, n_action):
+    """Entries of the observation of ``config`` with actions of ``n_action`` entries."""
+    return sum(term_size(term, config.horizon, n_action) for name, term in OBSERVATION.items()
+               if name != "previous_action" or config.previous_action)
+
+
+def observation_names(config, n_action):
+    """A label per observation entry (``position_error_B[0]`` ...), in order."""
+    out = []
+    for name, term in OBSERVATION.items():
+        if name != "previous_action" or config.previous_action:
+            out += [f"{name}[{i}]" for i in range(term_size(term, config.horizon, n_action))]
+    return out

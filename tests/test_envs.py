@@ -1,0 +1,222 @@
+"""The Gymnasium environments: the API checker, determinism (single and vector), a zero residual that is
+the controller's own run, what each action mode means physically, autoreset, and bad input refused."""
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+
+import tiltquad.envs  # noqa: E402,F401  (registers the environments)
+from tiltquad import scenarios  # noqa: E402
+from tiltquad.assemble import run_scenario  # noqa: E402
+from tiltquad.envs import ENVIRONMENTS, REWARD, TiltquadEnv, TiltquadVectorEnv  # noqa: E402
+from tiltquad.envs.spaces import RewardWeights  # noqa: E402
+from tiltquad.errors import ConfigError  # noqa: E402
+
+MODES = ("residual", "wrench", "actuators")
+SHORT = {"duration": 1.0}
+
+
+def rollout(env, actions, seed):
+    """Observations and rewards of ``env`` reset with ``seed`` and stepped with ``actions``, to the end."""
+    obs, _ = env.reset(seed=seed)
+    out, rewards = [obs], []
+    for a in actions:
+        obs, reward, terminated, truncated, _ = env.step(a)
+        out.append(obs)
+        rewards.append(reward)
+        if terminated or truncated:
+            break
+    return np.array(out), np.array(rewards)
+
+
+@pytest.mark.parametrize("env_id", sorted(ENVIRONMENTS))
+@pytest.mark.parametrize("mode", MODES)
+def test_the_gymnasium_checker_passes(env_id, mode):
+    from gymnasium.utils.env_checker import check_env
+
+    env = gymnasium.make(env_id, action=mode, changes=SHORT)
+    check_env(env.unwrapped, skip_render_check=True)
+    assert env.unwrapped.action_space.shape == ((8,) if mode != "actuators" else (10,))
+
+
+def test_registered_ids_make_their_scenarios_and_the_vector_entry_point():
+    env = gymnasium.make("tiltquad/Hover-v0", changes=SHORT)
+    assert env.unwrapped.maker.scenario.name == "paper-stabilization"
+    venv = gymnasium.make_vec("tiltquad/TrackHelix-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                              changes=SHORT)
+    assert isinstance(venv.unwrapped, TiltquadVectorEnv)
+    obs, _ = venv.reset(seed=0)
+    assert obs.shape == (3, venv.single_observation_space.shape[0]) and obs.dtype == np.float32
+
+
+def test_same_seeds_same_episodes_single_and_vector_alike():
+    """Bit-identical observations and rewards: two single envs, two vector envs, and copy i of a vector
+    env reset with seed s against a single env reset with s + i, under random actions and Dryden wind
+    with sensor noise (the realistic scenario's)."""
+    options = dict(scenario="realistic-stabilization", changes={"duration": 0.5}, action_repeat=5)
+    actions = np.random.default_rng(0).uniform(-1, 1, (200, 3, 8)).astype(np.float32)
+    one, two = TiltquadEnv(**options), TiltquadEnv(**options)
+    o1, r1 = rollout(one, actions[:, 2], seed=12)
+    o2, r2 = rollout(two, actions[:, 2], seed=12)
+    assert np.array_equal(o1, o2) and np.array_equal(r1, r2) and len(r1) == 100
+    o3, _ = rollout(one, actions[:, 2], seed=13)
+    assert not np.array_equal(o1, o3)  # the seed reaches the wind and the noise
+    venv, venv2 = TiltquadVectorEnv(3, **options), TiltquadVectorEnv(3, **options)
+    vo, _ = venv.reset(seed=10)
+    vo2, _ = venv2.reset(seed=10)
+    assert np.array_equal(vo, vo2) and np.array_equal(vo[2], o1[0])
+    for k in range(100):
+        vo, vr, *_ = venv.step(actions[k])
+        vo2, vr2, *_ = venv2.step(actions[k])
+        assert np.array_equal(vo, vo2) and np.array_equal(vr, vr2)
+        assert np.array_equal(vo[2], o1[k + 1]) and vr[2] == r1[k]
+
+
+def test_the_parallel_step_gives_the_serial_steps_results():
+    options = dict(scenario="paper-stabilization", changes={"duration": 0.2})
+    big = TiltquadVectorEnv(9, **options)  # parallel from 8 copies
+    small = TiltquadVectorEnv(2, **options)  # serial
+    assert big._batch.PARALLEL_FROM <= 9 and small._batch.PARALLEL_FROM > 2
+    bo, _ = big.reset(seed=[5] * 9)
+    so, _ = small.reset(seed=[5, 5])
+    actions = np.random.default_rng(1).uniform(-1, 1, (50, 8)).astype(np.float32)
+    for a in actions:
+        bo, br, *_ = big.step(np.tile(a, (9, 1)))
+        so, sr, *_ = small.step(np.tile(a, (2, 1)))
+        assert np.array_equal(bo[8], so[1]) and br[8] == sr[1]
+
+
+@pytest.mark.parametrize("repeat", [1, 10])
+def test_a_zero_residual_is_the_controllers_own_run_exactly(repeat):
+    """The realistic tracking scenario (limits, lags, Dryden, sensor noise and delay): the env's true state
+    at every step equals run_scenario's with the episode's seed, bit for bit, up to the crash the
+    paper's BSTSMC meets under those limits, which terminates the episode at the same sample."""
+    scenario = scenarios.load("realistic-tracking").with_changes(duration=8.0, rms_windows=[])
+    env = TiltquadEnv(scenario, action_repeat=repeat, max_position_error=1e3)  # on to the crash
+    _, info = env.reset(seed=3)
+    result = run_scenario(scenario, rng=np.random.default_rng(info["episode_seed"]))
+    assert result.status == "crashed"
+    xi, dxi = result.signals["xi"], result.signals["dxi"]
+    zero = np.zeros(8, np.float32)
+    k = 0
+    while True:
+        _, _, terminated, truncated, step_info = env.step(zero)
+        t, state, rate = env.state()
+        k = int(round(t / scenario.sample_time))
+        if k < len(xi):
+            assert np.array_equal(state, xi[k]) and np.array_equal(rate, dxi[k]), k
+        if terminated or truncated:
+            break
+    assert terminated and step_info["outcome"] == "stopped"
+    assert k == len(xi)  # the loop stops at the sample after the last one logged
+    assert step_info["reward_terms"]["termination"] == -RewardWeights().termination
+
+
+def test_reward_terms_add_up_and_follow_their_table():
+    env = TiltquadEnv("paper-tracking", changes=SHORT)
+    env.reset(seed=0)
+    _, reward, _, _, info = env.step(np.full(8, 0.5, np.float32))
+    terms = info["reward_terms"]
+    assert list(terms) == list(REWARD)
+    assert reward == pytest.approx(sum(terms.values()), abs=1e-12)
+    assert terms["alive"] == 1.0 and terms["effort"] == pytest.approx(-0.01 * 0.25)
+    assert all(terms[name] <= 0 for name in ("position", "attitude", "joints", "limits", "termination"))
+
+
+def test_a_residual_force_pushes_the_vehicle_its_way():
+    """+z (down, in the z-down world) residual force: the vehicle ends lower than with no residual, by
+    about what F = m a gives over a short time."""
+    env = TiltquadEnv("paper-stabilization", changes={"wind": {"kind": "none"}, "duration": 0.2})
+    push = np.zeros(8, np.float32)
+    push[2] = 1.0  # 2 N down
+    ends = []
+    for action in (np.zeros(8, np.float32), push):
+        env.reset(seed=0)
+        for _ in range(50):
+            env.step(action)
+        ends.append(env.state()[1][2])
+    assert ends[1] > ends[0]
+
+
+def test_wrench_mode_at_zero_holds_the_start_against_gravity():
+    """a = 0 in the wrench mode is G(xi0) through the allocation: the robot at rest at its start stays
+    there (no wind), to rounding."""
+    env = TiltquadEnv("paper-stabilization", action="wrench", changes={"wind": {"kind": "none"}, "duration": 0.2})
+    env.reset(seed=0)
+    start = env.state()[1]
+    for _ in range(100):
+        env.step(np.zeros(8, np.float32))
+    _, xi, dxi = env.state()
+    assert np.max(np.abs(xi - start)) < 1e-9 and np.max(np.abs(dxi)) < 1e-8
+
+
+def test_actuator_mode_maps_onto_the_scenarios_limits():
+    scenario = scenarios.load("realistic-tracking")
+    act = scenario.robot.actuators
+    env = TiltquadEnv(scenario, action="actuators", changes=SHORT)
+    offset, scale = env.maker.action_map.offset, env.maker.action_map.scale
+    assert np.allclose((offset - scale)[:4], act.w_min) and np.allclose((offset + scale)[:4], act.w_max)
+    assert np.allclose((offset - scale)[4:8], act.alpha_min) and np.allclose((offset + scale)[4:8], act.alpha_max)
+    assert np.allclose((offset + scale)[8:], act.torque_max)
+    # full speed on every rotor, no tilt, no torque: the vehicle climbs (z decreases, z down)
+    env.reset(seed=0)
+    z0 = env.state()[1][2]
+    full = np.concatenate([np.ones(4), np.full(4, -offset[4] / scale[4]), np.zeros(2)]).astype(np.float32)
+    for _ in range(200):
+        env.step(full)
+    assert env.state()[1][2] < z0 - 0.01
+
+
+def test_vector_autoreset_is_next_step_and_continues_each_copys_generator():
+    options = dict(scenario="paper-stabilization", changes={"duration": 0.01})
+    venv = TiltquadVectorEnv(2, **options)
+    venv.reset(seed=7)
+    zero = np.zeros((2, 8), np.float32)
+    for _ in range(9):
+        _, _, terminated, truncated, _ = venv.step(zero)
+        assert not truncated.any()
+    _, _, terminated, truncated, infos = venv.step(zero)
+    assert truncated.all() and not terminated.any() and np.allclose(infos["t"], 0.01)
+    obs, rewards, terminated, truncated, infos = venv.step(zero)  # the reset step
+    assert np.all(rewards == 0) and not truncated.any() and np.all(infos["t"] == 0)
+    single = TiltquadEnv(**options)
+    single.reset(seed=8)
+    second, _ = single.reset()
+    assert np.array_equal(obs[1], second)
+
+
+def test_randomized_fields_are_drawn_per_reset_within_their_ranges_and_by_seed():
+    options = dict(scenario="realistic-tracking", changes=SHORT, randomize={"payload.mass": (0.05, 0.3)})
+    env = TiltquadEnv(**options)
+    draws = [env.reset(seed=s)[1]["randomized"]["payload.mass"] for s in (1, 2, 1)]
+    assert draws[0] == draws[2] != draws[1] and all(0.05 <= d <= 0.3 for d in draws)
+
+
+def test_bad_input_is_refused_with_the_field_named():
+    env = TiltquadEnv("paper-tracking", changes=SHORT)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(8))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action: need shape \(8,\)"):
+        env.step(np.zeros(7))
+    with pytest.raises(ValueError, match="action: must be finite"):
+        env.step(np.full(8, np.nan))
+    with pytest.raises(ValueError, match="action: must be finite"):
+        env.step(np.array(["a"] * 8))
+    with pytest.raises(ConfigError, match="scenario: 'no-such' is neither a shipped scenario"):
+        TiltquadEnv("no-such")
+    with pytest.raises(ConfigError, match="action"):
+        TiltquadEnv("paper-tracking", action="torques")
+    with pytest.raises(ConfigError, match="action_repeat"):
+        TiltquadEnv("paper-tracking", action_repeat=0)
+    with pytest.raises(ConfigError, match="randomize: .*payload.mas"):
+        TiltquadEnv("realistic-tracking", randomize={"payload.mas": (0.1, 0.2)})
+    with pytest.raises(ConfigError, match="randomize.payload.mass: need low <= high"):
+        TiltquadEnv("realistic-tracking", randomize={"payload.mass": (0.3, 0.2)})
+    with pytest.raises(ConfigError, match="compiled"):
+        TiltquadEnv("paper-tracking", changes={"allocation": {"method": "exact"}})
+    venv = TiltquadVectorEnv(2, scenario="paper-tracking", changes=SHORT)
+    venv.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions: need shape \(2, 8\)"):
+        venv.step(np.zeros(8))
