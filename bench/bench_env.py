@@ -64,12 +64,15 @@ def main():
     rows.append(("single env, bare, residual", rate(stepper(bare, zero), args.seconds), 1))
     n = args.num_envs
     venv = gymnasium.make_vec("tiltquad/TrackHelix-v0", num_envs=n, vectorization_mode="vector_entry_point")
+    start = time.perf_counter()
     venv.reset(seed=0)
+    reset_s = (time.perf_counter() - start) / n
     zeros = np.zeros((n, 8), np.float32)
     rows.append((f"vector env, {n} copies, residual", rate(lambda: venv.step(zeros), args.seconds) * n, n))
     print(f"{'what (paper helix, 1 kHz: action_repeat 1)':46s} {'env steps/s':>12s} {'x real time':>12s}")
     for label, steps, copies in rows:
         print(f"{label:46s} {steps:12.0f} {steps * 1e-3:12.1f}")
+    print(f"a reset costs {reset_s * 1e3:.1f} ms a copy (a new episode: wind, noise, controller state, packs)")
 
 
 if __name__ == "__main__":

@@ -69,3 +69,14 @@ def test_a_bad_law_in_a_scenario_file_is_one_line_and_exit_2(tmp_path):
         assert out.returncode == 2, out.stderr
         lines = out.stderr.strip().splitlines()
         assert len(lines) == 1 and "controller.law" in lines[0] and expected in lines[0], out.stderr
+
+
+def test_gym_residual_search_improves_on_the_bare_controller(tmp_path):
+    """A short search (the full one: 12 generations of 24, about half a minute) still finds a residual
+    whose return beats the BC alone on the same seed."""
+    out = _run(str(EXAMPLES / "gym_residual.py"), "--generations", "8", "--population", "16", "--duration", "12.5",
+               "--out", str(tmp_path / "curve.png"), cwd=tmp_path)
+    line = next(line for line in out.splitlines() if line.startswith("best residual PD"))
+    gain = float(line.split("alone (")[1].split(")")[0])
+    assert gain > 0, out
+    assert (tmp_path / "curve.png").stat().st_size > 10_000

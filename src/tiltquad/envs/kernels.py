@@ -93,7 +93,12 @@ def observe_into(ep, obs):
     x1d, dx1d = ref.x1d, ref.dx1d
     R = euler_matrix(xm[3], xm[4], xm[5])
     n = 0
-    for block in range(2):  # the position error and the velocity error, each in F_B: R^T (d - m)
+    for i in range(3):  # the position and velocity errors in F_W
+        obs[n] = x1d[kr, i] - xm[i]
+        obs[n + 3] = dx1d[kr, i] - dxm[i]
+        n += 1
+    n += 3
+    for block in range(2):  # the same in F_B: R^T (d - m)
         src, dst = (xm, x1d) if block == 0 else (dxm, dx1d)
         for i in range(3):
             v = 0.0

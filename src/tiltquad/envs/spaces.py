@@ -28,6 +28,8 @@ class Term(NamedTuple):
 #: The observation, in order (float32). Errors are reference minus measured state (what the
 #: sensor gives: noise and delay included); ``R_WB`` is the measured attitude.
 OBSERVATION = {
+    "position_error_W": Term(3, "m", "p_d - p in the world frame (the frame of F_QM's force: the residual's)"),
+    "velocity_error_W": Term(3, "m/s", "v_d - v in the world frame"),
     "position_error_B": Term(3, "m", "R_WB^T (p_d - p): the position error in the body frame"),
     "velocity_error_B": Term(3, "m/s", "R_WB^T (v_d - v): the velocity error in the body frame"),
     "attitude_error": Term(3, "rad", "phi_d - phi, theta_d - theta, psi_d - psi (wrapped to [-pi, pi))"),
