@@ -220,3 +220,16 @@ def test_bad_input_is_refused_with_the_field_named():
     venv.reset(seed=0)
     with pytest.raises(ValueError, match=r"actions: need shape \(2, 8\)"):
         venv.step(np.zeros(8))
+
+
+def test_the_docs_give_every_observation_block_and_reward_term_with_its_weight():
+    from pathlib import Path
+
+    from tiltquad.envs import OBSERVATION
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "envs.md").read_text()
+    for name in OBSERVATION:
+        assert f"| `{name}` |" in text, name
+    weights = RewardWeights()
+    for name in REWARD:
+        assert f"| `{name}` | {getattr(weights, name)}" in text, name

@@ -63,7 +63,8 @@ def test_the_readme_commands_work_after_its_setup_command(tmp_path):
     campaign = "tiltquad campaign bc-vs-bstsmc-wind --out camp --runs 200"
     report = "tiltquad campaign-report camp"
     animate = "tiltquad animate DIR/runs/tracking-bstsmc-wind.npz --out fly.gif"
-    for command in (setup, campaign, report, animate):
+    gym = "python examples/gym_residual.py"
+    for command in (setup, campaign, report, animate, gym):
         assert command in readme, f"the README no longer shows: {command}"
     project = _copy_of_the_project(tmp_path / "clone")
     env = {k: v for k, v in __import__("os").environ.items() if not k.startswith("VIRTUAL_ENV")}
@@ -91,5 +92,9 @@ def test_the_readme_commands_work_after_its_setup_command(tmp_path):
 
     frames, _ = imageio_ffmpeg.count_frames_and_secs(str(project / "x.mp4"))
     assert frames == 61
+    # the learning example (a short search) in the fresh .venv: its gym extra came with the setup
+    out = run(f"{project / '.venv' / 'bin' / 'python'} examples/gym_residual.py --generations 2 --population 8 "
+              "--duration 3 --out curve.png")
+    assert "best residual PD" in out.stdout and (project / "curve.png").exists()
     size = sum(p.stat().st_size for p in (project / "results").rglob("*") if p.is_file())
     print("\n".join(f"{w:7.1f} s  {c}" for c, w in walls.items()) + f"\nresults/: {size / 1e6:.1f} MB")
