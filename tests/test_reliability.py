@@ -383,3 +383,21 @@ def test_a_second_writer_is_refused_at_once(tmp_path):
         first.wait(timeout=60)
     ids = [json.loads(line)["run_id"] for line in (out / "rows.jsonl").read_text().splitlines()]
     assert len(ids) == len(set(ids))  # no run done twice
+
+
+def test_a_signal_whose_exception_was_dropped_still_stops_the_campaign():
+    """CPython drops an exception raised while a finalizer runs; the campaign's flag survives it."""
+    from tiltquad.campaign.runner import _Interrupts
+
+    before = signal.getsignal(signal.SIGINT)
+    with _Interrupts() as stop:
+        assert signal.getsignal(signal.SIGINT) == stop._handle
+        stop.check()  # nothing came yet
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.1)
+        except KeyboardInterrupt:
+            pass  # as if dropped inside a __del__
+        with pytest.raises(KeyboardInterrupt):
+            stop.check()
+    assert signal.getsignal(signal.SIGINT) == before

@@ -125,8 +125,43 @@ class FolderLock:
         return False
 
 
-def _terminate_as_interrupt(signum, frame):
-    raise KeyboardInterrupt
+class _Interrupts:
+    """SIGINT and SIGTERM during a campaign: a KeyboardInterrupt where the signal lands, and a flag the
+    campaign checks after every row. The flag is what makes the stop certain: an exception raised
+    while Python runs a finalizer (a ``__del__`` the garbage collector calls at that moment) is
+    printed and dropped by CPython, and the campaign would go on to its end."""
+
+    SIGNALS = ("SIGINT", "SIGTERM")
+
+    def __init__(self):
+        self.requested = False
+        self._previous = {}
+
+    def _handle(self, signum, frame):
+        self.requested = True
+        raise KeyboardInterrupt
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():  # signals are set in the main thread only
+            for name in self.SIGNALS:
+                sig = getattr(signal, name)
+                self._previous[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def check(self):
+        """Raise KeyboardInterrupt if a signal came (even one whose exception was dropped)."""
+        if self.requested:
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        import signal
+
+        for sig, previous in self._previous.items():
+            signal.signal(sig, previous)
+        return False
 
 
 def _check_identity(out, ident, force_new):
@@ -227,9 +262,6 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
     force_new : bool
         Start afresh in a folder that holds another campaign (its files are renamed ``*.old-<time>``).
     """
-    import signal
-    import threading
-
     from ..outputs import prepare_dir
 
     out = prepare_dir(out_dir)
@@ -257,11 +289,9 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         shown = bar(total, plan.spec.name, unit="run", enabled=progress)
         current = lambda: {k: v for k, v in rows.items() if k < plan.n_runs}  # noqa: E731
         # SIGTERM ends the campaign as Ctrl-C does: the rows so far are kept and the table written
-        previous = None
-        if threading.current_thread() is threading.main_thread():
-            previous = signal.signal(signal.SIGTERM, _terminate_as_interrupt)
+        stop = _Interrupts()
         try:
-            with TaskRunner(jobs=jobs, client=client) as runner, open(rows_path, "a") as fh:
+            with stop, TaskRunner(jobs=jobs, client=client) as runner, open(rows_path, "a") as fh:
                 runner.submit_from((task[0], run_row, (task,)) for task in tasks)
                 for _, row in runner.results():
                     if row["run_id"] in rows:
@@ -276,9 +306,8 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
                     failed += row["status"] != "ok"
                     shown.set_postfix_str(f"{failed} not ok", refresh=False)
                     shown.update(1)
+                    stop.check()
         finally:
-            if previous is not None:
-                signal.signal(signal.SIGTERM, previous)
             shown.close()
             # the file is the record (a signal may land between its write and the dict's update)
             rows = read_rows(rows_path)
