@@ -200,6 +200,13 @@ def settling_after(t, error, t0, band):
 PAYLOAD_BAND_M = 0.02
 
 
+def held_deviation(e1, coords):
+    """How far the coordinates ``coords`` (indices into the paper's order) strayed from a reference that
+    holds them: ``(max |e1|, RMS e1)`` per coordinate (m, rad) over the run; ``e1`` (N, 8) = x1d - xi."""
+    e = np.asarray(e1, dtype=float)[:, list(coords)]
+    return np.max(np.abs(e), axis=0), np.sqrt(np.mean(e ** 2, axis=0))
+
+
 def tool_error(xi_e, xi_ed):
     """The tool's error in task space, per sample: position ``|p_e - p_ed|`` (m) and orientation,
     the angle of ``R_ed^T R_e`` (rad), from tool coordinates (n, 6) [x, y, z, phi, theta, psi]."""

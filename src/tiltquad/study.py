@@ -32,6 +32,9 @@ PAPER_DISTURBANCE_BOUND = 80.0
 SCENARIOS = SETS["paper"]["files"]
 #: The motor and servo time constants of the lag sweep (s).
 LAG_SWEEP_S = (0.0, 0.001, 0.002, 0.005, 0.01, 0.02, 0.03)
+#: The decoupling runs (shipped scenarios): what moves and which coordinates are held (paper order).
+DECOUPLING = {"translate": {"file": "decoupling-translate", "moved": (0,), "held": (3, 4, 5)},
+              "rotate": {"file": "decoupling-rotate", "moved": (3, 4), "held": (0, 1, 2)}}
 
 
 @dataclass(frozen=True)
@@ -273,6 +276,51 @@ def lag_sweep(set_name="realistic", jobs=2, say=None):
     return {"lags_s": list(LAG_SWEEP_S), "rows": rows}
 
 
+def _decoupling_scenario(set_name, case, controller):
+    """A decoupling scenario flown by ``controller`` (a variant name); in the realistic set with the
+    realistic robot's actuators and allocation (no wind, no payload: the coupling alone)."""
+    from . import scenarios
+
+    base = scenarios.load(DECOUPLING[case]["file"])
+    changes = {"name": f"decoupling-{case}-{controller}", "controller": section(controller)}
+    if set_name != "paper":
+        real = scenarios.load(SETS[set_name]["files"]["stabilization"])
+        changes.update(robot=real.robot, allocation=real.allocation_config)
+    return base.with_changes(**changes)
+
+
+def _decoupling_run(set_name, case, controller):
+    from .assemble import run_scenario
+    from .metrics import held_deviation, settling_time
+
+    scenario = _decoupling_scenario(set_name, case, controller)
+    result = run_scenario(scenario)
+    spec = DECOUPLING[case]
+    worst, rms_dev = held_deviation(result.e1, spec["held"])
+    settle = settling_time(result.t, result.e1) if result.ok else None
+    return {"case": case, "controller": controller, "status": str(result.status), "message": result.message,
+            "t_end_s": float(result.t[-1]), "held": [COORDS[i] for i in spec["held"]],
+            "held_max": [float(v) for v in worst], "held_rms": [float(v) for v in rms_dev],
+            "moved": [COORDS[i] for i in spec["moved"]],
+            "moved_settling_s": None if settle is None else [_finite(settle[i]) for i in spec["moved"]]}
+
+
+def _finite(value):
+    value = float(value)
+    return value if np.isfinite(value) else None
+
+
+def decoupling(set_name="paper", jobs=2):
+    """The paper's decoupling claim, measured: every controller of the set on
+    :data:`DECOUPLING`'s two scenarios (a 1 m step in x at zero attitude; a 20 deg roll and pitch
+    change at a held position). Each row: status, the held coordinates' largest and RMS deviation
+    (m or rad) and the moved coordinates' settling times (s)."""
+    from .parallel import run_all
+
+    cases = [(set_name, case, c) for case in DECOUPLING for c in SETS[set_name]["controllers"]]
+    return {"rows": run_all(_decoupling_run, cases, jobs=jobs)}
+
+
 @dataclass
 class Study:
     """A finished study: the ``results.json`` document, the runs by id, the tracking reference table."""
@@ -313,6 +361,8 @@ def reproduce(out_dir, jobs=2, say=_say, set_name="paper", storage=Storage()):
     if SETS[set_name]["lag_sweep"]:
         say(f"[{time.perf_counter() - start:6.1f} s] lag sweep: {4 * len(LAG_SWEEP_S)} runs")
         doc["lag_sweep"] = lag_sweep(set_name, jobs=jobs)
+    say(f"[{time.perf_counter() - start:6.1f} s] decoupling: {len(DECOUPLING) * len(SETS[set_name]['controllers'])} runs")
+    doc["decoupling"] = decoupling(set_name, jobs=jobs)
     (out / "results.json").write_text(json.dumps(doc, indent=1))
     say(f"[{time.perf_counter() - start:6.1f} s] writing the report: figures and animations")
     write_report(out, doc, results, jobs=jobs)

@@ -310,8 +310,10 @@ def _sections(doc, results, fig_dir, jobs=1):
     out = [_claims_section(doc), partial_claims_section(doc, results, Robot().hover_rotor_speed, w_max)]
     if doc.get("set") == "realistic":
         out += [variants_section(doc), lag_sweep_section(doc)]
+    from .decoupling import decoupling_section
+
     out += [_stabilization_section(doc, results, fig_dir), _tracking_section(doc, results, fig_dir, jobs),
-            implicit_section(doc), _inputs_section(doc)]
+            implicit_section(doc), decoupling_section(doc), _inputs_section(doc)]
     if any(any(any(v) for v in (r.get("saturated_s") or {}).values()) for r in doc["runs"]) or doc.get("set") == "realistic":
         out.append(_saturation_section(doc, results, fig_dir))
     return [sec for sec in out if sec is not None] + [conv, runs]
