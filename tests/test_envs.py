@@ -198,7 +198,7 @@ def test_bad_input_is_refused_with_the_field_named():
     with pytest.raises(RuntimeError, match="reset"):
         env.step(np.zeros(8))
     env.reset(seed=0)
-    with pytest.raises(ValueError, match=r"action: need shape \(8,\)"):
+    with pytest.raises(ValueError, match=r"action: need shape \(8,\), got \(7,\)"):
         env.step(np.zeros(7))
     with pytest.raises(ValueError, match="action: must be finite"):
         env.step(np.full(8, np.nan))

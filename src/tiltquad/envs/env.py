@@ -62,8 +62,7 @@ class _Batch:
         """Check ``actions`` (N, d) and step the active episodes (one compiled call)."""
         a = np.asarray(actions)
         if a.shape != self.actions.shape:
-            raise ValueError(f"{what}: need shape {self.actions.shape[1:] if self.n == 1 and what == 'action' else self.actions.shape}, "
-                             f"got {a.shape}")
+            raise ValueError(f"{what}: need shape {self.actions.shape}, got {a.shape}")
         if a.dtype.kind not in "biuf" or not np.all(np.isfinite(a)):
             raise ValueError(f"{what}: must be finite real numbers, got {a!r}")
         self.actions[:] = a
@@ -124,7 +123,10 @@ class TiltquadEnv(gymnasium.Env):
         if self._done:
             raise RuntimeError("step: the episode has ended (or not begun); call reset()")
         batch = self._batch
-        batch.step(np.asarray(action).reshape(1, -1) if np.ndim(action) == 1 else action, "action")
+        a = np.asarray(action)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action: need shape {self.action_space.shape}, got {a.shape}")
+        batch.step(a[None], "action")
         outcome = int(batch.outcomes[0])
         self._done = outcome != int(Outcome.RUNNING)
         info = {"t": float(batch.samples[0]) * self.maker.sample_time, "outcome": Outcome(outcome).name.lower(), "reward_terms": _reward_terms(batch.terms[0])}

@@ -32,7 +32,8 @@ class Outcome(IntEnum):
     REFERENCE_ENDS = 4  # the reference ends early: truncated
 
 
-_RUNNING, _TIME_UP, _STOPPED, _LEFT_BOX, _REF_ENDS = (int(o) for o in Outcome)
+_RUNNING, _TIME_UP, _STOPPED = int(Outcome.RUNNING), int(Outcome.TIME_UP), int(Outcome.STOPPED)
+_LEFT_BOX, _REF_ENDS = int(Outcome.LEFT_BOX), int(Outcome.REFERENCE_ENDS)
 _STOP_REFERENCE = int(Stop.REFERENCE_ENDS)
 #: Entries of :data:`~tiltquad.envs.spaces.REWARD`, in order (the kernel writes them so).
 N_REWARD_TERMS = 7
