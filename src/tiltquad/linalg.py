@@ -47,6 +47,19 @@ def gram_into(J, lam2, out):
         out[i, i] += lam2
 
 
+@kernel(inline=True)
+def _active_gram_into(C, HC, active, n_act, n, Ms):
+    """``Ms[a, b] = C[active[a], :n] . HC[active[b], :n]`` for the first ``n_act`` active constraints
+    (symmetric: ``HC`` holds the rows of ``H^-1 C^T``), the matrix of both the dual step and the polish."""
+    for a in range(n_act):
+        for b in range(a + 1):
+            s = 0.0
+            for j in range(n):
+                s += C[active[a], j] * HC[active[b], j]
+            Ms[a, b] = s
+            Ms[b, a] = s
+
+
 @kernel
 def solve_qp_into(Hinv, g, C, d, m, tol, max_iter, x):
     """Strictly convex QP ``min 1/2 x^T H x + g^T x`` s.t. ``C[:m] x <= d[:m]``, by the dual active-set
@@ -98,17 +111,11 @@ def solve_qp_into(Hinv, g, C, d, m, tol, max_iter, x):
                 return it
             # polish: the multipliers of the final active set solved afresh (the steps' updates
             # drift), x from them, and one more look for a violated constraint
+            _active_gram_into(C, HC, active, n_act, n, Ms)
             for a in range(n_act):
-                ia = active[a]
-                for b in range(a + 1):
-                    s = 0.0
-                    for j in range(n):
-                        s += C[ia, j] * HC[active[b], j]
-                    Ms[a, b] = s
-                    Ms[b, a] = s
-                s = -d[ia]
+                s = -d[active[a]]
                 for j in range(n):
-                    s += C[ia, j] * x0[j]
+                    s += C[active[a], j] * x0[j]
                 rhs[a] = s
             cholesky_solve_into(Ms[:n_act, :n_act], rhs[:n_act], Ls[:n_act, :n_act], ys[:n_act], lam[:n_act])
             for j in range(n):
@@ -137,17 +144,11 @@ def solve_qp_into(Hinv, g, C, d, m, tol, max_iter, x):
         while True:
             # dual direction r of the active multipliers (C_S H^-1 C_S^T r = -C_S H^-1 c_p) and the
             # primal direction z = H^-1 (c_p + C_S^T r), along which the active constraints stay put
+            _active_gram_into(C, HC, active, n_act, n, Ms)
             for a in range(n_act):
-                ia = active[a]
-                for b in range(a + 1):
-                    s = 0.0
-                    for j in range(n):
-                        s += C[ia, j] * HC[active[b], j]
-                    Ms[a, b] = s
-                    Ms[b, a] = s
                 s = 0.0
                 for j in range(n):
-                    s += C[ia, j] * HC[p, j]
+                    s += C[active[a], j] * HC[p, j]
                 rhs[a] = -s
             if n_act > 0:
                 cholesky_solve_into(Ms[:n_act, :n_act], rhs[:n_act], Ls[:n_act, :n_act], ys[:n_act], rr[:n_act])
