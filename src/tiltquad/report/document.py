@@ -68,12 +68,7 @@ def _stabilization_section(doc, results, fig_dir):
         wind = _wind_text(doc, "stabilization")
         tail = _drawn("stabilization", wind_runs)
         items = [
-            ("fig02-stabilization-position.png", "Fig. 2: position" + tail, lambda p: figures.state_figure(wind_runs, "position", f"Stabilization: position ({wind})", p)),
-            ("fig03-stabilization-orientation.png", "Fig. 3: orientation" + tail, lambda p: figures.state_figure(wind_runs, "orientation", f"Stabilization: orientation ({wind})", p)),
-            ("fig04-stabilization-joints.png", "Fig. 4: joint angles" + tail, lambda p: figures.state_figure(wind_runs, "joints", f"Stabilization: joint angles ({wind})", p)),
-            ("fig05-stabilization-rotor-speed.png", "Fig. 5: rotor speeds" + tail, lambda p: figures.input_figure(wind_runs, "w", "rad/s", f"Stabilization: rotor speeds ({wind})", p)),
-            ("fig06-stabilization-tilt.png", "Fig. 6: tilt angles" + tail, lambda p: figures.input_figure(wind_runs, "alpha", "deg", f"Stabilization: tilt angles ({wind})", p, scale=180 / np.pi)),
-            ("fig07-stabilization-torque.png", "Fig. 7: joint torques" + tail, lambda p: figures.input_figure(wind_runs, "tau", "N m", f"Stabilization: joint torques ({wind})", p)),
+            *_state_and_input_figures("stabilization", 2, wind_runs, wind, tail),
         ]
         for name, caption, draw in items:
             draw(fig_dir / name)
@@ -153,12 +148,7 @@ def _tracking_section(doc, results, fig_dir, jobs=1):
             ("fig08b-tracking-tool-error.png", "The tool's error in task space, position and orientation (log scale; "
              "what Fig. 8 shows at full scale, where the paths overlap)" + tail,
              lambda p: tool_space_figure(wind_runs, p, t_mark=2.5)),
-            ("fig09-tracking-position.png", "Fig. 9: position" + tail, lambda p: figures.state_figure(wind_runs, "position", f"Tracking: position ({wind})", p)),
-            ("fig10-tracking-orientation.png", "Fig. 10: orientation" + tail, lambda p: figures.state_figure(wind_runs, "orientation", f"Tracking: orientation ({wind})", p)),
-            ("fig11-tracking-joints.png", "Fig. 11: joint angles" + tail, lambda p: figures.state_figure(wind_runs, "joints", f"Tracking: joint angles ({wind})", p)),
-            ("fig12-tracking-rotor-speed.png", "Fig. 12: rotor speeds" + tail, lambda p: figures.input_figure(wind_runs, "w", "rad/s", f"Tracking: rotor speeds ({wind})", p)),
-            ("fig13-tracking-tilt.png", "Fig. 13: tilt angles" + tail, lambda p: figures.input_figure(wind_runs, "alpha", "deg", f"Tracking: tilt angles ({wind})", p, scale=180 / np.pi)),
-            ("fig14-tracking-torque.png", "Fig. 14: joint torques" + tail, lambda p: figures.input_figure(wind_runs, "tau", "N m", f"Tracking: joint torques ({wind})", p)),
+            *_state_and_input_figures("tracking", 9, wind_runs, wind, tail),
             ("fig15-tracking-errors.png", "Tracking errors |e1| per coordinate (log scale; the data of Table III)" + tail,
              lambda p: figures.error_figure(wind_runs, f"Tracking: |e1| ({wind})", p)),
         ]
@@ -287,6 +277,29 @@ def _saturation_section(doc, results, fig_dir):
         figures.saturation_figure(runs, fig_dir / "saturation-timeline.png")
         sec.figures.append(("saturation-timeline.png", "Saturation timeline of the runs with wind"))
     return sec
+
+
+#: The paper's six state and input figures of a scenario, in its order: (file suffix, caption, what it draws).
+_STATE_AND_INPUT = (("position", "position", ("state", "position")), ("orientation", "orientation", ("state", "orientation")),
+                    ("joints", "joint angles", ("state", "joints")), ("rotor-speed", "rotor speeds", ("input", "w", "rad/s", 1.0)),
+                    ("tilt", "tilt angles", ("input", "alpha", "deg", 180 / np.pi)),
+                    ("torque", "joint torques", ("input", "tau", "N m", 1.0)))
+
+
+def _state_and_input_figures(scenario, first, runs, wind, tail):
+    """The figure items (file, caption, draw) of :data:`_STATE_AND_INPUT` for ``scenario``, numbered from
+    the paper's figure ``first`` (Figs. 2-7 for the stabilization, 9-14 for the tracking)."""
+    items = []
+    for i, (suffix, what, how) in enumerate(_STATE_AND_INPUT):
+        title = f"{scenario.capitalize()}: {what} ({wind})"
+        if how[0] == "state":
+            def draw(p, part=how[1], title=title):
+                return figures.state_figure(runs, part, title, p)
+        else:
+            def draw(p, signal=how[1], unit=how[2], scale=how[3], title=title):
+                return figures.input_figure(runs, signal, unit, title, p, scale=scale)
+        items.append((f"fig{first + i:02d}-{scenario}-{suffix}.png", f"Fig. {first + i}: {what}" + tail, draw))
+    return items
 
 
 def _sections(doc, results, fig_dir, jobs=1):
