@@ -43,6 +43,15 @@ def test_run_a_short_scenario(tmp_path):
     assert header[0] == "t" and "xi_theta" in header and "w_4" in header and "tau_tau2" in header
 
 
+def test_run_takes_a_shipped_scenario_by_name_and_refuses_an_unknown_one(tmp_path):
+    out = tiltquad("run", "decoupling-rotate", "--out", str(tmp_path / "o"))
+    assert out.returncode == 0 and "decoupling-rotate: ok" in out.stdout, out.stderr
+    bad = tiltquad("run", "no-such-scenario", "--out", str(tmp_path / "x"))
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+    assert bad.stderr.strip() == ("error: no-such-scenario: no such scenario file, nor a shipped scenario ("
+                                  + ", ".join(scenarios.names()) + ")")
+
+
 def test_user_error_is_one_line_without_traceback(tmp_path):
     path = _write(tmp_path, "neg.toml", lambda d: d.setdefault("robot", {}).setdefault("body", {}).update(mass=-1.0))
     out = tiltquad("run", str(path), "--out", str(tmp_path / "o"))

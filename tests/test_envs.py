@@ -204,7 +204,7 @@ def test_bad_input_is_refused_with_the_field_named():
         env.step(np.full(8, np.nan))
     with pytest.raises(ValueError, match="action: must be finite"):
         env.step(np.array(["a"] * 8))
-    with pytest.raises(ConfigError, match="scenario: 'no-such' is neither a shipped scenario"):
+    with pytest.raises(ConfigError, match="scenario: no-such: no such scenario file, nor a shipped scenario"):
         TiltquadEnv("no-such")
     with pytest.raises(ConfigError, match="action"):
         TiltquadEnv("paper-tracking", action="torques")

@@ -85,12 +85,12 @@ def summary_table(doc):
 
 
 def cmd_run(args):
+    from . import scenarios
     from .assemble import run_scenario
-    from .config import load_scenario
     from .metrics import rms, settling_time
     from .outputs import prepare_dir, save_files
 
-    scenario = load_scenario(args.file)
+    scenario = scenarios.find(args.file)
     out = prepare_dir(args.out or f"out/{scenario.name}")
     progress = _RunProgress(scenario.name)
     try:
@@ -134,19 +134,13 @@ def cmd_scenario(args):
 
 def _robot_of(arg):
     """The robot of a scenario file or shipped scenario name (default: Table I)."""
-    from pathlib import Path
-
     from .robot import Robot
 
     if arg is None:
         return Robot()
-    if Path(arg).exists():
-        from .config import load_scenario
-
-        return load_scenario(arg).robot
     from . import scenarios
 
-    return scenarios.load(arg).robot
+    return scenarios.find(arg).robot
 
 
 def cmd_export_urdf(args):
@@ -318,8 +312,8 @@ def build_parser():
                    help="'paper' (default): the paper's idealised study; 'realistic': limits, lags, Dryden wind, "
                         "payload, and the SMC beside BC and BSTSMC")
     p.set_defaults(func=cmd_reproduce)
-    p = sub.add_parser("run", help="run one scenario file")
-    p.add_argument("file", help="a TOML scenario file")
+    p = sub.add_parser("run", help="run one scenario (a file, or a shipped one by name)")
+    p.add_argument("file", help="a TOML scenario file, or a shipped scenario's name (tiltquad scenario list)")
     p.add_argument("--out", help="output folder (default out/NAME)")
     p.add_argument("--csv", action="store_true", help="also write result.csv (every signal, one column each)")
     p.set_defaults(func=cmd_run)

@@ -22,19 +22,16 @@ def load_scenario(scenario):
     from pathlib import Path
 
     from .. import scenarios
-    from ..config import Scenario, load_scenario as load_file
+    from ..config import Scenario
 
     if isinstance(scenario, Scenario):
         return scenario
     if not isinstance(scenario, (str, Path)):
         raise ConfigError(f"scenario: need a Scenario, a shipped scenario's name or a TOML file, got {scenario!r}")
-    text = str(scenario)
-    if text in scenarios.names():
-        return scenarios.load(text)
-    if not Path(text).is_file():
-        raise ConfigError(f"scenario: {text!r} is neither a shipped scenario ({', '.join(scenarios.names())}) "
-                          "nor a file")
-    return load_file(text)
+    try:
+        return scenarios.find(scenario)
+    except ConfigError as exc:
+        raise ConfigError(f"scenario: {exc}") from None
 
 
 class EpisodeMaker:

@@ -1,7 +1,7 @@
 """The scenario files shipped with tiltquad (the paper's included).
 
 ``names()`` lists them; ``path(name)`` gives the file, ``text(name)`` its TOML,
-``load(name)`` the validated :class:`~tiltquad.config.Scenario`.
+``load(name)`` the validated :class:`~tiltquad.config.Scenario`; ``find(name_or_file)`` either.
 """
 
 from ..shipped import ShippedFiles
@@ -17,3 +17,19 @@ def load(name):
     from ..config import scenario_from_dict
 
     return scenario_from_dict(tomllib.loads(text(name)), f"{name}.toml")
+
+
+def find(name_or_file):
+    """The scenario a command names: a TOML file that exists, else a shipped scenario's name, else the
+    file's error (:class:`~tiltquad.errors.ConfigError` naming it and the shipped names)."""
+    from pathlib import Path
+
+    from ..config import load_scenario
+    from ..errors import ConfigError
+
+    text = str(name_or_file)
+    if Path(text).exists():
+        return load_scenario(text)
+    if text in names():
+        return load(text)
+    raise ConfigError(f"{text}: no such scenario file, nor a shipped scenario ({', '.join(names())})")
