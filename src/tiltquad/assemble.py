@@ -66,6 +66,32 @@ def tabulate_reference(scenario, progress=None):
     return reference.tabulate(t, np.array(scenario.initial.xi))
 
 
+def reference_key(scenario):
+    """What a scenario's tabulated reference depends on, as a string: its robot, reference section,
+    initial state and sample grid (scenarios with equal keys share one :func:`tabulate_reference`)."""
+    import json
+
+    return json.dumps([scenario.reference.model_dump(mode="json"), repr(scenario.robot), list(scenario.initial.xi),
+                       scenario.duration, scenario.sample_time])
+
+
+class ReferenceCache:
+    """Tabulated references by :func:`reference_key`, computed on first use (the IK of a helix is
+    shared by every run that flies it); at most ``size`` kept (all dropped when full)."""
+
+    def __init__(self, size=8):
+        self.size, self._tables = int(size), {}
+
+    def get(self, scenario):
+        """The scenario's :class:`~tiltquad.reference.ReferenceTable`."""
+        key = reference_key(scenario)
+        if key not in self._tables:
+            if len(self._tables) >= self.size:
+                self._tables.clear()
+            self._tables[key] = tabulate_reference(scenario)
+        return self._tables[key]
+
+
 def run_scenario(scenario, *, reference=None, controller=None, rng=None, progress=None, backend="auto"):
     """Simulate a scenario and return its :class:`~tiltquad.sim.SimResult`.
 

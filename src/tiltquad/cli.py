@@ -269,7 +269,6 @@ def cmd_campaign(args):
 
 def _campaign_one(plan, run_id, out):
     """Re-run one run of a campaign alone, with its full time series."""
-    from .campaign.runner import _reference_for
     from .assemble import run_scenario
     import numpy as np
 
@@ -278,7 +277,7 @@ def _campaign_one(plan, run_id, out):
     scenario = plan.scenario_of(run_id)
     from .outputs import save_files
 
-    result = run_scenario(scenario, reference=_reference_for(scenario), rng=np.random.default_rng(plan.seeds[run_id]))
+    result = run_scenario(scenario, rng=np.random.default_rng(plan.seeds[run_id]))
     save_files({f"run-{run_id}.npz": result.save_npz, f"run-{run_id}.csv": result.save_csv}, out)
     print(f"{plan.spec.name} run {run_id} (seed {plan.seeds[run_id]}): {result.status}: {result.message}")
     print("parameters: " + ", ".join(f"{k} = {v}" for k, v in plan.params_of(run_id).items()))

@@ -12,22 +12,10 @@ from ..errors import ConfigError, interrupted
 from ..parallel import TaskRunner
 from ..sim.result import COORDS
 
-_REFERENCE_CACHE = {}
+#: This process's tabulated references (a :class:`~tiltquad.assemble.ReferenceCache`, made at the first run).
+_REFERENCES = None
 #: Seconds between rewrites of runs.parquet / runs.csv while a campaign runs (rows.jsonl gets every row at once).
 TABLE_EVERY_S = 5.0
-
-
-def _reference_for(scenario):
-    """The scenario's tabulated reference, cached per process (the IK of a helix is shared by runs)."""
-    from ..assemble import tabulate_reference
-
-    key = json.dumps([scenario.reference.model_dump(mode="json"), scenario.robot.__repr__(),
-                      scenario.initial.xi, scenario.duration, scenario.sample_time])
-    if key not in _REFERENCE_CACHE:
-        if len(_REFERENCE_CACHE) > 8:
-            _REFERENCE_CACHE.clear()
-        _REFERENCE_CACHE[key] = tabulate_reference(scenario)
-    return _REFERENCE_CACHE[key]
 
 
 def run_row(task):
@@ -35,10 +23,15 @@ def run_row(task):
     from ..assemble import run_scenario
     from ..metrics import measure_run
 
+    global _REFERENCES
+    if _REFERENCES is None:
+        from ..assemble import ReferenceCache
+
+        _REFERENCES = ReferenceCache()  # per process: the workers' own
     run_id, seed, params, scenario, series_dir = task
     row = {"run_id": run_id, "seed": seed, **{f"param:{k}": v for k, v in params.items()}}
     try:
-        result = run_scenario(scenario, reference=_reference_for(scenario), rng=np.random.default_rng(seed))
+        result = run_scenario(scenario, reference=_REFERENCES.get(scenario), rng=np.random.default_rng(seed))
     except Exception as exc:  # recorded, the campaign goes on
         if interrupted(exc):  # Ctrl-C or SIGTERM: the campaign stops; this run is not a failed one
             raise KeyboardInterrupt from None

@@ -8,8 +8,6 @@ for the scenario's randomised fields, one for the run (its wind and sensor noise
 ``run_scenario(scenario, rng=np.random.default_rng(seed))`` would use it).
 """
 
-import json
-
 import numpy as np
 
 from ..errors import ConfigError
@@ -60,7 +58,9 @@ class EpisodeMaker:
         self.n_rotors = robot.rotors.count
         self.action_size = 8 if config.action != "actuators" else 2 * self.n_rotors + 2
         self.observation_size = observation_size(config, self.action_size)
-        self._references, self._tools = {}, {}
+        from ..assemble import ReferenceCache
+
+        self._references, self._tools = ReferenceCache(), {}
         self.action_map = ActionMap(ACTION_MODES[config.action], *self._action_range())
         weights = np.array([getattr(config.reward, name) for name in REWARD], dtype=float)
         self.spec = StepSpec(int(config.action_repeat), int(config.horizon), bool(config.previous_action),
@@ -100,20 +100,10 @@ class EpisodeMaker:
         except ConfigError as exc:
             raise ConfigError(f"randomize: {exc}") from None
 
-    def _reference(self, scenario):
-        """The scenario's tabulated reference and its key: computed once per robot, reference, start and grid."""
-        from ..assemble import tabulate_reference
-
-        key = json.dumps([repr(scenario.robot), scenario.reference.model_dump(mode="json"),
-                          list(scenario.initial.xi), scenario.duration, scenario.sample_time])
-        if key not in self._references:
-            self._references[key] = tabulate_reference(scenario)
-        return self._references[key], key
-
     def make(self, rng):
         """The records of a new episode (what :func:`~tiltquad.envs.kernels.start_episode` takes after
         the list and slot, but the observation) and its reset info; seeds drawn from ``rng``."""
-        from ..assemble import simulation_arguments
+        from ..assemble import reference_key, simulation_arguments
         from ..sim.loop import prepare_compiled
         from ..sim.result import new_logs
 
@@ -123,14 +113,16 @@ class EpisodeMaker:
             draw = np.random.default_rng(scenario_seed)
             drawn = {path: float(draw.uniform(low, high)) for path, (low, high) in self.config.randomize.items()}
             scenario = self._draw(scenario, drawn)
-        table, key = self._reference(scenario)
-        args = simulation_arguments(scenario, reference=table, rng=np.random.default_rng(run_seed))
+        args = simulation_arguments(scenario, reference=self._references.get(scenario),
+                                    rng=np.random.default_rng(run_seed))
         args.pop("meta")
-        tool_key = (key, repr(scenario.plant_robot))
+        tool_key = (reference_key(scenario), repr(scenario.plant_robot))
         try:
             run = prepare_compiled(**args, tool_reference=self._tools.get(tool_key))
         except ValueError as exc:
             raise ConfigError(f"scenario {scenario.name}: {exc}") from None
+        if tool_key not in self._tools and len(self._tools) >= self._references.size:
+            self._tools.clear()  # bounded as the references are (randomised robots make new keys)
         self._tools[tool_key] = run.ref.xi_ed
         logs = new_logs(self.spec.repeat, self.n_rotors, fill=np.nan)
         return (*run[:7], logs, self.action_map, self.spec), {"episode_seed": run_seed, "randomized": drawn}
