@@ -6,7 +6,7 @@ classes; the simulator, controllers and models know nothing of files.
 
 import numpy as np
 
-from .config import HelixConfig, SetpointConfig
+from .config import HelixConfig, SetpointConfig, WaypointsConfig
 from .errors import ConfigError
 
 
@@ -38,6 +38,10 @@ def make_reference(config, robot):
 
     if isinstance(config, SetpointConfig):
         return Setpoint(config.xi)
+    if isinstance(config, WaypointsConfig):
+        from .reference import Waypoints
+
+        return Waypoints(config.times, config.xi)
     if isinstance(config, HelixConfig):
         from .kinematics import Kinematics, LevenbergMarquardtIK
 
@@ -126,7 +130,8 @@ def simulation_arguments(scenario, *, reference=None, controller=None, rng=None)
 
     robot = scenario.robot
     ground = scenario.ground.altitude if scenario.ground.enabled else None
-    plant = Plant(scenario.plant_robot, make_wind(scenario.wind), payload=scenario.payload, ground=ground)
+    plant = Plant(scenario.plant_robot, make_wind(scenario.wind), payload=scenario.payload, ground=ground,
+                  surfaces=scenario.contact.records())
     if controller is None:
         controller = make_controller(scenario.controller, Dynamics(robot))
     if reference is None:
@@ -140,8 +145,16 @@ def simulation_arguments(scenario, *, reference=None, controller=None, rng=None)
     meta["allocation"] = allocator.__class__.__name__
     sensor = None
     if not scenario.sensing.ideal:
-        sensor = Sensor(scenario.sensing.noise_xi, scenario.sensing.noise_dxi, scenario.sensing.delay)
+        sensor = Sensor(scenario.sensing.noise_xi, scenario.sensing.noise_dxi, scenario.sensing.delay,
+                        scenario.sensing.noise_force)
+    force_control = None
+    if scenario.force_control.kind != "none":
+        from .control.force import ForceControl
+
+        force_control = ForceControl(scenario.force_control)
+        meta["force_control"] = scenario.force_control.kind
     return dict(plant=plant, controller=controller, reference=reference, allocator=allocator, sensor=sensor,
+                force_control=force_control,
                 xi0=scenario.initial.xi, dxi0=scenario.initial.dxi, duration=scenario.duration,
                 sample_time=scenario.sample_time, integrator=scenario.integrator.method,
                 substeps=scenario.integrator.substeps, rng=rng, meta=meta)

@@ -8,10 +8,11 @@ as expressions of ``pi`` (``"3*pi/4"``).
 import math
 from typing import Annotated, Literal, Optional, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .actuation import ALLOCATIONS
 from .control import CONTROLLERS
+from .control.force import ForceControlConfig
 from .errors import ConfigError
 from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8
 from .robot import Robot
@@ -70,7 +71,26 @@ class HelixConfig(_Strict):
     ik: IKConfig = IKConfig()
 
 
-ReferenceConfig = Annotated[Union[SetpointConfig, HelixConfig], Field(discriminator="kind")]
+class WaypointsConfig(_Strict):
+    """Joint-space waypoints ``xi`` (8 values each: m, rad) at ``times`` (s, increasing): held before the
+    first and after the last, joined by minimum-jerk (quintic) segments that start and end at rest."""
+
+    kind: Literal["waypoints"] = "waypoints"
+    times: tuple[NonNegativeReal, ...]
+    xi: tuple[Vec8, ...]
+
+    @model_validator(mode="after")
+    def _matched(self):
+        if len(self.times) < 1:
+            raise ValueError("times: give at least one waypoint")
+        if len(self.times) != len(self.xi):
+            raise ValueError(f"xi: {len(self.xi)} waypoints for {len(self.times)} times")
+        if any(b <= a for a, b in zip(self.times, self.times[1:])):
+            raise ValueError(f"times: must increase strictly, got {list(self.times)}")
+        return self
+
+
+ReferenceConfig = Annotated[Union[SetpointConfig, HelixConfig, WaypointsConfig], Field(discriminator="kind")]
 
 
 class InitialConfig(_Strict):
@@ -87,10 +107,12 @@ class SensingConfig(_Strict):
     noise_xi: Union[NonNegativeReal, Vec8] = 0.0
     noise_dxi: Union[NonNegativeReal, Vec8] = 0.0
     delay: Annotated[int, Field(ge=0)] = 0
+    #: The force sensor at the tool: its noise's standard deviation (N; scalar or per F_W axis), same delay.
+    noise_force: Union[NonNegativeReal, Vec3] = 0.0
 
     @model_validator(mode="after")
     def _non_negative(self):
-        for name in ("noise_xi", "noise_dxi"):
+        for name in ("noise_xi", "noise_dxi", "noise_force"):
             value = getattr(self, name)
             if isinstance(value, tuple) and min(value) < 0:
                 raise ValueError(f"{name}: standard deviations must be >= 0, got {list(value)}")
@@ -119,6 +141,46 @@ class GroundConfig(_Strict):
     altitude: Real = 0.0
 
 
+class SurfaceConfig(_Strict):
+    """A contact plane (:mod:`tiltquad.contact`): a ``point`` on it (m, F_W), its outward ``normal`` (F_W,
+    normalised; the tool is on that side), ``stiffness`` (N/m), Hunt-Crossley ``dissipation`` (s/m)
+    and Coulomb ``friction`` (mu, 1)."""
+
+    point: Vec3
+    normal: Vec3
+    stiffness: PositiveReal
+    dissipation: NonNegativeReal = 0.0
+    friction: NonNegativeReal = 0.0
+
+    @field_validator("normal")
+    @classmethod
+    def _normal(cls, value):
+        if not math.hypot(*value) > 1e-9:
+            raise ValueError("must not be zero")
+        return value
+
+
+class ContactConfig(_Strict):
+    """What the tool tip touches: ``[[contact.surfaces]]`` planes, and the speed (m/s) below which
+    friction is viscous (it stands for sticking; docs/contact.md)."""
+
+    surfaces: tuple[SurfaceConfig, ...] = ()
+    slip_speed: PositiveReal = 0.01
+
+    def records(self):
+        """The surfaces as :class:`tiltquad.contact.Surface` records (what a plant takes)."""
+        from .contact import Surface
+
+        return [Surface(s.point, s.normal, s.stiffness, s.dissipation, s.friction, self.slip_speed)
+                for s in self.surfaces]
+
+    def packed(self):
+        """The surfaces as :func:`tiltquad.contact.pack_surfaces` packs them (s, 10)."""
+        from .contact import pack_surfaces
+
+        return pack_surfaces(self.records())
+
+
 class IntegratorConfig(_Strict):
     """Plant integration: a fixed-step method and the number of steps per controller sample
     (1 .. 1000: past a step of T_s / 1000 round-off, not the step, limits the accuracy)."""
@@ -141,6 +203,10 @@ class Scenario(_Strict):
     ground: GroundConfig = GroundConfig()
     sensing: SensingConfig = SensingConfig()
     payload: Optional[PayloadConfig] = None
+    #: Contact surfaces the tool touches (none: no contact).
+    contact: ContactConfig = ContactConfig()
+    #: The force task (set-point, normal) and the force loop around the controller (kind 'none': none).
+    force_control: ForceControlConfig = ForceControlConfig()
     robot: Robot = Field(default_factory=Robot)
     controller: ControllerConfig = CONTROLLERS["bstsmc"].Config()
     wind: WindConfig = WINDS["none"].Config()
@@ -180,6 +246,28 @@ class Scenario(_Strict):
                 raise ValueError(f"rms_windows.{i}: [{a}, {b}) must satisfy 0 <= start < end (s)")
             if b > self.duration + 1e-9:
                 raise ValueError(f"rms_windows.{i}: [{a}, {b}) s ends after the run (duration {self.duration} s)")
+        return self
+
+    @model_validator(mode="after")
+    def _contact_step(self):
+        if self.contact.surfaces:
+            from .contact import CHECK_FORCE_WEIGHTS, effective_mass, substeps_needed
+            from .sim.integrators import get_tableau
+
+            tableau, n = get_tableau(self.integrator.method), self.integrator.substeps
+            robot = self.plant_robot
+            m_eff = effective_mass(robot, self.initial.xi)
+            f_n = CHECK_FORCE_WEIGHTS * robot.total_mass * robot.gravity
+            for i, row in enumerate(self.contact.packed()):
+                need = substeps_needed(tableau, self.sample_time, row, m_eff, f_n)
+                if need is None or need > n:
+                    fix = (f"set integrator.substeps >= {need} or lower it" if need is not None
+                           else "lower it (no step count up to 1000 does)")
+                    raise ValueError(
+                        f"contact.surfaces.{i}: stiffness {row[6]:g} N/m, dissipation {row[7]:g} s/m and friction "
+                        f"{row[8]:g} (slip speed {row[9]:g} m/s) need a plant step the {self.integrator.method} "
+                        f"integrator cannot take with {n} step(s) per {self.sample_time:g} s sample (the tool tip's "
+                        f"effective mass is {m_eff:.3g} kg, loads up to {f_n:.3g} N; docs/contact.md): {fix}")
         return self
 
     @model_validator(mode="after")
@@ -332,7 +420,9 @@ def format_validation_error(error, source=""):
         loc = [p for p in item["loc"] if not str(p).startswith("function-")]
         # Drop the tags pydantic adds for the member of a tagged union ('controller.bstsmc.rho1').
         loc = [p for i, p in enumerate(loc) if not (i > 0 and loc[i - 1] in _UNION_FIELDS and isinstance(p, str))]
-        loc = [p for i, p in enumerate(loc) if not (i > 0 and p in _TAGS and isinstance(loc[i - 1], int))]
+        # ... and those of a campaign's [[vary]] entry ('vary.0.uniform.low')
+        loc = [p for i, p in enumerate(loc) if not (i > 1 and loc[0] == "vary" and p in _TAGS
+                                                    and isinstance(loc[i - 1], int))]
         loc = [p for p in loc if not (isinstance(p, str) and p.startswith("tuple["))]
         kind, msg = item["type"], item["msg"]
         if kind in ("extra_forbidden", "unexpected_keyword_argument"):

@@ -60,6 +60,18 @@ class Dynamics:
         p = PIN_ORDER
         return self._pin.aba(self._model, self._data, xi[p], dxi[p], force[p])[p]
 
+    def tool_jacobian(self, xi):
+        """``(p_WE (3,) m, J (3, 8))``: the tool tip's position and translational Jacobian (``v_WE = J dxi``,
+        paper order) at ``xi``, by Pinocchio (the oracle of the compiled
+        :func:`~tiltquad.fast.manipulator.tool_jacobian_into`)."""
+        pin, p = self._pin, PIN_ORDER
+        q = np.ascontiguousarray(xi[p], dtype=float)
+        frame = self.multibody.tool_frame
+        pin.computeJointJacobians(self._model, self._data, q)
+        pin.updateFramePlacements(self._model, self._data)
+        J = pin.getFrameJacobian(self._model, self._data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        return self._data.oMf[frame].translation.copy(), J[:, p]
+
     def kinetic_energy(self, xi, dxi):
         """Kinetic energy ``dxi^T M dxi / 2`` (J)."""
         return 0.5 * dxi @ self.mass_matrix(xi) @ dxi

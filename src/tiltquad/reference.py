@@ -116,6 +116,48 @@ class Setpoint(JointReference):
         return ReferenceTable(np.asarray(t), np.tile(self.xi_d, (n, 1)), zeros, zeros.copy(), valid=n)
 
 
+class Waypoints(JointReference):
+    """Joint-space waypoints joined by minimum-jerk segments.
+
+    ``xi_k`` (8,) at ``t_k``; before ``t_0`` the first is held, after the last the last; between
+    ``t_k`` and ``t_k+1`` the quintic ``xi_k + (xi_k+1 - xi_k) (10 s^3 - 15 s^4 + 6 s^5)``,
+    ``s = (t - t_k) / (t_k+1 - t_k)``, which starts and ends at rest (zero rate and acceleration),
+    with its exact derivatives.
+
+    Parameters
+    ----------
+    times : array_like (K,)
+        Increasing times (s).
+    xi : array_like (K, 8)
+        The waypoints (m, rad).
+    """
+
+    def __init__(self, times, xi):
+        self.times = contiguous(times, (-1,), "reference.times")
+        self.xi = contiguous(xi, (self.times.shape[0], 8), "reference.xi")
+        if self.times.shape[0] < 1 or np.any(np.diff(self.times) <= 0):
+            raise ValueError("reference.times: need at least one time, increasing strictly")
+
+    def tabulate(self, t, xi0):
+        t = np.asarray(t, dtype=float)
+        n = len(t)
+        x, dx, ddx = np.tile(self.xi[0], (n, 1)), np.zeros((n, 8)), np.zeros((n, 8))
+        x[t >= self.times[-1]] = self.xi[-1]
+        for k in range(self.times.shape[0] - 1):
+            t0, t1 = self.times[k], self.times[k + 1]
+            inside = (t >= t0) & (t < t1)
+            T = t1 - t0
+            s = (t[inside] - t0) / T
+            shape = s**3 * (10 - 15 * s + 6 * s**2)
+            rate = 30 * s**2 * (1 - s) ** 2 / T
+            accel = 60 * s * (1 - s) * (1 - 2 * s) / T**2
+            step = self.xi[k + 1] - self.xi[k]
+            x[inside] = self.xi[k] + np.outer(shape, step)
+            dx[inside] = np.outer(rate, step)
+            ddx[inside] = np.outer(accel, step)
+        return ReferenceTable(t, x, dx, ddx, valid=n)
+
+
 class InverseKinematicsReference(JointReference):
     """Joint-space reference of a tool trajectory through LM inverse kinematics.
 

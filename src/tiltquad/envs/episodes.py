@@ -125,4 +125,4 @@ class EpisodeMaker:
             self._tools.clear()  # bounded as the references are (randomised robots make new keys)
         self._tools[tool_key] = run.ref.xi_ed
         logs = new_logs(self.spec.repeat, self.n_rotors, fill=np.nan)
-        return (*run[:7], logs, self.action_map, self.spec), {"episode_seed": run_seed, "randomized": drawn}
+        return (*run[:8], logs, self.action_map, self.spec), {"episode_seed": run_seed, "randomized": drawn}

@@ -69,6 +69,7 @@ class Episode(NamedTuple):
     ref: tuple
     sense: tuple
     step: tuple
+    force: tuple
     logs: tuple
     work: tuple
     actions: ActionMap
@@ -140,13 +141,13 @@ def observe_into(ep, obs):
 
 
 @kernel(inline=True)
-def _begin(plant, ctrl, wind, alloc, ref, sense, step, logs, actions, spec, obs):
+def _begin(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spec, obs):
     """A new :class:`Episode` of these records (its :class:`~tiltquad.sim.compiled.Work` fresh), sample 0
     sensed and observed into ``obs``; returns it and its :class:`Outcome` (RUNNING unless the initial
     state already stops the loop)."""
-    ep = Episode(plant, ctrl, wind, alloc, ref, sense, step, logs, new_work(plant, sense, step), actions, spec,
+    ep = Episode(plant, ctrl, wind, alloc, ref, sense, step, force, logs, new_work(plant, sense, step), actions, spec,
                  np.zeros(3, dtype=np.int64), np.zeros(actions.offset.shape[0]))
-    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, ep.work, 0, 0, True, actions.mode,
+    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, ep.work, 0, 0, True, actions.mode,
                              actions.offset)
     observe_into(ep, obs)
     if code != 0:
@@ -155,19 +156,19 @@ def _begin(plant, ctrl, wind, alloc, ref, sense, step, logs, actions, spec, obs)
 
 
 @kernel
-def first_episode(plant, ctrl, wind, alloc, ref, sense, step, logs, actions, spec, obs):
+def first_episode(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spec, obs):
     """Begin an episode (:func:`_begin`) in a new typed list: ``(list, outcome, work)``. The list is
     made in compiled code, so its methods are compiled once and cached."""
-    ep, outcome = _begin(plant, ctrl, wind, alloc, ref, sense, step, logs, actions, spec, obs)
+    ep, outcome = _begin(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spec, obs)
     episodes = List()
     episodes.append(ep)
     return episodes, outcome, ep.work
 
 
 @kernel
-def start_episode(episodes, i, plant, ctrl, wind, alloc, ref, sense, step, logs, actions, spec, obs):
+def start_episode(episodes, i, plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spec, obs):
     """Begin an episode in slot ``i`` of ``episodes`` (appended when ``i`` is its length): ``(outcome, work)``."""
-    ep, outcome = _begin(plant, ctrl, wind, alloc, ref, sense, step, logs, actions, spec, obs)
+    ep, outcome = _begin(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spec, obs)
     if i == len(episodes):
         episodes.append(ep)
     else:
@@ -191,8 +192,8 @@ def step_episode(ep, action, obs, terms):
     k0 = clock[0]
     n_steps = ep.step.n_steps
     k1 = min(k0 + spec.repeat, n_steps)
-    code, done = run_samples(ep.plant, ep.ctrl, ep.wind, ep.alloc, ep.ref, ep.sense, ep.step, ep.logs, work, k0, k1,
-                             True, amap.mode, command)
+    code, done = run_samples(ep.plant, ep.ctrl, ep.wind, ep.alloc, ep.ref, ep.sense, ep.step, ep.force, ep.logs, work,
+                             k0, k1, True, amap.mode, command)
     # the fraction of actuator commands at a limit over the samples this step controlled
     logs = ep.logs
     n_rows = logs.sat_w.shape[0]

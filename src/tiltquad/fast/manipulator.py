@@ -346,6 +346,32 @@ def tool_into(par, fr, out):
 
 
 @njit(cache=True, error_model="numpy")
+def tool_jacobian_into(par, q, qo, p, J):
+    """The tool tip's position ``p_WE`` (3,) m and translational Jacobian ``J`` (3, 8) (m/s per chain-order
+    rate: ``v_WE = J qd``) at the chain-order coordinates ``q[qo:qo + 8]``.
+
+    Column j is the tip's velocity for a unit rate of joint j: a world axis for x, y, z; ``a x r`` for
+    each revolute joint of axis ``a`` (F_W) through a point at ``r`` from the tip (the Euler joints'
+    axes pass through the body origin, the arm joints' through their origins). ``J^T f`` is the
+    generalized force of a force ``f`` (N, F_W) at the tip.
+    """
+    R, a4, a6, R6, r0, a7, R7, r1 = _frames(par, q, qo)
+    rE = _add(r1, _mv(R7, _v(par, _TT)))  # the tip from the body origin
+    for i in range(3):
+        p[i] = q[qo + i] + rE[i]
+        for j in range(3):
+            J[i, j] = 0.0
+        J[i, i] = 1.0
+    c3 = _cross((0.0, 0.0, 1.0), rE)
+    c4 = _cross(a4, rE)
+    c5 = _cross(_col(R, 0), rE)
+    c6 = _cross(a6, _sub(rE, r0))
+    c7 = _cross(a7, _sub(rE, r1))
+    for i in range(3):
+        J[i, 3], J[i, 4], J[i, 5], J[i, 6], J[i, 7] = c3[i], c4[i], c5[i], c6[i], c7[i]
+
+
+@njit(cache=True, error_model="numpy")
 def mass_and_bias(par, q, qd):
     """``(M (8, 8), h (8,))`` at ``q, qd`` in chain order."""
     M, h = np.zeros((8, 8)), np.zeros(8)

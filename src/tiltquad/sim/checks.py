@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from ..contact import surface_crossed
 from ..fast.manipulator import FR_P_W7, FR_R_WB, tool_into
 from ..kernel import kernel
 from ..status import ATTACH_TOLERANCE, DIVERGENCE_LIMIT, SINGULARITY_COS, Stop
@@ -44,13 +45,14 @@ NO_CONTACT, BODY, ELBOW, TOOL, ROTOR = 0, 1, 2, 3, 10
 
 
 @kernel(inline=True)
-def ground_stop(par, q, fr, rotors, z_ground, point):
+def ground_stop(par, q, fr, rotors, z_ground, tool, point):
     """The first point of the vehicle at or below the ground ``z >= z_ground`` (z down) at the chain-order
     coordinates ``q`` (frames ``fr`` of :func:`~tiltquad.fast.manipulator.terms_into` at ``q``): its code
     (0: none) and its position in ``point[:3]`` (``point`` (6,): the tool's coordinates need the room).
 
     Points: the body origin, each rotor's centre (``rotors`` (n, 3) in F_B), the elbow (the end of
-    link 1) and the tool tip.
+    link 1) and, with ``tool``, the tool tip (a run with contact surfaces leaves the tip to them: to
+    land the tool on the ground, make the ground one of them).
     """
     for i in range(3):
         point[i] = q[i]
@@ -69,7 +71,41 @@ def ground_stop(par, q, fr, rotors, z_ground, point):
         for i in range(3):
             point[i] = fr[FR_P_W7, i]
         return ELBOW
+    if not tool:
+        return NO_CONTACT
     tool_into(par, fr, point)  # writes the tool's 6 coordinates; the position is the first 3
     if point[2] >= z_ground:
         return TOOL
+    return NO_CONTACT
+
+
+@kernel(inline=True)
+def surface_stop(q, fr, rotors, surfaces, point):
+    """The first part of the vehicle but the tool (the body origin, a rotor's centre, the elbow) behind a
+    contact surface at the chain-order ``q`` (frames ``fr`` at ``q``): its code (:func:`ground_stop`'s;
+    0: none) and its position in ``point[:3]``, the surface's index in ``point[3]``. Only the tool
+    tip touches a surface; any other part crossing one is a crash.
+    """
+    p = np.zeros(3)
+    for part in range(rotors.shape[0] + 2):
+        if part == 0:
+            code = BODY
+            for i in range(3):
+                p[i] = q[i]
+        elif part == 1:
+            code = ELBOW
+            for i in range(3):
+                p[i] = fr[FR_P_W7, i]
+        else:
+            r = part - 2
+            code = ROTOR + r
+            for i in range(3):
+                row = FR_R_WB + i
+                p[i] = q[i] + fr[row, 0] * rotors[r, 0] + fr[row, 1] * rotors[r, 1] + fr[row, 2] * rotors[r, 2]
+        hit = surface_crossed(surfaces, p)
+        if hit != 0:
+            for i in range(3):
+                point[i] = p[i]
+            point[3] = hit - 1
+            return code
     return NO_CONTACT

@@ -27,14 +27,17 @@ import numpy as np
 from ..actuation.actuators import (delivered_into, lag_derivative_into, limit_into, n_states, saturation_into,
                                    start_states_into)
 from ..actuation.rotors import rotor_wrench_into
+from ..contact import contact_force_into
+from ..control.force import force_action_into, force_reference_into
 from ..dynamics import body_wrench_into, generalized_force_into
-from ..fast.manipulator import body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into
+from ..fast.manipulator import (body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into,
+                               tool_jacobian_into)
 from ..kernel import kernel
 from ..multibody import PIN_ORDER
 from ..rotations import body_rate_inverse, euler_matrix
-from ..sensing import measure_into
+from ..sensing import measure_force_into, measure_into
 from ..status import STAGE_INSET, Stop
-from .checks import carrying_at, ground_stop, state_stop
+from .checks import carrying_at, ground_stop, state_stop, surface_stop
 from .integrators import combine_into, stage_input_into, stage_time
 
 #: Paper index of each chain position (and, the map being its own inverse, the reverse).
@@ -63,6 +66,8 @@ class PlantPack(NamedTuple):
         Rotor centres in F_B (m), for the ground check.
     z_ground : float
         The ground's z in F_W (m; z down); inf: no ground.
+    surfaces : ndarray (s, 10)
+        The contact surfaces (:data:`~tiltquad.contact.SURFACE_COLUMNS`; none: no contact).
     """
 
     par: np.ndarray
@@ -74,6 +79,7 @@ class PlantPack(NamedTuple):
     limits: tuple
     rotors: np.ndarray
     z_ground: float
+    surfaces: np.ndarray
 
 
 class ReferencePack(NamedTuple):
@@ -88,13 +94,15 @@ class ReferencePack(NamedTuple):
 
 
 class SensorPack(NamedTuple):
-    """The measurement: whether there is one (else the true state), its delay (samples) and the
-    noise of every sample, already scaled: ``noise_xi``, ``noise_dxi`` (N, 8)."""
+    """The measurement: whether there is one (else the true state and force), its delay (samples) and
+    the noise of every sample, already scaled: ``noise_xi``, ``noise_dxi`` (N, 8), the force
+    sensor's ``noise_f`` (N, 3)."""
 
     on: bool
     delay: int
     noise_xi: np.ndarray
     noise_dxi: np.ndarray
+    noise_f: np.ndarray
 
 
 class StepPack(NamedTuple):
@@ -110,12 +118,13 @@ class StepPack(NamedTuple):
 
 
 @kernel(inline=True)
-def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, t, y, held, tau, w_cmd, a_cmd, w_del, a_del, fw,
-         M, hb, fr, K, xi_p, dxi_p, wv, gen, F, acc, kbuf, st, ready):
+def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, surfaces, t, y, held, tau, w_cmd, a_cmd, w_del, a_del, fw,
+         M, hb, fr, K, xi_p, dxi_p, wv, gen, F, acc, JE, kbuf, st, ready):
     """``kbuf[st] = d/dt`` of the chain-order state ``y = [q, qd, actuator states]`` with the commands held.
 
     With lagged actuators the wrench ``held`` is rebuilt from the delivered speeds and tilts at
-    ``y``; ``ready``: ``M, hb, fr`` already hold M, h and the frames at this ``y``. The rest are
+    ``y``; ``ready``: ``M, hb, fr`` already hold M, h and the frames at this ``y``. The contact force
+    of the ``surfaces`` at the tool tip enters as ``J_E^T f``. The rest are
     scratch arrays the loop allocates once, passed bare and indexed with offsets: no views, no
     records (each costs reference counting on this hot path).
     """
@@ -134,6 +143,16 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, t, y, held, tau, w_cmd
         F[j] = gen[j] + wv[j] - hb[j]
     for j in range(3, 8):
         F[j] = gen[P[j]] - hb[j]
+    if surfaces.shape[0] > 0:  # the tip's position, velocity and force in xi_p, dxi_p, wv (free by now)
+        tool_jacobian_into(par, y, 0, xi_p, JE)
+        for i in range(3):
+            v = 0.0
+            for j in range(8):
+                v += JE[i, j] * y[8 + j]
+            dxi_p[i] = v
+        contact_force_into(surfaces, xi_p, dxi_p, wv)
+        for j in range(8):
+            F[j] += JE[0, j] * wv[0] + JE[1, j] * wv[1] + JE[2, j] * wv[2]
     solve_into(M, F, K, acc)
     for i in range(8):
         kbuf[st, i] = y[8 + i]
@@ -144,7 +163,7 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, t, y, held, tau, w_cmd
 
 class CompiledRun(NamedTuple):
     """Every record :func:`run_loop` reads (its arguments but the logs, in order), and the message of a
-    reference that ends early."""
+    reference that ends early. ``force`` is a :class:`~tiltquad.control.force.ForcePack`."""
 
     plant: PlantPack
     ctrl: tuple
@@ -153,6 +172,7 @@ class CompiledRun(NamedTuple):
     ref: ReferencePack
     sense: SensorPack
     step: StepPack
+    force: tuple
     reference_message: str
 
 
@@ -173,7 +193,10 @@ class Work(NamedTuple):
     the sensor's delay line; ``achieved`` (8,) the F_QM the last commands achieve; ``w_cmd, a_cmd``
     (n,), ``tau_cmd`` (2,) the commands held; ``held`` (6,) their body wrench. The rest is scratch,
     valid after :func:`sense_at` (``xi, dxi`` true and ``xm, dxm`` measured state of the sample; the
-    plant's ``M, hb, fr`` there) and :func:`control_at` (the sample's signals as logged).
+    plant's ``M, hb, fr`` there) and :func:`control_at` (the sample's signals as logged). The force
+    sensor's delay line ``fring`` (delay + 1, 3), the sample's true and measured contact force
+    ``f_c, f_m`` (3,), and the contact's scratch ``pE, vE`` (3,), ``JE`` (3, 8) chain order, ``JP`` (3, 8)
+    paper order.
     """
 
     y: np.ndarray
@@ -231,6 +254,13 @@ class Work(NamedTuple):
     acc: np.ndarray
     kbuf: np.ndarray
     tmp: np.ndarray
+    fring: np.ndarray
+    f_c: np.ndarray
+    f_m: np.ndarray
+    pE: np.ndarray
+    JE: np.ndarray
+    vE: np.ndarray
+    JP: np.ndarray
 
 
 @kernel
@@ -254,11 +284,13 @@ def new_work(plant, sense, step):
                 np.zeros(6), np.zeros(6), np.zeros(6), z8.copy(), zn.copy(), zn.copy(), np.zeros(2), np.zeros(6),
                 np.zeros((8, 8)), z8.copy(), np.zeros((8, 3)), np.zeros((5, 5)), np.zeros((8, 8)), z8.copy(),
                 np.zeros((8, 3)), z8.copy(), z8.copy(), np.zeros(3), z8.copy(), z8.copy(), z8.copy(),
-                np.zeros((step.tableau.c.shape[0], ny)), np.zeros(ny))
+                np.zeros((step.tableau.c.shape[0], ny)), np.zeros(ny), np.zeros((sense.delay + 1, 3)), np.zeros(3),
+                np.zeros(3), np.zeros(3), np.zeros((3, 8)), np.zeros(3), np.zeros((3, 8)))
 
 
 @kernel
-def run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, work, k_begin, k_end, sense_last, mode, command):
+def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k_begin, k_end, sense_last, mode,
+                command):
     """Samples ``k_begin .. k_end`` of a run whose :class:`Work` is ``work``; returns ``(stop code, samples
     done)`` (:class:`~tiltquad.status.Stop`; done counts from 0).
 
@@ -269,23 +301,28 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, work, k_begin,
     ``[t_k, t_k+1]`` with the commands held. Sample ``step.n_steps`` is not integrated past, and
     with ``sense_last`` sample ``k_end`` stops after its measurement (the next call begins there;
     measuring a sample twice changes nothing). ``mode`` (:data:`CONTROLLER` ...) says what
-    ``command`` holds: nothing, F_QM to add or to use (8,), or ``[w (n), alpha (n), tau (2)]``.
+    ``command`` holds: nothing, F_QM to add or to use (8,), or ``[w (n), alpha (n), tau (2)]``. The
+    force loop ``force`` (:class:`~tiltquad.control.force.ForcePack`) shapes the reference before
+    the law and adds its push after it (in the modes that run the law).
 
     Every record is unpacked once, here: the loop body reads locals only.
     """
     lim, A_c, t_attach, ctrl_par = plant.limits, plant.A_c, plant.t_attach, plant.ctrl_par
     ctrl_A_c, rotors, z_ground, par_carrying = plant.ctrl_A_c, plant.rotors, plant.z_ground, plant.par_carrying
+    surfaces = plant.surfaces
+    force_params, force_state = force.params, force.state
+    force_on = force_params[0] != 0.0
     ctrl_law, ctrl_params, ctrl_state = ctrl.law, ctrl.params, ctrl.state
     wind_law, wind_params, wind_data = wind.law, wind.params, wind.data
     alloc_law, alloc_params, alloc_data = alloc.law, alloc.params, alloc.data
     x1d, dx1d, ddx1d, xi_ed, valid = ref.x1d, ref.dx1d, ref.ddx1d, ref.xi_ed, ref.valid
-    sensing, delay, noise_xi, noise_dxi = sense.on, sense.delay, sense.noise_xi, sense.noise_dxi
+    sensing, delay, noise_xi, noise_dxi, noise_f = sense.on, sense.delay, sense.noise_xi, sense.noise_dxi, sense.noise_f
     tab, Ts, n_steps, substeps = step.tableau, step.Ts, step.n_steps, step.substeps
     tab_a, tab_a_den, tab_b, tab_b_den, c_nodes = tab.a, tab.a_den, tab.b, tab.b_den, tab.c
     L_xi, L_dxi, L_x1d, L_dx1d, L_ddx1d, L_e1, L_s = logs.xi, logs.dxi, logs.x1d, logs.dx1d, logs.ddx1d, logs.e1, logs.s
     L_fqm, L_fq, L_w, L_alpha, L_tau, L_wind = logs.f_qm, logs.f_q, logs.w, logs.alpha, logs.tau, logs.wind
     L_xie, L_xied, L_wact, L_aact, L_tauact = logs.xi_e, logs.xi_ed, logs.w_act, logs.alpha_act, logs.tau_act
-    L_xim, L_dxim = logs.xi_meas, logs.dxi_meas
+    L_xim, L_dxim, L_fc, L_fcm = logs.xi_meas, logs.dxi_meas, logs.f_contact, logs.f_contact_meas
     L_fach, L_fdel, L_satw, L_sata, L_satt, L_alloc = (logs.f_qm_achieved, logs.f_qm_delivered, logs.sat_w,
                                                        logs.sat_alpha, logs.sat_tau, logs.alloc_status)
     y, par, flags, ring, achieved = work.y, work.par, work.flags, work.ring, work.achieved
@@ -299,6 +336,8 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, work, k_begin,
     M, hb, fr, K, cM, ch, cfr = work.M, work.hb, work.fr, work.K, work.cM, work.ch, work.cfr
     xi_p, dxi_p, wv, gen, F, acc, kbuf, tmp = (work.xi_p, work.dxi_p, work.wv, work.gen, work.F, work.acc, work.kbuf,
                                                work.tmp)
+    fring, f_c, f_m, pE, JE, vE, JP = work.fring, work.f_c, work.f_m, work.pE, work.JE, work.vE, work.JP
+    n_surf = surfaces.shape[0]
     n_rot = A_c.shape[1] // 2
     ny = y.shape[0]
     n_stages = c_nodes.shape[0]
@@ -320,14 +359,29 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, work, k_begin,
             flags[0], flags[1] = 1, flags[3]
         # --- the plant's frames, M and h at y_k: reused by the ground check, the tool log and the first RK stage ---
         terms_at(par, y, 0, y, 8, M, hb, fr)
-        if ground_stop(par, y, fr, rotors, z_ground, contact) != 0:
+        if ground_stop(par, y, fr, rotors, z_ground, n_surf == 0, contact) != 0:
             return _CRASHED, done
+        # --- the contact force at the tool tip now (what the force sensor reads) ---
+        if n_surf > 0:
+            if surface_stop(y, fr, rotors, surfaces, contact) != 0:
+                return _CRASHED, done
+            tool_jacobian_into(par, y, 0, pE, JE)
+            for i in range(3):
+                v = 0.0
+                for j in range(8):
+                    v += JE[i, j] * y[8 + j]
+                vE[i] = v
+            contact_force_into(surfaces, pE, vE, f_c)
+        else:
+            f_c[0], f_c[1], f_c[2] = 0.0, 0.0, 0.0
         # --- the measurement ---
         if sensing:
             measure_into(ring, k, delay, xi, dxi, noise_xi, noise_dxi, k, xm, dxm)
+            measure_force_into(fring, k, delay, f_c, noise_f, k, f_m)
         else:
             for i in range(8):
                 xm[i], dxm[i] = xi[i], dxi[i]
+            f_m[0], f_m[1], f_m[2] = f_c[0], f_c[1], f_c[2]
         if sense_last and k == k_end:
             break
         # --- controller, on its own model at what it measures (the plant's terms when they are equal) ---
@@ -350,8 +404,17 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, work, k_begin,
             s_log[i] = np.nan
         failed = 0
         if mode == CONTROLLER or mode == RESIDUAL:
+            force_reference_into(force_params, force_state, Ts, xm, dxm, f_m, r_x, r_dx, r_ddx)
             failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_qm,
                               s_log)
+            if force_on:  # the tool's Jacobian at the measured state, by the controller's model
+                for i in range(8):
+                    qm[P[i]] = xm[i]
+                tool_jacobian_into(ctrl_par, qm, 0, pE, JE)
+                for i in range(3):
+                    for j in range(8):
+                        JP[i, j] = JE[i, P[j]]
+                force_action_into(force_params, force_state, dxm, f_m, JP, f_qm)
             if mode == RESIDUAL:
                 for i in range(8):
                     f_qm[i] += command[i]
@@ -417,6 +480,8 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, work, k_begin,
             L_xie[row, i] = tool_log[i]
         for i in range(3):
             L_wind[row, i] = wind_log[i]
+            L_fc[row, i] = f_c[i]
+            L_fcm[row, i] = f_m[i]
         for i in range(n_rot):
             L_w[row, i] = w[i]
             L_alpha[row, i] = alpha[i]
@@ -442,25 +507,29 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, work, k_begin,
                         tmp[m] = y[m]
                 else:
                     stage_input_into(tab_a, tab_a_den, st, y, kbuf, h, tmp)
-                _rhs(par, A_c, lim, wind_law, wind_params, wind_data, stage_time(t0, h, c_nodes[st], STAGE_INSET),
-                     tmp, held, tau_cmd, w_cmd, a_cmd, w_del, a_del, fw, M, hb, fr, K, xi_p, dxi_p, wv, gen, F, acc,
-                     kbuf, st, j == 0 and st == 0)
+                # (no expressions in this call's arguments, and at most 30 of them: Python packs more into a
+                # tuple, which Numba cannot inline)
+                ready = j == 0 and st == 0
+                t_st = stage_time(t0, h, c_nodes[st], STAGE_INSET)
+                _rhs(par, A_c, lim, wind_law, wind_params, wind_data, surfaces, t_st, tmp, held, tau_cmd, w_cmd, a_cmd,
+                     w_del, a_del, fw, M, hb, fr, K, xi_p, dxi_p, wv, gen, F, acc, JE, kbuf, st, ready)
             combine_into(tab_b, tab_b_den, y, kbuf, h)
     return 0, done
 
 
 @kernel
-def run_loop(plant, ctrl, wind, alloc, ref, sense, step, logs):
+def run_loop(plant, ctrl, wind, alloc, ref, sense, step, force, logs):
     """Run the closed loop; fills ``logs`` (a :class:`~tiltquad.sim.result.Logs`) and returns
     ``(stop code, samples done, final chain-order state)`` (:class:`~tiltquad.status.Stop`).
 
-    ``ctrl`` is a :class:`~tiltquad.control.ControllerPack`, ``wind`` a
+    ``ctrl`` is a :class:`~tiltquad.control.ControllerPack`, ``force`` a
+    :class:`~tiltquad.control.force.ForcePack`, ``wind`` a
     :class:`~tiltquad.wind.WindPack`, ``alloc`` an :class:`~tiltquad.actuation.allocation.AllocationPack`;
     the others are this module's records. The plant state is kept in chain order; the
     controller and the logs use the paper's order. Its samples are :func:`run_samples`'.
     """
     work = new_work(plant, sense, step)
-    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, logs, work, 0, step.n_steps, False,
+    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, 0, step.n_steps, False,
                              CONTROLLER, np.zeros(1))
     return code, done, work.y
 

@@ -34,7 +34,8 @@ BACKENDS = ("auto", "compiled", "python")
 
 
 def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_time, integrator="rk4",
-             substeps=1, rng=None, progress=None, meta=None, backend="auto", allocator=None, sensor=None):
+             substeps=1, rng=None, progress=None, meta=None, backend="auto", allocator=None, sensor=None,
+             force_control=None):
     """Run the closed loop and return a :class:`~tiltquad.sim.result.SimResult`.
 
     Parameters
@@ -70,6 +71,9 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     allocator : tiltquad.actuation.Allocator, optional
         The controller side's allocation (default: the pseudo-inverse of the
         controller's rotor model).
+    force_control : tiltquad.control.force.ForceControl, optional
+        A force loop around the controller (hybrid or admittance), fed by the force sensor at
+        the tool (the plant's contact force, through ``sensor``'s delay and noise).
 
     Returns
     -------
@@ -77,7 +81,7 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         Status 'ok', or the reason the run stopped, with every sample logged up to then.
     """
     setup = _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integrator, substeps, rng,
-                   backend, allocator, sensor)
+                   backend, allocator, sensor, force_control)
     table, xi, dxi, n_steps, tableau, substeps, allocation, compiled = setup
     n = n_steps + 1
     t = np.arange(n) * sample_time
@@ -86,14 +90,15 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     # skips the NaN fill.
     logs = new_logs(n, n_rotors, fill=None if compiled else np.nan)
     if compiled:
-        status, message, done = _compiled(plant, compiled_inputs(plant, controller, setup, sample_time, sensor), logs)
+        status, message, done = _compiled(plant, compiled_inputs(plant, controller, setup, sample_time, sensor,
+                                                                 force_control=force_control), logs)
         log = logs._asdict()
     else:
         log = logs._asdict()
         log["t"] = t
         status, message, done = python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time,
                                             tableau, substeps, log, progress, sensor,
-                                            _controller_actuation(plant, controller))
+                                            _controller_actuation(plant, controller), force_control)
     log["t"] = t
     signals = {name: log[name][:done] for name in SIGNALS}
     meta = dict(meta or {})
@@ -118,7 +123,7 @@ class Setup(NamedTuple):
 
 
 def _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integrator, substeps, rng, backend,
-           allocator, sensor):
+           allocator, sensor, force_control=None):
     """Check a run's inputs (ValueError naming the argument), tabulate its reference, reset its pieces
     (spawning their generators from ``rng``) and choose its path: :func:`simulate`'s first half."""
     if not (np.isfinite(sample_time) and sample_time > 0):
@@ -147,6 +152,8 @@ def _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integ
     if sensor is not None:
         sensor.reset(sensor_rng)
     controller.reset(sample_time)
+    if force_control is not None:
+        force_control.reset()
     allocation = _allocation_of(plant, controller) if allocator is None else allocator
     can_compile = compiled_path_available(plant, controller, allocation, sensor)
     compiled = can_compile if backend == "auto" else backend == "compiled"
@@ -158,7 +165,7 @@ def _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integ
 
 
 def prepare_compiled(plant, controller, reference, *, xi0, dxi0=None, duration, sample_time, integrator="rk4",
-                     substeps=1, rng=None, allocator=None, sensor=None, tool_reference=None):
+                     substeps=1, rng=None, allocator=None, sensor=None, tool_reference=None, force_control=None):
     """The records the compiled loop runs (a :class:`~tiltquad.sim.compiled.CompiledRun`), for the
     arguments of :func:`simulate` on its compiled path: what steps a run from outside
     (:func:`~tiltquad.sim.compiled.run_samples`). ValueError if a piece is not compiled.
@@ -166,8 +173,8 @@ def prepare_compiled(plant, controller, reference, *, xi0, dxi0=None, duration, 
     ``tool_reference`` (N, 6): the reference's tool coordinates by the plant's kinematics, when a
     caller already has them from an earlier run of the same reference and plant (else computed)."""
     setup = _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integrator, substeps, rng,
-                   "compiled", allocator, sensor)
-    return compiled_inputs(plant, controller, setup, sample_time, sensor, tool_reference)
+                   "compiled", allocator, sensor, force_control)
+    return compiled_inputs(plant, controller, setup, sample_time, sensor, tool_reference, force_control)
 
 
 def _state_vector(value, name):
@@ -227,8 +234,9 @@ def _allocation_of(plant, controller):
     return PseudoInverse(_controller_actuation(plant, controller))
 
 
-def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_reference=None):
+def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_reference=None, force_control=None):
     """Pack a run's pieces for the compiled loop (arrays checked): a :class:`~tiltquad.sim.compiled.CompiledRun`."""
+    from ..control.force import ForceControl
     from ..fast.manipulator import pack_params
     from ..fast.model import pack
     from ..robot import with_payload
@@ -248,19 +256,20 @@ def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_referenc
         raise ValueError(f"allocation: made for {allocation.n} rotors, the plant has {n_rot}")
     plant_pack = loop.PlantPack(par, carrying, t_attach, pack_params(pack(controller.model.robot)),
                                 plant.actuation.A_c, _controller_actuation(plant, controller).A_c, plant.actuators.limits,
-                                plant.rotor_positions, float(plant.z_ground))
+                                plant.rotor_positions, float(plant.z_ground), plant.surfaces)
     x1d = table.x1d
     if tool_reference is None:
         tool_reference = loop.reference_tool_coordinates(par, x1d, int(table.valid))
     ref = loop.ReferencePack(x1d, table.dx1d, table.ddx1d, tool_reference, int(table.valid))
     if sensor is None:
-        sense = loop.SensorPack(False, 0, np.zeros((1, 8)), np.zeros((1, 8)))
+        sense = loop.SensorPack(False, 0, np.zeros((1, 8)), np.zeros((1, 8)), np.zeros((1, 3)))
     else:
         noise_xi, noise_dxi = sensor.noise(n)
-        sense = loop.SensorPack(True, int(sensor.delay), noise_xi, noise_dxi)
+        sense = loop.SensorPack(True, int(sensor.delay), noise_xi, noise_dxi, sensor.force_noise(n))
     step = loop.StepPack(xi, dxi, int(n_steps), float(sample_time), int(substeps), tableau)
+    force = (ForceControl() if force_control is None else force_control).pack()
     return loop.CompiledRun(plant_pack, controller.pack(), plant.wind.pack(n_steps * sample_time), allocation.pack(),
-                            ref, sense, step, table.message)
+                            ref, sense, step, force, table.message)
 
 
 def _compiled(plant, run, logs):
@@ -271,7 +280,7 @@ def _compiled(plant, run, logs):
     sample_time, n_steps = run.step.Ts, run.step.n_steps
     try:
         with compile_note(loop.run_loop, "the simulation loop"):
-            code, done, y = loop.run_loop(*run[:7], logs)
+            code, done, y = loop.run_loop(*run[:8], logs)
     except SystemError as exc:
         if interrupted(exc):  # Ctrl-C during the compiled loop: an interruption, not an internal error
             raise KeyboardInterrupt from None

@@ -3,6 +3,7 @@
 import numpy as np
 
 from ..actuation import Actuation, ActuatorModel
+from ..contact import NO_SURFACES, contact_force, pack_surfaces
 from ..dynamics import Dynamics, generalized_force
 from ..kinematics import Kinematics
 from ..wind import NoWind
@@ -22,9 +23,12 @@ class Plant:
         Altitude of the ground above the world origin (m; the plane ``z = -ground`` in the z-down
         world); a run whose body, a rotor, the elbow or the tool reaches it stops as ``crashed``.
         None: no ground. Default 0.
+    surfaces : sequence of tiltquad.contact.Surface, optional
+        Contact planes the tool tip touches (:mod:`tiltquad.contact`); their force enters the
+        dynamics as ``J_E^T f``. Any other part of the vehicle behind one is a crash.
     """
 
-    def __init__(self, robot, wind=None, payload=None, ground=0.0):
+    def __init__(self, robot, wind=None, payload=None, ground=0.0, surfaces=()):
         self.robot = robot
         self.payload = payload
         if ground is not None and not np.isfinite(ground):
@@ -40,6 +44,8 @@ class Plant:
         #: Rotor centres in F_B (n, 3), m.
         self.rotor_positions = np.ascontiguousarray(np.column_stack([L * np.cos(g), L * np.sin(g), np.zeros_like(g)]))
         self._geometry = None
+        #: The contact surfaces as the kernels read them (s, 10).
+        self.surfaces = pack_surfaces(surfaces) if len(surfaces) else NO_SURFACES.copy()
 
     @property
     def z_ground(self):
@@ -68,7 +74,8 @@ class Plant:
             q = np.ascontiguousarray(np.asarray(x, dtype=float)[PIN_ORDER])
             fr, point = np.zeros((8, 3)), np.zeros(6)
             frames_into(self.geometry, q, fr)
-            return ground_stop(self.geometry, q, fr, self.rotor_positions, self.z_ground, point), point[:3].copy()
+            code = ground_stop(self.geometry, q, fr, self.rotor_positions, self.z_ground, len(self.surfaces) == 0, point)
+            return code, point[:3].copy()
 
         code, point = at(xi)
         speed = np.nan
@@ -95,22 +102,54 @@ class Plant:
         self.dynamics = Dynamics(with_payload(self.robot, self.payload.mass, self.payload.inertia))
         self.carrying = True
 
+    def surface_crossing(self, xi):
+        """``(code, surface index, point (3,) m)`` of the first part but the tool behind a contact surface at
+        ``xi`` (8,) (:func:`~tiltquad.sim.checks.surface_stop`; code 0: none)."""
+        from ..fast.manipulator import frames_into
+        from ..multibody import PIN_ORDER
+        from .checks import surface_stop
+
+        if not len(self.surfaces):
+            return 0, -1, None
+        q = np.ascontiguousarray(np.asarray(xi, dtype=float)[PIN_ORDER])
+        fr, point = np.zeros((8, 3)), np.zeros(6)
+        frames_into(self.geometry, q, fr)
+        code = surface_stop(q, fr, self.rotor_positions, self.surfaces, point)
+        return code, int(point[3]) if code else -1, point[:3].copy()
+
     def contact_message(self, xi, dxi):
-        """The reason a run stopped at the ground, or '' if nothing touches it at ``xi``."""
+        """The reason a run stopped at the ground or at a contact surface, or '' if nothing crosses one at ``xi``."""
         from .checks import BODY, ELBOW, ROTOR, TOOL
 
+        def name(code):
+            return {BODY: "the body", ELBOW: "the elbow", TOOL: "the tool"}.get(code, f"rotor {code - ROTOR + 1}")
+
         code, point, speed = self.contact(xi, dxi)
-        if not code:
-            return ""
-        what = {BODY: "the body", ELBOW: "the elbow", TOOL: "the tool"}.get(code, f"rotor {code - ROTOR + 1}")
-        return (f"{what} hit the ground (z = {self.z_ground + 0.0:g} m) at [{point[0]:.3f}, {point[1]:.3f}, "
-                f"{point[2]:.3f}] m at {speed:.2f} m/s")
+        if code:
+            return (f"{name(code)} hit the ground (z = {self.z_ground + 0.0:g} m) at [{point[0]:.3f}, {point[1]:.3f}, "
+                    f"{point[2]:.3f}] m at {speed:.2f} m/s")
+        code, surface, point = self.surface_crossing(xi)
+        if code:
+            return (f"{name(code)} crossed contact surface {surface + 1} at [{point[0]:.3f}, {point[1]:.3f}, "
+                    f"{point[2]:.3f}] m (only the tool tip touches surfaces)")
+        return ""
+
+    def contact_force(self, xi, dxi):
+        """The force (3,) N, F_W, the contact surfaces exert on the tool tip at ``xi, dxi`` (8,), by
+        Pinocchio's tool Jacobian (zeros without surfaces)."""
+        if not len(self.surfaces):
+            return np.zeros(3)
+        p, J = self.dynamics.tool_jacobian(np.asarray(xi, dtype=float))
+        return contact_force(self.surfaces, p, J @ np.asarray(dxi, dtype=float))
 
     def derivative(self, t, y, wrench_B, tau):
         """``d/dt [xi, dxi]`` (16,) with the body wrench ``wrench_B`` (6,) and joint torques ``tau`` (2,) held."""
         xi, dxi = y[:8], y[8:]
         force = generalized_force(xi, wrench_B, tau)
         force[0:3] += self.wind.force(t, xi, dxi)
+        if len(self.surfaces):
+            p, J = self.dynamics.tool_jacobian(xi)
+            force += J.T @ contact_force(self.surfaces, p, J @ dxi)
         return np.concatenate([dxi, self.dynamics.forward(xi, dxi, force)])
 
 

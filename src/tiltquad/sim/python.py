@@ -29,11 +29,12 @@ def _rhs(plant, w_cmd, alpha_cmd, held, tau):
 
 
 def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_time, tableau, substeps, logs, progress,
-                sensor=None, ctrl_actuation=None):
+                sensor=None, ctrl_actuation=None, force_control=None):
     """Fill the ``logs`` (a dict of arrays by signal name); returns ``(status, message, samples done)``.
 
     ``ctrl_actuation``: the controller's rotor model (what it can know the commands achieve;
-    default: the plant's).
+    default: the plant's). ``force_control``: a :class:`~tiltquad.control.force.ForceControl` around
+    the controller (None: none).
     """
     t = logs["t"]
     n = n_steps + 1
@@ -57,19 +58,25 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             break
         if plant.payload is not None and not plant.carrying and carrying_at(t[k], float(plant.payload.t_attach)):
             plant.attach_payload()
-        if plant.ground is not None:
+        if plant.ground is not None or len(plant.surfaces):
             contact = plant.contact_message(xi, dxi)
             if contact:
                 status, message = stop_message(Stop.CRASHED, t[k], detail=contact)
                 break
         ref = table.sample(k)
         xi_m, dxi_m = (xi.copy(), dxi.copy()) if sensor is None else sensor.measure(xi, dxi)
-        log_row = {"xi_meas": xi_m, "dxi_meas": dxi_m}
+        f_c = plant.contact_force(xi, dxi)
+        f_m = f_c.copy() if sensor is None else sensor.measure_force(f_c)
+        if force_control is not None:
+            ref = force_control.shape(sample_time, xi_m, dxi_m, f_m, ref)
+        log_row = {"xi_meas": xi_m, "dxi_meas": dxi_m, "f_contact": f_c, "f_contact_meas": f_m}
         if takes_achieved:
             out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref, achieved=achieved)
         else:
             out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref)
         f_qm = np.asarray(out.f_qm, dtype=float)
+        if force_control is not None and force_control.active and f_qm.shape == (8,):
+            f_qm = force_control.act(dxi_m, f_m, controller.model.tool_jacobian(xi_m)[1], f_qm)
         if f_qm.shape != (8,) or not np.all(np.isfinite(f_qm)):
             status, message = stop_message(Stop.CONTROL_FAILED, t[k], detail=f"({f_qm!r})")
             break
@@ -93,7 +100,7 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
         log_row.update(w_act=w_d, alpha_act=alpha_d, tau_act=tau_l, xi=xi, dxi=dxi, x1d=ref.x1d, dx1d=ref.dx1d,
                        ddx1d=ref.ddx1d, e1=ref.x1d - xi, f_qm=f_qm, f_q=wrench, tau=tau, w=w, alpha=alpha,
                        wind=plant.wind.force(t[k], xi, dxi), xi_e=plant.kinematics.tool_coordinates(xi),
-                       xi_ed=plant.kinematics.tool_coordinates(ref.x1d))
+                       xi_ed=plant.kinematics.tool_coordinates(table.x1d[k]))
         if out.s is not None:
             log_row["s"] = out.s
         for name, value in log_row.items():

@@ -62,6 +62,8 @@ SIGNALS = {
     "alloc_status": _signal(("code",), "1", "the allocation's return code (0: exact; 1: a fallback was used)"),
     "xi_meas": _signal(COORDS, "m, rad", "coordinates as the controller measured them"),
     "dxi_meas": _signal(COORDS, "m/s, rad/s", "rates as the controller measured them"),
+    "f_contact": _signal(("x", "y", "z"), "N", "force the contact surfaces exert on the tool tip, in F_W (0: no contact)"),
+    "f_contact_meas": _signal(("x", "y", "z"), "N", "that force as the force sensor measured it (noise, delay)"),
 }
 
 #: The names of the logged arrays (every signal but ``t``), in :data:`SIGNALS` order.

@@ -1,0 +1,228 @@
+"""Force control at the tool: an outer loop around any position controller, one law for both paths.
+
+The tool presses on a surface whose outward normal ``n`` (F_W) the task states; the force sensor
+gives ``f_m`` (3,) N, and the normal force is ``f_n = f_m . n`` (>= 0 in contact). The loop runs at
+every sample before and after the position controller's law:
+
+Both act from the first contact: until the measured normal force first reaches
+``contact_threshold`` the position controller flies the reference alone (the approach).
+
+- ``hybrid`` (explicit force control along ``n``, position along the surface; after Raibert and
+  Craig's hybrid position/force control, as aerial manipulators use it, e.g. Ryll et al., IJRR
+  2019). Along ``n`` the body's
+  position reference is what is measured (no position error there) and its velocity and
+  acceleration references are zero (the position law damps the normal motion), and the tool is
+  to press along ``-n`` with::
+
+      push = f_d + kp (f_d - f_n) + ki int (f_d - f_n) dt - kv v_in,   push >= 0
+
+  with ``v_in = -dxi[:3] . n`` the measured speed into the surface; the integral's share is held
+  within ``+- integral_limit`` N (it cannot wind up during a loss of contact).
+- ``admittance`` (the reference is shaped by the force): an offset ``e`` (m) of the body's position
+  reference into the surface (along ``-n``) follows the virtual dynamics
+  ``m_a e'' + d_a e' = f_d - f_n``: it settles where ``f_n = f_d`` (no spring: an integral of the
+  error); after a loss of contact the tool comes back at up to ``f_d / d_a``.
+  The attitude and the arm's joints hold the measured normal force's reaction (rows 3-7 of
+  ``J_E^T``); the body's position loop is left to yield to it: that compliance, in series with the
+  surface's, is what the offset acts through (compensated there too, the position loop would press
+  the reference's depth times the surface's stiffness).
+
+Both also hold the measured friction (the force's part along the surface, ``f_t``). A force the
+tool is to press with, ``f_E`` (3,) N in F_W, is added to the controller's F_QM as ``J_E^T f_E``
+(8,), ``J_E`` the tool tip's Jacobian at the measured state by the controller's model: the body
+pushes and the attitude and the arm's joints hold the reaction, whatever the arm's pose. (Added
+to the body's force alone, the push folds the arm and friction turns the body: the paper's gains
+hold the joints with about 0.3 N m/rad and the yaw with about 0.5.) The positions along the
+surface are tracked by the position controller.
+"""
+
+from enum import IntEnum
+from typing import Literal, NamedTuple
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, field_validator
+
+from ..kernel import contiguous, kernel
+from ..numbers import NonNegativeReal, PositiveReal, Vec3
+
+
+class ForceMode(IntEnum):
+    """The outer loop's law: none (position control alone), hybrid, admittance."""
+
+    NONE = 0
+    HYBRID = 1
+    ADMITTANCE = 2
+
+
+#: Offsets into the parameter array (11,) of :func:`pack_force`.
+P_MODE, P_NORMAL, P_FD, P_KP, P_KI, P_KV, P_THRESHOLD, P_LIMIT, P_MASS, P_DAMPING = 0, 1, 4, 5, 6, 7, 8, 9, 10, 11
+N_PARAMS = 12
+#: Offsets into the state array (4,): in contact (latched), the force error's integral (N s), the
+#: admittance offset (m) and its rate (m/s).
+S_LATCHED, S_INTEGRAL, S_OFFSET, S_RATE = 0, 1, 2, 3
+N_STATE = 4
+_HYBRID, _ADMITTANCE = int(ForceMode.HYBRID), int(ForceMode.ADMITTANCE)
+
+
+class ForcePack(NamedTuple):
+    """The force loop as the compiled loop holds it: ``params`` (12,) and ``state`` (4,) (updated in place)."""
+
+    params: np.ndarray
+    state: np.ndarray
+
+
+@kernel(inline=True)
+def _normal_force(params, f_m):
+    return f_m[0] * params[P_NORMAL] + f_m[1] * params[P_NORMAL + 1] + f_m[2] * params[P_NORMAL + 2]
+
+
+@kernel(inline=True)
+def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
+    """Before the position law: update the loop's state from the measured force ``f_m`` (3,) N and shape
+    the body's position reference ``x1d, dx1d, ddx1d`` (8,) in place (see the module)."""
+    mode = int(params[P_MODE])
+    if mode == 0:
+        return
+    nx, ny, nz = params[P_NORMAL], params[P_NORMAL + 1], params[P_NORMAL + 2]
+    fn = _normal_force(params, f_m)
+    if state[S_LATCHED] == 0.0 and fn >= params[P_THRESHOLD]:
+        state[S_LATCHED] = 1.0
+    if state[S_LATCHED] == 0.0:
+        return
+    if mode == _HYBRID:
+        ki, limit = params[P_KI], params[P_LIMIT]
+        state[S_INTEGRAL] += (params[P_FD] - fn) * Ts
+        if ki > 0.0 and abs(ki * state[S_INTEGRAL]) > limit:
+            state[S_INTEGRAL] = np.copysign(limit / ki, state[S_INTEGRAL])
+        dn = (x1d[0] - xm[0]) * nx + (x1d[1] - xm[1]) * ny + (x1d[2] - xm[2]) * nz
+        vn = dx1d[0] * nx + dx1d[1] * ny + dx1d[2] * nz
+        an = ddx1d[0] * nx + ddx1d[1] * ny + ddx1d[2] * nz
+        x1d[0], x1d[1], x1d[2] = x1d[0] - dn * nx, x1d[1] - dn * ny, x1d[2] - dn * nz
+        dx1d[0], dx1d[1], dx1d[2] = dx1d[0] - vn * nx, dx1d[1] - vn * ny, dx1d[2] - vn * nz
+        ddx1d[0], ddx1d[1], ddx1d[2] = ddx1d[0] - an * nx, ddx1d[1] - an * ny, ddx1d[2] - an * nz
+    elif mode == _ADMITTANCE:
+        acc = (params[P_FD] - fn - params[P_DAMPING] * state[S_RATE]) / params[P_MASS]
+        state[S_RATE] += Ts * acc
+        state[S_OFFSET] += Ts * state[S_RATE]
+        e, de = state[S_OFFSET], state[S_RATE]
+        x1d[0], x1d[1], x1d[2] = x1d[0] - e * nx, x1d[1] - e * ny, x1d[2] - e * nz
+        dx1d[0], dx1d[1], dx1d[2] = dx1d[0] - de * nx, dx1d[1] - de * ny, dx1d[2] - de * nz
+        ddx1d[0], ddx1d[1], ddx1d[2] = ddx1d[0] - acc * nx, ddx1d[1] - acc * ny, ddx1d[2] - acc * nz
+
+
+@kernel(inline=True)
+def force_action_into(params, state, dxm, f_m, J, f_qm):
+    """After the position law: ``J^T f_E`` added to ``f_qm`` (8,) N, N m, ``f_E`` (N, F_W) the force the
+    tool is to press with (see the module) and ``J`` (3, 8) the tool tip's Jacobian (paper order)."""
+    mode = int(params[P_MODE])
+    if state[S_LATCHED] == 0.0:
+        return
+    # the attitude and the arm's joints hold the measured force's reaction (rows 3-7 of J^T f_m)
+    for j in range(3, 8):
+        f_qm[j] -= J[0, j] * f_m[0] + J[1, j] * f_m[1] + J[2, j] * f_m[2]
+    if mode == _HYBRID:  # and the body presses with the push along -n
+        nx, ny, nz = params[P_NORMAL], params[P_NORMAL + 1], params[P_NORMAL + 2]
+        fd = params[P_FD]
+        v_in = -(dxm[0] * nx + dxm[1] * ny + dxm[2] * nz)
+        push = fd + params[P_KP] * (fd - _normal_force(params, f_m)) + params[P_KI] * state[S_INTEGRAL] - params[P_KV] * v_in
+        if push < 0.0:
+            push = 0.0
+        for j in range(3):
+            f_qm[j] -= J[0, j] * push * nx + J[1, j] * push * ny + J[2, j] * push * nz
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class ForceControlConfig(_Strict):
+    """The force task and its loop (``[force_control]``): ``kind`` 'none' (position control alone; the
+    set-point and normal still define the task's metrics), 'hybrid' or 'admittance'.
+
+    ``normal`` (3,): the surface's outward normal in F_W (normalised); ``setpoint`` the normal force to
+    hold (N); hybrid gains ``kp`` (1), ``ki`` (1/s), ``kv`` (N s/m), ``contact_threshold`` (N),
+    ``integral_limit`` (N); admittance ``mass`` (kg) and ``damping`` (N s/m); ``transient`` (s) after
+    the first contact that the force metrics leave out."""
+
+    kind: Literal["none", "hybrid", "admittance"] = "none"
+    normal: Vec3 = (-1.0, 0.0, 0.0)
+    setpoint: PositiveReal = 5.0
+    kp: NonNegativeReal = 1.0
+    ki: NonNegativeReal = 100.0
+    kv: NonNegativeReal = 150.0
+    contact_threshold: PositiveReal = 0.5
+    integral_limit: PositiveReal = 10.0
+    mass: PositiveReal = 0.2
+    damping: PositiveReal = 5.0
+    #: Seconds after the first contact that the metrics leave out (the impact and its transient).
+    transient: NonNegativeReal = 1.0
+
+    @field_validator("normal")
+    @classmethod
+    def _unit(cls, value):
+        if not float(np.linalg.norm(value)) > 1e-9:
+            raise ValueError("must not be zero")
+        return value
+
+    @property
+    def unit_normal(self):
+        """``normal`` normalised (3,)."""
+        n = np.asarray(self.normal, dtype=float)
+        return n / np.linalg.norm(n)
+
+
+def pack_force(config):
+    """The parameter array (12,) of a :class:`ForceControlConfig`."""
+    p = np.zeros(N_PARAMS)
+    p[P_MODE] = int({"none": ForceMode.NONE, "hybrid": ForceMode.HYBRID, "admittance": ForceMode.ADMITTANCE}[config.kind])
+    p[P_NORMAL:P_NORMAL + 3] = config.unit_normal
+    p[P_FD], p[P_KP], p[P_KI], p[P_KV] = config.setpoint, config.kp, config.ki, config.kv
+    p[P_THRESHOLD], p[P_LIMIT] = config.contact_threshold, config.integral_limit
+    p[P_MASS], p[P_DAMPING] = config.mass, config.damping
+    return p
+
+
+class ForceControl:
+    """The force loop of a run: :func:`force_reference_into` and :func:`force_action_into` with their state.
+
+    Parameters
+    ----------
+    config : ForceControlConfig
+    """
+
+    def __init__(self, config=None):
+        self.config = ForceControlConfig() if config is None else config
+        self.params = contiguous(pack_force(self.config), (N_PARAMS,), "force_control")
+        self.state = np.zeros(N_STATE)
+
+    @property
+    def active(self):
+        return self.config.kind != "none"
+
+    def reset(self):
+        self.state = np.zeros(N_STATE)
+
+    def pack(self):
+        """The :class:`ForcePack` the compiled loop runs (its state is this object's, in place)."""
+        return ForcePack(self.params, self.state)
+
+    def shape(self, sample_time, xi_m, dxi_m, f_m, ref):
+        """The reference sample ``ref`` shaped for this sample (a new one; ``f_m`` (3,) the measured force)."""
+        from ..reference import ReferenceSample
+
+        x1d, dx1d, ddx1d = (np.array(a, dtype=float) for a in ref)
+        force_reference_into(self.params, self.state, float(sample_time), contiguous(xi_m, (8,), "xi_m"),
+                             contiguous(dxi_m, (8,), "dxi_m"), contiguous(f_m, (3,), "f_m"), x1d, dx1d, ddx1d)
+        return ReferenceSample(x1d, dx1d, ddx1d)
+
+    def act(self, dxi_m, f_m, J, f_qm):
+        """``f_qm`` (8,) with the loop's ``J^T f_E`` added (a new array); ``J`` (3, 8) the tool tip's Jacobian
+        at the measured state (paper order)."""
+        out = np.array(f_qm, dtype=float)
+        force_action_into(self.params, self.state, contiguous(dxi_m, (8,), "dxi_m"), contiguous(f_m, (3,), "f_m"),
+                          contiguous(J, (3, 8), "J"), out)
+        return out
+
+
+#: A run without force control (its kernels then do nothing).
+NO_FORCE = ForcePack(np.zeros(N_PARAMS), np.zeros(N_STATE))
