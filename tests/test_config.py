@@ -107,7 +107,8 @@ def test_shipped_files_name_every_kind_where_they_choose_one():
     from tiltquad.wind import WINDS
 
     kinds = {"controller": CONTROLLERS.names(), "wind": WINDS.names(), "allocation": ALLOCATIONS.names(),
-             "reference": ["setpoint", "helix"], "integrator": ["rk4", "rk2", "euler"]}
+             "reference": ["setpoint", "helix", "waypoints"], "integrator": ["rk4", "rk2", "euler"],
+             "force_control": ["none", "hybrid", "admittance"]}
     for name in scenarios.names():
         section = None
         for line in scenarios.text(name).splitlines():

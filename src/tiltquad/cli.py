@@ -111,8 +111,26 @@ def cmd_run(args):
         for a, b in scenario.rms_windows:
             if result.ok:
                 print(f"RMS e1 {a:g}-{b:g} s: " + " ".join(f"{v:.3e}" for v in rms(result.t, result.e1, a, b)))
+        if scenario.contact.surfaces:
+            print(_contact_line(scenario, result))
     print("signals: " + ", ".join(str(p) for p in paths))
     return 0 if result.ok else 1
+
+
+def _contact_line(scenario, result):
+    """The force task's measures of a run in one line (:func:`tiltquad.metrics.contact_metrics`)."""
+    from .metrics import contact_metrics
+
+    m = contact_metrics(scenario, result)
+    if m["first_contact_s"] is None:
+        return "contact: the tool never touched a surface"
+    line = (f"contact: first at {m['first_contact_s']:.3f} s, peak {m['peak_force_n']:.2f} N "
+            f"(overshoot {100 * m['peak_overshoot']:.0f} %), {m['contact_losses']} losses ({m['contact_lost_s']:.3f} s)")
+    if "force_rms_error_n" in m:
+        line += (f"; from {m['window_s'][0]:.2f} s: normal force {m['force_mean_n']:.3f} N mean "
+                 f"(set-point {m['setpoint_n']:g}), RMS error {m['force_rms_error_n']:.3f} N, largest "
+                 f"{m['force_max_error_n']:.3f} N, tangential RMS {1e3 * m['tangential_rms_m']:.2f} mm")
+    return line
 
 
 def cmd_scenario(args):

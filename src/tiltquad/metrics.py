@@ -232,6 +232,48 @@ def tool_error_summary(t, xi_e, xi_ed, start=0.0):
             "orientation_max_rad": float(ang.max()), "orientation_rms_rad": float(np.sqrt(np.mean(ang**2)))}
 
 
+def contact_metrics(scenario, result):
+    """The force task's measures of a run with contact surfaces, as a JSON-ready dict.
+
+    From the true contact force's normal part ``f_n = f_contact . n`` (N; ``n`` the task's normal,
+    ``[force_control] normal``) and the set-point ``f_d``: ``first_contact_s`` (s; None: never
+    touched), and from then on ``peak_force_n`` and ``peak_overshoot`` (``(max f_n - f_d) / f_d``, the
+    impact included), ``contact_losses`` (times the contact was lost) and ``contact_lost_s`` (s
+    without it); after the transient (``[force_control] transient`` s after the first contact):
+    ``force_rms_error_n`` and ``force_max_error_n`` of ``f_n - f_d`` (N), ``force_mean_n``,
+    ``tangential_rms_m`` (the tool's position error against its reference, projected on the
+    surface plane, m), and the body's largest tilt ``tilt_max_deg`` (roll, pitch) and yaw deviation
+    ``yaw_max_deg`` (deg). ``window_s``: where those were taken.
+    """
+    fc = scenario.force_control
+    n = fc.unit_normal
+    t = result.t
+    fn = result.f_contact @ n
+    out = {"setpoint_n": fc.setpoint, "normal": n.tolist(), "first_contact_s": None}
+    touching = fn > 0.0
+    if not np.any(touching):
+        return out
+    i0 = int(np.argmax(touching))
+    after = touching[i0:]
+    lost = np.flatnonzero(after[:-1] & ~after[1:])
+    out.update(first_contact_s=float(t[i0]), peak_force_n=float(np.max(fn[i0:])),
+               peak_overshoot=float((np.max(fn[i0:]) - fc.setpoint) / fc.setpoint),
+               contact_losses=int(lost.size), contact_lost_s=float(np.sum(~after[1:]) * scenario.sample_time))
+    start = t[i0] + fc.transient
+    m = t >= start
+    if not np.any(m):
+        return out
+    err = fn[m] - fc.setpoint
+    pos = (result.xi_e - result.xi_ed)[m, :3]
+    tangential = pos - np.outer(pos @ n, n)
+    out.update(window_s=[float(start), float(t[-1])], force_rms_error_n=float(np.sqrt(np.mean(err ** 2))),
+               force_max_error_n=float(np.max(np.abs(err))), force_mean_n=float(np.mean(fn[m])),
+               tangential_rms_m=float(np.sqrt(np.mean(np.sum(tangential ** 2, axis=1)))),
+               tilt_max_deg=float(np.degrees(np.max(np.abs(result.xi[m, 3:5])))),
+               yaw_max_deg=float(np.degrees(np.max(np.abs(result.xi[m, 5] - result.x1d[m, 5])))))
+    return out
+
+
 def _finite_or_none(values, labels):
     return {c: (float(v) if np.isfinite(v) else None) for c, v in zip(labels, values)}
 
@@ -249,6 +291,7 @@ def measure_run(scenario, result, full=False):
     last 10 s), ``saturated_s`` (:func:`saturation_time`), ``limits`` (the plant's actuators),
     ``settling_after_payload_s`` (:func:`settling_after` the pick-up, in :data:`PAYLOAD_BAND_M` of
     position error) and ``limit_cycle`` (the rotor-speed jitter and peak-to-peak limit cycle over hover speed).
+    A run with contact surfaces also gets ``contact`` (:func:`contact_metrics`).
 
     Parameters
     ----------
@@ -274,6 +317,8 @@ def measure_run(scenario, result, full=False):
         # from the first RMS window on (the tracking runs start away from the reference), else the whole run
         start = min((a for a, _ in scenario.rms_windows), default=0.0)
         out["tool_error"] = tool_error_summary(t, result.xi_e, result.xi_ed, start)
+    if scenario.contact.surfaces and "f_contact" in result.signals:
+        out["contact"] = contact_metrics(scenario, result)
     if not full:
         return out
     steady = max(0.0, scenario.duration - 10.0)

@@ -35,6 +35,13 @@ LAG_SWEEP_S = (0.0, 0.001, 0.002, 0.005, 0.01, 0.02, 0.03)
 #: The decoupling runs (shipped scenarios): what moves and which coordinates are held (paper order).
 DECOUPLING = {"translate": {"file": "decoupling-translate", "moved": (0,), "held": (3, 4, 5)},
               "rotate": {"file": "decoupling-rotate", "moved": (3, 4), "held": (0, 1, 2)}}
+#: The contact runs (shipped scenarios), each flown with every (force loop, position controller) of
+#: CONTACT_LOOPS: the scenario's hybrid loop first, then the admittance loop, then the position
+#: controllers alone (force loop 'none').
+CONTACT = {"push": "contact-push", "slide": "contact-slide"}
+CONTACT_LOOPS = (("hybrid", "bc"), ("hybrid", "bstsmc"), ("admittance", "bc"), ("none", "bc"), ("none", "bstsmc"))
+#: Every how many samples the contact runs' series are kept for the report's figures.
+CONTACT_DECIMATION = 10
 
 
 @dataclass(frozen=True)
@@ -321,13 +328,65 @@ def decoupling(set_name="paper", jobs=2):
     return {"rows": run_all(_decoupling_run, cases, jobs=jobs)}
 
 
+def contact_scenario(set_name, case, loop, controller):
+    """A contact scenario (:data:`CONTACT`) flown with the force loop ``loop`` ('hybrid', 'admittance' or
+    'none') around ``controller`` (a variant name); in the realistic set with the realistic robot's
+    actuators and allocation."""
+    from . import scenarios
+
+    base = scenarios.load(CONTACT[case])
+    changes = {"name": f"contact-{case}-{loop}-{controller}", "controller": section(controller),
+               "force_control": {**base.force_control.model_dump(mode="json"), "kind": loop}}
+    if set_name != "paper":
+        real = scenarios.load(SETS[set_name]["files"]["stabilization"])
+        changes.update(robot=real.robot, allocation=real.allocation_config)
+    return base.with_changes(**changes)
+
+
+def _contact_run(set_name, case, loop, controller, runs_dir=None, storage=Storage()):
+    from .assemble import run_scenario
+    from .metrics import contact_metrics
+
+    scenario = contact_scenario(set_name, case, loop, controller)
+    result = run_scenario(scenario)
+    if runs_dir is not None:
+        result.save_npz(Path(runs_dir) / f"{scenario.name}.npz", precision=storage.precision)
+        if storage.csv:
+            result.save_csv(Path(runs_dir) / f"{scenario.name}.csv")
+    row = {"case": case, "loop": loop, "controller": controller, "id": scenario.name, "status": str(result.status),
+           "message": result.message, "t_end_s": float(result.t[-1])}
+    row.update(contact_metrics(scenario, result))
+    k = slice(None, None, CONTACT_DECIMATION)
+    series = {"t": result.t[k], "f_n": (result.f_contact @ scenario.force_control.unit_normal)[k],
+              "tool": result.xi_e[k, :3], "tool_ref": result.xi_ed[k, :3]}
+    return row, series
+
+
+def contact(set_name="paper", jobs=2, runs_dir=None, storage=Storage()):
+    """Contact and force control: :data:`CONTACT`'s two scenarios (push 5 N on a wall for 10 s; slide
+    0.5 m along it at 5 N), each flown with every loop of :data:`CONTACT_LOOPS`. Returns ``(doc, series)``:
+    ``doc["rows"]`` the runs' :func:`~tiltquad.metrics.contact_metrics` with their status, ``series`` by
+    run id the decimated time (s), normal force (N), tool position and its reference (m, F_W) for the
+    figures. Each run's series are saved in ``runs_dir`` (as ``storage`` says)."""
+    from .parallel import run_all
+
+    cases = [(set_name, case, loop, c, runs_dir, storage) for case in CONTACT for loop, c in CONTACT_LOOPS]
+    from . import scenarios
+
+    out = run_all(_contact_run, cases, jobs=jobs)
+    doc = {"rows": [row for row, _ in out], "transient_s": scenarios.load(CONTACT["push"]).force_control.transient}
+    return doc, {row["id"]: series for row, series in out}
+
+
 @dataclass
 class Study:
-    """A finished study: the ``results.json`` document, the runs by id, the tracking reference table."""
+    """A finished study: the ``results.json`` document, the runs by id, the tracking reference table and
+    the contact runs' decimated series by id (:func:`contact`)."""
 
     doc: dict
     results: dict
     reference_table: object = None
+    contact_series: dict = None
 
 
 def reproduce(out_dir, jobs=2, say=_say, set_name="paper", storage=Storage()):
@@ -363,13 +422,15 @@ def reproduce(out_dir, jobs=2, say=_say, set_name="paper", storage=Storage()):
         doc["lag_sweep"] = lag_sweep(set_name, jobs=jobs)
     say(f"[{time.perf_counter() - start:6.1f} s] decoupling: {len(DECOUPLING) * len(SETS[set_name]['controllers'])} runs")
     doc["decoupling"] = decoupling(set_name, jobs=jobs)
+    say(f"[{time.perf_counter() - start:6.1f} s] contact: {len(CONTACT) * len(CONTACT_LOOPS)} runs")
+    doc["contact"], contact_series = contact(set_name, jobs=jobs, runs_dir=runs_dir, storage=storage)
     (out / "results.json").write_text(json.dumps(doc, indent=1))
     say(f"[{time.perf_counter() - start:6.1f} s] writing the report: figures and animations")
-    write_report(out, doc, results, jobs=jobs)
+    write_report(out, doc, results, jobs=jobs, contact_series=contact_series)
     say(f"[{time.perf_counter() - start:6.1f} s] report written")
     doc["total_wall_s"] = time.perf_counter() - start
     (out / "results.json").write_text(json.dumps(doc, indent=1))
-    return Study(doc, results, reference.get("table"))
+    return Study(doc, results, reference.get("table"), contact_series)
 
 
 def _integrator_summary(set_name="paper"):

@@ -302,7 +302,7 @@ def _state_and_input_figures(scenario, first, runs, wind, tail):
     return items
 
 
-def _sections(doc, results, fig_dir, jobs=1):
+def _sections(doc, results, fig_dir, jobs=1, contact_series=None):
     conv = Section("Conventions and integrator", paragraphs=list(CONVENTIONS))
     runs = Section("Runs")
     runs.tables.append(Table("Runs, status and cost", ["run", "status", "samples", "wall [s]", "real-time factor"],
@@ -323,10 +323,12 @@ def _sections(doc, results, fig_dir, jobs=1):
     out = [_claims_section(doc), partial_claims_section(doc, results, Robot().hover_rotor_speed, w_max)]
     if doc.get("set") == "realistic":
         out += [variants_section(doc), lag_sweep_section(doc)]
+    from .contact import contact_section
     from .decoupling import decoupling_section
 
     out += [_stabilization_section(doc, results, fig_dir), _tracking_section(doc, results, fig_dir, jobs),
-            implicit_section(doc), decoupling_section(doc), _inputs_section(doc)]
+            implicit_section(doc), decoupling_section(doc), contact_section(doc, contact_series, fig_dir),
+            _inputs_section(doc)]
     if any(any(any(v) for v in (r.get("saturated_s") or {}).values()) for r in doc["runs"]) or doc.get("set") == "realistic":
         out.append(_saturation_section(doc, results, fig_dir))
     return [sec for sec in out if sec is not None] + [conv, runs]
@@ -376,7 +378,7 @@ def _html(title, sections):
     return "\n".join(out)
 
 
-def write_report(out_dir, doc, results, jobs=1):
+def write_report(out_dir, doc, results, jobs=1, contact_series=None):
     """Draw the figures into ``out_dir/figures`` and write ``report.md`` and ``report.html``.
 
     Parameters
@@ -388,11 +390,13 @@ def write_report(out_dir, doc, results, jobs=1):
         The runs by id (for the figures).
     jobs : int
         Processes drawing the animations' frames.
+    contact_series : dict, optional
+        The contact runs' decimated series by id (:func:`tiltquad.study.contact`), for their figures.
     """
     out = Path(out_dir)
     fig_dir = out / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
-    sections = _sections(doc, results, fig_dir, jobs)
+    sections = _sections(doc, results, fig_dir, jobs, contact_series)
     title = ("tiltquad: the BSTSMC paper's simulation study, re-done" if doc.get("set", "paper") == "paper" else
              f"tiltquad: the paper's study, {doc['set']} set (limits, lags, Dryden wind, payload; "
              + ", ".join(label(c) for c in doc.get("controllers", [])) + ")")
