@@ -80,3 +80,14 @@ def test_gym_residual_search_improves_on_the_bare_controller(tmp_path):
     gain = float(line.split("alone (")[1].split(")")[0])
     assert gain > 0, out
     assert (tmp_path / "curve.png").stat().st_size > 10_000
+
+
+def test_force_control_example(tmp_path):
+    import re
+
+    out = _run(str(EXAMPLES / "force_control.py"), str(tmp_path), cwd=tmp_path)
+    means = {m.group(1): float(m.group(2)) for m in re.finditer(r"^(\w+)\s+ok: .*mean force ([\d.]+) N", out, re.M)}
+    assert set(means) == {"hybrid", "admittance", "none"}
+    assert abs(means["hybrid"] - 3.0) < 0.1 and abs(means["admittance"] - 3.0) < 0.2
+    assert means["none"] < 1.0  # the position controller alone presses what its error gives
+    assert (tmp_path / "force.png").exists()

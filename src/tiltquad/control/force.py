@@ -2,38 +2,35 @@
 
 The tool presses on a surface whose outward normal ``n`` (F_W) the task states; the force sensor
 gives ``f_m`` (3,) N, and the normal force is ``f_n = f_m . n`` (>= 0 in contact). The loop runs at
-every sample before and after the position controller's law:
-
-Both act from the first contact: until the measured normal force first reaches
-``contact_threshold`` the position controller flies the reference alone (the approach).
+every sample, before the position controller's law (:func:`force_reference_into`, which may shape
+the reference) and after it (:func:`force_action_into`, which adds to its F_QM). Both laws act from
+the first contact: until the measured normal force first reaches ``contact_threshold`` the
+position controller flies the reference alone (the approach).
 
 - ``hybrid`` (explicit force control along ``n``, position along the surface; after Raibert and
   Craig's hybrid position/force control, as aerial manipulators use it, e.g. Ryll et al., IJRR
-  2019). Along ``n`` the body's
-  position reference is what is measured (no position error there) and its velocity and
-  acceleration references are zero (the position law damps the normal motion), and the tool is
-  to press along ``-n`` with::
+  2019). Along ``n`` the body's position and velocity references are what is measured and its
+  acceleration reference is zero: the position law sees no error there (nor does its integral, if
+  it has one: a super-twisting law's would otherwise wind against the force loop's). The body
+  presses along ``-n`` with::
 
       push = f_d + kp (f_d - f_n) + ki int (f_d - f_n) dt - kv v_in,   push >= 0
 
-  with ``v_in = -dxi[:3] . n`` the measured speed into the surface; the integral's share is held
-  within ``+- integral_limit`` N (it cannot wind up during a loss of contact).
+  ``v_in = -dxi[:3] . n`` the measured speed into the surface (``kv`` is all the damping along
+  ``n``: the contact's mode, the vehicle on the surface's stiffness, is lightly damped); the
+  integral's share is held within ``+- integral_limit`` N (it cannot wind up during a loss of contact).
 - ``admittance`` (the reference is shaped by the force): an offset ``e`` (m) of the body's position
   reference into the surface (along ``-n``) follows the virtual dynamics
   ``m_a e'' + d_a e' = f_d - f_n``: it settles where ``f_n = f_d`` (no spring: an integral of the
-  error); after a loss of contact the tool comes back at up to ``f_d / d_a``.
-  The attitude and the arm's joints hold the measured normal force's reaction (rows 3-7 of
-  ``J_E^T``); the body's position loop is left to yield to it: that compliance, in series with the
-  surface's, is what the offset acts through (compensated there too, the position loop would press
-  the reference's depth times the surface's stiffness).
+  error); after a loss of contact the tool comes back at up to ``f_d / d_a``. The body's position
+  loop yields to the contact force: that compliance, in series with the surface's, is what the
+  offset acts through.
 
-Both also hold the measured friction (the force's part along the surface, ``f_t``). A force the
-tool is to press with, ``f_E`` (3,) N in F_W, is added to the controller's F_QM as ``J_E^T f_E``
-(8,), ``J_E`` the tool tip's Jacobian at the measured state by the controller's model: the body
-pushes and the attitude and the arm's joints hold the reaction, whatever the arm's pose. (Added
-to the body's force alone, the push folds the arm and friction turns the body: the paper's gains
-hold the joints with about 0.3 N m/rad and the yaw with about 0.5.) The positions along the
-surface are tracked by the position controller.
+In both, the attitude and the arm's joints hold the measured force's reaction: rows 3-7 of
+``J_E^T (-f_m)`` are added to F_QM, ``J_E`` (3, 8) the tool tip's Jacobian at the measured state by
+the controller's model. Without it the paper's gains, which hold the arm's joints with about
+0.3 N m/rad and the yaw with about 0.5 N m/rad, let a 5 N push fold the arm and friction turn the
+body. The positions along the surface are tracked by the position controller.
 """
 
 from enum import IntEnum
@@ -95,7 +92,7 @@ def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
         if ki > 0.0 and abs(ki * state[S_INTEGRAL]) > limit:
             state[S_INTEGRAL] = np.copysign(limit / ki, state[S_INTEGRAL])
         dn = (x1d[0] - xm[0]) * nx + (x1d[1] - xm[1]) * ny + (x1d[2] - xm[2]) * nz
-        vn = dx1d[0] * nx + dx1d[1] * ny + dx1d[2] * nz
+        vn = (dx1d[0] - dxm[0]) * nx + (dx1d[1] - dxm[1]) * ny + (dx1d[2] - dxm[2]) * nz
         an = ddx1d[0] * nx + ddx1d[1] * ny + ddx1d[2] * nz
         x1d[0], x1d[1], x1d[2] = x1d[0] - dn * nx, x1d[1] - dn * ny, x1d[2] - dn * nz
         dx1d[0], dx1d[1], dx1d[2] = dx1d[0] - vn * nx, dx1d[1] - vn * ny, dx1d[2] - vn * nz
@@ -112,22 +109,21 @@ def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
 
 @kernel(inline=True)
 def force_action_into(params, state, dxm, f_m, J, f_qm):
-    """After the position law: ``J^T f_E`` added to ``f_qm`` (8,) N, N m, ``f_E`` (N, F_W) the force the
-    tool is to press with (see the module) and ``J`` (3, 8) the tool tip's Jacobian (paper order)."""
-    mode = int(params[P_MODE])
+    """After the position law, in contact: rows 3-7 of ``J^T (-f_m)`` added to ``f_qm`` (8,) N, N m (the
+    attitude and the arm hold the measured force's reaction) and, hybrid, the push along ``-n`` to its
+    rows 0-2 (see the module). ``J`` (3, 8): the tool tip's Jacobian at the measured state (paper order)."""
     if state[S_LATCHED] == 0.0:
         return
-    # the attitude and the arm's joints hold the measured force's reaction (rows 3-7 of J^T f_m)
     for j in range(3, 8):
         f_qm[j] -= J[0, j] * f_m[0] + J[1, j] * f_m[1] + J[2, j] * f_m[2]
-    if mode == _HYBRID:  # and the body presses with the push along -n
+    if int(params[P_MODE]) == _HYBRID:
         nx, ny, nz = params[P_NORMAL], params[P_NORMAL + 1], params[P_NORMAL + 2]
         fd = params[P_FD]
         v_in = -(dxm[0] * nx + dxm[1] * ny + dxm[2] * nz)
-        push = fd + params[P_KP] * (fd - _normal_force(params, f_m)) + params[P_KI] * state[S_INTEGRAL] - params[P_KV] * v_in
-        if push < 0.0:
-            push = 0.0
-        for j in range(3):
+        push = (fd + params[P_KP] * (fd - _normal_force(params, f_m)) + params[P_KI] * state[S_INTEGRAL]
+                - params[P_KV] * v_in)
+        push = max(push, 0.0)
+        for j in range(3):  # (J's translational rows are the identity: the body presses)
             f_qm[j] -= J[0, j] * push * nx + J[1, j] * push * ny + J[2, j] * push * nz
 
 

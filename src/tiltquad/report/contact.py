@@ -80,9 +80,15 @@ def contact_section(doc, series, fig_dir):
             + "; ".join(f"{run_label(r)} {_n(r.get('force_mean_n'))} N on average"
                         + (f", {r['contact_losses']} contact losses" if r.get("contact_losses") else "")
                         for r in alone)
-            + ". The backstepping law is a spring of about 28 N/m at the body (M (1 + K1 K2)); the "
-            "super-twisting law's integral pushes until the position error is gone, that is the reference's depth "
-            "times the wall's stiffness.")
+            + "." + (" The backstepping law is a spring of about 28 N/m at the body (M (1 + K1 K2)); the "
+                     "super-twisting law's integral pushes until the position error is gone, that is the reference's "
+                     "depth times the wall's stiffness." if doc.get("set", "paper") == "paper" else ""))
+    if doc.get("set", "paper") != "paper":
+        sec.paragraphs.append(
+            "These runs fly the realistic set's robot (its actuators' limits and lags, the constrained allocation) "
+            "with the force loops' gains tuned on the ideal actuators: with motors and servos that lag by tens of "
+            "milliseconds, the contact's mode (the vehicle on the wall's stiffness, near 9 Hz) is past what the "
+            "actuators follow, and the loops bounce off the wall. docs/contact.md says what was tried.")
     if series:
         sec.figures += _figures(rows, series, fig_dir)
     return sec

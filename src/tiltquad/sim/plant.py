@@ -3,7 +3,7 @@
 import numpy as np
 
 from ..actuation import Actuation, ActuatorModel
-from ..contact import NO_SURFACES, contact_force, pack_surfaces
+from ..contact import NO_SURFACES, contact_force, contact_force_into, pack_surfaces
 from ..dynamics import Dynamics, generalized_force
 from ..kinematics import Kinematics
 from ..wind import NoWind
@@ -147,9 +147,11 @@ class Plant:
         xi, dxi = y[:8], y[8:]
         force = generalized_force(xi, wrench_B, tau)
         force[0:3] += self.wind.force(t, xi, dxi)
-        if len(self.surfaces):
+        if len(self.surfaces):  # (the kernel directly: Pinocchio's arrays are float64 already)
             p, J = self.dynamics.tool_jacobian(xi)
-            force += J.T @ contact_force(self.surfaces, p, J @ dxi)
+            f = np.zeros(3)
+            contact_force_into(self.surfaces, p, np.ascontiguousarray(J @ dxi), f)
+            force += J.T @ f
         return np.concatenate([dxi, self.dynamics.forward(xi, dxi, force)])
 
 
