@@ -371,6 +371,18 @@ def tool_jacobian_into(par, q, qo, p, J):
         J[i, 3], J[i, 4], J[i, 5], J[i, 6], J[i, 7] = c3[i], c4[i], c5[i], c6[i], c7[i]
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def tool_point_into(par, y, p, J, v):
+    """The tool tip's position ``p`` (3,) m, Jacobian ``J`` (3, 8) and velocity ``v = J qd`` (3,) m/s at
+    the chain-order state ``y = [q, qd, ...]`` (the compiled loop's)."""
+    tool_jacobian_into(par, y, 0, p, J)
+    for i in range(3):
+        acc = 0.0
+        for j in range(8):
+            acc += J[i, j] * y[8 + j]
+        v[i] = acc
+
+
 @njit(cache=True, error_model="numpy")
 def mass_and_bias(par, q, qd):
     """``(M (8, 8), h (8,))`` at ``q, qd`` in chain order."""

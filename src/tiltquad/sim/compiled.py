@@ -31,7 +31,7 @@ from ..contact import contact_force_into
 from ..control.force import force_action_into, force_reference_into
 from ..dynamics import body_wrench_into, generalized_force_into
 from ..fast.manipulator import (body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into,
-                               tool_jacobian_into)
+                               tool_jacobian_into, tool_point_into)
 from ..kernel import kernel
 from ..multibody import PIN_ORDER
 from ..rotations import body_rate_inverse, euler_matrix
@@ -144,12 +144,7 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, surfaces, t, y, held, 
     for j in range(3, 8):
         F[j] = gen[P[j]] - hb[j]
     if surfaces.shape[0] > 0:  # the tip's position, velocity and force in xi_p, dxi_p, wv (free by now)
-        tool_jacobian_into(par, y, 0, xi_p, JE)
-        for i in range(3):
-            v = 0.0
-            for j in range(8):
-                v += JE[i, j] * y[8 + j]
-            dxi_p[i] = v
+        tool_point_into(par, y, xi_p, JE, dxi_p)
         contact_force_into(surfaces, xi_p, dxi_p, wv)
         for j in range(8):
             F[j] += JE[0, j] * wv[0] + JE[1, j] * wv[1] + JE[2, j] * wv[2]
@@ -365,12 +360,7 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
         if n_surf > 0:
             if surface_stop(y, fr, rotors, surfaces, contact) != 0:
                 return _CRASHED, done
-            tool_jacobian_into(par, y, 0, pE, JE)
-            for i in range(3):
-                v = 0.0
-                for j in range(8):
-                    v += JE[i, j] * y[8 + j]
-                vE[i] = v
+            tool_point_into(par, y, pE, JE, vE)
             contact_force_into(surfaces, pE, vE, f_c)
         else:
             f_c[0], f_c[1], f_c[2] = 0.0, 0.0, 0.0
