@@ -75,7 +75,8 @@ def contact_force_into(surfaces, p, v, f):
     touching = 0
     for i in range(surfaces.shape[0]):
         nx, ny, nz = surfaces[i, S_NORMAL], surfaces[i, S_NORMAL + 1], surfaces[i, S_NORMAL + 2]
-        depth = ((surfaces[i, 0] - p[0]) * nx + (surfaces[i, 1] - p[1]) * ny + (surfaces[i, 2] - p[2]) * nz)
+        depth = ((surfaces[i, S_POINT] - p[0]) * nx + (surfaces[i, S_POINT + 1] - p[1]) * ny
+                 + (surfaces[i, S_POINT + 2] - p[2]) * nz)
         if depth <= 0.0:
             continue
         vn = v[0] * nx + v[1] * ny + v[2] * nz
@@ -97,8 +98,9 @@ def surface_crossed(surfaces, p):
     """The first surface (index + 1) that the point ``p`` (3,) m is behind, or 0: for the parts of the
     vehicle that do not touch (the body, the rotors, the elbow), whose crossing is a crash."""
     for i in range(surfaces.shape[0]):
-        depth = ((surfaces[i, 0] - p[0]) * surfaces[i, S_NORMAL] + (surfaces[i, 1] - p[1]) * surfaces[i, S_NORMAL + 1]
-                 + (surfaces[i, 2] - p[2]) * surfaces[i, S_NORMAL + 2])
+        depth = ((surfaces[i, S_POINT] - p[0]) * surfaces[i, S_NORMAL]
+                 + (surfaces[i, S_POINT + 1] - p[1]) * surfaces[i, S_NORMAL + 1]
+                 + (surfaces[i, S_POINT + 2] - p[2]) * surfaces[i, S_NORMAL + 2])
         if depth > 0.0:
             return i + 1
     return 0

@@ -218,7 +218,3 @@ class ForceControl:
         force_action_into(self.params, self.state, contiguous(dxi_m, (8,), "dxi_m"), contiguous(f_m, (3,), "f_m"),
                           contiguous(J, (3, 8), "J"), out)
         return out
-
-
-#: A run without force control (its kernels then do nothing).
-NO_FORCE = ForcePack(np.zeros(N_PARAMS), np.zeros(N_STATE))

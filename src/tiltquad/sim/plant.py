@@ -3,7 +3,7 @@
 import numpy as np
 
 from ..actuation import Actuation, ActuatorModel
-from ..contact import NO_SURFACES, contact_force, contact_force_into, pack_surfaces
+from ..contact import NO_SURFACES, contact_force_into, pack_surfaces
 from ..dynamics import Dynamics, generalized_force
 from ..kinematics import Kinematics
 from ..wind import NoWind
@@ -139,18 +139,23 @@ class Plant:
         Pinocchio's tool Jacobian (zeros without surfaces)."""
         if not len(self.surfaces):
             return np.zeros(3)
-        p, J = self.dynamics.tool_jacobian(np.asarray(xi, dtype=float))
-        return contact_force(self.surfaces, p, J @ np.asarray(dxi, dtype=float))
+        return self._tip_force(np.asarray(xi, dtype=float), np.asarray(dxi, dtype=float))[1]
+
+    def _tip_force(self, xi, dxi):
+        """``(J_E (3, 8), f (3,))`` at ``xi, dxi`` (float arrays (8,)): the contact kernel called directly
+        (Pinocchio's arrays are float64 already; the per-stage checks would cost more than the law)."""
+        p, J = self.dynamics.tool_jacobian(xi)
+        f = np.zeros(3)
+        contact_force_into(self.surfaces, p, np.ascontiguousarray(J @ dxi), f)
+        return J, f
 
     def derivative(self, t, y, wrench_B, tau):
         """``d/dt [xi, dxi]`` (16,) with the body wrench ``wrench_B`` (6,) and joint torques ``tau`` (2,) held."""
         xi, dxi = y[:8], y[8:]
         force = generalized_force(xi, wrench_B, tau)
         force[0:3] += self.wind.force(t, xi, dxi)
-        if len(self.surfaces):  # (the kernel directly: Pinocchio's arrays are float64 already)
-            p, J = self.dynamics.tool_jacobian(xi)
-            f = np.zeros(3)
-            contact_force_into(self.surfaces, p, np.ascontiguousarray(J @ dxi), f)
+        if len(self.surfaces):
+            J, f = self._tip_force(xi, dxi)
             force += J.T @ f
         return np.concatenate([dxi, self.dynamics.forward(xi, dxi, force)])
 
