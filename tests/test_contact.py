@@ -7,6 +7,7 @@ against a wall, the two simulation paths against each other, the step check, and
 contact scenarios' claims.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -262,19 +263,18 @@ def _dropped(backend="auto", **changes):
     return sc, simulate(**args, backend=backend)
 
 
+@functools.cache
 def _zero_law():
+    """A compiled law of F_QM = 0 (compiled once, on first use)."""
     from tiltquad.kernel import controller_law
 
-    global _ZERO
-    if "_ZERO" not in globals():
-        @controller_law
-        def zero(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
-            for i in range(8):
-                f_qm[i] = 0.0
-            return 0
+    @controller_law
+    def zero(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+        for i in range(8):
+            f_qm[i] = 0.0
+        return 0
 
-        _ZERO = zero
-    return _ZERO
+    return zero
 
 
 def test_a_dropped_tool_loses_exactly_the_energy_the_contact_dissipates():

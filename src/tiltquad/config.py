@@ -5,16 +5,18 @@ checked, and an error names the field and the reason. Angles may be written
 as expressions of ``pi`` (``"3*pi/4"``).
 """
 
-import math
 from typing import Annotated, Literal, Optional, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .actuation import ALLOCATIONS
+# sections whose schema lives beside their law (re-exported: they are part of the scenario schema)
+from .contact import ContactConfig, SurfaceConfig  # noqa: F401
 from .control import CONTROLLERS
 from .control.force import ForceControlConfig
 from .errors import ConfigError
 from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8
+from .reference import HelixConfig, IKConfig, ReferenceConfig, SetpointConfig, WaypointsConfig  # noqa: F401
 from .robot import Robot
 from .wind import WINDS
 
@@ -38,59 +40,6 @@ ConstantWindConfig = WINDS["constant"].Config
 GustWindConfig = WINDS["gust"].Config
 CsvWindConfig = WINDS["csv"].Config
 DrydenWindConfig = WINDS["dryden"].Config
-
-
-class SetpointConfig(_Strict):
-    """A constant joint-space reference xi_d (8 values: m, rad)."""
-
-    kind: Literal["setpoint"] = "setpoint"
-    xi: Vec8
-
-
-class IKConfig(_Strict):
-    """Levenberg-Marquardt inverse kinematics (Eq. 9)."""
-
-    damping: PositiveReal = 1.0
-    tol: PositiveReal = 1e-12
-    # bounded so that a reference that never converges (tol below round-off) ends in seconds
-    max_iterations: Annotated[int, Field(ge=1, le=100_000)] = 2000
-
-
-class HelixConfig(_Strict):
-    """Table II's tool trajectory: hover, then a climbing helix (see tiltquad.reference.HoverHelix)."""
-
-    kind: Literal["helix"] = "helix"
-    center: tuple[Real, Real] = (0.0, 0.0)
-    radius: NonNegativeReal = 0.7
-    z0: Real = -8.5
-    climb_rate: Real = -0.2
-    angular_rate: Real = math.pi / 5
-    attitude_amplitude: Vec3 = (math.pi / 24, math.pi / 24, math.pi / 5)
-    attitude_rate: Real = math.pi / 5
-    t_start: NonNegativeReal = 2.5
-    ik: IKConfig = IKConfig()
-
-
-class WaypointsConfig(_Strict):
-    """Joint-space waypoints ``xi`` (8 values each: m, rad) at ``times`` (s, increasing): held before the
-    first and after the last, joined by minimum-jerk (quintic) segments that start and end at rest."""
-
-    kind: Literal["waypoints"] = "waypoints"
-    times: tuple[NonNegativeReal, ...]
-    xi: tuple[Vec8, ...]
-
-    @model_validator(mode="after")
-    def _matched(self):
-        if len(self.times) < 1:
-            raise ValueError("times: give at least one waypoint")
-        if len(self.times) != len(self.xi):
-            raise ValueError(f"xi: {len(self.xi)} waypoints for {len(self.times)} times")
-        if any(b <= a for a, b in zip(self.times, self.times[1:])):
-            raise ValueError(f"times: must increase strictly, got {list(self.times)}")
-        return self
-
-
-ReferenceConfig = Annotated[Union[SetpointConfig, HelixConfig, WaypointsConfig], Field(discriminator="kind")]
 
 
 class InitialConfig(_Strict):
@@ -139,46 +88,6 @@ class GroundConfig(_Strict):
 
     enabled: bool = True
     altitude: Real = 0.0
-
-
-class SurfaceConfig(_Strict):
-    """A contact plane (:mod:`tiltquad.contact`): a ``point`` on it (m, F_W), its outward ``normal`` (F_W,
-    normalised; the tool is on that side), ``stiffness`` (N/m), Hunt-Crossley ``dissipation`` (s/m)
-    and Coulomb ``friction`` (mu, 1)."""
-
-    point: Vec3
-    normal: Vec3
-    stiffness: PositiveReal
-    dissipation: NonNegativeReal = 0.0
-    friction: NonNegativeReal = 0.0
-
-    @field_validator("normal")
-    @classmethod
-    def _normal(cls, value):
-        if not math.hypot(*value) > 1e-9:
-            raise ValueError("must not be zero")
-        return value
-
-
-class ContactConfig(_Strict):
-    """What the tool tip touches: ``[[contact.surfaces]]`` planes, and the speed (m/s) below which
-    friction is viscous (it stands for sticking; docs/contact.md)."""
-
-    surfaces: tuple[SurfaceConfig, ...] = ()
-    slip_speed: PositiveReal = 0.01
-
-    def records(self):
-        """The surfaces as :class:`tiltquad.contact.Surface` records (what a plant takes)."""
-        from .contact import Surface
-
-        return [Surface(s.point, s.normal, s.stiffness, s.dissipation, s.friction, self.slip_speed)
-                for s in self.surfaces]
-
-    def packed(self):
-        """The surfaces as :func:`tiltquad.contact.pack_surfaces` packs them (s, 10)."""
-        from .contact import pack_surfaces
-
-        return pack_surfaces(self.records())
 
 
 class IntegratorConfig(_Strict):

@@ -20,11 +20,14 @@ one above it slides and accelerates. docs/contact.md gives the step these need.
 The force enters the dynamics as ``J_E^T f`` (8,), ``J_E`` the tool tip's translational Jacobian.
 """
 
+import math
 from typing import NamedTuple
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, field_validator
 
 from .kernel import contiguous, kernel
+from .numbers import NonNegativeReal, PositiveReal, Vec3
 
 #: Columns of a surfaces array (n_surfaces, 10): one table the packing, the law and the checks read.
 SURFACE_COLUMNS = ("px", "py", "pz", "nx", "ny", "nz", "stiffness", "dissipation", "friction", "slip_speed")
@@ -175,3 +178,45 @@ def effective_mass(robot, xi):
     _, J = dyn.tool_jacobian(xi)
     mobility = J @ np.linalg.solve(dyn.mass_matrix(xi), J.T)
     return float(1.0 / np.max(np.linalg.eigvalsh(0.5 * (mobility + mobility.T))))
+
+
+# --- the scenario's sections: [contact] and its [[contact.surfaces]] ----------------------------
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class SurfaceConfig(_Strict):
+    """A contact plane (:mod:`tiltquad.contact`): a ``point`` on it (m, F_W), its outward ``normal`` (F_W,
+    normalised; the tool is on that side), ``stiffness`` (N/m), Hunt-Crossley ``dissipation`` (s/m)
+    and Coulomb ``friction`` (mu, 1)."""
+
+    point: Vec3
+    normal: Vec3
+    stiffness: PositiveReal
+    dissipation: NonNegativeReal = 0.0
+    friction: NonNegativeReal = 0.0
+
+    @field_validator("normal")
+    @classmethod
+    def _normal(cls, value):
+        if not math.hypot(*value) > 1e-9:
+            raise ValueError("must not be zero")
+        return value
+
+
+class ContactConfig(_Strict):
+    """What the tool tip touches: ``[[contact.surfaces]]`` planes, and the speed (m/s) below which
+    friction is viscous (it stands for sticking; docs/contact.md)."""
+
+    surfaces: tuple[SurfaceConfig, ...] = ()
+    slip_speed: PositiveReal = 0.01
+
+    def records(self):
+        """The surfaces as :class:`tiltquad.contact.Surface` records (what a plant takes)."""
+        return [Surface(s.point, s.normal, s.stiffness, s.dissipation, s.friction, self.slip_speed)
+                for s in self.surfaces]
+
+    def packed(self):
+        """The surfaces as :func:`tiltquad.contact.pack_surfaces` packs them (s, 10)."""
+        return pack_surfaces(self.records())

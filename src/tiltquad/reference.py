@@ -6,14 +6,17 @@ Sec. IV-B). Both are tabulated on the controller's sample grid before a run
 as a :class:`ReferenceTable`; a new kind is a class with a ``tabulate`` method.
 """
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Annotated, Literal, NamedTuple, Union
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from .kernel import contiguous
 from .kinematics import min_norm_acceleration, min_norm_velocity
+from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8
 from .rotations import wrap_angle
 from .status import SINGULARITY_COS, IKStop, ik_message
 from .trajectories import HoverHelix, ToolTrajectory, helix_into  # noqa: F401 (re-exported: part of this API)
@@ -254,3 +257,62 @@ def tool_error(kinematics, xi, target):
     eps = np.asarray(target, dtype=float) - kinematics.tool_coordinates(xi)
     eps[3:6] = wrap_angle(eps[3:6])
     return eps
+
+
+# --- the scenario's [reference] section: one config per kind (tiltquad.assemble builds them) ------
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class SetpointConfig(_Strict):
+    """A constant joint-space reference xi_d (8 values: m, rad)."""
+
+    kind: Literal["setpoint"] = "setpoint"
+    xi: Vec8
+
+
+class IKConfig(_Strict):
+    """Levenberg-Marquardt inverse kinematics (Eq. 9)."""
+
+    damping: PositiveReal = 1.0
+    tol: PositiveReal = 1e-12
+    # bounded so that a reference that never converges (tol below round-off) ends in seconds
+    max_iterations: Annotated[int, Field(ge=1, le=100_000)] = 2000
+
+
+class HelixConfig(_Strict):
+    """Table II's tool trajectory: hover, then a climbing helix (see tiltquad.reference.HoverHelix)."""
+
+    kind: Literal["helix"] = "helix"
+    center: tuple[Real, Real] = (0.0, 0.0)
+    radius: NonNegativeReal = 0.7
+    z0: Real = -8.5
+    climb_rate: Real = -0.2
+    angular_rate: Real = math.pi / 5
+    attitude_amplitude: Vec3 = (math.pi / 24, math.pi / 24, math.pi / 5)
+    attitude_rate: Real = math.pi / 5
+    t_start: NonNegativeReal = 2.5
+    ik: IKConfig = IKConfig()
+
+
+class WaypointsConfig(_Strict):
+    """Joint-space waypoints ``xi`` (8 values each: m, rad) at ``times`` (s, increasing): held before the
+    first and after the last, joined by minimum-jerk (quintic) segments that start and end at rest."""
+
+    kind: Literal["waypoints"] = "waypoints"
+    times: tuple[NonNegativeReal, ...]
+    xi: tuple[Vec8, ...]
+
+    @model_validator(mode="after")
+    def _matched(self):
+        if len(self.times) < 1:
+            raise ValueError("times: give at least one waypoint")
+        if len(self.times) != len(self.xi):
+            raise ValueError(f"xi: {len(self.xi)} waypoints for {len(self.times)} times")
+        if any(b <= a for a, b in zip(self.times, self.times[1:])):
+            raise ValueError(f"times: must increase strictly, got {list(self.times)}")
+        return self
+
+
+ReferenceConfig = Annotated[Union[SetpointConfig, HelixConfig, WaypointsConfig], Field(discriminator="kind")]

@@ -155,11 +155,16 @@ def _run(spec, table, runs_dir, substeps=None, storage=Storage()):
     entry = run_metrics(spec, scenario, result)
     entry["wall_s"] = wall
     entry["real_time_factor"] = float(result.t[-1] / wall) if result.samples else 0.0
-    if runs_dir is not None:
-        result.save_npz(Path(runs_dir) / f"{spec.run_id}.npz", precision=storage.precision)
-        if storage.csv:
-            result.save_csv(Path(runs_dir) / f"{spec.run_id}.csv")
+    _save(result, runs_dir, spec.run_id, storage)
     return spec, entry, result
+
+
+def _save(result, runs_dir, name, storage):
+    """A run's series in ``runs_dir/name.npz`` (and ``.csv``) as ``storage`` says; nothing without a folder."""
+    if runs_dir is not None:
+        result.save_npz(Path(runs_dir) / f"{name}.npz", precision=storage.precision)
+        if storage.csv:
+            result.save_csv(Path(runs_dir) / f"{name}.csv")
 
 
 def _say(msg):
@@ -349,10 +354,7 @@ def _contact_run(set_name, case, loop, controller, runs_dir=None, storage=Storag
 
     scenario = contact_scenario(set_name, case, loop, controller)
     result = run_scenario(scenario)
-    if runs_dir is not None:
-        result.save_npz(Path(runs_dir) / f"{scenario.name}.npz", precision=storage.precision)
-        if storage.csv:
-            result.save_csv(Path(runs_dir) / f"{scenario.name}.csv")
+    _save(result, runs_dir, scenario.name, storage)
     row = {"case": case, "loop": loop, "controller": controller, "id": scenario.name, "status": str(result.status),
            "message": result.message, "t_end_s": float(result.t[-1])}
     row.update(contact_metrics(scenario, result))

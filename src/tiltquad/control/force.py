@@ -193,7 +193,8 @@ class ForceControl:
 
     @property
     def active(self):
-        return self.config.kind != "none"
+        """Whether the loop acts now: a loop other than 'none' after the first contact."""
+        return self.config.kind != "none" and self.state[S_LATCHED] != 0.0
 
     def reset(self):
         self.state = np.zeros(N_STATE)

@@ -86,26 +86,23 @@ def surface_stop(q, fr, rotors, surfaces, point):
     0: none) and its position in ``point[:3]``, the surface's index in ``point[3]``. Only the tool
     tip touches a surface; any other part crossing one is a crash.
     """
-    p = np.zeros(3)
-    for part in range(rotors.shape[0] + 2):
+    for part in range(rotors.shape[0] + 2):  # each candidate is written to point[:3] and tested there
         if part == 0:
             code = BODY
             for i in range(3):
-                p[i] = q[i]
+                point[i] = q[i]
         elif part == 1:
             code = ELBOW
             for i in range(3):
-                p[i] = fr[FR_P_W7, i]
+                point[i] = fr[FR_P_W7, i]
         else:
             r = part - 2
             code = ROTOR + r
             for i in range(3):
                 row = FR_R_WB + i
-                p[i] = q[i] + fr[row, 0] * rotors[r, 0] + fr[row, 1] * rotors[r, 1] + fr[row, 2] * rotors[r, 2]
-        hit = surface_crossed(surfaces, p)
+                point[i] = q[i] + fr[row, 0] * rotors[r, 0] + fr[row, 1] * rotors[r, 1] + fr[row, 2] * rotors[r, 2]
+        hit = surface_crossed(surfaces, point)
         if hit != 0:
-            for i in range(3):
-                point[i] = p[i]
             point[3] = hit - 1
             return code
     return NO_CONTACT
