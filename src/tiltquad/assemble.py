@@ -71,11 +71,16 @@ def tabulate_reference(scenario, progress=None):
 
 
 def reference_key(scenario):
-    """What a scenario's tabulated reference depends on, as a string: its robot, reference section,
-    initial state and sample grid (scenarios with equal keys share one :func:`tabulate_reference`)."""
+    """What a scenario's tabulated reference depends on, as a string: its robot's geometry and masses (not
+    its actuators: the inverse kinematics does not see them), reference section, initial state and sample
+    grid (scenarios with equal keys share one :func:`tabulate_reference`)."""
+    import dataclasses
     import json
 
-    return json.dumps([scenario.reference.model_dump(mode="json"), repr(scenario.robot), list(scenario.initial.xi),
+    from .robot import Actuators
+
+    robot = dataclasses.replace(scenario.robot, actuators=Actuators())
+    return json.dumps([scenario.reference.model_dump(mode="json"), repr(robot), list(scenario.initial.xi),
                        scenario.duration, scenario.sample_time])
 
 

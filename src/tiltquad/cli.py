@@ -303,6 +303,75 @@ def _campaign_one(plan, run_id, out):
     return 0 if result.ok else 1
 
 
+def cmd_benchmark(args):
+    from .benchmark import BenchmarkPlan, load_suite
+
+    if args.show_suite:
+        print(load_suite(args.suite).text, end="")
+        return 0
+    if not args.controller:
+        raise UserError("benchmark: give at least one --controller (e.g. --controller bc; a built-in kind with "
+                        "options 'bstsmc:anti_windup=conditioned', or a controller .toml file)")
+    if not args.out:
+        raise UserError("benchmark: --out DIR is required")
+    if args.seeds is not None and args.seeds < 1:
+        raise UserError(f"--seeds: must be >= 1, got {args.seeds}")
+    if args.dask_scheduler and args.dask_local:
+        raise UserError("benchmark: give --dask-scheduler or --dask-local, not both")
+    if args.dask_local is not None and args.dask_local < 1:
+        raise UserError(f"--dask-local: must be >= 1, got {args.dask_local}")
+    require("pyarrow", "campaign", "benchmark")
+    if args.dask_scheduler or args.dask_local:
+        require("distributed", "campaign", "benchmark --dask-*")
+    from .outputs import prepare_dir
+
+    rerun = None
+    if args.rerun is not None:
+        parts = args.rerun.split(":")
+        if len(parts) != 3 or not parts[2].strip().isdigit():
+            raise UserError(f"--rerun: {args.rerun!r} is not TASK:TIER:SEED (e.g. push:fast:7)")
+        if len(args.controller) != 1:
+            raise UserError("--rerun: give exactly one --controller (the one whose run to re-run)")
+        rerun = parts
+    if rerun is not None:
+        from .benchmark import rerun as rerun_one
+
+        task, tier, seed = rerun
+        seed = int(seed)
+        plan = BenchmarkPlan(args.controller, suite=args.suite, tasks=[task], tiers=[tier], seeds=1, seed_start=seed)
+        prepare_dir(args.out)
+        row = rerun_one(plan, 0, args.out)
+        print(f"{row['controller']} on {task}, tier {tier}, seed {seed}: {row['outcome']} ({row['status']}: "
+              f"{row['message']}); score {row.get('score')}")
+        if row.get("reasons"):
+            print(f"why: {row['reasons']}")
+        print("draws: " + ", ".join(f"{k[5:]} = {v:.6g}" for k, v in row.items() if k.startswith("draw:")))
+        print(f"wrote {Path(args.out) / 'scenario.toml'}, {Path(args.out) / 'result.npz'}, {Path(args.out) / 'row.json'}")
+        return 0
+    plan = BenchmarkPlan(args.controller, suite=args.suite, tasks=args.task, tiers=args.tier, seeds=args.seeds,
+                         seed_start=args.seed_start)
+    prepare_dir(args.out)
+    from .benchmark import run as run_benchmark
+    from .campaign.runner import dask_client
+
+    client = None
+    if args.dask_scheduler or args.dask_local:
+        client = dask_client(args.dask_scheduler, args.dask_local)
+    try:
+        summary = run_benchmark(plan, args.out, jobs=args.jobs, client=client, force_new=args.force_new)
+    finally:
+        if client is not None:
+            cluster = client.cluster if args.dask_local else None
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    width = max(len(r["controller"]) for r in summary["ranking"])
+    for r in summary["ranking"]:
+        print(f"{r['rank']:2d}. {r['controller']:{width}s}  {r['passed']}/{r['runs']} runs passed")
+    print(f"report: {Path(args.out) / 'benchmark.html'}  (also benchmark.md, summary.json, runs.parquet)")
+    return 0
+
+
 def cmd_campaign_report(args):
     require("pyarrow", "campaign", "campaign-report")
     from .report.campaign import write_campaign_report
@@ -348,6 +417,26 @@ def build_parser():
                    help="start afresh in an --out folder that holds another campaign (or this one with its base "
                         "scenario changed); its old files are renamed *.old-TIME")
     p.set_defaults(func=cmd_campaign)
+    p = sub.add_parser("benchmark", help="score controllers on the benchmark suite (tasks x actuator tiers x seeds)")
+    p.add_argument("--controller", action="append",
+                   help="a controller to score (repeat for more): a kind or variant with options "
+                        "('bc', 'bstsmc:anti_windup=conditioned', 'bstsmc-conditioned'), or a .toml file with "
+                        "[controller] (and [force_control]) tables")
+    p.add_argument("--out", help="results folder (resumable: the same command into it finishes the runs not done)")
+    p.add_argument("--suite", default="v1", help="a shipped suite's name (default v1) or a suite .toml file")
+    p.add_argument("--show-suite", action="store_true", help="print the suite file and exit")
+    p.add_argument("--task", action="append", help="only this task (repeat for more; default: all)")
+    p.add_argument("--tier", action="append", help="only this tier (repeat for more; default: all)")
+    p.add_argument("--seeds", type=int, help="runs per task and tier (default: the suite's, 20)")
+    p.add_argument("--seed-start", type=int, default=0,
+                   help="first seed index (default 0: the scored seeds; tune your controller on others, e.g. 1000)")
+    p.add_argument("--rerun", metavar="TASK:TIER:SEED", help="re-run one run alone with its series into --out")
+    p.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
+    p.add_argument("--dask-scheduler", help="address of a running Dask scheduler (tcp://host:port)")
+    p.add_argument("--dask-local", type=int, help="start a local Dask cluster of N workers")
+    p.add_argument("--force-new", action="store_true",
+                   help="start afresh in an --out folder that holds another benchmark (its files renamed *.old-TIME)")
+    p.set_defaults(func=cmd_benchmark)
     p = sub.add_parser("campaign-report", help="plots and tables of a campaign's results folder")
     p.add_argument("dir", help="the campaign's --out folder (holding runs.parquet)")
     p.set_defaults(func=cmd_campaign_report)

@@ -159,24 +159,16 @@ class Scenario(_Strict):
 
     @model_validator(mode="after")
     def _contact_step(self):
-        if self.contact.surfaces:
-            from .contact import CHECK_FORCE_WEIGHTS, effective_mass, substeps_needed
-            from .sim.integrators import get_tableau
-
-            tableau, n = get_tableau(self.integrator.method), self.integrator.substeps
-            robot = self.plant_robot
-            m_eff = effective_mass(robot, self.initial.xi)
-            f_n = CHECK_FORCE_WEIGHTS * robot.total_mass * robot.gravity
-            for i, row in enumerate(self.contact.packed()):
-                need = substeps_needed(tableau, self.sample_time, row, m_eff, f_n)
-                if need is None or need > n:
-                    fix = (f"set integrator.substeps >= {need} or lower it" if need is not None
-                           else "lower it (no step count up to 1000 does)")
-                    raise ValueError(
-                        f"contact.surfaces.{i}: stiffness {row[6]:g} N/m, dissipation {row[7]:g} s/m and friction "
-                        f"{row[8]:g} (slip speed {row[9]:g} m/s) need a plant step the {self.integrator.method} "
-                        f"integrator cannot take with {n} step(s) per {self.sample_time:g} s sample (the tool tip's "
-                        f"effective mass is {m_eff:.3g} kg, loads up to {f_n:.3g} N; docs/contact.md): {fix}")
+        for i, row, m_eff, f_n, need in contact_step_needs(self):
+            n = self.integrator.substeps
+            if need is None or need > n:
+                fix = (f"set integrator.substeps >= {need} or lower it" if need is not None
+                       else "lower it (no step count up to 1000 does)")
+                raise ValueError(
+                    f"contact.surfaces.{i}: stiffness {row[6]:g} N/m, dissipation {row[7]:g} s/m and friction "
+                    f"{row[8]:g} (slip speed {row[9]:g} m/s) need a plant step the {self.integrator.method} "
+                    f"integrator cannot take with {n} step(s) per {self.sample_time:g} s sample (the tool tip's "
+                    f"effective mass is {m_eff:.3g} kg, loads up to {f_n:.3g} N; docs/contact.md): {fix}")
         return self
 
     @model_validator(mode="after")
@@ -242,6 +234,45 @@ class Scenario(_Strict):
         import dataclasses
 
         return Robot(**_deep_merge(dataclasses.asdict(self.robot), self.plant))
+
+
+def contact_step_needs(scenario, contact=None):
+    """For each contact surface (of ``contact``, default the scenario's): ``(i, packed row, the tool tip's
+    effective mass (kg), the load assumed (N), the plant steps per sample it needs (None: no count up
+    to 1000 does))`` with the scenario's integrator and sample time (docs/contact.md)."""
+    contact = scenario.contact if contact is None else contact
+    if not contact.surfaces:
+        return []
+    from .contact import CHECK_FORCE_WEIGHTS, substeps_needed
+    from .sim.integrators import get_tableau
+
+    tableau = get_tableau(scenario.integrator.method)
+    robot = scenario.plant_robot
+    m_eff = _effective_mass(robot, tuple(scenario.initial.xi))
+    f_n = CHECK_FORCE_WEIGHTS * robot.total_mass * robot.gravity
+    return [(i, row, m_eff, f_n, substeps_needed(tableau, scenario.sample_time, row, m_eff, f_n))
+            for i, row in enumerate(contact.packed())]
+
+
+def _effective_mass(robot, xi, _cache={}):
+    # one Pinocchio model per robot and pose: campaigns and benchmarks validate many runs of one robot
+    from .contact import effective_mass
+
+    key = (repr(robot), xi)
+    if key not in _cache:
+        if len(_cache) > 64:
+            _cache.clear()
+        _cache[key] = effective_mass(robot, xi)
+    return _cache[key]
+
+
+def contact_substeps_needed(data, source="benchmark"):
+    """The plant steps per controller sample that the contact surfaces of a scenario mapping need with its
+    integrator (the largest over its surfaces; 1 without surfaces; None where no count up to 1000 does)."""
+    contact = ContactConfig.model_validate((data.get("contact") or {}))
+    probe = {**data, "contact": {**(data.get("contact") or {}), "surfaces": []}}
+    needs = [need for *_, need in contact_step_needs(scenario_from_dict(probe, source), contact)]
+    return None if any(n is None for n in needs) else max(needs, default=1)
 
 
 def _deep_merge(base, overrides):

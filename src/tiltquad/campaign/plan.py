@@ -134,6 +134,33 @@ class CampaignPlan:
     def n_runs(self):
         return self.spec.runs
 
+    # --- what run_campaign reads of a plan -----------------------------------------------------
+
+    @property
+    def name(self):
+        return self.spec.name
+
+    @property
+    def keep_series(self):
+        return self.spec.keep_series
+
+    def identity(self):
+        """What a results folder records of this campaign (all but its number of runs) and the content hash."""
+        ident = self.spec.model_dump(mode="json")
+        ident.pop("runs")
+        ident["base_hash"] = self.content_hash()
+        return ident
+
+    def task(self, run_id, series_dir=None):
+        """The argument of :attr:`row_function` for run ``run_id``."""
+        return (run_id, self.seeds[run_id], self.params_of(run_id), self.scenario_of(run_id), series_dir)
+
+    @staticmethod
+    def row_function(task):
+        from .runner import run_row
+
+        return run_row(task)
+
     def params_of(self, run_id):
         """The varied fields' values of run ``run_id`` (grid first, then draws from its seed)."""
         spec = self.spec

@@ -242,6 +242,11 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
     Parameters
     ----------
     plan : CampaignPlan
+        Or any plan of seeded runs with the same few members (the benchmark's is one): ``name``,
+        ``n_runs``, ``origin`` (what re-runs it, or None), ``keep_series`` (run ids), ``identity()``
+        (a JSON mapping: what the folder's rows belong to), ``task(run_id, series_dir)`` (the
+        picklable argument of ``row_function``) and ``row_function(task)`` (a module-level function
+        returning the run's row: a flat dict of JSON values with ``run_id`` and ``status``).
     out_dir : path
         Holds ``campaign.json``, ``rows.jsonl``, ``runs.parquet``, ``runs.csv`` (and ``series/``).
         The same campaign into the same folder resumes it; a different one (or the same one after
@@ -258,9 +263,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
     from ..outputs import prepare_dir
 
     out = prepare_dir(out_dir)
-    ident = plan.spec.model_dump(mode="json")
-    ident.pop("runs")
-    ident["base_hash"] = plan.content_hash()
+    ident = plan.identity()
     with FolderLock(out):
         _check_identity(out, ident, force_new)
         if plan.origin:
@@ -268,24 +271,24 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         rows_path = out / "rows.jsonl"
         rows = read_rows(rows_path)
         series_dir = None
-        if plan.spec.keep_series:
+        if plan.keep_series:
             series_dir = out / "series"
             series_dir.mkdir(exist_ok=True)
         todo = [i for i in range(plan.n_runs) if i not in rows]
-        tasks = ((i, plan.seeds[i], plan.params_of(i), plan.scenario_of(i),
-                  series_dir if i in plan.spec.keep_series else None) for i in todo)
+        tasks = (plan.task(i, series_dir if i in plan.keep_series else None) for i in todo)
         from ..progress import bar
 
         last_table = time.perf_counter()
         failed = 0
         total = len(todo)
-        shown = bar(total, plan.spec.name, unit="run", enabled=progress)
+        shown = bar(total, plan.name, unit="run", enabled=progress)
         current = lambda: {k: v for k, v in rows.items() if k < plan.n_runs}  # noqa: E731
+        not_ok = getattr(plan, "not_ok", lambda row: row["status"] != "ok")
         # SIGTERM ends the campaign as Ctrl-C does: the rows so far are kept and the table written
         stop = _Interrupts()
         try:
             with stop, TaskRunner(jobs=jobs, client=client) as runner, open(rows_path, "a") as fh:
-                runner.submit_from((task[0], run_row, (task,)) for task in tasks)
+                runner.submit_from((task[0], plan.row_function, (task,)) for task in tasks)
                 for _, row in runner.results():
                     if row["run_id"] in rows:
                         continue  # a retried task that finished twice: keep the first
@@ -296,7 +299,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
                     if time.perf_counter() - last_table > TABLE_EVERY_S:
                         write_table(current(), out)  # the table follows the runs, not only at the end
                         last_table = time.perf_counter()
-                    failed += row["status"] != "ok"
+                    failed += bool(not_ok(row))
                     shown.set_postfix_str(f"{failed} not ok", refresh=False)
                     shown.update(1)
                     stop.check()

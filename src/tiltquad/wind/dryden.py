@@ -1,11 +1,12 @@
-"""Dryden turbulence (MIL-F-8785C, low altitude) on a mean wind, turned into a drag force."""
+"""Dryden turbulence (MIL-F-8785C, low altitude) on a mean wind, with an optional discrete 1-cosine
+gust (MIL-F-8785C's discrete gust model), turned into a drag force."""
 
 from typing import Literal
 
 import numpy as np
 
 from ..kernel import wind_law
-from ..numbers import PositiveReal, Vec3
+from ..numbers import NonNegativeReal, PositiveReal, Vec3
 from .base import CompiledWind, _Strict
 from .turbulence import BLOCK
 
@@ -15,8 +16,10 @@ def dryden_law(t, xi, dxi, params, data, force):
     """Quadratic drag of the air moving at ``mean + gust(t)`` relative to the body's velocity.
 
     ``params = [mean (3) m/s, 0.5 rho C_D A (kg/m), dt (s), axes (3x3, row c: the direction of
-    gust component c in F_W)]``; ``data`` (M, 3): gust samples (m/s) of the components u, v, w on
-    the grid ``k dt``, linear in between (held at the last sample past the table).
+    gust component c in F_W), discrete gust peak (3) m/s F_W, its start (s), its length (s)]``;
+    ``data`` (M, 3): gust samples (m/s) of the components u, v, w on the grid ``k dt``, linear in
+    between (held at the last sample past the table). The discrete gust adds
+    ``peak (1 - cos(2 pi (t - start) / length)) / 2`` to the air's velocity on ``[start, start + length)``.
     """
     pos = max(t, 0.0) / params[4]
     j = int(pos)
@@ -30,6 +33,9 @@ def dryden_law(t, xi, dxi, params, data, force):
         v1 += g * params[6 + 3 * c]
         v2 += g * params[7 + 3 * c]
     v0, v1, v2 = params[0] + v0 - dxi[0], params[1] + v1 - dxi[1], params[2] + v2 - dxi[2]
+    if (params[14] != 0.0 or params[15] != 0.0 or params[16] != 0.0) and params[17] <= t < params[17] + params[18]:
+        c = 0.5 * (1.0 - np.cos(2.0 * np.pi * (t - params[17]) / params[18]))
+        v0, v1, v2 = v0 + c * params[14], v1 + c * params[15], v2 + c * params[16]
     s = params[3] * np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     force[0], force[1], force[2] = s * v0, s * v1, s * v2
     return 0
@@ -59,6 +65,10 @@ class DrydenWind(CompiledWind):
         Floor of the convection speed (m/s), > 0 (the hover limit).
     dt : float
         Grid of the gust samples (s), > 0.
+    gust_peak : array_like (3,)
+        Peak air velocity (m/s, F_W) of a discrete 1-cosine gust on top of the turbulence (zeros: none).
+    gust_start, gust_length : float
+        Its start (s) and length (s, > 0).
     """
 
     law = dryden_law
@@ -76,17 +86,25 @@ class DrydenWind(CompiledWind):
         air_density: PositiveReal = 1.225
         min_speed: PositiveReal = 1.0
         dt: PositiveReal = 0.01
+        #: A discrete 1-cosine gust on top (MIL-F-8785C): peak air velocity (m/s, F_W; zeros: none).
+        gust_peak: Vec3 = (0.0, 0.0, 0.0)
+        gust_start: NonNegativeReal = 0.0   # s
+        gust_length: PositiveReal = 1.0     # s
 
         def describe(self):
-            return f"Dryden turbulence ({self.intensity}) on a mean wind of {list(self.mean)} m/s"
+            text = f"Dryden turbulence ({self.intensity}) on a mean wind of {list(self.mean)} m/s"
+            if any(self.gust_peak):
+                text += (f" and a 1-cosine gust of {[round(v, 3) for v in self.gust_peak]} m/s at "
+                         f"{self.gust_start:g}-{self.gust_start + self.gust_length:g} s")
+            return text
 
     @classmethod
     def from_config(cls, config, base_dir=None):
         return cls(config.intensity, config.altitude, config.mean, config.drag_area, config.air_density,
-                   config.min_speed, config.dt)
+                   config.min_speed, config.dt, config.gust_peak, config.gust_start, config.gust_length)
 
     def __init__(self, intensity="light", altitude=8.0, mean=(0.0, 0.0, 0.0), drag_area=0.05, air_density=1.225,
-                 min_speed=1.0, dt=0.01):
+                 min_speed=1.0, dt=0.01, gust_peak=(0.0, 0.0, 0.0), gust_start=0.0, gust_length=1.0):
         from .turbulence import low_altitude_parameters
 
         self.sigma, self.length = low_altitude_parameters(altitude, intensity)
@@ -97,8 +115,14 @@ class DrydenWind(CompiledWind):
         u = horizontal / np.linalg.norm(horizontal) if np.linalg.norm(horizontal) > 1e-9 else np.array([1.0, 0.0, 0.0])
         self.axes = np.array([u, np.cross([0.0, 0.0, 1.0], u), [0.0, 0.0, 1.0]])
         self.components = None
-        super().__init__([*self.mean, 0.5 * self.air_density * self.drag_area, self.dt, *self.axes.ravel()],
-                         np.zeros((2, 3)))
+        self.gust_peak = np.asarray(gust_peak, dtype=float)
+        self.gust_start, self.gust_length = float(gust_start), float(gust_length)
+        if self.gust_peak.shape != (3,) or not np.all(np.isfinite(self.gust_peak)):
+            raise ValueError(f"wind.gust_peak: need 3 finite values (m/s), got {gust_peak!r}")
+        if not (np.isfinite(self.gust_length) and self.gust_length > 0):
+            raise ValueError(f"wind.gust_length: must be > 0 s, got {gust_length}")
+        super().__init__([*self.mean, 0.5 * self.air_density * self.drag_area, self.dt, *self.axes.ravel(),
+                          *self.gust_peak, self.gust_start, self.gust_length], np.zeros((2, 3)))
 
     def reset(self, rng=None):
         from .turbulence import DrydenComponent

@@ -1,0 +1,326 @@
+"""The benchmark's runs: controllers x tasks x tiers x seeds, each a validated scenario and its row.
+
+Run ids enumerate ``(controller, task, tier, seed index)`` in that order (the seed index
+fastest). Run ``i`` of a task draws the same values (and the same turbulence and sensor noise)
+for every controller and tier: controllers are compared on the same gusts, walls and payloads.
+"""
+
+import hashlib
+import json
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+
+from ..config import resolve_paths, scenario_from_dict, thaw
+from ..errors import ConfigError
+from .suite import MAX_SEEDS, load_suite
+from .tasks import TASKS, Outcome
+
+#: Keys a controller file may hold.
+CONTROLLER_FILE_KEYS = ("name", "description", "controller", "force_control")
+
+
+@dataclass(frozen=True)
+class ControllerEntry:
+    """A controller to score: its ``name`` (the table's row), its ``[controller]`` section, its
+    ``[force_control]`` table for the contact tasks (None: the task's default hybrid loop), what the user
+    gave (``source``) and, for a Python controller of the API, ``factory(model) -> Controller`` (a
+    module-level callable, so worker processes can receive it) and a ``kind`` it is built beside."""
+
+    name: str
+    controller: dict
+    force_control: Optional[dict] = None
+    source: str = ""
+    factory: Optional[Callable] = field(default=None, compare=False)
+
+    @classmethod
+    def python(cls, name, factory, force_control=None):
+        """A Python controller (any :class:`tiltquad.control.Controller`): ``factory(model)`` builds it for a
+        run's robot model (:class:`tiltquad.dynamics.Dynamics`). Runs on the Python path (about 70x slower)
+        unless the controller is compiled."""
+        return cls(name=name, controller={"kind": "bc"}, force_control=force_control, source=f"python:{name}",
+                   factory=factory)
+
+
+def _option_value(text):
+    """A ``key=value`` option's value: a TOML literal (number, boolean, list, quoted string) or a bare string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def parse_controller(text):
+    """A :class:`ControllerEntry` from a command line's ``--controller``: a built-in kind or a named variant
+    with options (``bstsmc:anti_windup=conditioned,k1=6``), or a TOML file with ``[controller]`` (and
+    ``[force_control]``) tables. :class:`ConfigError` names it and the reason."""
+    from ..control import CONTROLLERS
+    from ..variants import VARIANTS, section
+
+    if isinstance(text, ControllerEntry):
+        return text
+    text = str(text).strip()
+    if text.endswith(".toml") or Path(text).is_file():
+        from ..config import read_toml
+
+        path = Path(text)
+        if not path.is_file():
+            raise ConfigError(f"--controller {text}: no such controller file")
+        data = read_toml(path, "controller")
+        unknown = sorted(set(data) - set(CONTROLLER_FILE_KEYS))
+        if unknown:
+            raise ConfigError(f"{text}: {unknown[0]}: unknown key (a controller file holds {', '.join(CONTROLLER_FILE_KEYS)})")
+        if not isinstance(data.get("controller"), dict):
+            raise ConfigError(f"{text}: controller: missing (a [controller] table, as in a scenario file)")
+        data = resolve_paths(data, path.resolve().parent)  # a compiled law's file, beside the controller file
+        fc = data.get("force_control")
+        if fc is not None and not isinstance(fc, dict):
+            raise ConfigError(f"{text}: force_control: must be a table")
+        return ControllerEntry(name=str(data.get("name") or path.stem), controller=dict(data["controller"]),
+                               force_control=dict(fc) if fc else None, source=text)
+    name, _, options = text.partition(":")
+    name = name.strip()
+    if name in VARIANTS:
+        controller = section(name)
+    elif name in CONTROLLERS.names():
+        controller = {"kind": name}
+    else:
+        raise ConfigError(f"--controller {text!r}: unknown controller {name!r}; expected one of "
+                          f"{sorted(set(CONTROLLERS.names()) | set(VARIANTS))} (with options 'kind:key=value,...') "
+                          "or a controller .toml file")
+    for item in filter(None, (o.strip() for o in options.split(","))):
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise ConfigError(f"--controller {text!r}: option {item!r} is not key=value")
+        controller[key.strip()] = _option_value(value.strip())
+    return ControllerEntry(name=text, controller=controller, source=text)
+
+
+def _file_digest(entry):
+    """A hash of the files a controller reads (a compiled law's module file)."""
+    law = entry.controller.get("law")
+    digest = hashlib.sha256()
+    if isinstance(law, str) and ".py:" in law:
+        path = law.rsplit(":", 1)[0]
+        try:
+            digest.update(Path(path).read_bytes())
+        except OSError as exc:
+            raise ConfigError(f"--controller {entry.source}: cannot read {path} ({exc.strerror or exc})") from None
+    return digest.hexdigest()
+
+
+class BenchmarkPlan:
+    """Every run of a benchmark: which controller, task, tier and seed, its scenario and its row.
+
+    Parameters
+    ----------
+    controllers : list of str or ControllerEntry
+        What :func:`parse_controller` reads (two of one name are refused).
+    suite : str or Suite
+        A shipped suite's name ('v1') or a suite file (or a loaded :class:`~tiltquad.benchmark.suite.Suite`).
+    tasks, tiers : list of str, optional
+        A subset of the suite's (default: all, in the suite's order).
+    seeds : int, optional
+        Runs per task and tier (default: the suite's).
+    seed_start : int
+        The first seed index (0: the scored seeds; tune on others, e.g. 1000 and up).
+    """
+
+    def __init__(self, controllers, suite="v1", tasks=None, tiers=None, seeds=None, seed_start=0):
+        from .suite import Suite
+
+        self.suite = suite if isinstance(suite, Suite) else load_suite(suite)
+        s = self.suite
+        if not controllers:
+            raise ConfigError("--controller: give at least one controller to score")
+        self.controllers = [parse_controller(c) for c in controllers]
+        names = [c.name for c in self.controllers]
+        for n in names:
+            if names.count(n) > 1:
+                raise ConfigError(f"--controller: {n!r} is given twice")
+        self.tasks = list(s.tasks) if not tasks else list(tasks)
+        self.tiers = list(s.tiers) if not tiers else list(tiers)
+        for flag, chosen, known in (("--task", self.tasks, s.tasks), ("--tier", self.tiers, s.tiers)):
+            for name in chosen:
+                if name not in known:
+                    raise ConfigError(f"{flag}: unknown {flag[2:]} {name!r} in suite {s.version}; expected one of "
+                                      f"{', '.join(known)}")
+            if len(set(chosen)) != len(chosen):
+                raise ConfigError(f"{flag}: a {flag[2:]} is given twice")
+        self.seeds = s.seeds if seeds is None else int(seeds)
+        if not 1 <= self.seeds <= MAX_SEEDS:
+            raise ConfigError(f"--seeds: must be in 1 .. {MAX_SEEDS}, got {seeds}")
+        if not 0 <= int(seed_start) <= 10**9:
+            raise ConfigError(f"--seed-start: must be in 0 .. {10**9}, got {seed_start}")
+        self.seed_start = int(seed_start)
+        self.origin = None
+        self.keep_series = ()
+        self.name = f"benchmark {s.version}"
+        self._draws = {}
+        # every controller under every task and tier is validated now: a bad option is refused before any run
+        for c in range(len(self.controllers)):
+            for k in range(len(self.tasks)):
+                for r in range(len(self.tiers)):
+                    self.scenario_of(self.run_id(c, k, r, 0))
+        self._check_python_controllers()
+
+    def _check_python_controllers(self):
+        import pickle
+
+        for entry in self.controllers:
+            if entry.factory is not None:
+                try:
+                    pickle.dumps(entry.factory)
+                except Exception as exc:
+                    raise ConfigError(f"controller {entry.name!r}: its factory cannot be sent to worker processes "
+                                      f"({type(exc).__name__}: {exc}); define it at a module's top level, or run "
+                                      "with jobs=1") from None
+
+    # --- indices -----------------------------------------------------------------------------------
+
+    @property
+    def n_runs(self):
+        return len(self.controllers) * len(self.tasks) * len(self.tiers) * self.seeds
+
+    def run_id(self, c, k, r, i):
+        return ((c * len(self.tasks) + k) * len(self.tiers) + r) * self.seeds + i
+
+    def indices(self, run_id):
+        """``(controller, task, tier, seed offset)`` indices of a run id."""
+        if not 0 <= run_id < self.n_runs:
+            raise ConfigError(f"run id {run_id} is not in 0 .. {self.n_runs - 1}")
+        rest, i = divmod(run_id, self.seeds)
+        rest, r = divmod(rest, len(self.tiers))
+        c, k = divmod(rest, len(self.tasks))
+        return c, k, r, i
+
+    def find(self, controller, task, tier, seed_index):
+        """The run id of a controller name, task, tier and seed index (:class:`ConfigError` if not in the plan)."""
+        names = [e.name for e in self.controllers]
+        for what, value, known in (("controller", controller, names), ("task", task, self.tasks),
+                                   ("tier", tier, self.tiers)):
+            if value not in known:
+                raise ConfigError(f"--rerun: unknown {what} {value!r}; expected one of {', '.join(known)}")
+        i = int(seed_index) - self.seed_start
+        if not 0 <= i < self.seeds:
+            raise ConfigError(f"--rerun: seed index {seed_index} is not in {self.seed_start} .. "
+                              f"{self.seed_start + self.seeds - 1}")
+        return self.run_id(names.index(controller), self.tasks.index(task), self.tiers.index(tier), i)
+
+    # --- scenarios ---------------------------------------------------------------------------------
+
+    def draws(self, task, seed_index):
+        """The task's random values of seed index ``seed_index`` (the same for every controller and tier)."""
+        key = (task, seed_index)
+        if key not in self._draws:
+            t = self.suite.tasks[task]
+            draw_seed, _ = self.suite.seed_of(task, seed_index)
+            if len(self._draws) > 4096:
+                self._draws.clear()
+            self._draws[key] = t.kind.draw(t.config, np.random.default_rng(draw_seed))
+        return self._draws[key]
+
+    def labels(self, run_id):
+        c, k, r, i = self.indices(run_id)
+        task, index = self.tasks[k], self.seed_start + i
+        return {"controller": self.controllers[c].name, "task": task, "tier": self.tiers[r], "seed_index": index,
+                "seed": self.suite.seed_of(task, index)[1]}
+
+    def scenario_of(self, run_id):
+        """The validated scenario of a run (its ``seed`` the run's simulation seed: ``tiltquad run`` of the
+        scenario written out re-runs it exactly)."""
+        c, k, r, i = self.indices(run_id)
+        entry, task_name, tier_name = self.controllers[c], self.tasks[k], self.tiers[r]
+        task, tier = self.suite.tasks[task_name], self.suite.tiers[tier_name]
+        index = self.seed_start + i
+        draws = self.draws(task_name, index)
+        data = task.scenario_data(tier)  # the tier first; the controller next; the draws last
+        data = thaw(data)
+        data["controller"] = dict(entry.controller)
+        if entry.force_control is not None and (data.get("force_control") or {}).get("kind", "none") != "none":
+            data["force_control"] = {**data["force_control"], **entry.force_control}
+        task.kind.apply(task.config, data, draws)
+        data["name"] = f"{task_name}-{tier_name}-{index}"
+        data["seed"] = self.suite.seed_of(task_name, index)[1]
+        where = f"--controller {entry.source or entry.name} on task {task_name}, tier {tier_name}"
+        return scenario_from_dict(data, where)
+
+    # --- what run_campaign reads ---------------------------------------------------------------------
+
+    def identity(self):
+        """What a results folder records (it refuses to mix two benchmarks): the suite's text, the runs
+        chosen and each controller's resolved sections and the files it reads."""
+        return {"benchmark": self.suite.version,
+                "suite_sha256": hashlib.sha256(self.suite.text.encode()).hexdigest(),
+                "tasks": self.tasks, "tiers": self.tiers, "seeds": self.seeds, "seed_start": self.seed_start,
+                "controllers": [{"name": e.name, "controller": e.controller, "force_control": e.force_control,
+                                 "python": e.factory is not None, "files_sha256": _file_digest(e)}
+                                for e in self.controllers]}
+
+    def task(self, run_id, series_dir=None):
+        c, k, r, i = self.indices(run_id)
+        task_name = self.tasks[k]
+        return (run_id, self.labels(run_id), self.scenario_of(run_id), self.suite.tasks[task_name].config,
+                self.draws(task_name, self.seed_start + i), self.controllers[c].factory)
+
+    @staticmethod
+    def row_function(task):
+        return benchmark_row(task)
+
+    @staticmethod
+    def not_ok(row):
+        return row["outcome"] != str(Outcome.PASS)
+
+    def rerun_command(self, row, out="DIR/rerun"):
+        """The command that re-runs one row alone (with its series), for a report."""
+        entry = self.controllers[[e.name for e in self.controllers].index(row["controller"])]
+        if entry.factory is not None:
+            return f"tiltquad.benchmark.rerun(plan, {row['run_id']})  # a Python controller: from the API"
+        ctrl = entry.source if entry.source else entry.name
+        suite = "" if self.suite.source == f"{self.suite.version}.toml" else f" --suite {self.suite.source}"
+        return (f"tiltquad benchmark{suite} --controller '{ctrl}' --rerun {row['task']}:{row['tier']}:{row['seed_index']} "
+                f"--out {out}")
+
+
+#: This process's tabulated references (the helix's IK is shared by every run of a robot).
+_REFERENCES = None
+
+
+def benchmark_row(task):
+    """Simulate one benchmark run and judge it; returns its row (JSON values). Never raises for a run's failure."""
+    return run_and_judge(task)[0]
+
+
+def run_and_judge(task):
+    """``(row, result)`` of one benchmark run (:func:`benchmark_row`; ``result`` None where it could not run)."""
+    from ..assemble import ReferenceCache, run_scenario
+    from ..errors import interrupted
+
+    global _REFERENCES
+    if _REFERENCES is None:
+        _REFERENCES = ReferenceCache()
+    run_id, labels, scenario, config, draws, factory = task
+    row = {"run_id": run_id, **labels, **{f"draw:{k}": v for k, v in draws.items()}}
+    try:
+        controller = None
+        if factory is not None:
+            from ..dynamics import Dynamics
+
+            controller = factory(Dynamics(scenario.robot))
+        result = run_scenario(scenario, reference=_REFERENCES.get(scenario), controller=controller)
+    except Exception as exc:
+        if interrupted(exc):
+            raise KeyboardInterrupt from None
+        row.update(outcome=str(Outcome.ERROR), status="error", message=f"{type(exc).__name__}: {exc}", score=None,
+                   reasons="could not run")
+        return row, None
+    judged = TASKS[config.kind].judge(config, scenario, result, draws)
+    row.update(outcome=str(judged.outcome), status=str(result.status), message=result.message,
+               score=None if judged.score is None else float(judged.score), reasons="; ".join(judged.reasons),
+               backend=result.meta.get("backend", ""))
+    for k, v in judged.measures.items():
+        row[f"m:{k}"] = None if v is None or (isinstance(v, float) and not np.isfinite(v)) else v
+    return row, result

@@ -1,0 +1,151 @@
+"""Running a benchmark (through the campaign machinery: local pool or Dask, resumable) and its statistics."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .plan import BenchmarkPlan
+from .tasks import Outcome
+
+#: Order of the outcomes in tables (best first).
+OUTCOMES = (Outcome.PASS, Outcome.FAIL, Outcome.STOPPED, Outcome.ERROR)
+
+
+def run(controllers, out, suite="v1", tasks=None, tiers=None, seeds=None, seed_start=0, jobs=None, client=None,
+        progress=True, force_new=False, report=True):
+    """Score ``controllers`` on a suite into ``out``; returns the summary (the ``summary.json`` mapping).
+
+    Parameters
+    ----------
+    controllers : list
+        Each a ``--controller`` string (``"bc"``, ``"bstsmc:anti_windup=conditioned"``, a controller
+        ``.toml`` file) or a :class:`~tiltquad.benchmark.plan.ControllerEntry` (for a Python controller:
+        ``ControllerEntry.python(name, factory)``).
+    out : path
+        ``runs.parquet`` (a row per run), ``rows.jsonl`` (the resumable log), ``summary.json`` and, with
+        ``report``, ``benchmark.html`` / ``benchmark.md`` and ``benchmark-figures/``. The same benchmark
+        into the same folder resumes it.
+    suite, tasks, tiers, seeds, seed_start
+        As :class:`~tiltquad.benchmark.plan.BenchmarkPlan`.
+    jobs, client, progress, force_new
+        As :func:`tiltquad.campaign.run_campaign` (local worker processes, a Dask client, a progress bar,
+        set an old folder's files aside).
+    """
+    plan = controllers if isinstance(controllers, BenchmarkPlan) else BenchmarkPlan(
+        controllers, suite=suite, tasks=tasks, tiers=tiers, seeds=seeds, seed_start=seed_start)
+    from ..campaign import run_campaign
+
+    table = run_campaign(plan, out, jobs=jobs, client=client, progress=progress, force_new=force_new)
+    summary = summarize(plan, table.to_pylist())
+    from ..outputs import write_atomic
+
+    write_atomic(Path(out) / "summary.json", lambda p: Path(p).write_text(json.dumps(summary, indent=1)))
+    if report:
+        from .report import write_benchmark_report
+
+        write_benchmark_report(Path(out), plan, summary, table.to_pylist())
+    return summary
+
+
+def rerun(plan, run_id, out):
+    """Re-run one run of a plan alone: ``out/scenario.toml`` (``tiltquad run`` re-runs it exactly),
+    ``out/result.npz`` (every signal) and ``out/row.json``; returns the row."""
+    from ..config import save_scenario
+    from ..outputs import prepare_dir, save_files
+    from .plan import run_and_judge
+
+    out = prepare_dir(out)
+    task = plan.task(run_id)
+    row, result = run_and_judge(task)
+    writers = {"scenario.toml": lambda p: save_scenario(task[2], p),
+               "row.json": lambda p: Path(p).write_text(json.dumps(row, indent=1))}
+    if result is not None:
+        writers["result.npz"] = result.save_npz
+    save_files(writers, out)
+    return row
+
+
+def _stats(values):
+    v = np.asarray([x for x in values if x is not None], dtype=float)
+    if not v.size:
+        return None, None
+    return float(np.median(v)), float(np.percentile(v, 95))
+
+
+def summarize(plan, rows):
+    """``summary.json``: the suite and tiltquad versions, each controller's resolved configuration and
+    every cell's (controller, task, tier) counts, success rate and score statistics, plus the ranking."""
+    import tiltquad
+
+    cells = []
+    by_cell = {}
+    for r in rows:
+        by_cell.setdefault((r["controller"], r["task"], r["tier"]), []).append(r)
+    for entry in plan.controllers:
+        for task in plan.tasks:
+            for tier in plan.tiers:
+                group = by_cell.get((entry.name, task, tier), [])
+                counts = {str(o): sum(r["outcome"] == str(o) for r in group) for o in OUTCOMES}
+                median, p95 = _stats(r.get("score") for r in group)
+                cells.append({"controller": entry.name, "task": task, "tier": tier, "runs": len(group), **counts,
+                              "success_rate": counts["pass"] / len(group) if group else None,
+                              "score_median": median, "score_p95": p95,
+                              "scored": sum(r.get("score") is not None for r in group)})
+    return {"suite": plan.suite.version, "tiltquad": tiltquad.__version__, "seeds": plan.seeds,
+            "seed_start": plan.seed_start, "tasks": plan.tasks, "tiers": plan.tiers,
+            "scores": {t: score_text(plan.suite.tasks[t]) for t in plan.tasks},
+            "controllers": [_resolved(plan, e) for e in plan.controllers],
+            "ranking": ranking(plan, cells), "cells": cells, "complete": len(rows) == plan.n_runs}
+
+
+def score_text(task):
+    """The score of a task in words (its unit included): the first line of its kind's docstring's 'Score:'."""
+    doc = task.kind.__doc__ or ""
+    for part in doc.split("\n\n"):
+        part = " ".join(part.split())
+        if part.startswith("Score:"):
+            return part[len("Score: "):].split(". Pass:")[0].rstrip(".")
+    return ""
+
+
+def _resolved(plan, entry):
+    """A controller's full configuration as the runs used it: the validated ``[controller]`` section (every
+    default written out) and the ``[force_control]`` of the first contact task (if any)."""
+    c = [e.name for e in plan.controllers].index(entry.name)
+    first = plan.scenario_of(plan.run_id(c, 0, 0, 0))
+    out = {"name": entry.name, "source": entry.source, "python": entry.factory is not None,
+           "controller": first.controller.model_dump(mode="json")}
+    for k, task in enumerate(plan.tasks):
+        sc = plan.scenario_of(plan.run_id(c, k, 0, 0))
+        if sc.contact.surfaces:
+            fc = sc.force_control.model_dump(mode="json")
+            for key in ("setpoint", "normal"):  # the task's, drawn per run
+                fc.pop(key, None)
+            out["force_control"] = fc
+            break
+    return out
+
+
+def ranking(plan, cells):
+    """Controllers best first: by the share of all their runs that passed, ties by the mean over cells of
+    the median score over the best median of that cell (1: the best everywhere)."""
+    best = {}
+    for cell in cells:
+        if cell["score_median"] is not None:
+            key = (cell["task"], cell["tier"])
+            best[key] = min(best.get(key, np.inf), cell["score_median"])
+    out = []
+    for entry in plan.controllers:
+        mine = [c for c in cells if c["controller"] == entry.name]
+        runs = sum(c["runs"] for c in mine)
+        passed = sum(c["pass"] for c in mine)
+        ratios = [c["score_median"] / best[(c["task"], c["tier"])] for c in mine
+                  if c["score_median"] is not None and best[(c["task"], c["tier"])] > 0]
+        out.append({"controller": entry.name, "runs": runs, "passed": passed,
+                    "success_rate": passed / runs if runs else None,
+                    "relative_score": float(np.mean(ratios)) if ratios else None})
+    out.sort(key=lambda r: (-(r["success_rate"] or 0.0), r["relative_score"] if r["relative_score"] is not None else np.inf))
+    for i, r in enumerate(out):
+        r["rank"] = i + 1
+    return out

@@ -1,0 +1,477 @@
+"""The benchmark's task kinds: what each draws at random, and how a finished run is judged.
+
+A task kind is a class with a ``Config`` (its pydantic model: ``kind``, the ranges it draws
+from, the thresholds of its success criterion; units in every field), ``draw(config, rng)``
+(the run's random values, a dict of numbers), ``apply(config, data, draws)`` (writes them into
+the scenario mapping) and ``judge(config, scenario, result, draws)`` (a :class:`Judgement`).
+The suite file (``v1.toml``) holds each task's base scenario and its ``Config`` values;
+``docs/benchmark.md`` gives the reason for every threshold.
+
+Every judge reads a finished run's signals only (arrays in SI units), never the simulator.
+"""
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from ..numbers import NonNegativeReal, PositiveReal, Real
+from ..registry import Registry
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class Range(_Strict):
+    """A value drawn uniformly from ``[low, high]`` (the field's units)."""
+
+    low: Real
+    high: Real
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.low > self.high:
+            raise ValueError(f"low ({self.low}) is above high ({self.high})")
+        return self
+
+    def draw(self, rng):
+        return float(rng.uniform(self.low, self.high))
+
+
+class Outcome(enum.Enum):
+    """How a benchmark run ended (one table: the value is what ``runs.parquet`` holds)."""
+
+    PASS = "pass"          # completed and met the task's criterion
+    FAIL = "fail"          # completed, criterion not met (the reasons say which part)
+    STOPPED = "stopped"    # stopped early: diverged, Euler singularity, crashed, ... (status says which)
+    ERROR = "error"        # could not run (an exception; the message says why)
+
+    def __str__(self):
+        return self.value
+
+
+@dataclass
+class Judgement:
+    """A judged run: its outcome, its score (the task's one number, lower is better; None where the
+    run did not complete), the task's measures (JSON numbers, SI units) and, for a fail, why."""
+
+    outcome: Outcome
+    score: float = None
+    measures: dict = field(default_factory=dict)
+    reasons: list = field(default_factory=list)
+
+
+def _verdict(result, score, measures, checks):
+    """A :class:`Judgement` from ``checks``: (passed, reason if not) pairs, for a completed run."""
+    if not result.ok:
+        return Judgement(Outcome.STOPPED, None, measures, [f"{result.status}: {result.message}"])
+    reasons = [why for ok, why in checks if not ok]
+    return Judgement(Outcome.FAIL if reasons else Outcome.PASS, float(score), measures, reasons)
+
+
+def settle_time(t, error_norm, band, t0=0.0):
+    """Seconds from ``t0`` until ``error_norm`` (N,) stays within ``band`` for good: 0 if it never
+    leaves it after ``t0``, ``t[-1] - t0`` (censored at the run's end) if it is outside at the end."""
+    t = np.asarray(t)
+    after = t >= t0 - 1e-12
+    outside = np.flatnonzero(after & (np.asarray(error_norm) > band))
+    if outside.size == 0:
+        return 0.0
+    if outside[-1] == len(t) - 1:
+        return float(t[-1] - t0)
+    return float(t[outside[-1] + 1] - t0)
+
+
+def _tilt_deviation_deg(result, held=(3, 4)):
+    """Largest deviation of roll and pitch from their reference (deg)."""
+    e = result.e1[:, list(held)]
+    return float(np.degrees(np.max(np.abs(e)))) if e.size else 0.0
+
+
+def _stop_time(result):
+    return float(result.t[-1]) if result.samples else 0.0
+
+
+TASKS = Registry("task")
+
+
+# --- hover ----------------------------------------------------------------------------------------
+
+@TASKS.add
+class Hover:
+    """Hold a pose in Dryden turbulence with a discrete 1-cosine gust of random size, direction and timing.
+
+    Score: RMS of the position error (m) from ``settle_s`` on. Pass: completed, largest position
+    error at most ``position_max_m`` and largest roll or pitch deviation at most ``tilt_max_deg``.
+    """
+
+    class Config(_Strict):
+        kind: Literal["hover"] = "hover"
+        description: str = ""
+        gust_speed: Range = Range(low=3.0, high=8.0)       # m/s, peak horizontal air speed of the gust
+        gust_start: Range = Range(low=2.0, high=5.0)       # s
+        gust_length: Range = Range(low=0.5, high=2.0)      # s
+        settle_s: NonNegativeReal = 1.0                    # s: the score's window starts here
+        position_max_m: PositiveReal = 0.10                # m
+        tilt_max_deg: PositiveReal = 10.0                  # deg
+
+    @staticmethod
+    def draw(config, rng):
+        return {"gust_speed_m_s": config.gust_speed.draw(rng), "gust_azimuth_rad": float(rng.uniform(0.0, 2.0 * math.pi)),
+                "gust_start_s": config.gust_start.draw(rng), "gust_length_s": config.gust_length.draw(rng)}
+
+    @staticmethod
+    def apply(config, data, draws):
+        wind = data.get("wind") or {}
+        if wind.get("kind") == "dryden":  # a base in still air (the tests' gravity check) draws no gust
+            v, az = draws["gust_speed_m_s"], draws["gust_azimuth_rad"]
+            wind.update(gust_peak=[v * math.cos(az), v * math.sin(az), 0.0], gust_start=draws["gust_start_s"],
+                        gust_length=draws["gust_length_s"])
+
+    @staticmethod
+    def judge(config, scenario, result, draws):
+        pos = np.linalg.norm(result.e1[:, :3], axis=1)
+        window = result.t >= config.settle_s
+        rms = float(np.sqrt(np.mean(pos[window] ** 2))) if window.any() else None
+        m = {"position_max_m": float(pos.max()), "position_rms_m": rms, "tilt_max_deg": _tilt_deviation_deg(result),
+             "stopped_at_s": _stop_time(result)}
+        return _verdict(result, rms, m, [
+            (m["position_max_m"] <= config.position_max_m,
+             f"position error reached {m['position_max_m']:.3g} m (> {config.position_max_m:g} m)"),
+            (m["tilt_max_deg"] <= config.tilt_max_deg,
+             f"roll/pitch strayed {m['tilt_max_deg']:.3g} deg (> {config.tilt_max_deg:g} deg)")])
+
+
+# --- step and turn: move some coordinates, hold the others -------------------------------------------
+
+@TASKS.add
+class Step:
+    """A horizontal translation of ``distance_m`` in a random direction at zero attitude (full actuation:
+    the attitude need not move).
+
+    Score: settling time (s) of the position error's norm into ``band_m`` (censored at the run's
+    end). Pass: completed, settled by ``settle_by_s``, roll and pitch within ``tilt_max_deg`` and yaw
+    within ``yaw_max_deg`` of their reference throughout.
+    """
+
+    class Config(_Strict):
+        kind: Literal["step"] = "step"
+        description: str = ""
+        distance_m: PositiveReal = 1.0          # m
+        band_m: PositiveReal = 0.02             # m
+        settle_by_s: PositiveReal = 5.0         # s
+        tilt_max_deg: PositiveReal = 10.0       # deg
+        yaw_max_deg: PositiveReal = 10.0        # deg
+
+    @staticmethod
+    def draw(config, rng):
+        return {"direction_rad": float(rng.uniform(0.0, 2.0 * math.pi))}
+
+    @staticmethod
+    def apply(config, data, draws):
+        xi0 = data["initial"]["xi"]
+        az = draws["direction_rad"]
+        xi = list(data["reference"]["xi"])
+        xi[0], xi[1] = xi0[0] + config.distance_m * math.cos(az), xi0[1] + config.distance_m * math.sin(az)
+        data["reference"]["xi"] = xi
+
+    @staticmethod
+    def judge(config, scenario, result, draws):
+        pos = np.linalg.norm(result.e1[:, :3], axis=1)
+        settle = settle_time(result.t, pos, config.band_m)
+        yaw = float(np.degrees(np.max(np.abs(result.e1[:, 5]))))
+        m = {"settling_s": settle, "tilt_max_deg": _tilt_deviation_deg(result), "yaw_max_deg": yaw,
+             "overshoot_m": _overshoot(result, config.distance_m), "final_error_m": float(pos[-1]),
+             "stopped_at_s": _stop_time(result)}
+        return _verdict(result, settle, m, [
+            (settle <= config.settle_by_s and pos[-1] <= config.band_m,
+             f"position not within {config.band_m:g} m by {config.settle_by_s:g} s (settled at {settle:.3g} s)"),
+            (m["tilt_max_deg"] <= config.tilt_max_deg,
+             f"roll/pitch strayed {m['tilt_max_deg']:.3g} deg (> {config.tilt_max_deg:g} deg)"),
+            (yaw <= config.yaw_max_deg, f"yaw strayed {yaw:.3g} deg (> {config.yaw_max_deg:g} deg)")])
+
+
+def _overshoot(result, distance):
+    """How far (m) the position passed its set-point along the step's direction (0 if it never did)."""
+    d = result.x1d[-1, :3] - result.xi[0, :3]
+    norm = np.linalg.norm(d)
+    if norm == 0:
+        return 0.0
+    along = (result.xi[:, :3] - result.xi[0, :3]) @ (d / norm)
+    return float(max(0.0, np.max(along) - norm))
+
+
+@TASKS.add
+class Turn:
+    """A roll and pitch turn of ``angle_deg`` each (random signs) at a held position.
+
+    Score: settling time (s) of the attitude error's norm into ``band_deg``. Pass: completed,
+    settled by ``settle_by_s`` and the position within ``position_max_m`` of its hold throughout.
+    """
+
+    class Config(_Strict):
+        kind: Literal["turn"] = "turn"
+        description: str = ""
+        angle_deg: PositiveReal = 20.0          # deg, roll and pitch
+        band_deg: PositiveReal = 0.5            # deg
+        settle_by_s: PositiveReal = 5.0         # s
+        position_max_m: PositiveReal = 0.05     # m
+
+    @staticmethod
+    def draw(config, rng):
+        return {"roll_sign": float(rng.choice((-1.0, 1.0))), "pitch_sign": float(rng.choice((-1.0, 1.0)))}
+
+    @staticmethod
+    def apply(config, data, draws):
+        xi = list(data["reference"]["xi"])
+        a = math.radians(config.angle_deg)
+        xi[3], xi[4] = draws["roll_sign"] * a, draws["pitch_sign"] * a
+        data["reference"]["xi"] = xi
+
+    @staticmethod
+    def judge(config, scenario, result, draws):
+        t = result.t
+        att = np.degrees(np.linalg.norm(result.e1[:, 3:6], axis=1))
+        pos = float(np.max(np.linalg.norm(result.e1[:, :3], axis=1)))
+        settle = settle_time(t, att, config.band_deg)
+        m = {"settling_s": settle, "position_max_m": pos, "final_error_deg": float(att[-1]),
+             "stopped_at_s": _stop_time(result)}
+        return _verdict(result, settle, m, [
+            (settle <= config.settle_by_s and att[-1] <= config.band_deg,
+             f"attitude not within {config.band_deg:g} deg by {config.settle_by_s:g} s (settled at {settle:.3g} s)"),
+            (pos <= config.position_max_m, f"position strayed {pos:.3g} m (> {config.position_max_m:g} m)")])
+
+
+# --- helix -----------------------------------------------------------------------------------------
+
+@TASKS.add
+class Helix:
+    """Table II's tool helix through the inverse kinematics, in light turbulence on a random mean wind.
+
+    Score: RMS of the tool's position error (m) from ``from_s`` on. Pass: completed, that RMS at
+    most ``rms_max_m`` and the largest tool position error (same window) at most ``max_m``.
+    """
+
+    class Config(_Strict):
+        kind: Literal["helix"] = "helix"
+        description: str = ""
+        mean_wind: Range = Range(low=0.0, high=3.0)   # m/s, horizontal, random direction
+        from_s: NonNegativeReal = 2.5                 # s
+        rms_max_m: PositiveReal = 0.02                # m
+        max_m: PositiveReal = 0.05                    # m
+
+    @staticmethod
+    def draw(config, rng):
+        return {"mean_wind_m_s": config.mean_wind.draw(rng), "wind_azimuth_rad": float(rng.uniform(0.0, 2.0 * math.pi))}
+
+    @staticmethod
+    def apply(config, data, draws):
+        wind = data.get("wind") or {}
+        if wind.get("kind") == "dryden":
+            v, az = draws["mean_wind_m_s"], draws["wind_azimuth_rad"]
+            wind["mean"] = [v * math.cos(az), v * math.sin(az), 0.0]
+
+    @staticmethod
+    def judge(config, scenario, result, draws):
+        from ..metrics import tool_error
+
+        window = result.t >= config.from_s
+        m = {"stopped_at_s": _stop_time(result)}
+        if not result.ok:
+            return Judgement(Outcome.STOPPED, None, m, [f"{result.status}: {result.message}"])
+        pos, ang = tool_error(result.xi_e[window], result.xi_ed[window])
+        rms = float(np.sqrt(np.mean(pos ** 2)))
+        m.update(tool_position_rms_m=rms, tool_position_max_m=float(pos.max()),
+                 tool_orientation_rms_deg=float(np.degrees(np.sqrt(np.mean(ang ** 2)))))
+        return _verdict(result, rms, m, [
+            (rms <= config.rms_max_m, f"tool position RMS {rms:.3g} m (> {config.rms_max_m:g} m)"),
+            (m["tool_position_max_m"] <= config.max_m,
+             f"tool position error reached {m['tool_position_max_m']:.3g} m (> {config.max_m:g} m)")])
+
+
+# --- payload ---------------------------------------------------------------------------------------
+
+@TASKS.add
+class Payload:
+    """A payload of random mass picked up at the tool at a random time, unknown to the controller.
+
+    Score: recovery time (s): from the pick-up until the position error stays within ``band_m``
+    (censored at the run's end). Pass: completed, recovered within ``recover_by_s``, the joints'
+    largest error over the last ``final_window_s`` at most ``joint_max_rad`` and the position error
+    at the end within ``band_m``.
+    """
+
+    class Config(_Strict):
+        kind: Literal["payload"] = "payload"
+        description: str = ""
+        mass: Range = Range(low=0.02, high=0.3)         # kg
+        t_attach: Range = Range(low=2.0, high=4.0)      # s
+        band_m: PositiveReal = 0.02                     # m
+        recover_by_s: PositiveReal = 3.0                # s after the pick-up
+        final_window_s: PositiveReal = 1.0              # s
+        joint_max_rad: PositiveReal = 0.05              # rad
+
+    @staticmethod
+    def draw(config, rng):
+        return {"mass_kg": config.mass.draw(rng), "t_attach_s": config.t_attach.draw(rng)}
+
+    @staticmethod
+    def apply(config, data, draws):
+        payload = dict(data.get("payload") or {"inertia": [1e-5, 1e-5, 1e-5]})
+        payload.update(mass=draws["mass_kg"], t_attach=draws["t_attach_s"])
+        data["payload"] = payload
+
+    @staticmethod
+    def judge(config, scenario, result, draws):
+        t = result.t
+        t0 = draws["t_attach_s"]
+        pos = np.linalg.norm(result.e1[:, :3], axis=1)
+        rec = settle_time(t, pos, config.band_m, t0) if t[-1] > t0 else None
+        last = t >= t[-1] - config.final_window_s
+        joint = float(np.max(np.abs(result.e1[last, 6:8])))
+        after = t >= t0
+        m = {"recovery_s": rec, "position_max_after_m": float(pos[after].max()) if after.any() else None,
+             "joint_error_final_rad": joint, "final_position_error_m": float(pos[-1]), "stopped_at_s": _stop_time(result)}
+        return _verdict(result, rec, m, [
+            (rec is not None and rec <= config.recover_by_s and pos[-1] <= config.band_m,
+             f"position not back within {config.band_m:g} m by {config.recover_by_s:g} s after the pick-up"
+             + (f" (at {rec:.3g} s)" if rec is not None else "")),
+            (joint <= config.joint_max_rad, f"joint error {joint:.3g} rad at the end (> {config.joint_max_rad:g} rad)")])
+
+
+# --- push and slide: contact ----------------------------------------------------------------------
+
+class _Contact:
+    """Shared draws and judge of the contact tasks: a wall of random stiffness and friction, a random
+    normal force set-point."""
+
+    @staticmethod
+    def draw(config, rng):
+        return {"stiffness_n_m": config.stiffness.draw(rng), "friction": config.friction.draw(rng),
+                "setpoint_n": config.setpoint.draw(rng)}
+
+    @staticmethod
+    def apply(config, data, draws):
+        from ..config import contact_substeps_needed
+
+        surfaces = data["contact"]["surfaces"]
+        for s in surfaces:
+            s.update(stiffness=draws["stiffness_n_m"], friction=draws["friction"])
+        fc = dict(data.get("force_control") or {})
+        fc.update(setpoint=draws["setpoint_n"], normal=list(surfaces[0]["normal"]), transient=config.transient_s)
+        data["force_control"] = fc
+        # the plant step the drawn wall needs (the scenario's own check, docs/contact.md); where no
+        # count does, the scenario's check refuses the run naming the wall
+        need = contact_substeps_needed(data)
+        integrator = dict(data.get("integrator") or {})
+        if need is not None and need > integrator.get("substeps", 1):
+            integrator["substeps"] = need
+            data["integrator"] = integrator
+
+    @staticmethod
+    def _force(config, scenario, result, draws):
+        """Force measures from the first contact on, along the wall's normal (the surfaces touched)."""
+        t = result.t
+        n = np.asarray(scenario.contact.surfaces[0].normal, dtype=float)
+        n = n / np.max(np.abs(n))
+        n = n / np.linalg.norm(n)
+        fn = result.f_contact @ n  # the wall pushes the tool along its outward normal: f . n >= 0
+        touching = fn > 0.0
+        m = {"stopped_at_s": _stop_time(result), "first_contact_s": None}
+        if not touching.any():
+            return m, None, None
+        i0 = int(np.argmax(touching))
+        start = t[i0] + config.transient_s
+        w = t >= start
+        m["first_contact_s"] = float(t[i0])
+        m["peak_force_n"] = float(fn[i0:].max())
+        if not w.any():
+            return m, None, w
+        on = touching[w]
+        err = fn[w] - draws["setpoint_n"]
+        m.update(window_start_s=float(start), force_rms_error_n=float(np.sqrt(np.mean(err ** 2))),
+                 force_max_error_n=float(np.max(np.abs(err))), force_mean_n=float(np.mean(fn[w])),
+                 contact_losses=int(np.count_nonzero(on[:-1] & ~on[1:]) + (0 if on[0] else 1)),
+                 relative_rms_error=float(np.sqrt(np.mean(err ** 2)) / draws["setpoint_n"]))
+        pos = (result.xi_e - result.xi_ed)[w, :3]
+        tangential = pos - np.outer(pos @ n, n)
+        m["tangential_rms_m"] = float(np.sqrt(np.mean(np.sum(tangential ** 2, axis=1))))
+        return m, m["force_rms_error_n"], w
+
+    @classmethod
+    def _checks(cls, config, m, draws):
+        if m.get("first_contact_s") is None:
+            return [(False, "the tool never touched the wall")]
+        if "force_rms_error_n" not in m:
+            return [(False, f"no samples {config.transient_s:g} s after the first contact")]
+        return [(m["relative_rms_error"] <= config.rms_max_fraction,
+                 f"force RMS error {m['force_rms_error_n']:.3g} N is {100 * m['relative_rms_error']:.3g} % of the "
+                 f"{draws['setpoint_n']:.3g} N set-point (> {100 * config.rms_max_fraction:g} %)"),
+                (m["contact_losses"] <= config.losses_max,
+                 f"{m['contact_losses']} contact losses after the transient (> {config.losses_max})")]
+
+
+class _ContactConfig(_Strict):
+    stiffness: Range = Range(low=2e3, high=2e4)         # N/m
+    friction: Range = Range(low=0.1, high=0.5)          # Coulomb coefficient, 1
+    setpoint: Range = Range(low=2.0, high=8.0)          # N
+    transient_s: NonNegativeReal = 1.0                  # s after the first contact left out
+    rms_max_fraction: PositiveReal = 0.10               # of the set-point
+    losses_max: Annotated[int, Field(ge=0)] = 0
+
+
+@TASKS.add
+class Push(_Contact):
+    """Approach a wall of random stiffness and friction and hold a random normal force on it.
+
+    Score: RMS of the normal force's error (N) from ``transient_s`` after the first contact on.
+    Pass: completed, touched, that RMS at most ``rms_max_fraction`` of the set-point, and at most
+    ``losses_max`` contact losses in that window.
+    """
+
+    class Config(_ContactConfig):
+        kind: Literal["push"] = "push"
+        description: str = ""
+
+    @classmethod
+    def judge(cls, config, scenario, result, draws):
+        m, score, _ = cls._force(config, scenario, result, draws)
+        if not result.ok:
+            return Judgement(Outcome.STOPPED, None, m, [f"{result.status}: {result.message}"])
+        checks = cls._checks(config, m, draws)
+        reasons = [why for ok, why in checks if not ok]
+        return Judgement(Outcome.FAIL if reasons else Outcome.PASS, score, m, reasons)
+
+
+@TASKS.add
+class Slide(_Contact):
+    """The push, then a slide of the tool along the wall (the base scenario's waypoints).
+
+    Score: RMS of the normal force's error (N) after the transient. Pass: as the push, and the
+    tool's RMS position error along the wall's plane at most ``tangential_max_m``.
+    """
+
+    class Config(_ContactConfig):
+        kind: Literal["slide"] = "slide"
+        description: str = ""
+        tangential_max_m: PositiveReal = 0.02          # m
+
+    @classmethod
+    def judge(cls, config, scenario, result, draws):
+        m, score, _ = cls._force(config, scenario, result, draws)
+        if not result.ok:
+            return Judgement(Outcome.STOPPED, None, m, [f"{result.status}: {result.message}"])
+        checks = cls._checks(config, m, draws)
+        if "tangential_rms_m" in m:
+            checks.append((m["tangential_rms_m"] <= config.tangential_max_m,
+                           f"tangential RMS error {m['tangential_rms_m']:.3g} m (> {config.tangential_max_m:g} m)"))
+        reasons = [why for ok, why in checks if not ok]
+        return Judgement(Outcome.FAIL if reasons else Outcome.PASS, score, m, reasons)
+
+
+#: A task section of a suite file: one of the registered task kinds.
+TaskConfig = TASKS.config_union()
