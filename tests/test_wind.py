@@ -62,6 +62,27 @@ def test_dryden_is_seeded_and_its_levels_are_ordered():
     assert np.all(s[0] < s[1]) and np.all(s[1] < s[2])
 
 
+def test_dryden_discrete_gust_adds_a_one_minus_cosine_air_velocity_to_the_drag():
+    """The drag is 0.5 rho CdA |v| v of the air's velocity relative to the body; the discrete gust adds
+    peak (1 - cos(2 pi (t - t0) / T)) / 2 to that velocity on [t0, t0 + T), nothing outside it."""
+    peak, t0, T = np.array([6.0, -2.0, 0.0]), 1.0, 2.0
+    plain, gusty = DrydenWind("light"), DrydenWind("light", gust_peak=peak, gust_start=t0, gust_length=T)
+    for w in (plain, gusty):
+        w.reset(np.random.default_rng(3))
+    dxi = np.zeros(8)
+    dxi[:3] = [0.5, 0.2, -0.1]  # the body moves: the drag is of the relative velocity
+    k = 0.5 * 1.225 * 0.05
+    for t in (0.5, 1.0, 1.5, 2.0, 2.7, 3.0, 4.0):
+        air = plain.gust(t) - dxi[:3]  # mean wind 0
+        inside = t0 <= t < t0 + T
+        v = air + (peak * 0.5 * (1 - np.cos(2 * np.pi * (t - t0) / T)) if inside else 0.0)
+        np.testing.assert_allclose(gusty.force(t, np.zeros(8), dxi), k * np.linalg.norm(v) * v, rtol=1e-12, atol=1e-15)
+        if not inside:
+            assert np.array_equal(gusty.force(t, np.zeros(8), dxi), plain.force(t, np.zeros(8), dxi))
+    with pytest.raises(ValueError, match="gust_length"):
+        DrydenWind("light", gust_length=0.0)
+
+
 def _scenario(wind, **extra):
     import tomllib
 

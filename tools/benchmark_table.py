@@ -1,0 +1,50 @@
+"""Regenerate the shipped controllers' table in docs/benchmark.md from a fresh benchmark run.
+
+    .venv/bin/python tools/benchmark_table.py [--out DIR] [--jobs N]
+
+runs ``tiltquad benchmark`` with the shipped controllers (BC, BSTSMC, the conditioned BSTSMC, SMC; the
+contact tasks with the default hybrid loop around each) on suite v1's default seeds into DIR (default
+bench-shipped/; resumable), then replaces the text between the table markers of docs/benchmark.md with
+the report's ranked tables. Nothing in the table is typed by hand.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CONTROLLERS = ["bc", "bstsmc", "bstsmc-conditioned", "smc"]
+BEGIN, END = "<!-- benchmark table: begin -->", "<!-- benchmark table: end -->"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=str(ROOT / "bench-shipped"))
+    parser.add_argument("--jobs", type=int, default=None)
+    args = parser.parse_args()
+    from tiltquad.benchmark import BenchmarkPlan, run
+    from tiltquad.benchmark.report import outcome_table, ranked_tables
+    from tiltquad.report.document import _markdown
+
+    plan = BenchmarkPlan(CONTROLLERS)
+    summary = run(plan, args.out, jobs=args.jobs)
+    command = "tiltquad benchmark " + " ".join(f"--controller {c}" for c in CONTROLLERS) + " --out DIR"
+    from tiltquad.report.tables import Section
+
+    body = _markdown("x", [Section("x", tables=[*ranked_tables(summary), outcome_table(summary)])])
+    body = body.split("## x", 1)[1].strip()
+    text = (f"{BEGIN}\n\nSuite {summary['suite']}, tiltquad {summary['tiltquad']}, {summary['seeds']} seeds per task "
+            f"and tier (seed indices {summary['seed_start']}-{summary['seed_start'] + summary['seeds'] - 1}), "
+            f"{sum(r['runs'] for r in summary['ranking'])} runs; made by `python tools/benchmark_table.py` "
+            f"(the same runs as `{command}`).\n\n{body}\n\n{END}")
+    doc = ROOT / "docs" / "benchmark.md"
+    old = doc.read_text()
+    if BEGIN not in old or END not in old:
+        sys.exit(f"{doc}: no table markers ({BEGIN} ... {END})")
+    head, rest = old.split(BEGIN, 1)
+    doc.write_text(head + text + rest.split(END, 1)[1])
+    print(f"wrote the table into {doc}")
+
+
+if __name__ == "__main__":
+    main()
