@@ -267,3 +267,24 @@ def test_bad_input_is_refused_before_any_run(args, named, tmp_path):
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and named in lines[0], done.stderr
     assert not (out / "rows.jsonl").exists()
+
+
+def computed_torque_pd(model):
+    """A Python-API controller factory (module level, so worker processes could receive it)."""
+    sys.path.insert(0, str(ROOT / "examples"))
+    from pd_law import pd_law
+
+    from tiltquad.control import CompiledController
+
+    return CompiledController(model, law=pd_law, params=[16.0, 8.0])
+
+
+def test_a_controller_object_of_the_api_is_scored_like_its_file(tmp_path):
+    from tiltquad.benchmark import ControllerEntry
+
+    api = run([ControllerEntry.python("pd-object", computed_torque_pd)], tmp_path / "api", tasks=["step"],
+              tiers=["ideal"], seeds=2, jobs=1, progress=False, report=False)
+    filed = run([str(ROOT / "examples" / "benchmark-controller.toml")], tmp_path / "file", tasks=["step"],
+                tiers=["ideal"], seeds=2, jobs=1, progress=False, report=False)
+    assert api["controllers"][0]["python"] and api["cells"][0]["pass"] == 2
+    assert api["cells"][0]["score_median"] == filed["cells"][0]["score_median"]
