@@ -27,6 +27,8 @@ def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
     exe = str(venv / "bin" / "tiltquad")
     listing = subprocess.run([exe, "scenario", "list"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert listing.returncode == 0 and "paper-tracking" in listing.stdout
+    suite = subprocess.run([exe, "benchmark", "--show-suite"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert suite.returncode == 0 and 'suite = "v1"' in suite.stdout  # the suite file ships in the wheel
 
     text = subprocess.run([exe, "scenario", "show", "paper-stabilization"], capture_output=True, text=True,
                           cwd=tmp_path, check=True).stdout
@@ -64,7 +66,8 @@ def test_the_readme_commands_work_after_its_setup_command(tmp_path):
     report = "tiltquad campaign-report camp"
     animate = "tiltquad animate DIR/runs/tracking-bstsmc-wind.npz --out fly.gif"
     gym = "python examples/gym_residual.py"
-    for command in (setup, campaign, report, animate, gym):
+    rerun = "tiltquad benchmark --controller bc --rerun push:fast:7 --out one"
+    for command in (setup, campaign, report, animate, gym, rerun):
         assert command in readme, f"the README no longer shows: {command}"
     project = _copy_of_the_project(tmp_path / "clone")
     env = {k: v for k, v in __import__("os").environ.items() if not k.startswith("VIRTUAL_ENV")}
@@ -87,6 +90,8 @@ def test_the_readme_commands_work_after_its_setup_command(tmp_path):
     assert pq.read_table(project / "camp" / "runs.parquet").num_rows == 200
     run(f"{exe} {report.removeprefix('tiltquad ')}")
     assert (project / "camp" / "campaign-report.html").exists()
+    out = run(f"{exe} {rerun.removeprefix('tiltquad ')}")
+    assert "bc on push, tier fast, seed 7" in out.stdout and (project / "one" / "result.npz").exists()
     run(f"{exe} animate results/runs/tracking-bstsmc-wind.npz --out x.mp4 --end 4")
     import imageio_ffmpeg
 
