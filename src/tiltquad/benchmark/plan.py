@@ -6,7 +6,6 @@ for every controller and tier: controllers are compared on the same gusts, walls
 """
 
 import hashlib
-import json
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
