@@ -61,6 +61,21 @@ def test_first_order_lags_and_the_rate_limit():
     np.testing.assert_allclose(np.abs(a[2:]), 0.1, rtol=1e-9)  # large steps: at 1 rad/s for 0.1 s
 
 
+def test_the_joint_torque_lag_follows_its_first_order_law():
+    model = ActuatorModel(Actuators(joint_time_constant=0.04, motor_time_constant=0.03), 4)
+    w0, tau0, tau_c = np.full(4, 400.0), np.array([0.2, -0.1]), np.array([1.0, 0.5])
+    state = model.initial_state(w0, np.zeros(4), tau0)
+    assert model.n_states == 6 and np.array_equal(model.torque(state, tau_c), tau0)
+    h = 1e-4
+    f = lambda t, s: model.derivative(s, w0, np.zeros(4), tau_c)  # noqa: E731
+    for k in range(1000):
+        state = rk4_step(f, k * h, state, h)
+    np.testing.assert_allclose(model.torque(state, tau_c), tau_c + (tau0 - tau_c) * np.exp(-0.1 / 0.04), rtol=1e-9)
+    np.testing.assert_allclose(model.outputs(state, w0, np.zeros(4))[0], w0)  # the rotors' states untouched
+    instant = ActuatorModel(Actuators(), 4)
+    assert instant.n_states == 0 and np.array_equal(instant.torque(np.zeros(0), tau_c), tau_c)
+
+
 @pytest.mark.parametrize("method, backend", [("constrained", "compiled"), ("exact", "python")])
 def test_a_run_with_limits_and_lags_keeps_every_delivered_input_within_them(method, backend):
     lim = {"w_max": 700.0, "alpha_min": -0.6, "alpha_max": 0.6, "tilt_rate_max": 3.0, "servo_time_constant": 0.02,

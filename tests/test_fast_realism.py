@@ -57,6 +57,24 @@ def test_actuator_limits_and_lags(controller):
     assert not np.array_equal(fast.w_act, np.clip(fast.w, 100.0, 640.0))
 
 
+def test_a_joint_torque_lag_is_first_order_on_both_paths():
+    """Arm joints as servos: over each sample the delivered torque moves towards the command held as
+    tau_d(k+1) = tau_c(k) + (tau_d(k) - tau_c(k)) exp(-T/T_j) (RK4 at T/T_j = 0.02: to 1e-9 of the step)."""
+    T_j = 0.05
+    fast, slow = _pair(_scenario("bc", duration=1.0, actuators={"joint_time_constant": T_j}))
+    assert fast.status == "ok"
+    _agree(fast, slow)
+    decay = np.exp(-fast.t[1] / T_j)
+    for run in (fast, slow):
+        predicted = run.tau[:-1] + (run.tau_act[:-1] - run.tau[:-1]) * decay
+        step = np.abs(run.tau[:-1] - run.tau_act[:-1]).max()
+        np.testing.assert_allclose(run.tau_act[1:], predicted, rtol=0, atol=1e-9 * step)
+        assert np.array_equal(run.tau_act[0], run.tau[0])  # the lag starts at the first command
+        assert np.abs(run.tau_act - run.tau).max() > 0.05  # and it does lag
+    ideal = run_scenario(_scenario("bc", duration=1.0), backend="compiled")
+    assert np.abs(ideal.xi[-1] - fast.xi[-1]).max() > 1e-6  # the lag changes the flight
+
+
 def test_payload_pick_up():
     fast, slow = _pair(_scenario("bc", payload={"mass": 0.2, "inertia": [1e-5, 1e-5, 1e-5], "t_attach": 1.0}))
     _agree(fast, slow)

@@ -169,6 +169,9 @@ class Actuators:
         First-order lag of the tilt (s), 0: instantaneous.
     torque_max : (float, float)
         Joint torque limits |tau_i| (N m); None: unlimited.
+    joint_time_constant : float
+        First-order lag of the joint torques (s): the arm's joints as servos that deliver the torque
+        commanded after a lag, not ideal torque sources; 0: instantaneous.
     """
 
     w_min: NonNegative = 0.0
@@ -179,6 +182,7 @@ class Actuators:
     tilt_rate_max: Optional[Positive] = None
     servo_time_constant: NonNegative = 0.0
     torque_max: Optional[tuple[Positive, Positive]] = None
+    joint_time_constant: NonNegative = 0.0
 
     @model_validator(mode="after")
     def _consistent(self):

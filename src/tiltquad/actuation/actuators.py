@@ -1,10 +1,11 @@
 """What the actuators deliver for what is commanded: limits, first-order lags, the tilt rate limit.
 
-The delivered rotor speeds and tilts are states when their lag is non-zero:
-``dw/dt = (w_c - w) / T_m`` and ``dalpha/dt = clip((alpha_c - alpha) / T_s, -r, r)``, with the
-commands first clipped to the limits; with a zero lag the output is the clipped command.
-Joint torques are clipped to ``torque_max``. The actuator states follow the rigid-body state
-in the simulated state vector: ``[rotor speeds if T_m > 0, tilts if T_s > 0]``.
+The delivered rotor speeds, tilts and joint torques are states when their lag is non-zero:
+``dw/dt = (w_c - w) / T_m``, ``dalpha/dt = clip((alpha_c - alpha) / T_s, -r, r)`` and
+``dtau/dt = (tau_c - tau) / T_j``, with the commands first clipped to the limits; with a zero lag
+the output is the clipped command. Joint torques are clipped to ``torque_max``. The actuator states
+follow the rigid-body state in the simulated state vector: ``[rotor speeds if T_m > 0, tilts if
+T_s > 0, joint torques if T_j > 0]``.
 """
 
 from typing import NamedTuple
@@ -29,6 +30,8 @@ class ActuatorLimits(NamedTuple):
         Joint torque limits |tau_i| (N m).
     tm, ts : float
         Motor and servo time constants (s).
+    tj : float
+        Joint torque time constant (s).
 
     Only numbers: the record holds no array, so the compiled loop reads it for free.
     """
@@ -42,12 +45,13 @@ class ActuatorLimits(NamedTuple):
     tau2_max: float
     tm: float
     ts: float
+    tj: float
 
 
 @kernel(inline=True)
 def n_states(lim, n):
     """Number of actuator states for ``n`` rotors."""
-    return (n if lim.tm > 0 else 0) + (n if lim.ts > 0 else 0)
+    return (n if lim.tm > 0 else 0) + (n if lim.ts > 0 else 0) + (2 if lim.tj > 0 else 0)
 
 
 @kernel(inline=True)
@@ -61,7 +65,7 @@ def limit_into(lim, w, alpha, tau, w_out, a_out, tau_out):
 
 
 @kernel(inline=True)
-def start_states_into(lim, w_cmd, a_cmd, states, o):
+def start_states_into(lim, w_cmd, a_cmd, tau_cmd, states, o):
     """The actuator states ``states[o:]`` at the start of a run: at the first (limited) commands."""
     n = w_cmd.shape[0]
     j = o
@@ -72,6 +76,25 @@ def start_states_into(lim, w_cmd, a_cmd, states, o):
     if lim.ts > 0:
         for r in range(n):
             states[j + r] = a_cmd[r]
+        j += n
+    if lim.tj > 0:
+        states[j], states[j + 1] = tau_cmd[0], tau_cmd[1]
+
+
+@kernel(inline=True)
+def torque_offset(lim, n):
+    """Where the joint torque states start among the actuator states (with ``n`` rotors)."""
+    return (n if lim.tm > 0 else 0) + (n if lim.ts > 0 else 0)
+
+
+@kernel(inline=True)
+def delivered_torque_into(lim, states, o, n, tau_cmd, tau_out):
+    """Delivered joint torques (2,): the lag states where lagged, else the (limited) commands ``tau_cmd``."""
+    if lim.tj > 0:
+        j = o + torque_offset(lim, n)
+        tau_out[0], tau_out[1] = states[j], states[j + 1]
+    else:
+        tau_out[0], tau_out[1] = tau_cmd[0], tau_cmd[1]
 
 
 @kernel(inline=True)
@@ -88,7 +111,7 @@ def delivered_into(lim, states, o, w_cmd, a_cmd, w_out, a_out):
 
 
 @kernel(inline=True)
-def lag_derivative_into(lim, states, o, w_cmd, a_cmd, out, oo):
+def lag_derivative_into(lim, states, o, w_cmd, a_cmd, tau_cmd, out, oo):
     """d/dt of the actuator states ``states[o:]`` (first-order lags, the tilt rate limit) into ``out[oo:]``."""
     n = w_cmd.shape[0]
     j = 0
@@ -99,6 +122,10 @@ def lag_derivative_into(lim, states, o, w_cmd, a_cmd, out, oo):
     if lim.ts > 0:
         for r in range(n):
             out[oo + j + r] = min(max((a_cmd[r] - states[o + j + r]) / lim.ts, -lim.rate), lim.rate)
+        j += n
+    if lim.tj > 0:
+        for r in range(2):
+            out[oo + j + r] = (tau_cmd[r] - states[o + j + r]) / lim.tj
 
 
 @kernel(inline=True)
@@ -139,8 +166,9 @@ class ActuatorModel:
         self.rate = np.inf if a.tilt_rate_max is None else float(a.tilt_rate_max)
         self.tau_max = np.full(2, np.inf) if a.torque_max is None else np.array(a.torque_max, dtype=float)
         self.tm, self.ts = float(a.motor_time_constant), float(a.servo_time_constant)
+        self.tj = float(a.joint_time_constant)
         self.limits = ActuatorLimits(self.w_lo, self.w_hi, self.a_lo, self.a_hi, self.rate, float(self.tau_max[0]),
-                                     float(self.tau_max[1]), self.tm, self.ts)
+                                     float(self.tau_max[1]), self.tm, self.ts, self.tj)
 
     @property
     def ideal(self):
@@ -148,7 +176,7 @@ class ActuatorModel:
 
     @property
     def n_states(self):
-        """Number of actuator states (rotor speeds if lagged, tilts if lagged)."""
+        """Number of actuator states (rotor speeds if lagged, tilts if lagged, joint torques if lagged)."""
         return n_states(self.limits, self.n)
 
     def _vec(self, x, n):
@@ -161,10 +189,10 @@ class ActuatorModel:
                    tau_out)
         return w_out, a_out, tau_out
 
-    def initial_state(self, w, alpha):
-        """Actuator states (n_states,) starting at the (clipped) commands ``w, alpha``."""
+    def initial_state(self, w, alpha, tau=(0.0, 0.0)):
+        """Actuator states (n_states,) starting at the (clipped) commands ``w, alpha, tau``."""
         out = np.zeros(self.n_states)
-        start_states_into(self.limits, self._vec(w, self.n), self._vec(alpha, self.n), out, 0)
+        start_states_into(self.limits, self._vec(w, self.n), self._vec(alpha, self.n), self._vec(tau, 2), out, 0)
         return out
 
     def outputs(self, state, w_cmd, alpha_cmd):
@@ -174,11 +202,18 @@ class ActuatorModel:
                        self._vec(alpha_cmd, self.n), w_out, a_out)
         return w_out, a_out
 
-    def derivative(self, state, w_cmd, alpha_cmd):
+    def torque(self, state, tau_cmd):
+        """Delivered joint torques (2,) from the states and the clipped commands."""
+        out = np.empty(2)
+        delivered_torque_into(self.limits, np.ascontiguousarray(state, dtype=float), 0, self.n, self._vec(tau_cmd, 2),
+                              out)
+        return out
+
+    def derivative(self, state, w_cmd, alpha_cmd, tau_cmd=(0.0, 0.0)):
         """d/dt of the actuator states (n_states,)."""
         out = np.zeros(self.n_states)
         lag_derivative_into(self.limits, np.ascontiguousarray(state, dtype=float), 0, self._vec(w_cmd, self.n),
-                            self._vec(alpha_cmd, self.n), out, 0)
+                            self._vec(alpha_cmd, self.n), self._vec(tau_cmd, 2), out, 0)
         return out
 
     def saturated(self, w, alpha, tau, alpha_now=None):

@@ -23,7 +23,8 @@ step the same loop.
 
 import numpy as np
 
-from ..actuation.actuators import delivered_into, lag_derivative_into, limit_into, saturation_into, start_states_into
+from ..actuation.actuators import delivered_into, delivered_torque_into, lag_derivative_into, limit_into, \
+    saturation_into, start_states_into
 from ..actuation.rotors import rotor_wrench_into
 from ..contact import contact_force_into
 from ..control.force import S_LATCHED, force_action_into, force_reference_into
@@ -59,7 +60,11 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, surfaces, t, y, held, 
         rotor_wrench_into(A_c, w_del, a_del, fw, held)
     if not ready:
         terms_at(par, y, 0, y, 8, M, hb, fr)
-    generalized_force_into(body_rotation(fr), theta_axis(fr), held, tau, gen)
+    if lim.tj > 0:  # the joints' delivered torques, from their lag states (wv is free until the wind)
+        delivered_torque_into(lim, y, 16, w_cmd.shape[0], tau, wv)
+        generalized_force_into(body_rotation(fr), theta_axis(fr), held, wv, gen)
+    else:
+        generalized_force_into(body_rotation(fr), theta_axis(fr), held, tau, gen)
     for i in range(8):
         xi_p[i] = y[P[i]]
         dxi_p[i] = y[8 + P[i]]
@@ -77,8 +82,8 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, surfaces, t, y, held, 
     for i in range(8):
         kbuf[st, i] = y[8 + i]
         kbuf[st, 8 + i] = acc[i]
-    if lagged:
-        lag_derivative_into(lim, y, 16, w_cmd, a_cmd, kbuf[st], 16)
+    if lagged or lim.tj > 0:
+        lag_derivative_into(lim, y, 16, w_cmd, a_cmd, tau, kbuf[st], 16)
 
 
 @kernel
@@ -119,7 +124,7 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
     L_fach, L_fdel, L_satw, L_sata, L_satt, L_alloc = (logs.f_qm_achieved, logs.f_qm_delivered, logs.sat_w,
                                                        logs.sat_alpha, logs.sat_tau, logs.alloc_status)
     y, par, flags, ring, achieved = work.y, work.par, work.flags, work.ring, work.achieved
-    w_cmd, a_cmd, tau_cmd, held = work.w_cmd, work.a_cmd, work.tau_cmd, work.held
+    w_cmd, a_cmd, tau_cmd, held, tau_del = work.w_cmd, work.a_cmd, work.tau_cmd, work.held, work.tau_del
     xi, dxi, xm, dxm, qm, qdm = work.xi, work.dxi, work.xm, work.dxm, work.qm, work.qdm
     r_x, r_dx, r_ddx, Mp, hp, f_qm, s_log = work.r_x, work.r_dx, work.r_ddx, work.Mp, work.hp, work.f_qm, work.s_log
     wrench, tau, w, alpha, w_now, a_now = work.wrench, work.tau, work.w, work.alpha, work.w_now, work.a_now
@@ -237,15 +242,16 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
         limit_into(lim, w, alpha, tau, w_cmd, a_cmd, tau_cmd)
         saturation_into(lim, w_cmd, a_cmd, tau, a_now, sat_w, sat_a, sat_t)
         if k == 0:  # the lag states start at the first (limited) commands
-            start_states_into(lim, w_cmd, a_cmd, y, 16)
+            start_states_into(lim, w_cmd, a_cmd, tau_cmd, y, 16)
         delivered_into(lim, y, 16, w_cmd, a_cmd, w_del, a_del)
+        delivered_torque_into(lim, y, 16, n_rot, tau_cmd, tau_del)
         # --- what the commands achieve (the controller's model, measured attitude; fed back at the
         # next sample) and what the actuators deliver now (the plant's rotors, true attitude) ---
         rotor_wrench_into(ctrl_A_c, w_cmd, a_cmd, fw, wrench_ach)
         generalized_force_into(euler_matrix(xm[3], xm[4], xm[5]), (-np.sin(xm[5]), np.cos(xm[5]), 0.0), wrench_ach,
                                tau_cmd, achieved)
         rotor_wrench_into(A_c, w_del, a_del, fw, wrench_del)
-        generalized_force_into(body_rotation(fr), theta_axis(fr), wrench_del, tau_cmd, f_del)
+        generalized_force_into(body_rotation(fr), theta_axis(fr), wrench_del, tau_del, f_del)
         # --- log ---
         wind_law(tk, xi, dxi, wind_params, wind_data, wind_log)
         tool_into(par, fr, tool_log)
@@ -279,14 +285,14 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
             L_satw[row, i] = sat_w[i]
             L_sata[row, i] = sat_a[i]
         L_tau[row, 0], L_tau[row, 1] = tau[0], tau[1]
-        L_tauact[row, 0], L_tauact[row, 1] = tau_cmd[0], tau_cmd[1]
+        L_tauact[row, 0], L_tauact[row, 1] = tau_del[0], tau_del[1]
         L_satt[row, 0], L_satt[row, 1] = sat_t[0], sat_t[1]
         L_alloc[row, 0] = alloc_code
         done = k + 1
         if k == n_steps:
             break
         # --- plant over [t_k, t_k+1] with the commands held: substeps of the tableau's method ---
-        if ny == 16:
+        if not (lim.tm > 0 or lim.ts > 0):  # rotors and tilts not lagged: their wrench is held over the sample
             rotor_wrench_into(A_c, w_cmd, a_cmd, fw, held)
         for j in range(substeps):
             t0 = tk + j * h

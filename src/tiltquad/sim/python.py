@@ -22,8 +22,9 @@ def _rhs(plant, w_cmd, alpha_cmd, held, tau):
     def rhs(t, y):
         state = y[16:]
         w, alpha = acts.outputs(state, w_cmd, alpha_cmd)
-        body = plant.derivative(t, y[:16], plant.actuation.wrench(w, alpha), tau)
-        return np.concatenate([body, acts.derivative(state, w_cmd, alpha_cmd)])
+        tau_d = acts.torque(state, tau) if acts.tj > 0 else tau
+        body = plant.derivative(t, y[:16], plant.actuation.wrench(w, alpha), tau_d)
+        return np.concatenate([body, acts.derivative(state, w_cmd, alpha_cmd, tau)])
 
     return rhs
 
@@ -89,15 +90,16 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
         w_l, alpha_l, tau_l = acts.limit(w, alpha, tau)
         sat = acts.saturated(w_l, alpha_l, tau, alpha_now)
         if lagged and k == 0:
-            y = np.concatenate([y, acts.initial_state(w_l, alpha_l)])
+            y = np.concatenate([y, acts.initial_state(w_l, alpha_l, tau_l)])
         w_d, alpha_d = acts.outputs(y[16:], w_l, alpha_l)
+        tau_d = acts.torque(y[16:], tau_l) if lagged else tau_l
         # what the commands achieve (the controller's model, measured attitude; fed back at the next
         # sample) and what the actuators deliver now (the plant's rotors, true attitude)
         achieved = generalized_force(xi_m, ctrl_actuation.wrench(w_l, alpha_l), tau_l)
-        delivered = generalized_force(xi, plant.actuation.wrench(w_d, alpha_d), tau_l)
+        delivered = generalized_force(xi, plant.actuation.wrench(w_d, alpha_d), tau_d)
         log_row.update(f_qm_achieved=achieved, f_qm_delivered=delivered, sat_w=sat[0], sat_alpha=sat[1], sat_tau=sat[2],
                        alloc_status=getattr(allocation, "status", 0))
-        log_row.update(w_act=w_d, alpha_act=alpha_d, tau_act=tau_l, xi=xi, dxi=dxi, x1d=ref.x1d, dx1d=ref.dx1d,
+        log_row.update(w_act=w_d, alpha_act=alpha_d, tau_act=tau_d, xi=xi, dxi=dxi, x1d=ref.x1d, dx1d=ref.dx1d,
                        ddx1d=ref.ddx1d, e1=ref.x1d - xi, f_qm=f_qm, f_q=wrench, tau=tau, w=w, alpha=alpha,
                        wind=plant.wind.force(t[k], xi, dxi), xi_e=plant.kinematics.tool_coordinates(xi),
                        xi_ed=plant.kinematics.tool_coordinates(table.x1d[k]))

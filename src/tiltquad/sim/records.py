@@ -123,7 +123,7 @@ class Work(NamedTuple):
     plant's ``M, hb, fr`` there) and :func:`control_at` (the sample's signals as logged). The force
     sensor's delay line ``fring`` (delay + 1, 3), the sample's true and measured contact force
     ``f_c, f_m`` (3,), and the contact's scratch ``pE, vE`` (3,), ``JE`` (3, 8) chain order, ``JP`` (3, 8)
-    paper order.
+    paper order; ``tau_del`` (2,) the joint torques delivered at the sample (the lag states' where lagged).
     """
 
     y: np.ndarray
@@ -188,6 +188,7 @@ class Work(NamedTuple):
     JE: np.ndarray
     vE: np.ndarray
     JP: np.ndarray
+    tau_del: np.ndarray
 
 
 @kernel
@@ -212,4 +213,4 @@ def new_work(plant, sense, step):
                 np.zeros((8, 8)), z8.copy(), np.zeros((8, 3)), np.zeros((5, 5)), np.zeros((8, 8)), z8.copy(),
                 np.zeros((8, 3)), z8.copy(), z8.copy(), np.zeros(3), z8.copy(), z8.copy(), z8.copy(),
                 np.zeros((step.tableau.c.shape[0], ny)), np.zeros(ny), np.zeros((sense.delay + 1, 3)), np.zeros(3),
-                np.zeros(3), np.zeros(3), np.zeros((3, 8)), np.zeros(3), np.zeros((3, 8)))
+                np.zeros(3), np.zeros(3), np.zeros((3, 8)), np.zeros(3), np.zeros((3, 8)), np.zeros(2))
