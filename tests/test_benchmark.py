@@ -257,6 +257,7 @@ def test_a_users_compiled_law_is_scored_and_a_run_re_runs_alone(tmp_path):
     (["--controller", "bc", "--seeds", "0"], "--seeds: must be >= 1"),
     (["--controller", "bc", "--seeds", "-3"], "--seeds: must be >= 1"),
     (["--controller", "nofile.toml"], "no such controller file"),
+    (["--controller", str(ROOT / "pyproject.toml")], "neither a controller file"),
     (["--controller", "bc", "--rerun", "push:fast"], "--rerun"),
 ])
 def test_bad_input_is_refused_before_any_run(args, named, tmp_path):
@@ -277,6 +278,16 @@ def computed_torque_pd(model):
     from tiltquad.control import CompiledController
 
     return CompiledController(model, law=pd_law, params=[16.0, 8.0])
+
+
+def test_a_scenario_files_controller_section_is_what_is_scored():
+    from tiltquad.benchmark import parse_controller
+
+    entry = parse_controller(str(ROOT / "examples" / "compiled-controller.toml"))  # a whole scenario file
+    assert entry.controller["kind"] == "compiled" and entry.controller["params"] == [16.0, 8.0]
+    assert Path(entry.controller["law"].rsplit(":", 1)[0]).is_file() and entry.force_control is None
+    forced = parse_controller(str(ROOT / "src" / "tiltquad" / "scenarios" / "contact-push.toml"))
+    assert forced.controller["kind"] == "bc" and forced.force_control["kind"] == "hybrid"
 
 
 def test_a_controller_object_of_the_api_is_scored_like_its_file(tmp_path):

@@ -55,7 +55,8 @@ def _option_value(text):
 def parse_controller(text):
     """A :class:`ControllerEntry` from a command line's ``--controller``: a built-in kind or a named variant
     with options (``bstsmc:anti_windup=conditioned,k1=6``), or a TOML file with ``[controller]`` (and
-    ``[force_control]``) tables. :class:`ConfigError` names it and the reason."""
+    ``[force_control]``) tables: a controller file, or a whole scenario file whose other sections the
+    benchmark does not use. :class:`ConfigError` names it and the reason."""
     from ..control import CONTROLLERS
     from ..variants import VARIANTS, section
 
@@ -71,7 +72,18 @@ def parse_controller(text):
         data = read_toml(path, "controller")
         unknown = sorted(set(data) - set(CONTROLLER_FILE_KEYS))
         if unknown:
-            raise ConfigError(f"{text}: {unknown[0]}: unknown key (a controller file holds {', '.join(CONTROLLER_FILE_KEYS)})")
+            # a whole scenario file: valid as one, its [controller] and [force_control] are what is scored
+            from ..config import load_scenario
+
+            try:
+                load_scenario(path)
+            except ConfigError as exc:
+                raise ConfigError(f"{text}: neither a controller file ({unknown[0]}: unknown key; it holds "
+                                  f"{', '.join(CONTROLLER_FILE_KEYS)}) nor a valid scenario file "
+                                  f"({str(exc).splitlines()[0]})") from None
+            data = {k: data[k] for k in CONTROLLER_FILE_KEYS if k in data}
+            if (data.get("force_control") or {}).get("kind", "none") == "none":
+                data.pop("force_control", None)  # a scenario without a force loop: the task's default one
         if not isinstance(data.get("controller"), dict):
             raise ConfigError(f"{text}: controller: missing (a [controller] table, as in a scenario file)")
         data = resolve_paths(data, path.resolve().parent)  # a compiled law's file, beside the controller file
