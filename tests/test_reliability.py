@@ -401,3 +401,180 @@ def test_a_signal_whose_exception_was_dropped_still_stops_the_campaign():
         with pytest.raises(KeyboardInterrupt):
             stop.check()
     assert signal.getsignal(signal.SIGINT) == before
+
+
+# --- round two (issue 22): silent wrong results, hangs ---------------------------------------------
+
+
+def test_promise_no_silent_wrong_number_contact_is_measured_on_the_surface_touched():
+    """A wall facing +y with the force loop's default normal (-x) left as it is: the measures must see
+    the push on the wall touched, not report that the tool never touched."""
+    from types import SimpleNamespace
+
+    from tiltquad.metrics import contact_metrics
+
+    sc = scenarios.load("contact-push").with_changes({"force_control.kind": "none",
+                                                      "contact.surfaces.0.normal": [0.0, 1.0, 0.0]})
+    assert sc.force_control.normal == (-1.0, 0.0, 0.0)
+    t = np.arange(0.0, 3.0, 0.001)
+    f = np.zeros((t.size, 3))
+    f[t >= 1.0, 1] = 3.2  # the wall pushes the tool along its own outward normal, +y
+    run = SimpleNamespace(t=t, f_contact=f, xi_e=np.zeros((t.size, 6)), xi_ed=np.zeros((t.size, 6)),
+                          xi=np.zeros((t.size, 8)), x1d=np.zeros((t.size, 8)))
+    m = contact_metrics(sc, run)
+    assert m["first_contact_s"] == pytest.approx(1.0) and m["peak_force_n"] == pytest.approx(3.2)
+    assert m["normal"] == [0.0, 1.0, 0.0] and m["force_mean_n"] == pytest.approx(3.2)
+
+
+@pytest.mark.parametrize("normal", [[-1e200, 0.0, 0.0], [-1e-300, 0.0, 0.0], [-3e307, 0.0, 3e307]])
+def test_promise_no_silent_wrong_number_a_huge_or_tiny_normal_keeps_its_direction(normal):
+    from tiltquad.contact import SurfaceConfig, pack_surfaces
+    from tiltquad.control.force import ForceControlConfig
+    from tiltquad.numbers import unit_vector
+
+    expected = np.array(normal) / np.max(np.abs(normal))
+    expected /= np.linalg.norm(expected)
+    surface = SurfaceConfig(point=[0.5, 0.0, -8.0], normal=normal, stiffness=5000.0)
+    packed = pack_surfaces([SimpleSurface(surface)])
+    np.testing.assert_allclose(packed[0, 3:6], expected, rtol=1e-15)
+    np.testing.assert_allclose(ForceControlConfig(normal=normal).unit_normal, expected, rtol=1e-15)
+    with pytest.raises(ValueError, match="zero"):
+        unit_vector([0.0, 0.0, 0.0])
+
+
+def SimpleSurface(config):  # noqa: N802 - the record pack_surfaces reads
+    from types import SimpleNamespace
+
+    return SimpleNamespace(point=config.point, normal=config.normal, stiffness=config.stiffness,
+                           dissipation=config.dissipation, friction=config.friction, slip_speed=0.05)
+
+
+def test_promise_no_silent_wrong_number_rms_of_a_window_not_inside_the_run_is_refused():
+    from tiltquad.metrics import rms
+
+    t = np.arange(0.0, 10.0 + 1e-9, 0.01)
+    e = np.column_stack([np.sin(t), np.ones_like(t)])
+    np.testing.assert_allclose(rms(t, e, 0.0, 10.0)[1], 1.0)
+    for a, b in ((11.0, 12.0), (5.0, 12.0), (-1.0, 2.0), (3.0, 3.0)):
+        with pytest.raises(ValueError, match="not inside this run"):
+            rms(t, e, a, b)
+
+
+def test_promise_nothing_lost_a_corrupt_row_mid_log_is_set_aside_and_the_rest_kept(tmp_path, capsys):
+    from tiltquad.campaign import load_campaign, run_campaign
+
+    camp, _ = _campaign(tmp_path, runs=4)
+    whole = run_campaign(load_campaign(camp), tmp_path / "whole", jobs=1, progress=False).to_pylist()
+    out = tmp_path / "o"
+    run_campaign(load_campaign(camp), out, jobs=1, progress=False)
+    rows = out / "rows.jsonl"
+    lines = rows.read_text().splitlines(keepends=True)
+    rows.write_text(lines[0] + "{not json at all\n" + "".join(lines[2:]))  # row 1 corrupted, rows 2, 3 after it
+    capsys.readouterr()
+    again = run_campaign(load_campaign(camp), out, jobs=1, progress=False).to_pylist()
+    err = capsys.readouterr().err
+    assert again == whole and "set aside 1 unreadable row" in err
+    (aside,) = out.glob("rows.jsonl.bad-*")
+    assert aside.read_text() == "{not json at all\n"
+    ids = [json.loads(line)["run_id"] for line in rows.read_text().splitlines()]
+    assert sorted(ids) == [0, 1, 2, 3]  # rows 2 and 3 kept (not run again), row 1 run again
+
+
+GRID_CAMPAIGN = """
+name = "grid-files"
+base = "{base}"
+runs = 2
+seed = 1
+
+[[vary]]
+field = "wind.file"
+values = ["a.csv", "b.csv"]
+"""
+
+
+def test_promise_no_silent_mix_files_a_grid_names_are_read_from_its_folder_hashed_and_checked(tmp_path, capsys,
+                                                                                             monkeypatch):
+    folder = tmp_path / "camp"
+    folder.mkdir()
+    for name in ("a.csv", "b.csv"):
+        (folder / name).write_text("t,fx,fy,fz\n0,1,0,0\n2,0,0,0\n")
+    base = _scenario(folder, "base.toml", duration=0.2, wind={"kind": "csv", "file": "a.csv"})
+    camp = folder / "camp.toml"
+    camp.write_text(GRID_CAMPAIGN.format(base=base))
+    monkeypatch.chdir(tmp_path)  # not the campaign's folder: its grid's files are still found
+    out = tmp_path / "o"
+    assert main(["campaign", str(camp), "--out", str(out), "--jobs", "1"]) == 0
+    rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    capsys.readouterr()
+    (folder / "b.csv").write_text("t,fx,fy,fz\n0,5,0,0\n2,0,0,0\n")  # a file only the grid names
+    assert "changed" in refused(capsys, "campaign", camp, "--out", out, "--jobs", "1")
+    (folder / "b.csv").write_text("t,fx,fy,fz\n0,1,0,0\nnan,0,0,0\n")
+    line = refused(capsys, "campaign", camp, "--out", tmp_path / "o2", "--jobs", "1")
+    assert "run 1" in line and "wind.file" in line and not (tmp_path / "o2" / "rows.jsonl").exists()
+
+
+def _server(reply):
+    """A TCP server on the loopback that accepts and then stays silent (``reply`` None) or sends ``reply``;
+    returns its port. It serves a few connections and ends by itself."""
+    import socket
+    import threading
+
+    sock = socket.socket()
+    sock.bind(("127.0.0.1", 0))
+    sock.listen(8)
+    sock.settimeout(30.0)
+
+    def serve():
+        held = []
+        try:
+            for _ in range(8):
+                conn, _ = sock.accept()
+                held.append(conn)
+                if reply is not None:
+                    conn.sendall(reply)
+        except OSError:
+            pass
+        finally:
+            time.sleep(5.0)
+            for c in held:
+                c.close()
+            sock.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    return sock.getsockname()[1]
+
+
+@pytest.mark.parametrize("reply", [None, b"\xff" * 64 + b"garbage\r\n" * 8], ids=["silent", "garbage"])
+def test_promise_no_hang_a_server_that_is_not_a_dask_scheduler_is_refused_in_seconds(tmp_path, reply):
+    camp, _ = _campaign(tmp_path, runs=2)
+    port = _server(reply)
+    start = time.perf_counter()
+    out = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(camp), "--out", str(tmp_path / "o"),
+                          "--dask-scheduler", f"tcp://127.0.0.1:{port}"], capture_output=True, text=True, timeout=90)
+    assert out.returncode == 2, out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--dask-scheduler" in lines[0] and f"127.0.0.1:{port}" in lines[0], out.stderr
+    assert time.perf_counter() - start < 60
+    assert not (tmp_path / "o" / "rows.jsonl").exists()
+
+
+@pytest.mark.parametrize("url", ["foo://x", "tcp://", "not a url", "tcp://host:notaport"])
+def test_promise_refused_not_internal_a_malformed_scheduler_address(tmp_path, capsys, url):
+    camp, _ = _campaign(tmp_path, runs=2)
+    line = refused(capsys, "campaign", camp, "--out", tmp_path / "o", "--dask-scheduler", url)
+    assert "--dask-scheduler" in line and "tcp://HOST:PORT" in line
+
+
+def test_promise_no_hang_animate_bounds_its_frames_before_any_work(tmp_path, capsys):
+    from tiltquad.assemble import run_scenario
+
+    sc = scenarios.load("paper-stabilization").with_changes(duration=1.0)
+    path = tmp_path / "r.npz"
+    run_scenario(sc).save_npz(path)
+    start = time.perf_counter()
+    assert "--fps: at most 100" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--fps", "1e9")
+    assert "20000" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--fps", "100", "--speed", "0.001")
+    assert "--end" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--start", "0.8", "--end", "0.2")
+    assert "--start" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--start", "5")
+    assert time.perf_counter() - start < 30 and not (tmp_path / "a.gif").exists()

@@ -218,10 +218,27 @@ def cmd_animate(args):
             raise UserError(f"animate: {flag}: must be a finite time in seconds, got {v}")
     if out.suffix.lower() == ".mp4":
         require("imageio_ffmpeg", "video", "animate --out FILE.mp4")
+    from .report.animation import MAX_FPS, MAX_FRAMES, frame_count
+
+    if args.fps > MAX_FPS:
+        raise UserError(f"animate: --fps: at most {MAX_FPS:g} (a GIF's frames last at least 10 ms), got {args.fps:g}")
     try:
         result = load_result(path)
     except (OSError, ValueError, KeyError) as exc:
         raise UserError(f"animate: {exc}") from None
+    if result.samples < 2:
+        raise UserError(f"animate: {args.result} holds {result.samples} sample(s): nothing moves to animate")
+    t0, t1 = float(result.t[0]), float(result.t[-1])
+    start = t0 if args.start is None else args.start
+    end = t1 if args.end is None else args.end
+    if not t0 - 1e-9 <= start < t1:
+        raise UserError(f"animate: --start: {start:g} s is not within the run ({t0:g} .. {t1:g} s)")
+    if not start < end:
+        raise UserError(f"animate: --end: {end:g} s is not after --start ({start:g} s)")
+    n = frame_count(start, min(end, t1), args.fps, args.speed)
+    if n > MAX_FRAMES:
+        raise UserError(f"animate: {n} frames is more than {MAX_FRAMES} (--fps {args.fps:g}, --speed {args.speed:g}, "
+                        f"{min(end, t1) - start:g} s): lower --fps, raise --speed or shorten --start/--end")
     from .parallel import default_jobs
 
     got = {}

@@ -20,14 +20,13 @@ one above it slides and accelerates. docs/contact.md gives the step these need.
 The force enters the dynamics as ``J_E^T f`` (8,), ``J_E`` the tool tip's translational Jacobian.
 """
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, field_validator
 
 from .kernel import contiguous, kernel
-from .numbers import NonNegativeReal, PositiveReal, Vec3
+from .numbers import NonNegativeReal, PositiveReal, Vec3, unit_vector
 
 #: Columns of a surfaces array (n_surfaces, 10): one table the packing, the law and the checks read.
 SURFACE_COLUMNS = ("px", "py", "pz", "nx", "ny", "nz", "stiffness", "dissipation", "friction", "slip_speed")
@@ -53,16 +52,16 @@ def pack_surfaces(surfaces):
     rows = []
     for i, s in enumerate(surfaces):
         point = contiguous(s.point, (3,), f"contact.surfaces.{i}.point")
-        normal = contiguous(s.normal, (3,), f"contact.surfaces.{i}.normal")
-        size = float(np.linalg.norm(normal))
-        if not size > 1e-9:
-            raise ValueError(f"contact.surfaces.{i}.normal: must not be zero")
+        try:
+            normal = unit_vector(contiguous(s.normal, (3,), f"contact.surfaces.{i}.normal"))
+        except ValueError as exc:
+            raise ValueError(f"contact.surfaces.{i}.normal: {exc}") from None
         for name, positive in (("stiffness", True), ("dissipation", False), ("friction", False), ("slip_speed", True)):
             value = float(getattr(s, name))
             if not (np.isfinite(value) and (value > 0 if positive else value >= 0)):
                 raise ValueError(f"contact.surfaces.{i}.{name}: must be finite and {'> 0' if positive else '>= 0'}, "
                                  f"got {value}")
-        rows.append([*point, *(normal / size), s.stiffness, s.dissipation, s.friction, s.slip_speed])
+        rows.append([*point, *normal, s.stiffness, s.dissipation, s.friction, s.slip_speed])
     return np.ascontiguousarray(np.array(rows, dtype=float).reshape(len(rows), N_COLUMNS))
 
 
@@ -200,8 +199,7 @@ class SurfaceConfig(_Strict):
     @field_validator("normal")
     @classmethod
     def _normal(cls, value):
-        if not math.hypot(*value) > 1e-9:
-            raise ValueError("must not be zero")
+        unit_vector(value)  # a direction of any size; zero refused
         return value
 
 

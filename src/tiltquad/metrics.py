@@ -52,7 +52,16 @@ def window_mask(t, start, end):
 
 
 def rms(t, signal, start, end):
-    """Root-mean-square of each column of ``signal`` (N, m) over ``start <= t < end`` (Eq. 43), shape (m,)."""
+    """Root-mean-square of each column of ``signal`` (N, m) over ``start <= t < end`` (Eq. 43), shape (m,).
+
+    ValueError for a window that is not inside the run (``t[0] <= start < end <= t[-1]``, to rounding):
+    a window past the end would be the RMS of the part inside it, or of the last sample alone."""
+    t = np.asarray(t, dtype=float)
+    if not t.size:
+        raise ValueError("the run holds no samples")
+    tol = 1e-9 * max(1.0, abs(float(t[-1])))
+    if not (start < end and start >= t[0] - tol and end <= t[-1] + tol):
+        raise ValueError(f"window [{start}, {end}) s is not inside this run (t = {t[0]} .. {t[-1]} s)")
     mask = window_mask(t, start, end)
     if not mask.any():
         raise ValueError(f"window [{start}, {end}) s holds no samples of this run (t = {t[0]} .. {t[-1]} s)")
@@ -235,8 +244,8 @@ def tool_error_summary(t, xi_e, xi_ed, start=0.0):
 def contact_metrics(scenario, result):
     """The force task's measures of a run with contact surfaces, as a JSON-ready dict.
 
-    From the true contact force's normal part ``f_n = f_contact . n`` (N; ``n`` the task's normal,
-    ``[force_control] normal``) and the set-point ``f_d``: ``first_contact_s`` (s; None: never
+    From the true contact force's normal part ``f_n = f_contact . n`` (N; ``n`` the outward normal of
+    the surface the tool pressed on most, ``surface`` its index) and the set-point ``f_d``: ``first_contact_s`` (s; None: never
     touched), and from then on ``peak_force_n`` and ``peak_overshoot`` (``(max f_n - f_d) / f_d``, the
     impact included), ``contact_losses`` (times the contact was lost) and ``contact_lost_s`` (s
     without it); after the transient (``[force_control] transient`` s after the first contact):
@@ -245,11 +254,18 @@ def contact_metrics(scenario, result):
     surface plane, m), and the body's largest tilt ``tilt_max_deg`` (roll, pitch) and yaw deviation
     ``yaw_max_deg`` (deg). ``window_s``: where those were taken.
     """
+    from .numbers import unit_vector
+
     fc = scenario.force_control
-    n = fc.unit_normal
     t = result.t
-    fn = result.f_contact @ n
-    out = {"setpoint_n": fc.setpoint, "normal": n.tolist(), "first_contact_s": None}
+    # the normal of the surface the tool pressed on (the most, over the run), not the force loop's
+    # setting: a run without a force loop, or a loop set for another wall, is measured on the wall touched
+    normals = np.array([unit_vector(s.normal) for s in scenario.contact.surfaces]).reshape(-1, 3)
+    along = result.f_contact @ normals.T if len(normals) else np.zeros((len(t), 1))
+    which = int(np.argmax(np.sum(np.maximum(along, 0.0), axis=0))) if len(normals) else 0
+    n = normals[which] if len(normals) else fc.unit_normal
+    fn = along[:, which]
+    out = {"setpoint_n": fc.setpoint, "normal": n.tolist(), "surface": which, "first_contact_s": None}
     touching = fn > 0.0
     if not np.any(touching):
         return out

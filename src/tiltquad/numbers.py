@@ -48,3 +48,17 @@ PositiveVec8 = tuple[PositiveReal, PositiveReal, PositiveReal, PositiveReal, Pos
                      PositiveReal]
 #: A diagonal gain: one positive value for all eight coordinates, or eight.
 Gain = Union[PositiveReal, PositiveVec8]
+
+
+def unit_vector(values):
+    """``values`` (a direction; any finite, non-zero size) as a unit vector (ndarray), scaled by its largest
+    component first so that neither a huge nor a tiny one overflows or underflows to zero on the way;
+    ValueError when it is zero or not finite."""
+    import numpy as np
+
+    v = np.asarray(values, dtype=float)
+    scale = float(np.max(np.abs(v))) if v.size else 0.0
+    if not (np.isfinite(scale) and scale > 0.0):
+        raise ValueError("must not be zero" if scale == 0.0 else "must be finite")
+    v = v / scale
+    return v / np.linalg.norm(v)

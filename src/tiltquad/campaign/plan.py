@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from ..config import format_validation_error, get_field, load_scenario, parse_path, read_toml, \
+from ..config import format_validation_error, get_field, load_scenario, parse_path, read_toml, resolve_paths, \
     scenario_from_dict, set_field, thaw
 from ..errors import ConfigError
 from .spec import GridVary, NormalVary, ScaleVary, UniformVary, CampaignSpec
@@ -116,6 +116,26 @@ class CampaignPlan:
         for i in range(spec.runs):
             self.scenario_of(i)
             say(i + 1)
+        self._check_grid_files()
+
+    def _check_grid_files(self):
+        """Read now the files each grid combination names (a CSV wind, a compiled law's module): a bad
+        one is refused as bad input naming the file, not later as every run an 'error'."""
+        from ..config import check_files
+        from ..control.userlaw import load_law
+
+        laws = set()
+        for i in range(min(self.spec.runs, len(self._grid))):
+            scenario = self.scenario_of(i)
+            where = f"{self.source or self.spec.name} run {i}"
+            check_files(scenario, where)
+            law = getattr(scenario.controller, "law", None)
+            if isinstance(law, str) and law not in laws:
+                laws.add(law)
+                try:
+                    load_law(law)
+                except ValueError as exc:
+                    raise ConfigError(f"{where}: {exc}") from None
 
     def content_hash(self):
         """A hash of everything the runs read: the resolved base scenario and any file it names (a CSV wind,
@@ -123,7 +143,12 @@ class CampaignPlan:
         import hashlib
 
         digest = hashlib.sha256(json.dumps(self._base_dict, sort_keys=True).encode())
-        for path in _files_named(self._base_dict):
+        files = list(_files_named(self._base_dict))
+        for i in range(min(self.spec.runs, len(self._grid))):  # and those a grid's values name
+            for path in _files_named(thaw(self.scenario_of(i).model_dump(mode="json"))):
+                if path not in files:
+                    files.append(path)
+        for path in files:
             try:
                 digest.update(Path(path).read_bytes())
             except OSError as exc:
@@ -190,6 +215,9 @@ class CampaignPlan:
                 data["wind"] = {"kind": value}
             else:
                 set_field(data, path, value)
+        if self.source is not None and Path(self.source).is_file():
+            # files a grid's values name are read from the campaign file's folder (the base's are absolute)
+            data = resolve_paths(data, Path(self.source).resolve().parent)
         data["name"] = f"{self.spec.name}-{run_id}"
         try:
             return scenario_from_dict(data, f"{self.source or self.spec.name} run {run_id}")

@@ -60,30 +60,46 @@ def run_row(task):
 def read_rows(path):
     """Rows already logged in ``rows.jsonl`` by run id.
 
-    A last line torn by a crash mid-write (not JSON, or no newline) is cut off the file, so the
-    rows appended next start on a line of their own.
+    A last line torn by a crash mid-write (no newline) is cut off the file, so the rows appended next
+    start on a line of their own. A line that is not a row (not JSON, not a mapping with a ``run_id``)
+    elsewhere in the file is set aside in ``rows.jsonl.bad-<time>`` and said on stderr; every good row
+    is kept, and the runs of the lines set aside are run again.
     """
     rows = {}
     path = Path(path)
     if not path.exists():
         return rows
     data = path.read_bytes()
-    good = 0  # bytes up to the end of the last whole row
-    for line in data.splitlines(keepends=True):
-        if not line.endswith(b"\n"):
-            break
+    lines = data.splitlines(keepends=True)
+    torn = b""
+    if lines and not lines[-1].endswith(b"\n"):
+        torn = lines.pop()
+    good, bad = [], []
+    for number, line in enumerate(lines, 1):
         try:
             row = json.loads(line)
         except (json.JSONDecodeError, UnicodeDecodeError):
-            break
-        if not isinstance(row, dict) or "run_id" not in row:
-            break
+            row = None
+        if not isinstance(row, dict) or "run_id" not in row or not isinstance(row["run_id"], int):
+            if line.strip():
+                bad.append((number, line))
+            continue
         rows.setdefault(row["run_id"], row)
-        good += len(line)
-    if good < len(data):
+        good.append(line)
+    if bad:
+        from ..outputs import write_atomic
+
+        aside = path.with_name(f"{path.name}.bad-{time.strftime('%Y%m%d-%H%M%S')}")
+        aside.write_bytes(b"".join(line if line.endswith(b"\n") else line + b"\n" for _, line in bad))
+        write_atomic(path, lambda p: Path(p).write_bytes(b"".join(good)))
+        where = ", ".join(str(n) for n, _ in bad[:5]) + (" ..." if len(bad) > 5 else "")
+        print(f"{path}: set aside {len(bad)} unreadable row(s) (line {where}) in {aside}; every other row is kept "
+              "and those runs are done again", file=sys.stderr)
+    elif torn:
         with open(path, "r+b") as fh:
-            fh.truncate(good)
-        print(f"{path}: cut a torn last row ({len(data) - good} bytes) left by an interrupted run", file=sys.stderr)
+            fh.truncate(len(data) - len(torn))
+    if torn:
+        print(f"{path}: cut a torn last row ({len(torn)} bytes) left by an interrupted run", file=sys.stderr)
     return rows
 
 
@@ -220,17 +236,62 @@ def _write_csv(columns, rows, path):
             writer.writerow([_csv_value(row.get(c)) for c in columns])
 
 
-def dask_client(address=None, local_workers=None):
-    """A ``distributed.Client``: to the scheduler at ``address``, or to a new LocalCluster of N workers."""
+#: Seconds a Dask scheduler has to answer before ``--dask-scheduler`` is refused.
+DASK_CONNECT_S = 10.0
+#: URL schemes of Dask's communication layers.
+DASK_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+
+
+def check_dask_address(address):
+    """``address`` if it is a Dask scheduler URL (``tcp://host:port``); else a :class:`ConfigError` saying why."""
+    from urllib.parse import urlsplit
+
+    text = str(address).strip()
+    try:
+        parts = urlsplit(text)
+        port = parts.port
+    except ValueError as exc:
+        raise ConfigError(f"--dask-scheduler: {text!r} is not a scheduler address ({exc}); give tcp://HOST:PORT") from None
+    if parts.scheme not in DASK_SCHEMES or not parts.hostname or (parts.scheme != "inproc" and port is None):
+        raise ConfigError(f"--dask-scheduler: {text!r} is not a scheduler address; give tcp://HOST:PORT "
+                          f"(schemes: {', '.join(DASK_SCHEMES)})")
+    return text
+
+
+def dask_client(address=None, local_workers=None, wait_s=None):
+    """A ``distributed.Client``: to the scheduler at ``address``, or to a new LocalCluster of N workers.
+
+    The scheduler has ``wait_s`` seconds (default :data:`DASK_CONNECT_S`) to answer as one: a server
+    that stays silent or answers something else is refused (:class:`ConfigError`), never waited on."""
     try:
         from distributed import Client, LocalCluster
     except ImportError:
         raise ConfigError("dask: install the 'campaign' extra (dask[distributed]) to use a Dask cluster") from None
     if address is not None:
-        try:
-            return Client(address, timeout="5s")
-        except (OSError, TimeoutError) as exc:
-            raise ConfigError(f"--dask-scheduler: cannot reach {address} ({type(exc).__name__}: {exc})") from None
+        import threading
+
+        address = check_dask_address(address)
+        wait = DASK_CONNECT_S if wait_s is None else float(wait_s)
+        box = {}
+
+        def connect():  # in a thread of its own: a handshake that never ends is left behind, not waited on
+            try:
+                box["client"] = Client(address, timeout=f"{wait}s")
+            except BaseException as exc:  # whatever a server that is not a scheduler makes the client raise
+                box["error"] = exc
+
+        thread = threading.Thread(target=connect, name="dask-connect", daemon=True)
+        thread.start()
+        thread.join(wait + 2.0)
+        if thread.is_alive():
+            raise ConfigError(f"--dask-scheduler: {address} did not answer as a Dask scheduler within {wait + 2:g} s")
+        if "error" in box:
+            exc = box["error"]
+            why = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'no answer'}"
+            if isinstance(exc, (OSError, TimeoutError)):
+                raise ConfigError(f"--dask-scheduler: cannot reach {address} ({why})") from None
+            raise ConfigError(f"--dask-scheduler: cannot use {address} as a Dask scheduler ({why})") from None
+        return box["client"]
     cluster = LocalCluster(n_workers=int(local_workers), threads_per_worker=1, processes=True,
                            dashboard_address=None)
     return Client(cluster)

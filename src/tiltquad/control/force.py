@@ -40,7 +40,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, field_validator
 
 from ..kernel import contiguous, kernel
-from ..numbers import NonNegativeReal, PositiveReal, Vec3
+from ..numbers import NonNegativeReal, PositiveReal, Vec3, unit_vector
 
 
 class ForceMode(IntEnum):
@@ -156,15 +156,13 @@ class ForceControlConfig(_Strict):
     @field_validator("normal")
     @classmethod
     def _unit(cls, value):
-        if not float(np.linalg.norm(value)) > 1e-9:
-            raise ValueError("must not be zero")
+        unit_vector(value)  # a direction of any size; zero refused
         return value
 
     @property
     def unit_normal(self):
-        """``normal`` normalised (3,)."""
-        n = np.asarray(self.normal, dtype=float)
-        return n / np.linalg.norm(n)
+        """``normal`` normalised (3,) (:func:`tiltquad.numbers.unit_vector`: a huge one does not vanish)."""
+        return unit_vector(self.normal)
 
 
 def pack_force(config):

@@ -268,10 +268,25 @@ class Animator:
         plt.close(self.fig)
 
 
+#: The most frames per second of a file (GIF's frames last at least 10 ms) and frames in one animation.
+MAX_FPS, MAX_FRAMES = 100.0, 20_000
+
+
+def frame_count(start, end, fps, speed):
+    """How many frames :func:`frame_times` gives (computed without making them)."""
+    return int(np.floor((end - start) * fps / speed + 1e-9)) + 1 if end >= start else 0
+
+
 def frame_times(start, end, fps, speed):
-    """Simulated times of the frames: every ``speed / fps`` s from ``start`` to ``end`` (s)."""
-    if not (fps > 0 and speed > 0):
-        raise ValueError(f"fps and speed must be > 0, got {fps} and {speed}")
+    """Simulated times of the frames: every ``speed / fps`` s from ``start`` to ``end`` (s); ValueError
+    for an fps outside (0, :data:`MAX_FPS`], a speed <= 0 or more than :data:`MAX_FRAMES` frames (checked
+    before any is made)."""
+    if not (np.isfinite(fps) and 0 < fps <= MAX_FPS and np.isfinite(speed) and speed > 0):
+        raise ValueError(f"fps must be in (0, {MAX_FPS:g}] and speed > 0, got {fps} and {speed}")
+    n = frame_count(start, end, fps, speed)
+    if n > MAX_FRAMES:
+        raise ValueError(f"{n} frames ({end - start:g} s at {fps:g} fps and {speed:g}x speed) is more than "
+                         f"{MAX_FRAMES}: lower --fps, raise --speed or shorten --start/--end")
     return np.arange(start, end + 1e-9, speed / fps)
 
 
