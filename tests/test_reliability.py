@@ -578,3 +578,44 @@ def test_promise_no_hang_animate_bounds_its_frames_before_any_work(tmp_path, cap
     assert "--end" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--start", "0.8", "--end", "0.2")
     assert "--start" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--start", "5")
     assert time.perf_counter() - start < 30 and not (tmp_path / "a.gif").exists()
+
+
+@pytest.mark.parametrize("changes, named", [
+    ({"duration": 1e300}, "duration: 1e+300 s at sample_time 0.001 s"),
+    ({"duration": 0.5, "sample_time": 0.2}, "not a whole number of samples"),
+])
+def test_promise_refused_not_internal_a_run_length_that_overflows_or_is_not_whole(tmp_path, capsys, changes, named):
+    assert named in refused(capsys, "run", _scenario(tmp_path, **changes), "--out", tmp_path / "o")
+
+
+def test_promise_refused_not_internal_waypoints_closer_than_a_sample(tmp_path, capsys):
+    data = tomllib.loads(scenarios.text("contact-push"))
+    data["reference"]["times"] = [0.0, 1e-300, 4.0]
+    import tomli_w
+
+    path = tmp_path / "w.toml"
+    path.write_text(tomli_w.dumps(data))
+    assert "reference.times.1" in refused(capsys, "run", path, "--out", tmp_path / "o")
+
+
+@pytest.mark.parametrize("change, named", [
+    ({"contact": {"surfaces": []}}, "force_control.kind: a 'hybrid' force loop needs a surface"),
+    ({"force_control": {"normal": [1.0, 0.0, 0.0]}}, "force_control.normal: [1.0, 0.0, 0.0] points against"),
+])
+def test_promise_refused_an_inconsistent_force_task(tmp_path, capsys, change, named):
+    import tomli_w
+
+    data = tomllib.loads(scenarios.text("contact-push"))
+    for key, value in change.items():
+        data[key] = {**data.get(key, {}), **value}
+    path = tmp_path / "f.toml"
+    path.write_text(tomli_w.dumps(data))
+    assert named in refused(capsys, "run", path, "--out", tmp_path / "o")
+
+
+def test_promise_no_traceback_a_closed_output_pipe():
+    proc = subprocess.Popen([sys.executable, "-m", "tiltquad", "scenario", "show", "paper-tracking"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # the reader goes away at once, as `| head -0` does
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) in (0, 141) and "Traceback" not in err and "internal error" not in err, err

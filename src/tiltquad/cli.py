@@ -4,7 +4,8 @@ Exit codes: 0 success; 1 a run stopped early (everything computed up to then is 
 2 bad input, refused before any work (one line per problem on stderr, naming the file, the
 field and the reason); 3 the command could not finish (a result it could not write where asked,
 saved elsewhere and named; or an internal error, with the traceback behind ``--debug``);
-130 interrupted.
+130 interrupted; 141 the output pipe was closed by its reader (``tiltquad ... | head``: what was
+computed is saved as usual, only the printing stopped).
 """
 
 import argparse
@@ -484,6 +485,17 @@ def build_parser():
     return parser
 
 
+def _quiet_stdout():
+    """Point stdout at /dev/null: its reader is gone, and Python's flush at exit would complain again."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+
+
 def main(argv=None):
     """Run the command; returns its exit code (see the module)."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -511,6 +523,9 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        _quiet_stdout()
+        return 141
     except Exception as exc:  # a bug of ours: one line, and the traceback on request
         from .errors import interrupted
 

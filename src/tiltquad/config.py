@@ -24,6 +24,10 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
+#: The most samples a run may have (a run's logs are checked against memory as well).
+MAX_SAMPLES = 1e9
+
+
 #: A controller section: one of the registered controllers (tiltquad.control.CONTROLLERS).
 ControllerConfig = CONTROLLERS.config_union()
 #: A wind section: one of the registered winds (tiltquad.wind.WINDS).
@@ -133,6 +137,40 @@ class Scenario(_Strict):
     def _timing(self):
         if self.sample_time > self.duration:
             raise ValueError(f"sample_time ({self.sample_time}) is longer than duration ({self.duration})")
+        steps = self.duration / self.sample_time
+        if not steps <= MAX_SAMPLES:
+            raise ValueError(f"duration: {self.duration:g} s at sample_time {self.sample_time:g} s is {steps:.3g} "
+                             f"samples, more than {MAX_SAMPLES:.0e}")
+        if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+            # the run would end at the nearest whole sample: say so rather than run another length
+            raise ValueError(f"duration: {self.duration:g} s is not a whole number of samples of {self.sample_time:g} s "
+                             f"({steps:.6g}); the run would last {round(steps) * self.sample_time:g} s")
+        return self
+
+    @model_validator(mode="after")
+    def _waypoint_gaps(self):
+        times = getattr(self.reference, "times", None)
+        if getattr(self.reference, "kind", None) == "waypoints" and times:
+            for i, (a, b) in enumerate(zip(times, times[1:])):
+                if b - a < self.sample_time * (1 - 1e-9):
+                    raise ValueError(f"reference.times.{i + 1}: {b:g} s is {b - a:.3g} s after the waypoint before it, "
+                                     f"less than one sample ({self.sample_time:g} s)")
+        return self
+
+    @model_validator(mode="after")
+    def _force_task(self):
+        fc = self.force_control
+        if fc.kind == "none":
+            return self
+        if not self.contact.surfaces:
+            raise ValueError(f"force_control.kind: a {fc.kind!r} force loop needs a surface to push on "
+                             "([[contact.surfaces]]); none is given")
+        from .numbers import unit_vector
+
+        n = unit_vector(fc.normal)
+        if all(float(n @ unit_vector(s.normal)) <= 0.0 for s in self.contact.surfaces):
+            raise ValueError(f"force_control.normal: {list(fc.normal)} points against every surface's outward normal "
+                             "(the loop would pull where the wall pushes); give the wall's outward normal")
         return self
 
     @model_validator(mode="after")
