@@ -233,3 +233,20 @@ def test_the_docs_give_every_observation_block_and_reward_term_with_its_weight()
     weights = RewardWeights()
     for name in REWARD:
         assert f"| `{name}` | {getattr(weights, name)}" in text, name
+
+
+def test_an_episode_that_ends_at_reset_reports_it_on_its_first_step():
+    """A start below the ground ends the episode at its first sample: reset says so (info['outcome']),
+    the first step returns that ending (no raise), and only a step after it raises."""
+    from tiltquad import scenarios
+    from tiltquad.envs import TiltquadEnv
+
+    sc = scenarios.load("paper-stabilization").with_changes({"initial.xi.2": 0.5, "duration": 2.0})
+    env = TiltquadEnv(sc)
+    obs, info = env.reset(seed=1)
+    assert info["outcome"] == "stopped" and obs.shape == env.observation_space.shape
+    obs2, reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    assert terminated and not truncated and reward == 0.0 and info["outcome"] == "stopped"
+    assert np.array_equal(obs2, obs)
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step(np.zeros(env.action_space.shape, dtype=np.float32))

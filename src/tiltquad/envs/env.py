@@ -112,11 +112,17 @@ class TiltquadEnv(gymnasium.Env):
         self.action_space, self.observation_space = _spaces(self.maker)
         self._batch = _Batch(self.maker, 1)
         self._done = True
+        self._ended_at_reset = None
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         info = self._batch.start(0, self.np_random)
-        self._done = self._batch.outcomes[0] != int(Outcome.RUNNING)
+        outcome = int(self._batch.outcomes[0])
+        # an episode that ends at its first sample (a drawn start below the ground, say) is still an
+        # episode: its first step reports how it ended, as the vector env's autoreset does
+        self._ended_at_reset = outcome if outcome != int(Outcome.RUNNING) else None
+        self._done = False
+        info["outcome"] = Outcome(outcome).name.lower()
         return self._batch.obs[0].astype(np.float32), info
 
     def step(self, action):
@@ -126,6 +132,11 @@ class TiltquadEnv(gymnasium.Env):
         a = np.asarray(action)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action: need shape {self.action_space.shape}, got {a.shape}")
+        if self._ended_at_reset is not None:
+            outcome, self._ended_at_reset, self._done = self._ended_at_reset, None, True
+            info = {"t": float(batch.samples[0]) * self.maker.sample_time, "outcome": Outcome(outcome).name.lower(),
+                    "reward_terms": _reward_terms(np.zeros_like(batch.terms[0]))}
+            return batch.obs[0].astype(np.float32), 0.0, outcome in _TERMINATED, outcome in _TRUNCATED, info
         batch.step(a[None], "action")
         outcome = int(batch.outcomes[0])
         self._done = outcome != int(Outcome.RUNNING)
