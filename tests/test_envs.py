@@ -216,6 +216,8 @@ def test_bad_input_is_refused_with_the_field_named():
         TiltquadEnv("realistic-tracking", randomize={"payload.mass": (0.3, 0.2)})
     with pytest.raises(ConfigError, match="compiled"):
         TiltquadEnv("paper-tracking", changes={"allocation": {"method": "exact"}})
+    with pytest.raises(ConfigError, match="num_envs: at most 8192"):
+        TiltquadVectorEnv(100_000, scenario="paper-tracking", changes=SHORT)  # refused before any work
     venv = TiltquadVectorEnv(2, scenario="paper-tracking", changes=SHORT)
     venv.reset(seed=0)
     with pytest.raises(ValueError, match=r"actions: need shape \(2, 8\)"):

@@ -619,3 +619,66 @@ def test_promise_no_traceback_a_closed_output_pipe():
     proc.stdout.close()  # the reader goes away at once, as `| head -0` does
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=60) in (0, 141) and "Traceback" not in err and "internal error" not in err, err
+
+
+def test_promise_one_line_a_law_module_that_exits_or_is_mistyped(tmp_path, capsys):
+    (tmp_path / "exits.py").write_text("import sys\nsys.exit(0)\n")
+    (tmp_path / "mistyped.py").write_text(
+        "from tiltquad.kernel import controller_law\n\n@controller_law\ndef law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, "
+        "achieved, params, state, f_qm, s):\n    f_qm[0] = xi  # an array into a float\n    return 0\n")
+    for module, named in (("exits.py", "sys.exit(0) on import"), ("mistyped.py", "TypingError")):
+        path = _scenario(tmp_path, f"{module}.toml", controller={"kind": "compiled", "law": f"{module}:law"})
+        line = refused(capsys, "run", path, "--out", tmp_path / "o")
+        assert named in line and "controller.law" in line and not (tmp_path / "o").exists()
+
+
+def test_promise_refused_not_internal_a_utf8_bom_and_absurd_contact_numbers(tmp_path, capsys):
+    text = scenarios.text("paper-stabilization").replace("duration = 25.0", "duration = 0.01")
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + text.encode())  # as Windows' Notepad writes it
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 0
+    capsys.readouterr()
+    for field, value in (("stiffness", 1e300), ("friction", 1e300), ("dissipation", 1e300)):
+        data = tomllib.loads(scenarios.text("contact-push"))
+        data["contact"]["surfaces"][0][field] = value
+        import tomli_w
+
+        bad = tmp_path / f"{field}.toml"
+        bad.write_text(tomli_w.dumps(data))
+        assert f"contact.surfaces.0.{field}: must be less than or equal to" in refused(capsys, "run", bad, "--out",
+                                                                                       tmp_path / "c")
+
+
+def test_promise_run_scenario_takes_a_name_and_names_what_it_cannot_take():
+    from tiltquad.assemble import run_scenario
+    from tiltquad.errors import ConfigError
+
+    with pytest.raises(TypeError, match="need a tiltquad.config.Scenario.*got NoneType"):
+        run_scenario(None)
+    with pytest.raises(ConfigError, match="no such scenario file, nor a shipped scenario"):
+        run_scenario("paper-stabilisation")
+
+
+def test_promise_debug_shows_the_traceback_and_keeps_the_internal_errors_code(tmp_path, monkeypatch, capsys):
+    import tiltquad.cli as cli
+
+    def broken(args):
+        raise ZeroDivisionError("a bug of ours")
+
+    monkeypatch.setattr(cli, "cmd_scenario", broken)
+    monkeypatch.setattr(cli, "build_parser", _parser_with(cli, broken))
+    assert main(["scenario", "list", "--debug"]) == 3
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "ZeroDivisionError: a bug of ours" in err
+
+
+def _parser_with(cli, func):
+    real = cli.build_parser
+
+    def build():
+        parser = real()
+        for action in parser._subparsers._group_actions:
+            action.choices["scenario"].set_defaults(func=func)
+        return parser
+
+    return build

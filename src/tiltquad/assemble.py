@@ -101,12 +101,29 @@ class ReferenceCache:
         return self._tables[key]
 
 
+def as_scenario(scenario):
+    """``scenario`` as a :class:`~tiltquad.config.Scenario`: one already, a scenario file or a shipped
+    scenario's name (read and validated); a TypeError for anything else, naming what it got."""
+    import os
+
+    from .config import Scenario
+
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, (str, os.PathLike)):
+        from . import scenarios
+
+        return scenarios.find(scenario)
+    raise TypeError(f"scenario: need a tiltquad.config.Scenario, a scenario file or a shipped scenario's name, "
+                    f"got {type(scenario).__name__}")
+
+
 def run_scenario(scenario, *, reference=None, controller=None, rng=None, progress=None, backend="auto"):
     """Simulate a scenario and return its :class:`~tiltquad.sim.SimResult`.
 
     Parameters
     ----------
-    scenario : tiltquad.config.Scenario
+    scenario : tiltquad.config.Scenario, or a scenario file or shipped scenario's name
     reference : ReferenceTable, optional
         A reference already tabulated for this scenario (reused across runs).
     controller : tiltquad.control.Controller, optional
@@ -119,6 +136,7 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     """
     from .sim import simulate
 
+    scenario = as_scenario(scenario)
     return simulate(**simulation_arguments(scenario, reference=reference, controller=controller, rng=rng),
                     progress=progress, backend=backend)
 

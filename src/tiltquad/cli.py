@@ -532,8 +532,11 @@ def main(argv=None):
         if interrupted(exc):
             print("interrupted", file=sys.stderr)
             return 130
-        if debug:
-            raise
+        if debug:  # the traceback, and still the documented code of an internal error
+            import traceback
+
+            traceback.print_exc()
+            return 3
         where = exc.__traceback__
         while where.tb_next is not None:
             where = where.tb_next

@@ -441,7 +441,7 @@ def read_toml(path, what="scenario"):
     from pathlib import Path
 
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        text = Path(path).read_text(encoding="utf-8-sig")  # a byte-order mark, as some editors write, is no error
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read the {what} file ({exc.strerror or exc})") from None
     except UnicodeDecodeError as exc:

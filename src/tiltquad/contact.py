@@ -20,10 +20,10 @@ one above it slides and accelerates. docs/contact.md gives the step these need.
 The force enters the dynamics as ``J_E^T f`` (8,), ``J_E`` the tool tip's translational Jacobian.
 """
 
-from typing import NamedTuple
+from typing import Annotated, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from .kernel import contiguous, kernel
 from .numbers import NonNegativeReal, PositiveReal, Vec3, unit_vector
@@ -185,6 +185,11 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
+#: Bounds of a surface's numbers: stiffer than steel on steel (1e9 N/m needs a plant step of nanoseconds),
+#: a dissipation that stops the tool in well under a millimetre, a friction coefficient no material has.
+MAX_STIFFNESS, MAX_DISSIPATION, MAX_FRICTION = 1e9, 1e3, 10.0
+
+
 class SurfaceConfig(_Strict):
     """A contact plane (:mod:`tiltquad.contact`): a ``point`` on it (m, F_W), its outward ``normal`` (F_W,
     normalised; the tool is on that side), ``stiffness`` (N/m), Hunt-Crossley ``dissipation`` (s/m)
@@ -192,9 +197,9 @@ class SurfaceConfig(_Strict):
 
     point: Vec3
     normal: Vec3
-    stiffness: PositiveReal
-    dissipation: NonNegativeReal = 0.0
-    friction: NonNegativeReal = 0.0
+    stiffness: Annotated[PositiveReal, Field(le=MAX_STIFFNESS)]
+    dissipation: Annotated[NonNegativeReal, Field(le=MAX_DISSIPATION)] = 0.0
+    friction: Annotated[NonNegativeReal, Field(le=MAX_FRICTION)] = 0.0
 
     @field_validator("normal")
     @classmethod

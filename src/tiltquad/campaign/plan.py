@@ -250,6 +250,12 @@ def load_campaign(path, runs=None):
         spec = CampaignSpec.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc, str(path))) from None
-    plan = CampaignPlan(spec, str(p))
+    try:
+        plan = CampaignPlan(spec, str(p))
+    except ConfigError as exc:  # every refusal names the campaign file
+        text = str(exc)
+        if str(p) in text or str(path) in text:
+            raise
+        raise ConfigError("\n".join(f"{path}: {line}" for line in text.splitlines())) from None
     plan.origin = origin  # what to name in a command that re-runs it: the shipped name or the file
     return plan

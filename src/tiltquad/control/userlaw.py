@@ -15,6 +15,15 @@ from ..numbers import Real
 from .base import CompiledController, _Strict
 
 
+def _first_line(exc):
+    """``Type: first line of the message`` (Numba's typing errors run to a dozen lines; the first says it)."""
+    if isinstance(exc, SystemExit):
+        return f"it called sys.exit({exc.code!r}) on import"
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    text = lines[0] if lines else "no message"
+    return f"{type(exc).__name__}: {text[:300]}" + (" ..." if len(lines) > 1 or len(text) > 300 else "")
+
+
 def load_law(spec, base_dir=None):
     """The function named by ``"module:function"`` or ``"file.py:function"``; ValueError says why not."""
     if ":" not in spec:
@@ -37,15 +46,16 @@ def load_law(spec, base_dir=None):
             sys.path.insert(0, str(path.resolve().parent))
             try:
                 module = importlib.import_module(name_of_module)
-            except Exception as exc:  # the user's file: any error it raises is reported, not raised
-                raise ValueError(f"controller.law: importing {str(path)!r} failed ({type(exc).__name__}: {exc})") from None
+            except (Exception, SystemExit) as exc:  # the user's file: whatever it raises (sys.exit too) is reported
+                sys.modules.pop(name_of_module, None)
+                raise ValueError(f"controller.law: importing {str(path)!r} failed ({_first_line(exc)})") from None
             finally:
                 sys.path.pop(0)
     else:
         try:
             module = importlib.import_module(where)
-        except Exception as exc:  # an import error of the user's module is theirs to fix
-            raise ValueError(f"controller.law: cannot import {where!r} ({type(exc).__name__}: {exc})") from None
+        except (Exception, SystemExit) as exc:  # an import error of the user's module is theirs to fix
+            raise ValueError(f"controller.law: cannot import {where!r} ({_first_line(exc)})") from None
     law = getattr(module, name, None)
     if law is None:
         raise ValueError(f"controller.law: {where!r} has no function {name!r}")

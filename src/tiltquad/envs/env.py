@@ -14,6 +14,8 @@ from .episodes import EpisodeMaker
 from .kernels import N_REWARD_TERMS, Outcome, first_episode, start_episode, step_all, step_all_parallel
 from .spaces import REWARD, env_config
 
+#: The most copies of a vector environment.
+MAX_ENVS = 8192
 _TERMINATED = (int(Outcome.STOPPED), int(Outcome.LEFT_BOX))
 _TRUNCATED = (int(Outcome.TIME_UP), int(Outcome.REFERENCE_ENDS))
 
@@ -168,6 +170,9 @@ class TiltquadVectorEnv(VectorEnv):
             raise ConfigError(f"render_mode: these environments do not render, got {render_mode!r}")
         if int(num_envs) != num_envs or num_envs < 1:
             raise ConfigError(f"num_envs: must be a whole number >= 1, got {num_envs!r}")
+        if num_envs > MAX_ENVS:
+            raise ConfigError(f"num_envs: at most {MAX_ENVS} copies in one vector env (each holds its own loop state "
+                              f"and logs; measured: 100,000 took 6 GB and 8 minutes to reset), got {num_envs}")
         self.num_envs = int(num_envs)
         self.config = env_config(**options)
         self.maker = EpisodeMaker(scenario, self.config)
