@@ -258,6 +258,7 @@ def test_a_users_compiled_law_is_scored_and_a_run_re_runs_alone(tmp_path):
     (["--controller", "bc", "--seeds", "-3"], "--seeds: must be >= 1"),
     (["--controller", "nofile.toml"], "no such controller file"),
     (["--controller", str(ROOT / "pyproject.toml")], "neither a controller file"),
+    (["--controller", str(ROOT / "tests" / "data" / "broken-law.toml")], "controller.law: no such file"),
     (["--controller", "bc", "--rerun", "push:fast"], "--rerun"),
 ])
 def test_bad_input_is_refused_before_any_run(args, named, tmp_path):

@@ -308,7 +308,7 @@ def contact_substeps_needed(data, source="benchmark"):
     """The plant steps per controller sample that the contact surfaces of a scenario mapping need with its
     integrator (the largest over its surfaces; 1 without surfaces; None where no count up to 1000 does)."""
     contact = ContactConfig.model_validate((data.get("contact") or {}))
-    probe = {**data, "contact": {**(data.get("contact") or {}), "surfaces": []}}
+    probe = {**data, "contact": {**(data.get("contact") or {}), "surfaces": []}, "force_control": {"kind": "none"}}
     needs = [need for *_, need in contact_step_needs(scenario_from_dict(probe, source), contact)]
     return None if any(n is None for n in needs) else max(needs, default=1)
 
@@ -486,13 +486,20 @@ def load_scenario(path):
 
 
 def check_files(scenario, source=""):
-    """Read the files a scenario names now (a CSV wind), so that a bad one is refused before any run,
+    """Read the files a scenario names now (a CSV wind, a compiled law's module), so that a bad one is refused before any run,
     as bad input naming ``source`` and the field, not later as a failed run."""
     if getattr(scenario.wind, "kind", None) == "csv":
         from .wind.tabulated import TabulatedWind
 
         try:
             TabulatedWind.from_config(scenario.wind)
+        except ValueError as exc:
+            raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
+    if getattr(scenario.controller, "kind", None) == "compiled":  # a law that does not import or compile
+        from .control.userlaw import load_law
+
+        try:
+            load_law(scenario.controller.law)
         except ValueError as exc:
             raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
 

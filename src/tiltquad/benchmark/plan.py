@@ -172,10 +172,14 @@ class BenchmarkPlan:
         self.name = f"benchmark {s.version}"
         self._draws = {}
         # every controller under every task and tier is validated now: a bad option is refused before any run
+        from ..config import check_files
+
         for c in range(len(self.controllers)):
             for k in range(len(self.tasks)):
                 for r in range(len(self.tiers)):
                     self.scenario_of(self.run_id(c, k, r, 0))
+            # a compiled law that does not import or compile is refused now, not as every run an 'error'
+            check_files(self.scenario_of(self.run_id(c, 0, 0, 0)), f"--controller {self.controllers[c].source}")
         self._check_python_controllers()
 
     def _check_python_controllers(self):
