@@ -70,20 +70,20 @@ def _verdict(result, score, measures, checks):
     if not result.ok:
         return Judgement(Outcome.STOPPED, None, measures, [f"{result.status}: {result.message}"])
     reasons = [why for ok, why in checks if not ok]
+    if score is None:  # a window of the score the run does not reach (a suite's own settings)
+        return Judgement(Outcome.FAIL, None, measures, reasons + ["no samples in the score's window"])
     return Judgement(Outcome.FAIL if reasons else Outcome.PASS, float(score), measures, reasons)
 
 
 def settle_time(t, error_norm, band, t0=0.0):
     """Seconds from ``t0`` until ``error_norm`` (N,) stays within ``band`` for good: 0 if it never
-    leaves it after ``t0``, ``t[-1] - t0`` (censored at the run's end) if it is outside at the end."""
+    leaves it after ``t0``, ``t[-1] - t0`` (censored at the run's end) if it is outside at the end
+    (:func:`tiltquad.metrics.settling_after`, censored)."""
+    from ..metrics import settling_after
+
     t = np.asarray(t)
-    after = t >= t0 - 1e-12
-    outside = np.flatnonzero(after & (np.asarray(error_norm) > band))
-    if outside.size == 0:
-        return 0.0
-    if outside[-1] == len(t) - 1:
-        return float(t[-1] - t0)
-    return float(t[outside[-1] + 1] - t0)
+    settled = settling_after(t, np.asarray(error_norm, dtype=float)[:, None], t0, band)
+    return float(t[-1] - t0) if settled is None else settled
 
 
 def _tilt_deviation_deg(result, held=(3, 4)):
