@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tiltquad.actuation import ALLOCATIONS, Actuation, ActuatorModel, CompiledAllocation
-from tiltquad.actuation.actuators import delivered_into, lag_derivative_into, limit_into
+from tiltquad.actuation.actuators import delivered_into, delivered_torque_into, lag_derivative_into, limit_into
 from tiltquad.control import CONTROLLERS, CompiledController, Controller
 from tiltquad.dynamics import Dynamics, body_wrench, body_wrench_into, generalized_force, generalized_force_into
 from tiltquad.errors import ConfigError
@@ -89,19 +89,22 @@ def test_each_compiled_allocation_is_its_kernel(kind):
 
 def test_actuator_model_sensor_and_wrench_maps_are_their_kernels():
     acts = ActuatorModel(Actuators(w_max=700.0, motor_time_constant=0.02, alpha_min=-0.6, alpha_max=0.6,
-                                   tilt_rate_max=3.0, servo_time_constant=0.03, torque_max=(1.0, 0.5)), 4)
+                                   tilt_rate_max=3.0, servo_time_constant=0.03, torque_max=(1.0, 0.5),
+                                   joint_time_constant=0.04), 4)
     rng = np.random.default_rng(5)
     w, a, tau = rng.uniform(0, 900, 4), rng.uniform(-1, 1, 4), rng.normal(0, 1, 2)
     wl, al, tl = np.empty(4), np.empty(4), np.empty(2)
     limit_into(acts.limits, w, a, tau, wl, al, tl)
     assert all(np.array_equal(x, y) for x, y in zip(acts.limit(w, a, tau), (wl, al, tl)))
-    state = rng.uniform(0, 1, 8)
-    wd, ad = np.empty(4), np.empty(4)
+    state = rng.uniform(0, 1, 10)
+    wd, ad, td = np.empty(4), np.empty(4), np.empty(2)
     delivered_into(acts.limits, state, 0, wl, al, wd, ad)
     assert all(np.array_equal(x, y) for x, y in zip(acts.outputs(state, wl, al), (wd, ad)))
-    d = np.empty(8)
-    lag_derivative_into(acts.limits, state, 0, wl, al, d, 0)
-    assert np.array_equal(acts.derivative(state, wl, al), d)
+    delivered_torque_into(acts.limits, state, 0, 4, tl, td)
+    assert np.array_equal(acts.torque(state, tl), td) and np.array_equal(td, state[8:])
+    d = np.empty(10)
+    lag_derivative_into(acts.limits, state, 0, wl, al, tl, d, 0)
+    assert np.array_equal(acts.derivative(state, wl, al, tl), d)
     # the sensor: the Python class and the kernel, on the same draws
     sensor = Sensor(noise_xi=0.01, noise_dxi=0.1, delay=2)
     sensor.reset(np.random.default_rng(6))
