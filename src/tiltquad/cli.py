@@ -251,6 +251,29 @@ def cmd_animate(args):
     return 0
 
 
+class _dask:
+    """``with _dask(args) as client``: the Dask client ``--dask-scheduler`` or ``--dask-local`` asks for
+    (None for neither), closed afterwards with the local cluster it started."""
+
+    def __init__(self, args):
+        self.args, self.client = args, None
+
+    def __enter__(self):
+        if self.args.dask_scheduler or self.args.dask_local:
+            from .campaign.runner import dask_client
+
+            self.client = dask_client(self.args.dask_scheduler, self.args.dask_local)
+        return self.client
+
+    def __exit__(self, *exc):
+        if self.client is not None:
+            cluster = self.client.cluster if self.args.dask_local else None
+            self.client.close()
+            if cluster is not None:
+                cluster.close()
+        return False
+
+
 def cmd_campaign(args):
     from . import campaigns
 
@@ -279,24 +302,14 @@ def cmd_campaign(args):
     if args.dask_scheduler or args.dask_local:
         require("distributed", "campaign", "campaign --dask-*")
     from .campaign import load_campaign, run_campaign
-    from .campaign.runner import dask_client
     from .outputs import prepare_dir
 
     plan = load_campaign(args.target, runs=args.runs)
     prepare_dir(args.out)
     if args.run_id is not None:
         return _campaign_one(plan, args.run_id, Path(args.out))
-    client = None
-    if args.dask_scheduler or args.dask_local:
-        client = dask_client(args.dask_scheduler, args.dask_local)
-    try:
+    with _dask(args) as client:
         table = run_campaign(plan, args.out, jobs=args.jobs, client=client, force_new=args.force_new)
-    finally:
-        if client is not None:
-            cluster = client.cluster if args.dask_local else None
-            client.close()
-            if cluster is not None:
-                cluster.close()
     statuses = table.column("status").to_pylist() if table.num_rows else []
     failed = sum(s != "ok" for s in statuses)
     print(f"{plan.spec.name}: {len(statuses)} runs in {Path(args.out) / 'runs.parquet'}, {failed} not ok")
@@ -370,19 +383,9 @@ def cmd_benchmark(args):
                          seed_start=args.seed_start)
     prepare_dir(args.out)
     from .benchmark import run as run_benchmark
-    from .campaign.runner import dask_client
 
-    client = None
-    if args.dask_scheduler or args.dask_local:
-        client = dask_client(args.dask_scheduler, args.dask_local)
-    try:
+    with _dask(args) as client:
         summary = run_benchmark(plan, args.out, jobs=args.jobs, client=client, force_new=args.force_new)
-    finally:
-        if client is not None:
-            cluster = client.cluster if args.dask_local else None
-            client.close()
-            if cluster is not None:
-                cluster.close()
     width = max(len(r["controller"]) for r in summary["ranking"])
     for r in summary["ranking"]:
         print(f"{r['rank']:2d}. {r['controller']:{width}s}  {r['passed']}/{r['runs']} runs passed")

@@ -16,9 +16,10 @@ from dataclasses import dataclass, field
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field
 
-from ..numbers import NonNegativeReal, PositiveReal, Real
+from ..campaign.spec import Bounds
+from ..numbers import NonNegativeReal, PositiveReal
 from ..registry import Registry
 
 
@@ -26,20 +27,8 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
-class Range(_Strict):
+class Range(Bounds):
     """A value drawn uniformly from ``[low, high]`` (the field's units)."""
-
-    low: Real
-    high: Real
-
-    @model_validator(mode="after")
-    def _order(self):
-        if self.low > self.high:
-            raise ValueError(f"low ({self.low}) is above high ({self.high})")
-        return self
-
-    def draw(self, rng):
-        return float(rng.uniform(self.low, self.high))
 
 
 class Outcome(enum.Enum):
@@ -403,6 +392,20 @@ class _Contact:
         return m, m["force_rms_error_n"], w
 
     @classmethod
+    def judge(cls, config, scenario, result, draws):
+        m, score, _ = cls._force(config, scenario, result, draws)
+        if not result.ok:
+            return Judgement(Outcome.STOPPED, None, m, [f"{result.status}: {result.message}"])
+        checks = cls._checks(config, m, draws) + cls._more_checks(config, m)
+        reasons = [why for ok, why in checks if not ok]
+        return Judgement(Outcome.FAIL if reasons else Outcome.PASS, score, m, reasons)
+
+    @staticmethod
+    def _more_checks(config, m):
+        """The task's own checks beyond the force's (none for the push)."""
+        return []
+
+    @classmethod
     def _checks(cls, config, m, draws):
         if m.get("first_contact_s") is None:
             return [(False, "the tool never touched the wall")]
@@ -437,15 +440,6 @@ class Push(_Contact):
         kind: Literal["push"] = "push"
         description: str = ""
 
-    @classmethod
-    def judge(cls, config, scenario, result, draws):
-        m, score, _ = cls._force(config, scenario, result, draws)
-        if not result.ok:
-            return Judgement(Outcome.STOPPED, None, m, [f"{result.status}: {result.message}"])
-        checks = cls._checks(config, m, draws)
-        reasons = [why for ok, why in checks if not ok]
-        return Judgement(Outcome.FAIL if reasons else Outcome.PASS, score, m, reasons)
-
 
 @TASKS.add
 class Slide(_Contact):
@@ -460,17 +454,12 @@ class Slide(_Contact):
         description: str = ""
         tangential_max_m: PositiveReal = 0.02          # m
 
-    @classmethod
-    def judge(cls, config, scenario, result, draws):
-        m, score, _ = cls._force(config, scenario, result, draws)
-        if not result.ok:
-            return Judgement(Outcome.STOPPED, None, m, [f"{result.status}: {result.message}"])
-        checks = cls._checks(config, m, draws)
-        if "tangential_rms_m" in m:
-            checks.append((m["tangential_rms_m"] <= config.tangential_max_m,
-                           f"tangential RMS error {m['tangential_rms_m']:.3g} m (> {config.tangential_max_m:g} m)"))
-        reasons = [why for ok, why in checks if not ok]
-        return Judgement(Outcome.FAIL if reasons else Outcome.PASS, score, m, reasons)
+    @staticmethod
+    def _more_checks(config, m):
+        if "tangential_rms_m" not in m:
+            return []
+        return [(m["tangential_rms_m"] <= config.tangential_max_m,
+                 f"tangential RMS error {m['tangential_rms_m']:.3g} m (> {config.tangential_max_m:g} m)")]
 
 
 #: A task section of a suite file: one of the registered task kinds.

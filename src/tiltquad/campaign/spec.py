@@ -18,11 +18,9 @@ class GridVary(_Strict):
     values: tuple[Union[Real, str], ...] = Field(min_length=1)
 
 
-class UniformVary(_Strict):
-    """A field drawn uniformly from [low, high] for each run."""
+class Bounds(_Strict):
+    """A range ``[low, high]`` (low <= high), drawn from uniformly (the benchmark's task ranges are these too)."""
 
-    field: str
-    distribution: Literal["uniform"]
     low: Real
     high: Real
 
@@ -31,6 +29,17 @@ class UniformVary(_Strict):
         if self.low > self.high:
             raise ValueError(f"low ({self.low}) is above high ({self.high})")
         return self
+
+    def draw(self, rng):
+        """A uniform draw from the range with the generator ``rng``."""
+        return float(rng.uniform(self.low, self.high))
+
+
+class UniformVary(Bounds):
+    """A field drawn uniformly from [low, high] for each run."""
+
+    field: str
+    distribution: Literal["uniform"]
 
 
 class NormalVary(_Strict):
