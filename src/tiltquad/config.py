@@ -5,6 +5,7 @@ checked, and an error names the field and the reason. Angles may be written
 as expressions of ``pi`` (``"3*pi/4"``).
 """
 
+import functools
 from typing import Annotated, Literal, Optional, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -292,16 +293,12 @@ def contact_step_needs(scenario, contact=None):
             for i, row in enumerate(contact.packed())]
 
 
-def _effective_mass(robot, xi, _cache={}):
-    # one Pinocchio model per robot and pose: campaigns and benchmarks validate many runs of one robot
+@functools.lru_cache(maxsize=64)
+def _effective_mass(robot, xi):
+    # one Pinocchio model per robot (frozen, hashable) and pose: campaigns and benchmarks validate many runs of one
     from .contact import effective_mass
 
-    key = (repr(robot), xi)
-    if key not in _cache:
-        if len(_cache) > 64:
-            _cache.clear()
-        _cache[key] = effective_mass(robot, xi)
-    return _cache[key]
+    return effective_mass(robot, xi)
 
 
 def contact_substeps_needed(data, source="benchmark"):

@@ -49,9 +49,15 @@ class ActuatorLimits(NamedTuple):
 
 
 @kernel(inline=True)
+def torque_offset(lim, n):
+    """Where the joint torque states start among the actuator states (with ``n`` rotors)."""
+    return (n if lim.tm > 0 else 0) + (n if lim.ts > 0 else 0)
+
+
+@kernel(inline=True)
 def n_states(lim, n):
     """Number of actuator states for ``n`` rotors."""
-    return (n if lim.tm > 0 else 0) + (n if lim.ts > 0 else 0) + (2 if lim.tj > 0 else 0)
+    return torque_offset(lim, n) + (2 if lim.tj > 0 else 0)
 
 
 @kernel(inline=True)
@@ -81,10 +87,6 @@ def start_states_into(lim, w_cmd, a_cmd, tau_cmd, states, o):
         states[j], states[j + 1] = tau_cmd[0], tau_cmd[1]
 
 
-@kernel(inline=True)
-def torque_offset(lim, n):
-    """Where the joint torque states start among the actuator states (with ``n`` rotors)."""
-    return (n if lim.tm > 0 else 0) + (n if lim.ts > 0 else 0)
 
 
 @kernel(inline=True)

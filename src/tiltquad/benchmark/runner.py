@@ -36,15 +36,15 @@ def run(controllers, out, suite="v1", tasks=None, tiers=None, seeds=None, seed_s
         controllers, suite=suite, tasks=tasks, tiers=tiers, seeds=seeds, seed_start=seed_start)
     from ..campaign import run_campaign
 
-    table = run_campaign(plan, out, jobs=jobs, client=client, progress=progress, force_new=force_new)
-    summary = summarize(plan, table.to_pylist())
+    rows = run_campaign(plan, out, jobs=jobs, client=client, progress=progress, force_new=force_new).to_pylist()
+    summary = summarize(plan, rows)
     from ..outputs import write_atomic
 
     write_atomic(Path(out) / "summary.json", lambda p: Path(p).write_text(json.dumps(summary, indent=1)))
     if report:
         from .report import write_benchmark_report
 
-        write_benchmark_report(Path(out), plan, summary, table.to_pylist())
+        write_benchmark_report(Path(out), plan, summary, rows)
     return summary
 
 
