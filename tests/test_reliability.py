@@ -682,3 +682,118 @@ def _parser_with(cli, func):
         return parser
 
     return build
+
+
+_RAISING_LAW = '''import numpy as np
+from tiltquad.kernel import controller_law
+
+
+@controller_law
+def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    for i in range(8):
+        f_qm[i] = h[i]
+    if params[0] == 1.0 and t >= 0.02:
+        raise ValueError("a law that raises")
+    if params[0] == 2.0 and t >= 0.02:
+        f_qm[int(params[1])] = 0.0  # past the end of f_qm (8,)
+    return 0
+'''
+
+
+@pytest.mark.parametrize("backend", ["compiled", "python"])
+def test_promise_no_silent_wrong_number_a_user_law_that_raises_or_writes_out_of_bounds_stops(tmp_path, backend):
+    from tiltquad.assemble import make_controller, run_scenario
+    from tiltquad.config import load_scenario
+    from tiltquad.dynamics import Dynamics
+    from tiltquad.robot import Robot
+
+    module = f"raising_{backend}"  # one module name per test: a name is imported once per process
+    (tmp_path / f"{module}.py").write_text(_RAISING_LAW)
+    for params, ends in (([1.0, 0.0], "raised"), ([2.0, 1e6], "raised"), ([0.0, 0.0], "ok")):
+        path = _scenario(tmp_path, "law.toml", duration=0.05,
+                         controller={"kind": "compiled", "law": f"{module}.py:law", "params": params})
+        result = run_scenario(load_scenario(path), backend=backend)
+        if ends == "ok":
+            assert result.status == "ok", result.message
+        else:  # stopped at the first sample at or after 0.02 s, and saying why
+            assert result.status == "control_failed" and "law raised an exception" in result.message, result.message
+            assert result.message.startswith("stopped at t = 0.0200 s")
+    # a trusted law, unchecked, runs as compiled (and is not guarded)
+    data = tomllib.loads(path.read_text())
+    data["controller"]["checked"] = False
+    import tomli_w
+
+    path.write_text(tomli_w.dumps(data))
+    scenario = load_scenario(path)
+    controller = make_controller(scenario.controller, Dynamics(Robot()), base_dir=tmp_path)
+    assert not hasattr(controller.law, "guarded_law") and run_scenario(scenario, backend=backend).status == "ok"
+
+
+def test_promise_nothing_lost_an_interrupted_run_keeps_its_samples_on_both_paths(monkeypatch):
+    from tiltquad.control import BacksteppingController, Controller
+    from tiltquad.dynamics import Dynamics
+    from tiltquad.errors import RunInterrupted
+    from tiltquad.reference import Setpoint
+    from tiltquad.robot import Robot
+    from tiltquad.sim import Plant, compiled, simulate
+
+    r = Robot()
+    xi0 = np.array([0, 0, -8, 0, 0, 0, 3 * np.pi / 4, np.pi / 2])
+    inner = BacksteppingController(Dynamics(r))
+
+    class Stopped(Controller):  # a Python controller: Ctrl-C lands at 0.05 s
+        def reset(self, sample_time):
+            super().reset(sample_time)
+            inner.reset(sample_time)
+
+        def compute(self, t, xi, dxi, ref):
+            if t >= 0.05:
+                raise KeyboardInterrupt
+            return inner.compute(t, xi, dxi, ref)
+
+    args = {"xi0": xi0, "duration": 0.2, "sample_time": 1e-3}
+    with pytest.raises(RunInterrupted) as caught:
+        simulate(Plant(r), Stopped(Dynamics(r)), Setpoint(xi0 + 0.1), **args)
+    result = caught.value.result
+    assert result.status == "interrupted" and result.samples == 50 and np.all(np.isfinite(result.xi))
+    assert "stopped at t = 0.0500 s: interrupted" in result.message
+
+    real = compiled.run_loop
+
+    def signalled(*a):  # SIGINT while the compiled loop runs: held until its result is built
+        out = real(*a)
+        signal.raise_signal(signal.SIGINT)
+        return out
+
+    monkeypatch.setattr(compiled, "run_loop", signalled)
+    with pytest.raises(RunInterrupted) as caught:
+        simulate(Plant(r), BacksteppingController(Dynamics(r)), Setpoint(xi0 + 0.1), **args)
+    assert caught.value.result.status == "ok" and caught.value.result.samples == 201
+
+
+def test_promise_nothing_lost_run_saves_an_interrupted_run_and_sigterm_is_an_interrupt(tmp_path, monkeypatch, capsys):
+    import tiltquad.assemble as assemble
+    import tiltquad.cli as cli
+    from tiltquad.errors import RunInterrupted
+
+    real = assemble.run_scenario
+
+    def interrupted_run(scenario, **kw):
+        result = real(scenario, **kw)
+        result.status = "interrupted"
+        raise RunInterrupted(result)
+
+    monkeypatch.setattr(assemble, "run_scenario", interrupted_run)
+    path = _scenario(tmp_path, duration=0.05)
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 130
+    assert "is saved" in capsys.readouterr().err and (tmp_path / "o" / "result.npz").exists()
+
+    def terminated(args):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)
+        return 0
+
+    monkeypatch.setattr(cli, "build_parser", _parser_with(cli, terminated))
+    before = signal.getsignal(signal.SIGTERM)
+    assert main(["scenario", "list"]) == 130 and "interrupted" in capsys.readouterr().err
+    assert signal.getsignal(signal.SIGTERM) is before  # the test process's own handler is back

@@ -88,14 +88,18 @@ def summary_table(doc):
 def cmd_run(args):
     from . import scenarios
     from .assemble import run_scenario
+    from .errors import RunInterrupted
     from .metrics import rms, settling_time
     from .outputs import prepare_dir, save_files
 
     scenario = scenarios.find(args.file)
     out = prepare_dir(args.out or f"out/{scenario.name}")
     progress = _RunProgress(scenario.name)
+    stopped = None  # a Ctrl-C or SIGTERM: the samples before it are saved, then exit 130
     try:
         result = run_scenario(scenario, progress=progress)
+    except RunInterrupted as exc:
+        result, stopped = exc.result, exc
     finally:
         progress.close()
     writers = {"result.npz": result.save_npz}
@@ -115,6 +119,9 @@ def cmd_run(args):
         if scenario.contact.surfaces:
             print(_contact_line(scenario, result))
     print("signals: " + ", ".join(str(p) for p in paths))
+    if stopped is not None:
+        print(f"interrupted: the run as far as it got ({result.samples} samples) is saved", file=sys.stderr)
+        return 130
     return 0 if result.ok else 1
 
 
@@ -499,6 +506,20 @@ def _quiet_stdout():
         pass
 
 
+def _terminate_as_interrupt():
+    """SIGTERM (a scheduler's or ``kill``'s stop) as a Ctrl-C: the command keeps what it computed
+    and exits 130, instead of dying at once with 143 and no word."""
+    import signal
+    import threading
+
+    def stop(number, frame):
+        raise KeyboardInterrupt
+
+    if threading.current_thread() is threading.main_thread():
+        return signal.signal(signal.SIGTERM, stop)
+    return None
+
+
 def main(argv=None):
     """Run the command; returns its exit code (see the module)."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -512,6 +533,18 @@ def main(argv=None):
     if getattr(args, "jobs", 1) is not None and getattr(args, "jobs", 1) < 1:
         print("error: --jobs: must be >= 1", file=sys.stderr)
         return 2
+    previous = _terminate_as_interrupt()
+    try:
+        return _command(args, debug)
+    finally:
+        if previous is not None:
+            import signal
+
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _command(args, debug):
+    """Run the parsed command; returns its exit code, every failure mapped to its code (see the module)."""
     from .outputs import OutputError
 
     try:

@@ -30,6 +30,19 @@ class UnreachableReference(UserError):
         self.index = index
 
 
+class RunInterrupted(KeyboardInterrupt):
+    """A run stopped by Ctrl-C or SIGTERM, with what it had computed: ``result``, a
+    :class:`~tiltquad.sim.SimResult` of status ``interrupted`` (the samples before the signal).
+
+    A :class:`KeyboardInterrupt`, so that whatever stops on an interruption (a campaign) still does;
+    a caller that can save the partial run (``tiltquad run``) catches this one.
+    """
+
+    def __init__(self, result):
+        super().__init__(result.message)
+        self.result = result
+
+
 def interrupted(exc):
     """Whether ``exc`` is, or was raised because of, a Ctrl-C (:class:`KeyboardInterrupt`).
 
@@ -44,3 +57,42 @@ def interrupted(exc):
         seen.add(id(exc))
         exc = exc.__cause__ or exc.__context__
     return False
+
+
+def deferred_interrupts():
+    """A context that holds SIGINT and SIGTERM back while compiled code runs.
+
+    Compiled code cannot be stopped midway, and a signal raised as it returns would discard what it
+    returned. Inside the context a signal is only noted in the list it yields; the caller keeps its
+    results, then calls :func:`redeliver` with that list after the context, which hands the first
+    signal to the handler that was there before (a Ctrl-C's KeyboardInterrupt, a campaign's stop).
+    Outside the main thread, where handlers cannot be set, it holds nothing.
+    """
+    import signal
+    import threading
+    from contextlib import contextmanager
+
+    @contextmanager
+    def hold():
+        came, previous = [], {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                try:
+                    previous[sig] = signal.signal(sig, lambda number, frame: came.append(number))
+                except (ValueError, OSError):  # pragma: no cover - a platform without the signal
+                    pass
+        try:
+            yield came
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+
+    return hold()
+
+
+def redeliver(came):
+    """Raise again the first signal :func:`deferred_interrupts` held (nothing if none came)."""
+    if came:
+        import signal
+
+        signal.raise_signal(came[0])

@@ -146,6 +146,43 @@ def first_class(law, signature):
     return CompileResultWAP(overloads[signature.args])
 
 
+#: What a guarded law returns when its body raised (an index out of bounds, under bounds checks, included).
+LAW_RAISED = -(2 ** 62)
+
+_GUARD = """def guard({args}):
+    try:
+        return inner({args})
+    except Exception:
+        return raised
+"""
+
+
+def guarded(law, signature, *, boundscheck=True):
+    """A user's compiled law made safe for the compiled loop: same signature, never raises.
+
+    A law called through a function pointer cannot raise: Numba prints "Exception ignored" and
+    returns 0, so a law that fails would look like one that succeeded. The guard compiles the
+    law again from its Python source, with bounds checks unless ``boundscheck=False`` (a law
+    that writes past an array's end raises instead of corrupting memory), calls it directly and
+    returns :data:`LAW_RAISED` for any exception. The guard itself is compiled without on-disk
+    caching (Numba's cache index does not tell a bounds-checked build from a plain one), about a
+    second per law and process.
+
+    Raises
+    ------
+    TypeError
+        If ``law`` is not a Numba-compiled function with exactly this signature.
+    """
+    first_class(law, signature)  # the signature check, with its message
+    inner = njit(signature, boundscheck=True, error_model="numpy")(law.py_func) if boundscheck else law
+    args = ", ".join(f"a{i}" for i in range(len(signature.args)))
+    space = {"inner": inner, "raised": LAW_RAISED}
+    exec(compile(_GUARD.format(args=args), f"<guard of {law.py_func.__qualname__}>", "exec"), space)  # noqa: S102
+    guard = njit(signature, error_model="numpy")(space["guard"])
+    guard.guarded_law = law
+    return guard
+
+
 def contiguous(array, shape=None, name="array", finite=True):
     """``array`` as a C-contiguous float64 array of ``shape`` (None: any; -1 in it: any length there).
 

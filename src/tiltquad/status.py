@@ -23,6 +23,7 @@ class Status(StrEnum):
     UNREACHABLE_REFERENCE = "unreachable_reference"
     CONTROL_FAILED = "control_failed"
     CRASHED = "crashed"
+    INTERRUPTED = "interrupted"
 
 
 class Stop(IntEnum):
@@ -35,6 +36,8 @@ class Stop(IntEnum):
     REFERENCE_ENDS = 4
     CONTROL_FAILED = 5
     CRASHED = 6
+    LAW_RAISED = 7
+    INTERRUPTED = 8
 
 
 #: Stop code -> (status, reason). Reasons with fields are filled by :func:`stop_message`.
@@ -47,6 +50,10 @@ STOPS = {
     Stop.CONTROL_FAILED: (Status.CONTROL_FAILED, "controller failed: its law returned a non-zero code or a non-finite "
                                                  "F_QM {detail}"),
     Stop.CRASHED: (Status.CRASHED, "{detail}"),
+    Stop.LAW_RAISED: (Status.CONTROL_FAILED, "controller failed: its compiled law raised an exception (an index out "
+                                             "of bounds, under its bounds checks, or a raise); call the law from "
+                                             "Python with this sample's inputs to see the traceback"),
+    Stop.INTERRUPTED: (Status.INTERRUPTED, "interrupted (Ctrl-C or SIGTERM){detail}; the samples before are kept"),
 }
 
 

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from ..kernel import CONTROLLER_SIGNATURE, contiguous, first_class
+from ..kernel import CONTROLLER_SIGNATURE, LAW_RAISED, contiguous, first_class, guarded
 
 
 class _Strict(BaseModel):
@@ -125,13 +125,23 @@ class CompiledController(Controller):
     params : array_like (p,)
     state : array_like (m,)
         The state at the start of every run (copied at :meth:`reset`).
+    checked : bool
+        For a law that is not tiltquad's own: compile it again with bounds checks and a guard, so
+        that an index out of bounds or a raise stops the run as ``control_failed`` (the law
+        raised) instead of corrupting memory or passing unseen (:func:`tiltquad.kernel.guarded`).
+        ``False`` runs a trusted law as compiled, a little faster.
     """
 
     law = None
 
-    def __init__(self, model, law=None, params=(), state=()):
+    def __init__(self, model, law=None, params=(), state=(), checked=True):
         super().__init__(model)
-        self.law = law if law is not None else type(self).law
+        law = law if law is not None else type(self).law
+        first_class(law, CONTROLLER_SIGNATURE)
+        ours = (getattr(getattr(law, "py_func", None), "__module__", "") or "").startswith("tiltquad.")
+        self.law = law if ours or not checked else guarded(law, CONTROLLER_SIGNATURE)
+        #: The law's return code at the last :meth:`compute` (0: it succeeded).
+        self.code = 0
         self.function = first_class(self.law, CONTROLLER_SIGNATURE)
         self.params = contiguous(np.atleast_1d(np.asarray(params, dtype=float)) if len(params) else np.zeros(1),
                                  name="controller.params")
@@ -157,6 +167,7 @@ class CompiledController(Controller):
                         contiguous(ref.dx1d, (8,), "dx1d"), contiguous(ref.ddx1d, (8,), "ddx1d"),
                         np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(h, dtype=float), ach, self.params,
                         self.state, f_qm, s)
+        self.code = int(code)
         if code != 0:
             f_qm[:] = np.nan
         return ControlOutput(f_qm, s)

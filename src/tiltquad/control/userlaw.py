@@ -73,11 +73,14 @@ class UserLawController(CompiledController):
         law: str
         params: tuple[Real, ...] = ()
         state: tuple[Real, ...] = ()
+        #: Bounds checks and an exception guard around the law (an index out of bounds or a raise
+        #: stops the run as control_failed); false runs a trusted law as compiled, a little faster.
+        checked: bool = True
 
     @classmethod
     def from_config(cls, config, model, base_dir=None):
         law = load_law(config.law, base_dir)
         try:
-            return cls(model, law=law, params=config.params, state=config.state)
+            return cls(model, law=law, params=config.params, state=config.state, checked=config.checked)
         except TypeError as exc:
             raise ValueError(f"controller.law: {exc}") from None

@@ -31,7 +31,7 @@ from ..control.force import S_LATCHED, force_action_into, force_reference_into
 from ..dynamics import body_wrench_into, generalized_force_into
 from ..fast.manipulator import (body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into,
                                tool_jacobian_into, tool_point_into)
-from ..kernel import kernel
+from ..kernel import LAW_RAISED, kernel
 from ..rotations import body_rate_inverse, euler_matrix
 from ..sensing import measure_force_into, measure_into
 from ..status import STAGE_INSET, Stop
@@ -41,6 +41,7 @@ from .integrators import combine_into, stage_input_into, stage_time
 from .records import (ACTUATORS, CONTROLLER, RESIDUAL, WRENCH, P, CompiledRun, PlantPack, ReferencePack,  # noqa: F401
                       SensorPack, StepPack, Work, new_work)
 _REFERENCE_ENDS, _CONTROL_FAILED, _CRASHED = int(Stop.REFERENCE_ENDS), int(Stop.CONTROL_FAILED), int(Stop.CRASHED)
+_LAW_RAISED = int(Stop.LAW_RAISED)
 
 
 @kernel(inline=True)
@@ -200,6 +201,8 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
             force_reference_into(force_params, force_state, Ts, xm, dxm, f_m, r_x, r_dx, r_ddx)
             failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_qm,
                               s_log)
+            if failed == LAW_RAISED:
+                return _LAW_RAISED, done
             if force_on and force_state[S_LATCHED] != 0.0:  # the tool's Jacobian at the measured state, by the
                 # controller's model (force_action_into uses it from the first contact on)
                 for i in range(8):

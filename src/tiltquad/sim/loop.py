@@ -19,7 +19,7 @@ import numpy as np
 from ..actuation import Actuation, CompiledAllocation
 from ..control import CompiledController
 from ..dynamics import Dynamics
-from ..errors import interrupted
+from ..errors import RunInterrupted, deferred_interrupts, redeliver
 from ..reference import ReferenceTable
 from ..sensing import Sensor
 from ..status import Status, Stop, stop_message
@@ -89,8 +89,9 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     # The compiled loop writes every row it keeps (rows past a stop are cut off below), so it
     # skips the NaN fill.
     logs = new_logs(n, n_rotors, fill=None if compiled else np.nan)
+    came = []  # signals the compiled loop held back, raised again once its result is built
     if compiled:
-        status, message, done = _compiled(plant, compiled_inputs(plant, controller, setup, sample_time, sensor,
+        status, message, done, came = _compiled(plant, compiled_inputs(plant, controller, setup, sample_time, sensor,
                                                                  force_control=force_control), logs)
         log = logs._asdict()
     else:
@@ -104,7 +105,14 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     meta = dict(meta or {})
     meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration,
                 backend="compiled" if compiled else "python")
-    return SimResult(status, message, signals, meta)
+    result = SimResult(status, message, signals, meta)
+    if status == Status.INTERRUPTED:
+        raise RunInterrupted(result)
+    try:
+        redeliver(came)
+    except KeyboardInterrupt:
+        raise RunInterrupted(result) from None
+    return result
 
 
 class Setup(NamedTuple):
@@ -278,20 +286,15 @@ def _compiled(plant, run, logs):
     from . import compiled as loop
 
     sample_time, n_steps = run.step.Ts, run.step.n_steps
-    try:
-        with compile_note(loop.run_loop, "the simulation loop"):
-            code, done, y = loop.run_loop(*run[:8], logs)
-    except SystemError as exc:
-        if interrupted(exc):  # Ctrl-C during the compiled loop: an interruption, not an internal error
-            raise KeyboardInterrupt from None
-        raise
+    with compile_note(loop.run_loop, "the simulation loop"), deferred_interrupts() as came:
+        code, done, y = loop.run_loop(*run[:8], logs)
     # Leave the plant as the Python loop would: carrying, if a sample at or past t_attach got as far
     # as the pick-up (the last such sample is the one that failed its control, or the last one logged).
-    last = done if code == Stop.CONTROL_FAILED else done - 1
+    last = done if code in (Stop.CONTROL_FAILED, Stop.LAW_RAISED) else done - 1
     if plant.payload is not None and last >= 0 and carrying_at(last * sample_time, float(plant.payload.t_attach)):
         plant.attach_payload()
     if code == Stop.NONE:
-        return Status.OK, f"completed {n_steps * sample_time:g} s ({done} samples)", done
+        return Status.OK, f"completed {n_steps * sample_time:g} s ({done} samples)", done, came
     t_stop = done * sample_time
     detail = ""
     if code == Stop.CRASHED:
@@ -299,4 +302,4 @@ def _compiled(plant, run, logs):
 
         detail = plant.contact_message(y[:8][PIN_ORDER], y[8:16][PIN_ORDER])
     status, message = stop_message(code, t_stop, theta=float(y[4]), reference=run.reference_message, detail=detail)
-    return status, message, done
+    return status, message, done, came

@@ -8,6 +8,8 @@ two paths is only who composes the kernels and whose rigid-body dynamics (Pinocc
 import numpy as np
 
 from ..dynamics import body_wrench, generalized_force
+from ..errors import interrupted
+from ..kernel import LAW_RAISED
 from ..status import STAGE_INSET, Status, Stop, stop_message
 from .checks import carrying_at, state_stop
 from .integrators import rk_step
@@ -48,72 +50,82 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
     ctrl_actuation = plant.actuation if ctrl_actuation is None else ctrl_actuation
     w_l = alpha_l = achieved = None
     done = 0
-    for k in range(n):
-        xi, dxi = y[:8], y[8:16]
-        code = state_stop(y)
-        if code != Stop.NONE:
-            status, message = stop_message(code, t[k], theta=float(xi[4]))
-            break
-        if k >= table.valid:
-            status, message = stop_message(Stop.REFERENCE_ENDS, t[k], reference=table.message)
-            break
-        if plant.payload is not None and not plant.carrying and carrying_at(t[k], float(plant.payload.t_attach)):
-            plant.attach_payload()
-        if plant.ground is not None or len(plant.surfaces):
-            contact = plant.contact_message(xi, dxi)
-            if contact:
-                status, message = stop_message(Stop.CRASHED, t[k], detail=contact)
+    try:  # a Ctrl-C or SIGTERM keeps the samples logged before it (rows below `done` are whole)
+        for k in range(n):
+            xi, dxi = y[:8], y[8:16]
+            code = state_stop(y)
+            if code != Stop.NONE:
+                status, message = stop_message(code, t[k], theta=float(xi[4]))
                 break
-        ref = table.sample(k)
-        xi_m, dxi_m = (xi.copy(), dxi.copy()) if sensor is None else sensor.measure(xi, dxi)
-        f_c = plant.contact_force(xi, dxi)
-        f_m = f_c.copy() if sensor is None else sensor.measure_force(f_c)
-        if force_control is not None:
-            ref = force_control.shape(sample_time, xi_m, dxi_m, f_m, ref)
-        log_row = {"xi_meas": xi_m, "dxi_meas": dxi_m, "f_contact": f_c, "f_contact_meas": f_m}
-        if takes_achieved:
-            out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref, achieved=achieved)
-        else:
-            out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref)
-        f_qm = np.asarray(out.f_qm, dtype=float)
-        if force_control is not None and force_control.active and f_qm.shape == (8,):
-            f_qm = force_control.act(dxi_m, f_m, controller.model.tool_jacobian(xi_m)[1], f_qm)
-        if f_qm.shape != (8,) or not np.all(np.isfinite(f_qm)):
-            status, message = stop_message(Stop.CONTROL_FAILED, t[k], detail=f"({f_qm!r})")
-            break
-        wrench, tau = body_wrench(xi_m, f_qm)  # the controller maps F_QM with the attitude it measures
-        if k == 0:
-            w_now = alpha_now = None
-        else:
-            w_now, alpha_now = acts.outputs(y[16:], w_l, alpha_l)
-        w, alpha = allocation.allocate(wrench, w_now, alpha_now)
-        w_l, alpha_l, tau_l = acts.limit(w, alpha, tau)
-        sat = acts.saturated(w_l, alpha_l, tau, alpha_now)
-        if lagged and k == 0:
-            y = np.concatenate([y, acts.initial_state(w_l, alpha_l, tau_l)])
-        w_d, alpha_d = acts.outputs(y[16:], w_l, alpha_l)
-        tau_d = acts.torque(y[16:], tau_l) if lagged else tau_l
-        # what the commands achieve (the controller's model, measured attitude; fed back at the next
-        # sample) and what the actuators deliver now (the plant's rotors, true attitude)
-        achieved = generalized_force(xi_m, ctrl_actuation.wrench(w_l, alpha_l), tau_l)
-        delivered = generalized_force(xi, plant.actuation.wrench(w_d, alpha_d), tau_d)
-        log_row.update(f_qm_achieved=achieved, f_qm_delivered=delivered, sat_w=sat[0], sat_alpha=sat[1], sat_tau=sat[2],
-                       alloc_status=getattr(allocation, "status", 0))
-        log_row.update(w_act=w_d, alpha_act=alpha_d, tau_act=tau_d, xi=xi, dxi=dxi, x1d=ref.x1d, dx1d=ref.dx1d,
-                       ddx1d=ref.ddx1d, e1=ref.x1d - xi, f_qm=f_qm, f_q=wrench, tau=tau, w=w, alpha=alpha,
-                       wind=plant.wind.force(t[k], xi, dxi), xi_e=plant.kinematics.tool_coordinates(xi),
-                       xi_ed=plant.kinematics.tool_coordinates(table.x1d[k]))
-        if out.s is not None:
-            log_row["s"] = out.s
-        for name, value in log_row.items():
-            logs[name][k] = value
-        done = k + 1
-        if k == n_steps:
-            break
-        held = None if lagged else plant.actuation.wrench(w_l, alpha_l)
-        rhs = _rhs(plant, w_l, alpha_l, held, tau_l)
-        for j in range(substeps):
-            y = rk_step(rhs, t[k] + j * h, y, h, tableau, STAGE_INSET)
-        if progress is not None and k % 1000 == 0:
-            progress(k, n)
+            if k >= table.valid:
+                status, message = stop_message(Stop.REFERENCE_ENDS, t[k], reference=table.message)
+                break
+            if plant.payload is not None and not plant.carrying and carrying_at(t[k], float(plant.payload.t_attach)):
+                plant.attach_payload()
+            if plant.ground is not None or len(plant.surfaces):
+                contact = plant.contact_message(xi, dxi)
+                if contact:
+                    status, message = stop_message(Stop.CRASHED, t[k], detail=contact)
+                    break
+            ref = table.sample(k)
+            xi_m, dxi_m = (xi.copy(), dxi.copy()) if sensor is None else sensor.measure(xi, dxi)
+            f_c = plant.contact_force(xi, dxi)
+            f_m = f_c.copy() if sensor is None else sensor.measure_force(f_c)
+            if force_control is not None:
+                ref = force_control.shape(sample_time, xi_m, dxi_m, f_m, ref)
+            log_row = {"xi_meas": xi_m, "dxi_meas": dxi_m, "f_contact": f_c, "f_contact_meas": f_m}
+            if takes_achieved:
+                out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref, achieved=achieved)
+            else:
+                out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref)
+            f_qm = np.asarray(out.f_qm, dtype=float)
+            if force_control is not None and force_control.active and f_qm.shape == (8,):
+                f_qm = force_control.act(dxi_m, f_m, controller.model.tool_jacobian(xi_m)[1], f_qm)
+            if getattr(controller, "code", 0) == LAW_RAISED:
+                status, message = stop_message(Stop.LAW_RAISED, t[k])
+                break
+            if f_qm.shape != (8,) or not np.all(np.isfinite(f_qm)):
+                status, message = stop_message(Stop.CONTROL_FAILED, t[k], detail=f"({f_qm!r})")
+                break
+            wrench, tau = body_wrench(xi_m, f_qm)  # the controller maps F_QM with the attitude it measures
+            if k == 0:
+                w_now = alpha_now = None
+            else:
+                w_now, alpha_now = acts.outputs(y[16:], w_l, alpha_l)
+            w, alpha = allocation.allocate(wrench, w_now, alpha_now)
+            w_l, alpha_l, tau_l = acts.limit(w, alpha, tau)
+            sat = acts.saturated(w_l, alpha_l, tau, alpha_now)
+            if lagged and k == 0:
+                y = np.concatenate([y, acts.initial_state(w_l, alpha_l, tau_l)])
+            w_d, alpha_d = acts.outputs(y[16:], w_l, alpha_l)
+            tau_d = acts.torque(y[16:], tau_l) if lagged else tau_l
+            # what the commands achieve (the controller's model, measured attitude; fed back at the next
+            # sample) and what the actuators deliver now (the plant's rotors, true attitude)
+            achieved = generalized_force(xi_m, ctrl_actuation.wrench(w_l, alpha_l), tau_l)
+            delivered = generalized_force(xi, plant.actuation.wrench(w_d, alpha_d), tau_d)
+            log_row.update(f_qm_achieved=achieved, f_qm_delivered=delivered, sat_w=sat[0], sat_alpha=sat[1], sat_tau=sat[2],
+                           alloc_status=getattr(allocation, "status", 0))
+            log_row.update(w_act=w_d, alpha_act=alpha_d, tau_act=tau_d, xi=xi, dxi=dxi, x1d=ref.x1d, dx1d=ref.dx1d,
+                           ddx1d=ref.ddx1d, e1=ref.x1d - xi, f_qm=f_qm, f_q=wrench, tau=tau, w=w, alpha=alpha,
+                           wind=plant.wind.force(t[k], xi, dxi), xi_e=plant.kinematics.tool_coordinates(xi),
+                           xi_ed=plant.kinematics.tool_coordinates(table.x1d[k]))
+            if out.s is not None:
+                log_row["s"] = out.s
+            for name, value in log_row.items():
+                logs[name][k] = value
+            done = k + 1
+            if k == n_steps:
+                break
+            held = None if lagged else plant.actuation.wrench(w_l, alpha_l)
+            rhs = _rhs(plant, w_l, alpha_l, held, tau_l)
+            for j in range(substeps):
+                y = rk_step(rhs, t[k] + j * h, y, h, tableau, STAGE_INSET)
+            if progress is not None and k % 1000 == 0:
+                progress(k, n)
+    except KeyboardInterrupt:
+        status, message = stop_message(Stop.INTERRUPTED, t[min(done, n - 1)])
+    except SystemError as exc:  # the signal landed in a compiled kernel the loop called
+        if not interrupted(exc):
+            raise
+        status, message = stop_message(Stop.INTERRUPTED, t[min(done, n - 1)])
     return status, message, done
