@@ -240,3 +240,44 @@ def test_a_payload_can_be_varied_from_a_base_without_one(tmp_path):
     assert [r["status"] for r in rows] == ["ok", "ok"]
     shipped = load_campaign("bc-vs-bstsmc-wind", runs=2).scenario_of(0)
     assert shipped.payload.t_attach == 12.5 and 0.02 <= shipped.payload.mass <= 0.3
+
+
+def test_a_campaign_on_a_full_disk_keeps_its_rows_writes_its_table_elsewhere_and_resumes(campaign_file, serial_table,
+                                                                                          tmp_path, monkeypatch,
+                                                                                          capsys):
+    import errno
+
+    import tiltquad.outputs as outputs
+    from tiltquad.cli import main
+    from tiltquad.campaign import runner
+
+    out = tmp_path / "full"
+    real_fsync, real_write = os.fsync, outputs.write_atomic
+    rows_synced = []
+
+    def fsync(fd):  # the disk fills after the third row
+        if len(rows_synced) >= 3:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        rows_synced.append(fd)
+        real_fsync(fd)
+
+    def write_atomic(path, write):  # nor does the table fit there any more
+        if os.path.dirname(path) == str(out):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_write(path, write)
+
+    monkeypatch.setattr(runner.os, "fsync", fsync)
+    monkeypatch.setattr(outputs, "write_atomic", write_atomic)
+    code = main(["campaign", str(campaign_file), "--out", str(out), "--jobs", "1"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 3 and len(err) == 1 and "No space left on device" in err[0], err
+    kept = len(runner.read_rows(out / "rows.jsonl"))  # the rows written before the disk was full, at least 3
+    assert kept >= 3 and f"so it stopped; the {kept} runs done are kept in it" in err[0], err
+    assert "tiltquad-saved-" in err[0] and "runs.parquet" in err[0], err  # the table, elsewhere
+    monkeypatch.undo()  # room again: the same command resumes and completes, rows as a run without a fault
+    assert main(["campaign", str(campaign_file), "--out", str(out), "--jobs", "1"]) == 0
+    import pyarrow.parquet as pq
+
+    rows = pq.read_table(out / "runs.parquet").to_pylist()
+    assert [r["run_id"] for r in rows] == list(range(6))
+    assert [r["status"] for r in rows] == [r["status"] for r in serial_table]

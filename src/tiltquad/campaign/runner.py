@@ -195,13 +195,18 @@ def _check_identity(out, ident, force_new):
     ident_path.write_text(json.dumps(ident, indent=1))
 
 
-def write_table(rows, out_dir):
-    """Write ``runs.parquet`` and ``runs.csv`` (one row per run, sorted by run id)."""
+def write_table(rows, out_dir, fallback=True):
+    """Write ``runs.parquet`` and ``runs.csv`` (one row per run, sorted by run id), each whole or absent.
+
+    A file that cannot be written there (a full disk) goes to a fallback folder and
+    :class:`~tiltquad.outputs.OutputError` names it (``fallback=False``: the OSError is raised).
+    """
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError:
         raise ConfigError("campaign: install the 'campaign' extra (pyarrow) to write the results table") from None
+    from ..outputs import save_files, write_atomic
 
     ordered = [rows[k] for k in sorted(rows)]
     columns = []
@@ -210,8 +215,13 @@ def write_table(rows, out_dir):
             if key not in columns:
                 columns.append(key)
     table = pa.table({c: [row.get(c) for row in ordered] for c in columns}) if ordered else pa.table({})
-    pq.write_table(table, Path(out_dir) / "runs.parquet")
-    _write_csv(columns, ordered, Path(out_dir) / "runs.csv")
+    writers = {"runs.parquet": lambda path: pq.write_table(table, path),
+               "runs.csv": lambda path: _write_csv(columns, ordered, path)}
+    if fallback:
+        save_files(writers, out_dir)
+    else:
+        for name, write in writers.items():
+            write_atomic(Path(out_dir) / name, write)
     return table
 
 
@@ -321,7 +331,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
     force_new : bool
         Start afresh in a folder that holds another campaign (its files are renamed ``*.old-<time>``).
     """
-    from ..outputs import prepare_dir
+    from ..outputs import OutputError, prepare_dir
 
     out = prepare_dir(out_dir)
     ident = plan.identity()
@@ -347,18 +357,26 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         not_ok = getattr(plan, "not_ok", lambda row: row["status"] != "ok")
         # SIGTERM ends the campaign as Ctrl-C does: the rows so far are kept and the table written
         stop = _Interrupts()
+        lost = None  # the OSError that stopped the campaign's record, if one did
         try:
             with stop, TaskRunner(jobs=jobs, client=client) as runner, open(rows_path, "a") as fh:
                 runner.submit_from((task[0], plan.row_function, (task,)) for task in tasks)
                 for _, row in runner.results():
                     if row["run_id"] in rows:
                         continue  # a retried task that finished twice: keep the first
-                    fh.write(json.dumps(row) + "\n")
-                    fh.flush()
-                    os.fsync(fh.fileno())
+                    try:
+                        fh.write(json.dumps(row) + "\n")
+                        fh.flush()
+                        os.fsync(fh.fileno())
+                    except OSError as exc:  # a full disk: stop here; the rows written stay, the table follows
+                        lost = exc
+                        break
                     rows[row["run_id"]] = row
                     if time.perf_counter() - last_table > TABLE_EVERY_S:
-                        write_table(current(), out)  # the table follows the runs, not only at the end
+                        try:  # the table follows the runs, not only at the end (the last write reports)
+                            write_table(current(), out, fallback=False)
+                        except OSError:
+                            pass
                         last_table = time.perf_counter()
                     failed += bool(not_ok(row))
                     shown.set_postfix_str(f"{failed} not ok", refresh=False)
@@ -368,5 +386,14 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
             shown.close()
             # the file is the record (a signal may land between its write and the dict's update)
             rows = read_rows(rows_path)
-            table = write_table(current(), out)
+            try:
+                table, where = write_table(current(), out), "in the table beside it"
+            except OutputError as exc:
+                if lost is None:
+                    raise
+                table, where = None, f"in a table elsewhere ({exc})"
+    if lost is not None:
+        raise OutputError(f"campaign: could not write {rows_path} ({lost.strerror or lost}), so it stopped; the "
+                          f"{len(current())} runs done are kept in it and {where}; make room and run the same command "
+                          f"again to resume")
     return table
