@@ -281,3 +281,25 @@ def test_a_campaign_on_a_full_disk_keeps_its_rows_writes_its_table_elsewhere_and
     rows = pq.read_table(out / "runs.parquet").to_pylist()
     assert [r["run_id"] for r in rows] == list(range(6))
     assert [r["status"] for r in rows] == [r["status"] for r in serial_table]
+
+
+def test_a_resume_checks_only_the_runs_not_checked_before(campaign_file, tmp_path, monkeypatch):
+    from tiltquad.campaign.plan import CampaignPlan
+    from tiltquad.cli import main
+
+    starts = []
+    real = CampaignPlan.check_runs
+
+    def spy(self, start=0):
+        starts.append(start)
+        return real(self, start)
+
+    monkeypatch.setattr(CampaignPlan, "check_runs", spy)
+    out = tmp_path / "c"
+    argv = ["campaign", str(campaign_file), "--out", str(out), "--jobs", "1"]
+    assert main(argv + ["--runs", "4"]) == 0 and starts == [0]  # a new folder: every run checked
+    assert main(argv + ["--runs", "4"]) == 0 and starts[-1] == 4  # resumed: none again
+    assert main(argv) == 0 and starts[-1] == 4  # two more runs: only those
+    edited = tmp_path / "edited.toml"  # another campaign in that folder: refused after a full check
+    edited.write_text(campaign_file.read_text().replace("seed = 7", "seed = 8"))
+    assert main(["campaign", str(edited), "--out", str(out), "--jobs", "1"]) == 2 and starts[-1] == 0

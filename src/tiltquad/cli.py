@@ -309,9 +309,11 @@ def cmd_campaign(args):
     if args.dask_scheduler or args.dask_local:
         require("distributed", "campaign", "campaign --dask-*")
     from .campaign import load_campaign, run_campaign
+    from .campaign.runner import runs_checked
     from .outputs import prepare_dir
 
-    plan = load_campaign(args.target, runs=args.runs)
+    plan = load_campaign(args.target, runs=args.runs, check=False)
+    plan.check_runs(runs_checked(args.out, plan))  # all of them, or on a resume the new ones only
     prepare_dir(args.out)
     if args.run_id is not None:
         return _campaign_one(plan, args.run_id, Path(args.out))

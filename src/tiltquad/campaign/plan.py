@@ -94,7 +94,7 @@ class CampaignPlan:
         The file it came from (for messages and relative base paths).
     """
 
-    def __init__(self, spec, source=None):
+    def __init__(self, spec, source=None, check=True):
         self.spec = spec
         self.source = source
         self.origin = source
@@ -111,12 +111,22 @@ class CampaignPlan:
         self._grid = list(product(*[v.values for v in grids])) if grids else [()]
         self._grid_fields = [v.field for v in grids]
         self.seeds = RunSeeds(spec.seed, spec.runs)
-        # Validate every run's scenario now: a bad combination is an error before any run starts.
-        say = progress_line(f"checking the {spec.runs} runs of {spec.name}", spec.runs, every=20000)
-        for i in range(spec.runs):
+        #: How many of the first runs are checked (all, once :meth:`check_runs` ran).
+        self.checked = 0
+        if check:
+            self.check_runs()
+
+    def check_runs(self, start=0):
+        """Validate the scenario of every run from ``start`` on, and the files the grid names: a bad
+        combination is refused before any run starts. A campaign folder records the runs checked for
+        its campaign (:func:`~tiltquad.campaign.runner.runs_checked`), so a resume checks only new ones."""
+        spec = self.spec
+        say = progress_line(f"checking the {spec.runs - start} runs of {spec.name}", spec.runs - start, every=20000)
+        for i in range(start, spec.runs):
             self.scenario_of(i)
-            say(i + 1)
+            say(i + 1 - start)
         self._check_grid_files()
+        self.checked = spec.runs
 
     def _check_grid_files(self):
         """Read now the files each grid combination names (a CSV wind, a compiled law's module): a bad
@@ -225,8 +235,11 @@ class CampaignPlan:
             raise
 
 
-def load_campaign(path, runs=None):
-    """Read and validate a campaign file; ``runs`` overrides its number of runs (the first N)."""
+def load_campaign(path, runs=None, check=True):
+    """Read and validate a campaign file; ``runs`` overrides its number of runs (the first N).
+
+    ``check=False`` leaves the runs' scenarios to :meth:`CampaignPlan.check_runs` (the file, its
+    fields and its base are checked either way)."""
     from .. import campaigns
 
     p = Path(path)
@@ -251,11 +264,27 @@ def load_campaign(path, runs=None):
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc, str(path))) from None
     try:
-        plan = CampaignPlan(spec, str(p))
-    except ConfigError as exc:  # every refusal names the campaign file
-        text = str(exc)
-        if str(p) in text or str(path) in text:
-            raise
-        raise ConfigError("\n".join(f"{path}: {line}" for line in text.splitlines())) from None
-    plan.origin = origin  # what to name in a command that re-runs it: the shipped name or the file
+        plan = CampaignPlan(spec, str(p), check=check)
+    except ConfigError as exc:
+        raise _naming(exc, p, path) from None
+    plan.origin = origin
+    plan.check_runs = _named_refusals(plan.check_runs, p, path)  # what to name in a command that re-runs it: the shipped name or the file
     return plan
+
+
+def _naming(exc, p, path):
+    """``exc`` with every line naming the campaign file (as each refusal must)."""
+    text = str(exc)
+    if str(p) in text or str(path) in text:
+        return exc
+    return ConfigError("\n".join(f"{path}: {line}" for line in text.splitlines()))
+
+
+def _named_refusals(check, p, path):
+    def checked(start=0):
+        try:
+            return check(start)
+        except ConfigError as exc:
+            raise _naming(exc, p, path) from None
+
+    return checked

@@ -173,6 +173,31 @@ class _Interrupts:
         return False
 
 
+#: The file of a campaign folder that records how many runs were checked, for which campaign and version.
+CHECKED = "checked.json"
+
+
+def _checked_key(ident):
+    """What a check of a campaign's runs depends on: the campaign (with its files' hash) and tiltquad's sources."""
+    import hashlib
+
+    from ..kernel import _source_stamp
+
+    return hashlib.sha256((json.dumps(ident, sort_keys=True) + _source_stamp()).encode()).hexdigest()
+
+
+def runs_checked(out_dir, plan):
+    """How many of ``plan``'s first runs a campaign folder records as checked, for this very campaign and
+    tiltquad version (0 if none, or another): a resume checks only the runs after them."""
+    try:
+        held = json.loads((Path(out_dir) / CHECKED).read_text())
+        if held.get("key") == _checked_key(plan.identity()):
+            return max(0, min(int(held["runs"]), plan.n_runs))
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        pass
+    return 0
+
+
 def _check_identity(out, ident, force_new):
     """The folder's record of what it holds; refuse to mix campaigns, or (``force_new``) set the old rows aside."""
     ident_path = out / "campaign.json"
@@ -189,7 +214,7 @@ def _check_identity(out, ident, force_new):
                 raise ConfigError(f"--out: {out}: {what}; resuming would mix two campaigns: give a new folder, "
                                   "or --force-new to set the old rows aside")
             stamp = time.strftime("%Y%m%d-%H%M%S")
-            for name in ("rows.jsonl", "runs.parquet", "runs.csv", "campaign.json"):
+            for name in ("rows.jsonl", "runs.parquet", "runs.csv", "campaign.json", CHECKED):
                 if (out / name).exists():
                     (out / name).rename(out / f"{name}.old-{stamp}")
     ident_path.write_text(json.dumps(ident, indent=1))
@@ -336,7 +361,11 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
     out = prepare_dir(out_dir)
     ident = plan.identity()
     with FolderLock(out):
+        if getattr(plan, "checked", plan.n_runs) < plan.n_runs:  # before the folder records anything
+            plan.check_runs(runs_checked(out, plan))
         _check_identity(out, ident, force_new)
+        if hasattr(plan, "checked"):  # a resume of this campaign need not check these runs again
+            (out / CHECKED).write_text(json.dumps({"key": _checked_key(ident), "runs": plan.checked}))
         if plan.origin:
             (out / "source.json").write_text(json.dumps({"campaign": plan.origin}))
         rows_path = out / "rows.jsonl"
