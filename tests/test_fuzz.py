@@ -11,6 +11,7 @@ fluke, and a new one is found by raising ``max_examples`` locally.
 
 import copy
 import tomllib
+from pathlib import Path
 
 import pytest
 import tomli_w
@@ -170,3 +171,135 @@ def test_the_fuzz_bases_run(tmp_path, capsys, name):
     path = tmp_path / f"{name}.toml"
     path.write_text(tomli_w.dumps(BASES[name]))
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 0, capsys.readouterr().err
+
+
+# --- the places where a scenario names files, and force tasks: fuzzed on their own ---------------------------
+
+FORCE_BASES = {name: BASES[name] for name in ("contact-push", "contact-slide")}
+FORCE_SECTIONS = ("contact", "force_control", "reference", "payload", "sensing")
+
+
+@st.composite
+def mutated_in(draw, bases, sections):
+    """A base with one to three mutations, each inside one of ``sections`` (its contact, force loop,
+    waypoints...): the fuzz spends its examples where a force task's consistency is checked."""
+    name = draw(st.sampled_from(sorted(bases)))
+    data = copy.deepcopy(bases[name])
+    inside = {k: v for k, v in data.items() if k in sections}
+    name_, sub = draw(mutated({"x": inside}))
+    data.update(sub)
+    for key in set(inside) - set(sub):
+        data.pop(key, None)
+    return name, data
+
+
+@FUZZ
+@given(case=mutated_in(FORCE_BASES, FORCE_SECTIONS), data=st.data())
+def test_fuzzed_force_tasks_contact_and_waypoints_run_or_are_refused(tmp_path_factory, capsys, case, data):
+    name, tree = case
+    folder = tmp_path_factory.mktemp("fuzz-force")
+    path = folder / f"{name}.toml"
+    try:
+        path.write_text(tomli_w.dumps(tree))
+    except (TypeError, ValueError):
+        return
+    out = folder / "out"
+    code = main(["run", str(path), "--out", str(out)])
+    assert_rule(code, capsys.readouterr().err, path, out)
+
+
+_LAW = (Path(__file__).resolve().parents[1] / "examples" / "pd_law.py").read_text()
+LAW_SOURCES = {
+    "as shipped": _LAW,
+    "raises": _LAW.replace("    return 0", "    if t > 0.1:\n        raise ValueError('x')\n    return 0"),
+    "past its array": _LAW.replace("    return 0", "    f_qm[int(t * 1e4)] = 0.0\n    return 0"),
+    "exits on import": "import sys\nsys.exit(3)\n" + _LAW,
+    "undecorated": _LAW.replace("@controller_law\n", ""),
+    "wrong signature": _LAW.replace("achieved, params", "params"),
+    "not python": _LAW.replace("def pd_law", "def pd_law pd_law"),
+    "returns a code": _LAW.replace("    return 0", "    return 7 if t > 0.1 else 0"),
+}
+LAW_BASE = tomllib.loads((Path(__file__).resolve().parents[1] / "examples" / "compiled-controller.toml").read_text())
+LAW_BASE["duration"] = 0.3
+_LAWS_WRITTEN = iter(range(10**9))
+
+
+@settings(FUZZ, max_examples=30)
+@given(source=st.sampled_from(sorted(LAW_SOURCES)), case=mutated_in({"law": LAW_BASE}, ("controller",)),
+       data=st.data())
+def test_fuzzed_user_laws_run_or_are_refused(tmp_path_factory, capsys, source, case, data):
+    _, tree = case
+    folder = tmp_path_factory.mktemp("fuzz-law")
+    module = f"fuzz_law_{next(_LAWS_WRITTEN)}"  # a module name is imported once per process
+    text = LAW_SOURCES[source]
+    if data.draw(st.booleans(), label="break the law's bytes"):
+        (folder / f"{module}.py").write_bytes(_broken_bytes(text, data.draw))
+    else:
+        (folder / f"{module}.py").write_text(text)
+    controller = tree.get("controller")
+    if isinstance(controller, dict) and controller.get("law") == "pd_law.py:pd_law":
+        controller["law"] = f"{module}.py:pd_law"
+    path = folder / "law.toml"
+    try:
+        path.write_text(tomli_w.dumps(tree))
+    except (TypeError, ValueError):
+        return
+    out = folder / "out"
+    code = main(["run", str(path), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert_rule(code, err, path, out)
+
+
+def _grid_campaign():
+    """A campaign whose grid names files: CSV winds and compiled laws, read from the campaign's folder."""
+    return {"name": "grid-files", "base": "grid-base.toml", "runs": 4, "seed": 3,
+            "vary": [{"field": "wind.file", "values": ["w0.csv", "w1.csv"]},
+                     {"field": "controller.law", "values": ["grid_law_a.py:pd_law", "grid_law_b.py:pd_law"]}]}
+
+
+GRID_CAMPAIGNS = {"grid": _grid_campaign()}
+_GRID_BASE = dict(LAW_BASE, wind={"kind": "csv", "file": "w0.csv"})
+_WIND_CSV = "t,fx,fy,fz\n0,0.5,0,0\n0.2,1.0,0.5,0\n1,0,0,0\n"
+
+
+@settings(FUZZ, max_examples=30)
+@given(case=mutated(GRID_CAMPAIGNS), data=st.data())
+def test_fuzzed_campaign_grids_of_files_run_or_are_refused(tmp_path_factory, capsys, case, data):
+    _, tree = case
+    folder = tmp_path_factory.mktemp("fuzz-grid")
+    tag = next(_LAWS_WRITTEN)
+    base = copy.deepcopy(_GRID_BASE)
+    base["controller"]["law"] = f"grid_law_a_{tag}.py:pd_law"
+    (folder / "grid-base.toml").write_text(tomli_w.dumps(base))
+    for name, text in (("w0.csv", _WIND_CSV), ("w1.csv", _WIND_CSV), (f"grid_law_a_{tag}.py", _LAW),
+                       (f"grid_law_b_{tag}.py", _LAW)):
+        what = data.draw(st.sampled_from(["as is", "as is", "broken", "missing"]), label=name)
+        if what == "broken":
+            (folder / name).write_bytes(_broken_bytes(text, data.draw))
+        elif what == "as is":
+            (folder / name).write_text(text)
+    for v in tree.get("vary", []) if isinstance(tree.get("vary"), list) else []:
+        if isinstance(v, dict) and v.get("field") == "controller.law" and isinstance(v.get("values"), list):
+            v["values"] = [x.replace(".py", f"_{tag}.py") if isinstance(x, str) else x for x in v["values"]]
+    path = folder / "campaign.toml"
+    try:
+        path.write_text(tomli_w.dumps(tree))
+    except (TypeError, ValueError):
+        return
+    code = main(["campaign", str(path), "--out", str(folder / "out"), "--jobs", "1"])
+    assert_rule(code, capsys.readouterr().err, path)
+    if code == 0:
+        assert (folder / "out" / "runs.parquet").exists()
+
+
+def test_the_grid_fuzz_base_runs(tmp_path, capsys):
+    """The unmutated grid campaign (all its files present) runs: its fuzz starts from an accepted input."""
+    for name, text in (("w0.csv", _WIND_CSV), ("w1.csv", _WIND_CSV), ("grid_law_a.py", _LAW), ("grid_law_b.py", _LAW)):
+        (tmp_path / name).write_text(text)
+    base = copy.deepcopy(_GRID_BASE)
+    base["controller"]["law"] = "grid_law_a.py:pd_law"
+    (tmp_path / "grid-base.toml").write_text(tomli_w.dumps(base))
+    path = tmp_path / "campaign.toml"
+    path.write_text(tomli_w.dumps(_grid_campaign()))
+    code = main(["campaign", str(path), "--out", str(tmp_path / "out"), "--jobs", "1"])
+    assert code == 0, capsys.readouterr().err
