@@ -165,8 +165,8 @@ def guarded(law, signature, *, boundscheck=True):
     law again from its Python source, with bounds checks unless ``boundscheck=False`` (a law
     that writes past an array's end raises instead of corrupting memory), calls it directly and
     returns :data:`LAW_RAISED` for any exception. The guard itself is compiled without on-disk
-    caching (Numba's cache index does not tell a bounds-checked build from a plain one), about a
-    second per law and process.
+    caching (Numba's cache index does not tell a bounds-checked build from a plain one): about a
+    second, once per law and process.
 
     Raises
     ------
@@ -174,6 +174,17 @@ def guarded(law, signature, *, boundscheck=True):
         If ``law`` is not a Numba-compiled function with exactly this signature.
     """
     first_class(law, signature)  # the signature check, with its message
+    key = (law, signature, bool(boundscheck))
+    if key not in _GUARDS:
+        _GUARDS[key] = _compile_guard(law, signature, boundscheck)
+    return _GUARDS[key]
+
+
+#: The guards compiled in this process, by law, signature and bounds checks (each compiles once).
+_GUARDS = {}
+
+
+def _compile_guard(law, signature, boundscheck):
     inner = njit(signature, boundscheck=True, error_model="numpy")(law.py_func) if boundscheck else law
     args = ", ".join(f"a{i}" for i in range(len(signature.args)))
     space = {"inner": inner, "raised": LAW_RAISED}
