@@ -10,6 +10,42 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def test_the_wheel_holds_every_file_of_the_package_and_its_commands_run_from_it(tmp_path):
+    """What an install from the wheel needs, proved without a fresh venv or a cold compile: every
+    file of the package's source tree is in the wheel (so a run from it reads what a run from the
+    source reads), nothing else is, the console script is declared, and the commands that read
+    the package's data run from an install of the wheel alone (the dependencies are this venv's;
+    that they resolve from pyproject.toml is what the README's setup, run by CI, proves)."""
+    dist = tmp_path / "dist"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(dist), str(ROOT)],
+                   check=True, timeout=600)
+    (wheel,) = dist.glob("tiltquad-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    tracked = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "src/tiltquad"], cwd=ROOT,
+                             capture_output=True, text=True, check=True).stdout.split()
+    missing = [n for n in tracked if n.removeprefix("src/") not in names]
+    assert tracked and not missing, f"not in the wheel: {missing}"
+    package = {n for n in names if not n.startswith("tiltquad-0")}
+    assert package == {n.removeprefix("src/") for n in tracked}, package ^ {n.removeprefix("src/") for n in tracked}
+    (meta,) = [n for n in names if n.endswith(".dist-info/entry_points.txt")]
+    assert "tiltquad = tiltquad.cli:main" in zipfile.ZipFile(wheel).read(meta).decode()
+
+    target = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--disable-pip-version-check",
+                    "--target", str(target), str(wheel)], check=True, timeout=300)
+    env = {**__import__("os").environ, "PYTHONPATH": str(target)}
+    run = lambda *argv: subprocess.run([sys.executable, *argv], capture_output=True, text=True, cwd=tmp_path,  # noqa: E731
+                                       env=env, timeout=300)
+    where = run("-c", "import tiltquad; print(tiltquad.__file__)")
+    assert where.stdout.strip().startswith(str(target)), where  # the installed copy, not the source
+    listing = run("-m", "tiltquad", "scenario", "list")
+    assert listing.returncode == 0 and "paper-tracking" in listing.stdout, listing.stderr
+    suite = run("-m", "tiltquad", "benchmark", "--show-suite")
+    assert suite.returncode == 0 and 'suite = "v1"' in suite.stdout, suite.stderr
+    campaigns = run("-m", "tiltquad", "campaign", "list")
+    assert campaigns.returncode == 0 and "bc-vs-bstsmc-wind" in campaigns.stdout, campaigns.stderr
+
+
 @pytest.mark.slow
 def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
     dist = tmp_path / "dist"

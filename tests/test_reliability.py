@@ -1,6 +1,10 @@
 """Nothing wrong, nothing lost: each input a careless user can give either runs or is refused
 before any work (exit 2, one line naming the file and the field); results computed survive a
-failed write; campaigns refuse to mix, take a lock, and leave no orphan workers."""
+failed write; campaigns refuse to mix, take a lock, and leave no orphan workers.
+
+Each test's name says the promise it checks: ``test_promise_<promise>_<case>``, the promises being
+refused_before_work, refused_not_internal, refused_not_misreported, one_line, no_silent_wrong_number,
+no_silent_mix, nothing_lost, no_hang, no_traceback and no_orphans."""
 
 import json
 import os
@@ -39,7 +43,7 @@ def refused(capsys, *argv):
 # --- silently wrong results, now refused ---------------------------------------------------------
 
 
-def test_api_arrays_that_would_reach_compiled_code_are_checked():
+def test_promise_refused_before_work_api_arrays_that_would_reach_compiled_code():
     from tiltquad.control import BacksteppingController
     from tiltquad.dynamics import Dynamics
     from tiltquad.reference import Setpoint
@@ -64,7 +68,7 @@ def test_api_arrays_that_would_reach_compiled_code_are_checked():
     assert run().ok
 
 
-def test_rms_windows_outside_the_run_are_refused(tmp_path, capsys):
+def test_promise_refused_before_work_rms_windows_outside_the_run(tmp_path, capsys):
     path = _scenario(tmp_path, duration=0.5, rms_windows=[[2.0, 3.0]])
     line = refused(capsys, "run", path, "--out", tmp_path / "o")
     assert f"{path}: rms_windows.0: [2.0, 3.0) s ends after the run (duration 0.5 s)" in line
@@ -73,7 +77,7 @@ def test_rms_windows_outside_the_run_are_refused(tmp_path, capsys):
     assert "rms_windows.0: [3.0, 2.0) must satisfy 0 <= start < end" in line
 
 
-def test_export_mat_keeps_runs_whose_files_share_a_name(tmp_path, capsys):
+def test_promise_nothing_lost_export_mat_keeps_runs_whose_files_share_a_name(tmp_path, capsys):
     from scipy.io import loadmat
 
     for folder, xi in (("A", 0.1), ("B", 0.3)):
@@ -86,7 +90,7 @@ def test_export_mat_keeps_runs_whose_files_share_a_name(tmp_path, capsys):
     assert names == ["A_result", "B_result"]
 
 
-def test_matlab_names_never_collide():
+def test_promise_nothing_lost_matlab_names_never_collide():
     from tiltquad.export import _matlab_name
 
     taken = {}
@@ -95,7 +99,7 @@ def test_matlab_names_never_collide():
     assert len(taken) == 6 and all(len(k) <= 63 and k[0].isalpha() for k in taken)
 
 
-def test_csv_wind_with_nan_times_is_bad_input_not_a_divergence(tmp_path, capsys):
+def test_promise_refused_not_misreported_a_csv_wind_with_nan_times(tmp_path, capsys):
     (tmp_path / "w.csv").write_text("t,fx,fy,fz\n0,1,0,0\nnan,1,0,0\n2,0,0,0\n")
     path = _scenario(tmp_path, wind={"kind": "csv", "file": "w.csv"})
     line = refused(capsys, "run", path, "--out", tmp_path / "o")
@@ -111,7 +115,7 @@ def test_csv_wind_with_nan_times_is_bad_input_not_a_divergence(tmp_path, capsys)
     (scenarios.text("paper-stabilization").replace("duration = ", 'duration = "10**400" #', 1).encode(),
      "duration: cannot read '10**400'"),
 ])
-def test_unreadable_or_overflowing_files_are_refused(tmp_path, capsys, content, expected):
+def test_promise_refused_before_work_unreadable_or_overflowing_files(tmp_path, capsys, content, expected):
     path = tmp_path / "bad.toml"
     path.write_bytes(content)
     assert expected in refused(capsys, "run", path, "--out", tmp_path / "o")
@@ -121,7 +125,7 @@ def test_unreadable_or_overflowing_files_are_refused(tmp_path, capsys, content, 
         assert f"{camp}: not a text (UTF-8) campaign file" in refused(capsys, "campaign", camp, "--out", tmp_path / "c")
 
 
-def test_an_overflowing_campaign_value_is_refused(tmp_path, capsys):
+def test_promise_refused_before_work_an_overflowing_campaign_value(tmp_path, capsys):
     camp = tmp_path / "c.toml"
     camp.write_text('name = "c"\nbase = "paper-stabilization"\nruns = 2\n'
                     '[[vary]]\nfield = "duration"\nvalues = ["10**400"]\n')
@@ -129,13 +133,13 @@ def test_an_overflowing_campaign_value_is_refused(tmp_path, capsys):
     assert str(camp) in line and "10**400" in line
 
 
-def test_a_plant_with_another_rotor_count_is_refused(tmp_path, capsys):
+def test_promise_refused_before_work_a_plant_with_another_rotor_count(tmp_path, capsys):
     path = _scenario(tmp_path, plant={"rotors": {"positions": [[0.3, 0, 0], [0, 0.3, 0], [-0.3, 0, 0]]}})
     line = refused(capsys, "run", path, "--out", tmp_path / "o")
     assert "plant" in line and str(path) in line
 
 
-def test_bad_out_paths_are_refused_before_running(tmp_path, capsys):
+def test_promise_refused_before_work_bad_out_paths(tmp_path, capsys):
     path = _scenario(tmp_path, duration=0.2)
     (tmp_path / "afile").write_text("x")
     assert "exists and is not a folder" in refused(capsys, "run", path, "--out", tmp_path / "afile")
@@ -146,7 +150,7 @@ def test_bad_out_paths_are_refused_before_running(tmp_path, capsys):
     assert "must end in .urdf" in refused(capsys, "export-urdf", "--out", tmp_path / "robot.txt")
 
 
-def test_work_that_cannot_fit_in_memory_is_refused_at_once(tmp_path, capsys):
+def test_promise_refused_before_work_what_cannot_fit_in_memory(tmp_path, capsys):
     start = time.perf_counter()
     line = refused(capsys, "run", _scenario(tmp_path, duration=1e6), "--out", tmp_path / "o")
     assert "duration" in line and "GiB" in line
@@ -155,7 +159,7 @@ def test_work_that_cannot_fit_in_memory_is_refused_at_once(tmp_path, capsys):
     assert time.perf_counter() - start < 30
 
 
-def test_a_corrupt_campaign_record_is_refused(tmp_path, capsys):
+def test_promise_refused_before_work_a_corrupt_campaign_record(tmp_path, capsys):
     out = tmp_path / "c"
     out.mkdir()
     (out / "campaign.json").write_text("{not json")
@@ -163,7 +167,7 @@ def test_a_corrupt_campaign_record_is_refused(tmp_path, capsys):
     assert "campaign.json: not a campaign record" in line
 
 
-def test_a_bad_vary_is_one_line_naming_it(tmp_path, capsys):
+def test_promise_one_line_a_bad_vary_is_named(tmp_path, capsys):
     camp = tmp_path / "c.toml"
     camp.write_text('name = "c"\nbase = "paper-stabilization"\nruns = 2\n'
                     '[[vary]]\nfield = "wind.amplitude.0"\ndistribution = "uniform"\nlow = 3.0\nhigh = "x"\n')
@@ -171,7 +175,7 @@ def test_a_bad_vary_is_one_line_naming_it(tmp_path, capsys):
     assert str(camp) in line and "vary.0.high" in line
 
 
-def test_a_base_with_a_bad_field_refuses_the_campaign_before_any_row(tmp_path, capsys):
+def test_promise_refused_before_work_a_campaign_whose_base_has_a_bad_field(tmp_path, capsys):
     base = _scenario(tmp_path, "base.toml", rms_windows=[[3.0, 2.0]])
     camp = tmp_path / "c.toml"
     camp.write_text(f'name = "c"\nbase = "{base}"\nruns = 2\n[[vary]]\nfield = "duration"\nvalues = [0.2]\n')
@@ -182,7 +186,7 @@ def test_a_base_with_a_bad_field_refuses_the_campaign_before_any_row(tmp_path, c
 # --- results survive a failed write --------------------------------------------------------------
 
 
-def test_a_result_that_cannot_be_written_is_saved_elsewhere(tmp_path, capsys):
+def test_promise_nothing_lost_a_result_that_cannot_be_written_is_saved_elsewhere(tmp_path, capsys):
     path = _scenario(tmp_path, duration=0.2)
     out = tmp_path / "o"
     (out / "result.npz").mkdir(parents=True)  # the issue's example: the file's place is a folder
@@ -195,7 +199,7 @@ def test_a_result_that_cannot_be_written_is_saved_elsewhere(tmp_path, capsys):
     assert load_result(saved).ok and load_result(saved).samples == 201
 
 
-def test_a_full_disk_loses_nothing(tmp_path, monkeypatch):
+def test_promise_nothing_lost_on_a_full_disk(tmp_path, monkeypatch):
     import errno
 
     from tiltquad.outputs import OutputError, save_files
@@ -249,7 +253,7 @@ def _campaign(tmp_path, runs=6, duration=0.3):
     return path, base
 
 
-def test_resuming_after_the_base_changed_is_refused_or_starts_anew(tmp_path, capsys):
+def test_promise_no_silent_mix_resuming_after_the_base_changed(tmp_path, capsys):
     camp, base = _campaign(tmp_path, runs=3)
     out = tmp_path / "o"
     assert main(["campaign", str(camp), "--out", str(out), "--jobs", "1"]) == 0
@@ -267,7 +271,7 @@ def test_resuming_after_the_base_changed_is_refused_or_starts_anew(tmp_path, cap
     assert len(list(out.glob("rows.jsonl.old-*"))) == 1
 
 
-def test_a_csv_the_base_reads_is_part_of_its_identity(tmp_path, capsys):
+def test_promise_no_silent_mix_a_csv_the_base_reads_is_part_of_its_identity(tmp_path, capsys):
     (tmp_path / "w.csv").write_text("t,fx,fy,fz\n0,1,0,0\n2,0,0,0\n")
     base = _scenario(tmp_path, "base.toml", wind={"kind": "csv", "file": "w.csv"})
     camp = tmp_path / "camp.toml"
@@ -279,7 +283,7 @@ def test_a_csv_the_base_reads_is_part_of_its_identity(tmp_path, capsys):
     assert "changed" in refused(capsys, "campaign", camp, "--out", out, "--jobs", "1")
 
 
-def test_a_torn_last_row_is_cut_and_the_run_redone(tmp_path):
+def test_promise_nothing_lost_a_torn_last_row_is_cut_and_the_run_redone(tmp_path):
     from tiltquad.campaign import load_campaign, run_campaign
 
     camp, _ = _campaign(tmp_path, runs=4)
@@ -329,7 +333,7 @@ def _start_campaign(camp, out, *extra):
 
 
 @pytest.mark.parametrize("sig, jobs", [(signal.SIGTERM, 2), (signal.SIGKILL, 2), (signal.SIGINT, 1), (signal.SIGTERM, 1)])
-def test_workers_die_with_the_campaign_and_no_run_is_lost(tmp_path, sig, jobs):
+def test_promise_no_orphans_workers_die_with_the_campaign_and_no_run_is_lost(tmp_path, sig, jobs):
     camp, _ = _campaign(tmp_path, runs=400, duration=6.0)
     out = tmp_path / "o"
     proc = _start_campaign(camp, out, "--jobs", str(jobs))
@@ -352,7 +356,7 @@ def test_workers_die_with_the_campaign_and_no_run_is_lost(tmp_path, sig, jobs):
         assert pq.read_table(out / "runs.parquet").num_rows == len(rows)
 
 
-def test_a_locked_folder_is_refused_at_once(tmp_path):
+def test_promise_no_hang_a_locked_folder_is_refused_at_once(tmp_path):
     from tiltquad.campaign.runner import FolderLock
 
     camp, _ = _campaign(tmp_path, runs=2)
@@ -366,7 +370,7 @@ def test_a_locked_folder_is_refused_at_once(tmp_path):
     assert not (out / "rows.jsonl").exists()
 
 
-def test_a_second_writer_is_refused_at_once(tmp_path):
+def test_promise_no_silent_mix_a_second_writer_is_refused_at_once(tmp_path):
     camp, _ = _campaign(tmp_path, runs=400, duration=6.0)
     out = tmp_path / "o"
     first = _start_campaign(camp, out, "--jobs", "1")
@@ -385,7 +389,7 @@ def test_a_second_writer_is_refused_at_once(tmp_path):
     assert len(ids) == len(set(ids))  # no run done twice
 
 
-def test_a_signal_whose_exception_was_dropped_still_stops_the_campaign():
+def test_promise_no_hang_a_signal_whose_exception_was_dropped_still_stops_the_campaign():
     """CPython drops an exception raised while a finalizer runs; the campaign's flag survives it."""
     from tiltquad.campaign.runner import _Interrupts
 
@@ -602,7 +606,7 @@ def test_promise_refused_not_internal_waypoints_closer_than_a_sample(tmp_path, c
     ({"contact": {"surfaces": []}}, "force_control.kind: a 'hybrid' force loop needs a surface"),
     ({"force_control": {"normal": [1.0, 0.0, 0.0]}}, "force_control.normal: [1.0, 0.0, 0.0] points against"),
 ])
-def test_promise_refused_an_inconsistent_force_task(tmp_path, capsys, change, named):
+def test_promise_refused_before_work_an_inconsistent_force_task(tmp_path, capsys, change, named):
     import tomli_w
 
     data = tomllib.loads(scenarios.text("contact-push"))
@@ -649,7 +653,7 @@ def test_promise_refused_not_internal_a_utf8_bom_and_absurd_contact_numbers(tmp_
                                                                                        tmp_path / "c")
 
 
-def test_promise_run_scenario_takes_a_name_and_names_what_it_cannot_take():
+def test_promise_refused_not_internal_run_scenario_takes_a_name_and_names_what_it_cannot_take():
     from tiltquad.assemble import run_scenario
     from tiltquad.errors import ConfigError
 
@@ -659,7 +663,7 @@ def test_promise_run_scenario_takes_a_name_and_names_what_it_cannot_take():
         run_scenario("paper-stabilisation")
 
 
-def test_promise_debug_shows_the_traceback_and_keeps_the_internal_errors_code(tmp_path, monkeypatch, capsys):
+def test_promise_no_traceback_unless_debug_which_keeps_the_internal_errors_code(tmp_path, monkeypatch, capsys):
     import tiltquad.cli as cli
 
     def broken(args):
