@@ -90,6 +90,25 @@ def _copy_of_the_project(dest):
     return dest
 
 
+def test_the_readme_commands_run_in_the_test_environment(tmp_path, capsys, monkeypatch):
+    """The README's campaign, report, re-run and animation commands as it writes them (smaller sizes),
+    in this environment; the slow test below runs them in a fresh clone after the README's setup."""
+    from tiltquad.cli import main
+
+    readme = (ROOT / "README.md").read_text()
+    for command in ("tiltquad campaign bc-vs-bstsmc-wind --out camp --runs 200", "tiltquad campaign-report camp",
+                    "tiltquad benchmark --controller bc --rerun push:fast:7 --out one",
+                    "tiltquad animate DIR/runs/tracking-bstsmc-wind.npz --out fly.gif"):
+        assert command in readme, f"the README no longer shows: {command}"
+    monkeypatch.chdir(tmp_path)
+    assert main(["campaign", "bc-vs-bstsmc-wind", "--out", "camp", "--runs", "3", "--jobs", "1"]) == 0
+    assert main(["campaign-report", "camp"]) == 0 and (tmp_path / "camp" / "campaign-report.html").exists()
+    assert main(["benchmark", "--controller", "bc", "--rerun", "push:fast:7", "--out", "one"]) in (0, 1)
+    assert "bc on push, tier fast, seed 7" in capsys.readouterr().out and (tmp_path / "one" / "result.npz").exists()
+    assert main(["animate", "one/result.npz", "--out", "fly.gif", "--end", "0.5", "--fps", "10"]) == 0
+    assert (tmp_path / "fly.gif").stat().st_size > 0
+
+
 @pytest.mark.slow
 def test_the_readme_commands_work_after_its_setup_command(tmp_path):
     """The README's quick start sets up a fresh .venv; its campaign, report and animation commands then
