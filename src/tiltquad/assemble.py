@@ -118,6 +118,21 @@ def as_scenario(scenario):
                     f"got {type(scenario).__name__}")
 
 
+def compile_loop():
+    """Compile the simulation loop in this process, or load it from the on-disk cache (a run of
+    one sample, announced when it compiles).
+
+    Call it before handing runs to worker processes: they then load the loop from the cache,
+    where each would otherwise compile it at once (on 2 cores, twice the work, and beside the
+    parent's own compiling). One compile serves every scenario: the loop takes any law of a kind
+    through the same function type.
+    """
+    from . import scenarios
+
+    tiny = scenarios.load("paper-stabilization").with_changes(duration=1e-3, sample_time=1e-3)
+    run_scenario(tiny, backend="compiled")
+
+
 def run_scenario(scenario, *, reference=None, controller=None, rng=None, progress=None, backend="auto"):
     """Simulate a scenario and return its :class:`~tiltquad.sim.SimResult`.
 

@@ -205,6 +205,10 @@ def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, reference_table=
             say(f"[{time.perf_counter() - start:6.1f} s] started: inverse kinematics of the tracking reference")
         elif tracking:
             reference = {"table": reference_table, "wall_s": None}
+        if not runner.serial and runner.client is None:  # here, beside the IK's worker: the others load it
+            from .assemble import compile_loop
+
+            compile_loop()
         for spec in specs:
             if spec.scenario != "tracking" or reference_table is not None:
                 runner.submit(spec, _run, spec, reference_table, runs_dir, substeps, storage)

@@ -385,6 +385,10 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         current = lambda: {k: v for k, v in rows.items() if k < plan.n_runs}  # noqa: E731
         not_ok = getattr(plan, "not_ok", lambda row: row["status"] != "ok")
         # SIGTERM ends the campaign as Ctrl-C does: the rows so far are kept and the table written
+        if todo and client is None and (jobs is None or jobs > 1):  # once here, not in every worker at once
+            from ..assemble import compile_loop
+
+            compile_loop()
         stop = _Interrupts()
         lost = None  # the OSError that stopped the campaign's record, if one did
         try:
