@@ -117,3 +117,15 @@ def test_a_wind_that_stops_at_a_sample_time_is_integrated_consistently(robot):
         finals.append(res.xi[-1])
     for a, b in zip(finals, finals[1:]):
         assert np.max(np.abs(a - b)) < 1e-11
+
+
+def test_settling_time_of_a_decaying_error_one_that_never_settles_and_one_on_its_reference():
+    from tiltquad.metrics import settling_time
+
+    t = np.linspace(0, 10, 10001)
+    error = np.column_stack([np.exp(-t), np.ones_like(t), np.zeros_like(t), 1e-3 * np.sin(t)])
+    error[0, 3] = 0.0  # starts on its reference, then moves a little
+    st = settling_time(t, error)
+    assert abs(st[0] - np.log(50)) < 2e-3  # exp(-t) < 2 % of 1 from t = ln 50 on
+    assert np.isinf(st[1])  # outside its band at the end: never settled
+    assert np.isnan(st[2]) and np.isnan(st[3])  # no relative band around a zero initial error: not applicable

@@ -112,6 +112,7 @@ def cmd_run(args):
 
         st = settling_time(result.t, result.e1)
         print("settling time [s]: " + ", ".join(f"{c} {v:.3f}" if np.isfinite(v) else f"{c} not settled"
+                                                if np.isinf(v) else f"{c} n/a (starts on its reference)"
                                                 for c, v in zip(COORDS, st)))
         for a, b in scenario.rms_windows:
             if result.ok:

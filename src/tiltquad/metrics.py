@@ -7,12 +7,18 @@ Every function takes arrays (a result's signals) or a finished result, never a s
 import numpy as np
 
 
+#: An initial error at most this large (m, rad) starts on its reference: a relative band has no meaning.
+ON_REFERENCE = 1e-12
+
+
 def settling_time(t, error, band=0.02):
     """Settling time of each component of an error signal.
 
     The band is ``band * |error[0]|`` per component; the settling time is the
     first sample time after the last sample outside the band (0 if the error
-    never leaves it, ``inf`` if it is outside at the end).
+    never leaves it, ``inf`` if it is outside at the end). A component that
+    starts on its reference (``|error[0]|`` below :data:`ON_REFERENCE`) has no
+    band: its settling time is NaN (not applicable), not "never settled".
 
     Parameters
     ----------
@@ -31,6 +37,9 @@ def settling_time(t, error, band=0.02):
     limit = band * np.abs(error[0])
     out = np.empty(error.shape[1])
     for i in range(error.shape[1]):
+        if abs(error[0, i]) <= ON_REFERENCE:
+            out[i] = np.nan
+            continue
         outside = np.flatnonzero(np.abs(error[:, i]) > limit[i])
         if outside.size == 0:
             out[i] = 0.0
