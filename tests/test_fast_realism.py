@@ -107,8 +107,8 @@ def test_winds(wind, tmp_path):
 
 
 def test_dryden_longer_than_one_block_of_turbulence():
-    # 4096 samples of 0.01 s: a run past 41 s draws a second block of each component
-    sc = _scenario("bc", duration=45.0, wind={"kind": "dryden", "intensity": "moderate", "dt": 0.01}, seed=3)
+    # 4096 samples of 1 ms: a run past 4.1 s draws a second block of each component
+    sc = _scenario("bc", duration=4.5, wind={"kind": "dryden", "intensity": "moderate", "dt": 0.001}, seed=3)
     fast, slow = _pair(sc)
     np.testing.assert_allclose(fast.wind, slow.wind, rtol=0, atol=1e-9)
 

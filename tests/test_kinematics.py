@@ -92,7 +92,7 @@ def test_ik_reference_stops_where_the_solver_does_not_converge(kinematics):
     assert table.valid == 0 and "unreachable" in table.message and "20 LM steps" in table.message
 
 
-@pytest.mark.slow
+@pytest.mark.xdist_group("study")
 def test_ik_reaches_every_table_ii_sample(study, kinematics):
     """FK of the tabulated x1d equals Table II at each of the 22,501 samples to 1e-9."""
     table = study.reference_table
@@ -105,7 +105,7 @@ def test_ik_reaches_every_table_ii_sample(study, kinematics):
     assert worst < 1e-9
 
 
-@pytest.mark.slow
+@pytest.mark.xdist_group("study")
 def test_reference_rates_are_the_derivatives_of_the_reference(study, kinematics):
     table = study.reference_table
     Ts = table.t[1] - table.t[0]

@@ -8,7 +8,7 @@ import pytest
 from tiltquad.sim import load_result
 from tiltquad.study import RunSpec, run_study
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.xdist_group("study")  # one worker builds the study fixture
 
 COORDS = ["x", "y", "z", "phi", "theta", "psi", "q1", "q2"]
 WINDOWS = ["2.5-12.5", "12.5-22.5"]
