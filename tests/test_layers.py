@@ -103,3 +103,34 @@ def test_import_tiltquad_is_light():
             "'dask') if m in sys.modules]; print(','.join(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_else(tmp_path):
+    """The cache folder is named by a hash of the sources compiled code depends on: an edit to a report,
+    the command line or a campaign keeps every compiled function; one to a kernel, or to a constant or
+    record a kernel reads (status codes, the loop's records), makes them compile again."""
+    import shutil
+
+    from tiltquad import kernel
+
+    root = tmp_path / "tiltquad"
+    shutil.copytree(SRC, root, ignore=shutil.ignore_patterns("__pycache__"))
+    stamp = kernel._source_stamp(root)
+    assert stamp == kernel._source_stamp(SRC)  # where the package lies does not count
+    closure = {p.relative_to(root).as_posix() for p in kernel.compiled_sources(root)}
+    assert {"sim/compiled.py", "sim/records.py", "status.py", "envs/kernels.py", "kernel.py"} <= closure
+    assert not closure & {"cli.py", "report/document.py", "campaign/runner.py", "benchmark/tasks.py", "study.py"}
+
+    def edited(name):
+        path = root / name
+        text = path.read_text()
+        path.write_text(text + "\n# an edit\n")
+        try:
+            return kernel._source_stamp(root)
+        finally:
+            path.write_text(text)
+
+    for name in ("report/document.py", "cli.py", "campaign/runner.py", "study.py", "metrics.py"):
+        assert edited(name) == stamp, name
+    for name in ("sim/compiled.py", "status.py", "sim/records.py", "control/force.py", "wind/dryden.py"):
+        assert edited(name) != stamp, name

@@ -25,6 +25,7 @@ division by zero gives inf, not an exception: compiled laws must not raise).
 
 import hashlib
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -37,11 +38,81 @@ from numba.core.types.function_type import CompileResultWAP
 KEEP_CACHES = 3
 
 
-def _source_stamp():
-    """A hash of every source file of the package (a compiled function's cache must change with any of them)."""
-    root = Path(__file__).resolve().parent
+#: How a module holds compiled code: a kernel, a law or a plain njit.
+_COMPILES = ("@kernel", "njit(", "@njit", "@controller_law", "@wind_law", "@allocation_law")
+
+
+def _module_files(root):
+    """``{dotted module name: path}`` of the package's sources under ``root`` (``""`` is the package)."""
+    out = {}
+    for path in root.rglob("*.py"):
+        parts = list(path.relative_to(root).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts.pop()
+        out[".".join(parts)] = path
+    return out
+
+
+#: A module's top-level import of the package (``from .x import a, b``, ``from .. import y``, ``import tiltquad.z``);
+#: an import indented inside a function is not one compiled code reads.
+_IMPORT = re.compile(r"^(?:from\s+(\.+[\w.]*|tiltquad[\w.]*)\s+import\s+(\([^)]*\)|[^\n]*)|import\s+(tiltquad[\w.]*))",
+                     re.MULTILINE)
+
+
+def _imports(name, path, text, modules):
+    """The package's modules that ``name``'s top-level statements import (and the packages above them)."""
+    package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+    package = [p for p in package if p]
+    targets = []
+    for source, names, plain in _IMPORT.findall(text):
+        if plain:
+            targets.append(plain.split(".")[1:])
+            continue
+        level = len(source) - len(source.lstrip("."))
+        rest = source.lstrip(".")
+        if level == 0:
+            base = rest.split(".")[1:]
+        else:
+            base = package[:len(package) - (level - 1)] + (rest.split(".") if rest else [])
+        targets.append(base)
+        for alias in re.sub(r"#[^\n]*", "", names).strip("()").split(","):
+            word = alias.split(" as ")[0].strip()
+            if word.isidentifier():
+                targets.append(base + [word])
+    found = set()
+    for parts in targets:
+        for i in range(len(parts) + 1):  # the module and every package above it run on import
+            candidate = ".".join(parts[:i])
+            if candidate in modules:
+                found.add(candidate)
+    return found
+
+
+def compiled_sources(root=None):
+    """The source files whose content compiled code can depend on: the modules that hold kernels or
+    laws, and every module of the package they import at their top level, transitively (the
+    constants, enums and records a kernel reads are frozen into it when it compiles). Sorted paths."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
+    modules = _module_files(root)
+    texts = {name: path.read_text(encoding="utf-8", errors="replace") for name, path in modules.items()}
+    todo = [name for name, text in texts.items() if any(mark in text for mark in _COMPILES)]
+    closure = set()
+    while todo:
+        name = todo.pop()
+        if name in closure:
+            continue
+        closure.add(name)
+        todo += [m for m in _imports(name, modules[name], texts[name], modules) if m not in closure]
+    return sorted(modules[name] for name in closure)
+
+
+def _source_stamp(root=None):
+    """A hash of the sources compiled code depends on (:func:`compiled_sources`) and Numba's version:
+    its cache must change with any of them, and with nothing else (an edit to a report or the
+    command line recompiles nothing)."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
     digest = hashlib.sha256(numba.__version__.encode())
-    for path in sorted(root.rglob("*.py")):
+    for path in compiled_sources(root):
         digest.update(path.relative_to(root).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
@@ -52,7 +123,9 @@ def _use_versioned_cache():
 
     Numba invalidates a cached function when its own file changes, not when a kernel it calls
     from another module does: after an upgrade or an edit, a cached loop would run the old
-    kernels. One cache folder per source version makes any change recompile (about 30 s once).
+    kernels. One cache folder per version of the sources compiled code reads
+    (:func:`compiled_sources`) makes such a change recompile, and an edit elsewhere (a report,
+    the command line, a campaign) recompile nothing.
     A cache folder the user chose (``NUMBA_CACHE_DIR``) is left as it is.
     """
     if os.environ.get("NUMBA_CACHE_DIR"):
