@@ -140,7 +140,8 @@ def realistic_conditioned():
 
     out = {}
     for name in ("realistic-stabilization", "realistic-tracking"):
-        sc = scenarios.load(name).model_copy(update={"controller": BSTSMCConfig(anti_windup="conditioned")})
+        sc = scenarios.load(name)  # as shipped: flown by the conditioned BSTSMC
+        assert sc.controller == BSTSMCConfig(k1=8.0, rho1=14.5, rho2=100.0, anti_windup="conditioned")
         table = tabulate_reference(sc)
         for wind in (True, False):
             run = sc if wind else sc.model_copy(update={"wind": NoWindConfig()})
@@ -148,7 +149,7 @@ def realistic_conditioned():
     return out
 
 
-def test_the_conditioned_law_flies_every_realistic_run_and_settles_after_the_pick_up(realistic_conditioned):
+def test_the_shipped_realistic_scenarios_fly_as_shipped_and_settle_after_the_pick_up(realistic_conditioned):
     from tiltquad.metrics import settling_after
 
     for (name, wind), (sc, res) in realistic_conditioned.items():
