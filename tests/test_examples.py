@@ -61,7 +61,7 @@ def test_a_bad_law_in_a_scenario_file_is_one_line_and_exit_2(tmp_path):
 
     text = (EXAMPLES / "compiled-controller.toml").read_text()
     for law, expected in (("nowhere.py:pd_law", "no such file"), ("pd_law.py:missing", "has no function"),
-                          ("math:sqrt", "not compiled with the signature")):
+                          ("math:sqrt", "is not a compiled law of this kind")):
         path = tmp_path / f"bad-{law.replace(':', '-')}.toml"
         path.write_text(text.replace('law = "pd_law.py:pd_law"', f'law = "{str(EXAMPLES / law) if ".py" in law else law}"'))
         out = subprocess.run([sys.executable, "-m", "tiltquad", "run", str(path), "--out", str(tmp_path / "x")],

@@ -722,7 +722,7 @@ def test_promise_no_silent_wrong_number_a_user_law_that_raises_or_writes_out_of_
         else:  # stopped at the first sample at or after 0.02 s, and saying why
             assert result.status == "control_failed" and "law raised an exception" in result.message, result.message
             assert result.message.startswith("stopped at t = 0.0200 s")
-    # a trusted law, unchecked, runs as compiled (and is not guarded)
+    # a trusted law, unchecked: compiled without bounds checks, still guarded (a raise still stops it)
     data = tomllib.loads(path.read_text())
     data["controller"]["checked"] = False
     import tomli_w
@@ -730,7 +730,11 @@ def test_promise_no_silent_wrong_number_a_user_law_that_raises_or_writes_out_of_
     path.write_text(tomli_w.dumps(data))
     scenario = load_scenario(path)
     controller = make_controller(scenario.controller, Dynamics(Robot()), base_dir=tmp_path)
-    assert not hasattr(controller.law, "guarded_law") and run_scenario(scenario, backend=backend).status == "ok"
+    assert hasattr(controller.law, "guarded_law") and run_scenario(scenario, backend=backend).ok
+    data["controller"]["params"] = [1.0, 0.0]
+    path.write_text(tomli_w.dumps(data))
+    result = run_scenario(load_scenario(path), backend=backend)
+    assert result.status == "control_failed" and "law raised an exception" in result.message
 
 
 def test_promise_nothing_lost_an_interrupted_run_keeps_its_samples_on_both_paths(monkeypatch):
@@ -801,3 +805,62 @@ def test_promise_nothing_lost_run_saves_an_interrupted_run_and_sigterm_is_an_int
     before = signal.getsignal(signal.SIGTERM)
     assert main(["scenario", "list"]) == 130 and "interrupted" in capsys.readouterr().err
     assert signal.getsignal(signal.SIGTERM) is before  # the test process's own handler is back
+
+
+@pytest.mark.parametrize("changes, named", [
+    ({"duration": True}, "duration: expected a number, got the boolean true"),
+    ({"controller": {"kind": "bstsmc", "k1": True}}, "controller.k1: expected a number, got the boolean true"),
+    ({"integrator": {"method": "rk4", "substeps": True}}, "integrator.substeps: expected a whole number"),
+    ({"controller": {"kind": "bstsmc", "k1": -1.0}}, "controller.k1: must be greater than 0"),  # one line, not two
+    ({"controller": {"kind": "bstsmc", "k1": [1.0, 2.0, 3.0]}}, "controller.k1: too few values (no item 3)"),
+    ({"name": "../../escape"}, "name: '../../escape' cannot name an output folder"),
+    ({"name": ""}, "cannot name an output folder"),
+    ({"sensing": {"delay": 10 ** 9}}, "sensing.delay: 1000000000 samples is longer than the run"),
+])
+def test_promise_refused_before_work_values_of_the_wrong_type_or_beyond_the_run(tmp_path, capsys, changes, named):
+    import tomli_w
+
+    path = _scenario(tmp_path)
+    data = tomllib.loads(path.read_text())
+    data.update(changes)  # (``name`` too, which _scenario takes as the file's name)
+    path.write_text(tomli_w.dumps(data))
+    line = refused(capsys, "run", path, "--out", tmp_path / "o")
+    assert named in line and not (tmp_path / "o").exists()
+
+
+def test_promise_no_silent_wrong_number_files_are_read_beside_the_scenario_not_in_the_working_folder(
+        tmp_path, monkeypatch):
+    from tiltquad.config import load_scenario
+
+    (tmp_path / "here").mkdir()
+    (tmp_path / "there").mkdir()
+    (tmp_path / "there" / "w.csv").write_text("t,fx,fy,fz\n0,0,0,0\n1,0,0,0\n")  # beside the scenario: no wind
+    (tmp_path / "here" / "w.csv").write_text("t,fx,fy,fz\n0,30,0,0\n1,30,0,0\n")  # the working folder's: 30 N
+    path = _scenario(tmp_path / "there", wind={"kind": "csv", "file": "w.csv"})
+    monkeypatch.chdir(tmp_path / "here")
+    assert load_scenario(path).wind.file == str(tmp_path / "there" / "w.csv")
+
+
+def test_promise_no_silent_wrong_number_a_campaign_kind_grid_keeps_the_values_varied_before_it(tmp_path):
+    from tiltquad.campaign import load_campaign
+
+    path = tmp_path / "c.toml"
+    path.write_text('name = "c"\nbase = "paper-stabilization"\nruns = 2\n[[vary]]\nfield = "controller.k1"\n'
+                    'values = [3.0]\n[[vary]]\nfield = "controller.kind"\nvalues = ["bstsmc"]\n')
+    plan = load_campaign(path)
+    assert plan.params_of(0)["controller.k1"] == 3.0 and plan.scenario_of(0).controller.k1 == 3.0
+
+
+def test_promise_one_line_argument_errors_and_a_law_that_is_not_one(tmp_path):
+    for argv, named in ((["campaign", "x", "--runs", "abc"], "argument --runs: invalid int value"),
+                        ([], "the following arguments are required"), (["frobnicate"], "invalid choice")):
+        out = subprocess.run([sys.executable, "-m", "tiltquad", *argv], capture_output=True, text=True, timeout=120)
+        lines = out.stderr.strip().splitlines()
+        assert out.returncode == 2 and len(lines) == 1 and lines[0].startswith("error: ") and named in lines[0], lines
+    (tmp_path / "plain.py").write_text("def law(*args):\n    return 0\n")
+    path = _scenario(tmp_path, controller={"kind": "compiled", "law": "plain.py:law"})
+    out = subprocess.run([sys.executable, "-m", "tiltquad", "run", str(path), "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True, timeout=300)
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 2 and len(lines) == 1 and str(path) in lines[0], lines
+    assert "is not a compiled law of this kind" in lines[0] and len(lines[0]) < 300, lines

@@ -412,8 +412,16 @@ def cmd_campaign_report(args):
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose refusals follow the rule: one line, ``error: ...``, exit 2 (argparse
+    prints its usage block first; ``tiltquad COMMAND --help`` still shows it)."""
+
+    def error(self, message):
+        self.exit(2, f"error: {self.prog}: {message} (see: {self.prog} --help)\n")
+
+
 def build_parser():
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="tiltquad", description="Tilt-rotor quadrotor manipulator simulation.",
         epilog="Any command also takes --quiet (no progress display; progress shows only on a terminal anyway) "
                "and --debug (a traceback instead of one line for an internal error).")

@@ -8,7 +8,7 @@ as expressions of ``pi`` (``"3*pi/4"``).
 import functools
 from typing import Annotated, Literal, Optional, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .actuation import ALLOCATIONS
 # sections whose schema lives beside their law (re-exported: they are part of the scenario schema)
@@ -16,7 +16,7 @@ from .contact import ContactConfig, SurfaceConfig  # noqa: F401
 from .control import CONTROLLERS
 from .control.force import ForceControlConfig
 from .errors import ConfigError
-from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8
+from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
 from .reference import HelixConfig, IKConfig, ReferenceConfig, SetpointConfig, WaypointsConfig  # noqa: F401
 from .robot import Robot
 from .wind import WINDS
@@ -60,7 +60,7 @@ class SensingConfig(_Strict):
 
     noise_xi: Union[NonNegativeReal, Vec8] = 0.0
     noise_dxi: Union[NonNegativeReal, Vec8] = 0.0
-    delay: Annotated[int, Field(ge=0)] = 0
+    delay: Annotated[Whole, Field(ge=0)] = 0
     #: The force sensor at the tool: its noise's standard deviation (N; scalar or per F_W axis), same delay.
     noise_force: Union[NonNegativeReal, Vec3] = 0.0
 
@@ -100,13 +100,22 @@ class IntegratorConfig(_Strict):
     (1 .. 1000: past a step of T_s / 1000 round-off, not the step, limits the accuracy)."""
 
     method: Literal["rk4", "rk2", "euler"] = "rk4"
-    substeps: Annotated[int, Field(ge=1, le=1000)] = 1
+    substeps: Annotated[Whole, Field(ge=1, le=1000)] = 1
+
+
+def _folder_name(name):
+    """A name that is one folder name: not empty, no path separator, not ``.`` or ``..``."""
+    if not name.strip() or name in (".", "..") or any(c in name for c in "/\\\0"):
+        raise ValueError(f"{name!r} cannot name an output folder: use letters, digits, '-', '_' or '.', "
+                         "without '/' or '\\'")
+    return name
 
 
 class Scenario(_Strict):
     """One simulation: robot, controller, reference, wind, initial state and timing."""
 
-    name: str = "scenario"
+    #: The run's name; it names its output folder (``out/NAME``), so it must be a single folder name.
+    name: Annotated[str, AfterValidator(_folder_name)] = "scenario"
     description: str = ""
     duration: PositiveReal
     sample_time: PositiveReal = 0.001
@@ -129,7 +138,7 @@ class Scenario(_Strict):
     #: RMS windows (s) reported for this scenario, as [start, end) pairs.
     rms_windows: tuple[tuple[Real, Real], ...] = ()
     #: Seed of the run's random numbers (turbulence); none: fresh entropy each run.
-    seed: Optional[Annotated[int, Field(ge=0)]] = None
+    seed: Optional[Annotated[Whole, Field(ge=0)]] = None
     #: Model mismatch: fields of ``robot`` that differ for the simulated plant only (same layout as
     #: ``[robot]``, e.g. ``[plant.body] mass = 1.3``). The controller and the allocation keep ``robot``.
     plant: dict = Field(default_factory=dict)
@@ -146,6 +155,9 @@ class Scenario(_Strict):
             # the run would end at the nearest whole sample: say so rather than run another length
             raise ValueError(f"duration: {self.duration:g} s is not a whole number of samples of {self.sample_time:g} s "
                              f"({steps:.6g}); the run would last {round(steps) * self.sample_time:g} s")
+        if self.sensing.delay > round(steps):  # its ring of old measurements would outgrow the run itself
+            raise ValueError(f"sensing.delay: {self.sensing.delay} samples is longer than the run ({round(steps)} "
+                             "samples): the controller would never see a measurement")
         return self
 
     @model_validator(mode="after")
@@ -390,8 +402,9 @@ _TAGS = ("grid", "uniform", "normal", "scale")
 
 def format_validation_error(error, source=""):
     """One line per problem: ``source: field.path: reason``."""
+    items = _one_member_per_field(error.errors())
     lines = []
-    for item in error.errors():
+    for item in items:
         loc = [p for p in item["loc"] if not str(p).startswith("function-")]
         # Drop the tags pydantic adds for the member of a tagged union ('controller.bstsmc.rho1').
         loc = [p for i, p in enumerate(loc) if not (i > 0 and loc[i - 1] in _UNION_FIELDS and isinstance(p, str))]
@@ -418,10 +431,45 @@ def format_validation_error(error, source=""):
             msg = "must be " + msg[len("Input should be "):]
         where = ".".join(str(p) for p in loc)
         line = f"{where}: {msg}" if where else msg  # a whole-model check names its own field
+        if msg.startswith("too few values") and any(seen.startswith(f"{where}: too few values") for seen in lines):
+            continue  # one line for a list that is short by several items
         if line not in lines:
             lines.append(line)
     prefix = f"{source}: " if source else ""
     return "\n".join(prefix + line for line in lines)
+
+
+def _one_member_per_field(items):
+    """Pydantic's errors, keeping for a field that takes a number or a list (a gain: a scalar or 8
+    values) only the errors of the form the input has: a list's problems for a list, a number's for
+    anything else (not both, each contradicting the other)."""
+    def split(item):
+        loc = list(item["loc"])
+        for i, p in enumerate(loc):
+            if isinstance(p, str) and p.startswith("tuple["):
+                return tuple(loc[:i]), "list"
+        return tuple(loc), "other"
+
+    members = {}
+    for item in items:
+        root, member = split(item)
+        members.setdefault(root, set()).add(member)
+    kept = []
+    for item in items:
+        root, member = split(item)
+        scalar_root = tuple(p for p in root if not (isinstance(p, str) and p.startswith("function-")))
+        both = {m for r, ms in members.items() if tuple(p for p in r if not (isinstance(p, str)
+                and p.startswith("function-"))) == scalar_root for m in ms}
+        if both == {"list", "other"}:
+            is_list = isinstance(item.get("input"), (list, tuple)) if member == "other" else None
+            if member == "other" and is_list:
+                continue  # the input is a list: its items' errors say what is wrong
+            if member == "list" and any(split(o)[1] == "other" and not isinstance(o.get("input"), (list, tuple))
+                                        and tuple(p for p in split(o)[0] if not (isinstance(p, str) and
+                                                  p.startswith("function-"))) == scalar_root for o in items):
+                continue  # the input is a number: "must be a list" says nothing of it
+        kept.append(item)
+    return kept
 
 
 def scenario_from_dict(data, source=""):
@@ -452,14 +500,14 @@ def read_toml(path, what="scenario"):
 def resolve_paths(data, base_dir):
     """The files a scenario mapping names (``wind.file``, a ``controller.law`` file), relative to ``base_dir``.
 
-    A relative path that exists from the working folder is kept (as files written before this rule
-    meant); any other relative path is made absolute from ``base_dir``, the scenario file's folder.
+    A relative path is made absolute from ``base_dir``, the scenario file's folder, whatever the
+    working folder holds: a file of the same name there must not be read instead.
     """
     from pathlib import Path
 
     def resolve(text):
         path = Path(text)
-        if path.is_absolute() or path.exists():
+        if path.is_absolute():
             return text
         return str(Path(base_dir) / path)
 
@@ -495,10 +543,13 @@ def check_files(scenario, source=""):
     if getattr(scenario.controller, "kind", None) == "compiled":  # a law that does not import or compile
         from .control.userlaw import load_law
 
+        from .kernel import CONTROLLER_SIGNATURE, first_class
+
         try:
-            load_law(scenario.controller.law)
-        except ValueError as exc:
-            raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
+            first_class(load_law(scenario.controller.law), CONTROLLER_SIGNATURE)
+        except (ValueError, TypeError) as exc:
+            text = str(exc) if str(exc).startswith("controller.law") else f"controller.law: {exc}"
+            raise ConfigError(f"{source}: {text}" if source else text) from None
 
 
 def _drop_none(obj):

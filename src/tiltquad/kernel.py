@@ -214,8 +214,10 @@ def first_class(law, signature):
     overloads = getattr(law, "overloads", None)
     if overloads is None or signature.args not in overloads:
         name = getattr(law, "__name__", repr(law))
-        raise TypeError(f"{name}: not compiled with the signature {signature}; decorate it with "
-                        "tiltquad.kernel.controller_law, wind_law or allocation_law")
+        kind = {CONTROLLER_SIGNATURE: "controller_law", WIND_SIGNATURE: "wind_law",
+                ALLOCATION_SIGNATURE: "allocation_law"}.get(signature, "controller_law, wind_law or allocation_law")
+        raise TypeError(f"{name} is not a compiled law of this kind (with its signature): decorate it with "
+                        f"tiltquad.kernel.{kind}")
     return CompileResultWAP(overloads[signature.args])
 
 

@@ -35,10 +35,23 @@ def parse_number(value):
             raise ValueError(f"cannot read {value!r} as a number: {exc}") from None
         except OverflowError:
             raise ValueError(f"cannot read {value!r} as a number: it is too large") from None
+    if isinstance(value, bool):  # TOML's true is not the number 1: a value of the wrong type
+        raise ValueError(f"expected a number, got the boolean {str(value).lower()}")
     return value
 
 
 Real = Annotated[float, BeforeValidator(parse_number)]
+
+
+def _whole(value):
+    """A whole number as given, never a boolean (TOML's true is not 1)."""
+    if isinstance(value, bool):
+        raise ValueError(f"expected a whole number, got the boolean {str(value).lower()}")
+    return value
+
+
+#: A whole number (a count, a seed, an index): refused when given as a boolean.
+Whole = Annotated[int, BeforeValidator(_whole)]
 PositiveReal = Annotated[float, BeforeValidator(parse_number), Field(gt=0.0)]
 NonNegativeReal = Annotated[float, BeforeValidator(parse_number), Field(ge=0.0)]
 Vec3 = tuple[Real, Real, Real]

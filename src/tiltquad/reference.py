@@ -16,7 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from .kernel import contiguous
 from .kinematics import min_norm_acceleration, min_norm_velocity
-from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8
+from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
 from .rotations import wrap_angle
 from .status import SINGULARITY_COS, IKStop, ik_message
 from .trajectories import HoverHelix, ToolTrajectory, helix_into  # noqa: F401 (re-exported: part of this API)
@@ -278,7 +278,7 @@ class IKConfig(_Strict):
     damping: PositiveReal = 1.0
     tol: PositiveReal = 1e-12
     # bounded so that a reference that never converges (tol below round-off) ends in seconds
-    max_iterations: Annotated[int, Field(ge=1, le=100_000)] = 2000
+    max_iterations: Annotated[Whole, Field(ge=1, le=100_000)] = 2000
 
 
 class HelixConfig(_Strict):

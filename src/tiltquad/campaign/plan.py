@@ -217,7 +217,10 @@ class CampaignPlan:
     def scenario_of(self, run_id):
         """The validated scenario of run ``run_id`` (re-run it alone with ``run_scenario``)."""
         data = thaw(self.base.model_dump(mode="json"))
-        for field, value in self.params_of(run_id).items():
+        # a section's kind first: it replaces the section, and the run's other values go into the new one
+        params = sorted(self.params_of(run_id).items(), key=lambda fv: parse_path(fv[0]) not in (["controller", "kind"],
+                                                                                                  ["wind", "kind"]))
+        for field, value in params:
             path = parse_path(field)
             if path == ["controller", "kind"]:
                 data["controller"] = {"kind": value}

@@ -4,7 +4,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
-from ..numbers import Real
+from ..numbers import Real, Whole
 
 
 class _Strict(BaseModel):
@@ -82,8 +82,8 @@ class CampaignSpec(_Strict):
     name: str = "campaign"
     description: str = ""
     base: str
-    runs: Annotated[int, Field(ge=1, le=MAX_RUNS)]
-    seed: Annotated[int, Field(ge=0)] = 0
+    runs: Annotated[Whole, Field(ge=1, le=MAX_RUNS)]
+    seed: Annotated[Whole, Field(ge=0)] = 0
     vary: tuple[Vary, ...] = ()
     #: run ids whose whole time series are kept (as DIR/series/<run_id>.npz)
-    keep_series: tuple[Annotated[int, Field(ge=0)], ...] = ()
+    keep_series: tuple[Annotated[Whole, Field(ge=0)], ...] = ()

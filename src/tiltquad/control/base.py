@@ -126,10 +126,11 @@ class CompiledController(Controller):
     state : array_like (m,)
         The state at the start of every run (copied at :meth:`reset`).
     checked : bool
-        For a law that is not tiltquad's own: compile it again with bounds checks and a guard, so
-        that an index out of bounds or a raise stops the run as ``control_failed`` (the law
-        raised) instead of corrupting memory or passing unseen (:func:`tiltquad.kernel.guarded`).
-        ``False`` runs a trusted law as compiled, a little faster.
+        A law that is not tiltquad's own always runs behind a guard, so that a raise stops the run
+        as ``control_failed`` (the law raised) instead of passing unseen
+        (:func:`tiltquad.kernel.guarded`); ``checked`` also compiles it with bounds checks, so that
+        an index out of bounds does the same instead of corrupting memory. ``False`` drops the
+        bounds checks of a law you trust (a little faster).
     """
 
     law = None
@@ -139,7 +140,7 @@ class CompiledController(Controller):
         law = law if law is not None else type(self).law
         first_class(law, CONTROLLER_SIGNATURE)
         ours = (getattr(getattr(law, "py_func", None), "__module__", "") or "").startswith("tiltquad.")
-        self.law = law if ours or not checked else guarded(law, CONTROLLER_SIGNATURE)
+        self.law = law if ours else guarded(law, CONTROLLER_SIGNATURE, boundscheck=bool(checked))
         #: The law's return code at the last :meth:`compute` (0: it succeeded).
         self.code = 0
         self.function = first_class(self.law, CONTROLLER_SIGNATURE)

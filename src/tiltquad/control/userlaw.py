@@ -11,6 +11,8 @@ import sys
 from pathlib import Path
 from typing import Literal
 
+from pydantic import StrictBool
+
 from ..numbers import Real
 from .base import CompiledController, _Strict
 
@@ -31,7 +33,7 @@ def load_law(spec, base_dir=None):
     where, name = spec.rsplit(":", 1)
     if where.endswith(".py"):
         path = Path(where)
-        if not path.is_absolute() and base_dir is not None and not path.exists():
+        if not path.is_absolute() and base_dir is not None:  # beside the scenario file, never the working folder's
             path = Path(base_dir) / path
         if not path.is_file():
             raise ValueError(f"controller.law: no such file {str(path)!r}")
@@ -73,9 +75,9 @@ class UserLawController(CompiledController):
         law: str
         params: tuple[Real, ...] = ()
         state: tuple[Real, ...] = ()
-        #: Bounds checks and an exception guard around the law (an index out of bounds or a raise
-        #: stops the run as control_failed); false runs a trusted law as compiled, a little faster.
-        checked: bool = True
+        #: Bounds checks in the law (an index out of bounds stops the run as control_failed instead of
+        #: corrupting memory); false drops them for a law you trust. A raise stops the run either way.
+        checked: StrictBool = True
 
     @classmethod
     def from_config(cls, config, model, base_dir=None):

@@ -79,9 +79,17 @@ class TabulatedWind(CompiledWind):
     @classmethod
     def from_csv(cls, path):
         """Read columns ``t, fx, fy, fz`` (s, N) from a CSV file with a header line."""
+        import warnings
+
         try:
-            data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-        except (OSError, ValueError, UnicodeDecodeError) as exc:
+            with open(path, encoding="utf-8-sig") as fh:
+                header = [name.strip().lower() for name in fh.readline().split(",")]
+            if header != ["t", "fx", "fy", "fz"]:  # columns are read by position: their names must say so
+                raise ValueError(f"its header is {','.join(header) or 'empty'}, expected t,fx,fy,fz")
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")  # an empty file is numpy's warning: here, a refusal
+                data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, encoding="utf-8-sig")
+        except (OSError, ValueError, UnicodeDecodeError, UserWarning) as exc:
             raise ValueError(f"wind.file: cannot read {path} as CSV columns t, fx, fy, fz ({exc})") from None
         if data.shape[1] != 4:
             raise ValueError(f"wind.file: {path} has {data.shape[1]} columns, expected 4 (t, fx, fy, fz)")
