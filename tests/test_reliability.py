@@ -482,6 +482,13 @@ def test_promise_nothing_lost_a_corrupt_row_mid_log_is_set_aside_and_the_rest_ke
     assert aside.read_text() == "{not json at all\n"
     ids = [json.loads(line)["run_id"] for line in rows.read_text().splitlines()]
     assert sorted(ids) == [0, 1, 2, 3]  # rows 2 and 3 kept (not run again), row 1 run again
+    # valid JSON of the wrong shape (a number for the status) is set aside too, not an internal error
+    lines = rows.read_text().splitlines(keepends=True)
+    bad = json.loads(lines[2])
+    bad["status"] = 123
+    rows.write_text(lines[0] + lines[1] + json.dumps(bad) + "\n" + "".join(lines[3:]))
+    assert run_campaign(load_campaign(camp), out, jobs=1, progress=False).to_pylist() == whole
+    assert "set aside 1 unreadable row" in capsys.readouterr().err
 
 
 GRID_CAMPAIGN = """
@@ -864,3 +871,12 @@ def test_promise_one_line_argument_errors_and_a_law_that_is_not_one(tmp_path):
     lines = out.stderr.strip().splitlines()
     assert out.returncode == 2 and len(lines) == 1 and str(path) in lines[0], lines
     assert "is not a compiled law of this kind" in lines[0] and len(lines[0]) < 300, lines
+
+
+def test_promise_refused_not_internal_a_full_standard_output():
+    with open("/dev/full", "w") as full:
+        out = subprocess.run([sys.executable, "-m", "tiltquad", "scenario", "show", "paper-tracking"], stdout=full,
+                             stderr=subprocess.PIPE, text=True, timeout=120)
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 3 and len(lines) == 1 and "No space left on device" in lines[0], lines
+    assert "internal error" not in lines[0]

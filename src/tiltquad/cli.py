@@ -574,6 +574,15 @@ def _command(args, debug):
         _quiet_stdout()
         return 141
     except Exception as exc:  # a bug of ours: one line, and the traceback on request
+        import errno
+
+        if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EIO, errno.EDQUOT):
+            # the environment, not a bug of ours: results go through save_files, which falls back; what
+            # could not be written here is the printing (standard output on a full disk, say)
+            _quiet_stdout()
+            print(f"error: could not write the command's output ({exc.strerror or exc}); the files it saved "
+                  "are where it said, or under the system's temporary folder", file=sys.stderr)
+            return 3
         from .errors import interrupted
 
         if interrupted(exc):

@@ -57,11 +57,21 @@ def run_row(task):
     return row
 
 
+def _is_row(row):
+    """Whether a parsed line has a row's shape: a mapping with a whole ``run_id``, text ``status`` and
+    ``message`` where present, and plain values (a number, text, a boolean or null) in every column."""
+    if not isinstance(row, dict) or not isinstance(row.get("run_id"), int) or isinstance(row["run_id"], bool):
+        return False
+    if any(key in row and not isinstance(row[key], str) for key in ("status", "message")):
+        return False
+    return all(isinstance(k, str) and (v is None or isinstance(v, (bool, int, float, str))) for k, v in row.items())
+
+
 def read_rows(path):
     """Rows already logged in ``rows.jsonl`` by run id.
 
     A last line torn by a crash mid-write (no newline) is cut off the file, so the rows appended next
-    start on a line of their own. A line that is not a row (not JSON, not a mapping with a ``run_id``)
+    start on a line of their own. A line that is not a row (not JSON, or not of a row's shape: :func:`_is_row`)
     elsewhere in the file is set aside in ``rows.jsonl.bad-<time>`` and said on stderr; every good row
     is kept, and the runs of the lines set aside are run again.
     """
@@ -80,7 +90,7 @@ def read_rows(path):
             row = json.loads(line)
         except (json.JSONDecodeError, UnicodeDecodeError):
             row = None
-        if not isinstance(row, dict) or "run_id" not in row or not isinstance(row["run_id"], int):
+        if not _is_row(row):
             if line.strip():
                 bad.append((number, line))
             continue
