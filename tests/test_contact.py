@@ -343,7 +343,7 @@ def test_a_part_but_the_tool_behind_a_surface_is_a_crash():
     for backend in ("compiled", "python"):
         r = run_scenario(sc, backend=backend)
         assert r.status == "crashed"
-        assert "crossed contact surface 1" in r.message
+        assert "crossed contact surface 0 (contact.surfaces.0)" in r.message
 
 
 # --- scenario files -----------------------------------------------------------------------------

@@ -371,6 +371,8 @@ def cmd_benchmark(args):
         parts = args.rerun.split(":")
         if len(parts) != 3 or not parts[2].strip().isdigit():
             raise UserError(f"--rerun: {args.rerun!r} is not TASK:TIER:SEED (e.g. push:fast:7)")
+        if int(parts[2]) > 10**9:
+            raise UserError(f"--rerun: seed {int(parts[2])} is past the last one, {10**9}")
         if len(args.controller) != 1:
             raise UserError("--rerun: give exactly one --controller (the one whose run to re-run)")
         rerun = parts

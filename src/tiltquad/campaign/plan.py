@@ -256,16 +256,16 @@ def load_campaign(path, runs=None, check=True):
     else:
         origin = str(p.resolve())
         data = read_toml(p, "campaign")
+    try:
+        spec = CampaignSpec.model_validate(data)  # as the file says (its keep_series against its own runs)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc, str(path))) from None
     if runs is not None:
         from .spec import MAX_RUNS
 
         if not 1 <= runs <= MAX_RUNS:
             raise ConfigError(f"--runs: must be in 1 .. {MAX_RUNS}, got {runs}")
-        data["runs"] = runs
-    try:
-        spec = CampaignSpec.model_validate(data)
-    except ValidationError as exc:
-        raise ConfigError(format_validation_error(exc, str(path))) from None
+        spec = spec.model_copy(update={"runs": int(runs)})  # the first N (series kept of those among them)
     try:
         plan = CampaignPlan(spec, str(p), check=check)
     except ConfigError as exc:

@@ -87,3 +87,14 @@ class CampaignSpec(_Strict):
     vary: tuple[Vary, ...] = ()
     #: run ids whose whole time series are kept (as DIR/series/<run_id>.npz)
     keep_series: tuple[Annotated[Whole, Field(ge=0)], ...] = ()
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        fields = [v.field for v in self.vary]
+        for i, field in enumerate(fields):
+            if field in fields[:i]:
+                raise ValueError(f"vary.{i}.field: {field!r} is varied twice (vary.{fields.index(field)} already)")
+        for i, run_id in enumerate(self.keep_series):
+            if run_id >= self.runs:
+                raise ValueError(f"keep_series.{i}: run {run_id} is past the last run ({self.runs - 1})")
+        return self

@@ -28,6 +28,8 @@ def find(name_or_file):
     from ..errors import ConfigError
 
     text = str(name_or_file)
+    if not text.strip():
+        raise ConfigError(f"no scenario named: give a scenario file or a shipped scenario ({', '.join(names())})")
     if Path(text).exists():
         return load_scenario(text)
     if text in names():

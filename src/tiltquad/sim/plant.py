@@ -130,7 +130,7 @@ class Plant:
                     f"{point[2]:.3f}] m at {speed:.2f} m/s")
         code, surface, point = self.surface_crossing(xi)
         if code:
-            return (f"{name(code)} crossed contact surface {surface + 1} at [{point[0]:.3f}, {point[1]:.3f}, "
+            return (f"{name(code)} crossed contact surface {surface} (contact.surfaces.{surface}) at [{point[0]:.3f}, {point[1]:.3f}, "
                     f"{point[2]:.3f}] m (only the tool tip touches surfaces)")
         return ""
 
