@@ -147,8 +147,8 @@ def _begin(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spe
     state already stops the loop)."""
     ep = Episode(plant, ctrl, wind, alloc, ref, sense, step, force, logs, new_work(plant, sense, step), actions, spec,
                  np.zeros(3, dtype=np.int64), np.zeros(actions.offset.shape[0]))
-    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, ep.work, 0, 0, True, actions.mode,
-                             actions.offset)
+    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, ep.work, np.int64(0), np.int64(0),
+                             np.bool_(True), actions.mode, actions.offset)  # no literals: see sim.compiled.run_loop
     observe_into(ep, obs)
     if code != 0:
         ep.clock[1], ep.clock[2] = _STOPPED, code
@@ -193,7 +193,7 @@ def step_episode(ep, action, obs, terms):
     n_steps = ep.step.n_steps
     k1 = min(k0 + spec.repeat, n_steps)
     code, done = run_samples(ep.plant, ep.ctrl, ep.wind, ep.alloc, ep.ref, ep.sense, ep.step, ep.force, ep.logs, work,
-                             k0, k1, True, amap.mode, command)
+                             k0, k1, np.bool_(True), amap.mode, command)
     # the fraction of actuator commands at a limit over the samples this step controlled
     logs = ep.logs
     n_rows = logs.sat_w.shape[0]

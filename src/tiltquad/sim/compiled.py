@@ -327,8 +327,10 @@ def run_loop(plant, ctrl, wind, alloc, ref, sense, step, force, logs):
     controller and the logs use the paper's order. Its samples are :func:`run_samples`'.
     """
     work = new_work(plant, sense, step)
-    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, 0, step.n_steps, False,
-                             CONTROLLER, np.zeros(1))
+    # the same argument types as the environments' calls (no literal constants): one compiled run_samples
+    # serves both, where each literal would make a specialization of its own (the whole loop again)
+    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, np.int64(0), step.n_steps,
+                             np.bool_(False), np.int64(CONTROLLER), np.zeros(1))
     return code, done, work.y
 
 
