@@ -489,6 +489,14 @@ def test_promise_nothing_lost_a_corrupt_row_mid_log_is_set_aside_and_the_rest_ke
     rows.write_text(lines[0] + lines[1] + json.dumps(bad) + "\n" + "".join(lines[3:]))
     assert run_campaign(load_campaign(camp), out, jobs=1, progress=False).to_pylist() == whole
     assert "set aside 1 unreadable row" in capsys.readouterr().err
+    # ... and so is one whose varied field's name was garbled (valid JSON, the right types)
+    lines = rows.read_text().splitlines(keepends=True)
+    bad = json.loads(lines[1])
+    key = next(k for k in bad if k.startswith("param:"))
+    bad[key.replace("param:", "param:x#")] = bad.pop(key)
+    rows.write_text(lines[0] + json.dumps(bad) + "\n" + "".join(lines[2:]))
+    assert run_campaign(load_campaign(camp), out, jobs=1, progress=False).to_pylist() == whole
+    assert "set aside 1 unreadable row" in capsys.readouterr().err
 
 
 GRID_CAMPAIGN = """

@@ -211,6 +211,13 @@ class CampaignPlan:
                 params[v.field] = float(base * rng.uniform(1 - v.spread, 1 + v.spread))
         return params
 
+    def accepts_row(self, row):
+        """Whether a logged row is one of this campaign's: its run id in range and its varied fields
+        (``param:<field>``) exactly this campaign's (a row edited by hand, or torn into another key, is not)."""
+        if not 0 <= row["run_id"] < self.spec.runs:
+            return True  # kept in the file, not in this campaign's table (a --runs cut)
+        return {k for k in row if k.startswith("param:")} == {f"param:{v.field}" for v in self.spec.vary}
+
     def run_plan(self, run_id):
         return RunPlan(run_id, self.seeds[run_id], self.params_of(run_id))
 

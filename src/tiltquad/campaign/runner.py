@@ -67,13 +67,14 @@ def _is_row(row):
     return all(isinstance(k, str) and (v is None or isinstance(v, (bool, int, float, str))) for k, v in row.items())
 
 
-def read_rows(path):
+def read_rows(path, accept=None):
     """Rows already logged in ``rows.jsonl`` by run id.
 
     A last line torn by a crash mid-write (no newline) is cut off the file, so the rows appended next
     start on a line of their own. A line that is not a row (not JSON, or not of a row's shape: :func:`_is_row`)
     elsewhere in the file is set aside in ``rows.jsonl.bad-<time>`` and said on stderr; every good row
-    is kept, and the runs of the lines set aside are run again.
+    is kept, and the runs of the lines set aside are run again. ``accept(row)``, where given, is what
+    else a row of this campaign must be (its varied fields, by name): a row that is not is set aside too.
     """
     rows = {}
     path = Path(path)
@@ -90,7 +91,7 @@ def read_rows(path):
             row = json.loads(line)
         except (json.JSONDecodeError, UnicodeDecodeError):
             row = None
-        if not _is_row(row):
+        if not _is_row(row) or (accept is not None and not accept(row)):
             if line.strip():
                 bad.append((number, line))
             continue
@@ -379,7 +380,8 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         if plan.origin:
             (out / "source.json").write_text(json.dumps({"campaign": plan.origin}))
         rows_path = out / "rows.jsonl"
-        rows = read_rows(rows_path)
+        accept = getattr(plan, "accepts_row", None)
+        rows = read_rows(rows_path, accept)
         series_dir = None
         if plan.keep_series:
             series_dir = out / "series"
@@ -428,7 +430,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         finally:
             shown.close()
             # the file is the record (a signal may land between its write and the dict's update)
-            rows = read_rows(rows_path)
+            rows = read_rows(rows_path, accept)
             try:
                 table, where = write_table(current(), out), "in the table beside it"
             except OutputError as exc:
