@@ -253,3 +253,22 @@ def test_an_episode_that_ends_at_reset_reports_it_on_its_first_step():
     assert np.array_equal(obs2, obs)
     with pytest.raises(RuntimeError, match="call reset"):
         env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+
+
+def test_a_vector_env_reports_an_episode_that_ends_at_reset_as_the_single_env_does():
+    """Copy i of a vector env is the single env's episode: one that ends at its first sample is reported
+    terminated by the first step (reward 0), then autoreset by the next (NEXT_STEP mode), and so on."""
+    from tiltquad import scenarios
+
+    sc = scenarios.load("paper-stabilization").with_changes({"initial.xi.2": 0.5, "duration": 2.0})
+    single, vector = TiltquadEnv(sc), TiltquadVectorEnv(2, sc)
+    single.reset(seed=1)
+    _, r1, t1, *_ = single.step(np.zeros(single.action_space.shape, dtype=np.float32))
+    vector.reset(seed=1)
+    zeros = np.zeros((2, *single.action_space.shape), dtype=np.float32)
+    ended = []
+    for _ in range(4):
+        _, rewards, terminated, truncated, _ = vector.step(zeros)
+        assert np.all(rewards == 0.0) and not truncated.any()
+        ended.append(terminated.tolist())
+    assert t1 and r1 == 0.0 and ended == [[True, True], [False, False], [True, True], [False, False]]

@@ -182,6 +182,7 @@ class TiltquadVectorEnv(VectorEnv):
         self._batch = _Batch(self.maker, self.num_envs)
         self._rngs = None
         self._ended = np.zeros(self.num_envs, dtype=np.bool_)
+        self._pending = np.zeros(self.num_envs, dtype=np.bool_)
 
     def reset(self, *, seed=None, options=None):
         from gymnasium.utils import seeding
@@ -197,7 +198,10 @@ class TiltquadVectorEnv(VectorEnv):
         if self._rngs is None or seed is not None:
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
         infos = [self._batch.start(i, self._rngs[i]) for i in range(self.num_envs)]
-        self._ended[:] = self._batch.outcomes != int(Outcome.RUNNING)
+        # an episode that ends at its first sample is reported by the first step (as TiltquadEnv does),
+        # and autoreset at the step after
+        self._ended[:] = False
+        self._pending[:] = self._batch.outcomes != int(Outcome.RUNNING)
         info = {"episode_seed": np.array([i["episode_seed"] for i in infos], dtype=np.int64)}
         return self._batch.obs.astype(np.float32), info
 
@@ -206,8 +210,12 @@ class TiltquadVectorEnv(VectorEnv):
         if batch.list is None:
             raise RuntimeError("step: call reset() first")
         restart = np.flatnonzero(self._ended)
-        batch.active[:] = ~self._ended
+        pending = np.flatnonzero(self._pending)  # ended at their start: this step reports how
+        batch.active[:] = ~(self._ended | self._pending)
         batch.step(actions, "actions")
+        for i in pending:
+            batch.rewards[i] = 0.0
+            batch.terms[i] = 0.0
         for i in restart:
             batch.start(i, self._rngs[i])
             batch.rewards[i] = 0.0
@@ -216,6 +224,8 @@ class TiltquadVectorEnv(VectorEnv):
         terminated = (outcomes == _TERMINATED[0]) | (outcomes == _TERMINATED[1])
         truncated = (outcomes == _TRUNCATED[0]) | (outcomes == _TRUNCATED[1])
         terminated[restart] = truncated[restart] = False
+        self._pending[:] = False
+        self._pending[restart] = outcomes[restart] != int(Outcome.RUNNING)  # restarted into an end: next step
         self._ended[:] = terminated | truncated
         infos = {"t": batch.samples * self.maker.sample_time, "outcome": outcomes.copy(),
                  "reward_terms": batch.terms.copy()}
