@@ -71,6 +71,8 @@ def mutated(draw, bases):
     data = copy.deepcopy(bases[name])
     for _ in range(draw(st.integers(1, 3))):
         paths = list(_paths(data))
+        if not paths:  # everything deleted already (a one-section tree): nothing left to mutate
+            break
         path = draw(st.sampled_from(paths))
         parent, key = _at(data, path), path[-1]
         action = draw(st.sampled_from(["replace", "replace", "replace", "delete", "unknown", "resize", "negate"]))
@@ -197,13 +199,16 @@ def mutated_in(draw, bases, sections):
 @given(case=mutated_in(FORCE_BASES, FORCE_SECTIONS), data=st.data())
 def test_fuzzed_force_tasks_contact_and_waypoints_run_or_are_refused(tmp_path_factory, capsys, case, data):
     name, tree = case
-    folder = tmp_path_factory.mktemp("fuzz-force")
-    path = folder / f"{name}.toml"
+    _runs_or_is_refused(tmp_path_factory.mktemp("fuzz-force") / f"{name}.toml", tree, capsys)
+
+
+def _runs_or_is_refused(path, tree, capsys):
+    """Write ``tree`` to ``path`` as TOML and ``tiltquad run`` it under the rule (one TOML cannot hold: skipped)."""
     try:
         path.write_text(tomli_w.dumps(tree))
     except (TypeError, ValueError):
-        return
-    out = folder / "out"
+        return  # not expressible in TOML: a user cannot write it either
+    out = path.parent / "out"
     code = main(["run", str(path), "--out", str(out)])
     assert_rule(code, capsys.readouterr().err, path, out)
 
@@ -239,15 +244,7 @@ def test_fuzzed_user_laws_run_or_are_refused(tmp_path_factory, capsys, source, c
     controller = tree.get("controller")
     if isinstance(controller, dict) and controller.get("law") == "pd_law.py:pd_law":
         controller["law"] = f"{module}.py:pd_law"
-    path = folder / "law.toml"
-    try:
-        path.write_text(tomli_w.dumps(tree))
-    except (TypeError, ValueError):
-        return
-    out = folder / "out"
-    code = main(["run", str(path), "--out", str(out)])
-    err = capsys.readouterr().err
-    assert_rule(code, err, path, out)
+    _runs_or_is_refused(folder / "law.toml", tree, capsys)
 
 
 def _grid_campaign():

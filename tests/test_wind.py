@@ -25,19 +25,15 @@ def test_csv_wind(tmp_path):
     np.testing.assert_allclose(w.force(0.5, None, None), [1, 0, -0.5])
     np.testing.assert_allclose(w.force(1.5, None, None), [1, 2, -0.5])
     assert np.all(w.force(2.5, None, None) == 0)
-    (tmp_path / "bad.csv").write_text("t,fx\n0,1\n1,2\n")
-    with pytest.raises(ValueError, match="header is t,fx, expected t,fx,fy,fz"):
-        TabulatedWind.from_csv(tmp_path / "bad.csv")
-    # columns are read by position, so a header in another order is refused, not flown as it stands
-    (tmp_path / "swapped.csv").write_text("fx,fy,fz,t\n0,0,0,0\n1,0,0,1\n")
-    with pytest.raises(ValueError, match="header is fx,fy,fz,t"):
-        TabulatedWind.from_csv(tmp_path / "swapped.csv")
-    (tmp_path / "rows.csv").write_text("t,fx,fy,fz\n0,1\n1,2\n")
-    with pytest.raises(ValueError, match="expected 4"):
-        TabulatedWind.from_csv(tmp_path / "rows.csv")
-    (tmp_path / "empty.csv").write_text("t,fx,fy,fz\n")
-    with pytest.raises(ValueError, match="cannot read"):
-        TabulatedWind.from_csv(tmp_path / "empty.csv")
+    for name, text, match in (
+            ("bad.csv", "t,fx\n0,1\n1,2\n", "header is t,fx, expected t,fx,fy,fz"),
+            # columns are read by position, so a header in another order is refused, not flown as it stands
+            ("swapped.csv", "fx,fy,fz,t\n0,0,0,0\n1,0,0,1\n", "header is fx,fy,fz,t"),
+            ("rows.csv", "t,fx,fy,fz\n0,1\n1,2\n", "expected 4"),
+            ("empty.csv", "t,fx,fy,fz\n", "cannot read")):
+        (tmp_path / name).write_text(text)
+        with pytest.raises(ValueError, match=match):
+            TabulatedWind.from_csv(tmp_path / name)
 
 
 @pytest.mark.parametrize("order, axis", [(1, 0), (2, 2)])

@@ -5,6 +5,10 @@ argument); the command-line tool prints its message on one line, without a
 traceback, and exits non-zero.
 """
 
+import signal
+import threading
+from contextlib import contextmanager
+
 
 class UserError(ValueError):
     """Bad input from the user: the message names the field and the reason."""
@@ -59,6 +63,7 @@ def interrupted(exc):
     return False
 
 
+@contextmanager
 def deferred_interrupts():
     """A context that holds SIGINT and SIGTERM back while compiled code runs.
 
@@ -68,31 +73,18 @@ def deferred_interrupts():
     signal to the handler that was there before (a Ctrl-C's KeyboardInterrupt, a campaign's stop).
     Outside the main thread, where handlers cannot be set, it holds nothing.
     """
-    import signal
-    import threading
-    from contextlib import contextmanager
-
-    @contextmanager
-    def hold():
-        came, previous = [], {}
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                try:
-                    previous[sig] = signal.signal(sig, lambda number, frame: came.append(number))
-                except (ValueError, OSError):  # pragma: no cover - a platform without the signal
-                    pass
-        try:
-            yield came
-        finally:
-            for sig, handler in previous.items():
-                signal.signal(sig, handler)
-
-    return hold()
+    came, previous = [], {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, lambda number, frame: came.append(number))
+    try:
+        yield came
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def redeliver(came):
     """Raise again the first signal :func:`deferred_interrupts` held (nothing if none came)."""
     if came:
-        import signal
-
         signal.raise_signal(came[0])

@@ -138,7 +138,6 @@ class CompiledController(Controller):
     def __init__(self, model, law=None, params=(), state=(), checked=True):
         super().__init__(model)
         law = law if law is not None else type(self).law
-        first_class(law, CONTROLLER_SIGNATURE)
         ours = (getattr(getattr(law, "py_func", None), "__module__", "") or "").startswith("tiltquad.")
         self.law = law if ours else guarded(law, CONTROLLER_SIGNATURE, boundscheck=bool(checked))
         #: The law's return code at the last :meth:`compute` (0: it succeeded).
