@@ -148,7 +148,7 @@ def _begin(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spe
     ep = Episode(plant, ctrl, wind, alloc, ref, sense, step, force, logs, new_work(plant, sense, step), actions, spec,
                  np.zeros(3, dtype=np.int64), np.zeros(actions.offset.shape[0]))
     code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, ep.work, np.int64(0), np.int64(0),
-                             np.bool_(True), actions.mode, actions.offset)  # no literals: see sim.compiled.run_loop
+                             np.bool_(True), actions.mode, actions.offset)  # no literals: one compiled run_samples
     observe_into(ep, obs)
     if code != 0:
         ep.clock[1], ep.clock[2] = _STOPPED, code

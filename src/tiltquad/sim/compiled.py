@@ -16,9 +16,9 @@ Its inputs are named records (:mod:`tiltquad.sim.records`: :class:`PlantPack` ..
 they get here.
 
 What a run carries from one sample to the next is one record, :class:`Work`, so the samples
-(:func:`run_samples`) can be run all at once (:func:`run_loop`) or a few at a time, with the
-commands given in part or whole from outside: the learning environments of :mod:`tiltquad.envs`
-step the same loop.
+(:func:`run_samples`) can be run a slice at a time (:func:`tiltquad.sim.loop.simulate` does, to
+hand an interruption on between slices) or a few at a time, with the commands given in part or
+whole from outside: the learning environments of :mod:`tiltquad.envs` step the same loop.
 """
 
 import numpy as np
@@ -313,25 +313,6 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
                      w_del, a_del, fw, M, hb, fr, K, xi_p, dxi_p, wv, gen, F, acc, JE, kbuf, st, ready)
             combine_into(tab_b, tab_b_den, y, kbuf, h)
     return 0, done
-
-
-@kernel
-def run_loop(plant, ctrl, wind, alloc, ref, sense, step, force, logs):
-    """Run the closed loop; fills ``logs`` (a :class:`~tiltquad.sim.result.Logs`) and returns
-    ``(stop code, samples done, final chain-order state)`` (:class:`~tiltquad.status.Stop`).
-
-    ``ctrl`` is a :class:`~tiltquad.control.ControllerPack`, ``force`` a
-    :class:`~tiltquad.control.force.ForcePack`, ``wind`` a
-    :class:`~tiltquad.wind.WindPack`, ``alloc`` an :class:`~tiltquad.actuation.allocation.AllocationPack`;
-    the others are this module's records. The plant state is kept in chain order; the
-    controller and the logs use the paper's order. Its samples are :func:`run_samples`'.
-    """
-    work = new_work(plant, sense, step)
-    # the same argument types as the environments' calls (no literal constants): one compiled run_samples
-    # serves both, where each literal would make a specialization of its own (the whole loop again)
-    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, np.int64(0), step.n_steps,
-                             np.bool_(False), np.int64(CONTROLLER), np.zeros(1))
-    return code, done, work.y
 
 
 @kernel

@@ -12,6 +12,7 @@ driven by the actuators, not by ``F_QM``: it rebuilds the wrench from
 (:mod:`tiltquad.sim.python`).
 """
 
+from contextlib import nullcontext
 from typing import NamedTuple
 
 import numpy as np
@@ -57,7 +58,8 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     rng : numpy.random.Generator, optional
         Spawns the wind's and the sensor's generators.
     progress : callable, optional
-        ``progress(k, n)`` called every 1000 samples (Python backend only).
+        ``progress(k, n)``: ``k`` of the run's ``n`` samples done, called as the run goes (every 1000
+        samples on the Python path, about every 0.2 s of wall time on the compiled one).
     meta : dict, optional
         Stored in the result.
     backend : {'auto', 'compiled', 'python'}
@@ -92,7 +94,7 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     came = []  # signals the compiled loop held back, raised again once its result is built
     if compiled:
         status, message, done, came = _compiled(plant, compiled_inputs(plant, controller, setup, sample_time, sensor,
-                                                                 force_control=force_control), logs)
+                                                                 force_control=force_control), logs, progress)
         log = logs._asdict()
     else:
         log = logs._asdict()
@@ -106,12 +108,12 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration,
                 backend="compiled" if compiled else "python")
     result = SimResult(status, message, signals, meta)
-    if status == Status.INTERRUPTED:
-        raise RunInterrupted(result)
-    try:
+    try:  # a signal the compiled loop held goes to the handler that was there (a campaign's notes it)
         redeliver(came)
     except KeyboardInterrupt:
         raise RunInterrupted(result) from None
+    if status == Status.INTERRUPTED:
+        raise RunInterrupted(result)
     return result
 
 
@@ -280,14 +282,52 @@ def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_referenc
                             ref, sense, step, force, table.message)
 
 
-def _compiled(plant, run, logs):
-    """Run :func:`tiltquad.sim.compiled.run_loop` on ``run``'s records and say how it ended."""
+#: The compiled loop runs in slices of about this much wall time (s): between slices it hands an
+#: interruption on (compiled code cannot be stopped midway) and reports its progress.
+SLICE_WALL = 0.2
+
+
+def _compiled(plant, run, logs, progress=None):
+    """Run :func:`tiltquad.sim.compiled.run_samples` on ``run``'s records, a slice of samples at a time,
+    and say how it ended.
+
+    A slice is sized to take about :data:`SLICE_WALL` s of wall time; a Ctrl-C or SIGTERM that comes
+    during one stops the run after it (status ``interrupted``, every sample done kept), and
+    ``progress(k, n)`` is called after each. The samples do not depend on where the slices fall: a
+    run resumes from what :class:`~tiltquad.sim.records.Work` carries.
+    """
+    from time import perf_counter
+
     from ..kernel import compile_note
     from . import compiled as loop
 
     sample_time, n_steps = run.step.Ts, run.step.n_steps
-    with compile_note(loop.run_loop, "the simulation loop"), deferred_interrupts() as came:
-        code, done, y = loop.run_loop(*run[:8], logs)
+    packs = tuple(run[:8])
+    no_command = np.zeros(1)
+    work = loop.new_work(run.plant, run.sense, run.step)
+    code, done, first, size = 0, 0, 0, 64
+    with deferred_interrupts() as came:
+        while True:
+            last = min(first + size - 1, n_steps)
+            began = perf_counter()
+            note = compile_note(loop.run_samples, "the simulation loop") if first == 0 else nullcontext()
+            with note:
+                code, done = loop.run_samples(*packs, logs, work, np.int64(first), np.int64(last), np.bool_(False),
+                                              np.int64(loop.CONTROLLER), no_command)
+            if code != 0 or last == n_steps:
+                break
+            if came:
+                code = int(Stop.INTERRUPTED)
+                break
+            if progress is not None:
+                progress(done, n_steps + 1)
+            took = perf_counter() - began
+            if first > 0:  # the first slice may include the compile: not a measure of the speed
+                size = int(min(max(size * SLICE_WALL / max(took, 1e-6), 64), 1 << 20))
+            else:
+                size = 1024
+            first = last + 1
+    y = work.y
     # Leave the plant as the Python loop would: carrying, if a sample at or past t_attach got as far
     # as the pick-up (the last such sample is the one that failed its control, or the last one logged).
     last = done if code in (Stop.CONTROL_FAILED, Stop.LAW_RAISED) else done - 1

@@ -89,7 +89,7 @@ class StepPack(NamedTuple):
 
 
 class CompiledRun(NamedTuple):
-    """Every record :func:`run_loop` reads (its arguments but the logs, in order), and the message of a
+    """Every record :func:`~tiltquad.sim.compiled.run_samples` reads (its first eight arguments, in order), and the message of a
     reference that ends early. ``force`` is a :class:`~tiltquad.control.force.ForcePack`."""
 
     plant: PlantPack
