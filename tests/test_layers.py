@@ -106,31 +106,59 @@ def test_import_tiltquad_is_light():
 
 
 def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_else(tmp_path):
-    """The cache folder is named by a hash of the sources compiled code depends on: an edit to a report,
-    the command line or a campaign keeps every compiled function; one to a kernel, or to a constant or
-    record a kernel reads (status codes, the loop's records), makes them compile again."""
+    """A compiled function's cache entry is stamped with the sources its module can read (its file and
+    what it takes names from, transitively): an edit to a report, the command line, the Python loop
+    or a campaign keeps every compiled function; one to a kernel, or to a constant or record a kernel
+    reads, makes the functions that read it compile again, and those alone."""
     import shutil
 
     from tiltquad import kernel
 
     root = tmp_path / "tiltquad"
     shutil.copytree(SRC, root, ignore=shutil.ignore_patterns("__pycache__"))
-    stamp = kernel._source_stamp(root)
-    assert stamp == kernel._source_stamp(SRC)  # where the package lies does not count
-    closure = {p.relative_to(root).as_posix() for p in kernel.compiled_sources(root)}
-    assert {"sim/compiled.py", "sim/records.py", "status.py", "envs/kernels.py", "kernel.py"} <= closure
-    assert not closure & {"cli.py", "report/document.py", "campaign/runner.py", "benchmark/tasks.py", "study.py"}
+    watched = ("sim/compiled.py", "envs/kernels.py", "fast/ik.py", "wind/dryden.py", "control/supertwisting.py",
+               "actuation/constrained.py")
 
-    def edited(name):
+    def stamps():
+        kernel._STAMPS.clear()
+        kernel._PACKAGES.clear()
+        return {name: kernel.module_stamp(root / name, root) for name in watched}
+
+    before = stamps()
+    assert before == {name: kernel.module_stamp(SRC / name, SRC) for name in watched}  # where the package lies
+    loop = {p.relative_to(root).as_posix() for p in kernel.module_sources(root / "sim/compiled.py", root)}
+    assert {"sim/compiled.py", "sim/records.py", "status.py", "fast/manipulator.py", "kernel.py"} <= loop
+    assert not loop & {"cli.py", "report/document.py", "sim/loop.py", "sim/python.py", "config.py", "wind/dryden.py"}
+
+    def changed(name):
         path = root / name
         text = path.read_text()
         path.write_text(text + "\n# an edit\n")
         try:
-            return kernel._source_stamp(root)
+            after = stamps()
         finally:
             path.write_text(text)
+        return {module for module in watched if after[module] != before[module]}
 
-    for name in ("report/document.py", "cli.py", "campaign/runner.py", "study.py", "metrics.py"):
-        assert edited(name) == stamp, name
-    for name in ("sim/compiled.py", "status.py", "sim/records.py", "control/force.py", "wind/dryden.py"):
-        assert edited(name) != stamp, name
+    for name in ("report/document.py", "cli.py", "campaign/runner.py", "study.py", "metrics.py", "sim/loop.py",
+                 "sim/python.py", "sim/result.py", "config.py", "robot.py"):
+        assert changed(name) == set(), name
+    assert changed("fast/manipulator.py") == {"sim/compiled.py", "envs/kernels.py"}
+    assert changed("wind/dryden.py") == {"wind/dryden.py"}
+    assert changed("status.py") >= {"sim/compiled.py", "envs/kernels.py", "fast/ik.py"}
+    assert changed("sim/records.py") == {"sim/compiled.py", "envs/kernels.py"}
+    assert changed("kernel.py") == set(watched)
+
+
+def test_numba_stamps_tiltquad_s_cache_entries_with_their_module_s_sources_and_a_user_s_with_numba_s_own():
+    from numba.core.caching import UserProvidedCacheLocator
+
+    from tiltquad import kernel
+    from tiltquad.sim import compiled
+
+    locator = compiled.run_samples._cache._impl.locator
+    assert isinstance(locator, kernel._ModuleSourcesLocator)
+    assert locator.get_source_stamp() == kernel.module_stamp(compiled.__file__)
+    assert kernel._ModuleSourcesLocator.from_function(test_import_tiltquad_is_light, __file__) is None
+    assert kernel._ModuleSourcesLocator in __import__("numba").core.caching.CacheImpl._locator_classes
+    assert issubclass(kernel._ModuleSourcesLocator, UserProvidedCacheLocator)

@@ -26,17 +26,13 @@ division by zero gives inf, not an exception: compiled laws must not raise).
 import hashlib
 import os
 import re
-import shutil
 from pathlib import Path
 
 import numba
+import numba.core.caching
 import numpy as np
 from numba import njit, types
 from numba.core.types.function_type import CompileResultWAP
-
-#: Cache folders of other source versions kept (the newest ones); older ones are removed.
-KEEP_CACHES = 3
-
 
 #: How a module holds compiled code: a kernel, a law or a plain njit.
 _COMPILES = ("@kernel", "njit(", "@njit", "@controller_law", "@wind_law", "@allocation_law")
@@ -59,8 +55,13 @@ _IMPORT = re.compile(r"^(?:from\s+(\.+[\w.]*|tiltquad[\w.]*)\s+import\s+(\([^)]*
                      re.MULTILINE)
 
 
-def _imports(name, path, text, modules):
-    """The package's modules that ``name``'s top-level statements import (and the packages above them)."""
+def _imports(name, path, text, modules, above=True):
+    """The package's modules that ``name``'s top-level statements import.
+
+    With ``above`` the packages above each one too (they run on import). Without, only the modules
+    whose names the statements take: the module named, and for ``from P import n`` the submodule
+    ``P.n`` when there is one, else ``P`` (``n`` is defined there): what compiled code can read.
+    """
     package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
     package = [p for p in package if p]
     targets = []
@@ -74,36 +75,96 @@ def _imports(name, path, text, modules):
             base = rest.split(".")[1:]
         else:
             base = package[:len(package) - (level - 1)] + (rest.split(".") if rest else [])
-        targets.append(base)
-        for alias in re.sub(r"#[^\n]*", "", names).strip("()").split(","):
-            word = alias.split(" as ")[0].strip()
-            if word.isidentifier():
-                targets.append(base + [word])
+        words = [alias.split(" as ")[0].strip() for alias in re.sub(r"#[^\n]*", "", names).strip("()").split(",")]
+        submodules = [base + [w] for w in words if w.isidentifier() and ".".join(base + [w]) in modules]
+        targets += submodules
+        if above or len(submodules) < sum(w.isidentifier() for w in words):
+            targets.append(base)
     found = set()
     for parts in targets:
-        for i in range(len(parts) + 1):  # the module and every package above it run on import
+        for i in range(0 if above else len(parts), len(parts) + 1):
             candidate = ".".join(parts[:i])
             if candidate in modules:
                 found.add(candidate)
     return found
 
 
-def compiled_sources(root=None):
-    """The source files whose content compiled code can depend on: the modules that hold kernels or
-    laws, and every module of the package they import at their top level, transitively (the
-    constants, enums and records a kernel reads are frozen into it when it compiles). Sorted paths."""
-    root = Path(__file__).resolve().parent if root is None else Path(root)
-    modules = _module_files(root)
-    texts = {name: path.read_text(encoding="utf-8", errors="replace") for name, path in modules.items()}
-    todo = [name for name, text in texts.items() if any(mark in text for mark in _COMPILES)]
-    closure = set()
+def _closure(names, modules, texts, above=True):
+    """``names`` and every module of the package they import (:func:`_imports`), transitively."""
+    todo, closure = list(names), set()
     while todo:
         name = todo.pop()
         if name in closure:
             continue
         closure.add(name)
-        todo += [m for m in _imports(name, modules[name], texts[name], modules) if m not in closure]
-    return sorted(modules[name] for name in closure)
+        todo += [m for m in _imports(name, modules[name], texts[name], modules, above) if m not in closure]
+    return closure
+
+
+def _read_package(root):
+    modules = _module_files(root)
+    return modules, {name: path.read_text(encoding="utf-8", errors="replace") for name, path in modules.items()}
+
+
+def compiled_sources(root=None):
+    """The source files whose content compiled code can depend on: the modules that hold kernels or
+    laws, and every module of the package they import at their top level, transitively, with the
+    packages above them (the constants, enums and records a kernel reads are frozen into it when it
+    compiles). Sorted paths."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
+    modules, texts = _read_package(root)
+    compiling = [name for name, text in texts.items() if any(mark in text for mark in _COMPILES)]
+    return sorted(modules[name] for name in _closure(compiling, modules, texts))
+
+
+def module_sources(path, root=None):
+    """The source files a compiled function of the module at ``path`` can read: that module and the
+    modules it takes names from at its top level, transitively (:func:`_imports` without the
+    packages above). An edit to any other file cannot change what it compiles to. Sorted paths."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
+    if str(root) not in _PACKAGES:  # read once per process: Numba asks once per compiled function
+        _PACKAGES[str(root)] = _read_package(root)
+    modules, texts = _PACKAGES[str(root)]
+    name = next(n for n, p in modules.items() if p.resolve() == Path(path).resolve())
+    return sorted(modules[n] for n in _closure([name], modules, texts, above=False))
+
+
+_STAMPS = {}  # source path -> stamp, once per process
+_PACKAGES = {}  # package root -> its modules and texts, once per process
+
+
+def module_stamp(path, root=None):
+    """A hash of :func:`module_sources` (their paths within the package and contents) and Numba's
+    version: the source stamp of the on-disk cache of the compiled functions in ``path``."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
+    key = (str(Path(path).resolve()), str(root))
+    if key not in _STAMPS:
+        digest = hashlib.sha256(numba.__version__.encode())
+        for source in module_sources(path, root):
+            digest.update(source.relative_to(root).as_posix().encode())
+            digest.update(source.read_bytes())
+        _STAMPS[key] = digest.hexdigest()
+    return _STAMPS[key]
+
+
+class _ModuleSourcesLocator(numba.core.caching.UserProvidedCacheLocator):
+    """Numba's cache locator for tiltquad's own compiled functions: the cache folder Numba is given,
+    and a source stamp of the module's sources (:func:`module_stamp`) where Numba's stamps the
+    module's file alone. Numba takes a cached function as fresh while its own file is unchanged,
+    even when a kernel it calls from another module changed; with this stamp an edit recompiles the
+    functions that can read the edited file, and nothing else (an edit to a report, the command
+    line or the Python loop recompiles nothing)."""
+
+    _root = str(Path(__file__).resolve().parent) + os.sep
+
+    def get_source_stamp(self):
+        return module_stamp(self._py_file)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if not str(Path(py_file).resolve()).startswith(cls._root):
+            return None  # a user's law: Numba's own locators
+        return super().from_function(py_func, py_file)
 
 
 def _source_stamp(root=None):
@@ -118,35 +179,32 @@ def _source_stamp(root=None):
     return digest.hexdigest()[:16]
 
 
-def _use_versioned_cache():
-    """Point Numba's on-disk cache at a folder named after the package's sources.
-
-    Numba invalidates a cached function when its own file changes, not when a kernel it calls
-    from another module does: after an upgrade or an edit, a cached loop would run the old
-    kernels. One cache folder per version of the sources compiled code reads
-    (:func:`compiled_sources`) makes such a change recompile, and an edit elsewhere (a report,
-    the command line, a campaign) recompile nothing.
-    A cache folder the user chose (``NUMBA_CACHE_DIR``) is left as it is.
+def _use_cache():
+    """Point Numba's on-disk cache at ``~/.cache/tiltquad/numba`` (or ``$XDG_CACHE_HOME``'s), and
+    take tiltquad's compiled functions through :class:`_ModuleSourcesLocator`, whose stamps say when
+    a cached function is stale. A cache folder the user chose (``NUMBA_CACHE_DIR``) is used as it is.
+    Nothing is removed: a stale entry is overwritten when its function compiles again.
     """
+    from numba.core.caching import CacheImpl
+
+    if _ModuleSourcesLocator not in CacheImpl._locator_classes:
+        CacheImpl._locator_classes.insert(0, _ModuleSourcesLocator)
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tiltquad" / "numba"
-    folder = base / _source_stamp()
+    folder = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tiltquad" / "numba"
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        os.utime(folder)
-        others = sorted((p for p in base.iterdir() if p.is_dir() and p != folder), key=lambda p: p.stat().st_mtime)
-        for old in others[:max(0, len(others) - (KEEP_CACHES - 1))]:
-            shutil.rmtree(old, ignore_errors=True)
+        if not os.access(folder, os.W_OK):
+            raise PermissionError(folder)
     except OSError:  # no writable home: a folder of its own under the system's temporary folder
         import tempfile
 
-        folder = Path(tempfile.gettempdir()) / f"tiltquad-numba-{_source_stamp()}"
+        folder = Path(tempfile.gettempdir()) / "tiltquad-numba"
         folder.mkdir(parents=True, exist_ok=True)
     numba.config.CACHE_DIR = str(folder)
 
 
-_use_versioned_cache()
+_use_cache()
 
 
 def compile_note(dispatcher, what):
@@ -158,11 +216,14 @@ def compile_note(dispatcher, what):
 
     if getattr(dispatcher, "signatures", None):
         return nullcontext()
-    name = getattr(getattr(dispatcher, "py_func", None), "__name__", "")
-    cache = Path(numba.config.CACHE_DIR or ".")
-    if name and any(cache.glob(f"*/*.{name}-*.nbi")):
-        return nullcontext()
-    return step(f"compiling {what} (once per install or upgrade, about a minute; cached in {cache})")
+    cache = getattr(dispatcher, "_cache", None)
+    try:  # a fresh index with entries: the call loads, it does not compile
+        if cache._cache_file._load_index():
+            return nullcontext()
+    except Exception:  # noqa: BLE001 - no cache to ask: say it compiles
+        pass
+    where = Path(numba.config.CACHE_DIR or ".")
+    return step(f"compiling {what} (once per install or upgrade, about a minute; cached in {where})")
 
 _A1 = types.float64[::1]
 _A2 = types.float64[:, ::1]
