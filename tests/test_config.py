@@ -54,6 +54,13 @@ def _error(data):
     (lambda d: d.setdefault("robot", {}).setdefault("rotors", {}).update(spin=[1, -1]), "robot.rotors: spin: 2 entries for 4 rotors"),
     (lambda d: d.setdefault("robot", {}).setdefault("arm", {}).update(base_rotation=[[1, 0, 0], [0, 1, 0], [0, 0, 2]]), "robot.arm.base_rotation: must be a proper rotation"),
     (lambda d: d["integrator"].update(method="rk45"), "integrator.method"),
+    # principal moments that no body has (issue 23: accepted, then the exported URDF was refused by MuJoCo)
+    (lambda d: d.setdefault("robot", {}).setdefault("arm", {}).update(
+        link1={"length": 0.2, "mass": 0.21, "inertia": [2e-5, 1.9e-3, 1.7e-3]}),
+     "robot.arm.link1.inertia: principal moments (2e-05, 0.0019, 0.0017) that no body has"),
+    (lambda d: d.setdefault("robot", {}).setdefault("body", {}).update(inertia=[0.01, 0.01, 0.03]),
+     "robot.body.inertia: principal moments"),
+    (lambda d: d.update(payload={"mass": 0.1, "inertia": [0.0, 0.0, 1e-5]}), "payload.inertia: principal moments"),
 ])
 def test_bad_input_names_the_field_and_the_reason(edit, expected):
     data = _base()
@@ -117,3 +124,25 @@ def test_shipped_files_name_every_kind_where_they_choose_one():
             if section in kinds and re.match(r"^(kind|method) = ", line):
                 for kind in kinds[section]:
                     assert f'"{kind}"' in line.split("#", 1)[1], f"{name}: [{section}] does not name {kind!r}"
+
+
+def test_principal_moments_of_real_bodies_pass_and_the_others_are_refused():
+    """The triangle inequality I_a <= I_b + I_c holds for every rigid body (I = sum m (|r|^2 1 - r r^T));
+    a thin rod (0, I, I), a flat plate (I_a + I_b = I_c) and a point mass (0, 0, 0) are its edge cases."""
+    from pydantic import ValidationError
+
+    from tiltquad.robot import Link
+
+    rng = np.random.default_rng(0)
+    for _ in range(200):  # random point clouds: their principal moments always pass
+        pts = rng.normal(size=(rng.integers(2, 6), 3)) * rng.uniform(0.01, 1.0, size=3)
+        masses = rng.uniform(0.01, 1.0, size=len(pts))
+        pts -= masses @ pts / masses.sum()
+        inertia = sum(m * (p @ p * np.eye(3) - np.outer(p, p)) for m, p in zip(masses, pts))
+        moments = tuple(float(v) for v in np.linalg.eigvalsh(inertia))
+        if min(moments) > 0:
+            Link(length=0.2, mass=float(masses.sum()), inertia=moments)
+    Link(length=0.2, mass=0.1, inertia=(1e-9, 1e-3, 1e-3))  # a rod
+    Link(length=0.2, mass=0.1, inertia=(1e-3, 2e-3, 3e-3))  # a plate
+    with pytest.raises(ValidationError, match="that no body has"):
+        Link(length=0.2, mass=0.1, inertia=(2e-5, 1.9e-3, 1.7e-3))

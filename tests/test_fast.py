@@ -28,7 +28,7 @@ _Rm = (np.array([[np.cos(0.3), -np.sin(0.3), 0], [np.sin(0.3), np.cos(0.3), 0], 
        @ np.array([[1, 0, 0], [0, np.cos(1.1), -np.sin(1.1)], [0, np.sin(1.1), np.cos(1.1)]])
        @ np.array([[np.cos(-0.7), 0, np.sin(-0.7)], [0, 1, 0], [-np.sin(-0.7), 0, np.cos(-0.7)]]))
 TURNED = Robot(arm={"base_position": (-0.03, 0.04, 0.08), "base_rotation": tuple(map(tuple, _Rm)), "tool_angle": -0.4,
-                    "link1": {"length": 0.2, "mass": 0.25, "inertia": (3e-5, 1e-3, 1.5e-3), "com_fraction": 0.6}})
+                    "link1": {"length": 0.2, "mass": 0.25, "inertia": (3e-5, 1e-3, 1.02e-3), "com_fraction": 0.6}})
 
 
 def _rel(a, b):

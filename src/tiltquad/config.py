@@ -16,7 +16,7 @@ from .contact import ContactConfig, SurfaceConfig  # noqa: F401
 from .control import CONTROLLERS
 from .control.force import ForceControlConfig
 from .errors import ConfigError
-from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
+from .numbers import NonNegativePrincipalInertia, NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
 from .reference import HelixConfig, IKConfig, ReferenceConfig, SetpointConfig, WaypointsConfig  # noqa: F401
 from .robot import Robot
 from .wind import WINDS
@@ -82,7 +82,7 @@ class PayloadConfig(_Strict):
     The plant carries it from then on; the controller's model does not know it."""
 
     mass: PositiveReal
-    inertia: tuple[NonNegativeReal, NonNegativeReal, NonNegativeReal] = (0.0, 0.0, 0.0)
+    inertia: NonNegativePrincipalInertia = (0.0, 0.0, 0.0)
     t_attach: NonNegativeReal = 0.0
 
 

@@ -8,7 +8,7 @@ import math
 import operator
 from typing import Annotated, Union
 
-from pydantic import BeforeValidator, Field
+from pydantic import AfterValidator, BeforeValidator, Field
 
 _OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
         ast.Pow: operator.pow, ast.USub: operator.neg, ast.UAdd: operator.pos}
@@ -56,6 +56,27 @@ PositiveReal = Annotated[float, BeforeValidator(parse_number), Field(gt=0.0)]
 NonNegativeReal = Annotated[float, BeforeValidator(parse_number), Field(ge=0.0)]
 Vec3 = tuple[Real, Real, Real]
 PositiveVec3 = tuple[PositiveReal, PositiveReal, PositiveReal]
+
+
+def _principal_moments(moments):
+    """Principal moments of inertia that a rigid body can have: each at most the sum of the other two
+    (the triangle inequality of ``I = sum m (|r|^2 1 - r r^T)``; equality is a body flat in a plane, a
+    thin rod one of zero moment). A relative slack of 1e-9 lets a rod or plate computed in floating
+    point through."""
+    big = max(moments)
+    rest = sum(moments) - big
+    if big > rest * (1.0 + 1e-9):
+        raise ValueError(f"principal moments {tuple(float(m) for m in moments)} that no body has: the largest "
+                         f"({big:g}) must be at most the sum of the other two ({rest:g}); a MuJoCo or URDF model "
+                         "of it is refused too")
+    return moments
+
+
+#: Principal moments of inertia (kg m^2), each > 0, that a rigid body can have.
+PrincipalInertia = Annotated[PositiveVec3, AfterValidator(_principal_moments)]
+#: The same, each >= 0 (a point mass is (0, 0, 0)).
+NonNegativePrincipalInertia = Annotated[tuple[NonNegativeReal, NonNegativeReal, NonNegativeReal],
+                                        AfterValidator(_principal_moments)]
 Vec8 = tuple[Real, Real, Real, Real, Real, Real, Real, Real]
 PositiveVec8 = tuple[PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal, PositiveReal,
                      PositiveReal]

@@ -17,7 +17,7 @@ from pydantic import BeforeValidator, ConfigDict, Field, field_validator, model_
 from pydantic.dataclasses import dataclass
 
 from .numbers import PositiveReal as Positive
-from .numbers import PositiveVec3, Real, Vec3, parse_number
+from .numbers import PrincipalInertia, Real, Vec3, parse_number
 
 _CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False)
 
@@ -35,11 +35,11 @@ class Body:
         Mass m_B (kg), > 0.
     inertia : tuple of 3 floats
         Principal moments (I_xx, I_yy, I_zz) about the centre of mass in F_B
-        axes (kg m^2), each > 0.
+        axes (kg m^2), each > 0 and at most the sum of the other two (as every body's are).
     """
 
     mass: Positive = 1.2
-    inertia: PositiveVec3 = (0.0177, 0.0177, 0.0181)
+    inertia: PrincipalInertia = (0.0177, 0.0177, 0.0181)
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -92,7 +92,7 @@ class Link:
         Mass m_i (kg), > 0.
     inertia : tuple of 3 floats
         Principal moments about the link's centre of mass in F_i axes, x along
-        the link (kg m^2), each > 0.
+        the link (kg m^2), each > 0 and at most the sum of the other two (as every body's are).
     com_fraction : float
         Centre of mass at ``com_fraction * length`` from the joint, in [0, 1]
         (0.5: the middle, i.e. (-L_i/2, 0, 0) in F_i).
@@ -100,7 +100,7 @@ class Link:
 
     length: Positive
     mass: Positive
-    inertia: PositiveVec3
+    inertia: PrincipalInertia
     com_fraction: Annotated[float, BeforeValidator(parse_number), Field(ge=0.0, le=1.0)] = 0.5
 
 
