@@ -27,7 +27,7 @@ def require(module, extra, what):
 
 
 class _RunProgress:
-    """``progress(k, n)`` for a run in the Python loop: a bar of samples (nothing when not at a terminal)."""
+    """``progress(k, n)`` for a run: a bar of samples (nothing when not at a terminal)."""
 
     def __init__(self, label):
         self.label, self.bar = label, None
@@ -315,10 +315,11 @@ def cmd_campaign(args):
 
     plan = load_campaign(args.target, runs=args.runs, check=False)
     plan.check_runs(runs_checked(args.out, plan))  # all of them, or on a resume the new ones only
-    prepare_dir(args.out)
     if args.run_id is not None:
+        prepare_dir(args.out)
         return _campaign_one(plan, args.run_id, Path(args.out))
-    with _dask(args) as client:
+    with _dask(args) as client:  # a scheduler that cannot be reached is refused before --out is made
+        prepare_dir(args.out)
         table = run_campaign(plan, args.out, jobs=args.jobs, client=client, force_new=args.force_new)
     statuses = table.column("status").to_pylist() if table.num_rows else []
     failed = sum(s != "ok" for s in statuses)
@@ -393,10 +394,10 @@ def cmd_benchmark(args):
         return 0
     plan = BenchmarkPlan(args.controller, suite=args.suite, tasks=args.task, tiers=args.tier, seeds=args.seeds,
                          seed_start=args.seed_start)
-    prepare_dir(args.out)
     from .benchmark import run as run_benchmark
 
-    with _dask(args) as client:
+    with _dask(args) as client:  # a scheduler that cannot be reached is refused before --out is made
+        prepare_dir(args.out)
         summary = run_benchmark(plan, args.out, jobs=args.jobs, client=client, force_new=args.force_new)
     width = max(len(r["controller"]) for r in summary["ranking"])
     for r in summary["ranking"]:
