@@ -575,7 +575,7 @@ def test_promise_no_hang_a_server_that_is_not_a_dask_scheduler_is_refused_in_sec
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "--dask-scheduler" in lines[0] and f"127.0.0.1:{port}" in lines[0], out.stderr
     assert time.perf_counter() - start < 60
-    assert not (tmp_path / "o" / "rows.jsonl").exists()
+    assert not (tmp_path / "o").exists()  # refused before --out is made
 
 
 @pytest.mark.parametrize("url", ["foo://x", "tcp://", "not a url", "tcp://host:notaport"])
@@ -583,6 +583,9 @@ def test_promise_refused_not_internal_a_malformed_scheduler_address(tmp_path, ca
     camp, _ = _campaign(tmp_path, runs=2)
     line = refused(capsys, "campaign", camp, "--out", tmp_path / "o", "--dask-scheduler", url)
     assert "--dask-scheduler" in line and "tcp://HOST:PORT" in line
+    assert not (tmp_path / "o").exists()  # refused before any work: no empty output folder left behind
+    line = refused(capsys, "benchmark", "--controller", "bc", "--out", tmp_path / "b", "--dask-scheduler", url)
+    assert "--dask-scheduler" in line and not (tmp_path / "b").exists()
 
 
 def test_promise_no_hang_animate_bounds_its_frames_before_any_work(tmp_path, capsys):
@@ -781,17 +784,43 @@ def test_promise_nothing_lost_an_interrupted_run_keeps_its_samples_on_both_paths
     assert result.status == "interrupted" and result.samples == 50 and np.all(np.isfinite(result.xi))
     assert "stopped at t = 0.0500 s: interrupted" in result.message
 
-    real = compiled.run_loop
+    # The compiled loop runs in slices; a SIGINT that comes during one (sent here from the progress
+    # call after the first slice, as a Ctrl-C would come at any time) stops the run after the next slice.
+    slices = []
 
-    def signalled(*a):  # SIGINT while the compiled loop runs: held until its result is built
-        out = real(*a)
-        signal.raise_signal(signal.SIGINT)
-        return out
+    def progress(k, n):
+        slices.append(k)
+        if len(slices) == 1:
+            signal.raise_signal(signal.SIGINT)
 
-    monkeypatch.setattr(compiled, "run_loop", signalled)
+    long = dict(args, duration=200.0, sample_time=1e-2)
     with pytest.raises(RunInterrupted) as caught:
-        simulate(Plant(r), BacksteppingController(Dynamics(r)), Setpoint(xi0 + 0.1), **args)
-    assert caught.value.result.status == "ok" and caught.value.result.samples == 201
+        simulate(Plant(r), BacksteppingController(Dynamics(r)), Setpoint(xi0 + 0.1), progress=progress, **long)
+    result = caught.value.result
+    assert result.status == "interrupted" and "the samples before are kept" in result.message
+    assert len(slices) == 1 and slices[0] < result.samples < 20001 and np.all(np.isfinite(result.xi))
+    assert result.meta["backend"] == "compiled"
+
+
+def test_promise_same_seed_same_result_the_compiled_loop_s_slices_do_not_change_a_run(monkeypatch):
+    """Where the compiled loop's slices fall (sized by wall time, so by the machine's load) changes
+    no bit of a run: contact, lags, sensing noise and delay, a payload, a force loop and Dryden wind."""
+    from tiltquad.assemble import run_scenario
+    from tiltquad.sim import loop
+
+    real = scenarios.load("realistic-tracking")
+    scenario = scenarios.load("contact-push").with_changes(
+        duration=1.5, seed=5, robot={"actuators": real.robot.actuators}, wind=real.wind,
+        payload={"mass": 0.1, "inertia": [1e-5] * 3, "t_attach": 0.7},
+        sensing={"noise_xi": 1e-4, "noise_dxi": 1e-3, "delay": 3, "noise_force": 0.05})
+    runs = []
+    for wall in (1e-9, 1e9):  # slices of 64 samples, then one slice of all the rest
+        monkeypatch.setattr(loop, "SLICE_WALL", wall)
+        runs.append(run_scenario(scenario, backend="compiled"))
+    a, b = runs
+    assert a.status == b.status and a.samples == b.samples == 1501
+    for name in a.signals:
+        assert np.array_equal(a.signals[name], b.signals[name], equal_nan=True), name
 
 
 def test_promise_nothing_lost_run_saves_an_interrupted_run_and_sigterm_is_an_interrupt(tmp_path, monkeypatch, capsys):
