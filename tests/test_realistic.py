@@ -50,3 +50,14 @@ def test_report_shows_the_saturation_timeline(realistic):
     md = (realistic.out / "report.md").read_text()
     assert "saturation-timeline.png" in md and "SMC" in md
     assert (realistic.out / "figures" / "saturation-timeline.png").stat().st_size > 10_000
+
+
+def test_the_realistic_report_states_what_its_own_results_show(realistic):
+    """Issue 23, item 1: no sentence of the paper set's report carried over untrue (its wind, its
+    allocation, the orderings, a NO for a law that crashed, NaN percentages)."""
+    from report_statements import check_statements
+
+    doc = json.loads((realistic.out / "results.json").read_text())
+    md = (realistic.out / "report.md").read_text()
+    check_statements(doc, md)
+    assert "pinv(A_c)" not in md and "Dryden" in md

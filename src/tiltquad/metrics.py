@@ -299,6 +299,27 @@ def contact_metrics(scenario, result):
     return out
 
 
+#: The steady window of a run's inputs (limit cycle, jitter): its last this many seconds (s) ...
+STEADY_WINDOW_S = 10.0
+#: ... from no earlier than this long (s) after the last switch of what acts on the plant.
+SETTLE_AFTER_SWITCH_S = 1.0
+
+
+def steady_start(scenario):
+    """Start (s) of the window over which a run's inputs are measured as steady (:func:`measure_run`'s
+    ``inputs`` and ``limit_cycle``): the last :data:`STEADY_WINDOW_S` of the run, beginning no earlier
+    than :data:`SETTLE_AFTER_SWITCH_S` after the last switch inside the run of what acts on the plant
+    (the wind's ``t_on`` or ``t_off``, the payload's pick-up). A window that starts at a switch
+    measures the step's transient, not the limit cycle. At or past the end when a switch is in the
+    run's last second: the measures are then NaN."""
+    switches = [getattr(scenario.wind, name, None) for name in ("t_on", "t_off")]
+    if scenario.payload is not None:
+        switches.append(scenario.payload.t_attach)
+    inside = [float(t) for t in switches if t is not None and 0.0 < float(t) < scenario.duration]
+    start = max(0.0, scenario.duration - STEADY_WINDOW_S)
+    return max([start] + [t + SETTLE_AFTER_SWITCH_S for t in inside])
+
+
 def _finite_or_none(values, labels):
     return {c: (float(v) if np.isfinite(v) else None) for c, v in zip(labels, values)}
 
@@ -312,8 +333,8 @@ def measure_run(scenario, result, full=False):
     per coordinate (m, rad), ``peak`` of each commanded input (``w`` rad/s, ``alpha`` rad,
     ``tau`` N m; lists), ``shortfall`` (:func:`shortfall` of the achieved force), ``tool_error``
     (:func:`tool_error_summary` from the first RMS window's start, or over the whole run: the
-    tool's position and orientation error in task space), and, for a completed run, ``rms_e1`` over each of the scenario's RMS windows (lists of 8). ``full`` adds ``inputs`` (:func:`input_metrics` of w, alpha, tau over the
-    last 10 s), ``saturated_s`` (:func:`saturation_time`), ``limits`` (the plant's actuators),
+    tool's position and orientation error in task space), and, for a completed run, ``rms_e1`` over each of the scenario's RMS windows (lists of 8). ``full`` adds ``inputs`` (:func:`input_metrics` of w, alpha, tau; their steady
+    measures from :func:`steady_start` on), ``saturated_s`` (:func:`saturation_time`), ``limits`` (the plant's actuators),
     ``settling_after_payload_s`` (:func:`settling_after` the pick-up, in :data:`PAYLOAD_BAND_M` of
     position error) and ``limit_cycle`` (the rotor-speed jitter and peak-to-peak limit cycle over hover speed).
     A run with contact surfaces also gets ``contact`` (:func:`contact_metrics`).
@@ -346,7 +367,7 @@ def measure_run(scenario, result, full=False):
         out["contact"] = contact_metrics(scenario, result)
     if not full:
         return out
-    steady = max(0.0, scenario.duration - 10.0)
+    steady = steady_start(scenario)
     out["inputs"] = {name: input_metrics(t, getattr(result, name), steady_from=steady) for name in ("w", "alpha", "tau")}
     actuators = scenario.plant_robot.actuators
     out["limits"] = dataclasses.asdict(actuators)

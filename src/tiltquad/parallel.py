@@ -187,13 +187,21 @@ class TaskRunner:
         return list(done)
 
 
-def run_all(fn, tasks, jobs=None, client=None):
-    """``[fn(*task) for task in tasks]`` in input order, on a :class:`TaskRunner`."""
+def run_all(fn, tasks, jobs=None, client=None, label=None):
+    """``[fn(*task) for task in tasks]`` in input order, on a :class:`TaskRunner`; with ``label``, a
+    progress bar of the tasks done (:func:`tiltquad.progress.bar`)."""
+    from .progress import bar
+
     tasks = list(tasks)
     out = [None] * len(tasks)
-    with TaskRunner(jobs=jobs if len(tasks) > 1 else 1, client=client) as runner:
-        for i, task in enumerate(tasks):
-            runner.submit(i, fn, *task)
-        for i, result in runner.results():
-            out[i] = result
+    done = bar(len(tasks), label or "", unit="run", enabled=label is not None)
+    try:
+        with TaskRunner(jobs=jobs if len(tasks) > 1 else 1, client=client) as runner:
+            for i, task in enumerate(tasks):
+                runner.submit(i, fn, *task)
+            for i, result in runner.results():
+                out[i] = result
+                done.update(1)
+    finally:
+        done.close()
     return out

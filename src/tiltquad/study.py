@@ -85,6 +85,22 @@ def scenario_for(spec, substeps=None):
     return base.model_copy(update=update)
 
 
+def run_conditions(scenario):
+    """What a run was flown under, as the report states it: the wind's kind and the times it is on
+    (s; ``t_off`` None: to the end), the allocation's method, the sample time (s), the integrator and
+    its substeps, and whether the actuators are limited or lagged."""
+    wind = scenario.wind
+    t_on = getattr(wind, "t_on", None)
+    t_off = getattr(wind, "t_off", None)
+    on = None if wind.kind == "none" else [0.0 if t_on is None else float(t_on), None if t_off is None else float(t_off)]
+    act = scenario.plant_robot.actuators
+    return {"wind": wind.kind, "wind_on_s": on, "allocation": scenario.allocation_config.method,
+            "sample_time_s": scenario.sample_time, "integrator": scenario.integrator.method,
+            "substeps": scenario.integrator.substeps, "duration_s": scenario.duration,
+            "limited": act.w_max is not None or act.alpha_max is not None,
+            "lagged": bool(act.motor_time_constant or act.servo_time_constant)}
+
+
 def run_metrics(spec, scenario, result):
     """The measures of one run, as a JSON-ready dict in the shape of ``results.json``
     (:func:`tiltquad.metrics.measure_run` with the run's identity; settling times for the
@@ -93,7 +109,7 @@ def run_metrics(spec, scenario, result):
 
     entry = {"scenario": spec.scenario, "controller": spec.controller, "wind": spec.wind, "id": spec.run_id,
              "label": label(spec.controller), "kind": scenario.controller.kind,
-             "wind_description": scenario.wind.describe()}
+             "wind_description": scenario.wind.describe(), "conditions": run_conditions(scenario)}
     if scenario.controller.kind == "bstsmc":
         entry["variant"] = {"discretization": scenario.controller.discretization,
                             "anti_windup": scenario.controller.anti_windup}
@@ -277,16 +293,11 @@ def lag_sweep(set_name="realistic", jobs=2, say=None):
     the implicit one) and with the limits (both conditioned). Each row: status, and the rotor-speed
     jitter (max over rotors of the RMS sample-to-sample change after 15 s, rad/s) and total
     variation per second where the run completed."""
-    from .parallel import TaskRunner
+    from .parallel import run_all
 
     cases = [(tau, limits, disc, "conditioned" if limits else "none") for limits in (False, True)
              for tau in LAG_SWEEP_S for disc in ("explicit", "implicit")]
-    rows = [None] * len(cases)
-    with TaskRunner(jobs=jobs) as runner:
-        for i, case in enumerate(cases):
-            runner.submit(i, _sweep_run, set_name, *case)
-        for i, row in runner.results():
-            rows[i] = row
+    rows = run_all(_sweep_run, [(set_name, *case) for case in cases], jobs=jobs, label="lag sweep")
     if say is not None:
         say(f"lag sweep: {len(rows)} runs, {sum(r['status'] == 'ok' for r in rows)} completed")
     return {"lags_s": list(LAG_SWEEP_S), "rows": rows}
@@ -334,7 +345,7 @@ def decoupling(set_name="paper", jobs=2):
     from .parallel import run_all
 
     cases = [(set_name, case, c) for case in DECOUPLING for c in SETS[set_name]["controllers"]]
-    return {"rows": run_all(_decoupling_run, cases, jobs=jobs)}
+    return {"rows": run_all(_decoupling_run, cases, jobs=jobs, label="decoupling")}
 
 
 def contact_scenario(set_name, case, loop, controller):
@@ -379,7 +390,7 @@ def contact(set_name="paper", jobs=2, runs_dir=None, storage=Storage()):
     cases = [(set_name, case, loop, c, runs_dir, storage) for case in CONTACT for loop, c in CONTACT_LOOPS]
     from . import scenarios
 
-    out = run_all(_contact_run, cases, jobs=jobs)
+    out = run_all(_contact_run, cases, jobs=jobs, label="contact")
     doc = {"rows": [row for row, _ in out], "transient_s": scenarios.load(CONTACT["push"]).force_control.transient}
     return doc, {row["id"]: series for row, series in out}
 

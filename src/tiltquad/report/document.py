@@ -28,6 +28,31 @@ def _wind_text(doc, scenario):
                  and r.get("wind_description")), "wind")
 
 
+def _conditions(doc, scenario):
+    """The conditions (:func:`tiltquad.study.run_conditions`) of ``scenario``'s first run with wind, else
+    its first run; {} when the runs do not record them."""
+    rows = [r for r in doc["runs"] if r["scenario"] == scenario]
+    rows.sort(key=lambda r: not r["wind"])
+    return (rows[0].get("conditions") or {}) if rows else {}
+
+
+def window_wind(conditions, window):
+    """``"with wind"``, ``"wind off"``, ``"wind on in part"`` or ``"no wind"`` for an RMS window ``"a-b"``
+    (s) of runs flown under ``conditions``; None when they do not say."""
+    if "wind_on_s" not in conditions:
+        return None
+    on = conditions["wind_on_s"]
+    if on is None:
+        return "no wind"
+    a, b = (float(v) for v in window.split("-"))
+    t_on, t_off = on[0], math.inf if on[1] is None else on[1]
+    if t_on <= a and b <= t_off:
+        return "with wind"
+    if b <= t_on or a >= t_off:
+        return "wind off"
+    return "wind on in part"
+
+
 def _drawn(kind, runs):
     """Caption tail naming the runs a figure draws."""
     return f" - runs {', '.join(f'{kind}-{c}-wind' for c in runs)}"
@@ -39,9 +64,10 @@ def _stabilization_section(doc, results, fig_dir):
     runs = _runs_by(doc)
     sec = Section("Stabilization (paper Sec. IV-A, Figs. 2-7)")
     sec.paragraphs.append(
-        "From hover at 8 m to xi_d = [0.6, 0.6, -9, pi/12, pi/12, pi/4, 3pi/5, 2pi/3] with the wind of Eq. (37) "
-        "on 0-12.5 s. Settling time: the first sample after the last one whose error lies outside 2 % of "
-        "its initial error. The paper reports about 1.7 s (BSTSMC) and 2.3 s (BC) for the position.")
+        "From hover at 8 m to xi_d = [0.6, 0.6, -9, pi/12, pi/12, pi/4, 3pi/5, 2pi/3]; the runs with wind fly "
+        f"the {_wind_text(doc, 'stabilization')}. Settling time: the first sample after the last one whose error "
+        "lies outside 2 % of its initial error. The paper reports about 1.7 s (BSTSMC) and 2.3 s (BC) for the "
+        "position, with the sinusoidal wind of its Eq. (37) on 0-12.5 s.")
     ctrls = _ctrls(doc)
     header = ["coordinate"] + [f"{label(c)} {'wind' if w else 'no wind'} [s]" for w in (True, False) for c in ctrls]
     rows = []
@@ -76,6 +102,23 @@ def _stabilization_section(doc, results, fig_dir):
     return sec
 
 
+def _missing_note(runs, window):
+    """Why a column of Table III is empty (n/a): the run that gives it stopped, and where the set's other
+    laws that completed are compared. None when both columns are there."""
+    gone = []
+    for c in ("bc", "bstsmc"):
+        r = runs.get(("tracking", c, True))
+        if not (r or {}).get("rms_e1", {}).get(window):
+            gone.append(f"{label(c)} ({r['status']})" if r else f"{label(c)} (not in this set)")
+    if not gone:
+        return None
+    others = sorted({label(c) for (scen, c, w), r in runs.items() if scen == "tracking" and w
+                     and (r.get("rms_e1") or {}).get(window) and c not in ("bc", "bstsmc")})
+    tail = f"; the laws of this set that completed it ({', '.join(others)}) are in the table of every controller below" \
+        if others else ""
+    return f"n/a: no RMS from {', '.join(gone)}{tail}."
+
+
 def _tracking_section(doc, results, fig_dir, jobs=1):
     from ..paper import TABLE_III
 
@@ -84,7 +127,8 @@ def _tracking_section(doc, results, fig_dir, jobs=1):
     sec.paragraphs.append(
         "The tool hovers at [0.7, 0, -8.5] for 2.5 s, then follows the helix of Table II (with tau = t - 2.5); "
         "the joint-space reference comes from the LM inverse kinematics (Eq. 9, lambda = 1) iterated to "
-        "|eps| < 1e-12 at each 1 ms sample, warm-started. Wind on 0-12.5 s. RMS of e1 (Eq. 43) over each window. "
+        "|eps| < 1e-12 at each sample, warm-started. The runs with wind fly the "
+        f"{_wind_text(doc, 'tracking')}. RMS of e1 (Eq. 43) over each window. "
         "Our geometry is not the authors' (theirs is unpublished), so equal numbers are not expected; the claims "
         "are the orderings.")
     ik = doc.get("reference") or {}
@@ -102,10 +146,13 @@ def _tracking_section(doc, results, fig_dir, jobs=1):
                 paper = TABLE_III[c][window][i]
                 v = ours[i] if ours else None
                 row += [_fmt(v), _fmt(paper), _fmt(v / paper if v is not None else None, 3)]
-            row.append("yes" if bc and st and st[i] < bc[i] else "NO")
+            row.append(("yes" if st[i] < bc[i] else "NO") if bc and st else "n/a")
             rows.append(row)
-        wind = "with wind" if window == "2.5-12.5" else "wind off"
-        sec.tables.append(Table(f"Table III, {window} s ({wind}): ours beside the paper's, ratio = ours / paper", header, rows))
+        wind = window_wind(_conditions(doc, "tracking"), window)
+        note = _missing_note(runs, window)
+        sec.tables.append(Table(f"Table III, {window} s{f' ({wind})' if wind else ''}: ours beside the paper's "
+                                "(with its wind on 2.5-12.5 s, off after), ratio = ours / paper", header, rows,
+                                note=note or ""))
     ctrls = _ctrls(doc)
     header = ["RMS"] + [f"{label(c)} {w}" for c in ctrls for w in ("2.5-12.5", "12.5-22.5")]
     rows = []
@@ -177,10 +224,19 @@ MEASURES = [
     "share > 50 Hz: the fraction of the input's power (its variance after removing each 1 s segment's trend) "
     "at frequencies above 50 Hz, from a Welch estimate over 1 s Hann segments; 0 for a smooth input, near 1 "
     "for one that is all chattering. A sustained oscillation counts in every segment, a transient in one.",
-    "limit cycle: over the last 10 s of a run, the RMS sample-to-sample change of the rotor speeds and the "
+    "limit cycle: over a run's steady window (its last 10 s, from no earlier than 1 s after the wind "
+    "switches or the payload is picked up: a window that opens at a switch measures the step's transient; "
+    "the table names each run's start), the RMS sample-to-sample change of the rotor speeds and the "
     "peak-to-peak of their fast part (the signal minus its 21-sample moving average), both relative to the "
     "hover rotor speed: the small oscillation the sampled super-twisting law keeps around S = 0 at 1 kHz.",
 ]
+
+
+def _percent(fraction, run):
+    """A fraction as a percentage, or why there is none (a run that stopped before its steady window)."""
+    if fraction is not None and np.isfinite(fraction):
+        return f"{100 * fraction:.3f} %"
+    return "n/a (stopped before the window)" if run.get("status") != "ok" else "n/a (window too short)"
 
 
 def _inputs_section(doc):
@@ -200,36 +256,59 @@ def _inputs_section(doc):
                 rows.append([r["id"], f"{sym}{i + 1} [{unit}]", _fmt(m["peak"][i], 3), _fmt(m["rms"][i], 3),
                              _fmt(m["tv_per_s"][i], 3), _fmt(m["hf_share"][i], 2)])
     sec.tables.append(Table("Input measures, per actuator", header, rows))
-    header = ["run", "rotor", "RMS sample-to-sample change / hover speed", "fast part peak-to-peak / hover speed"]
+    header = ["run", "from [s]", "rotor", "RMS sample-to-sample change / hover speed",
+              "fast part peak-to-peak / hover speed"]
     rows = []
     for r in doc["runs"]:
         lc = r.get("limit_cycle")
         if lc:
             for i, (j, pp) in enumerate(zip(lc["w_jitter_rms_over_hover"], lc["w_pp_over_hover"])):
-                rows.append([r["id"], f"w{i + 1}", f"{100 * j:.3f} %", f"{100 * pp:.3f} %"])
+                rows.append([r["id"], f"{lc['from_s']:g}", f"w{i + 1}", _percent(j, r), _percent(pp, r)])
     if rows:
         hover = doc["runs"][0].get("limit_cycle", {}).get("hover_rotor_speed", float("nan"))
-        sec.tables.append(Table(f"Rotor-speed limit cycle over the last 10 s (hover speed {hover:.1f} rad/s)", header, rows))
+        sec.tables.append(Table(f"Rotor-speed limit cycle over each run's steady window (hover speed {hover:.1f} "
+                                "rad/s)", header, rows))
     return sec
+
+
+def orderings(doc):
+    """The paper's two orderings on this set's runs with wind: ``{"settling": (holds, BSTSMC s, BC s),
+    "rms": (holds, wins, of)}``, each None when a run it needs stopped or is missing."""
+    runs = _runs_by(doc)
+    s_bc = (runs.get(("stabilization", "bc", True), {}).get("settling_time_s") or {})
+    s_st = (runs.get(("stabilization", "bstsmc", True), {}).get("settling_time_s") or {})
+    pos_bc = [s_bc.get(k) for k in "xyz"]
+    pos_st = [s_st.get(k) for k in "xyz"]
+    out = {"settling": None, "rms": None}
+    if None not in pos_bc + pos_st and pos_bc and pos_st:
+        out["settling"] = (max(pos_st) < max(pos_bc), max(pos_st), max(pos_bc))
+    bc = runs.get(("tracking", "bc", True), {}).get("rms_e1") or {}
+    st = runs.get(("tracking", "bstsmc", True), {}).get("rms_e1") or {}
+    if bc and st:
+        wins = sum(st[w][i] < bc[w][i] for w in bc for i in range(8))
+        out["rms"] = (wins == 8 * len(bc), wins, 8 * len(bc))
+    return out
 
 
 def _claims_section(doc):
     runs = _runs_by(doc)
     sec = Section("The paper's claims, checked on our model")
     items = []
-    s_bc = (runs.get(("stabilization", "bc", True), {}).get("settling_time_s") or {})
-    s_st = (runs.get(("stabilization", "bstsmc", True), {}).get("settling_time_s") or {})
-    pos_bc = [s_bc.get(k) for k in "xyz"]
-    pos_st = [s_st.get(k) for k in "xyz"]
-    if None not in pos_bc + pos_st and pos_bc and pos_st:
-        ok = max(pos_st) < max(pos_bc)
+    found = orderings(doc)
+    if found["settling"] is not None:
+        ok, st_s, bc_s = found["settling"]
         items.append(f"BSTSMC position settles faster than BC: {'yes' if ok else 'NO'} "
-                     f"({max(pos_st):.3f} s against {max(pos_bc):.3f} s; paper 1.7 s against 2.3 s).")
+                     f"({st_s:.3f} s against {bc_s:.3f} s; paper 1.7 s against 2.3 s).")
+    else:
+        items.append("BSTSMC position settles faster than BC: n/a (a stabilization run with wind did not settle "
+                     "or stopped).")
     bc = runs.get(("tracking", "bc", True), {}).get("rms_e1") or {}
     st = runs.get(("tracking", "bstsmc", True), {}).get("rms_e1") or {}
-    if bc and st:
-        wins = sum(st[w][i] < bc[w][i] for w in bc for i in range(8))
-        items.append(f"BSTSMC RMS below BC in every component and window: {'yes' if wins == 16 else 'NO'} ({wins} of 16).")
+    if found["rms"] is not None:
+        ok, wins, of = found["rms"]
+        items.append(f"BSTSMC RMS below BC in every component and window: {'yes' if ok else 'NO'} ({wins} of {of}).")
+    else:
+        items.append("BSTSMC RMS below BC in every component and window: n/a (a tracking run with wind stopped).")
     bcn = runs.get(("tracking", "bc", False), {}).get("rms_e1") or {}
     stn = runs.get(("tracking", "bstsmc", False), {}).get("rms_e1") or {}
     if bc and st and bcn and stn:
@@ -244,21 +323,54 @@ def _claims_section(doc):
     return sec
 
 
+#: The conventions of docs/model.md every set shares.
 CONVENTIONS = [
     "World frame z down, gravity +9.81 m/s^2 along z_W; Z-Y-X Euler angles R_WB = Rz(psi) Ry(theta) Rx(phi); "
     "generalized force of a body torque T(eta)^T tau_B (exact, not the identity of Eq. 3).",
     "Rotor i at L [cos g_i, sin g_i, 0], g_i = pi/4 + (i-1) pi/2; thrust along sin(a_i) t_i - cos(a_i) e_z; "
     "drag torque s_i K_d w_i^2 n_i, s = (+1, -1, +1, -1); the resulting A_c equals Eq. (5).",
-    "Allocation F_w = pinv(A_c) F_Q; w_i^2 = hypot(F_w[2i-1], F_w[2i]), alpha_i = atan2(F_w[2i-1], F_w[2i]) (Eqs. 34-36 mended).",
     "Arm base F_0 at the body centre, x0 = -z_B, y0 = x_B, z0 = -y_B; planar two-link arm, centres of mass at mid-link; "
     "tool frame aligned with F_B at q1 + q2 = 5pi/4. L2 = 0.2 m (Table I's 'kg m^2' read as m).",
     "Dynamics from Pinocchio (prismatic x, y, z; revolute psi, theta, phi; two arm joints), M and V dxi + G in the paper's order.",
     "BC: F_QM = M (e1 + K1 e2 + K2 S + ddx1d) + h, K1 = 8, K2 = 2 (Eq. 38 with ddx1d). BSTSMC: F_QM = M (K1 e2 + ddx1d + "
     "rho1 S/||S||^(1/2) + rho2 z) + h, z_{k+1} = z_k + T_s S_k/||S_k||, K1 = 8, rho1 = 14.5, rho2 = 100.",
-    "Digital control at T_s = 1 ms with zero-order hold of (w, alpha, tau); the plant rebuilds its wrench from (w, alpha) "
-    "and is integrated with classical RK4, one step per sample (halving the step changes the RMS table by far less than 1 %, "
-    "a test checks it). Wind F = [1.5, 0.8, 0.5] (sin 4 pi t + cos 4 pi t) N on x, y, z for 0 <= t < 12.5 s.",
 ]
+
+#: How each allocation method maps the wrench to the rotors, in the conventions' words.
+_ALLOCATION_TEXT = {
+    "pinv": "F_w = pinv(A_c) F_Q; w_i^2 = hypot(F_w[2i-1], F_w[2i]), alpha_i = atan2(F_w[2i-1], F_w[2i]) "
+            "(Eqs. 34-36 mended)",
+    "constrained": "the constrained allocation: the rotor speeds and tilts within their limits whose wrench is "
+                   "closest, weighted, to the demanded one (a compiled quadratic program; docs/allocation.md), "
+                   "in place of the paper's pseudo-inverse",
+    "exact": "the exact constrained allocation (Clarabel), in place of the paper's pseudo-inverse",
+}
+
+
+def conventions(doc):
+    """The conventions paragraph of a set: :data:`CONVENTIONS`, then what its own runs recorded (the
+    allocation, the sampling and integrator, the wind, the actuators)."""
+    out = list(CONVENTIONS)
+    conds = [r.get("conditions") for r in doc["runs"] if r.get("conditions")]
+    if not conds:
+        return out
+    methods = sorted({c["allocation"] for c in conds})
+    out.append("Allocation: " + "; ".join(_ALLOCATION_TEXT.get(m, m) for m in methods) + ".")
+    steps = sorted({(c["sample_time_s"], c["integrator"], c["substeps"]) for c in conds})
+    out.append("Digital control with zero-order hold of (w, alpha, tau), the plant rebuilding its wrench from (w, alpha) "
+               "between samples: " + "; ".join(f"T_s = {1e3 * ts:g} ms, {method.upper()} with {n} step(s) per sample"
+                                               for ts, method, n in steps) + ".")
+    winds = sorted({r["wind_description"] for r in doc["runs"] if r["wind"] and r.get("wind_description")})
+    if winds:
+        out.append("The runs with wind: " + "; ".join(winds) + ".")
+    if doc.get("set", "paper") == "paper":
+        out.append("Halving the plant's step changes the RMS table by far less than 1 % (tests/test_study.py "
+                   "checks it on these runs).")
+    if any(c["limited"] or c["lagged"] for c in conds):
+        out.append("Actuators: limited and lagged as the set's files give them (the limits table below).")
+    else:
+        out.append("Actuators: ideal (no limits, no lags), as in the paper.")
+    return out
 
 
 def _saturation_section(doc, results, fig_dir):
@@ -303,7 +415,7 @@ def _state_and_input_figures(scenario, first, runs, wind, tail):
 
 
 def _sections(doc, results, fig_dir, jobs=1, contact_series=None):
-    conv = Section("Conventions and integrator", paragraphs=list(CONVENTIONS))
+    conv = Section("Conventions and integrator", paragraphs=conventions(doc))
     runs = Section("Runs")
     runs.tables.append(Table("Runs, status and cost", ["run", "status", "samples", "wall [s]", "real-time factor"],
                              [[r["id"], r["status"], str(r["samples"]), _fmt(r.get("wall_s"), 3),
@@ -314,23 +426,36 @@ def _sections(doc, results, fig_dir, jobs=1, contact_series=None):
         "tiltquad.sim.load_result reads it, and `tiltquad export-mat` writes it for MATLAB)"
         + ("; runs/<run>.csv holds the same, one column per component" if series.get("csv") else
            " (CSV copies with `tiltquad reproduce --csv`)") + ". results.json holds the measures, computed in float64.")
-    from .supertwisting import implicit_section, lag_sweep_section, variants_section
-
     from .. import scenarios
+    from ..progress import bar
     from ..robot import Robot
-
-    w_max = scenarios.load("realistic-stabilization").robot.actuators.w_max
-    out = [_claims_section(doc), partial_claims_section(doc, results, Robot().hover_rotor_speed, w_max)]
-    if doc.get("set") == "realistic":
-        out += [variants_section(doc), lag_sweep_section(doc)]
     from .contact import contact_section
     from .decoupling import decoupling_section
+    from .supertwisting import implicit_section, lag_sweep_section, variants_section
 
-    out += [_stabilization_section(doc, results, fig_dir), _tracking_section(doc, results, fig_dir, jobs),
-            implicit_section(doc), decoupling_section(doc), contact_section(doc, contact_series, fig_dir),
-            _inputs_section(doc)]
+    w_max = scenarios.load("realistic-stabilization").robot.actuators.w_max
+    builders = [("claims", lambda: _claims_section(doc)),
+                ("findings", lambda: partial_claims_section(doc, results, Robot().hover_rotor_speed, w_max,
+                                                            orderings(doc)))]
+    if doc.get("set") == "realistic":
+        builders += [("controllers", lambda: variants_section(doc)), ("lag sweep", lambda: lag_sweep_section(doc))]
+    builders += [("stabilization figures", lambda: _stabilization_section(doc, results, fig_dir)),
+                 ("tracking figures and animations", lambda: _tracking_section(doc, results, fig_dir, jobs)),
+                 ("implicit law", lambda: implicit_section(doc)), ("decoupling", lambda: decoupling_section(doc)),
+                 ("contact figures", lambda: contact_section(doc, contact_series, fig_dir)),
+                 ("inputs", lambda: _inputs_section(doc))]
     if any(any(any(v) for v in (r.get("saturated_s") or {}).values()) for r in doc["runs"]) or doc.get("set") == "realistic":
-        out.append(_saturation_section(doc, results, fig_dir))
+        builders.append(("saturation figure", lambda: _saturation_section(doc, results, fig_dir)))
+
+    out = []
+    shown = bar(len(builders), "report", unit="section")
+    try:
+        for name, build in builders:
+            shown.set_postfix_str(name, refresh=True)
+            out.append(build())
+            shown.update(1)
+    finally:
+        shown.close()
     return [sec for sec in out if sec is not None] + [conv, runs]
 
 
@@ -372,6 +497,8 @@ def _html(title, sections):
                        + "".join(f"<th>{e(h)}</th>" for h in tab.header) + "</tr></thead><tbody>")
             out += ["<tr>" + "".join(f"<td>{e(str(c))}</td>" for c in row) + "</tr>" for row in tab.rows]
             out.append("</tbody></table></div>")
+            if tab.note:
+                out.append(f"<p class=\"note\">{e(tab.note)}</p>")
         for name, caption in sec.figures:
             out.append(f"<figure id=\"fig-{_slug(name.rsplit('.', 1)[0])}\"><img src=\"figures/{e(name)}\" alt=\"{e(caption)}\"><figcaption>{e(caption)}</figcaption></figure>")
     out.append("</body></html>")

@@ -55,13 +55,26 @@ def _run(results, run_id):
     return res if res is not None and res.samples > 1 else None
 
 
-def partial_claims_section(doc, results, hover_speed, w_max_real=None):
-    """'Where the paper's claims hold only in part': findings computed from the runs, each naming its figure."""
+def _orderings_text(found):
+    """How many of the paper's two orderings (:func:`tiltquad.report.document.orderings`) hold here."""
+    verdicts = [v[0] for v in (found or {}).values() if v is not None]
+    if not found:
+        return "The runs show more than the paper's tables: "
+    if len(verdicts) == 2 and all(verdicts):
+        return "The orderings of the paper's tables hold on our model (see above), but the runs show more than the tables: "
+    missing = 2 - len(verdicts)
+    return (f"Of the paper's two orderings, {sum(verdicts)} hold{'s' if sum(verdicts) == 1 else ''} on these runs"
+            + (f" and {missing} cannot be checked (a run it needs stopped)" if missing else "")
+            + " (see above); the runs show more than the tables: ")
+
+
+def partial_claims_section(doc, results, hover_speed, w_max_real=None, found=None):
+    """'Where the paper's claims hold only in part': findings computed from the runs, each naming its figure;
+    ``found``: the orderings' verdicts the paragraph opens with."""
     sec = Section("Where the paper's claims hold only in part")
     sec.paragraphs.append(
-        "The orderings of the paper's tables hold on our model (see above), but the runs show more than the tables: "
-        "what the allocation asks of the rotors, and what the reference and the gains do. Each item below is "
-        "computed from the runs of this report.")
+        _orderings_text(found) + "what the allocation asks of the rotors, and what the reference and the gains "
+        "do. Each item below is computed from the runs of this report.")
     items = []
     entries = {r["id"]: r for r in doc["runs"]}
     for ctrl in doc.get("controllers", []):

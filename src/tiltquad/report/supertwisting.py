@@ -42,12 +42,16 @@ def implicit_section(doc):
     if "bstsmc-implicit" not in doc.get("variants", []):
         return None
     sec = Section("The implicit discretization of the super-twisting law, on the paper's scenarios")
+    starts = sorted({(r.get("limit_cycle") or {}).get("from_s") for (_, name, _), r in runs.items()
+                     if name in ("bstsmc", "bstsmc-implicit")} - {None})
+    window = ", ".join(f"{t:g}" for t in starts)
     sec.paragraphs.append(
         "The paper samples its super-twisting law with explicit Euler; at 1 kHz that keeps a limit cycle "
         "around S = 0. The implicit discretization (per channel of S, predicted with the disturbance estimate "
         "its integral holds; docs/supertwisting.md) reaches S = 0 exactly without disturbance and keeps "
         "|S| within L T^2 under a disturbance of slope L. Same gains (K1 = 8, rho1 = 14.5, rho2 = 100), same runs. "
-        "Jitter: RMS sample-to-sample change of the rotor speeds over the last 10 s, largest rotor, in % of the "
+        f"Jitter: RMS sample-to-sample change of the rotor speeds over each run's steady window (from {window} s "
+        "to the end: the last 10 s, from no earlier than 1 s after a switch of the wind), largest rotor, in % of the "
         "hover speed; TV: total variation per second of the rotor speeds (largest rotor); > 50 Hz: share of the "
         "rotor speeds' power above 50 Hz (largest rotor).")
     header = ["scenario", "law", "status", "position settling [s]", "RMS 2.5-12.5 (max)", "RMS 12.5-22.5 (max)",
