@@ -27,7 +27,7 @@ for name, controller in (("bstsmc", base.controller), ("bc", BCConfig())):
     print(f"{name}: {result.status} ({result.message})")
     st = settling_time(result.t, result.e1)
     print("  settling time [s]:", np.round(st, 3))
-    result.save_npz(out / f"{name}.npz")
+    result.save_parquet(out / f"{name}.parquet")
     runs[name] = result
 
 import matplotlib  # noqa: E402  (plotting reads results only)

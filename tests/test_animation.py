@@ -54,11 +54,11 @@ def test_drawn_arm_tip_is_the_logged_tool_position(short_run):
 
 
 def test_animate_command(short_run, tmp_path):
-    short_run.save_npz(tmp_path / "r.npz")
-    ok = subprocess.run([sys.executable, "-m", "tiltquad", "animate", str(tmp_path / "r.npz"), "--out",
+    short_run.save_parquet(tmp_path / "r.parquet")
+    ok = subprocess.run([sys.executable, "-m", "tiltquad", "animate", str(tmp_path / "r.parquet"), "--out",
                          str(tmp_path / "r.gif"), "--fps", "5", "--end", "1.0"], capture_output=True, text=True)
     assert ok.returncode == 0 and "6 frames" in ok.stdout, ok.stderr
-    bad = subprocess.run([sys.executable, "-m", "tiltquad", "animate", str(tmp_path / "r.npz"), "--out",
+    bad = subprocess.run([sys.executable, "-m", "tiltquad", "animate", str(tmp_path / "r.parquet"), "--out",
                           str(tmp_path / "r.avi")], capture_output=True, text=True)
     assert bad.returncode == 2 and "must end in .gif or .mp4" in bad.stderr
 

@@ -35,10 +35,10 @@ def test_run_a_short_scenario(tmp_path):
     path = _write(tmp_path, "short.toml", lambda d: d.update(duration=0.5))
     out = tiltquad("run", str(path), "--out", str(tmp_path / "o"), "--csv")
     assert out.returncode == 0, out.stderr
-    res = load_result(tmp_path / "o" / "result.npz")
+    res = load_result(tmp_path / "o" / "result.parquet")
     assert res.ok and res.samples == 501
-    assert tiltquad("run", str(path), "--out", str(tmp_path / "npz-only")).returncode == 0
-    assert [p.name for p in (tmp_path / "npz-only").iterdir()] == ["result.npz"]  # CSV only on request
+    assert tiltquad("run", str(path), "--out", str(tmp_path / "parquet-only")).returncode == 0
+    assert [p.name for p in (tmp_path / "parquet-only").iterdir()] == ["result.parquet"]  # CSV only on request
     header = (tmp_path / "o" / "result.csv").read_text().splitlines()[0].split(",")
     assert header[0] == "t" and "xi_theta" in header and "w_4" in header and "tau_tau2" in header
 
@@ -68,7 +68,7 @@ def test_singular_run_exits_nonzero_and_keeps_its_samples(tmp_path):
 
     out = tiltquad("run", str(_write(tmp_path, "sing.toml", edit)), "--out", str(tmp_path / "o"))
     assert out.returncode == 1 and "singularity" in out.stdout and "Traceback" not in out.stderr
-    res = load_result(tmp_path / "o" / "result.npz")
+    res = load_result(tmp_path / "o" / "result.parquet")
     assert res.status == "singularity" and 10 < res.samples < 5001 and np.all(np.isfinite(res.xi))
 
 
@@ -82,7 +82,7 @@ def test_unreachable_reference_exits_nonzero_and_keeps_its_samples(tmp_path):
 
     out = tiltquad("run", str(_write(tmp_path, "unr.toml", edit, base="paper-tracking")), "--out", str(tmp_path / "o"))
     assert out.returncode == 1 and "unreachable_reference" in out.stdout and "Euler chart" in out.stdout
-    res = load_result(tmp_path / "o" / "result.npz")
+    res = load_result(tmp_path / "o" / "result.parquet")
     assert res.status == "unreachable_reference" and 0 < res.samples < 201
 
 

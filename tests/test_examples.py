@@ -53,7 +53,7 @@ def test_a_compiled_law_named_in_a_scenario_file(tmp_path):
     assert "compiled-controller: ok" in out
     from tiltquad.sim import load_result
 
-    assert load_result(tmp_path / "o" / "result.npz").meta["backend"] == "compiled"
+    assert load_result(tmp_path / "o" / "result.parquet").meta["backend"] == "compiled"
 
 
 def test_a_bad_law_in_a_scenario_file_is_one_line_and_exit_2(tmp_path):

@@ -79,7 +79,7 @@ def test_export_commands(tmp_path):
     out = subprocess.run([sys.executable, "-m", "tiltquad", "export-urdf", "--out", str(tmp_path / "r.urdf")],
                          capture_output=True, text=True)
     assert out.returncode == 0 and (tmp_path / "r.urdf").read_text().startswith("<?xml")
-    bad = subprocess.run([sys.executable, "-m", "tiltquad", "export-mat", str(tmp_path / "nope.npz"), "--out",
+    bad = subprocess.run([sys.executable, "-m", "tiltquad", "export-mat", str(tmp_path / "nope.parquet"), "--out",
                           str(tmp_path / "x.mat")], capture_output=True, text=True)
     assert bad.returncode == 2 and "no such result file" in bad.stderr and "Traceback" not in bad.stderr
 

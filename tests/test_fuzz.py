@@ -110,7 +110,7 @@ def assert_rule(code, err, source, out=None):
         for line in errors:
             assert str(source) in line, f"does not name the file: {line}"
     elif out is not None:
-        assert (out / "result.npz").exists(), "a run that ended kept no result"
+        assert (out / "result.parquet").exists(), "a run that ended kept no result"
 
 
 @FUZZ

@@ -73,7 +73,7 @@ def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
     run = subprocess.run([exe, "run", str(short), "--out", str(tmp_path / "o")], capture_output=True, text=True,
                          cwd=tmp_path, timeout=300)
     assert run.returncode == 0, run.stderr
-    assert "paper-stabilization: ok" in run.stdout and (tmp_path / "o" / "result.npz").exists()
+    assert "paper-stabilization: ok" in run.stdout and (tmp_path / "o" / "result.parquet").exists()
 
 
 def _copy_of_the_project(dest):
@@ -98,14 +98,14 @@ def test_the_readme_commands_run_in_the_test_environment(tmp_path, capsys, monke
     readme = (ROOT / "README.md").read_text()
     for command in ("tiltquad campaign bc-vs-bstsmc-wind --out camp --runs 200", "tiltquad campaign-report camp",
                     "tiltquad benchmark --controller bc --rerun push:fast:7 --out one",
-                    "tiltquad animate DIR/runs/tracking-bstsmc-wind.npz --out fly.gif"):
+                    "tiltquad animate DIR/runs/tracking-bstsmc-wind.parquet --out fly.gif"):
         assert command in readme, f"the README no longer shows: {command}"
     monkeypatch.chdir(tmp_path)
     assert main(["campaign", "bc-vs-bstsmc-wind", "--out", "camp", "--runs", "3", "--jobs", "1"]) == 0
     assert main(["campaign-report", "camp"]) == 0 and (tmp_path / "camp" / "campaign-report.html").exists()
     assert main(["benchmark", "--controller", "bc", "--rerun", "push:fast:7", "--out", "one"]) in (0, 1)
-    assert "bc on push, tier fast, seed 7" in capsys.readouterr().out and (tmp_path / "one" / "result.npz").exists()
-    assert main(["animate", "one/result.npz", "--out", "fly.gif", "--end", "0.5", "--fps", "10"]) == 0
+    assert "bc on push, tier fast, seed 7" in capsys.readouterr().out and (tmp_path / "one" / "result.parquet").exists()
+    assert main(["animate", "one/result.parquet", "--out", "fly.gif", "--end", "0.5", "--fps", "10"]) == 0
     assert (tmp_path / "fly.gif").stat().st_size > 0
 
 
@@ -119,7 +119,7 @@ def test_the_readme_commands_work_after_its_setup_command(tmp_path):
     setup = "tools/reproduce.sh results"
     campaign = "tiltquad campaign bc-vs-bstsmc-wind --out camp --runs 200"
     report = "tiltquad campaign-report camp"
-    animate = "tiltquad animate DIR/runs/tracking-bstsmc-wind.npz --out fly.gif"
+    animate = "tiltquad animate DIR/runs/tracking-bstsmc-wind.parquet --out fly.gif"
     gym = "python examples/gym_residual.py"
     rerun = "tiltquad benchmark --controller bc --rerun push:fast:7 --out one"
     for command in (setup, campaign, report, animate, gym, rerun):
@@ -146,8 +146,8 @@ def test_the_readme_commands_work_after_its_setup_command(tmp_path):
     run(f"{exe} {report.removeprefix('tiltquad ')}")
     assert (project / "camp" / "campaign-report.html").exists()
     out = run(f"{exe} {rerun.removeprefix('tiltquad ')}")
-    assert "bc on push, tier fast, seed 7" in out.stdout and (project / "one" / "result.npz").exists()
-    run(f"{exe} animate results/runs/tracking-bstsmc-wind.npz --out x.mp4 --end 4")
+    assert "bc on push, tier fast, seed 7" in out.stdout and (project / "one" / "result.parquet").exists()
+    run(f"{exe} animate results/runs/tracking-bstsmc-wind.parquet --out x.mp4 --end 4")
     import imageio_ffmpeg
 
     frames, _ = imageio_ffmpeg.count_frames_and_secs(str(project / "x.mp4"))

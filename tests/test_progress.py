@@ -40,8 +40,8 @@ def test_progress_shows_on_a_terminal_only_and_quiet_silences_it(tmp_path):
     from tiltquad.config import load_scenario
 
     result = run_scenario(load_scenario(tmp_path / "s.toml"))
-    result.save_npz(tmp_path / "r.npz")
-    args = ["animate", str(tmp_path / "r.npz"), "--out", str(tmp_path / "a.gif"), "--jobs", "1", "--end", "0.5"]
+    result.save_parquet(tmp_path / "r.parquet")
+    args = ["animate", str(tmp_path / "r.parquet"), "--out", str(tmp_path / "a.gif"), "--jobs", "1", "--end", "0.5"]
     code, seen = _run_with_terminal_stderr(args, tmp_path)
     assert code == 0 and "frame" in seen and "a.gif" in seen  # tqdm's bar: "animation a.gif: ... frame/s"
     code, seen = _run_with_terminal_stderr(["--quiet", *args], tmp_path)

@@ -57,8 +57,8 @@ def test_a_run_through_theta_pi_2_stops_with_a_status(robot, tmp_path):
     assert res.status == "singularity" and "theta" in res.message
     assert 10 < res.samples < 5001
     assert np.all(np.isfinite(res.xi)) and np.max(np.abs(res.xi[:, 4])) < np.pi / 2
-    res.save_npz(tmp_path / "partial.npz")
-    back = load_result(tmp_path / "partial.npz")
+    res.save_parquet(tmp_path / "partial.parquet")
+    back = load_result(tmp_path / "partial.parquet")
     assert back.status == "singularity" and back.samples == res.samples
     np.testing.assert_array_equal(back.xi, res.xi)
 

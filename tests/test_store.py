@@ -1,14 +1,16 @@
-"""The result files: float64 is lossless bit for bit (NaN, inf, -0 included), float32 keeps each
-value and each tracking difference to float32 rounding, and plain numpy files still load."""
+"""The result files: Parquet any tool reads without tiltquad; float64 lossless bit for bit (NaN, inf, -0
+included), float32 each value to float32 rounding; what is not a result is refused by name."""
+
+import json
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from tiltquad import scenarios
 from tiltquad.assemble import run_scenario
-from tiltquad.metrics import tool_error
-from tiltquad.sim import SimResult, load_result
-from tiltquad.sim.store import RELATIVE, decode, encode
+from tiltquad.sim import SIGNALS, SimResult, load_result
 
 
 @pytest.fixture(scope="module")
@@ -21,8 +23,8 @@ def _bits(a):
 
 
 def test_float64_files_give_back_every_bit(run, tmp_path):
-    run.save_npz(tmp_path / "r.npz")
-    back = load_result(tmp_path / "r.npz")
+    run.save_parquet(tmp_path / "r.parquet")
+    back = load_result(tmp_path / "r.parquet")
     assert list(back.signals) == list(run.signals)
     for name, value in run.signals.items():
         assert back.signals[name].dtype == value.dtype and _bits(back.signals[name]) == _bits(value), name
@@ -30,64 +32,77 @@ def test_float64_files_give_back_every_bit(run, tmp_path):
     assert back.meta["stored_precision"] == "float64"
 
 
-def test_odd_values_survive_every_coding_step():
+def test_odd_values_and_copies_survive():
+    from tiltquad.sim.store import load, save
+
     rng = np.random.default_rng(3)
     n = 500
     x1d = np.cumsum(rng.normal(size=(n, 8)), axis=0)
     xi = x1d + 1e-6 * rng.normal(size=(n, 8))
     xi[7, 2], xi[8, 3], xi[9, 4], xi[10, 5] = np.nan, np.inf, -np.inf, -0.0
     signals = {"t": np.arange(n) * 1e-3, "xi": xi, "x1d": x1d, "e1": x1d - xi, "xi_meas": xi.copy(),
-               "w": np.full((n, 4), 500.0), "one": np.zeros((n, 1)), "empty": np.zeros((0, 3))}
-    arrays, codec = encode(signals)
-    assert codec["signals"]["xi_meas"] == {"alias": "xi"} and codec["signals"]["e1"] == {"difference": ["x1d", "xi"]}
-    assert codec["signals"]["xi"]["relative"] == "x1d"
-    back = decode(arrays, codec)
-    assert list(back) == list(signals)
+               "w": np.full((n, 4), 500.0), "one": np.zeros((n, 1)), "wide": rng.normal(size=(n, 7))}
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "odd.parquet"
+        save(path, signals, "ok", "m", {"a": 1})
+        back, status, message, meta = load(path)
+        import pyarrow.parquet as pq
+
+        columns = pq.read_schema(path).names
+    assert list(back) == list(signals) and (status, message, meta) == ("ok", "m", {"a": 1})
     for name, value in signals.items():
         assert _bits(back[name]) == _bits(value), name
+    assert not any(c.startswith("xi_meas") for c in columns)  # a copy bit for bit is stored once
+    assert "xi_theta" in columns and "w_1" in columns and "wide_7" in columns and "one_1" in columns
 
 
-def test_float32_keeps_values_and_tracking_errors_to_float32_rounding(run, tmp_path):
-    run.save_npz(tmp_path / "r32.npz", precision="float32")
-    back = load_result(tmp_path / "r32.npz")
+def test_float32_keeps_each_value_to_float32_rounding_and_time_exact(run, tmp_path):
+    run.save_parquet(tmp_path / "r32.parquet", precision="float32")
+    back = load_result(tmp_path / "r32.parquet")
     assert back.meta["stored_precision"] == "float32"
-    def scale(name):  # a value's magnitude and those of the bases it is stored against
-        out = np.abs(run.signals[name])
-        if name in RELATIVE:
-            out = out + scale(RELATIVE[name])
-        return out + (scale("x1d") + scale("xi") if name == "e1" else 0)
-
     for name, value in run.signals.items():
-        assert np.all(np.abs(back.signals[name] - value) <= 1.2e-7 * scale(name) + 1e-300), name
-    # the tool's error, tiny against the tool's 8.5 m altitude, keeps 7 digits of its own
-    pos, ang = tool_error(run.xi_e, run.xi_ed)
-    pos_b, ang_b = tool_error(back.xi_e, back.xi_ed)
-    big = pos > 1e-9
-    assert np.max(np.abs(pos_b - pos)[big] / pos[big]) < 1e-6
-    assert (tmp_path / "r32.npz").stat().st_size < 0.6 * _size(run, tmp_path)
+        if name == "t":
+            assert _bits(back.t) == _bits(value)
+            continue
+        assert np.allclose(back.signals[name], value, rtol=6e-8, atol=1e-300, equal_nan=True), name
+    # the tracking error is a signal of its own: 7 digits of its own, not those of the 8 m altitude
+    big = np.abs(run.e1) > 1e-12
+    assert np.max(np.abs(back.e1 - run.e1)[big] / np.abs(run.e1)[big]) < 1e-7
+    run.save_parquet(tmp_path / "r64.parquet")
+    assert (tmp_path / "r32.parquet").stat().st_size < 0.7 * (tmp_path / "r64.parquet").stat().st_size
 
 
-def _size(run, tmp_path):
-    run.save_npz(tmp_path / "r64.npz")
-    return (tmp_path / "r64.npz").stat().st_size
-
-
-def test_files_are_smaller_than_plain_compressed_numpy(run, tmp_path):
-    np.savez_compressed(tmp_path / "plain.npz", **run.signals)
-    assert _size(run, tmp_path) < 0.6 * (tmp_path / "plain.npz").stat().st_size
-
-
-def test_plain_numpy_results_still_load(run, tmp_path):
-    import json
-
-    np.savez_compressed(tmp_path / "old.npz", status="ok", message="m", meta=json.dumps({}), **run.signals)
-    back = load_result(tmp_path / "old.npz")
-    assert _bits(back.xi) == _bits(run.xi)
+def test_a_result_file_reads_without_tiltquad_a_column_per_component_with_its_unit(run, tmp_path):
+    """Issue 23, item 3: pyarrow alone (what pandas, polars and DuckDB read with) in a fresh interpreter
+    that never imports tiltquad: every column, its unit and the run's status are there."""
+    path = tmp_path / "r.parquet"
+    run.save_parquet(path)
+    code = ("import json, sys, pyarrow.parquet as pq\n"
+            "t = pq.read_table(sys.argv[1])\n"
+            "run = json.loads(t.schema.metadata[b'tiltquad'])\n"
+            "f = t.schema.field('xi_z')\n"
+            "print(json.dumps({'rows': t.num_rows, 'names': t.column_names, 'status': run['status'],\n"
+            "                  'unit': f.metadata[b'unit'].decode(), 'signal': f.metadata[b'signal'].decode(),\n"
+            "                  'z0': t.column('xi_z')[0].as_py(), 'tiltquad': 'tiltquad' in sys.modules}))\n")
+    out = json.loads(subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True,
+                                    check=True).stdout)
+    assert out["rows"] == run.samples and out["status"] == "ok" and not out["tiltquad"]
+    assert out["unit"] == SIGNALS["xi"].unit and out["signal"] == "xi" and out["z0"] == run.xi[0, 2]
+    assert out["names"][:3] == ["t", "xi_x", "xi_y"] and "w_4" in out["names"] and "tau_tau1" in out["names"]
 
 
 def test_a_file_that_is_not_a_result_is_refused(tmp_path):
-    np.savez(tmp_path / "x.npz", a=np.zeros(3))
-    with pytest.raises(ValueError, match="not a tiltquad result"):
-        load_result(tmp_path / "x.npz")
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    (tmp_path / "x.parquet").write_bytes(b"PAR1 not really")
+    pq.write_table(pa.table({"a": [1.0]}), tmp_path / "plain.parquet")
+    np.savez(tmp_path / "old.npz", a=np.zeros(3))
+    for name in ("x.parquet", "plain.parquet", "old.npz"):
+        with pytest.raises(ValueError, match=f"{name}: not a tiltquad result"):
+            load_result(tmp_path / name)
     with pytest.raises(ValueError, match="precision"):
-        SimResult("ok", "", {"t": np.zeros(2)}, {}).save_npz(tmp_path / "y.npz", precision="float16")
+        SimResult("ok", "", {"t": np.zeros(2)}, {}).save_parquet(tmp_path / "y.parquet", precision="float16")

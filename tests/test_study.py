@@ -57,7 +57,7 @@ def test_results_json_has_the_promised_shape(study):
 def test_every_signal_is_saved_compactly_and_measured_in_float64(study):
     total = 0
     for r in study.doc["runs"]:
-        path = study.out / "runs" / f"{r['id']}.npz"
+        path = study.out / "runs" / f"{r['id']}.parquet"
         total += path.stat().st_size
         res = load_result(path)
         assert res.ok and res.samples == r["samples"] and res.meta["stored_precision"] == "float32"

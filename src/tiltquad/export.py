@@ -123,7 +123,7 @@ def _matlab_name(name, taken=()):
 
 def result_names(paths):
     """A name per result file: its stem, or (where stems repeat, as every ``tiltquad run``'s
-    ``result.npz`` does) its folder and stem."""
+    ``result.parquet`` does) its folder and stem."""
     from collections import Counter
     from pathlib import Path
 

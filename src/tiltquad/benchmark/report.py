@@ -173,7 +173,7 @@ def write_benchmark_report(out, plan, summary, rows):
     bad = Section("Worst runs", paragraphs=[
         "Per task, the two worst runs that did not pass: those that could not run first, then those that stopped "
         "earliest, then the failed ones with the largest score. Each command re-runs one alone with its full series "
-        "(DIR/result.npz, and DIR/scenario.toml for tiltquad run)."
+        "(DIR/result.parquet, and DIR/scenario.toml for tiltquad run)."
         if worst else "Every run passed."],
         tables=[Table("Worst runs", ["controller", "task", "tier", "seed", "outcome", "status", "score", "why",
                                      "re-run it alone"], worst_rows)] if worst else [])

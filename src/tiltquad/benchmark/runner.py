@@ -50,7 +50,7 @@ def run(controllers, out, suite="v1", tasks=None, tiers=None, seeds=None, seed_s
 
 def rerun(plan, run_id, out):
     """Re-run one run of a plan alone: ``out/scenario.toml`` (``tiltquad run`` re-runs it exactly),
-    ``out/result.npz`` (every signal) and ``out/row.json``; returns the row."""
+    ``out/result.parquet`` (every signal) and ``out/row.json``; returns the row."""
     from ..config import save_scenario
     from ..outputs import prepare_dir, save_files
     from .plan import run_and_judge
@@ -61,7 +61,7 @@ def rerun(plan, run_id, out):
     writers = {"scenario.toml": lambda p: save_scenario(task[2], p),
                "row.json": lambda p: Path(p).write_text(json.dumps(row, indent=1))}
     if result is not None:
-        writers["result.npz"] = result.save_npz
+        writers["result.parquet"] = result.save_parquet
     save_files(writers, out)
     return row
 

@@ -85,7 +85,7 @@ class CampaignSpec(_Strict):
     runs: Annotated[Whole, Field(ge=1, le=MAX_RUNS)]
     seed: Annotated[Whole, Field(ge=0)] = 0
     vary: tuple[Vary, ...] = ()
-    #: run ids whose whole time series are kept (as DIR/series/<run_id>.npz)
+    #: run ids whose whole time series are kept (as DIR/series/<run_id>.parquet)
     keep_series: tuple[Annotated[Whole, Field(ge=0)], ...] = ()
 
     @model_validator(mode="after")

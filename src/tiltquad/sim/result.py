@@ -2,69 +2,12 @@
 
 from collections import namedtuple
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 
 from ..status import Status
 
-COORDS = ("x", "y", "z", "phi", "theta", "psi", "q1", "q2")
-TOOL = ("x", "y", "z", "phi", "theta", "psi")
-WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
-JOINTS = ("tau1", "tau2")
-#: The width of a signal with one column per rotor.
-ROTORS = "rotors"
-
-
-class Signal(NamedTuple):
-    """One logged signal: column labels (None: numbered), width (or ROTORS), unit, description."""
-
-    labels: tuple
-    width: object
-    unit: str
-    description: str
-
-
-def _signal(labels, unit, description, width=None):
-    return Signal(labels, len(labels) if width is None else width, unit, description)
-
-
-#: Every logged signal, in log order, one row per sample: the one table both loops, the files
-#: (NPZ, CSV, MAT) and the reports read.
-SIGNALS = {
-    "t": Signal((), 0, "s", "sample time"),
-    "xi": _signal(COORDS, "m, rad", "generalized coordinates"),
-    "dxi": _signal(COORDS, "m/s, rad/s", "generalized velocities"),
-    "x1d": _signal(COORDS, "m, rad", "joint-space reference"),
-    "dx1d": _signal(COORDS, "m/s, rad/s", "reference velocity"),
-    "ddx1d": _signal(COORDS, "m/s^2, rad/s^2", "reference acceleration"),
-    "e1": _signal(COORDS, "m, rad", "tracking error x1d - xi"),
-    "s": _signal(COORDS, "m/s, rad/s", "sliding variable K1 e1 + e2"),
-    "f_qm": _signal(COORDS, "N, N m", "demanded generalized force F_QM"),
-    "f_qm_achieved": _signal(COORDS, "N, N m", "generalized force the allocation could achieve: its commands after "
-                             "the limits, by the controller's rotor model at the measured attitude"),
-    "f_qm_delivered": _signal(COORDS, "N, N m", "generalized force the actuators delivered (after their lags), by "
-                              "the plant's rotors at the true attitude"),
-    "f_q": _signal(WRENCH, "N, N m", "demanded body wrench F_Q in F_B"),
-    "w": _signal(None, "rad/s", "rotor speeds commanded", ROTORS),
-    "alpha": _signal(None, "rad", "rotor tilt angles commanded", ROTORS),
-    "tau": _signal(JOINTS, "N m", "joint torques commanded"),
-    "wind": _signal(("x", "y", "z"), "N", "wind force in F_W"),
-    "xi_e": _signal(TOOL, "m, rad", "tool coordinates (position in F_W, Z-Y-X Euler)"),
-    "xi_ed": _signal(TOOL, "m, rad", "tool coordinates of the reference x1d"),
-    "w_act": _signal(None, "rad/s", "rotor speeds delivered by the actuators", ROTORS),
-    "alpha_act": _signal(None, "rad", "tilt angles delivered by the actuators", ROTORS),
-    "tau_act": _signal(JOINTS, "N m", "joint torques delivered"),
-    "sat_w": _signal(None, "1", "1 where a rotor speed command is at its range's end", ROTORS),
-    "sat_alpha": _signal(None, "1", "1 where a tilt command is at its range's end or moves its servo at the rate "
-                         "limit", ROTORS),
-    "sat_tau": _signal(JOINTS, "1", "1 where a joint torque command is at its limit"),
-    "alloc_status": _signal(("code",), "1", "the allocation's return code (0: exact; 1: a fallback was used)"),
-    "xi_meas": _signal(COORDS, "m, rad", "coordinates as the controller measured them"),
-    "dxi_meas": _signal(COORDS, "m/s, rad/s", "rates as the controller measured them"),
-    "f_contact": _signal(("x", "y", "z"), "N", "force the contact surfaces exert on the tool tip, in F_W (0: no contact)"),
-    "f_contact_meas": _signal(("x", "y", "z"), "N", "that force as the force sensor measured it (noise, delay)"),
-}
+from .signals import COORDS, JOINTS, ROTORS, SIGNALS, TOOL, WRENCH, Signal  # noqa: F401 (re-exported)
 
 #: The names of the logged arrays (every signal but ``t``), in :data:`SIGNALS` order.
 LOG_NAMES = tuple(name for name in SIGNALS if name != "t")
@@ -146,33 +89,27 @@ class SimResult:
         return len(self.signals["t"])
 
     def columns(self):
-        """``(labels, matrix)``: every signal flattened to named columns, shape (n, m)."""
+        """``(labels, matrix)``: every signal flattened to named columns, shape (n, m) (the result file's
+        columns: :func:`tiltquad.sim.store.column_names`)."""
+        from .store import column_names
+
         labels, blocks = [], []
         for name, arr in self.signals.items():
             arr = np.asarray(arr, dtype=float)
-            if arr.ndim == 1:
-                labels.append(name)
-                blocks.append(arr[:, None])
-                continue
-            cols = (SIGNALS[name].labels if name in SIGNALS else None) or [str(i + 1) for i in range(arr.shape[1])]
-            labels += [f"{name}_{c}" for c in cols]
-            blocks.append(arr)
+            labels += column_names(name, arr)
+            blocks.append(arr.reshape(arr.shape[0], -1))
         return labels, np.hstack(blocks)
 
-    def save_npz(self, path, precision="float64"):
-        """Save every signal, the status, message and meta to a compressed ``.npz`` file.
+    def save_parquet(self, path, precision="float64"):
+        """Save every signal, the status, message and meta to one Parquet file (a column per signal
+        component: see :mod:`tiltquad.sim.store`; pandas, polars, DuckDB, MATLAB read it as it is).
 
         ``precision``: 'float64' (default) stores every bit; 'float32' rounds the series to about
-        7 significant digits, for a quarter of the size (see :mod:`tiltquad.sim.store`). Read it
-        back with :func:`load_result`.
+        7 significant digits, for about two thirds of the size. Read it back with :func:`load_result`.
         """
-        import json
-
         from .store import save
 
-        meta = dict(self.meta, stored_precision=precision)
-        save(path, self.signals, {"status": str(self.status), "message": self.message, "meta": json.dumps(meta)},
-             precision)
+        save(path, self.signals, self.status, self.message, dict(self.meta, stored_precision=precision), precision)
 
     def save_csv(self, path, fmt="%.10g"):
         """Save every signal as one CSV table (header: ``signal_component``)."""
@@ -181,19 +118,11 @@ class SimResult:
 
 
 def load_result(path):
-    """Load a :class:`SimResult` saved by :meth:`SimResult.save_npz`."""
-    import json
-
+    """Load a :class:`SimResult` saved by :meth:`SimResult.save_parquet` (float64 arrays). ValueError
+    naming the file if it is not one."""
     from .store import load
 
-    import pickle
-    import zipfile
-
-    try:
-        signals, extra = load(path, ("status", "message", "meta"))
-    except (ValueError, KeyError, EOFError, zipfile.BadZipFile, pickle.UnpicklingError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path}: not a tiltquad result ({type(exc).__name__}: {exc})") from None
-    missing = [k for k in ("status", "message", "meta", "t") if k not in extra and k not in signals]
-    if missing:
-        raise ValueError(f"{path}: not a tiltquad result (no {', '.join(missing)})")
-    return SimResult(extra["status"], extra["message"], signals, json.loads(extra["meta"]))
+    signals, status, message, meta = load(path)
+    if "t" not in signals:
+        raise ValueError(f"{path}: not a tiltquad result (no t)")
+    return SimResult(status, message, signals, meta)
