@@ -101,7 +101,7 @@ def test_process_pool_and_dask_give_identical_tables(campaign_file, serial_table
         client.close()
         cluster.close()
     assert dasked == serial_table
-    assert (tmp_path / "dask" / "series" / "run-1.npz").exists() and (tmp_path / "dask" / "runs.csv").exists()
+    assert (tmp_path / "dask" / "series" / "run-1.parquet").exists() and (tmp_path / "dask" / "runs.csv").exists()
 
 
 def test_a_killed_campaign_resumes_with_every_run_exactly_once(long_file, long_serial, tmp_path):
@@ -213,7 +213,7 @@ def test_campaign_report_and_rerun_of_one_run(campaign_file, tmp_path):
     cmd = md.split("`tiltquad ")[1].split("`")[0].split()
     again = subprocess.run([sys.executable, "-m", "tiltquad", *cmd], capture_output=True, text=True)
     run_id = int(cmd[cmd.index("--run-id") + 1])
-    assert f"run {run_id}" in again.stdout and (tmp_path / "rep" / "rerun" / f"run-{run_id}.npz").exists()
+    assert f"run {run_id}" in again.stdout and (tmp_path / "rep" / "rerun" / f"run-{run_id}.parquet").exists()
 
 
 def test_a_campaign_can_vary_the_plant_only(tmp_path):
@@ -303,3 +303,24 @@ def test_a_resume_checks_only_the_runs_not_checked_before(campaign_file, tmp_pat
     edited = tmp_path / "edited.toml"  # another campaign in that folder: refused after a full check
     edited.write_text(campaign_file.read_text().replace("seed = 7", "seed = 8"))
     assert main(["campaign", str(edited), "--out", str(out), "--jobs", "1"]) == 2 and starts[-1] == 0
+
+
+def test_the_campaign_report_s_figures_keep_their_axis_labels_inside_the_figure(tmp_path, monkeypatch):
+    """Issue 23: the success figure's y label was cut at the figure's top ("[0-1")."""
+    import matplotlib.pyplot as plt
+
+    from tiltquad.report import campaign as report
+
+    kept = []
+    monkeypatch.setattr(plt, "close", lambda fig=None: kept.append(fig))
+    rows = [{"status": "ok" if i % 3 else "diverged", "param:controller.kind": c, "param:wind.amplitude.0": 0.1 * i,
+             **{f"settling_s:{k}": 1.0 for k in "xyz"}} for i in range(20) for c in ("bc", "bstsmc")]
+    report._success(rows, "param:wind.amplitude.0", tmp_path / "s.png")
+    (fig,) = kept
+    fig.canvas.draw()
+    box = fig.bbox
+    for ax in fig.axes:
+        for label in (ax.yaxis.label, ax.xaxis.label):
+            extent = label.get_window_extent(fig.canvas.get_renderer())
+            assert box.x0 <= extent.x0 and extent.x1 <= box.x1 and box.y0 <= extent.y0 and extent.y1 <= box.y1, \
+                (label.get_text(), extent, box)

@@ -146,3 +146,12 @@ def test_principal_moments_of_real_bodies_pass_and_the_others_are_refused():
     Link(length=0.2, mass=0.1, inertia=(1e-3, 2e-3, 3e-3))  # a plate
     with pytest.raises(ValidationError, match="that no body has"):
         Link(length=0.2, mass=0.1, inertia=(2e-5, 1.9e-3, 1.7e-3))
+
+
+def test_scenarios_load_takes_a_file_as_well_as_a_shipped_name(tmp_path):
+    """Issue 23: loading one's own file from Python (``scenarios.load("file.toml")`` failed)."""
+    path = tmp_path / "mine.toml"
+    path.write_text(scenarios.text("paper-stabilization").replace("duration = 25.0", "duration = 2.0"))
+    assert scenarios.load(str(path)).duration == 2.0 and scenarios.load(path).duration == 2.0
+    with pytest.raises(ConfigError, match="nope.toml: no such scenario file, nor a shipped scenario"):
+        scenarios.load(tmp_path / "nope.toml")

@@ -2,6 +2,7 @@
 and ``import tiltquad`` stays light."""
 
 import ast
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -162,3 +163,28 @@ def test_numba_stamps_tiltquad_s_cache_entries_with_their_module_s_sources_and_a
     assert kernel._ModuleSourcesLocator.from_function(test_import_tiltquad_is_light, __file__) is None
     assert kernel._ModuleSourcesLocator in __import__("numba").core.caching.CacheImpl._locator_classes
     assert issubclass(kernel._ModuleSourcesLocator, UserProvidedCacheLocator)
+
+
+def test_a_compile_is_announced_exactly_when_it_will_happen(tmp_path):
+    """The note says "compiling" when a call will compile (no fresh cache entry) and nothing when the
+    entry on disk is fresh (issue 23: the environments' compile at a reset went unannounced, and a
+    stale entry counted as fresh). Run in a fresh process with a cache folder of its own."""
+    code = (
+        "import contextlib, sys\n"
+        "from tiltquad.kernel import compile_note, kernel\n"
+        "sys.path.insert(0, sys.argv[1])\n"
+        "import lawmod\n"
+        "def said(f):\n"
+        "    return not isinstance(compile_note(f, 'x'), contextlib.nullcontext)\n"
+        "print(said(lawmod.double), end=' ')\n"
+        "lawmod.double(2.0)\n"
+        "print(said(lawmod.double))\n")
+    (tmp_path / "lawmod.py").write_text("from tiltquad.kernel import kernel\n\n@kernel\ndef double(x):\n    return 2 * x\n")
+    # (tiltquad's own cache folder: the module's entries are kept under its own path, a fresh one per test)
+    first = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True)
+    again = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True)
+    assert first.stdout.split() == ["True", "False"], first.stderr  # to compile; compiled
+    assert again.stdout.split() == ["False", "False"], again.stderr  # the cache entry is fresh: no note
+    (tmp_path / "lawmod.py").write_text("from tiltquad.kernel import kernel\n\n@kernel\ndef double(x):\n    return 3 * x\n")
+    stale = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True)
+    assert stale.stdout.split() == ["True", "False"], stale.stderr  # edited: the entry is stale, it compiles

@@ -84,7 +84,7 @@ def test_promise_nothing_lost_export_mat_keeps_runs_whose_files_share_a_name(tmp
         path = _scenario(tmp_path, f"{folder}.toml", duration=0.2)
         assert main(["run", str(path), "--out", str(tmp_path / folder)]) == 0
     capsys.readouterr()
-    assert main(["export-mat", str(tmp_path / "A" / "result.npz"), str(tmp_path / "B" / "result.npz"),
+    assert main(["export-mat", str(tmp_path / "A" / "result.parquet"), str(tmp_path / "B" / "result.parquet"),
                  "--out", str(tmp_path / "both.mat")]) == 0
     names = sorted(k for k in loadmat(tmp_path / "both.mat") if not k.startswith("__"))
     assert names == ["A_result", "B_result"]
@@ -189,10 +189,10 @@ def test_promise_refused_before_work_a_campaign_whose_base_has_a_bad_field(tmp_p
 def test_promise_nothing_lost_a_result_that_cannot_be_written_is_saved_elsewhere(tmp_path, capsys):
     path = _scenario(tmp_path, duration=0.2)
     out = tmp_path / "o"
-    (out / "result.npz").mkdir(parents=True)  # the issue's example: the file's place is a folder
+    (out / "result.parquet").mkdir(parents=True)  # the issue's example: the file's place is a folder
     code = main(["run", str(path), "--out", str(out)])
     err = capsys.readouterr().err.strip().splitlines()
-    assert code == 3 and len(err) == 1 and f"could not write {out / 'result.npz'}" in err[0], err
+    assert code == 3 and len(err) == 1 and f"could not write {out / 'result.parquet'}" in err[0], err
     saved = err[0].split("saved ")[-1]
     from tiltquad.sim import load_result
 
@@ -368,6 +368,12 @@ def test_promise_no_hang_a_locked_folder_is_refused_at_once(tmp_path):
     assert other.returncode == 2 and other.stderr.count("\n") == 1, other.stderr
     assert f"{out} is in use by a campaign running now (pid {os.getpid()})" in other.stderr
     assert not (out / "rows.jsonl").exists()
+    assert not (out / ".lock").exists()  # released, its file removed (issue 23: it stayed after a finish)
+    (out / ".lock").write_text("pid 1")  # the file a SIGKILLed campaign leaves holds no lock
+    done = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(camp), "--out", str(out), "--jobs", "1"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert not (out / ".lock").exists()
 
 
 def test_promise_no_silent_mix_a_second_writer_is_refused_at_once(tmp_path):
@@ -592,8 +598,8 @@ def test_promise_no_hang_animate_bounds_its_frames_before_any_work(tmp_path, cap
     from tiltquad.assemble import run_scenario
 
     sc = scenarios.load("paper-stabilization").with_changes(duration=1.0)
-    path = tmp_path / "r.npz"
-    run_scenario(sc).save_npz(path)
+    path = tmp_path / "r.parquet"
+    run_scenario(sc).save_parquet(path)
     start = time.perf_counter()
     assert "--fps: at most 100" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--fps", "1e9")
     assert "20000" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--fps", "100", "--speed", "0.001")
@@ -838,7 +844,7 @@ def test_promise_nothing_lost_run_saves_an_interrupted_run_and_sigterm_is_an_int
     monkeypatch.setattr(assemble, "run_scenario", interrupted_run)
     path = _scenario(tmp_path, duration=0.05)
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 130
-    assert "is saved" in capsys.readouterr().err and (tmp_path / "o" / "result.npz").exists()
+    assert "is saved" in capsys.readouterr().err and (tmp_path / "o" / "result.parquet").exists()
 
     def terminated(args):
         os.kill(os.getpid(), signal.SIGTERM)

@@ -19,7 +19,7 @@ def _browser():
                     "(tools/test.sh installs them when run as root: apt-get install chromium chromium-driver)")
     opts = webdriver.ChromeOptions()
     opts.binary_location = binary
-    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1200,900",
+    for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--window-size=1366,768",
                 "--allow-file-access-from-files"):
         opts.add_argument(arg)
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
@@ -61,6 +61,19 @@ def test_report_opens_from_its_folder_with_every_image_and_no_console_error(stud
         for finding in (r"tilts rotor \d to \+1\d\d deg", r"asks 1\d\d\d rad/s", r"jumps at t = 2\.500 s",
                         r"meets the relaxed condition \(33\)"):
             assert re.search(finding, section), finding
+        # navigation at a laptop's width (issue 23): a contents list linking every section, no page wider
+        # than the window (wide tables scroll in their own box), every figure a link to itself at full size
+        nav = browser.execute_script(
+            "const links = Array.from(document.querySelectorAll('nav.toc a')).map(a => a.getAttribute('href'));"
+            "const heads = Array.from(document.querySelectorAll('h2')).map(h => '#' + h.id);"
+            "const figs = Array.from(document.querySelectorAll('figure'));"
+            "return [links, heads, document.documentElement.scrollWidth, window.innerWidth,"
+            " figs.length, figs.filter(f => f.querySelector('a > img') &&"
+            "  f.querySelector('a').getAttribute('href') === f.querySelector('img').getAttribute('src')).length];")
+        links, heads, width, window_width, n_figs, linked = nav
+        assert links == heads and len(links) >= 8, (links, heads)
+        assert width <= window_width, (width, window_width)
+        assert n_figs >= 15 and linked == n_figs
         errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
         assert not errors, errors
         shot = study.out / "report-screenshot.png"

@@ -102,7 +102,7 @@ def cmd_run(args):
         result, stopped = exc.result, exc
     finally:
         progress.close()
-    writers = {"result.npz": result.save_npz}
+    writers = {"result.parquet": result.save_parquet}
     if args.csv:
         writers["result.csv"] = result.save_csv
     paths = save_files(writers, out)
@@ -306,7 +306,6 @@ def cmd_campaign(args):
         raise UserError(f"--jobs: must be >= 1, got {args.jobs}")
     if args.dask_local is not None and args.dask_local < 1:
         raise UserError(f"--dask-local: must be >= 1, got {args.dask_local}")
-    require("pyarrow", "campaign", "campaign")
     if args.dask_scheduler or args.dask_local:
         require("distributed", "campaign", "campaign --dask-*")
     from .campaign import load_campaign, run_campaign
@@ -317,7 +316,7 @@ def cmd_campaign(args):
     plan.check_runs(runs_checked(args.out, plan))  # all of them, or on a resume the new ones only
     if args.run_id is not None:
         prepare_dir(args.out)
-        return _campaign_one(plan, args.run_id, Path(args.out))
+        return _campaign_one(plan, args.run_id, Path(args.out), args.csv)
     with _dask(args) as client:  # a scheduler that cannot be reached is refused before --out is made
         prepare_dir(args.out)
         table = run_campaign(plan, args.out, jobs=args.jobs, client=client, force_new=args.force_new)
@@ -327,7 +326,7 @@ def cmd_campaign(args):
     return 0
 
 
-def _campaign_one(plan, run_id, out):
+def _campaign_one(plan, run_id, out, csv=False):
     """Re-run one run of a campaign alone, with its full time series."""
     from .assemble import run_scenario
     import numpy as np
@@ -338,10 +337,13 @@ def _campaign_one(plan, run_id, out):
     from .outputs import save_files
 
     result = run_scenario(scenario, rng=np.random.default_rng(plan.seeds[run_id]))
-    save_files({f"run-{run_id}.npz": result.save_npz, f"run-{run_id}.csv": result.save_csv}, out)
+    writers = {f"run-{run_id}.parquet": result.save_parquet}
+    if csv:
+        writers[f"run-{run_id}.csv"] = result.save_csv
+    paths = save_files(writers, out)
     print(f"{plan.spec.name} run {run_id} (seed {plan.seeds[run_id]}): {result.status}: {result.message}")
     print("parameters: " + ", ".join(f"{k} = {v}" for k, v in plan.params_of(run_id).items()))
-    print(f"signals: {out / f'run-{run_id}.npz'}")
+    print("signals: " + ", ".join(str(p) for p in paths))
     return 0 if result.ok else 1
 
 
@@ -362,7 +364,6 @@ def cmd_benchmark(args):
         raise UserError("benchmark: give --dask-scheduler or --dask-local, not both")
     if args.dask_local is not None and args.dask_local < 1:
         raise UserError(f"--dask-local: must be >= 1, got {args.dask_local}")
-    require("pyarrow", "campaign", "benchmark")
     if args.dask_scheduler or args.dask_local:
         require("distributed", "campaign", "benchmark --dask-*")
     from .outputs import prepare_dir
@@ -390,7 +391,7 @@ def cmd_benchmark(args):
         if row.get("reasons"):
             print(f"why: {row['reasons']}")
         print("draws: " + ", ".join(f"{k[5:]} = {v:.6g}" for k, v in row.items() if k.startswith("draw:")))
-        print(f"wrote {Path(args.out) / 'scenario.toml'}, {Path(args.out) / 'result.npz'}, {Path(args.out) / 'row.json'}")
+        print(f"wrote {Path(args.out) / 'scenario.toml'}, {Path(args.out) / 'result.parquet'}, {Path(args.out) / 'row.json'}")
         return 0
     plan = BenchmarkPlan(args.controller, suite=args.suite, tasks=args.task, tiers=args.tier, seeds=args.seeds,
                          seed_start=args.seed_start)
@@ -407,7 +408,6 @@ def cmd_benchmark(args):
 
 
 def cmd_campaign_report(args):
-    require("pyarrow", "campaign", "campaign-report")
     from .report.campaign import write_campaign_report
 
     path = write_campaign_report(Path(args.dir))
@@ -433,7 +433,7 @@ def build_parser():
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--precision", default="float32", choices=["float32", "float64"],
-                   help="of the runs' series in DIR/runs/*.npz: float32 (default, ~7 digits, a quarter of the size) "
+                   help="of the runs' series in DIR/runs/*.parquet: float32 (default, ~7 digits, about 40 % of the size) "
                         "or float64 (every bit); the measures are computed in float64 either way")
     p.add_argument("--csv", action="store_true", help="also write each run's series as DIR/runs/*.csv (large)")
     p.add_argument("--set", default="paper", choices=["paper", "realistic"],
@@ -454,7 +454,10 @@ def build_parser():
     p.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
     p.add_argument("--dask-scheduler", help="address of a running Dask scheduler (tcp://host:port)")
     p.add_argument("--dask-local", type=int, help="start a local Dask cluster of N workers")
-    p.add_argument("--run-id", type=int, help="re-run this one run alone, with its full time series, into --out")
+    p.add_argument("--run-id", type=int, help="re-run this one run alone, with its full time series, into --out "
+                   "(DIR/run-N.parquet)")
+    p.add_argument("--csv", action="store_true", help="with --run-id: also write DIR/run-N.csv (every signal, one "
+                   "column each; about 43 MB for a 22.5 s run)")
     p.add_argument("--force-new", action="store_true",
                    help="start afresh in an --out folder that holds another campaign (or this one with its base "
                         "scenario changed); its old files are renamed *.old-TIME")
@@ -482,8 +485,8 @@ def build_parser():
     p = sub.add_parser("campaign-report", help="plots and tables of a campaign's results folder")
     p.add_argument("dir", help="the campaign's --out folder (holding runs.parquet)")
     p.set_defaults(func=cmd_campaign_report)
-    p = sub.add_parser("animate", help="3-D animation of a result (.npz) to GIF or MP4")
-    p.add_argument("result", help="a result .npz (tiltquad run, or DIR/runs/*.npz of reproduce)")
+    p = sub.add_parser("animate", help="3-D animation of a result (.parquet) to GIF or MP4")
+    p.add_argument("result", help="a result .parquet (tiltquad run, or DIR/runs/*.parquet of reproduce)")
     p.add_argument("--out", required=True, help="FILE.gif or FILE.mp4")
     p.add_argument("--fps", type=float, default=15.0, help="frames per second of the file (default 15)")
     p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per second of video (1 = real time; 0.5 = slowed)")
@@ -496,8 +499,8 @@ def build_parser():
     p.add_argument("--scenario", help="scenario file or shipped name whose robot to export (default: Table I)")
     p.add_argument("--out", required=True, help="the .urdf file to write")
     p.set_defaults(func=cmd_export_urdf)
-    p = sub.add_parser("export-mat", help="write results (.npz) to one MATLAB .mat file, one struct per run")
-    p.add_argument("results", nargs="+", help="result .npz files (e.g. DIR/runs/*.npz)")
+    p = sub.add_parser("export-mat", help="write results (.parquet) to one MATLAB .mat file, one struct per run")
+    p.add_argument("results", nargs="+", help="result .parquet files (e.g. DIR/runs/*.parquet)")
     p.add_argument("--out", required=True, help="the .mat file to write")
     p.set_defaults(func=cmd_export_mat)
     p = sub.add_parser("scenario", help="list or print the shipped scenario files")

@@ -152,8 +152,8 @@ def _warm_up(scenario, table):
 
 
 class Storage(NamedTuple):
-    """How a study keeps its runs' series: the precision of ``runs/*.npz`` ('float32': about 7
-    significant digits, a quarter of the size; 'float64': every bit) and whether a CSV is written too."""
+    """How a study keeps its runs' series: the precision of ``runs/*.parquet`` ('float32': about 7
+    significant digits, about 40 % of the size; 'float64': every bit) and whether a CSV is written too."""
 
     precision: str = "float32"
     csv: bool = False
@@ -176,9 +176,9 @@ def _run(spec, table, runs_dir, substeps=None, storage=Storage()):
 
 
 def _save(result, runs_dir, name, storage):
-    """A run's series in ``runs_dir/name.npz`` (and ``.csv``) as ``storage`` says; nothing without a folder."""
+    """A run's series in ``runs_dir/name.parquet`` (and ``.csv``) as ``storage`` says; nothing without a folder."""
     if runs_dir is not None:
-        result.save_npz(Path(runs_dir) / f"{name}.npz", precision=storage.precision)
+        result.save_parquet(Path(runs_dir) / f"{name}.parquet", precision=storage.precision)
         if storage.csv:
             result.save_csv(Path(runs_dir) / f"{name}.csv")
 
@@ -316,12 +316,13 @@ def _decoupling_scenario(set_name, case, controller):
     return base.with_changes(**changes)
 
 
-def _decoupling_run(set_name, case, controller):
+def _decoupling_run(set_name, case, controller, runs_dir=None, storage=Storage()):
     from .assemble import run_scenario
     from .metrics import held_deviation, settling_time
 
     scenario = _decoupling_scenario(set_name, case, controller)
     result = run_scenario(scenario)
+    _save(result, runs_dir, scenario.name, storage)
     spec = DECOUPLING[case]
     worst, rms_dev = held_deviation(result.e1, spec["held"])
     settle = settling_time(result.t, result.e1) if result.ok else None
@@ -337,14 +338,15 @@ def _finite(value):
     return value if np.isfinite(value) else None
 
 
-def decoupling(set_name="paper", jobs=2):
+def decoupling(set_name="paper", jobs=2, runs_dir=None, storage=Storage()):
     """The paper's decoupling claim, measured: every controller of the set on
     :data:`DECOUPLING`'s two scenarios (a 1 m step in x at zero attitude; a 20 deg roll and pitch
     change at a held position). Each row: status, the held coordinates' largest and RMS deviation
-    (m or rad) and the moved coordinates' settling times (s)."""
+    (m or rad) and the moved coordinates' settling times (s). Each run's series are saved in
+    ``runs_dir`` (as ``storage`` says)."""
     from .parallel import run_all
 
-    cases = [(set_name, case, c) for case in DECOUPLING for c in SETS[set_name]["controllers"]]
+    cases = [(set_name, case, c, runs_dir, storage) for case in DECOUPLING for c in SETS[set_name]["controllers"]]
     return {"rows": run_all(_decoupling_run, cases, jobs=jobs, label="decoupling")}
 
 
@@ -438,7 +440,7 @@ def reproduce(out_dir, jobs=2, say=_say, set_name="paper", storage=Storage()):
         say(f"[{time.perf_counter() - start:6.1f} s] lag sweep: {4 * len(LAG_SWEEP_S)} runs")
         doc["lag_sweep"] = lag_sweep(set_name, jobs=jobs)
     say(f"[{time.perf_counter() - start:6.1f} s] decoupling: {len(DECOUPLING) * len(SETS[set_name]['controllers'])} runs")
-    doc["decoupling"] = decoupling(set_name, jobs=jobs)
+    doc["decoupling"] = decoupling(set_name, jobs=jobs, runs_dir=runs_dir, storage=storage)
     say(f"[{time.perf_counter() - start:6.1f} s] contact: {len(CONTACT) * len(CONTACT_LOOPS)} runs")
     doc["contact"], contact_series = contact(set_name, jobs=jobs, runs_dir=runs_dir, storage=storage)
     (out / "results.json").write_text(json.dumps(doc, indent=1))

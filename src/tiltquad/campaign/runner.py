@@ -53,7 +53,7 @@ def run_row(task):
             row["tool_position_max_m"] = m["tool_error"]["position_max_m"]
             row["tool_orientation_rms_rad"] = m["tool_error"]["orientation_rms_rad"]
     if series_dir is not None:
-        result.save_npz(Path(series_dir) / f"run-{run_id}.npz")
+        result.save_parquet(Path(series_dir) / f"run-{run_id}.parquet")
     return row
 
 
@@ -115,7 +115,9 @@ def read_rows(path, accept=None):
 
 
 class FolderLock:
-    """An exclusive lock on a campaign folder for as long as a campaign writes into it."""
+    """An exclusive lock on a campaign folder for as long as a campaign writes into it: the file
+    ``.lock`` (the holder's pid), removed when the campaign ends, however it ends but SIGKILL (a lock
+    file left then holds no lock: the next campaign takes it)."""
 
     def __init__(self, folder):
         self.path = Path(folder) / ".lock"
@@ -124,15 +126,22 @@ class FolderLock:
     def __enter__(self):
         import fcntl
 
-        self._fh = open(self.path, "a+")
-        try:
-            fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            self._fh.seek(0)
-            holder = self._fh.read().strip() or "another process"
+        while True:
+            self._fh = open(self.path, "a+")
+            try:
+                fcntl.flock(self._fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                self._fh.seek(0)
+                holder = self._fh.read().strip() or "another process"
+                self._fh.close()
+                raise ConfigError(f"--out: {self.path.parent} is in use by a campaign running now ({holder}); "
+                                  "wait for it, or give another folder") from None
+            try:  # the holder before may have removed the file as we opened it: lock the file that is there
+                if os.stat(self.path).st_ino == os.fstat(self._fh.fileno()).st_ino:
+                    break
+            except FileNotFoundError:
+                pass
             self._fh.close()
-            raise ConfigError(f"--out: {self.path.parent} is in use by a campaign running now ({holder}); "
-                              "wait for it, or give another folder") from None
         self._fh.seek(0)
         self._fh.truncate()
         self._fh.write(f"pid {os.getpid()}")
@@ -141,6 +150,10 @@ class FolderLock:
 
     def __exit__(self, *exc):
         if self._fh is not None:
+            try:
+                self.path.unlink()  # while still held: a campaign waiting on it opens a new file
+            except OSError:
+                pass
             self._fh.close()
         return False
 

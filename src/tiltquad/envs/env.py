@@ -56,7 +56,8 @@ class _Batch:
             with compile_note(first_episode, "the environment's start"):
                 self.list, self.outcomes[i], self.works[i] = first_episode(*records, self.obs[i])
         else:
-            self.outcomes[i], self.works[i] = start_episode(self.list, i, *records, self.obs[i])
+            with compile_note(start_episode, "the environment's reset"):
+                self.outcomes[i], self.works[i] = start_episode(self.list, i, *records, self.obs[i])
         self.samples[i] = 0
         return info
 

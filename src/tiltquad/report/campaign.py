@@ -112,7 +112,7 @@ def _success(rows, param, path):
         ax.plot(0.5 * (edges[1:] + edges[:-1]), rate, "o-", color=colour(ctrl), label=controller_label(ctrl) if ctrl else "runs")
     ax.set_ylim(-0.05, 1.05)
     ax.set_xlabel(field_label(param))
-    ax.set_ylabel("share of runs completed and settled [0-1]")
+    ax.set_ylabel("share of runs completed\nand settled (0-1)")  # two lines: one was cut at the figure's top
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)

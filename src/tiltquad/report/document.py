@@ -151,7 +151,7 @@ def _tracking_section(doc, results, fig_dir, jobs=1):
         wind = window_wind(_conditions(doc, "tracking"), window)
         note = _missing_note(runs, window)
         sec.tables.append(Table(f"Table III, {window} s{f' ({wind})' if wind else ''}: ours beside the paper's "
-                                "(with its wind on 2.5-12.5 s, off after), ratio = ours / paper", header, rows,
+                                "(its wind on until 12.5 s), ratio = ours / paper", header, rows,
                                 note=note or ""))
     ctrls = _ctrls(doc)
     header = ["RMS"] + [f"{label(c)} {w}" for c in ctrls for w in ("2.5-12.5", "12.5-22.5")]
@@ -422,8 +422,11 @@ def _sections(doc, results, fig_dir, jobs=1, contact_series=None):
                                _fmt(r.get("real_time_factor"), 3)] for r in doc["runs"]]))
     series = doc.get("series") or {}
     runs.paragraphs.append(
-        f"Every signal of every run is in runs/<run>.npz ({series.get('precision', 'float64')}; "
-        "tiltquad.sim.load_result reads it, and `tiltquad export-mat` writes it for MATLAB)"
+        "Every signal of every run (the study's, the decoupling and the contact runs"
+        + ("; the lag sweep's runs keep their measures only" if doc.get("lag_sweep") else "")
+        + f") is in runs/<run>.parquet ({series.get('precision', 'float64')}, a column "
+        "per signal component: pandas, polars, DuckDB and MATLAB read it as it is; tiltquad.sim.load_result "
+        "gives the arrays back, and `tiltquad export-mat` writes them for MATLAB)"
         + ("; runs/<run>.csv holds the same, one column per component" if series.get("csv") else
            " (CSV copies with `tiltquad reproduce --csv`)") + ". results.json holds the measures, computed in float64.")
     from .. import scenarios
@@ -487,10 +490,18 @@ def _html(title, sections):
            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.4}"
            ".wide{overflow-x:auto}table{border-collapse:collapse;margin:0.5em 0 1.5em;font-size:0.85em}td{white-space:nowrap}th,td{border:1px solid #bbb;"
            "padding:3px 7px;text-align:right}th{background:#eee}td:first-child{text-align:left}"
-           "figure{margin:1em 0}img{max-width:100%}figcaption{font-style:italic}</style></head><body>",
-           f"<h1>{e(title)}</h1>"]
+           "figure{margin:1em 0}img{max-width:100%}figcaption{font-style:italic}"
+           "nav.toc{background:#f6f6f6;padding:0.5em 1.5em;border:1px solid #ddd}nav.toc li{margin:0.15em 0}"
+           "a.top{font-size:0.8em;margin-left:0.7em;font-weight:normal}p.note{font-size:0.85em;color:#444}"
+           "</style></head><body>",
+           f"<h1 id=\"top\">{e(title)}</h1>",
+           "<nav class=\"toc\"><strong>Contents</strong><ol>"
+           + "".join(f"<li><a href=\"#{_slug(sec.title)}\">{e(sec.title)}</a>"
+                     + (f" ({len(sec.figures)} figure{'s' if len(sec.figures) != 1 else ''})" if sec.figures else "")
+                     + "</li>" for sec in sections)
+           + "</ol><p>Click a figure to open it at full size.</p></nav>"]
     for sec in sections:
-        out.append(f"<h2 id=\"{_slug(sec.title)}\">{e(sec.title)}</h2>")
+        out.append(f"<h2 id=\"{_slug(sec.title)}\">{e(sec.title)}<a class=\"top\" href=\"#top\">contents</a></h2>")
         out += [f"<p>{e(p)}</p>" for p in sec.paragraphs]
         for tab in sec.tables:
             out.append(f"<div class=\"wide\"><table><caption>{e(tab.caption)}</caption><thead><tr>"
@@ -500,7 +511,9 @@ def _html(title, sections):
             if tab.note:
                 out.append(f"<p class=\"note\">{e(tab.note)}</p>")
         for name, caption in sec.figures:
-            out.append(f"<figure id=\"fig-{_slug(name.rsplit('.', 1)[0])}\"><img src=\"figures/{e(name)}\" alt=\"{e(caption)}\"><figcaption>{e(caption)}</figcaption></figure>")
+            out.append(f"<figure id=\"fig-{_slug(name.rsplit('.', 1)[0])}\"><a href=\"figures/{e(name)}\">"
+                       f"<img src=\"figures/{e(name)}\" alt=\"{e(caption)}\"></a>"
+                       f"<figcaption>{e(caption)}</figcaption></figure>")
     out.append("</body></html>")
     return "\n".join(out)
 

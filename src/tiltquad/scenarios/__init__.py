@@ -11,11 +11,14 @@ names, path, text = _FILES.names, _FILES.path, _FILES.text
 
 
 def load(name):
-    """The validated shipped scenario ``name``."""
+    """The validated shipped scenario ``name``, or the scenario file at the path ``name`` (as
+    :func:`find`; :class:`~tiltquad.errors.ConfigError` naming it when it is neither)."""
     import tomllib
 
     from ..config import scenario_from_dict
 
+    if str(name) not in names():
+        return find(name)
     return scenario_from_dict(tomllib.loads(text(name)), f"{name}.toml")
 
 
