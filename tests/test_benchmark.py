@@ -210,7 +210,7 @@ def test_a_killed_benchmark_resumes_with_every_run_once(serial_rows, tmp_path):
            "--out", str(out), "--jobs", "1", "--quiet"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     log = out / "rows.jsonl"
-    deadline = time.time() + 120
+    deadline = time.time() + 600  # a loaded 2-core machine took over 120 s to the second row
     while time.time() < deadline and not (log.exists() and len(log.read_text().splitlines()) >= 2):
         time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
