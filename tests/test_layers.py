@@ -108,9 +108,10 @@ def test_import_tiltquad_is_light():
 
 def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_else(tmp_path):
     """A compiled function's cache entry is stamped with the sources its module can read (its file and
-    what it takes names from, transitively): an edit to a report, the command line, the Python loop
-    or a campaign keeps every compiled function; one to a kernel, or to a constant or record a kernel
-    reads, makes the functions that read it compile again, and those alone."""
+    what it takes names from, transitively; their code, not their docstrings or comments): an edit to
+    a report, the command line, the Python loop or a campaign keeps every compiled function; one to a
+    kernel, or to a constant or record a kernel reads, makes the functions that read it compile again,
+    and those alone."""
     import shutil
 
     from tiltquad import kernel
@@ -131,10 +132,10 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     assert {"sim/compiled.py", "sim/records.py", "status.py", "fast/manipulator.py", "kernel.py"} <= loop
     assert not loop & {"cli.py", "report/document.py", "sim/loop.py", "sim/python.py", "config.py", "wind/dryden.py"}
 
-    def changed(name):
+    def changed(name, edit="\n_AN_EDIT = 1\n"):
         path = root / name
         text = path.read_text()
-        path.write_text(text + "\n# an edit\n")
+        path.write_text(text + edit if isinstance(edit, str) else edit(text))
         try:
             after = stamps()
         finally:
@@ -149,6 +150,13 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     assert changed("status.py") >= {"sim/compiled.py", "envs/kernels.py", "fast/ik.py"}
     assert changed("sim/records.py") == {"sim/compiled.py", "envs/kernels.py"}
     assert changed("kernel.py") == set(watched)
+    # what compiled code cannot read: a comment, a docstring (a module's or a function's), reformatting
+    assert changed("sim/compiled.py", "\n# a comment\n") == set()
+    assert changed("sim/compiled.py", lambda t: t.replace('"""', '"""An edited docstring. ', 1)) == set()
+    assert changed("sim/records.py", lambda t: t.replace("Every record", "Each record", 1)) == set()
+    assert changed("sim/checks.py", lambda t: t.replace("return _NONE", "return _NONE  # why", 1)) == set()
+    assert changed("sim/checks.py", lambda t: t.replace("return _NONE", "return _SINGULAR", 1)) == {"sim/compiled.py",
+                                                                                             "envs/kernels.py"}
 
 
 def test_numba_stamps_tiltquad_s_cache_entries_with_their_module_s_sources_and_a_user_s_with_numba_s_own():

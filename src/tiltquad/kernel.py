@@ -11,7 +11,7 @@ signature, so it is compiled once (and cached on disk) for every law of a kind,
 a user's included:
 
 ================  =====================================================================================
-kind              signature (arrays: C-contiguous float64; shapes in :data:`SIGNATURES`' docs)
+kind              signature (arrays: C-contiguous float64; shapes in the ``*_SIGNATURE``'s docs)
 ================  =====================================================================================
 controller law    ``law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s) -> int``
 wind law          ``law(t, xi, dxi, params, data, force) -> int``
@@ -129,6 +129,26 @@ def module_sources(path, root=None):
     return sorted(modules[n] for n in _closure([name], modules, texts, above=False))
 
 
+def _code_of(text):
+    """What of a module's source compiled code can depend on: its syntax tree without docstrings,
+    comments or positions (an edit to a docstring or a comment changes nothing compiled; a function
+    that moves to another line is cached under another name by Numba anyway). The text itself
+    when it does not parse."""
+    import ast
+
+    try:
+        tree = ast.parse(text)
+    except SyntaxError:
+        return text.encode()
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and body
+                and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree).encode()
+
+
 _STAMPS = {}  # source path -> stamp, once per process
 _PACKAGES = {}  # package root -> its modules and texts, once per process
 
@@ -142,7 +162,7 @@ def module_stamp(path, root=None):
         digest = hashlib.sha256(numba.__version__.encode())
         for source in module_sources(path, root):
             digest.update(source.relative_to(root).as_posix().encode())
-            digest.update(source.read_bytes())
+            digest.update(_code_of(source.read_text(encoding="utf-8", errors="replace")))
         _STAMPS[key] = digest.hexdigest()
     return _STAMPS[key]
 
@@ -180,7 +200,7 @@ def _source_stamp(root=None):
 
 
 def _use_cache():
-    """Point Numba's on-disk cache at ``~/.cache/tiltquad/numba`` (or ``$XDG_CACHE_HOME``'s), and
+    """Point Numba's on-disk cache at ``~/.cache/tiltquad/compiled`` (or ``$XDG_CACHE_HOME``'s), and
     take tiltquad's compiled functions through :class:`_ModuleSourcesLocator`, whose stamps say when
     a cached function is stale. A cache folder the user chose (``NUMBA_CACHE_DIR``) is used as it is.
     Nothing is removed: a stale entry is overwritten when its function compiles again.
@@ -191,7 +211,8 @@ def _use_cache():
         CacheImpl._locator_classes.insert(0, _ModuleSourcesLocator)
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
-    folder = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tiltquad" / "numba"
+    # not .../tiltquad/numba: tiltquad 0.x before this layout removed every folder there but its newest two
+    folder = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "tiltquad" / "compiled"
     try:
         folder.mkdir(parents=True, exist_ok=True)
         if not os.access(folder, os.W_OK):
@@ -199,7 +220,7 @@ def _use_cache():
     except OSError:  # no writable home: a folder of its own under the system's temporary folder
         import tempfile
 
-        folder = Path(tempfile.gettempdir()) / "tiltquad-numba"
+        folder = Path(tempfile.gettempdir()) / "tiltquad-compiled"
         folder.mkdir(parents=True, exist_ok=True)
     numba.config.CACHE_DIR = str(folder)
 

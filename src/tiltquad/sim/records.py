@@ -103,7 +103,7 @@ class CompiledRun(NamedTuple):
     reference_message: str
 
 
-#: What drives the actuators at a sample (:func:`control_at`'s ``mode``): the controller's law alone,
+#: What drives the actuators at a sample (:func:`run_samples`' ``mode``): the controller's law alone,
 #: the law plus an added F_QM (N, N m; paper order), an F_QM given in place of the law (through the
 #: allocation), or the actuator commands given directly (speeds rad/s, tilts rad, joint torques N m).
 CONTROLLER, RESIDUAL, WRENCH, ACTUATORS = 0, 1, 2, 3
@@ -119,8 +119,8 @@ class Work(NamedTuple):
     controller may reuse the plant's terms now, before and after the pick-up; ``ring`` (delay + 1, 16)
     the sensor's delay line; ``achieved`` (8,) the F_QM the last commands achieve; ``w_cmd, a_cmd``
     (n,), ``tau_cmd`` (2,) the commands held; ``held`` (6,) their body wrench. The rest is scratch,
-    valid after :func:`sense_at` (``xi, dxi`` true and ``xm, dxm`` measured state of the sample; the
-    plant's ``M, hb, fr`` there) and :func:`control_at` (the sample's signals as logged). The force
+    valid after a sample's measurement (``xi, dxi`` true and ``xm, dxm`` measured state of the sample;
+    the plant's ``M, hb, fr`` there) and after its control (the sample's signals as logged). The force
     sensor's delay line ``fring`` (delay + 1, 3), the sample's true and measured contact force
     ``f_c, f_m`` (3,), and the contact's scratch ``pE, vE`` (3,), ``JE`` (3, 8) chain order, ``JP`` (3, 8)
     paper order; ``tau_del`` (2,) the joint torques delivered at the sample (the lag states' where lagged).
