@@ -51,7 +51,7 @@ def _error(data):
     (lambda d: d.update(sample_time=-0.001), "sample_time: must be greater than 0"),
     (lambda d: d["wind"].update(t_on=5.0, t_off=1.0), "wind: t_off (1.0) is before t_on (5.0)"),
     (lambda d: d["reference"].update(xi=[0, 0, 0, 0, "2*pie", 0, 0, 0]), "reference.xi.4: cannot read '2*pie'"),
-    (lambda d: d.setdefault("robot", {}).setdefault("rotors", {}).update(spin=[1, -1]), "robot.rotors: spin: 2 entries for 4 rotors"),
+    (lambda d: d.setdefault("robot", {}).setdefault("rotors", {}).update(spin=[1, -1]), "robot.rotors.spin: 2 entries for 4 rotors"),
     (lambda d: d.setdefault("robot", {}).setdefault("arm", {}).update(base_rotation=[[1, 0, 0], [0, 1, 0], [0, 0, 2]]), "robot.arm.base_rotation: must be a proper rotation"),
     (lambda d: d["integrator"].update(method="rk45"), "integrator.method"),
     # principal moments that no body has (issue 23: accepted, then the exported URDF was refused by MuJoCo)
@@ -61,6 +61,14 @@ def _error(data):
     (lambda d: d.setdefault("robot", {}).setdefault("body", {}).update(inertia=[0.01, 0.01, 0.03]),
      "robot.body.inertia: principal moments"),
     (lambda d: d.update(payload={"mass": 0.1, "inertia": [0.0, 0.0, 1e-5]}), "payload.inertia: principal moments"),
+    # a whole-section check's field joins the path (it read "robot.rotors: azimuth: ...")
+    (lambda d: d.setdefault("robot", {}).setdefault("rotors", {}).update(azimuth=[0.0, 1.0], spin=[1, -1]),
+     "robot.rotors.azimuth: need at least 3 rotors"),
+    (lambda d: d.setdefault("robot", {}).setdefault("actuators", {}).update(w_max=10.0),
+     "robot.actuators.w_max: 4 rotors at 10 rad/s"),
+    (lambda d: d.update(reference={"kind": "waypoints", "times": [0.0, 0.1, 0.05], "xi": [[0.0] * 8] * 3}),
+     "reference.times: must increase strictly"),
+    (lambda d: d.update(ground={"enabled": "yes"}), "ground.enabled: must be a valid boolean"),
 ])
 def test_bad_input_names_the_field_and_the_reason(edit, expected):
     data = _base()

@@ -5,10 +5,11 @@ checked, and an error names the field and the reason. Angles may be written
 as expressions of ``pi`` (``"3*pi/4"``).
 """
 
+import re
 import functools
 from typing import Annotated, Literal, Optional, Union
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool, ValidationError, model_validator
 
 from .actuation import ALLOCATIONS
 # sections whose schema lives beside their law (re-exported: they are part of the scenario schema)
@@ -91,7 +92,7 @@ class GroundConfig(_Strict):
     whose body, a rotor, the elbow or the tool reaches it stops as ``crashed``; ``enabled = false``:
     no ground."""
 
-    enabled: bool = True
+    enabled: StrictBool = True
     altitude: Real = 0.0
 
 
@@ -430,7 +431,11 @@ def format_validation_error(error, source=""):
         elif msg.startswith("Input should be "):
             msg = "must be " + msg[len("Input should be "):]
         where = ".".join(str(p) for p in loc)
-        line = f"{where}: {msg}" if where else msg  # a whole-model check names its own field
+        # a whole-section check names its own field ('azimuth: need at least 3 rotors'): one dotted path
+        named = re.match(r"([A-Za-z_]\w*(?:\.\w+)*): (.*)", msg, re.DOTALL)
+        if named and kind == "value_error":
+            where, msg = ".".join(filter(None, (where, named.group(1)))), named.group(2)
+        line = f"{where}: {msg}" if where else msg
         if msg.startswith("too few values") and any(seen.startswith(f"{where}: too few values") for seen in lines):
             continue  # one line for a list that is short by several items
         if line not in lines:

@@ -8,7 +8,7 @@ environments' ``info`` names: change them there and nowhere else.
 
 from typing import Literal, NamedTuple
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationError
 
 from ..errors import ConfigError
 
@@ -95,7 +95,7 @@ class EnvConfig(_Strict):
         "residual", description="what an action drives: 'residual', 'wrench' or 'actuators'")
     action_repeat: int = Field(1, ge=1, le=10000, description="samples of the scenario's sample time per step")
     horizon: int = Field(2, ge=0, le=100, description="reference samples ahead in the observation")
-    previous_action: bool = Field(False, description="append the last action to the observation")
+    previous_action: StrictBool = Field(False, description="append the last action to the observation")
     residual_scale: Vec8 = Field((2.0, 2.0, 2.0, 0.2, 0.2, 0.2, 0.1, 0.1),
                                  description="N (x, y, z), N m (phi, theta, psi, q1, q2) at a = 1")
     wrench_scale: Vec8 = Field((10.0, 10.0, 10.0, 1.0, 1.0, 1.0, 0.5, 0.5),
