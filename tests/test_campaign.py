@@ -324,3 +324,18 @@ def test_the_campaign_report_s_figures_keep_their_axis_labels_inside_the_figure(
             extent = label.get_window_extent(fig.canvas.get_renderer())
             assert box.x0 <= extent.x0 and extent.x1 <= box.x1 and box.y0 <= extent.y0 and extent.y1 <= box.y1, \
                 (label.get_text(), extent, box)
+
+
+def test_a_controller_whose_runs_all_never_settle_gets_a_sentence_saying_why():
+    """Issue 23: the shipped campaign's report showed the BC 'not settled' in 20 of 20 runs with no word."""
+    from tiltquad.report.campaign import _unsettled_notes
+
+    settled = {f"settling_s:{k}": 1.0 for k in "xyz"}
+    never = {f"settling_s:{k}": None for k in "xyz"}
+    rows = ([{"status": "ok", "param:controller.kind": "bc", "final_abs_error_max": 0.1 * (i + 1), **never}
+             for i in range(20)]
+            + [{"status": "ok", "param:controller.kind": "bstsmc", "final_abs_error_max": 1e-4, **settled}
+               for _ in range(20)])
+    notes = _unsettled_notes(rows)
+    assert len(notes) == 1 and notes[0].startswith("BC: 20 of its 20 completed runs never settled")
+    assert "0.1 to 2" in notes[0] and "median 1.05" in notes[0]

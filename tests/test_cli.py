@@ -37,6 +37,9 @@ def test_run_a_short_scenario(tmp_path):
     assert out.returncode == 0, out.stderr
     res = load_result(tmp_path / "o" / "result.parquet")
     assert res.ok and res.samples == 501
+    # "ok" is that it completed; the final error is printed beside it (issue 23)
+    line = next(x for x in out.stdout.splitlines() if x.startswith("final error [m, rad]: "))
+    assert f"q2 {res.e1[-1, 7]:.3g}" in line and f"x {res.e1[-1, 0]:.3g}" in line
     assert tiltquad("run", str(path), "--out", str(tmp_path / "parquet-only")).returncode == 0
     assert [p.name for p in (tmp_path / "parquet-only").iterdir()] == ["result.parquet"]  # CSV only on request
     header = (tmp_path / "o" / "result.csv").read_text().splitlines()[0].split(",")

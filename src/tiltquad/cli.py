@@ -114,6 +114,8 @@ def cmd_run(args):
         print("settling time [s]: " + ", ".join(f"{c} {v:.3f}" if np.isfinite(v) else f"{c} not settled"
                                                 if np.isinf(v) else f"{c} n/a (starts on its reference)"
                                                 for c, v in zip(COORDS, st)))
+        # "ok" says the run completed, not that it ended on its reference: the final error says that
+        print("final error [m, rad]: " + ", ".join(f"{c} {v:.3g}" for c, v in zip(COORDS, result.e1[-1])))
         for a, b in scenario.rms_windows:
             if result.ok:
                 print(f"RMS e1 {a:g}-{b:g} s: " + " ".join(f"{v:.3e}" for v in rms(result.t, result.e1, a, b)))

@@ -142,6 +142,27 @@ def _heatmap(rows, px, py, path):
     plt.close(fig)
 
 
+def _unsettled_notes(rows):
+    """A sentence for each controller with completed runs that never settled, most or all of them: how
+    many, and how far from the reference they ended (a column of 'not settled' says why)."""
+    notes = []
+    for ctrl, group in _groups(rows).items():
+        ok = [r for r in group if r["status"] == "ok"]
+        never = [r for r in ok if not np.isfinite(_position_settling(r))]
+        if not ok or 2 * len(never) < len(ok):
+            continue
+        final = np.array([r.get("final_abs_error_max", np.nan) for r in never], dtype=float)
+        final = final[np.isfinite(final)]
+        name = controller_label(ctrl) if ctrl else "The runs"
+        spread = (f": at the end their largest |e1| is {final.min():.3g} to {final.max():.3g} m or rad (median "
+                  f"{np.median(final):.3g})" if final.size else "")
+        notes.append(f"{name}: {len(never)} of its {len(ok)} completed runs never settled, that is, their position "
+                     f"error did not stay within 2 % of its initial value to the end{spread}. They completed (no "
+                     "divergence, no crash), but did not hold the set-point that tightly; the worst runs below re-run "
+                     "alone with their full series.")
+    return notes
+
+
 def write_campaign_report(out):
     """Write ``campaign-report.html`` and ``campaign-report.md`` (with figures) into the campaign folder ``out``."""
     out = Path(out)
@@ -195,6 +216,7 @@ def write_campaign_report(out):
                         str(_not_settled(group)), f"{np.median(st):.3f}" if st.size else "n/a",
                         f"{np.percentile(st, 95):.3f}" if st.size else "n/a",
                         f"{1e3 * np.median(tool):.3g}" if tool.size else "n/a"])
+    notes = _unsettled_notes(rows)
     summary_head = ("controller", "runs", "failed", "completed, not settled", "median settling [s]",
                     "95th percentile [s]", "median tool position RMS [mm]")
     worst_head = ("run", "status", "tool position RMS [mm]", "settling [s]", "final max |e1| [m, rad]", "re-run it alone")
@@ -206,6 +228,7 @@ def write_campaign_report(out):
     md = [f"# Campaign {name}", "", ident.get("description", ""), "", sweep, "",
           "| " + " | ".join(summary_head) + " |", "|" + "---|" * len(summary_head)]
     md += ["| " + " | ".join(row) + " |" for row in summary]
+    md += [""] + notes
     md += ["", "## Worst runs", "", ranking, "", "| " + " | ".join(worst_head) + " |", "|" + "---|" * len(worst_head)]
     worst_rows = []
     for r in worst:
@@ -223,7 +246,8 @@ def write_campaign_report(out):
             "td,th{border:1px solid #bbb;padding:3px 6px}td{white-space:nowrap}code{font-size:0.85em}</style></head><body>",
             f"<h1>Campaign {e(name)}</h1><p>{e(ident.get('description', ''))}</p><p>{e(sweep)}</p><table><tr>"
             + "".join(f"<th>{e(h)}</th>" for h in summary_head)
-            + "</tr>" + "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>" for row in summary) + "</table>",
+            + "</tr>" + "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in row) + "</tr>" for row in summary) + "</table>"
+            + "".join(f"<p>{e(n)}</p>" for n in notes),
             f"<h2>Worst runs</h2><p>{e(ranking)}</p><table><tr>" + "".join(f"<th>{e(h)}</th>" for h in worst_head) + "</tr>"]
     page += ["<tr>" + "".join(f"<td>{e(c)}</td>" for c in row[:-1]) + f"<td><code>{e(row[-1])}</code></td></tr>" for row in worst_rows]
     page.append("</table>")
