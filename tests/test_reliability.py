@@ -503,6 +503,39 @@ def test_promise_nothing_lost_a_corrupt_row_mid_log_is_set_aside_and_the_rest_ke
     rows.write_text(lines[0] + json.dumps(bad) + "\n" + "".join(lines[2:]))
     assert run_campaign(load_campaign(camp), out, jobs=1, progress=False).to_pylist() == whole
     assert "set aside 1 unreadable row" in capsys.readouterr().err
+    # ... and rows no run of this campaign can have written: a run id out of the file's range, a seed
+    # that is not its run id's (the adversarial rerun: they were kept, and an edited seed was an internal error)
+    lines = rows.read_text().splitlines(keepends=True)
+    extra = []
+    for run_id, seed in ((-1, None), (10**9, None), (2, 10**30)):
+        row = json.loads(lines[0])
+        row["run_id"] = run_id
+        if seed is not None:
+            row["seed"] = seed
+        extra.append(json.dumps(row) + "\n")
+    rows.write_text(extra[2] + "".join(lines[:2]) + extra[0] + extra[1] + "".join(line for line in lines[2:]
+                                                                                  if json.loads(line)["run_id"] != 2))
+    assert run_campaign(load_campaign(camp), out, jobs=1, progress=False).to_pylist() == whole
+    assert "set aside 3 unreadable row" in capsys.readouterr().err
+    assert sorted(json.loads(line)["run_id"] for line in rows.read_text().splitlines()) == [0, 1, 2, 3]
+
+
+def test_promise_no_silent_mix_a_law_s_helper_module_is_in_the_campaign_s_hash(tmp_path):
+    """The adversarial rerun: a law module importing a helper of its folder; the helper edited, then a
+    resume mixed rows of two laws. The hash now covers the modules of its folder a law imports."""
+    from tiltquad.campaign import load_campaign
+
+    (tmp_path / "helper.py").write_text("GAIN = 1.0\n")
+    (tmp_path / "mylaw.py").write_text("import numpy\nfrom helper import GAIN\n")
+    (tmp_path / "camp.toml").write_text('name = "h"\nbase = "paper-stabilization"\nruns = 2\nseed = 1\n')
+    from tiltquad.campaign.plan import _module_sources
+
+    assert [p.name for p in _module_sources(tmp_path / "mylaw.py")] == ["mylaw.py", "helper.py"]
+    plan = load_campaign(tmp_path / "camp.toml")
+    plan._base_dict = dict(plan._base_dict, controller={"kind": "compiled", "law": f"{tmp_path / 'mylaw.py'}:law"})
+    before = plan.content_hash()
+    (tmp_path / "helper.py").write_text("GAIN = 2.0\n")
+    assert plan.content_hash() != before  # a resume is refused on a changed hash (tested with the CSV wind)
 
 
 GRID_CAMPAIGN = """
@@ -923,3 +956,67 @@ def test_promise_refused_not_internal_a_full_standard_output():
     lines = out.stderr.strip().splitlines()
     assert out.returncode == 3 and len(lines) == 1 and "No space left on device" in lines[0], lines
     assert "internal error" not in lines[0]
+
+
+# --- the adversarial rerun of this session: each case refused in one line, or saved ----------------
+
+
+def test_promise_refused_not_internal_absurd_jobs_long_paths_and_folders_where_files_go(tmp_path, capsys):
+    camp, base = _campaign(tmp_path, runs=2)
+    assert "--jobs: must be in 1 .. 1024" in refused(capsys, "reproduce", "--out", tmp_path / "r", "--jobs", str(10**30))
+    line = refused(capsys, "run", base, "--out", tmp_path / ("d" * 5000))
+    assert "--out: " in line and "File name too long" in line
+    for name, make in ((".lock", "mkdir"), ("rows.jsonl", "mkdir"), ("runs.parquet", "mkdir")):
+        out = tmp_path / f"camp-{name}"
+        getattr(out / name, make)(parents=True)
+        line = refused(capsys, "campaign", camp, "--out", out, "--jobs", "1")
+        assert f"{out / name} is a folder where the campaign keeps a file" in line
+    bench = tmp_path / "foreign"
+    bench.mkdir()
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    pq.write_table(pa.table({"controller": ["bc"], "score": [1.0]}), bench / "runs.parquet")
+    assert "is not a campaign table (no run_id, status column)" in refused(capsys, "campaign-report", bench)
+
+
+def test_promise_refused_not_internal_results_animate_cannot_draw(tmp_path, capsys):
+    from tiltquad.assemble import run_scenario
+    from tiltquad.sim import SimResult, load_result
+    from tiltquad.sim.store import save
+
+    run = run_scenario(scenarios.load("paper-stabilization").with_changes(duration=0.05))
+    bare = tmp_path / "bare.parquet"
+    save(bare, {"t": run.t}, "ok", "m", {})
+    assert "holds no xi, xi_e" in refused(capsys, "animate", bare, "--out", tmp_path / "a.gif")
+    signals = {k: v.copy() for k, v in run.signals.items()}
+    signals["xi"][20:] = np.nan
+    broken = tmp_path / "nan.parquet"
+    SimResult("diverged", "m", signals, {}).save_parquet(broken)
+    line = refused(capsys, "animate", broken, "--out", tmp_path / "b.gif")
+    assert "not finite from t = 0.02 s (sample 20)" in line and "--end 0.019" in line
+    odd = tmp_path / "odd.parquet"
+    save(odd, run.signals, "ok", "m", ["a", "list"])
+    with pytest.raises(ValueError, match="odd.parquet: not a tiltquad result"):
+        load_result(odd)
+
+
+def test_promise_nothing_lost_a_single_file_that_cannot_be_written_is_saved_in_a_named_folder(tmp_path, capsys,
+                                                                                              monkeypatch):
+    import errno
+    from pathlib import Path
+
+    real = Path.write_text
+
+    def full(self, *a, **k):  # the disk of --out is full; the system's temporary folder is not
+        if self.suffix == ".urdf" and str(self).startswith(str(tmp_path)):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(Path, "write_text", full)
+    code = main(["export-urdf", "--out", str(tmp_path / "robot.urdf")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 3 and len(err) == 1 and f"could not write {tmp_path / 'robot.urdf'}" in err[0], err
+    assert "No space left on device" in err[0]
+    saved = Path(err[0].split("saved ")[-1].split(";")[0].split()[0].rstrip(",."))
+    assert saved.name == "robot.urdf" and saved.exists() and "<robot" in saved.read_text()  # named, and whole

@@ -85,6 +85,10 @@ def summary_table(doc):
     return "\n".join(lines)
 
 
+#: The most worker processes a command starts (far more than any machine's cores; a bound before work).
+MAX_JOBS = 1024
+
+
 def cmd_run(args):
     from . import scenarios
     from .assemble import run_scenario
@@ -174,18 +178,18 @@ def _robot_of(arg):
 
 def cmd_export_urdf(args):
     from .export import robot_to_urdf
-    from .outputs import prepare_file, write_atomic
+    from .outputs import prepare_file, save_files
 
     out = prepare_file(args.out, suffixes=(".urdf", ".xml"))
     text = robot_to_urdf(_robot_of(args.scenario))
-    write_atomic(out, lambda p: Path(p).write_text(text))
+    save_files({out.name: lambda p: Path(p).write_text(text)}, out.parent)  # a failed write: a named fallback
     print(f"wrote {out}")
     return 0
 
 
 def cmd_export_mat(args):
     from .export import result_names, results_to_mat
-    from .outputs import prepare_file, write_atomic
+    from .outputs import prepare_file, save_files
     from .sim import load_result
 
     out = prepare_file(args.out, suffixes=(".mat",))
@@ -206,7 +210,7 @@ def cmd_export_mat(args):
     reading.close()
     structs = {}
     with step(f"writing {out}"):
-        write_atomic(out, lambda p: structs.update(names=results_to_mat(runs, p)))
+        save_files({out.name: lambda p: structs.update(names=results_to_mat(runs, p))}, out.parent)
     print(f"wrote {out}: " + ", ".join(f"{s} ({p})" for s, p in zip(structs["names"], paths)))
     return 0
 
@@ -215,7 +219,7 @@ def cmd_animate(args):
     from .report.animation import animate
     from .sim import load_result
 
-    from .outputs import prepare_file, write_atomic
+    from .outputs import prepare_file, save_files
 
     path = Path(args.result)
     if not path.is_file():
@@ -239,6 +243,17 @@ def cmd_animate(args):
         raise UserError(f"animate: {exc}") from None
     if result.samples < 2:
         raise UserError(f"animate: {args.result} holds {result.samples} sample(s): nothing moves to animate")
+    from .report.animation import SIGNALS_DRAWN
+
+    missing = [name for name in SIGNALS_DRAWN if name not in result.signals]
+    if missing:
+        raise UserError(f"animate: {args.result} holds no {', '.join(missing)}: a result of tiltquad run or reproduce "
+                        "has them")
+    bad = ~np.all(np.isfinite(np.column_stack([result.signals[n] for n in ("xi", "xi_e")])), axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise UserError(f"animate: {args.result}'s coordinates are not finite from t = {result.t[k]:g} s (sample {k}); "
+                        f"animate the run before it with --end {result.t[max(k - 1, 0)]:g}")
     t0, t1 = float(result.t[0]), float(result.t[-1])
     start = t0 if args.start is None else args.start
     end = t1 if args.end is None else args.end
@@ -254,9 +269,9 @@ def cmd_animate(args):
 
     got = {}
     jobs = default_jobs() if args.jobs is None else args.jobs
-    write_atomic(out, lambda p: got.update(frames=animate(result, p, fps=args.fps, speed=args.speed, camera=args.camera,
+    save_files({out.name: lambda p: got.update(frames=animate(result, p, fps=args.fps, speed=args.speed, camera=args.camera,
                                                           start=args.start, end=args.end, jobs=jobs,
-                                                          label=out.name)))
+                                                          label=out.name))}, out.parent)
     print(f"wrote {out}: {got['frames']} frames at {args.fps:g} fps, {args.speed:g}x speed")
     return 0
 
@@ -338,7 +353,13 @@ def _campaign_one(plan, run_id, out, csv=False):
     scenario = plan.scenario_of(run_id)
     from .outputs import save_files
 
-    result = run_scenario(scenario, rng=np.random.default_rng(plan.seeds[run_id]))
+    from .errors import RunInterrupted
+
+    stopped = None  # a Ctrl-C or SIGTERM: the samples before it are saved, then exit 130 (as tiltquad run)
+    try:
+        result = run_scenario(scenario, rng=np.random.default_rng(plan.seeds[run_id]))
+    except RunInterrupted as exc:
+        result, stopped = exc.result, exc
     writers = {f"run-{run_id}.parquet": result.save_parquet}
     if csv:
         writers[f"run-{run_id}.csv"] = result.save_csv
@@ -346,6 +367,9 @@ def _campaign_one(plan, run_id, out, csv=False):
     print(f"{plan.spec.name} run {run_id} (seed {plan.seeds[run_id]}): {result.status}: {result.message}")
     print("parameters: " + ", ".join(f"{k} = {v}" for k, v in plan.params_of(run_id).items()))
     print("signals: " + ", ".join(str(p) for p in paths))
+    if stopped is not None:
+        print(f"interrupted: the run as far as it got ({result.samples} samples) is saved", file=sys.stderr)
+        return 130
     return 0 if result.ok else 1
 
 
@@ -549,8 +573,9 @@ def main(argv=None):
         set_quiet()
     argv = [a for a in argv if a not in ("--debug", "--quiet")]
     args = build_parser().parse_args(argv)
-    if getattr(args, "jobs", 1) is not None and getattr(args, "jobs", 1) < 1:
-        print("error: --jobs: must be >= 1", file=sys.stderr)
+    jobs = getattr(args, "jobs", 1)
+    if jobs is not None and not 1 <= jobs <= MAX_JOBS:  # (10**30 workers overflowed a C int, exit 3)
+        print(f"error: --jobs: must be in 1 .. {MAX_JOBS}, got {jobs}", file=sys.stderr)
         return 2
     previous = _terminate_as_interrupt()
     try:

@@ -25,9 +25,9 @@ def prepare_dir(path, what="--out"):
         Naming ``what``: the path is a file, cannot be created, or cannot be written.
     """
     p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise UserError(f"{what}: {p} exists and is not a folder")
     try:
+        if p.exists() and not p.is_dir():
+            raise UserError(f"{what}: {p} exists and is not a folder")
         p.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=".tiltquad-write-test-", dir=p)
         os.close(fd)
@@ -47,7 +47,11 @@ def prepare_file(path, what="--out", suffixes=None):
         Naming ``what`` and the reason.
     """
     p = Path(path)
-    if p.is_dir():
+    try:
+        folder = p.is_dir()
+    except OSError as exc:  # a name too long, a path through a file
+        raise UserError(f"{what}: cannot write {p} ({exc.strerror or exc})") from None
+    if folder:
         raise UserError(f"{what}: {p} is a folder; give a file name")
     if suffixes is not None and p.suffix.lower() not in suffixes:
         raise UserError(f"{what}: must end in {' or '.join(suffixes)}, got {p}")

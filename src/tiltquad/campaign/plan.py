@@ -61,6 +61,39 @@ def _files_named(data):
     return out
 
 
+def _module_sources(path):
+    """A user's module file and the modules of its own folder it imports (``import helper``, ``from
+    helper import f``, ``from pkg.sub import g``), transitively: the files whose edit changes what it
+    does. Imports of installed packages are not followed (their version is the environment's)."""
+    import ast
+
+    first = Path(path)
+    folder = first.resolve().parent
+    todo, seen = [first], []
+    while todo:
+        current = todo.pop()
+        if current in seen:
+            continue
+        seen.append(current)
+        try:
+            tree = ast.parse(current.read_text(encoding="utf-8", errors="replace"))
+        except (OSError, SyntaxError):
+            continue
+        names = []
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names += [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.append(node.module)
+                names += [f"{node.module}.{a.name}" for a in node.names]
+        for name in names:
+            parts = name.split(".")
+            for candidate in (folder.joinpath(*parts).with_suffix(".py"), folder.joinpath(*parts) / "__init__.py"):
+                if candidate.is_file() and candidate not in seen:
+                    todo.append(candidate)
+    return seen
+
+
 def progress_line(label, total, every):
     """A callable ``say(done)`` printing ``label: done/total`` on stderr every ``every`` items (for long checks)."""
     import sys
@@ -96,6 +129,7 @@ class CampaignPlan:
 
     def __init__(self, spec, source=None, check=True):
         self.spec = spec
+        self.declared_runs = spec.runs  # load_campaign sets the file's when --runs cuts it
         self.source = source
         self.origin = source
         self.base = _load_base(spec.base, source)
@@ -163,6 +197,9 @@ class CampaignPlan:
                 digest.update(Path(path).read_bytes())
             except OSError as exc:
                 raise ConfigError(f"base: cannot read {path} ({exc.strerror or exc})") from None
+            if str(path).endswith(".py"):  # a law's module: and the modules of its folder it imports
+                for source in _module_sources(path)[1:]:
+                    digest.update(str(source.relative_to(Path(path).resolve().parent)).encode() + source.read_bytes())
         return digest.hexdigest()
 
     @property
@@ -212,10 +249,17 @@ class CampaignPlan:
         return params
 
     def accepts_row(self, row):
-        """Whether a logged row is one of this campaign's: its run id in range and its varied fields
-        (``param:<field>``) exactly this campaign's (a row edited by hand, or torn into another key, is not)."""
-        if not 0 <= row["run_id"] < self.spec.runs:
-            return True  # kept in the file, not in this campaign's table (a --runs cut)
+        """Whether a logged row is one of this campaign's: a run id of the campaign file (0 up to its
+        runs; one past ``--runs`` is kept in the file, not in the table), the seed that run id gets, and
+        its varied fields (``param:<field>``) exactly this campaign's. A row edited by hand, torn into
+        another key, or written by another campaign is not."""
+        from .spec import MAX_RUNS
+
+        run_id = row["run_id"]
+        if not 0 <= run_id < max(self.spec.runs, self.declared_runs) or run_id >= MAX_RUNS:
+            return False
+        if row.get("seed") != RunSeeds(self.spec.seed, run_id + 1)[run_id]:
+            return False
         return {k for k in row if k.startswith("param:")} == {f"param:{v.field}" for v in self.spec.vary}
 
     def run_plan(self, run_id):
@@ -272,12 +316,16 @@ def load_campaign(path, runs=None, check=True):
 
         if not 1 <= runs <= MAX_RUNS:
             raise ConfigError(f"--runs: must be in 1 .. {MAX_RUNS}, got {runs}")
+        declared = spec.runs
         spec = spec.model_copy(update={"runs": int(runs)})  # the first N (series kept of those among them)
+    else:
+        declared = spec.runs
     try:
         plan = CampaignPlan(spec, str(p), check=check)
     except ConfigError as exc:
         raise _naming(exc, p, path) from None
     plan.origin = origin
+    plan.declared_runs = declared  # the file's runs (a --runs cut keeps the rows past it in the file)
     plan.check_runs = _named_refusals(plan.check_runs, p, path)  # what to name in a command that re-runs it: the shipped name or the file
     return plan
 

@@ -114,6 +114,20 @@ def read_rows(path, accept=None):
     return rows
 
 
+#: The files a campaign folder holds (a folder of that name where one goes is refused before any work).
+FILES = (".lock", "rows.jsonl", "campaign.json", "checked.json", "source.json", "runs.parquet", "runs.csv")
+
+
+def _check_layout(out, series):
+    """Refuse (ConfigError naming --out) a campaign folder whose files are folders, or whose ``series``
+    is a file: found before any run, where writing them would fail after the work."""
+    for name in FILES:
+        if (out / name).is_dir():
+            raise ConfigError(f"--out: {out / name} is a folder where the campaign keeps a file; move it away")
+    if series and (out / "series").exists() and not (out / "series").is_dir():
+        raise ConfigError(f"--out: {out / 'series'} is a file where the campaign keeps its series folder; move it away")
+
+
 class FolderLock:
     """An exclusive lock on a campaign folder for as long as a campaign writes into it: the file
     ``.lock`` (the holder's pid), removed when the campaign ends, however it ends but SIGKILL (a lock
@@ -383,6 +397,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
     from ..outputs import OutputError, prepare_dir
 
     out = prepare_dir(out_dir)
+    _check_layout(out, bool(plan.keep_series))
     ident = plan.identity()
     with FolderLock(out):
         if getattr(plan, "checked", plan.n_runs) < plan.n_runs:  # before the folder records anything

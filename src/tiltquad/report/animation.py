@@ -38,6 +38,10 @@ def _plot(points):
     return out
 
 
+#: The signals an animation draws (a result lacking one is refused before any frame).
+SIGNALS_DRAWN = ("t", "xi", "xi_e", "xi_ed", "alpha", "w", "wind")
+
+
 def robot_of(result):
     """The :class:`~tiltquad.robot.Robot` a result was simulated with (Table I if not recorded)."""
     from ..robot import Robot

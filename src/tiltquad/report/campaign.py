@@ -18,15 +18,19 @@ from .figures import _plt
 def _load(out):
     try:
         import pyarrow.parquet as pq
-    except ImportError:
-        raise UserError("campaign-report: install the 'campaign' extra (pyarrow)") from None
+    except ImportError:  # a core dependency: only a broken install lacks it
+        raise UserError("campaign-report: pyarrow is missing: reinstall tiltquad") from None
     path = out / "runs.parquet"
     if not path.exists():
         raise UserError(f"campaign-report: {out} has no runs.parquet (run 'tiltquad campaign FILE --out {out}' first)")
     try:
-        return pq.read_table(path).to_pylist()
+        rows = pq.read_table(path).to_pylist()
     except Exception as exc:  # pyarrow's errors have no common base: any failure to read is the file's
         raise UserError(f"campaign-report: {path} is not a campaign table ({type(exc).__name__}: {exc})") from None
+    missing = {"run_id", "status"} - set(rows[0]) if rows else set()
+    if missing:  # another table of that name (a benchmark's has other columns): said, not a KeyError
+        raise UserError(f"campaign-report: {path} is not a campaign table (no {', '.join(sorted(missing))} column)")
+    return rows
 
 
 def _position_settling(row):

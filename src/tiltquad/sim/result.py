@@ -125,4 +125,6 @@ def load_result(path):
     signals, status, message, meta = load(path)
     if "t" not in signals:
         raise ValueError(f"{path}: not a tiltquad result (no t)")
+    if not isinstance(meta, dict) or not isinstance(message, str) or status not in {str(s) for s in Status}:
+        raise ValueError(f"{path}: not a tiltquad result (its metadata's status, message or meta is malformed)")
     return SimResult(status, message, signals, meta)
