@@ -876,8 +876,30 @@ def test_promise_nothing_lost_run_saves_an_interrupted_run_and_sigterm_is_an_int
 
     monkeypatch.setattr(assemble, "run_scenario", interrupted_run)
     path = _scenario(tmp_path, duration=0.05)
+    handlers = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 130
     assert "is saved" in capsys.readouterr().err and (tmp_path / "o" / "result.parquet").exists()
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == handlers  # given back
+    # a second Ctrl-C while it saves (an impatient user) still ends in 130 with the run saved
+    script = tmp_path / "twice.py"
+    script.write_text("import os, signal, sys\n"
+                      "import tiltquad.assemble as a, tiltquad.cli as cli\n"
+                      "from tiltquad.errors import RunInterrupted\n"
+                      "real = a.run_scenario\n"
+                      "def run(scenario, **kw):\n"
+                      "    result = real(scenario, **kw); result.status = 'interrupted'\n"
+                      "    raise RunInterrupted(result)\n"
+                      "a.run_scenario = run\n"
+                      "from tiltquad.sim import SimResult\n"
+                      "real_save = SimResult.save_parquet\n"
+                      "def again(self, path, **kw):\n"
+                      "    os.kill(os.getpid(), signal.SIGINT)\n"
+                      "    return real_save(self, path, **kw)\n"
+                      "SimResult.save_parquet = again\n"
+                      "sys.exit(cli.main(sys.argv[1:]))\n")
+    out = subprocess.run([sys.executable, str(script), "run", str(path), "--out", str(tmp_path / "o2")],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 130 and (tmp_path / "o2" / "result.parquet").exists(), out.stderr
 
     def terminated(args):
         os.kill(os.getpid(), signal.SIGTERM)

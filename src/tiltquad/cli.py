@@ -89,6 +89,17 @@ def summary_table(doc):
 MAX_JOBS = 1024
 
 
+def _hold_further_interrupts():
+    """After a Ctrl-C or SIGTERM stopped a run: ignore the next ones while what was computed is saved (an
+    impatient second Ctrl-C killed the process by its signal instead of the documented exit 130)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+
+
 def cmd_run(args):
     from . import scenarios
     from .assemble import run_scenario
@@ -104,6 +115,7 @@ def cmd_run(args):
         result = run_scenario(scenario, progress=progress)
     except RunInterrupted as exc:
         result, stopped = exc.result, exc
+        _hold_further_interrupts()
     finally:
         progress.close()
     writers = {"result.parquet": result.save_parquet}
@@ -360,6 +372,7 @@ def _campaign_one(plan, run_id, out, csv=False):
         result = run_scenario(scenario, rng=np.random.default_rng(plan.seeds[run_id]))
     except RunInterrupted as exc:
         result, stopped = exc.result, exc
+        _hold_further_interrupts()
     writers = {f"run-{run_id}.parquet": result.save_parquet}
     if csv:
         writers[f"run-{run_id}.csv"] = result.save_csv
@@ -577,14 +590,17 @@ def main(argv=None):
     if jobs is not None and not 1 <= jobs <= MAX_JOBS:  # (10**30 workers overflowed a C int, exit 3)
         print(f"error: --jobs: must be in 1 .. {MAX_JOBS}, got {jobs}", file=sys.stderr)
         return 2
+    import signal
+
+    keep_int = signal.getsignal(signal.SIGINT)  # a command may hold them while it saves (restored here)
     previous = _terminate_as_interrupt()
     try:
         return _command(args, debug)
     finally:
         if previous is not None:
-            import signal
-
             signal.signal(signal.SIGTERM, previous)
+            if keep_int is not None:
+                signal.signal(signal.SIGINT, keep_int)
 
 
 def _command(args, debug):
