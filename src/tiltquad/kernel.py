@@ -129,7 +129,17 @@ def module_sources(path, root=None):
     return sorted(modules[n] for n in _closure([name], modules, texts, above=False))
 
 
+_CODE = {}  # sha256 of a source text -> its code (:func:`_code_of`), once per process
+
+
 def _code_of(text):
+    key = hashlib.sha256(text.encode()).digest()
+    if key not in _CODE:
+        _CODE[key] = _parse_code(text)
+    return _CODE[key]
+
+
+def _parse_code(text):
     """What of a module's source compiled code can depend on: its syntax tree without docstrings,
     comments or positions (an edit to a docstring or a comment changes nothing compiled; a function
     that moves to another line is cached under another name by Numba anyway). The text itself
