@@ -10,7 +10,7 @@ each generation runs its whole population as one vector environment, one compile
 The learning curve goes to a PNG.
 
 Run: python examples/gym_residual.py [--generations 12] [--population 24] [--out gym_residual.png]
-(about a minute on 2 cores once compiled; needs the 'gym' extra: pip install 'tiltquad[gym]').
+(218 s on a 2-core machine once compiled; needs the 'gym' extra: pip install 'tiltquad[gym]').
 """
 
 import argparse

@@ -72,7 +72,7 @@ def test_a_bad_law_in_a_scenario_file_is_one_line_and_exit_2(tmp_path):
 
 
 def test_gym_residual_search_improves_on_the_bare_controller(tmp_path):
-    """A short search (the full one: 12 generations of 24, about half a minute) still finds a residual
+    """A short search (the full one: 12 generations of 24, 218 s on 2 cores) still finds a residual
     whose return beats the BC alone on the same seed."""
     out = _run(str(EXAMPLES / "gym_residual.py"), "--generations", "8", "--population", "16", "--duration", "12.5",
                "--out", str(tmp_path / "curve.png"), cwd=tmp_path)
