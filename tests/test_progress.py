@@ -4,6 +4,7 @@ import os
 import pty
 import subprocess
 import sys
+import time
 
 from tiltquad import scenarios
 
@@ -28,9 +29,13 @@ def _run_with_terminal_stderr(args, cwd):
         if not data:
             break
         chunks.append(data)
+        _run_with_terminal_stderr.times.append(time.perf_counter())
     proc.wait(timeout=300)
     os.close(leader)
     return proc.returncode, b"".join(chunks).decode(errors="replace")
+
+
+_run_with_terminal_stderr.times = []  # when each chunk reached the terminal (s, perf_counter)
 
 
 def test_progress_shows_on_a_terminal_only_and_quiet_silences_it(tmp_path):
@@ -59,3 +64,19 @@ def test_gif_frame_durations_keep_the_stated_rate():
         elapsed = __import__("numpy").cumsum(d)
         ideal = 1000 * __import__("numpy").arange(1, 301) / fps
         assert abs(elapsed - ideal).max() <= 5.0 + 1e-9, fps
+
+
+def test_no_wait_on_a_terminal_is_longer_than_two_seconds_without_something_moving(tmp_path):
+    """Issue 23: from a command's first output to its end, a terminal sees something new at least every
+    2 s (the compiled loop reports after each slice of about 0.2 s; notes and bars redraw their elapsed
+    time every second): here a compiled run of 300 s simulated, seconds of wall time."""
+    text = scenarios.text("paper-stabilization").replace("duration = 25.0", "duration = 300.0")
+    (tmp_path / "long.toml").write_text(text)
+    times = _run_with_terminal_stderr.times
+    times.clear()
+    code, seen = _run_with_terminal_stderr(["run", str(tmp_path / "long.toml"), "--out", str(tmp_path / "o")],
+                                           tmp_path)
+    assert code == 0, seen
+    gaps = [b - a for a, b in zip(times, times[1:])]
+    assert "sample" in seen  # the bar of samples
+    assert max(gaps) < 2.0, (max(gaps), seen[-500:])
