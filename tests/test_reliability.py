@@ -1042,3 +1042,41 @@ def test_promise_nothing_lost_a_single_file_that_cannot_be_written_is_saved_in_a
     assert "No space left on device" in err[0]
     saved = Path(err[0].split("saved ")[-1].split(";")[0].split()[0].rstrip(",."))
     assert saved.name == "robot.urdf" and saved.exists() and "<robot" in saved.read_text()  # named, and whole
+
+
+@pytest.mark.parametrize("top, named", [
+    ({"robot": {"actuators": {"motor_time_constant": 2e-4}}},
+     "robot.actuators.motor_time_constant: 0.0002 s is too short for the plant's step of 0.001 s"),
+    ({"plant": {"actuators": {"servo_time_constant": 1e-4}}}, "set integrator.substeps >= 6"),
+    ({"wind": {"kind": "dryden", "dt": 1e-9}}, "wind.dt: must be greater than or equal to 0.0001"),
+    ({"wind": {"kind": "dryden", "min_speed": 1e-300}}, "wind.min_speed: must be greater than or equal to 0.1"),
+    ({"name": "n" * 300}, "name: 300 bytes is too long to name an output folder"),
+    ({"ground": {"enabled": 1}}, "ground.enabled: must be a valid boolean"),
+])
+def test_promise_refused_before_work_what_made_the_integrator_diverge_hang_or_misname(tmp_path, capsys, top, named):
+    """The adversarial rerun: a lag shorter than the step diverged the integrator (not the vehicle), a
+    gust grid of 1e-9 s hung, a floor of 1e-300 m/s was an internal error, a 300-character name was
+    refused as an --out problem, a number was read as a boolean."""
+    import tomli_w
+
+    top = dict(top)
+    run_name = top.pop("name", None)  # (the helper's own parameter is the file's name)
+    path = _scenario(tmp_path, **top)
+    if run_name is not None:
+        path.write_text(tomli_w.dumps(dict(tomllib.loads(path.read_text()), name=run_name)))
+    assert named in refused(capsys, "run", path, "--out", tmp_path / "o")
+
+
+def test_promise_no_hang_a_csv_wind_that_is_a_fifo_is_refused(tmp_path, capsys):
+    fifo = tmp_path / "wind.csv"
+    os.mkfifo(fifo)
+    path = _scenario(tmp_path, wind={"kind": "csv", "file": "wind.csv"})
+    assert "wind.file: " in refused(capsys, "run", path, "--out", tmp_path / "o")
+
+
+def test_promise_refused_in_one_line_a_grid_value_of_neither_kind(tmp_path, capsys):
+    camp = tmp_path / "camp.toml"
+    camp.write_text('name = "c"\nbase = "paper-stabilization"\nruns = 2\nseed = 1\n\n[[vary]]\n'
+                    'field = "robot.body.mass"\nvalues = [{ a = 1 }]\n')
+    line = refused(capsys, "campaign", camp, "--out", tmp_path / "o")
+    assert line.endswith("vary.0.values.0: must be a valid number or a valid string"), line

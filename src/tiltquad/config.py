@@ -5,10 +5,11 @@ checked, and an error names the field and the reason. Angles may be written
 as expressions of ``pi`` (``"3*pi/4"``).
 """
 
-import re
 import functools
+import re
 from typing import Annotated, Literal, Optional, Union
 
+import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool, ValidationError, model_validator
 
 from .actuation import ALLOCATIONS
@@ -109,6 +110,8 @@ def _folder_name(name):
     if not name.strip() or name in (".", "..") or any(c in name for c in "/\\\0"):
         raise ValueError(f"{name!r} cannot name an output folder: use letters, digits, '-', '_' or '.', "
                          "without '/' or '\\'")
+    if len(name.encode()) > 200:  # a folder name is at most 255 bytes; the runs' files add to it
+        raise ValueError(f"{len(name.encode())} bytes is too long to name an output folder (at most 200)")
     return name
 
 
@@ -221,6 +224,22 @@ class Scenario(_Strict):
                     f"{row[8]:g} (slip speed {row[9]:g} m/s) need a plant step the {self.integrator.method} "
                     f"integrator cannot take with {n} step(s) per {self.sample_time:g} s sample (the tool tip's "
                     f"effective mass is {m_eff:.3g} kg, loads up to {f_n:.3g} N; docs/contact.md): {fix}")
+        return self
+
+    @model_validator(mode="after")
+    def _lag_step(self):
+        # A first-order lag of time constant tau integrated with a step h is stable for h < 2 tau (Euler,
+        # RK2; RK4 to 2.79 tau): a shorter lag made the integrator, not the vehicle, diverge.
+        n, h = self.integrator.substeps, self.sample_time / self.integrator.substeps
+        act = self.plant_robot.actuators
+        for name in ("motor_time_constant", "servo_time_constant", "joint_time_constant"):
+            tau = getattr(act, name)
+            if tau > 0 and h >= 1.9 * tau:
+                need = int(np.ceil(self.sample_time / (1.9 * tau) * (1 + 1e-12)))
+                where = "plant.actuators" if getattr(self.robot.actuators, name) != tau else "robot.actuators"
+                fix = f"set integrator.substeps >= {need}" if need <= 1000 else "lengthen it or shorten sample_time"
+                raise ValueError(f"{where}.{name}: {tau:g} s is too short for the plant's step of {h:g} s "
+                                 f"({n} per {self.sample_time:g} s sample; a lag needs a step under 1.9 times it): {fix}")
         return self
 
     @model_validator(mode="after")
@@ -401,12 +420,21 @@ _UNION_FIELDS = ("controller", "wind", "reference", "allocation")
 _TAGS = ("grid", "uniform", "normal", "scale")
 
 
+#: Pydantic's names for the members of a plain union (``Union[Real, str]``) in an error's location.
+_MEMBER_TAGS = ("str", "int", "float", "bool")
+
+
 def format_validation_error(error, source=""):
     """One line per problem: ``source: field.path: reason``."""
     items = _one_member_per_field(error.errors())
+    # a list too short "after validation" because its items failed: the items' errors say it
+    deeper = [tuple(i["loc"]) for i in items]
+    items = [i for i in items if not (i["type"] == "too_short" and any(
+        len(d) > len(i["loc"]) and d[:len(i["loc"])] == tuple(i["loc"]) for d in deeper))]
     lines = []
     for item in items:
         loc = [p for p in item["loc"] if not str(p).startswith("function-")]
+        loc = [p for p in loc if p not in _MEMBER_TAGS]  # a union member's name ('str'): not a field
         # Drop the tags pydantic adds for the member of a tagged union ('controller.bstsmc.rho1').
         loc = [p for i, p in enumerate(loc) if not (i > 0 and loc[i - 1] in _UNION_FIELDS and isinstance(p, str))]
         # ... and those of a campaign's [[vary]] entry ('vary.0.uniform.low')
@@ -438,6 +466,10 @@ def format_validation_error(error, source=""):
         line = f"{where}: {msg}" if where else msg
         if msg.startswith("too few values") and any(seen.startswith(f"{where}: too few values") for seen in lines):
             continue  # one line for a list that is short by several items
+        same = next((i for i, seen in enumerate(lines) if seen.startswith(f"{where}: must be a valid ")), None)
+        if same is not None and msg.startswith("must be a valid "):  # one line for a union's members
+            lines[same] += " or " + msg[len("must be "):]
+            continue
         if line not in lines:
             lines.append(line)
     prefix = f"{source}: " if source else ""

@@ -1,12 +1,13 @@
 """Dryden turbulence (MIL-F-8785C, low altitude) on a mean wind, with an optional discrete 1-cosine
 gust (MIL-F-8785C's discrete gust model), turned into a drag force."""
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import BeforeValidator, Field
 
 from ..kernel import wind_law
-from ..numbers import NonNegativeReal, PositiveReal, Vec3
+from ..numbers import NonNegativeReal, PositiveReal, Vec3, parse_number
 from .base import CompiledWind, _Strict
 from .turbulence import BLOCK
 
@@ -84,8 +85,10 @@ class DrydenWind(CompiledWind):
         mean: Vec3 = (0.0, 0.0, 0.0)
         drag_area: PositiveReal = 0.05
         air_density: PositiveReal = 1.225
-        min_speed: PositiveReal = 1.0
-        dt: PositiveReal = 0.01
+        #: m/s; at least 0.1 (the shaping filters' time constants L/V grow without bound as V -> 0)
+        min_speed: Annotated[float, BeforeValidator(parse_number), Field(ge=0.1)] = 1.0
+        #: s; at least 0.1 ms (the turbulence has nothing that fast; 1e-9 s meant 2e8 samples for 0.2 s)
+        dt: Annotated[float, BeforeValidator(parse_number), Field(ge=1e-4)] = 0.01
         #: A discrete 1-cosine gust on top (MIL-F-8785C): peak air velocity (m/s, F_W; zeros: none).
         gust_peak: Vec3 = (0.0, 0.0, 0.0)
         gust_start: NonNegativeReal = 0.0   # s

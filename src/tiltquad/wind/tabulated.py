@@ -81,6 +81,10 @@ class TabulatedWind(CompiledWind):
         """Read columns ``t, fx, fy, fz`` (s, N) from a CSV file with a header line."""
         import warnings
 
+        from pathlib import Path
+
+        if Path(path).exists() and not Path(path).is_file():  # a FIFO or a device blocks the read: refused
+            raise ValueError(f"wind.file: {path} is not a regular file")
         try:
             with open(path, encoding="utf-8-sig") as fh:
                 header = [name.strip().lower() for name in fh.readline().split(",")]
