@@ -1080,3 +1080,42 @@ def test_promise_refused_in_one_line_a_grid_value_of_neither_kind(tmp_path, caps
                     'field = "robot.body.mass"\nvalues = [{ a = 1 }]\n')
     line = refused(capsys, "campaign", camp, "--out", tmp_path / "o")
     assert line.endswith("vary.0.values.0: must be a valid number or a valid string"), line
+
+
+_WRITING_LAW = '''from tiltquad.kernel import controller_law
+
+
+@controller_law
+def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    for i in range(8):  # a computed-torque PD, then (params[0] = 1) a write to every input it reads
+        f_qm[i] = h[i]
+        for j in range(8):
+            f_qm[i] += M[i, j] * (25.0 * (x1d[j] - xi[j]) + 10.0 * (dx1d[j] - dxi[j]) + ddx1d[j])
+    if params[0] == 1.0:
+        for i in range(8):
+            xi[i] = dxi[i] = x1d[i] = dx1d[i] = ddx1d[i] = h[i] = achieved[i] = 0.0
+            for j in range(8):
+                M[i, j] = 0.0
+        params[1] += 1.0
+    return 0
+'''
+
+
+@pytest.mark.parametrize("backend", ["compiled", "python"])
+def test_promise_no_silent_wrong_number_a_law_that_writes_to_its_inputs_changes_nothing(tmp_path, backend):
+    """The adversarial rerun: a law that wrote to xi or x1d after computing f_qm changed the logged run
+    (the loop's own arrays); a user's law now gets copies of what it reads."""
+    from tiltquad.assemble import run_scenario
+    from tiltquad.config import load_scenario
+
+    module = f"writing_{backend}"
+    (tmp_path / f"{module}.py").write_text(_WRITING_LAW)
+    runs = []
+    for params in ([0.0, 0.0], [1.0, 0.0]):
+        path = _scenario(tmp_path, "law.toml", duration=0.3,
+                         controller={"kind": "compiled", "law": f"{module}.py:law", "params": params})
+        runs.append(run_scenario(load_scenario(path), backend=backend))
+    clean, writing = runs
+    assert clean.ok and writing.ok
+    for name in clean.signals:
+        assert np.array_equal(clean.signals[name], writing.signals[name], equal_nan=True), name

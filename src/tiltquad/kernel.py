@@ -318,20 +318,25 @@ LAW_RAISED = -(2 ** 62)
 
 _GUARD = """def guard({args}):
     try:
-        return inner({args})
+        return inner({passed})
     except Exception:
         return raised
 """
 
+#: The arguments of a controller law it reads and must not write (``xi`` .. ``params``): a user's law
+#: gets copies of them, so that a write to one changes nothing of the run (it changed the logged state).
+CONTROLLER_INPUTS = tuple(range(2, 11))
 
-def guarded(law, signature, *, boundscheck=True):
+
+def guarded(law, signature, *, boundscheck=True, inputs=()):
     """A user's compiled law made safe for the compiled loop: same signature, never raises.
 
     A law called through a function pointer cannot raise: Numba prints "Exception ignored" and
     returns 0, so a law that fails would look like one that succeeded. The guard compiles the
     law again from its Python source, with bounds checks unless ``boundscheck=False`` (a law
     that writes past an array's end raises instead of corrupting memory), calls it directly and
-    returns :data:`LAW_RAISED` for any exception. The guard itself is compiled without on-disk
+    returns :data:`LAW_RAISED` for any exception; the arguments at the positions ``inputs`` (what
+    the law reads: :data:`CONTROLLER_INPUTS`) are passed as copies. The guard itself is compiled without on-disk
     caching (Numba's cache index does not tell a bounds-checked build from a plain one): about a
     second, once per law and process.
 
@@ -341,9 +346,9 @@ def guarded(law, signature, *, boundscheck=True):
         If ``law`` is not a Numba-compiled function with exactly this signature.
     """
     first_class(law, signature)  # the signature check, with its message
-    key = (law, signature, bool(boundscheck))
+    key = (law, signature, bool(boundscheck), tuple(inputs))
     if key not in _GUARDS:
-        _GUARDS[key] = _compile_guard(law, signature, boundscheck)
+        _GUARDS[key] = _compile_guard(law, signature, boundscheck, tuple(inputs))
     return _GUARDS[key]
 
 
@@ -351,11 +356,13 @@ def guarded(law, signature, *, boundscheck=True):
 _GUARDS = {}
 
 
-def _compile_guard(law, signature, boundscheck):
+def _compile_guard(law, signature, boundscheck, inputs=()):
     inner = njit(signature, boundscheck=True, error_model="numpy")(law.py_func) if boundscheck else law
     args = ", ".join(f"a{i}" for i in range(len(signature.args)))
+    passed = ", ".join(f"a{i}.copy()" if i in inputs else f"a{i}" for i in range(len(signature.args)))
     space = {"inner": inner, "raised": LAW_RAISED}
-    exec(compile(_GUARD.format(args=args), f"<guard of {law.py_func.__qualname__}>", "exec"), space)  # noqa: S102
+    exec(compile(_GUARD.format(args=args, passed=passed), f"<guard of {law.py_func.__qualname__}>", "exec"),  # noqa: S102
+         space)
     guard = njit(signature, error_model="numpy")(space["guard"])
     guard.guarded_law = law
     return guard

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from ..kernel import CONTROLLER_SIGNATURE, LAW_RAISED, contiguous, first_class, guarded
+from ..kernel import CONTROLLER_INPUTS, CONTROLLER_SIGNATURE, LAW_RAISED, contiguous, first_class, guarded
 
 
 class _Strict(BaseModel):
@@ -139,7 +139,7 @@ class CompiledController(Controller):
         super().__init__(model)
         law = law if law is not None else type(self).law
         ours = (getattr(getattr(law, "py_func", None), "__module__", "") or "").startswith("tiltquad.")
-        self.law = law if ours else guarded(law, CONTROLLER_SIGNATURE, boundscheck=bool(checked))
+        self.law = law if ours else guarded(law, CONTROLLER_SIGNATURE, boundscheck=bool(checked), inputs=CONTROLLER_INPUTS)
         #: The law's return code at the last :meth:`compute` (0: it succeeded).
         self.code = 0
         self.function = first_class(self.law, CONTROLLER_SIGNATURE)
