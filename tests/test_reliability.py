@@ -1119,3 +1119,53 @@ def test_promise_no_silent_wrong_number_a_law_that_writes_to_its_inputs_changes_
     assert clean.ok and writing.ok
     for name in clean.signals:
         assert np.array_equal(clean.signals[name], writing.signals[name], equal_nan=True), name
+
+
+def test_promise_no_silent_wrong_number_the_api_refuses_what_the_files_refuse():
+    """The adversarial rerun's API cases: a band of -1 read "never settled" and NaN "settled at once";
+    simulate ran 0.6 s for a duration of 0.55 s at 0.1 s samples; changing a section's kind by its dotted
+    path failed on the old kind's keys; changes that are not a mapping were a TypeError deep inside."""
+    from tiltquad.control import BacksteppingController
+    from tiltquad.dynamics import Dynamics
+    from tiltquad.errors import ConfigError
+    from tiltquad.metrics import settling_time
+    from tiltquad.reference import Setpoint
+    from tiltquad.robot import Robot
+    from tiltquad.sim import Plant, simulate
+
+    t = np.linspace(0.0, 1.0, 11)
+    for band in (-1.0, float("nan"), 0.0, 1.5):
+        with pytest.raises(ValueError, match="band: must be in"):
+            settling_time(t, np.ones((11, 2)), band=band)
+    for e in (np.ones(11), np.ones((10, 2)), np.zeros((0, 2))):
+        with pytest.raises(ValueError, match="t \\(N,\\) and error \\(N, m\\)"):
+            settling_time(t if len(e) else t[:0], e)
+    r = Robot()
+    xi0 = np.array([0, 0, -8, 0, 0, 0, 3 * np.pi / 4, np.pi / 2])
+    with pytest.raises(ValueError, match="not a whole number of 0.1 s samples"):
+        simulate(Plant(r), BacksteppingController(Dynamics(r)), Setpoint(xi0), xi0=xi0, duration=0.55, sample_time=0.1)
+    sc = scenarios.load("paper-stabilization")
+    assert sc.with_changes({"controller.kind": "smc"}).controller.kind == "smc"
+    assert sc.with_changes({"controller.k1": 5.0, "controller.kind": "bc"}).controller.k1 == 5.0
+    with pytest.raises(ConfigError, match="changes must map dotted fields to values"):
+        sc.with_changes(5)
+
+
+def test_promise_refused_before_work_a_campaign_report_into_a_folder_it_cannot_write(tmp_path, capsys):
+    from tiltquad.campaign import load_campaign, run_campaign
+
+    if os.geteuid() == 0:  # root writes anywhere: a read-only folder is simulated by a file in the way
+        camp, _ = _campaign(tmp_path, runs=2)
+        run_campaign(load_campaign(camp), tmp_path / "o", jobs=1, progress=False)
+        (tmp_path / "o" / "campaign-figures").write_text("not a folder")
+        code = main(["campaign-report", str(tmp_path / "o")])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and "is a file where the report keeps its figures" in err[0], err
+        return
+    camp, _ = _campaign(tmp_path, runs=2)
+    run_campaign(load_campaign(camp), tmp_path / "o", jobs=1, progress=False)
+    (tmp_path / "o").chmod(0o555)
+    try:
+        assert "campaign-report: cannot write in" in refused(capsys, "campaign-report", tmp_path / "o")
+    finally:
+        (tmp_path / "o").chmod(0o755)

@@ -447,9 +447,15 @@ def cmd_benchmark(args):
 
 
 def cmd_campaign_report(args):
+    from .outputs import prepare_dir
     from .report.campaign import write_campaign_report
 
-    path = write_campaign_report(Path(args.dir))
+    folder = Path(args.dir)
+    if not (folder / "runs.parquet").is_file():
+        raise UserError(f"campaign-report: {folder} has no runs.parquet (run 'tiltquad campaign FILE --out {folder}' "
+                        "first)")
+    prepare_dir(folder, "campaign-report")  # a folder it cannot write in: refused before any figure
+    path = write_campaign_report(folder)
     print(f"report: {path}")
     return 0
 

@@ -269,9 +269,20 @@ class Scenario(_Strict):
             if isinstance(value, dict) and isinstance(data.get(key), dict) and "kind" not in value:
                 value = _deep_merge(data[key], value)
             data[key] = value
-        for field, value in (changes or {}).items():
+        if changes is not None and not isinstance(changes, dict):
+            raise ConfigError(f"with_changes: changes must map dotted fields to values, got {type(changes).__name__}")
+        # a section's kind first: it replaces the section (the old kind's fields would be unknown keys),
+        # and the other changes go into the new one (as a campaign's [[vary]] does)
+        ordered = sorted((changes or {}).items(), key=lambda fv: not (str(fv[0]).count(".") == 1
+                                                                    and str(fv[0]).endswith(".kind")
+                                                                    and str(fv[0]).split(".")[0] in _UNION_FIELDS))
+        for field, value in ordered:
+            path = parse_path(field)
+            if len(path) == 2 and path[1] == "kind" and path[0] in _UNION_FIELDS:
+                data[path[0]] = {"kind": value}
+                continue
             try:
-                set_field(data, parse_path(field), value)
+                set_field(data, path, value)
             except (KeyError, IndexError, TypeError):
                 raise ConfigError(f"with_changes: {field}: no such field in this scenario") from None
         return scenario_from_dict(data, "with_changes")

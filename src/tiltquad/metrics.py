@@ -33,7 +33,11 @@ def settling_time(t, error, band=0.02):
     ndarray, shape (m,)
         Seconds from ``t[0]``.
     """
-    error = np.asarray(error, dtype=float)
+    t, error = np.asarray(t, dtype=float), np.asarray(error, dtype=float)
+    if not (np.isfinite(band) and 0.0 < band < 1.0):  # -1 read "never settled", NaN "settled at once"
+        raise ValueError(f"band: must be in (0, 1) (0.02 for 2 %), got {band}")
+    if t.ndim != 1 or error.ndim != 2 or error.shape[0] != t.shape[0] or t.shape[0] == 0:
+        raise ValueError(f"t (N,) and error (N, m) with N > 0: got shapes {t.shape} and {error.shape}")
     limit = band * np.abs(error[0])
     out = np.empty(error.shape[1])
     for i in range(error.shape[1]):

@@ -147,6 +147,9 @@ def _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integ
     tableau = get_tableau(integrator)
     substeps = int(substeps)
     n_steps = int(round(duration / sample_time))
+    if abs(n_steps * sample_time - duration) > 1e-9 * max(duration, sample_time):  # (a scenario file is refused so)
+        raise ValueError(f"duration: {duration:g} s is not a whole number of {sample_time:g} s samples (the run "
+                         f"would last {n_steps * sample_time:g} s)")
     n = n_steps + 1
     check_fits(n, plant.actuation.rotors.count, sample_time)
     xi = _state_vector(xi0, "xi0")
