@@ -46,3 +46,15 @@ def test_a_report_of_a_crashed_law_another_wind_and_allocation_says_so_and_claim
     assert "n/a: no RMS from BSTSMC (diverged" in md and "bstsmc-conditioned" in md
     assert "pinv(A_c)" not in md and "Eq. (37) on 0-12.5 s" not in md.replace("its Eq. (37) on 0-12.5 s", "")
     assert "Of the paper's two orderings" in md and "n/a (stopped before the window)" in md
+
+
+def test_every_figure_s_caption_says_what_it_shows_beyond_the_runs_it_draws(study, tmp_path):
+    """Issue 23, item 7: captions named the runs but not what to look at."""
+    import re
+
+    md = (study.out / "report.md").read_text()
+    captions = re.findall(r"!\[([^\]]*)\]\(figures/", md)
+    assert len(captions) >= 15
+    for caption in captions:
+        what = caption.split(" - runs ")[0]
+        assert len(what.split()) >= 8, caption

@@ -106,3 +106,17 @@ def test_a_file_that_is_not_a_result_is_refused(tmp_path):
             load_result(tmp_path / name)
     with pytest.raises(ValueError, match="precision"):
         SimResult("ok", "", {"t": np.zeros(2)}, {}).save_parquet(tmp_path / "y.parquet", precision="float16")
+
+
+def test_pandas_reads_a_run_as_a_table_without_tiltquad(run, tmp_path):
+    """Issue 23's must-show: ``pandas.read_parquet`` in a process that never imports tiltquad."""
+    path = tmp_path / "r.parquet"
+    run.save_parquet(path, precision="float32")
+    code = ("import json, sys, pandas\n"
+            "df = pandas.read_parquet(sys.argv[1])\n"
+            "print(json.dumps({'shape': list(df.shape), 'first': list(df.columns[:3]), 'z_end': float(df['xi_z'].iloc[-1]),"
+            " 't_end': float(df['t'].iloc[-1]), 'tiltquad': 'tiltquad' in sys.modules}))\n")
+    out = json.loads(subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True,
+                                    check=True).stdout)
+    assert out["shape"][0] == run.samples and out["first"] == ["t", "xi_x", "xi_y"] and not out["tiltquad"]
+    assert out["t_end"] == run.t[-1] and abs(out["z_end"] - run.xi[-1, 2]) <= 1e-6 * abs(run.xi[-1, 2])

@@ -191,12 +191,14 @@ def _tracking_section(doc, results, fig_dir, jobs=1):
         wind = _wind_text(doc, "tracking")
         tail = _drawn("tracking", wind_runs)
         items = [
-            ("fig08-tracking-tool-path.png", "Fig. 8: tool path in 3-D" + tail, lambda p: figures.path_figure(wind_runs, paths, target, f"Tracking: tool path ({wind})", p)),
+            ("fig08-tracking-tool-path.png", "Fig. 8: the tool's path in 3-D against the helix it should follow "
+             "(the paths overlap at this scale: the next figure shows the error)" + tail, lambda p: figures.path_figure(wind_runs, paths, target, f"Tracking: tool path ({wind})", p)),
             ("fig08b-tracking-tool-error.png", "The tool's error in task space, position and orientation (log scale; "
              "what Fig. 8 shows at full scale, where the paths overlap)" + tail,
              lambda p: tool_space_figure(wind_runs, p, t_mark=2.5)),
             *_state_and_input_figures("tracking", 9, wind_runs, wind, tail),
-            ("fig15-tracking-errors.png", "Tracking errors |e1| per coordinate (log scale; the data of Table III)" + tail,
+            ("fig15-tracking-errors.png", "Tracking errors |e1| per coordinate against time (log scale; the data "
+             "of Table III): at each time the lower line is the smaller error" + tail,
              lambda p: figures.error_figure(wind_runs, f"Tracking: |e1| ({wind})", p)),
         ]
         for name, caption, draw in items:
@@ -387,7 +389,9 @@ def _saturation_section(doc, results, fig_dir):
     runs = {k: v for k, v in results.items() if k.endswith("-wind") and v.samples > 1}
     if runs:
         figures.saturation_figure(runs, fig_dir / "saturation-timeline.png")
-        sec.figures.append(("saturation-timeline.png", "Saturation timeline of the runs with wind"))
+        sec.figures.append(("saturation-timeline.png", "Saturation timeline of the runs with wind, a panel per run and "
+                                                       "a row per actuator: dark where its command was at a limit "
+                                                       "(a long dark bar: a command the hardware cannot follow)"))
     return sec
 
 
@@ -396,6 +400,12 @@ _STATE_AND_INPUT = (("position", "position", ("state", "position")), ("orientati
                     ("joints", "joint angles", ("state", "joints")), ("rotor-speed", "rotor speeds", ("input", "w", "rad/s", 1.0)),
                     ("tilt", "tilt angles", ("input", "alpha", "deg", 180 / np.pi)),
                     ("torque", "joint torques", ("input", "tau", "N m", 1.0)))
+#: What to look at in each of them (the caption's second sentence).
+_LOOK = {"state": "one panel per coordinate, a line per controller, the reference dashed: compare how soon "
+                  "each line reaches the dashed one and how far it strays while the wind blows",
+         "input": "one panel per actuator, a line per controller: look for a step at the start, spikes where the "
+                  "reference turns, and a band of fast oscillation (the sampled law's limit cycle; its size is in "
+                  "the inputs section)"}
 
 
 def _state_and_input_figures(scenario, first, runs, wind, tail):
@@ -410,7 +420,8 @@ def _state_and_input_figures(scenario, first, runs, wind, tail):
         else:
             def draw(p, signal=how[1], unit=how[2], scale=how[3], title=title):
                 return figures.input_figure(runs, signal, unit, title, p, scale=scale)
-        items.append((f"fig{first + i:02d}-{scenario}-{suffix}.png", f"Fig. {first + i}: {what}" + tail, draw))
+        items.append((f"fig{first + i:02d}-{scenario}-{suffix}.png",
+                      f"Fig. {first + i}: {what} against time ({_LOOK[how[0]]})" + tail, draw))
     return items
 
 
