@@ -214,6 +214,8 @@ def test_campaign_report_and_rerun_of_one_run(campaign_file, tmp_path):
     again = subprocess.run([sys.executable, "-m", "tiltquad", *cmd], capture_output=True, text=True)
     run_id = int(cmd[cmd.index("--run-id") + 1])
     assert f"run {run_id}" in again.stdout and (tmp_path / "rep" / "rerun" / f"run-{run_id}.parquet").exists()
+    assert not (tmp_path / "rep" / "rerun" / f"run-{run_id}.csv").exists()  # a 43 MB CSV only with --csv
+    assert f"signals: {tmp_path / 'rep' / 'rerun' / f'run-{run_id}.parquet'}" in again.stdout
 
 
 def test_a_campaign_can_vary_the_plant_only(tmp_path):

@@ -129,3 +129,16 @@ def test_settling_time_of_a_decaying_error_one_that_never_settles_and_one_on_its
     assert abs(st[0] - np.log(50)) < 2e-3  # exp(-t) < 2 % of 1 from t = ln 50 on
     assert np.isinf(st[1])  # outside its band at the end: never settled
     assert np.isnan(st[2]) and np.isnan(st[3])  # no relative band around a zero initial error: not applicable
+
+
+def test_the_steady_window_opens_after_the_last_switch_of_the_wind_or_the_payload():
+    """Issue 23: the limit cycle was measured from 12.5 s, the sample the paper's wind steps off, so its
+    peak-to-peak was the step's transient."""
+    from tiltquad import scenarios
+    from tiltquad.metrics import steady_start
+
+    assert steady_start(scenarios.load("paper-tracking")) == 13.5  # 22.5 s, wind off at 12.5 s
+    assert steady_start(scenarios.load("paper-stabilization")) == 15.0  # 25 s: its last 10 s start later
+    assert steady_start(scenarios.load("realistic-tracking")) == 13.5  # Dryden all along; payload at 12.5 s
+    short = scenarios.load("paper-tracking").with_changes(duration=12.8, rms_windows=[])
+    assert steady_start(short) == 13.5  # past the end: the steady measures are NaN, not the transient's
