@@ -1169,3 +1169,36 @@ def test_promise_refused_before_work_a_campaign_report_into_a_folder_it_cannot_w
         assert "campaign-report: cannot write in" in refused(capsys, "campaign-report", tmp_path / "o")
     finally:
         (tmp_path / "o").chmod(0o755)
+
+
+def test_promise_refused_not_internal_api_arguments_of_the_wrong_type_are_named():
+    """The adversarial rerun's A006-A008, A052, A053, A063-A065: an AttributeError from deep inside
+    named neither the argument nor what it needs."""
+    from tiltquad.assemble import run_scenario
+    from tiltquad.control import BacksteppingController
+    from tiltquad.dynamics import Dynamics
+    from tiltquad.metrics import measure_run
+    from tiltquad.reference import Setpoint
+    from tiltquad.robot import Robot
+    from tiltquad.sim import Plant, simulate
+
+    sc = scenarios.load("paper-stabilization").with_changes(duration=0.01)
+    for kwargs, named in (({"rng": "seed"}, "rng: need a numpy.random.Generator or None, got str"),
+                          ({"controller": "bc"}, "controller: need a tiltquad.control.Controller or None, got str"),
+                          ({"reference": 5}, "reference: need a ReferenceTable or None, got int")):
+        with pytest.raises(TypeError, match=named):
+            run_scenario(sc, **kwargs)
+    result = run_scenario(sc)
+    with pytest.raises(TypeError, match="result: need a tiltquad.sim.SimResult, got str"):
+        measure_run(sc, "not a result")
+    with pytest.raises(TypeError, match="scenario: need a tiltquad.config.Scenario, got NoneType"):
+        measure_run(None, result)
+    r = Robot()
+    xi0 = np.array([0, 0, -8, 0, 0, 0, 3 * np.pi / 4, np.pi / 2])
+    args = {"xi0": xi0, "duration": 0.01, "sample_time": 1e-3}
+    with pytest.raises(TypeError, match="controller: need a tiltquad.control.Controller"):
+        simulate(Plant(r), "bc", Setpoint(xi0), **args)
+    with pytest.raises(TypeError, match="reference: need a tiltquad.reference.JointReference"):
+        simulate(Plant(r), BacksteppingController(Dynamics(r)), None, **args)
+    with pytest.raises(TypeError, match="wind: need a tiltquad.wind.WindModel"):
+        Plant(r, wind="sinusoid")

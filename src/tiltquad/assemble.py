@@ -152,6 +152,14 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     from .sim import simulate
 
     scenario = as_scenario(scenario)
+    from .control import Controller
+    from .reference import ReferenceTable
+
+    for name, value, kinds, want in (("reference", reference, ReferenceTable, "a ReferenceTable"),
+                                     ("controller", controller, Controller, "a tiltquad.control.Controller"),
+                                     ("rng", rng, np.random.Generator, "a numpy.random.Generator")):
+        if value is not None and not isinstance(value, kinds):  # a name such as 'bc' goes in the scenario
+            raise TypeError(f"{name}: need {want} or None, got {type(value).__name__}")
     return simulate(**simulation_arguments(scenario, reference=reference, controller=controller, rng=rng),
                     progress=progress, backend=backend)
 

@@ -350,8 +350,12 @@ def measure_run(scenario, result, full=False):
     """
     import dataclasses
 
-    from .sim.result import COORDS
+    from .sim.result import COORDS, SimResult
 
+    if not all(hasattr(scenario, name) for name in ("rms_windows", "contact", "duration")):  # (config is above)
+        raise TypeError(f"scenario: need a tiltquad.config.Scenario, got {type(scenario).__name__}")
+    if not isinstance(result, SimResult):
+        raise TypeError(f"result: need a tiltquad.sim.SimResult, got {type(result).__name__}")
     out = {"status": str(result.status), "message": result.message, "samples": int(result.samples)}
     if result.samples < 2:
         return out

@@ -82,6 +82,7 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     SimResult
         Status 'ok', or the reason the run stopped, with every sample logged up to then.
     """
+    _check_types(plant, controller, reference, rng)
     setup = _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integrator, substeps, rng,
                    backend, allocator, sensor, force_control)
     table, xi, dxi, n_steps, tableau, substeps, allocation, compiled = setup
@@ -115,6 +116,22 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     if status == Status.INTERRUPTED:
         raise RunInterrupted(result)
     return result
+
+
+def _check_types(plant, controller, reference, rng):
+    """A TypeError naming the argument and what it got, before any work (an AttributeError from deep
+    inside said neither)."""
+    from ..control import Controller
+    from ..reference import JointReference
+
+    for name, value, kinds, want in (
+            ("plant", plant, (Plant,), "a tiltquad.sim.Plant"),
+            ("controller", controller, (Controller,), "a tiltquad.control.Controller (e.g. BacksteppingController)"),
+            ("reference", reference, (JointReference, ReferenceTable), "a tiltquad.reference.JointReference or "
+                                                                       "ReferenceTable"),
+            ("rng", rng, (np.random.Generator, type(None)), "a numpy.random.Generator or None")):
+        if not isinstance(value, kinds):
+            raise TypeError(f"{name}: need {want}, got {type(value).__name__}")
 
 
 class Setup(NamedTuple):

@@ -39,6 +39,10 @@ class Plant:
         self.actuation = Actuation(robot.rotors)
         self.actuators = ActuatorModel(robot.actuators, robot.rotors.count)
         self.kinematics = Kinematics(robot)
+        from ..wind import WindModel
+
+        if wind is not None and not isinstance(wind, WindModel):  # ('sinusoid' failed deep in the run)
+            raise TypeError(f"wind: need a tiltquad.wind.WindModel (e.g. SinusoidalWind()), got {type(wind).__name__}")
         self.wind = wind if wind is not None else NoWind()
         g, L = np.asarray(robot.rotors.azimuth, dtype=float), robot.rotors.arm_length
         #: Rotor centres in F_B (n, 3), m.
