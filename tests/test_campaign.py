@@ -5,6 +5,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from tiltquad.campaign import load_campaign, run_campaign
@@ -341,3 +342,18 @@ def test_a_controller_whose_runs_all_never_settle_gets_a_sentence_saying_why():
     notes = _unsettled_notes(rows)
     assert len(notes) == 1 and notes[0].startswith("BC: 20 of its 20 completed runs never settled")
     assert "0.1 to 2" in notes[0] and "median 1.05" in notes[0]
+
+
+def test_a_coordinate_that_starts_on_its_reference_is_not_counted_as_never_settled(tmp_path):
+    """The adversarial rerun's C152: on decoupling-rotate the held position (already on its reference)
+    stored null, read as "never settled", and the report called both runs "completed, not settled"."""
+    from tiltquad.report.campaign import _not_settled, _position_settling
+
+    camp = tmp_path / "rot.toml"
+    camp.write_text('name = "rot"\nbase = "decoupling-rotate"\nruns = 2\nseed = 1\n\n[[vary]]\n'
+                    'field = "controller.kind"\nvalues = ["bc", "bstsmc"]\n\n[[vary]]\nfield = "duration"\n'
+                    'values = [3.0]\n')
+    table = run_campaign(load_campaign(camp), tmp_path / "o", jobs=1, progress=False).to_pylist()
+    assert all(r["status"] == "ok" for r in table)
+    assert all(r.get(f"settling_na:{c}") for r in table for c in "xyz")  # the position starts on its reference
+    assert all(np.isfinite(_position_settling(r)) for r in table) and _not_settled(table) == 0

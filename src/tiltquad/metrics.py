@@ -333,7 +333,8 @@ def measure_run(scenario, result, full=False):
     the campaigns use.
 
     Always: ``status``, ``message``, ``samples``; for a run of two samples or more,
-    ``settling_time_s`` per coordinate (s; None where not settled at the end), ``final_error``
+    ``settling_time_s`` per coordinate (s; None where not settled at the end, or where it has no meaning:
+    ``settling_na`` lists the coordinates that start on their reference), ``final_error``
     per coordinate (m, rad), ``peak`` of each commanded input (``w`` rad/s, ``alpha`` rad,
     ``tau`` N m; lists), ``shortfall`` (:func:`shortfall` of the achieved force), ``tool_error``
     (:func:`tool_error_summary` from the first RMS window's start, or over the whole run: the
@@ -360,7 +361,10 @@ def measure_run(scenario, result, full=False):
     if result.samples < 2:
         return out
     t = result.t
-    out["settling_time_s"] = _finite_or_none(settling_time(t, result.e1), COORDS)
+    settle = settling_time(t, result.e1)
+    out["settling_time_s"] = _finite_or_none(settle, COORDS)
+    # None above is both "never settled" and "n/a": the coordinates that start on their reference say which
+    out["settling_na"] = [c for c, v in zip(COORDS, settle) if np.isnan(v)]
     out["final_error"] = {c: float(v) for c, v in zip(COORDS, result.e1[-1])}
     out["peak"] = {name: np.max(np.abs(getattr(result, name)), axis=0).tolist() for name in ("w", "alpha", "tau")}
     if "f_qm_achieved" in result.signals:

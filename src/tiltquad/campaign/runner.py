@@ -1,5 +1,6 @@
 """Running a campaign: executors (serial, process pool, Dask), the row log, resume, progress."""
 
+import errno
 import json
 import os
 import sys
@@ -42,6 +43,8 @@ def run_row(task):
     if "final_error" in m:
         for c in COORDS:
             row[f"settling_s:{c}"] = m["settling_time_s"][c]
+        for c in m.get("settling_na", []):  # it starts on its reference: null here is n/a, not "never settled"
+            row[f"settling_na:{c}"] = True
         row["final_abs_error_max"] = float(max(abs(v) for v in m["final_error"].values()))
         for name, values in m["peak"].items():
             row[f"peak:{name}"] = float(max(values))
@@ -67,7 +70,7 @@ def _is_row(row):
     return all(isinstance(k, str) and (v is None or isinstance(v, (bool, int, float, str))) for k, v in row.items())
 
 
-def read_rows(path, accept=None):
+def read_rows(path, accept=None, quiet=False):
     """Rows already logged in ``rows.jsonl`` by run id.
 
     A last line torn by a crash mid-write (no newline) is cut off the file, so the rows appended next
@@ -109,7 +112,7 @@ def read_rows(path, accept=None):
     elif torn:
         with open(path, "r+b") as fh:
             fh.truncate(len(data) - len(torn))
-    if torn:
+    if torn and not quiet:
         print(f"{path}: cut a torn last row ({len(torn)} bytes) left by an interrupted run", file=sys.stderr)
     return rows
 
@@ -432,14 +435,15 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         stop = _Interrupts()
         lost = None  # the OSError that stopped the campaign's record, if one did
         try:
-            with stop, TaskRunner(jobs=jobs, client=client) as runner, open(rows_path, "a") as fh:
+            with stop, TaskRunner(jobs=jobs, client=client) as runner, open(rows_path, "ab", buffering=0) as fh:
                 runner.submit_from((task[0], plan.row_function, (task,)) for task in tasks)
                 for _, row in runner.results():
                     if row["run_id"] in rows:
                         continue  # a retried task that finished twice: keep the first
                     try:
-                        fh.write(json.dumps(row) + "\n")
-                        fh.flush()
+                        line = (json.dumps(row) + "\n").encode()
+                        if fh.write(line) != len(line):  # unbuffered: nothing left for the close to fail on
+                            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
                         os.fsync(fh.fileno())
                     except OSError as exc:  # a full disk: stop here; the rows written stay, the table follows
                         lost = exc
@@ -458,7 +462,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         finally:
             shown.close()
             # the file is the record (a signal may land between its write and the dict's update)
-            rows = read_rows(rows_path, accept)
+            rows = read_rows(rows_path, accept, quiet=lost is not None)  # a row torn by our own failed write
             try:
                 table, where = write_table(current(), out), "in the table beside it"
             except OutputError as exc:

@@ -34,7 +34,9 @@ def _load(out):
 
 
 def _position_settling(row):
-    vals = [row.get(f"settling_s:{c}") for c in "xyz"]
+    """The position's settling time (s): the largest of x, y, z's; a coordinate that starts on its
+    reference (``settling_na``) counts as settled from the start; inf if one never settled."""
+    vals = [0.0 if row.get(f"settling_na:{c}") else row.get(f"settling_s:{c}") for c in "xyz"]
     return max(vals) if all(v is not None for v in vals) else np.inf
 
 
