@@ -120,3 +120,23 @@ def test_pandas_reads_a_run_as_a_table_without_tiltquad(run, tmp_path):
                                     check=True).stdout)
     assert out["shape"][0] == run.samples and out["first"] == ["t", "xi_x", "xi_y"] and not out["tiltquad"]
     assert out["t_end"] == run.t[-1] and abs(out["z_end"] - run.xi[-1, 2]) <= 1e-6 * abs(run.xi[-1, 2])
+
+
+def test_a_run_that_stops_at_its_first_sample_is_saved_and_read_back(tmp_path):
+    """The adversarial rerun on this version: a run that stopped at once (started below the ground, at
+    the singularity, with a law that fails at once) has signals of 0 rows, which the Parquet writer
+    could not reshape: exit 3 and nothing saved."""
+    from tiltquad.cli import main
+
+    sc = scenarios.load("paper-stabilization").with_changes({"initial.xi.2": 1.0, "duration": 0.1})
+    result = run_scenario(sc)
+    assert result.samples == 0 and result.status == "crashed"
+    result.save_parquet(tmp_path / "r.parquet")
+    back = load_result(tmp_path / "r.parquet")
+    assert back.status == "crashed" and back.xi.shape == (0, 8) and back.w.shape == (0, 4)
+    result.save_csv(tmp_path / "r.csv")
+    from tiltquad.config import save_scenario
+
+    save_scenario(sc, tmp_path / "below.toml")
+    assert main(["run", str(tmp_path / "below.toml"), "--out", str(tmp_path / "o")]) == 1
+    assert load_result(tmp_path / "o" / "result.parquet").status == "crashed"

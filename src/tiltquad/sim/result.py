@@ -97,7 +97,7 @@ class SimResult:
         for name, arr in self.signals.items():
             arr = np.asarray(arr, dtype=float)
             labels += column_names(name, arr)
-            blocks.append(arr.reshape(arr.shape[0], -1))
+            blocks.append(arr.reshape(arr.shape[0], arr.shape[1] if arr.ndim == 2 else 1))  # (0 rows: -1 cannot be inferred)
         return labels, np.hstack(blocks)
 
     def save_parquet(self, path, precision="float64"):

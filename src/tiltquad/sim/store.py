@@ -63,7 +63,7 @@ def _table(signals, status, message, meta, precision):
         layout[name] = {"columns": names, "ndim": int(arr.ndim)}
         info = SIGNALS.get(name)
         field_meta = {"signal": name, "unit": info.unit if info else "", "description": info.description if info else ""}
-        block = arr.reshape(arr.shape[0], -1)
+        block = arr.reshape(arr.shape[0], arr.shape[1] if arr.ndim == 2 else 1)  # (0 rows: -1 is not inferable)
         for i, column in enumerate(names):
             data = block[:, i].astype(np.float64 if name == "t" else dtype)  # time stays exact
             fields.append(pa.field(column, pa.from_numpy_dtype(data.dtype), metadata=field_meta))
