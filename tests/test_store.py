@@ -104,6 +104,8 @@ def test_a_file_that_is_not_a_result_is_refused(tmp_path):
     for name in ("x.parquet", "plain.parquet", "old.npz"):
         with pytest.raises(ValueError, match=f"{name}: not a tiltquad result"):
             load_result(tmp_path / name)
+    with pytest.raises(ValueError, match="missing.parquet: no such file"):
+        load_result(tmp_path / "missing.parquet")
     with pytest.raises(ValueError, match="precision"):
         SimResult("ok", "", {"t": np.zeros(2)}, {}).save_parquet(tmp_path / "y.parquet", precision="float16")
 

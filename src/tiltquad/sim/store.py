@@ -90,6 +90,10 @@ def load(path):
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    from pathlib import Path
+
+    if not Path(path).is_file():
+        raise ValueError(f"{path}: no such file" if not Path(path).exists() else f"{path}: not a file")
     try:
         schema = pq.read_schema(path)
     except (pa.ArrowException, OSError) as exc:
