@@ -309,6 +309,15 @@ STEADY_WINDOW_S = 10.0
 SETTLE_AFTER_SWITCH_S = 1.0
 
 
+def wind_on(wind):
+    """``[t_on, t_off]`` (s; ``t_off`` None: to the end) of a wind section, ``[0, None]`` for a wind on
+    all along (Dryden, CSV), None for no wind: the one reading of a wind's switch times."""
+    if wind.kind == "none":
+        return None
+    t_on, t_off = getattr(wind, "t_on", None), getattr(wind, "t_off", None)
+    return [0.0 if t_on is None else float(t_on), None if t_off is None else float(t_off)]
+
+
 def steady_start(scenario):
     """Start (s) of the window over which a run's inputs are measured as steady (:func:`measure_run`'s
     ``inputs`` and ``limit_cycle``): the last :data:`STEADY_WINDOW_S` of the run, beginning no earlier
@@ -316,7 +325,7 @@ def steady_start(scenario):
     (the wind's ``t_on`` or ``t_off``, the payload's pick-up). A window that starts at a switch
     measures the step's transient, not the limit cycle. At or past the end when a switch is in the
     run's last second: the measures are then NaN."""
-    switches = [getattr(scenario.wind, name, None) for name in ("t_on", "t_off")]
+    switches = list(wind_on(scenario.wind) or ())
     if scenario.payload is not None:
         switches.append(scenario.payload.t_attach)
     inside = [float(t) for t in switches if t is not None and 0.0 < float(t) < scenario.duration]

@@ -88,17 +88,13 @@ def scenario_for(spec, substeps=None):
 def run_conditions(scenario):
     """What a run was flown under, as the report states it: the wind's kind and the times it is on
     (s; ``t_off`` None: to the end), the allocation's method, the sample time (s), the integrator and
-    its substeps, and whether the actuators are limited or lagged."""
-    wind = scenario.wind
-    t_on = getattr(wind, "t_on", None)
-    t_off = getattr(wind, "t_off", None)
-    on = None if wind.kind == "none" else [0.0 if t_on is None else float(t_on), None if t_off is None else float(t_off)]
-    act = scenario.plant_robot.actuators
-    return {"wind": wind.kind, "wind_on_s": on, "allocation": scenario.allocation_config.method,
-            "sample_time_s": scenario.sample_time, "integrator": scenario.integrator.method,
-            "substeps": scenario.integrator.substeps, "duration_s": scenario.duration,
-            "limited": act.w_max is not None or act.alpha_max is not None,
-            "lagged": bool(act.motor_time_constant or act.servo_time_constant)}
+    its substeps, and whether the actuators are the paper's ideal ones (no limits, no lags)."""
+    from .metrics import wind_on
+
+    return {"wind": scenario.wind.kind, "wind_on_s": wind_on(scenario.wind),
+            "allocation": scenario.allocation_config.method, "sample_time_s": scenario.sample_time,
+            "integrator": scenario.integrator.method, "substeps": scenario.integrator.substeps,
+            "duration_s": scenario.duration, "ideal_actuators": scenario.plant_robot.actuators.ideal}
 
 
 def run_metrics(spec, scenario, result):

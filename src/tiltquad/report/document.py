@@ -368,7 +368,7 @@ def conventions(doc):
     if doc.get("set", "paper") == "paper":
         out.append("Halving the plant's step changes the RMS table by far less than 1 % (tests/test_study.py "
                    "checks it on these runs).")
-    if any(c["limited"] or c["lagged"] for c in conds):
+    if not all(c["ideal_actuators"] for c in conds):
         out.append("Actuators: limited and lagged as the set's files give them (the limits table below).")
     else:
         out.append("Actuators: ideal (no limits, no lags), as in the paper.")
