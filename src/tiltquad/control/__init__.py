@@ -7,6 +7,7 @@ is one entry of ``CONTROLLERS`` (``[controller] kind = ...`` in a scenario). A u
 """
 
 from ..registry import Registry
+from .adrc import ADRCController
 from .backstepping import BacksteppingController
 from .base import CompiledController, ControlOutput, Controller, ControllerPack
 from .slidingmode import SlidingModeController
@@ -15,8 +16,8 @@ from .userlaw import UserLawController
 
 #: The controllers a scenario can name: one entry each.
 CONTROLLERS = Registry("controller")
-for _cls in (BacksteppingController, SuperTwistingController, SlidingModeController, UserLawController):
+for _cls in (BacksteppingController, SuperTwistingController, SlidingModeController, ADRCController, UserLawController):
     CONTROLLERS.add(_cls)
 
-__all__ = ["BacksteppingController", "CONTROLLERS", "CompiledController", "ControlOutput", "Controller",
+__all__ = ["ADRCController", "BacksteppingController", "CONTROLLERS", "CompiledController", "ControlOutput", "Controller",
            "ControllerPack", "SlidingModeController", "SuperTwistingController", "UserLawController"]

@@ -1,0 +1,203 @@
+"""Active disturbance rejection (ADRC): computed torque on an extended-state observer that models the actuators' lag.
+
+An actuator-aware law for the fully actuated vehicle (docs/adrc.md derives it). Per generalized
+coordinate the robot is ``dxi/dt = M^-1 (F - h) + sigma``: ``sigma`` (8,) (m/s^2, rad/s^2) is all the
+model does not know (wind, payload, mass and inertia mismatch, a contact the force loop does not
+account for). The law
+
+- estimates ``sigma`` with an extended-state observer of bandwidth ``omega_o`` (Han, "From PID to
+  active disturbance rejection control", IEEE TIE 56(3), 2009; the observer's gains placed by
+  Gao's bandwidth rule, ACC 2003): ``e = dxi - v_hat``, ``dv_hat/dt = M^-1 (F_d - h) + sigma_hat +
+  2 omega_o e``, ``dsigma_hat/dt = omega_o^2 e``;
+- drives the observer with the force the actuators deliver, ``F_d``: the generalized force the
+  allocation's commands achieve after every limit (``achieved``, one sample late) passed through a
+  first-order lag of the actuators' time constant per channel. Saturation and lag are therefore not
+  mistaken for a disturbance, and nothing winds up: the observer only ever integrates what was
+  applied. With ``F_d`` exact and ``M`` exact, ``sigma_hat`` is the incremental correction of
+  incremental nonlinear dynamic inversion (Smeur, Chu, de Croon, JGCD 39(3), 2016), reached by an
+  observer instead of a differentiated, filtered acceleration;
+- asks for ``F = M (nu - sigma_hat) + h`` with a bounded demand: for the translation
+  ``nu = ddx1d + sat_a(kd (sat_v(kp/kd e1) + e2))`` (the position error is turned into a velocity of
+  at most ``v_max``, the whole correction into an acceleration of at most ``a_max``, both as
+  3-vectors so that the direction is kept), for the angles and joints ``nu = ddx1d + kp e1 + kd e2``.
+  The bound keeps the demand inside what the tilts can give sideways (0.6 g at +-0.7 rad), so
+  that the allocation never trades the attitude for an infeasible translation.
+
+Gains by bandwidth (Gao): ``kp = omega_c^2``, ``kd = 2 omega_c`` per channel, with the closed loop's
+``omega_c`` below the actuators' corner (a double integrator behind a lag ``tau`` with a PD is stable
+only for ``kp tau < kd``).
+"""
+
+from typing import Literal, Union
+
+import numpy as np
+
+from ..kernel import controller_law
+from ..linalg import cholesky_solve_into
+from ..numbers import Gain, NonNegativeReal, PositiveReal
+from .base import CompiledController, _Strict, gain_vector
+
+# parameter layout: kp (8), kd (8), observer bandwidth (8), lag factor (8), a_max, v_max
+_KP, _KD, _WO, _BETA, _AMAX, _VMAX = 0, 8, 16, 24, 32, 33
+N_PARAMS = 34
+# state layout: v_hat (8), sigma_hat (8), F_d (8), samples seen
+_V, _SIG, _FD, _SEEN = 0, 8, 16, 24
+N_STATE = 25
+
+#: Default gains (1/s^2 and 1/s per coordinate x, y, z, phi, theta, psi, q1, q2), critically damped:
+#: omega_c 8 rad/s for the translation and the joints, 6 rad/s for the attitude (docs/adrc.md).
+DEFAULT_KP = (64.0, 64.0, 64.0, 36.0, 36.0, 36.0, 64.0, 64.0)
+DEFAULT_KD = (16.0, 16.0, 16.0, 12.0, 12.0, 12.0, 16.0, 16.0)
+
+
+@controller_law
+def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    """The ADRC law (see the module); ``params`` and ``state`` in the layouts ``_KP ...`` and ``_V ...``."""
+    seen = state[_SEEN]
+    work = np.empty(8)
+    a_m = np.empty(8)
+    if seen == 0.0:  # the first sample: the observer starts at the measurement, no disturbance known
+        for i in range(8):
+            state[_V + i] = dxi[i]
+            state[_SIG + i] = 0.0
+    else:
+        # the force delivered over the last sample: the lag states start at the first commands
+        for i in range(8):
+            if seen == 1.0:
+                state[_FD + i] = achieved[i]
+            else:
+                state[_FD + i] += params[_BETA + i] * (achieved[i] - state[_FD + i])
+            work[i] = state[_FD + i] - h[i]
+        cholesky_solve_into(M, work, np.empty((8, 8)), np.empty(8), a_m)
+        for i in range(8):
+            wo = params[_WO + i]
+            v_pred = state[_V + i] + Ts * (a_m[i] + state[_SIG + i])
+            e = dxi[i] - v_pred
+            state[_V + i] = v_pred + 2.0 * wo * Ts * e
+            state[_SIG + i] += wo * wo * Ts * e
+    state[_SEEN] = min(seen + 1.0, 2.0)
+    # the demand: bounded for the translation, linear for the angles and joints
+    a_max, v_max = params[_AMAX], params[_VMAX]
+    w = np.empty(3)
+    norm = 0.0
+    for i in range(3):
+        w[i] = params[_KP + i] / params[_KD + i] * (x1d[i] - xi[i])
+        norm += w[i] * w[i]
+    norm = np.sqrt(norm)
+    scale = v_max / norm if (v_max > 0.0 and norm > v_max) else 1.0
+    u = np.empty(3)
+    norm = 0.0
+    for i in range(3):
+        u[i] = params[_KD + i] * (scale * w[i] + dx1d[i] - dxi[i])
+        norm += u[i] * u[i]
+    norm = np.sqrt(norm)
+    scale = a_max / norm if (a_max > 0.0 and norm > a_max) else 1.0
+    for i in range(3):
+        work[i] = ddx1d[i] + scale * u[i] - state[_SIG + i]
+    for i in range(3, 8):
+        work[i] = (ddx1d[i] + params[_KP + i] * (x1d[i] - xi[i]) + params[_KD + i] * (dx1d[i] - dxi[i])
+                   - state[_SIG + i])
+    for i in range(8):
+        acc = h[i]
+        for j in range(8):
+            acc += M[i, j] * work[j]
+        f_qm[i] = acc
+        s[i] = state[_SIG + i]
+    return 0
+
+
+def lag_time_constants(actuators):
+    """The actuators' time constant per generalized coordinate (8,) (s), as ``time_constant = "auto"`` reads them.
+
+    Every body coordinate is given the slower of the motors' and the servos' time constant, the joints
+    the joints' (0 where a lag is absent). A sideways force or a yaw torque needs the tilts and the rotor
+    speeds together, so no body channel is faster than its slower actuator; giving x, y and yaw the
+    servos' lag alone let the observer take the motors' delay for a disturbance and hold a limit cycle
+    at saturated tilts (the `turn` task on the hardware tier, tuning seeds 1000-1003).
+    """
+    tm, ts = float(actuators.motor_time_constant), float(actuators.servo_time_constant)
+    tj = float(getattr(actuators, "joint_time_constant", 0.0))
+    tb = max(tm, ts)
+    return np.array([tb, tb, tb, tb, tb, tb, tj, tj])
+
+
+class ADRCController(CompiledController):
+    """Computed torque on an extended-state observer of the unknown acceleration (:func:`adrc_law`).
+
+    ``F_QM = M (nu - sigma_hat) + h``; ``sigma_hat`` (8,) the observer's estimate of what the model
+    does not know, logged as the signal ``s``; ``nu`` the bounded demand of the module's docstring.
+
+    Parameters
+    ----------
+    model : tiltquad.dynamics.Dynamics
+    kp : float or array_like (8,)
+        Proportional gains (1/s^2), > 0.
+    kd : float or array_like (8,)
+        Derivative gains (1/s), > 0.
+    observer_bandwidth : float or array_like (8,)
+        omega_o (rad/s), > 0: the observer's double pole.
+    time_constant : float or array_like (8,) or "auto"
+        The actuators' lag per coordinate (s), >= 0, as the observer models it; ``"auto"`` takes the
+        model's robot actuators (:func:`lag_time_constants`).
+    a_max : float
+        Largest translational correction (m/s^2), >= 0 (0: unbounded).
+    v_max : float
+        Largest approach speed the position error asks for (m/s), >= 0 (0: unbounded).
+    """
+
+    law = adrc_law
+
+    class Config(_Strict):
+        """Active disturbance rejection: PD gains kp (1/s^2), kd (1/s), observer bandwidth (rad/s), the
+        actuators' time constants (s, or "auto": the robot's), translational bounds a_max (m/s^2) and
+        v_max (m/s) (docs/adrc.md)."""
+
+        kind: Literal["adrc"] = "adrc"
+        kp: Gain = DEFAULT_KP
+        kd: Gain = DEFAULT_KD
+        observer_bandwidth: Gain = 10.0
+        time_constant: Union[Literal["auto"], NonNegativeReal, tuple[NonNegativeReal, NonNegativeReal,
+                                                                     NonNegativeReal, NonNegativeReal,
+                                                                     NonNegativeReal, NonNegativeReal,
+                                                                     NonNegativeReal, NonNegativeReal]] = "auto"
+        a_max: NonNegativeReal = 5.5
+        v_max: NonNegativeReal = 1.0
+
+    @classmethod
+    def from_config(cls, config, model, base_dir=None):
+        return cls(model, kp=config.kp, kd=config.kd, observer_bandwidth=config.observer_bandwidth,
+                   time_constant=config.time_constant, a_max=config.a_max, v_max=config.v_max)
+
+    def __init__(self, model, kp=DEFAULT_KP, kd=DEFAULT_KD, observer_bandwidth=10.0, time_constant="auto",
+                 a_max=5.5, v_max=1.0):
+        self.kp = gain_vector(kp, "controller.kp")
+        self.kd = gain_vector(kd, "controller.kd")
+        self.observer_bandwidth = gain_vector(observer_bandwidth, "controller.observer_bandwidth")
+        if isinstance(time_constant, str):
+            if time_constant != "auto":
+                raise ValueError(f"controller.time_constant: a number, 8 numbers or 'auto', got {time_constant!r}")
+            tau = lag_time_constants(model.robot.actuators)
+        else:
+            tau = np.broadcast_to(np.asarray(time_constant, dtype=float), (8,)).copy()
+        if not (np.all(np.isfinite(tau)) and np.all(tau >= 0)):
+            raise ValueError(f"controller.time_constant: must be finite and >= 0, got {tau.tolist()}")
+        for name, value in (("a_max", a_max), ("v_max", v_max)):
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"controller.{name}: must be finite and >= 0, got {value}")
+        self.time_constant = tau
+        self.a_max, self.v_max = float(a_max), float(v_max)
+        self._tau = tau
+        super().__init__(model, params=self._params(1e-3), state=np.zeros(N_STATE))
+
+    def _params(self, sample_time):
+        beta = np.where(self._tau > 0, -np.expm1(-sample_time / np.where(self._tau > 0, self._tau, 1.0)), 1.0)
+        return np.concatenate([self.kp, self.kd, self.observer_bandwidth, beta, [self.a_max, self.v_max]])
+
+    def reset(self, sample_time):
+        super().reset(sample_time)
+        self.params[:] = self._params(self.sample_time)
+
+    @property
+    def disturbance(self):
+        """The observer's estimate sigma_hat (8,) (m/s^2, rad/s^2)."""
+        return self.state[_SIG:_SIG + 8]

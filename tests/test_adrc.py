@@ -1,0 +1,238 @@
+"""The active disturbance rejection law (control/adrc.py) tested as physics: its observer against the analytic
+response of its double pole, its lag model against a lagged plant, its bounded demand, and in closed loop on
+the robot: an unknown constant force and a payload cancelled, the realistic scenarios flown, both paths equal."""
+
+import tomllib
+from importlib import resources
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from tiltquad.assemble import run_scenario, tabulate_reference
+from tiltquad.config import scenario_from_dict
+from tiltquad.control import ADRCController, CONTROLLERS
+from tiltquad.control.adrc import lag_time_constants
+from tiltquad.reference import ReferenceSample
+
+MASS = np.diag([2.0, 2.0, 2.0, 0.03, 0.03, 0.05, 0.01, 0.004])  # kg, kg m^2: a diagonal stand-in for M
+
+
+class _Model:
+    """A model of constant M and h = 0: the plant is eight decoupled double integrators."""
+
+    robot = None
+
+    def mass_and_bias(self, xi, dxi):
+        return MASS, np.zeros(8)
+
+
+def _hold(n=8):
+    return ReferenceSample(np.zeros(n), np.zeros(n), np.zeros(n))
+
+
+def _fly(law, d, seconds, Ts=1e-3, tau=0.0, ref=None):
+    """Close ``law`` on ``M dv/dt = F_delivered + d`` (exact for piecewise-constant F), the delivered force a
+    first-order lag ``tau`` of the command; returns the times and the observer's estimates (k, 8)."""
+    law.reset(Ts)
+    xi, v = np.zeros(8), np.zeros(8)
+    Minv = np.linalg.inv(MASS)
+    f_del, achieved = None, None
+    sig = []
+    beta = 1.0 if tau == 0 else -np.expm1(-Ts / tau)
+    for k in range(int(round(seconds / Ts))):
+        out = law.compute(k * Ts, xi, v, ref or _hold(), achieved=achieved)
+        f_del = out.f_qm.copy() if f_del is None else f_del + beta * (out.f_qm - f_del)
+        a = Minv @ (f_del + d)
+        xi, v = xi + Ts * v + 0.5 * Ts * Ts * a, v + Ts * a
+        achieved = out.f_qm  # what the commands achieve: the commands themselves (no limits)
+        sig.append(law.disturbance.copy())
+    return np.arange(1, len(sig) + 1) * Ts, np.array(sig)
+
+
+def test_the_observer_converges_to_a_constant_force_with_its_double_pole():
+    # sigma_hat of a step d, the loop closed: the estimation error is that of (s + w_o)^2, so
+    # 1 - sigma_hat/sigma = (1 + w_o t) exp(-w_o t), whatever the PD does meanwhile
+    wo = 10.0
+    law = ADRCController(_Model(), observer_bandwidth=wo, time_constant=0.0)
+    d = np.array([3.0, -2.0, 1.0, 0.05, -0.05, 0.02, 0.01, -0.01])  # N, N m
+    t, sig = _fly(law, d, 1.0)
+    truth = np.linalg.solve(MASS, d)
+    for tt in (0.1, 0.2, 0.5):
+        k = int(round(tt * 1000)) - 1
+        predicted = (1.0 + wo * tt) * np.exp(-wo * tt)
+        np.testing.assert_allclose(1.0 - sig[k] / truth, predicted, atol=0.02)
+    np.testing.assert_allclose(sig[-1], truth, rtol=1e-3)
+
+
+def test_a_faster_observer_converges_faster():
+    d = np.full(8, 0.5)
+    errors = []
+    for wo in (5.0, 10.0, 20.0):
+        law = ADRCController(_Model(), observer_bandwidth=wo, time_constant=0.0)
+        _, sig = _fly(law, d, 0.3)
+        errors.append(np.abs(sig[-1] - np.linalg.solve(MASS, d)).max())
+    assert errors[0] > errors[1] > errors[2]
+
+
+def test_the_lag_model_keeps_the_actuators_lag_out_of_the_disturbance():
+    # a lagged plant and no disturbance at all: an observer that models the lag sees (almost) nothing
+    # while the PD moves the robot to a new position; one that takes the commands as delivered sees the lag
+    ref = ReferenceSample(np.array([0.5, 0, 0, 0.2, 0, 0, 0.1, 0]), np.zeros(8), np.zeros(8))
+    tau = 0.05
+    modelled = ADRCController(_Model(), time_constant=tau)
+    blind = ADRCController(_Model(), time_constant=0.0)
+    _, sig_m = _fly(modelled, np.zeros(8), 1.0, tau=tau, ref=ref)
+    _, sig_b = _fly(blind, np.zeros(8), 1.0, tau=tau, ref=ref)
+    peak_m, peak_b = np.abs(sig_m).max(axis=0), np.abs(sig_b).max(axis=0)
+    assert np.all(peak_m[[0, 3, 6]] < 1e-6 * (1.0 + peak_b[[0, 3, 6]]))
+    assert np.all(peak_b[[0, 3, 6]] > 0.1)
+
+
+def test_the_translational_demand_is_bounded_and_keeps_its_direction():
+    law = ADRCController(_Model(), time_constant=0.0, a_max=2.0, v_max=0.5)
+    law.reset(1e-3)
+    far = ReferenceSample(np.array([30.0, -40.0, 0, 0, 0, 0, 0, 0]), np.zeros(8), np.zeros(8))
+    out = law.compute(0.0, np.zeros(8), np.zeros(8), far)
+    a = np.linalg.solve(MASS, out.f_qm)[:3]  # h = 0 and no disturbance known yet: F = M nu
+    assert np.linalg.norm(a) == pytest.approx(2.0)
+    np.testing.assert_allclose(a / np.linalg.norm(a), [0.6, -0.8, 0.0], atol=1e-12)
+    # near the target the bound is inactive: the demand is the PD's
+    near = ReferenceSample(np.array([0.01, 0, 0, 0, 0, 0, 0, 0]), np.zeros(8), np.zeros(8))
+    out = law.compute(1e-3, np.zeros(8), np.zeros(8), near)
+    assert np.linalg.solve(MASS, out.f_qm)[0] == pytest.approx(law.kp[0] * 0.01)
+
+
+def test_auto_time_constants_are_the_slower_actuator_of_the_body_and_the_joints_own():
+    acts = SimpleNamespace(motor_time_constant=0.094, servo_time_constant=0.048, joint_time_constant=0.02)
+    np.testing.assert_array_equal(lag_time_constants(acts), [0.094] * 6 + [0.02] * 2)
+
+
+def test_bad_parameters_are_refused_naming_the_field():
+    with pytest.raises(ValueError, match="controller.time_constant"):
+        ADRCController(_Model(), time_constant=-1.0)
+    with pytest.raises(ValueError, match="controller.a_max"):
+        ADRCController(_Model(), time_constant=0.0, a_max=float("nan"))
+    with pytest.raises(ValueError, match="controller.kp"):
+        ADRCController(_Model(), time_constant=0.0, kp=[1.0] * 7)
+
+
+# --- in closed loop on the robot -------------------------------------------------------------------------
+
+HARDWARE = {"w_min": 100.0, "w_max": 900.0, "motor_time_constant": 0.0942, "alpha_min": -0.7, "alpha_max": 0.7,
+            "tilt_rate_max": 10.9, "servo_time_constant": 0.048, "torque_max": [1.7, 1.7], "joint_time_constant": 0.048}
+
+FAST = {"w_min": 100.0, "w_max": 900.0, "motor_time_constant": 0.03, "alpha_min": -0.7, "alpha_max": 0.7,
+        "tilt_rate_max": 5.0, "servo_time_constant": 0.02, "torque_max": [1.5, 1.5]}
+
+
+def _hover(controller, duration=6.0, **sections):
+    data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("paper-stabilization.toml").read_text())
+    data.update(duration=duration, controller=controller, allocation={"method": "constrained"})
+    data["robot"] = {"actuators": HARDWARE}
+    xi = [0.0, 0.0, -8.0, 0.0, 0.0, 0.0, 3 * np.pi / 4, np.pi / 2]
+    data["initial"] = {"xi": xi}
+    data["reference"] = {"kind": "setpoint", "xi": xi}
+    data.update(sections)
+    return scenario_from_dict(data, "test")
+
+
+def test_an_unknown_constant_force_is_cancelled_within_a_few_actuator_time_constants():
+    # a constant 2 N push along x from the start, on the hardware tier's actuators (94 ms rotors, 48 ms
+    # servos): the BC holds a steady offset, the ADRC's observer takes the force out
+    from tiltquad.dynamics import Dynamics
+
+    wind = {"kind": "constant", "force": [2.0, 0.0, 0.0]}
+    sc = _hover({"kind": "adrc"}, wind=wind)
+    adrc = run_scenario(sc)
+    bc = run_scenario(_hover({"kind": "bc"}, wind=wind))
+    assert adrc.ok and bc.ok
+    late = adrc.t >= 1.0  # about 10 rotor time constants
+    e_adrc = np.abs(adrc.xi[late, :3] - adrc.x1d[late, :3]).max()
+    e_bc = np.abs(bc.xi[late, 0] - bc.x1d[late, 0]).min()
+    assert e_adrc < 1e-3 and e_bc > 20 * e_adrc, (e_adrc, e_bc)
+    # the estimate is the force seen through the model: sigma = M^-1 [2 N, 0, ...]
+    M, _ = Dynamics(sc.robot).mass_and_bias(adrc.xi[-1], adrc.dxi[-1])
+    expected = np.linalg.solve(M, np.array([2.0, 0, 0, 0, 0, 0, 0, 0]))
+    np.testing.assert_allclose(adrc.s[-1, :3], expected[:3], rtol=0.05, atol=0.01)
+
+
+def test_a_payload_at_the_tool_is_cancelled_on_the_hardware_tier():
+    # 200 g picked up at 1 s in still air, unknown to both laws: the BC's joints sag by more than a radian
+    # (no integral action), the ADRC's observer takes the payload's weight out of every channel
+    payload, still = {"mass": 0.2, "t_attach": 1.0}, {"kind": "none"}
+    adrc = run_scenario(_hover({"kind": "adrc"}, duration=5.0, payload=payload, wind=still))
+    bc = run_scenario(_hover({"kind": "bc"}, duration=5.0, payload=payload, wind=still))
+    assert adrc.ok and bc.ok, (adrc.message, bc.message)
+    late = adrc.t >= 4.0
+    assert np.abs(adrc.xi[late, :3] - adrc.x1d[late, :3]).max() < 1e-3
+    assert np.abs(adrc.xi[late, 6:8] - adrc.x1d[late, 6:8]).max() < 0.01
+    assert np.abs(bc.xi[late, 6:8] - bc.x1d[late, 6:8]).max() > 0.5
+
+
+@pytest.mark.parametrize("name", ["realistic-stabilization", "realistic-tracking"])
+def test_the_shipped_realistic_scenarios_fly_the_adrc_to_the_end(name):
+    from tiltquad import scenarios
+
+    sc = scenarios.load(name)
+    assert sc.controller.kind == "adrc"
+    result = run_scenario(sc)
+    assert result.ok, result.message
+
+
+def test_both_paths_agree_with_lags_noise_payload_contact_and_a_force_loop():
+    data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-push.toml").read_text())
+    data.update(duration=4.0, controller={"kind": "adrc"}, wind={"kind": "dryden", "intensity": "light", "altitude": 8.0})
+    data["robot"] = {"actuators": {**FAST, "joint_time_constant": 0.01}}
+    data["allocation"] = {"method": "constrained"}
+    data["sensing"] = {"noise_xi": 0.001, "noise_dxi": 0.01, "delay": 2, "noise_force": 0.1}
+    data["force_control"] = {**data.get("force_control", {}), "kind": "hybrid", "kp": 0.0, "ki": 5.0, "kv": 0.0}
+    data["payload"] = {"mass": 0.05, "t_attach": 3.5}
+    data["seed"] = 7  # the turbulence and the noise: one draw for both paths
+    sc = scenario_from_dict(data, "test")
+    table = tabulate_reference(sc)
+    fast = run_scenario(sc, reference=table, backend="compiled")
+    slow = run_scenario(sc, reference=table, backend="python")
+    assert fast.status == slow.status and fast.samples == slow.samples, (fast.message, slow.message)
+    assert fast.ok, fast.message
+    assert np.max(np.abs(fast.f_contact)) > 1.0  # it touched
+    for name in ("xi", "dxi", "s", "f_qm", "f_qm_achieved", "w_act", "alpha_act", "tau_act", "f_contact"):
+        a, b = getattr(fast, name), getattr(slow, name)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-7 * max(1.0, np.abs(b).max()), err_msg=name)
+
+
+def test_the_law_is_given_its_own_share_of_what_was_achieved_when_a_force_loop_adds_to_it():
+    from tiltquad.control import Controller, ControlOutput
+
+    seen = []
+
+    class Recorder(Controller):
+        def __init__(self, model):
+            super().__init__(model)
+            self.inner = ADRCController(model)
+
+        def reset(self, sample_time):
+            super().reset(sample_time)
+            self.inner.reset(sample_time)
+
+        def compute(self, t, xi, dxi, ref, achieved=None):
+            seen.append(None if achieved is None else np.array(achieved))
+            return self.inner.compute(t, xi, dxi, ref, achieved=achieved)
+
+    data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-push.toml").read_text())
+    data.update(duration=3.5, controller={"kind": "adrc"})
+    sc = scenario_from_dict(data, "test")
+    from tiltquad.assemble import simulation_arguments
+    from tiltquad.dynamics import Dynamics
+    from tiltquad.sim import simulate
+
+    kwargs = simulation_arguments(sc, controller=Recorder(Dynamics(sc.robot)))
+    result = simulate(backend="python", **kwargs)
+    assert result.ok
+    total = result.f_qm_achieved
+    law_share = np.array(seen[1:len(total)])
+    pushed = total[:-1] - law_share  # what the force loop added at each sample
+    touching = np.abs(pushed).max(axis=1) > 0
+    assert touching.any() and not touching[:100].any()
+    # without a force loop's push the two are the same
+    np.testing.assert_array_equal(law_share[~touching], total[:-1][~touching])
