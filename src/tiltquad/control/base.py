@@ -50,8 +50,10 @@ class Controller(ABC):
     - ``compute`` may take a keyword argument ``achieved``: the generalized force
       (8,) the actuators could achieve at the previous sample (the allocation's
       commands after the actuator limits, mapped back with the attitude the
-      controller measured); None at the first sample. A ``compute`` without that
-      argument is called without it: an anti-windup scheme needs it, other laws not.
+      controller measured), less what a force loop added to the law's output at that
+      sample (the law is given its own share); None at the first sample. A ``compute``
+      without that argument is called without it: an anti-windup scheme or a
+      disturbance observer needs it, other laws not.
     - The output is held (zero-order hold) until the next sample; the
       simulator allocates it to rotor speeds, tilts and joint torques.
     - A controller reads the robot only through the model it was given
@@ -113,7 +115,7 @@ class CompiledController(Controller):
     controller measures (m, rad; m/s, rad/s); ``x1d, dx1d, ddx1d`` (8,) the reference;
     ``M`` (8, 8) and ``h = V dxi + G`` (8,) of the controller's model at the measured state
     (kg, kg m, kg m^2; N, N m); ``achieved`` (8,) the generalized force the actuators could
-    achieve at the previous sample (zeros at the first); ``params`` (p,) the law's constants;
+    achieve at the previous sample, less a force loop's push (zeros at the first); ``params`` (p,) the law's constants;
     ``state`` (m,) its own state, updated in place; outputs ``f_qm`` (8,) F_QM (N, N m) and ``s``
     (8,) a signal to log (the sliding variable, or NaN). It returns 0, or non-zero to stop the
     run as failed. Everything is in the paper's coordinate order; it must not raise.

@@ -143,6 +143,8 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
     n_rows = L_xi.shape[0]
     h = Ts / substeps
     done = k_begin
+    pushed = np.zeros(8)  # what the force loop added to the law's F_QM this sample
+    total = np.empty(8)  # the F_QM the commands achieve (logged); the law is given its own share of it
     for k in range(k_begin, k_end + 1):
         tk = k * Ts
         for i in range(8):
@@ -203,15 +205,20 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
                               s_log)
             if failed == LAW_RAISED:
                 return _LAW_RAISED, done
+            for i in range(8):
+                pushed[i] = 0.0
             if force_on and force_state[S_LATCHED] != 0.0:  # the tool's Jacobian at the measured state, by the
                 # controller's model (force_action_into uses it from the first contact on)
                 for i in range(8):
                     qm[P[i]] = xm[i]
+                    pushed[i] = f_qm[i]
                 tool_jacobian_into(ctrl_par, qm, 0, pE, JE)
                 for i in range(3):
                     for j in range(8):
                         JP[i, j] = JE[i, P[j]]
                 force_action_into(force_params, force_state, dxm, f_m, JP, f_qm)
+                for i in range(8):
+                    pushed[i] = f_qm[i] - pushed[i]
             if mode == RESIDUAL:
                 for i in range(8):
                     f_qm[i] += command[i]
@@ -252,7 +259,9 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
         # next sample) and what the actuators deliver now (the plant's rotors, true attitude) ---
         rotor_wrench_into(ctrl_A_c, w_cmd, a_cmd, fw, wrench_ach)
         generalized_force_into(euler_matrix(xm[3], xm[4], xm[5]), (-np.sin(xm[5]), np.cos(xm[5]), 0.0), wrench_ach,
-                               tau_cmd, achieved)
+                               tau_cmd, total)
+        for i in range(8):
+            achieved[i] = total[i] - pushed[i]
         rotor_wrench_into(A_c, w_del, a_del, fw, wrench_del)
         generalized_force_into(body_rotation(fr), theta_axis(fr), wrench_del, tau_del, f_del)
         # --- log ---
@@ -270,7 +279,7 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
             L_e1[row, i] = r_x[i] - xi[i]
             L_s[row, i] = s_log[i]
             L_fqm[row, i] = f_qm[i]
-            L_fach[row, i] = achieved[i]
+            L_fach[row, i] = total[i]
             L_fdel[row, i] = f_del[i]
         for i in range(6):
             L_fq[row, i] = wrench[i]

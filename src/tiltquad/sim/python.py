@@ -79,8 +79,11 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             else:
                 out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref)
             f_qm = np.asarray(out.f_qm, dtype=float)
+            pushed = None  # what the force loop adds to the law's F_QM
             if force_control is not None and force_control.active and f_qm.shape == (8,):
+                f_law = f_qm.copy()
                 f_qm = force_control.act(dxi_m, f_m, controller.model.tool_jacobian(xi_m)[1], f_qm)
+                pushed = f_qm - f_law
             if getattr(controller, "code", 0) == LAW_RAISED:
                 status, message = stop_message(Stop.LAW_RAISED, t[k])
                 break
@@ -101,9 +104,11 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             tau_d = acts.torque(y[16:], tau_l) if lagged else tau_l
             # what the commands achieve (the controller's model, measured attitude; fed back at the next
             # sample) and what the actuators deliver now (the plant's rotors, true attitude)
-            achieved = generalized_force(xi_m, ctrl_actuation.wrench(w_l, alpha_l), tau_l)
+            total = generalized_force(xi_m, ctrl_actuation.wrench(w_l, alpha_l), tau_l)
+            # the law is given its own share: a force loop's push is not the law's to condition or observe
+            achieved = total if pushed is None else total - pushed
             delivered = generalized_force(xi, plant.actuation.wrench(w_d, alpha_d), tau_d)
-            log_row.update(f_qm_achieved=achieved, f_qm_delivered=delivered, sat_w=sat[0], sat_alpha=sat[1], sat_tau=sat[2],
+            log_row.update(f_qm_achieved=total, f_qm_delivered=delivered, sat_w=sat[0], sat_alpha=sat[1], sat_tau=sat[2],
                            alloc_status=getattr(allocation, "status", 0))
             log_row.update(w_act=w_d, alpha_act=alpha_d, tau_act=tau_d, xi=xi, dxi=dxi, x1d=ref.x1d, dx1d=ref.dx1d,
                            ddx1d=ref.ddx1d, e1=ref.x1d - xi, f_qm=f_qm, f_q=wrench, tau=tau, w=w, alpha=alpha,
