@@ -37,7 +37,7 @@ from enum import IntEnum
 from typing import Literal, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, StrictBool, field_validator
+from pydantic import BaseModel, ConfigDict, field_validator
 
 from ..kernel import contiguous, kernel
 from ..numbers import NonNegativeReal, PositiveReal, Vec3, unit_vector
@@ -51,10 +51,9 @@ class ForceMode(IntEnum):
     ADMITTANCE = 2
 
 
-#: Offsets into the parameter array (13,) of :func:`pack_force`.
+#: Offsets into the parameter array (11,) of :func:`pack_force`.
 P_MODE, P_NORMAL, P_FD, P_KP, P_KI, P_KV, P_THRESHOLD, P_LIMIT, P_MASS, P_DAMPING = 0, 1, 4, 5, 6, 7, 8, 9, 10, 11
-P_REACTION = 12
-N_PARAMS = 13
+N_PARAMS = 12
 #: Offsets into the state array (4,): in contact (latched), the force error's integral (N s), the
 #: admittance offset (m) and its rate (m/s).
 S_LATCHED, S_INTEGRAL, S_OFFSET, S_RATE = 0, 1, 2, 3
@@ -63,7 +62,7 @@ _HYBRID, _ADMITTANCE = int(ForceMode.HYBRID), int(ForceMode.ADMITTANCE)
 
 
 class ForcePack(NamedTuple):
-    """The force loop as the compiled loop holds it: ``params`` (13,) and ``state`` (4,) (updated in place)."""
+    """The force loop as the compiled loop holds it: ``params`` (12,) and ``state`` (4,) (updated in place)."""
 
     params: np.ndarray
     state: np.ndarray
@@ -111,13 +110,12 @@ def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
 @kernel(inline=True)
 def force_action_into(params, state, dxm, f_m, J, f_qm):
     """After the position law, in contact: rows 3-7 of ``J^T (-f_m)`` added to ``f_qm`` (8,) N, N m (the
-    attitude and the arm hold the measured force's reaction; unless ``hold_reaction`` is off) and, hybrid, the push along ``-n`` to its
+    attitude and the arm hold the measured force's reaction) and, hybrid, the push along ``-n`` to its
     rows 0-2 (see the module). ``J`` (3, 8): the tool tip's Jacobian at the measured state (paper order)."""
     if state[S_LATCHED] == 0.0:
         return
-    if params[P_REACTION] != 0.0:
-        for j in range(3, 8):
-            f_qm[j] -= J[0, j] * f_m[0] + J[1, j] * f_m[1] + J[2, j] * f_m[2]
+    for j in range(3, 8):
+        f_qm[j] -= J[0, j] * f_m[0] + J[1, j] * f_m[1] + J[2, j] * f_m[2]
     if int(params[P_MODE]) == _HYBRID:
         nx, ny, nz = params[P_NORMAL], params[P_NORMAL + 1], params[P_NORMAL + 2]
         fd = params[P_FD]
@@ -140,10 +138,7 @@ class ForceControlConfig(_Strict):
     ``normal`` (3,): the surface's outward normal in F_W (normalised); ``setpoint`` the normal force to
     hold (N); hybrid gains ``kp`` (1), ``ki`` (1/s), ``kv`` (N s/m), ``contact_threshold`` (N),
     ``integral_limit`` (N); admittance ``mass`` (kg) and ``damping`` (N s/m); ``transient`` (s) after
-    the first contact that the force metrics leave out; ``hold_reaction`` whether the loop adds the
-    measured force's reaction to the attitude's and joints' F_QM (off for a law that observes it
-    itself, such as ``adrc``: through lagged joint servos the added reaction is a delayed copy of
-    the contact's friction, which the hardware tier showed to drive the elbow unstable)."""
+    the first contact that the force metrics leave out."""
 
     kind: Literal["none", "hybrid", "admittance"] = "none"
     normal: Vec3 = (-1.0, 0.0, 0.0)
@@ -157,7 +152,6 @@ class ForceControlConfig(_Strict):
     damping: PositiveReal = 5.0
     #: Seconds after the first contact that the metrics leave out (the impact and its transient).
     transient: NonNegativeReal = 1.0
-    hold_reaction: StrictBool = True
 
     @field_validator("normal")
     @classmethod
@@ -172,14 +166,13 @@ class ForceControlConfig(_Strict):
 
 
 def pack_force(config):
-    """The parameter array (13,) of a :class:`ForceControlConfig`."""
+    """The parameter array (12,) of a :class:`ForceControlConfig`."""
     p = np.zeros(N_PARAMS)
     p[P_MODE] = int({"none": ForceMode.NONE, "hybrid": ForceMode.HYBRID, "admittance": ForceMode.ADMITTANCE}[config.kind])
     p[P_NORMAL:P_NORMAL + 3] = config.unit_normal
     p[P_FD], p[P_KP], p[P_KI], p[P_KV] = config.setpoint, config.kp, config.ki, config.kv
     p[P_THRESHOLD], p[P_LIMIT] = config.contact_threshold, config.integral_limit
     p[P_MASS], p[P_DAMPING] = config.mass, config.damping
-    p[P_REACTION] = 1.0 if config.hold_reaction else 0.0
     return p
 
 
