@@ -236,3 +236,36 @@ def test_the_law_is_given_its_own_share_of_what_was_achieved_when_a_force_loop_a
     assert touching.any() and not touching[:100].any()
     # without a force loop's push the two are the same
     np.testing.assert_array_equal(law_share[~touching], total[:-1][~touching])
+
+
+def _push_on_hardware(joint_kp, joint_kd, duration=8.0):
+    data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-push.toml").read_text())
+    data.update(duration=duration, wind={"kind": "none"}, allocation={"method": "constrained"})
+    data["controller"] = {"kind": "adrc", "kp": [64, 64, 64, 36, 36, 36, joint_kp, joint_kp],
+                          "kd": [16, 16, 16, 12, 12, 12, joint_kd, joint_kd]}
+    data["robot"] = {"actuators": HARDWARE}
+    data["force_control"] = {**data["force_control"], "kind": "hybrid", "setpoint": 6.0, "kp": 0.0, "ki": 5.0,
+                             "kv": 20.0}
+    sc = scenario_from_dict(data, "test")
+    return sc, run_scenario(sc)
+
+
+def test_a_tool_pressing_on_a_wall_behind_lagged_joint_servos_needs_the_joint_damping_the_routh_bound_asks():
+    # Pressing with f_n along a straight arm is a column under load: the elbow sees a negative stiffness
+    # of about f_n L2 (N m/rad). Behind a torque lag tau_j the elbow's loop tau_j I s^3 + I s^2 +
+    # (kd I - f_n L2 tau_j) s + kp I is stable only for kd > tau_j (kp + f_n L2 / I) (docs/adrc.md):
+    # about 15 1/s here for the attitude-like gains (64, 16), which sit on the bound, against the
+    # default (100, 50) with a margin of 2.5
+    from tiltquad.metrics import contact_metrics
+
+    sc, stiff = _push_on_hardware(100.0, 50.0)
+    _, soft = _push_on_hardware(64.0, 16.0)
+    assert stiff.ok, stiff.message
+    good = contact_metrics(sc, stiff)
+    assert good["contact_losses"] == 0 and good["force_rms_error_n"] < 0.3, good
+    late = stiff.t >= 4.0
+    assert np.abs(stiff.xi[late, 7] - stiff.x1d[late, 7]).max() < 0.05
+    # the under-damped elbow folds: contact lost or the run stopped, and a large elbow error
+    bad_elbow = np.abs(soft.xi[:, 7] - soft.x1d[:, 7]).max()
+    assert bad_elbow > 0.3, bad_elbow
+    assert not soft.ok or contact_metrics(sc, soft)["contact_losses"] > 0

@@ -2,8 +2,9 @@
 
     .venv/bin/python tools/benchmark_table.py [--out DIR] [--jobs N]
 
-runs ``tiltquad benchmark`` with the shipped controllers (BC, BSTSMC, the conditioned BSTSMC, SMC; the
-contact tasks with the default hybrid loop around each) on suite v1's default seeds into DIR (default
+runs ``tiltquad benchmark`` with the shipped controllers (BC, BSTSMC, the conditioned BSTSMC, SMC, the
+contact tasks with the default hybrid loop around each; and the ADRC as examples/adrc-benchmark.toml
+gives it, with its own hybrid loop's gains) on suite v1's default seeds into DIR (default
 bench-shipped/; resumable), then replaces the text between the table markers of docs/benchmark.md with
 the report's ranked tables. Nothing in the table is typed by hand.
 """
@@ -13,7 +14,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CONTROLLERS = ["bc", "bstsmc", "bstsmc-conditioned", "smc"]
+CONTROLLERS = ["bc", "bstsmc", "bstsmc-conditioned", "smc", "examples/adrc-benchmark.toml"]  # relative to ROOT
 BEGIN, END = "<!-- benchmark table: begin -->", "<!-- benchmark table: end -->"
 
 
@@ -26,6 +27,9 @@ def main():
     from tiltquad.benchmark.report import outcome_table, ranked_tables
     from tiltquad.report.document import _markdown
 
+    import os
+
+    os.chdir(ROOT)  # the controller file is named relative to the repository, as the command below shows it
     plan = BenchmarkPlan(CONTROLLERS)
     summary = run(plan, args.out, jobs=args.jobs)
     command = "tiltquad benchmark " + " ".join(f"--controller {c}" for c in CONTROLLERS) + " --out DIR"

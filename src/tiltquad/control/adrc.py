@@ -44,10 +44,11 @@ N_PARAMS = 34
 _V, _SIG, _FD, _SEEN = 0, 8, 16, 24
 N_STATE = 25
 
-#: Default gains (1/s^2 and 1/s per coordinate x, y, z, phi, theta, psi, q1, q2), critically damped:
-#: omega_c 8 rad/s for the translation and the joints, 6 rad/s for the attitude (docs/adrc.md).
-DEFAULT_KP = (64.0, 64.0, 64.0, 36.0, 36.0, 36.0, 64.0, 64.0)
-DEFAULT_KD = (16.0, 16.0, 16.0, 12.0, 12.0, 12.0, 16.0, 16.0)
+#: Default gains (1/s^2 and 1/s per coordinate x, y, z, phi, theta, psi, q1, q2): critically damped
+#: with omega_c 8 rad/s for the translation and 6 rad/s for the attitude; the joints overdamped
+#: (kd > tau_j (kp + f_n L / I): a tool pressing on a wall behind lagged joint servos, docs/adrc.md).
+DEFAULT_KP = (64.0, 64.0, 64.0, 36.0, 36.0, 36.0, 100.0, 100.0)
+DEFAULT_KD = (16.0, 16.0, 16.0, 12.0, 12.0, 12.0, 50.0, 50.0)
 
 
 @controller_law
