@@ -10,7 +10,7 @@ excluded) through
     with Pinocchio's;
   - python: our step-by-step loop calling Pinocchio;
   - compiled: the whole loop in Numba (warm, best of R);
-the realistic tracking run (limits, lags, Dryden, payload; BC) with the pseudo-inverse
+the realistic tracking run (limits, lags, Dryden, payload; BC, and the ADRC as shipped) with the pseudo-inverse
 allocation on both paths and with the constrained allocation (a QP per sample) compiled, the helix IK reference (Python and compiled), a batch of stabilization runs on 2 workers
 that keeps only metrics (with its peak memory, in a fresh process), and the memory of one
 run's logs. Ratios are against the same run in this process.
@@ -176,6 +176,7 @@ def main():
     base = scenarios.load("realistic-tracking").model_copy(update={"controller": BCConfig()})
     real_table = tabulate_reference(base)
     real = {m: base.model_copy(update={"allocation": ALLOCATIONS[m].Config()}) for m in ("pinv", "constrained")}
+    real["adrc"] = scenarios.load("realistic-tracking")  # as shipped: the ADRC, the constrained allocation
     real_best = {}
     for m, sc in real.items():
         run_scenario(sc.model_copy(update={"duration": 0.1}), reference=real_table)
@@ -213,6 +214,8 @@ def main():
     line("realistic tracking, BC, pinv: compiled (warm, best)", real_best["pinv"], sim, "1x")
     line("realistic tracking, constrained: compiled (warm, best)", real_best["constrained"], sim,
          f"{real_best['constrained'] / real_best['pinv']:.2f}x")
+    line("realistic tracking, ADRC, constrained: compiled (warm, best)", real_best["adrc"], sim,
+         f"{real_best['adrc'] / real_best['pinv']:.2f}x")
     line("IK reference of the helix, Python (22501 samples)", ik_py, 0, f"{ik_py / ik_fast:.0f}x")
     line("IK reference of the helix, compiled", ik_fast, 0, "1x")
     line("tracking with its IK reference, compiled", best + ik_fast, sim)

@@ -93,7 +93,7 @@ def test_a_zero_residual_is_the_controllers_own_run_exactly(repeat):
     at every step equals run_scenario's with the episode's seed, bit for bit, up to the crash the
     paper's BSTSMC meets under those limits, which terminates the episode at the same sample."""
     scenario = scenarios.load("realistic-tracking").with_changes(  # flown by the paper's plain law, not the
-        duration=8.0, rms_windows=[], controller={"anti_windup": "none"})  # file's conditioned one: it crashes
+        duration=8.0, rms_windows=[], controller={"kind": "bstsmc", "anti_windup": "none"})  # file's ADRC: it crashes
     env = TiltquadEnv(scenario, action_repeat=repeat, max_position_error=1e3)  # on to the crash
     _, info = env.reset(seed=3)
     result = run_scenario(scenario, rng=np.random.default_rng(info["episode_seed"]))

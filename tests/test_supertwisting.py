@@ -140,8 +140,8 @@ def realistic_conditioned():
 
     out = {}
     for name in ("realistic-stabilization", "realistic-tracking"):
-        sc = scenarios.load(name)  # as shipped: flown by the conditioned BSTSMC
-        assert sc.controller == BSTSMCConfig(k1=8.0, rho1=14.5, rho2=100.0, anti_windup="conditioned")
+        # the shipped files fly the ADRC (tests/test_adrc.py); here the conditioned BSTSMC, which flew them before
+        sc = scenarios.load(name).model_copy(update={"controller": BSTSMCConfig(anti_windup="conditioned")})
         table = tabulate_reference(sc)
         for wind in (True, False):
             run = sc if wind else sc.model_copy(update={"wind": NoWindConfig()})
@@ -149,7 +149,7 @@ def realistic_conditioned():
     return out
 
 
-def test_the_shipped_realistic_scenarios_fly_as_shipped_and_settle_after_the_pick_up(realistic_conditioned):
+def test_the_conditioned_bstsmc_flies_the_realistic_scenarios_and_settles_after_the_pick_up(realistic_conditioned):
     from tiltquad.metrics import settling_after
 
     for (name, wind), (sc, res) in realistic_conditioned.items():
@@ -173,3 +173,31 @@ def test_the_variants_agree_on_both_paths():
         assert fast.status == slow.status and fast.samples == slow.samples
         # the parity the BSTSMC has everywhere: its gain near S = 0 amplifies the paths' rounding
         np.testing.assert_allclose(fast.xi, slow.xi, rtol=0, atol=1e-7)
+
+
+def test_the_full_map_conditioning_puts_the_x_shortfall_into_the_pitch_integral_on_the_1_m_step():
+    # docs/supertwisting.md: on the realistic 1 m step the conditioned law's pitch runs to the singularity
+    # because the conditioning maps the x channel's shortfall through M^-1 into the pitch channel's
+    # integral; conditioning each channel on its own force shortfall does not. A user-compiled copy of
+    # the law does both (mode 1: the shipped map, which it reproduces; mode 2: per channel).
+    from pathlib import Path
+
+    from tiltquad import study
+    from tiltquad.assemble import make_controller, run_scenario
+    from tiltquad.dynamics import Dynamics
+
+    law = str(Path(__file__).parent / "data" / "bstsmc_conditioning.py") + ":bstsmc_conditioning"
+    base = study._decoupling_scenario("realistic", "translate", "bstsmc-conditioned")
+    shipped = run_scenario(base)
+    assert shipped.status == "singularity"
+    z_theta, runs = {}, {}
+    for mode in (1.0, 2.0):
+        changes = {"kind": "compiled", "law": law, "params": [8.0] * 8 + [14.5, 100.0, mode], "state": [0.0] * 105}
+        short = base.with_changes(duration=0.01, controller=changes)
+        ctrl = make_controller(short.controller, Dynamics(short.robot))
+        run_scenario(short, controller=ctrl)
+        z_theta[mode] = 100.0 * ctrl.state[4]  # rho2 z_theta after 10 ms (rad/s^2)
+        runs[mode] = run_scenario(base.with_changes(controller=changes))
+    assert runs[1.0].status == "singularity" and runs[1.0].samples == shipped.samples  # the copy is the law
+    assert z_theta[1.0] > 30.0 and z_theta[2.0] < 0.0, z_theta
+    assert runs[2.0].ok and np.degrees(np.abs(runs[2.0].xi[:, 4]).max()) < 40.0
