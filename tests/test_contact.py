@@ -402,3 +402,47 @@ def test_a_bad_contact_scenario_file_exits_2_with_one_line(tmp_path):
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "stiff.toml" in lines[0] and "contact.surfaces.0" in lines[0]
     assert "Traceback" not in out.stderr
+
+
+def _pushed_alone(stiffness, substeps, duration, **surface):
+    sc = scenarios.load("contact-push")
+    wall = {**sc.contact.surfaces[0].model_dump(), "stiffness": stiffness, **surface}
+    return sc.with_changes(duration=duration, wind={"kind": "none"}, force_control={"kind": "none"},
+                           integrator={"method": "rk4", "substeps": substeps}, contact={"surfaces": [wall]})
+
+
+def test_an_impact_between_two_samples_is_seen_by_the_range_and_the_measures():
+    # a 2e7 N/m wall, no dissipation: the vehicle's first impact lasts under a millisecond and falls
+    # between two samples; the samples never see a force, the integrator's steps do (f_contact_range)
+    from tiltquad.metrics import contact_metrics
+
+    sc = _pushed_alone(2e7, 20, 3.3, dissipation=0.0, friction=0.0)
+    r = run_scenario(sc)
+    assert r.ok, r.message
+    fn = r.f_contact @ np.array([-1.0, 0.0, 0.0])
+    assert fn.max() == 0.0  # no sample touched
+    peak = r.f_contact_range[:, 1]
+    assert peak.max() > 50.0  # the impact, at the steps inside a sample
+    m = contact_metrics(sc, r)
+    assert m["first_contact_s"] is not None and m["contact_losses"] >= 1
+    assert m["peak_force_magnitude_n"] == pytest.approx(peak.max())
+
+
+def test_the_contact_range_brackets_the_sampled_force_and_is_the_same_on_both_paths():
+    from tiltquad.assemble import tabulate_reference
+
+    sc = _pushed_alone(2e5, 8, 3.4)
+    table = tabulate_reference(sc)
+    fast = run_scenario(sc, reference=table, backend="compiled")
+    slow = run_scenario(sc, reference=table, backend="python")
+    assert fast.ok and slow.ok
+    for r in (fast, slow):
+        f = np.linalg.norm(r.f_contact, axis=1)
+        assert np.all(r.f_contact_range[:, 0] <= f) and np.all(r.f_contact_range[:, 1] >= f)
+        assert r.f_contact_range[:, 1].max() > f.max()  # a peak between samples, above every sample's
+    np.testing.assert_allclose(fast.f_contact_range, slow.f_contact_range, rtol=0,
+                               atol=1e-6 * fast.f_contact_range.max())
+    # no surface: nothing touched, at any step
+    one = run_scenario(sc.with_changes(duration=0.5, integrator={"method": "rk4", "substeps": 1},
+                                       contact={"surfaces": []}))
+    np.testing.assert_array_equal(one.f_contact_range, 0.0)

@@ -254,14 +254,36 @@ def tool_error_summary(t, xi_e, xi_ed, start=0.0):
             "orientation_max_rad": float(ang.max()), "orientation_rms_rad": float(np.sqrt(np.mean(ang**2)))}
 
 
+def contact_samples(result, fn):
+    """``(touching, inside)``: boolean arrays (N,) over the samples of a run with contact surfaces, ``fn``
+    (N,) the normal force at the samples (N).
+
+    ``touching[k]``: the tool touched at sample ``k`` or at an integrator step since sample ``k - 1`` (the
+    ``f_contact_range`` signal's peak is above 0), so that an impact between two samples counts as a touch
+    (and, the next sample free, as a loss). ``inside[k]``: the tool touched at samples ``k - 1`` and ``k`` themselves but the
+    force vanished at a step between them (the range's least is 0): a loss and a new contact inside one
+    sample interval. A run logged without the range (a file of an older tiltquad) has the samples only.
+    """
+    at = np.asarray(fn) > 0.0
+    inside = np.zeros(len(at), dtype=bool)
+    rng = getattr(result, "signals", {}).get("f_contact_range")
+    if rng is None:
+        return at, inside
+    rng = np.asarray(rng)
+    inside[1:] = at[:-1] & at[1:] & (rng[1:, 0] <= 0.0)
+    return at | (rng[:, 1] > 0.0), inside
+
+
 def contact_metrics(scenario, result):
     """The force task's measures of a run with contact surfaces, as a JSON-ready dict.
 
     From the true contact force's normal part ``f_n = f_contact . n`` (N; ``n`` the outward normal of
     the surface the tool pressed on most, ``surface`` its index) and the set-point ``f_d``: ``first_contact_s`` (s; None: never
     touched), and from then on ``peak_force_n`` and ``peak_overshoot`` (``(max f_n - f_d) / f_d``, the
-    impact included), ``contact_losses`` (times the contact was lost) and ``contact_lost_s`` (s
-    without it); after the transient (``[force_control] transient`` s after the first contact):
+    impact included), ``peak_force_magnitude_n`` (the largest magnitude at any integrator step, so an
+    impact between samples is not missed), ``contact_losses`` (times the contact was lost, losses
+    inside a sample interval included: :func:`contact_samples`) and ``contact_lost_s`` (s
+    without it, at the samples); after the transient (``[force_control] transient`` s after the first contact):
     ``force_rms_error_n`` and ``force_max_error_n`` of ``f_n - f_d`` (N), ``force_mean_n``,
     ``tangential_rms_m`` (the tool's position error against its reference, projected on the
     surface plane, m), and the body's largest tilt ``tilt_max_deg`` (roll, pitch) and yaw deviation
@@ -279,15 +301,19 @@ def contact_metrics(scenario, result):
     n = normals[which] if len(normals) else fc.unit_normal
     fn = along[:, which]
     out = {"setpoint_n": fc.setpoint, "normal": n.tolist(), "surface": which, "first_contact_s": None}
-    touching = fn > 0.0
+    touching, inside = contact_samples(result, fn)
     if not np.any(touching):
         return out
     i0 = int(np.argmax(touching))
     after = touching[i0:]
     lost = np.flatnonzero(after[:-1] & ~after[1:])
+    inside = inside[i0:]
     out.update(first_contact_s=float(t[i0]), peak_force_n=float(np.max(fn[i0:])),
                peak_overshoot=float((np.max(fn[i0:]) - fc.setpoint) / fc.setpoint),
-               contact_losses=int(lost.size), contact_lost_s=float(np.sum(~after[1:]) * scenario.sample_time))
+               contact_losses=int(lost.size + np.count_nonzero(inside)),
+               contact_lost_s=float(np.sum(~after[1:]) * scenario.sample_time))
+    if "f_contact_range" in getattr(result, "signals", {}):
+        out["peak_force_magnitude_n"] = float(np.max(result.signals["f_contact_range"][i0:, 1]))
     start = t[i0] + fc.transient
     m = t >= start
     if not np.any(m):

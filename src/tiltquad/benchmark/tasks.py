@@ -364,12 +364,14 @@ class _Contact:
     @staticmethod
     def _force(config, scenario, result, draws):
         """Force measures from the first contact on, along the wall's normal (the surfaces touched)."""
+        from ..metrics import contact_samples
+
         t = result.t
         n = np.asarray(scenario.contact.surfaces[0].normal, dtype=float)
         n = n / np.max(np.abs(n))
         n = n / np.linalg.norm(n)
         fn = result.f_contact @ n  # the wall pushes the tool along its outward normal: f . n >= 0
-        touching = fn > 0.0
+        touching, inside = contact_samples(result, fn)  # an impact or a loss between samples included
         m = {"stopped_at_s": _stop_time(result), "first_contact_s": None}
         if not touching.any():
             return m, None, None
@@ -382,9 +384,11 @@ class _Contact:
             return m, None, w
         on = touching[w]
         err = fn[w] - draws["setpoint_n"]
+        inside = inside[w][1:]  # lost and regained inside a sample interval
         m.update(window_start_s=float(start), force_rms_error_n=float(np.sqrt(np.mean(err ** 2))),
                  force_max_error_n=float(np.max(np.abs(err))), force_mean_n=float(np.mean(fn[w])),
-                 contact_losses=int(np.count_nonzero(on[:-1] & ~on[1:]) + (0 if on[0] else 1)),
+                 contact_losses=int(np.count_nonzero(on[:-1] & ~on[1:]) + (0 if on[0] else 1)
+                                    + np.count_nonzero(inside)),
                  relative_rms_error=float(np.sqrt(np.mean(err ** 2)) / draws["setpoint_n"]))
         pos = (result.xi_e - result.xi_ed)[w, :3]
         tangential = pos - np.outer(pos @ n, n)

@@ -122,6 +122,7 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
     L_fqm, L_fq, L_w, L_alpha, L_tau, L_wind = logs.f_qm, logs.f_q, logs.w, logs.alpha, logs.tau, logs.wind
     L_xie, L_xied, L_wact, L_aact, L_tauact = logs.xi_e, logs.xi_ed, logs.w_act, logs.alpha_act, logs.tau_act
     L_xim, L_dxim, L_fc, L_fcm = logs.xi_meas, logs.dxi_meas, logs.f_contact, logs.f_contact_meas
+    L_frange, f_range = logs.f_contact_range, work.f_range
     L_fach, L_fdel, L_satw, L_sata, L_satt, L_alloc = (logs.f_qm_achieved, logs.f_qm_delivered, logs.sat_w,
                                                        logs.sat_alpha, logs.sat_tau, logs.alloc_status)
     y, par, flags, ring, achieved = work.y, work.par, work.flags, work.ring, work.achieved
@@ -289,6 +290,10 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
             L_wind[row, i] = wind_log[i]
             L_fc[row, i] = f_c[i]
             L_fcm[row, i] = f_m[i]
+        f_abs = np.sqrt(f_c[0] * f_c[0] + f_c[1] * f_c[1] + f_c[2] * f_c[2])
+        L_frange[row, 0] = min(f_range[0], f_abs)
+        L_frange[row, 1] = max(f_range[1], f_abs)
+        f_range[0], f_range[1] = np.inf, 0.0
         for i in range(n_rot):
             L_w[row, i] = w[i]
             L_alpha[row, i] = alpha[i]
@@ -321,6 +326,11 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
                 _rhs(par, A_c, lim, wind_law, wind_params, wind_data, surfaces, t_st, tmp, held, tau_cmd, w_cmd, a_cmd,
                      w_del, a_del, fw, M, hb, fr, K, xi_p, dxi_p, wv, gen, F, acc, JE, kbuf, st, ready)
             combine_into(tab_b, tab_b_den, y, kbuf, h)
+            if n_surf > 0 and j < substeps - 1:  # a step inside the sample: the contact force there
+                tool_point_into(par, y, pE, JE, vE)
+                contact_force_into(surfaces, pE, vE, wv)
+                f_abs = np.sqrt(wv[0] * wv[0] + wv[1] * wv[1] + wv[2] * wv[2])
+                f_range[0], f_range[1] = min(f_range[0], f_abs), max(f_range[1], f_abs)
     return 0, done
 
 

@@ -49,6 +49,8 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
     takes_achieved = getattr(controller, "takes_achieved", False)
     ctrl_actuation = plant.actuation if ctrl_actuation is None else ctrl_actuation
     w_l = alpha_l = achieved = None
+    touchable = len(plant.surfaces) > 0
+    f_range = [np.inf, 0.0]  # the contact force's least and largest magnitude since the last sample
     done = 0
     try:  # a Ctrl-C or SIGTERM keeps the samples logged before it (rows below `done` are whole)
         for k in range(n):
@@ -73,7 +75,10 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             f_m = f_c.copy() if sensor is None else sensor.measure_force(f_c)
             if force_control is not None:
                 ref = force_control.shape(sample_time, xi_m, dxi_m, f_m, ref)
-            log_row = {"xi_meas": xi_m, "dxi_meas": dxi_m, "f_contact": f_c, "f_contact_meas": f_m}
+            f_abs = float(np.linalg.norm(f_c))
+            log_row = {"xi_meas": xi_m, "dxi_meas": dxi_m, "f_contact": f_c, "f_contact_meas": f_m,
+                       "f_contact_range": (min(f_range[0], f_abs), max(f_range[1], f_abs))}
+            f_range = [np.inf, 0.0]
             if takes_achieved:
                 out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref, achieved=achieved)
             else:
@@ -125,6 +130,9 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             rhs = _rhs(plant, w_l, alpha_l, held, tau_l)
             for j in range(substeps):
                 y = rk_step(rhs, t[k] + j * h, y, h, tableau, STAGE_INSET)
+                if touchable and j < substeps - 1:  # a step inside the sample: the contact force there
+                    f_abs = float(np.linalg.norm(plant.contact_force(y[:8], y[8:16])))
+                    f_range = [min(f_range[0], f_abs), max(f_range[1], f_abs)]
             if progress is not None and k % 1000 == 0:
                 progress(k, n)
     except KeyboardInterrupt:

@@ -123,7 +123,9 @@ class Work(NamedTuple):
     the plant's ``M, hb, fr`` there) and after its control (the sample's signals as logged). The force
     sensor's delay line ``fring`` (delay + 1, 3), the sample's true and measured contact force
     ``f_c, f_m`` (3,), and the contact's scratch ``pE, vE`` (3,), ``JE`` (3, 8) chain order, ``JP`` (3, 8)
-    paper order; ``tau_del`` (2,) the joint torques delivered at the sample (the lag states' where lagged).
+    paper order; ``tau_del`` (2,) the joint torques delivered at the sample (the lag states' where lagged);
+    ``f_range`` (2,) the smallest and largest contact force magnitude at the integrator's steps since the
+    last logged sample (carried: a run stepped in slices keeps it).
     """
 
     y: np.ndarray
@@ -189,6 +191,7 @@ class Work(NamedTuple):
     vE: np.ndarray
     JP: np.ndarray
     tau_del: np.ndarray
+    f_range: np.ndarray
 
 
 @kernel
@@ -213,4 +216,5 @@ def new_work(plant, sense, step):
                 np.zeros((8, 8)), z8.copy(), np.zeros((8, 3)), np.zeros((5, 5)), np.zeros((8, 8)), z8.copy(),
                 np.zeros((8, 3)), z8.copy(), z8.copy(), np.zeros(3), z8.copy(), z8.copy(), z8.copy(),
                 np.zeros((step.tableau.c.shape[0], ny)), np.zeros(ny), np.zeros((sense.delay + 1, 3)), np.zeros(3),
-                np.zeros(3), np.zeros(3), np.zeros((3, 8)), np.zeros(3), np.zeros((3, 8)), np.zeros(2))
+                np.zeros(3), np.zeros(3), np.zeros((3, 8)), np.zeros(3), np.zeros((3, 8)), np.zeros(2),
+                np.array([np.inf, 0.0]))

@@ -62,4 +62,7 @@ SIGNALS = {
     "dxi_meas": _signal(COORDS, "m/s, rad/s", "rates as the controller measured them"),
     "f_contact": _signal(("x", "y", "z"), "N", "force the contact surfaces exert on the tool tip, in F_W (0: no contact)"),
     "f_contact_meas": _signal(("x", "y", "z"), "N", "that force as the force sensor measured it (noise, delay)"),
+    "f_contact_range": _signal(("least", "peak"), "N", "smallest and largest magnitude of the contact force at the "
+                               "integrator's steps since the last sample, this sample's included: an impact or a "
+                               "loss of contact shorter than a sample shows here (one step per sample: |f_contact|)"),
 }
