@@ -1,4 +1,4 @@
-"""`tiltquad reproduce --set realistic`: limits, lags, Dryden wind and a payload, for BC, SMC and BSTSMC."""
+"""`tiltquad reproduce --set realistic`: limits, lags, Dryden wind and a payload, for BC, SMC, BSTSMC and ADRC."""
 
 import json
 
@@ -19,14 +19,14 @@ def realistic(tmp_path_factory):
 
 def test_results_hold_every_run_with_its_limits_and_saturation(realistic):
     doc = json.loads((realistic.out / "results.json").read_text())
-    assert doc["set"] == "realistic" and doc["controllers"] == ["bc", "smc", "bstsmc", "bstsmc-conditioned"]
-    assert len(doc["runs"]) == 16 and {r["controller"] for r in doc["runs"]} == set(doc["controllers"])
+    assert doc["set"] == "realistic" and doc["controllers"] == ["bc", "smc", "bstsmc", "bstsmc-conditioned", "adrc"]
+    assert len(doc["runs"]) == 20 and {r["controller"] for r in doc["runs"]} == set(doc["controllers"])
     for r in doc["runs"]:
         assert r["limits"]["w_max"] == 900.0 and r["limits"]["alpha_max"] == 0.7
         assert set(r["saturated_s"]) == {"w", "alpha", "tau"} and len(r["saturated_s"]["w"]) == 4
         assert r["status"] == "ok" or ":" in r["status"]  # a failure is recorded with its reason
-    # the BC and the conditioned BSTSMC always complete; the limits are reached somewhere in the set
-    assert all(r["status"] == "ok" for r in doc["runs"] if r["controller"] in ("bc", "bstsmc-conditioned"))
+    # the BC, the conditioned BSTSMC and the ADRC always complete; the limits are reached somewhere in the set
+    assert all(r["status"] == "ok" for r in doc["runs"] if r["controller"] in ("bc", "bstsmc-conditioned", "adrc"))
     assert any(max(r["saturated_s"]["alpha"]) > 0 for r in doc["runs"])
     for r in doc["runs"]:
         if r["kind"] == "bstsmc":

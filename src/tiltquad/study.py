@@ -24,7 +24,8 @@ SETS = {
     "paper": {"files": {"stabilization": "paper-stabilization", "tracking": "paper-tracking"},
               "controllers": ("bc", "bstsmc"), "variants": ("bstsmc-implicit",), "lag_sweep": False},
     "realistic": {"files": {"stabilization": "realistic-stabilization", "tracking": "realistic-tracking"},
-                  "controllers": ("bc", "smc", "bstsmc", "bstsmc-conditioned"), "variants": (), "lag_sweep": True},
+                  "controllers": ("bc", "smc", "bstsmc", "bstsmc-conditioned", "adrc"), "variants": (),
+                  "lag_sweep": True},
 }
 CONTROLLERS = SETS["paper"]["controllers"]
 #: The paper's estimate of the disturbance bound ("||dZ|| < 80"), for the gain conditions (27)/(33).

@@ -1,6 +1,6 @@
 """The controllers the studies, campaigns and reports name: one table of label, plot colour and scenario section.
 
-A name is a controller kind ('bc', 'smc', 'bstsmc') or a variant of one ('bstsmc-conditioned',
+A name is a controller kind ('bc', 'smc', 'bstsmc', 'adrc') or a variant of one ('bstsmc-conditioned',
 'bstsmc-implicit'); the section is what a scenario's ``[controller]`` holds for it.
 """
 
@@ -12,6 +12,7 @@ VARIANTS = {
     "bstsmc-conditioned": ("BSTSMC conditioned (explicit)", "tab:green",
                            {"kind": "bstsmc", "anti_windup": "conditioned"}),
     "bstsmc-implicit": ("BSTSMC implicit", "tab:orange", {"kind": "bstsmc", "discretization": "implicit"}),
+    "adrc": ("ADRC", "tab:brown", {"kind": "adrc"}),
 }
 
 
