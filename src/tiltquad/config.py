@@ -10,7 +10,7 @@ import re
 from typing import Annotated, Literal, Optional, Union
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool, ValidationError, model_validator
+from pydantic import AfterValidator, BaseModel, Field, StrictBool, ValidationError, model_validator
 
 from .actuation import ALLOCATIONS
 # sections whose schema lives beside their law (re-exported: they are part of the scenario schema)
@@ -22,9 +22,7 @@ from .numbers import NonNegativePrincipalInertia, NonNegativeReal, PositiveReal,
 from .reference import HelixConfig, IKConfig, ReferenceConfig, SetpointConfig, WaypointsConfig  # noqa: F401
 from .robot import Robot
 from .wind import WINDS
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+from .numbers import Strict as _Strict
 
 
 #: The most samples a run may have (a run's logs are checked against memory as well).

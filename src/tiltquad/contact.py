@@ -23,10 +23,11 @@ The force enters the dynamics as ``J_E^T f`` (8,), ``J_E`` the tool tip's transl
 from typing import Annotated, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import Field, field_validator
 
 from .kernel import contiguous, kernel
 from .numbers import NonNegativeReal, PositiveReal, Vec3, unit_vector
+from .numbers import Strict as _Strict
 
 #: Columns of a surfaces array (n_surfaces, 10): one table the packing, the law and the checks read.
 SURFACE_COLUMNS = ("px", "py", "pz", "nx", "ny", "nz", "stiffness", "dissipation", "friction", "slip_speed")
@@ -180,9 +181,6 @@ def effective_mass(robot, xi):
 
 
 # --- the scenario's sections: [contact] and its [[contact.surfaces]] ----------------------------
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
 #: Bounds of a surface's numbers: stiffer than steel on steel (1e9 N/m needs a plant step of nanoseconds),

@@ -8,7 +8,15 @@ import math
 import operator
 from typing import Annotated, Union
 
-from pydantic import AfterValidator, BeforeValidator, Field
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
+
+
+class Strict(BaseModel):
+    """The base of every schema section: an unknown key is refused, inf and NaN are refused, and a
+    validated section is frozen (hashable, compared by value). Every section of a scenario, a
+    campaign, a suite or an environment's options derives from it, so that the rules are one."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 _OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
         ast.Pow: operator.pow, ast.USub: operator.neg, ast.UAdd: operator.pos}

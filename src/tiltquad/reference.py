@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Annotated, Literal, NamedTuple, Union
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from .kernel import contiguous
 from .kinematics import min_norm_acceleration, min_norm_velocity
@@ -20,6 +20,7 @@ from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
 from .rotations import wrap_angle
 from .status import SINGULARITY_COS, IKStop, ik_message
 from .trajectories import HoverHelix, ToolTrajectory, helix_into  # noqa: F401 (re-exported: part of this API)
+from .numbers import Strict as _Strict
 
 
 class ReferenceSample(NamedTuple):
@@ -260,9 +261,6 @@ def tool_error(kinematics, xi, target):
 
 
 # --- the scenario's [reference] section: one config per kind (tiltquad.assemble builds them) ------
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
 class SetpointConfig(_Strict):

@@ -11,13 +11,9 @@ class (``[allocation] method = ...`` in a scenario).
 from typing import Literal, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
 
 from ..kernel import ALLOCATION_SIGNATURE, allocation_law, contiguous, first_class, kernel
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+from ..numbers import Strict as _Strict
 
 
 class Allocator:

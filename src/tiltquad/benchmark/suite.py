@@ -11,19 +11,16 @@ from pathlib import Path
 from typing import Annotated, Optional
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
+from pydantic import Field, TypeAdapter, ValidationError
 
 from ..config import format_validation_error, scenario_from_dict, thaw
 from ..errors import ConfigError
 from .tasks import TASKS, TaskConfig
+from ..numbers import Strict as _Strict
 
 #: Seeds per task and tier by default, and the most a run may ask for.
 MAX_SEEDS = 100_000
 SUITES_DIR = Path(__file__).resolve().parent
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
 class TierConfig(_Strict):

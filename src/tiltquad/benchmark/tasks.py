@@ -16,15 +16,12 @@ from dataclasses import dataclass, field
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from ..campaign.spec import Bounds
 from ..numbers import NonNegativeReal, PositiveReal
 from ..registry import Registry
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+from ..numbers import Strict as _Strict
 
 
 class Range(Bounds):

@@ -37,10 +37,11 @@ from enum import IntEnum
 from typing import Literal, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, field_validator
+from pydantic import field_validator
 
 from ..kernel import contiguous, kernel
 from ..numbers import NonNegativeReal, PositiveReal, Vec3, unit_vector
+from ..numbers import Strict as _Strict
 
 
 class ForceMode(IntEnum):
@@ -125,10 +126,6 @@ def force_action_into(params, state, dxm, f_m, J, f_qm):
         push = max(push, 0.0)
         for j in range(3):  # (J's translational rows are the identity: the body presses)
             f_qm[j] -= J[0, j] * push * nx + J[1, j] * push * ny + J[2, j] * push * nz
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
 class ForceControlConfig(_Strict):

@@ -8,9 +8,10 @@ environments' ``info`` names: change them there and nowhere else.
 
 from typing import Literal, NamedTuple
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationError
+from pydantic import Field, StrictBool, ValidationError
 
 from ..errors import ConfigError
+from ..numbers import Strict as _Strict
 
 #: What an action drives, by name, and the code the compiled loop reads (:mod:`tiltquad.sim.compiled`).
 ACTION_MODES = {"residual": 1, "wrench": 2, "actuators": 3}
@@ -53,10 +54,6 @@ REWARD = {
     "limits": Term(1, "1", "-limits x the fraction of actuator commands at a limit over the step's samples"),
     "termination": Term(1, "1", "-termination on the step the episode is terminated (not truncated)"),
 }
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
 class RewardWeights(_Strict):

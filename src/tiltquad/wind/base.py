@@ -10,13 +10,13 @@ from abc import ABC, abstractmethod
 from typing import Literal, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
 
 from ..kernel import WIND_SIGNATURE, contiguous, first_class, wind_law
+from ..numbers import Strict
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+class _Strict(Strict):
+    """A wind section: the schema's strict base, with the words a plot title gives it."""
 
     def describe(self):
         """The wind in a few words, for plot titles and captions."""
