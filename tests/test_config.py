@@ -119,10 +119,11 @@ def test_shipped_files_name_every_kind_where_they_choose_one():
 
     from tiltquad.actuation import ALLOCATIONS
     from tiltquad.control import CONTROLLERS
+    from tiltquad.reference import REFERENCES
     from tiltquad.wind import WINDS
 
     kinds = {"controller": CONTROLLERS.names(), "wind": WINDS.names(), "allocation": ALLOCATIONS.names(),
-             "reference": ["setpoint", "helix", "waypoints"], "integrator": ["rk4", "rk2", "euler"],
+             "reference": REFERENCES.names(), "integrator": ["rk4", "rk2", "euler"],
              "force_control": ["none", "hybrid", "admittance"]}
     for name in scenarios.names():
         section = None

@@ -6,8 +6,6 @@ classes; the simulator, controllers and models know nothing of files.
 
 import numpy as np
 
-from .config import HelixConfig, SetpointConfig, WaypointsConfig
-from .errors import ConfigError
 
 
 def make_controller(config, model, base_dir=None):
@@ -33,26 +31,10 @@ def make_allocation(config, robot, sample_time=1e-3):
 
 
 def make_reference(config, robot):
-    """The joint-space reference of a reference section for ``robot``."""
-    from .reference import HoverHelix, InverseKinematicsReference, Setpoint
+    """The joint-space reference of a reference section for ``robot``: its registry entry."""
+    from .reference import REFERENCES
 
-    if isinstance(config, SetpointConfig):
-        return Setpoint(config.xi)
-    if isinstance(config, WaypointsConfig):
-        from .reference import Waypoints
-
-        return Waypoints(config.times, config.xi)
-    if isinstance(config, HelixConfig):
-        from .kinematics import Kinematics, LevenbergMarquardtIK
-
-        trajectory = HoverHelix(center=config.center, radius=config.radius, z0=config.z0,
-                                climb_rate=config.climb_rate, angular_rate=config.angular_rate,
-                                attitude_amplitude=config.attitude_amplitude,
-                                attitude_rate=config.attitude_rate, t_start=config.t_start)
-        solver = LevenbergMarquardtIK(Kinematics(robot), damping=config.ik.damping, tol=config.ik.tol,
-                                      max_iterations=config.ik.max_iterations)
-        return InverseKinematicsReference(trajectory, solver)
-    raise ConfigError(f"reference.kind: no reference for {config!r}")
+    return REFERENCES.build(config, robot=robot)
 
 
 def sample_times(scenario):

@@ -9,7 +9,7 @@ as a :class:`ReferenceTable`; a new kind is a class with a ``tabulate`` method.
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Annotated, Literal, NamedTuple, Union
+from typing import Annotated, Literal, NamedTuple
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -21,6 +21,7 @@ from .rotations import wrap_angle
 from .status import SINGULARITY_COS, IKStop, ik_message
 from .trajectories import HoverHelix, ToolTrajectory, helix_into  # noqa: F401 (re-exported: part of this API)
 from .numbers import Strict as _Strict
+from .registry import Registry
 
 
 class ReferenceSample(NamedTuple):
@@ -111,6 +112,11 @@ class Setpoint(JointReference):
         Desired coordinates (m, rad).
     """
 
+    @classmethod
+    def from_config(cls, config, robot=None):
+        """The reference a ``[reference] kind = "setpoint"`` section describes."""
+        return cls(config.xi)
+
     def __init__(self, xi_d):
         self.xi_d = contiguous(xi_d, (8,), "reference.xi")
 
@@ -135,6 +141,11 @@ class Waypoints(JointReference):
     xi : array_like (K, 8)
         The waypoints (m, rad).
     """
+
+    @classmethod
+    def from_config(cls, config, robot=None):
+        """The reference a ``[reference] kind = "waypoints"`` section describes."""
+        return cls(config.times, config.xi)
 
     def __init__(self, times, xi):
         self.times = contiguous(times, (-1,), "reference.times")
@@ -176,6 +187,20 @@ class InverseKinematicsReference(JointReference):
     trajectory : ToolTrajectory
     solver : tiltquad.kinematics.LevenbergMarquardtIK
     """
+
+    @classmethod
+    def from_config(cls, config, robot):
+        """The reference a ``[reference] kind = "helix"`` section describes: Table II's tool trajectory
+        through the LM inverse kinematics of ``robot`` (a :class:`tiltquad.robot.Robot`)."""
+        from .kinematics import Kinematics, LevenbergMarquardtIK
+
+        trajectory = HoverHelix(center=config.center, radius=config.radius, z0=config.z0,
+                                climb_rate=config.climb_rate, angular_rate=config.angular_rate,
+                                attitude_amplitude=config.attitude_amplitude,
+                                attitude_rate=config.attitude_rate, t_start=config.t_start)
+        solver = LevenbergMarquardtIK(Kinematics(robot), damping=config.ik.damping, tol=config.ik.tol,
+                                      max_iterations=config.ik.max_iterations)
+        return cls(trajectory, solver)
 
     def __init__(self, trajectory, solver):
         self.trajectory = trajectory
@@ -313,4 +338,12 @@ class WaypointsConfig(_Strict):
         return self
 
 
-ReferenceConfig = Annotated[Union[SetpointConfig, HelixConfig, WaypointsConfig], Field(discriminator="kind")]
+Setpoint.Config, InverseKinematicsReference.Config, Waypoints.Config = SetpointConfig, HelixConfig, WaypointsConfig
+
+#: The references a scenario can name: one entry each, as the controllers, winds and allocations.
+REFERENCES = Registry("reference")
+for _cls in (Setpoint, InverseKinematicsReference, Waypoints):
+    REFERENCES.add(_cls)
+
+#: A reference section: one of the registered references (the tagged union on ``kind``).
+ReferenceConfig = REFERENCES.config_union()
