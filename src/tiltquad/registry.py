@@ -1,4 +1,4 @@
-"""Registries of the built-in kinds (controllers, winds, allocations): one entry each, one place.
+"""Registries of the built-in kinds (controllers, winds, allocations, references): one entry each, one place.
 
 An entry is a class with three things:
 
