@@ -543,27 +543,43 @@ def read_toml(path, what="scenario"):
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
 
 
+#: The scenario fields that name files: (section, key, whether the value is "module.py:function").
+#: The one list every place that must know a scenario's files reads (resolving them against the
+#: scenario file's folder, a campaign's hash of what its runs read).
+FILE_FIELDS = (("wind", "file", False), ("controller", "law", True))
+
+
+def files_named(data):
+    """The files a scenario mapping names, as ``[(section, key, path)]`` (:data:`FILE_FIELDS`; a law given
+    as "package.module:function" names no file)."""
+    out = []
+    for section, key, module in FILE_FIELDS:
+        value = (data.get(section) or {}).get(key) if isinstance(data.get(section), dict) else None
+        if not isinstance(value, str):
+            continue
+        if module:
+            if ".py:" not in value:
+                continue
+            value = value.rsplit(":", 1)[0]
+        out.append((section, key, value))
+    return out
+
+
 def resolve_paths(data, base_dir):
-    """The files a scenario mapping names (``wind.file``, a ``controller.law`` file), relative to ``base_dir``.
+    """The files a scenario mapping names (:data:`FILE_FIELDS`), relative to ``base_dir``.
 
     A relative path is made absolute from ``base_dir``, the scenario file's folder, whatever the
     working folder holds: a file of the same name there must not be read instead.
     """
     from pathlib import Path
 
-    def resolve(text):
-        path = Path(text)
-        if path.is_absolute():
-            return text
-        return str(Path(base_dir) / path)
-
     data = dict(data)
-    wind, ctrl = data.get("wind"), data.get("controller")
-    if isinstance(wind, dict) and isinstance(wind.get("file"), str):
-        data["wind"] = {**wind, "file": resolve(wind["file"])}
-    if isinstance(ctrl, dict) and isinstance(ctrl.get("law"), str) and ".py:" in ctrl["law"]:
-        where, name = ctrl["law"].rsplit(":", 1)
-        data["controller"] = {**ctrl, "law": f"{resolve(where)}:{name}"}
+    for section, key, path in files_named(data):
+        if Path(path).is_absolute():
+            continue
+        where = str(Path(base_dir) / path)
+        value = data[section][key]
+        data[section] = {**data[section], key: where + value[len(path):]}  # keeps a law's ":function"
     return data
 
 

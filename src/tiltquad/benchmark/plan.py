@@ -13,7 +13,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from ..config import resolve_paths, scenario_from_dict, thaw
+from ..config import files_named, resolve_paths, scenario_from_dict, thaw
 from ..errors import ConfigError
 from .suite import MAX_SEEDS, load_suite
 from .tasks import TASKS, Outcome
@@ -112,10 +112,8 @@ def parse_controller(text):
 
 def _file_digest(entry):
     """A hash of the files a controller reads (a compiled law's module file)."""
-    law = entry.controller.get("law")
     digest = hashlib.sha256()
-    if isinstance(law, str) and ".py:" in law:
-        path = law.rsplit(":", 1)[0]
+    for _, _, path in files_named({"controller": entry.controller}):
         try:
             digest.update(Path(path).read_bytes())
         except OSError as exc:

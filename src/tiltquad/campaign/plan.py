@@ -50,15 +50,10 @@ class RunSeeds(Sequence):
 
 
 def _files_named(data):
-    """The files a scenario mapping reads (a CSV wind, a compiled law's module file)."""
-    out = []
-    wind, ctrl = data.get("wind") or {}, data.get("controller") or {}
-    if isinstance(wind.get("file"), str):
-        out.append(wind["file"])
-    law = ctrl.get("law")
-    if isinstance(law, str) and ".py:" in law:
-        out.append(law.rsplit(":", 1)[0])
-    return out
+    """The files a scenario mapping reads (a CSV wind, a compiled law's module file): config's one list."""
+    from ..config import files_named
+
+    return [path for _, _, path in files_named(data)]
 
 
 def _module_sources(path):
