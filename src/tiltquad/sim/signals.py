@@ -37,7 +37,9 @@ SIGNALS = {
     "dx1d": _signal(COORDS, "m/s, rad/s", "reference velocity"),
     "ddx1d": _signal(COORDS, "m/s^2, rad/s^2", "reference acceleration"),
     "e1": _signal(COORDS, "m, rad", "tracking error x1d - xi"),
-    "s": _signal(COORDS, "m/s, rad/s", "sliding variable K1 e1 + e2"),
+    "s": _signal(COORDS, "m/s, rad/s (ADRC: m/s^2, rad/s^2)", "the law's own signal: the sliding variable "
+                 "K1 e1 + e2 (BC, SMC, BSTSMC), the observer's disturbance estimate sigma_hat (ADRC), NaN for a law "
+                 "without one"),
     "f_qm": _signal(COORDS, "N, N m", "demanded generalized force F_QM"),
     "f_qm_achieved": _signal(COORDS, "N, N m", "generalized force the allocation could achieve: its commands after "
                              "the limits, by the controller's rotor model at the measured attitude"),
