@@ -269,3 +269,15 @@ def test_a_tool_pressing_on_a_wall_behind_lagged_joint_servos_needs_the_joint_da
     bad_elbow = np.abs(soft.xi[:, 7] - soft.x1d[:, 7]).max()
     assert bad_elbow > 0.3, bad_elbow
     assert not soft.ok or contact_metrics(sc, soft)["contact_losses"] > 0
+
+
+@pytest.mark.xfail(strict=True, reason="known limit (docs/adrc.md, What it does not do): the joints' default gains "
+                   "diverge behind 48 ms joint servos when the motors and servos are fast, the arm straight ahead")
+def test_the_default_joint_gains_fly_fast_rotors_with_slow_joint_servos():
+    # strict: when a change makes this fly, this test fails, and the limit comes out of the docs with it
+    xi = [0.0, 0.0, -8.0, 0.0, 0.0, 0.0, np.pi / 2, 0.0]
+    acts = {**HARDWARE, "motor_time_constant": 0.03, "servo_time_constant": 0.02}
+    sc = _hover({"kind": "adrc"}, duration=3.0, wind={"kind": "none"}).with_changes(
+        robot={"actuators": acts}, initial={"xi": xi}, reference={"kind": "setpoint", "xi": xi}, seed=3,
+        sensing={"noise_xi": 0.001, "noise_dxi": 0.01, "delay": 2, "noise_force": 0.1})
+    assert run_scenario(sc).ok
