@@ -32,6 +32,7 @@ from typing import Literal, Union
 
 import numpy as np
 
+from ..dynamics import inverse_dynamics_into
 from ..kernel import controller_law
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, NonNegativeReal, PositiveReal
@@ -98,11 +99,8 @@ def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_
     for i in range(3, 8):
         work[i] = (ddx1d[i] + params[_KP + i] * (x1d[i] - xi[i]) + params[_KD + i] * (dx1d[i] - dxi[i])
                    - state[_SIG + i])
+    inverse_dynamics_into(M, h, work, f_qm)  # F_QM = M nu' + h, summed as every law sums it
     for i in range(8):
-        acc = h[i]
-        for j in range(8):
-            acc += M[i, j] * work[j]
-        f_qm[i] = acc
         s[i] = state[_SIG + i]
     return 0
 
