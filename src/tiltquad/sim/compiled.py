@@ -325,12 +325,11 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
                 t_st = stage_time(t0, h, c_nodes[st], STAGE_INSET)
                 _rhs(par, A_c, lim, wind_law, wind_params, wind_data, surfaces, t_st, tmp, held, tau_cmd, w_cmd, a_cmd,
                      w_del, a_del, fw, M, hb, fr, K, xi_p, dxi_p, wv, gen, F, acc, JE, kbuf, st, ready)
+                if st == 0 and j > 0 and n_surf > 0:  # a step's start inside the sample: _rhs left the contact
+                    # force at it in wv (the first stage is evaluated at the step's start itself)
+                    f_abs = np.sqrt(wv[0] * wv[0] + wv[1] * wv[1] + wv[2] * wv[2])
+                    f_range[0], f_range[1] = min(f_range[0], f_abs), max(f_range[1], f_abs)
             combine_into(tab_b, tab_b_den, y, kbuf, h)
-            if n_surf > 0 and j < substeps - 1:  # a step inside the sample: the contact force there
-                tool_point_into(par, y, pE, JE, vE)
-                contact_force_into(surfaces, pE, vE, wv)
-                f_abs = np.sqrt(wv[0] * wv[0] + wv[1] * wv[1] + wv[2] * wv[2])
-                f_range[0], f_range[1] = min(f_range[0], f_abs), max(f_range[1], f_abs)
     return 0, done
 
 
