@@ -554,7 +554,8 @@ def files_named(data):
     as "package.module:function" names no file)."""
     out = []
     for section, key, module in FILE_FIELDS:
-        value = (data.get(section) or {}).get(key) if isinstance(data.get(section), dict) else None
+        fields = data.get(section)
+        value = fields.get(key) if isinstance(fields, dict) else None
         if not isinstance(value, str):
             continue
         if module:

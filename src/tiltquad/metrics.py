@@ -260,9 +260,10 @@ def contact_samples(result, fn):
 
     ``touching[k]``: the tool touched at sample ``k`` or at an integrator step since sample ``k - 1`` (the
     ``f_contact_range`` signal's peak is above 0), so that an impact between two samples counts as a touch
-    (and, the next sample free, as a loss). ``inside[k]``: the tool touched at samples ``k - 1`` and ``k`` themselves but the
-    force vanished at a step between them (the range's least is 0): a loss and a new contact inside one
-    sample interval. A run logged without the range (a file of an older tiltquad) has the samples only.
+    (and, the next sample free, as a loss). ``inside[k]``: the tool touched at samples ``k - 1`` and ``k``
+    themselves but the force vanished at a step between them (the range's least is 0): a loss and a new
+    contact inside one sample interval. A run logged without the range (a file of an older tiltquad) has
+    the samples only.
     """
     at = np.asarray(fn) > 0.0
     inside = np.zeros(len(at), dtype=bool)

@@ -15,8 +15,8 @@ from pydantic import Field, TypeAdapter, ValidationError
 
 from ..config import format_validation_error, scenario_from_dict, thaw
 from ..errors import ConfigError
-from .tasks import TASKS, TaskConfig
 from ..numbers import Strict as _Strict
+from .tasks import TASKS, TaskConfig
 
 #: Seeds per task and tier by default, and the most a run may ask for.
 MAX_SEEDS = 100_000

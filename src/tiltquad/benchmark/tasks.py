@@ -19,9 +19,8 @@ import numpy as np
 from pydantic import Field
 
 from ..campaign.spec import Bounds
-from ..numbers import NonNegativeReal, PositiveReal
+from ..numbers import NonNegativeReal, PositiveReal, Strict as _Strict
 from ..registry import Registry
-from ..numbers import Strict as _Strict
 
 
 class Range(Bounds):

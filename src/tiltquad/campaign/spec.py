@@ -4,8 +4,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import Discriminator, Field, Tag, model_validator
 
-from ..numbers import Real, Whole
-from ..numbers import Strict as _Strict
+from ..numbers import Real, Whole, Strict as _Strict
 
 
 class GridVary(_Strict):

@@ -155,10 +155,7 @@ class ADRCController(CompiledController):
         kp: Gain = DEFAULT_KP
         kd: Gain = DEFAULT_KD
         observer_bandwidth: Gain = 10.0
-        time_constant: Union[Literal["auto"], NonNegativeReal, tuple[NonNegativeReal, NonNegativeReal,
-                                                                     NonNegativeReal, NonNegativeReal,
-                                                                     NonNegativeReal, NonNegativeReal,
-                                                                     NonNegativeReal, NonNegativeReal]] = "auto"
+        time_constant: Union[Literal["auto"], NonNegativeReal, tuple[(NonNegativeReal,) * 8]] = "auto"
         a_max: NonNegativeReal = 5.5
         v_max: NonNegativeReal = 1.0
 
@@ -185,11 +182,11 @@ class ADRCController(CompiledController):
                 raise ValueError(f"controller.{name}: must be finite and >= 0, got {value}")
         self.time_constant = tau
         self.a_max, self.v_max = float(a_max), float(v_max)
-        self._tau = tau
         super().__init__(model, params=self._params(1e-3), state=np.zeros(N_STATE))
 
     def _params(self, sample_time):
-        beta = np.where(self._tau > 0, -np.expm1(-sample_time / np.where(self._tau > 0, self._tau, 1.0)), 1.0)
+        tau = self.time_constant
+        beta = np.where(tau > 0, -np.expm1(-sample_time / np.where(tau > 0, tau, 1.0)), 1.0)
         return np.concatenate([self.kp, self.kd, self.observer_bandwidth, beta, [self.a_max, self.v_max]])
 
     def reset(self, sample_time):
