@@ -201,7 +201,7 @@ def test_both_paths_agree_with_lags_noise_payload_contact_and_a_force_loop():
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-7 * max(1.0, np.abs(b).max()), err_msg=name)
 
 
-def test_the_law_is_given_its_own_share_of_what_was_achieved_when_a_force_loop_adds_to_it():
+def test_a_law_without_a_contact_input_is_given_its_own_share_of_what_was_achieved():
     from tiltquad.control import Controller, ControlOutput
 
     seen = []
@@ -238,13 +238,65 @@ def test_the_law_is_given_its_own_share_of_what_was_achieved_when_a_force_loop_a
     np.testing.assert_array_equal(law_share[~touching], total[:-1][~touching])
 
 
-def _push_on_hardware(joint_kp, joint_kd, duration=8.0):
+def test_the_observer_takes_the_known_normal_force_as_known_and_a_blind_one_as_a_disturbance():
+    # a force loop pushes with 5 N along x against a contact of 5 N: the body is at rest. The loop tells
+    # the law of both (the push in achieved, the contact in state[contact_at:]): nothing to estimate.
+    # Hidden from it, the observer takes the push for a disturbance of -5 N / m, which the law would cancel
+    from tiltquad.control.adrc import _FC
+
+    Ts, push = 1e-3, np.array([5.0, 0, 0, 0, 0, 0, 0, 0])
+    for told, expected in ((True, 0.0), (False, -5.0 / MASS[0, 0])):
+        law = ADRCController(_Model(), time_constant=0.0)
+        law.reset(Ts)
+        for k in range(3000):
+            if told:
+                law.state[_FC:_FC + 8] = -push  # the contact's generalized force, as the loop writes it
+            law.compute(k * Ts, np.zeros(8), np.zeros(8), _hold(), achieved=push)
+        np.testing.assert_allclose(law.disturbance[0], expected, atol=1e-3 * 5.0 / MASS[0, 0])
+
+
+def test_the_loop_writes_the_normal_force_and_the_contacts_moments_where_the_law_takes_them():
+    # CompiledController.contact_at: rows x, y, z get n (n . f_m), the angles and joints (J_E^T f_m)[3:8],
+    # at the measured state by the controller's model; zeros before the first contact. On the Python path,
+    # against the logged measurements; the parity test holds the compiled path to it.
+    from tiltquad.assemble import simulation_arguments
+    from tiltquad.control.adrc import _FC
+    from tiltquad.dynamics import Dynamics
+    from tiltquad.sim import simulate
+
+    seen = []
+
+    class Recording(ADRCController):
+        def compute(self, t, xi, dxi, ref, achieved=None):
+            seen.append(self.state[_FC:_FC + 8].copy())
+            return super().compute(t, xi, dxi, ref, achieved=achieved)
+
+    data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-slide.toml").read_text())
+    data.update(duration=6.0, controller={"kind": "adrc"})
+    data["sensing"] = {"noise_xi": 0.001, "noise_dxi": 0.01, "delay": 2, "noise_force": 0.1}
+    sc = scenario_from_dict(data, "test")
+    model = Dynamics(sc.robot)
+    result = simulate(backend="python", **simulation_arguments(sc, controller=Recording(model)))
+    assert result.ok, result.message
+    seen = np.array(seen)
+    n = np.asarray(sc.force_control.unit_normal)
+    f_m, xi_m = result.f_contact_meas, result.xi_meas
+    latched = np.flatnonzero(np.abs(f_m @ n) >= sc.force_control.contact_threshold)[0]
+    assert np.all(seen[:latched] == 0.0)
+    for k in range(latched, len(seen), 97):
+        J_E = model.tool_jacobian(xi_m[k])[1]
+        np.testing.assert_allclose(seen[k, :3], n * (n @ f_m[k]), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(seen[k, 3:], (J_E.T @ f_m[k])[3:], rtol=1e-10, atol=1e-12)
+    assert np.abs(seen[latched:, 3:]).max() > 0.1  # the moments are there: friction and the arm's lever
+
+
+def _push_on_hardware(joint_kp, joint_kd, setpoint, duration=8.0):
     data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-push.toml").read_text())
     data.update(duration=duration, wind={"kind": "none"}, allocation={"method": "constrained"})
     data["controller"] = {"kind": "adrc", "kp": [64, 64, 64, 36, 36, 36, joint_kp, joint_kp],
                           "kd": [16, 16, 16, 12, 12, 12, joint_kd, joint_kd]}
     data["robot"] = {"actuators": HARDWARE}
-    data["force_control"] = {**data["force_control"], "kind": "hybrid", "setpoint": 6.0, "kp": 0.0, "ki": 5.0,
+    data["force_control"] = {**data["force_control"], "kind": "hybrid", "setpoint": setpoint, "kp": 0.0, "ki": 5.0,
                              "kv": 20.0}
     sc = scenario_from_dict(data, "test")
     return sc, run_scenario(sc)
@@ -254,15 +306,15 @@ def test_a_tool_pressing_on_a_wall_behind_lagged_joint_servos_needs_the_joint_da
     # Pressing with f_n along a straight arm is a column under load: the elbow sees a negative stiffness
     # of about f_n L2 (N m/rad). Behind a torque lag tau_j the elbow's loop tau_j I s^3 + I s^2 +
     # (kd I - f_n L2 tau_j) s + kp I is stable only for kd > tau_j (kp + f_n L2 / I) (docs/adrc.md):
-    # about 15 1/s here for the attitude-like gains (64, 16), which sit on the bound, against the
-    # default (100, 50) with a margin of 2.5
+    # at 8 N, about 19 1/s for the attitude-like gains (64, 16), which are below it, against 21 for the
+    # default (100, 35), a margin of 1.7
     from tiltquad.metrics import contact_metrics
 
-    sc, stiff = _push_on_hardware(100.0, 50.0)
-    _, soft = _push_on_hardware(64.0, 16.0)
+    sc, stiff = _push_on_hardware(100.0, 35.0, 8.0)
+    _, soft = _push_on_hardware(64.0, 16.0, 8.0)
     assert stiff.ok, stiff.message
     good = contact_metrics(sc, stiff)
-    assert good["contact_losses"] == 0 and good["force_rms_error_n"] < 0.3, good
+    assert good["contact_losses"] == 0 and good["force_rms_error_n"] < 0.4, good
     late = stiff.t >= 4.0
     assert np.abs(stiff.xi[late, 7] - stiff.x1d[late, 7]).max() < 0.05
     # the under-damped elbow folds: contact lost or the run stopped, and a large elbow error
@@ -271,13 +323,14 @@ def test_a_tool_pressing_on_a_wall_behind_lagged_joint_servos_needs_the_joint_da
     assert not soft.ok or contact_metrics(sc, soft)["contact_losses"] > 0
 
 
-@pytest.mark.xfail(strict=True, reason="known limit (docs/adrc.md, What it does not do): the joints' default gains "
-                   "diverge behind 48 ms joint servos when the motors and servos are fast, the arm straight ahead")
 def test_the_default_joint_gains_fly_fast_rotors_with_slow_joint_servos():
-    # strict: when a change makes this fly, this test fails, and the limit comes out of the docs with it
+    # the joint loop's crossover behind a 48 ms servo sits near sqrt(kd / tau_j): more damping than the
+    # buckling bound asks costs phase, and (100, 50) diverged here where the default (100, 35) flies
     xi = [0.0, 0.0, -8.0, 0.0, 0.0, 0.0, np.pi / 2, 0.0]
     acts = {**HARDWARE, "motor_time_constant": 0.03, "servo_time_constant": 0.02}
     sc = _hover({"kind": "adrc"}, duration=3.0, wind={"kind": "none"}).with_changes(
         robot={"actuators": acts}, initial={"xi": xi}, reference={"kind": "setpoint", "xi": xi}, seed=3,
         sensing={"noise_xi": 0.001, "noise_dxi": 0.01, "delay": 2, "noise_force": 0.1})
     assert run_scenario(sc).ok
+    overdamped = sc.with_changes(controller={"kind": "adrc", "kd": [16, 16, 16, 12, 12, 12, 50, 50]})
+    assert not run_scenario(overdamped).ok

@@ -2,13 +2,13 @@
 
 An actuator-aware law for the fully actuated vehicle (docs/adrc.md derives it). Per generalized
 coordinate the robot is ``dxi/dt = M^-1 (F - h) + sigma``: ``sigma`` (8,) (m/s^2, rad/s^2) is all the
-model does not know (wind, payload, mass and inertia mismatch, a contact the force loop does not
-account for). The law
+model does not know (wind, payload, mass and inertia mismatch, the contact forces a force loop does
+not balance). The law
 
 - estimates ``sigma`` with an extended-state observer of bandwidth ``omega_o`` (Han, "From PID to
   active disturbance rejection control", IEEE TIE 56(3), 2009; the observer's gains placed by
-  Gao's bandwidth rule, ACC 2003): ``e = dxi - v_hat``, ``dv_hat/dt = M^-1 (F_d - h) + sigma_hat +
-  2 omega_o e``, ``dsigma_hat/dt = omega_o^2 e``;
+  Gao's bandwidth rule, ACC 2003): ``e = dxi - v_hat``, ``dv_hat/dt = M^-1 (F_d + F_c - h) + sigma_hat +
+  2 omega_o e``, ``dsigma_hat/dt = omega_o^2 e`` (``F_c`` the contact a force loop balances, below);
 - drives the observer with the force the actuators deliver, ``F_d``: the generalized force the
   allocation's commands achieve after every limit (``achieved``, one sample late) passed through a
   first-order lag of the actuators' time constant per channel. Saturation and lag are therefore not
@@ -16,6 +16,11 @@ account for). The law
   applied. With ``F_d`` exact and ``M`` exact, ``sigma_hat`` is the incremental correction of
   incremental nonlinear dynamic inversion (Smeur, Chu, de Croon, JGCD 39(3), 2016), reached by an
   observer instead of a differentiated, filtered acceleration;
+- knows the contact a force loop balances: the loop writes it into the state
+  (:attr:`~tiltquad.control.base.CompiledController.contact_at`): the measured normal force in the rows of
+  x, y, z and the measured force's moments in the others, added unlagged to ``F_d``; and ``achieved``
+  includes the loop's push. Hidden from it, the observer would take the push less the contact for a
+  disturbance and cancel it, leaving the loop nothing to act with; friction is left to it to cancel;
 - asks for ``F = M (nu - sigma_hat) + h`` with a bounded demand: for the translation
   ``nu = ddx1d + sat_a(kd (sat_v(kp/kd e1) + e2))`` (the position error is turned into a velocity of
   at most ``v_max``, the whole correction into an acceleration of at most ``a_max``, both as
@@ -41,15 +46,17 @@ from .base import CompiledController, _Strict, gain_vector
 # parameter layout: kp (8), kd (8), observer bandwidth (8), lag factor (8), a_max, v_max
 _KP, _KD, _WO, _BETA, _AMAX, _VMAX = 0, 8, 16, 24, 32, 33
 N_PARAMS = 34
-# state layout: v_hat (8), sigma_hat (8), F_d (8), samples seen
-_V, _SIG, _FD, _SEEN = 0, 8, 16, 24
-N_STATE = 25
+# state layout: v_hat (8), sigma_hat (8), F_d (8), samples seen, the generalized force of the force loop's
+# measured normal force now (8, written by the loop: CompiledController.contact_at) and at the last sample (8)
+_V, _SIG, _FD, _SEEN, _FC, _FC_LAST = 0, 8, 16, 24, 25, 33
+N_STATE = 41
 
 #: Default gains (1/s^2 and 1/s per coordinate x, y, z, phi, theta, psi, q1, q2): critically damped
-#: with omega_c 8 rad/s for the translation and 6 rad/s for the attitude; the joints overdamped
-#: (kd > tau_j (kp + f_n L / I): a tool pressing on a wall behind lagged joint servos, docs/adrc.md).
+#: with omega_c 8 rad/s for the translation and 6 rad/s for the attitude; the joints' damping above the
+#: bound kd > tau_j (kp + f_n L / I) of a tool pressing on a wall behind lagged joint servos, and below
+#: what a 48 ms joint servo's loop has phase for (docs/adrc.md).
 DEFAULT_KP = (64.0, 64.0, 64.0, 36.0, 36.0, 36.0, 100.0, 100.0)
-DEFAULT_KD = (16.0, 16.0, 16.0, 12.0, 12.0, 12.0, 50.0, 50.0)
+DEFAULT_KD = (16.0, 16.0, 16.0, 12.0, 12.0, 12.0, 35.0, 35.0)
 
 
 @controller_law
@@ -69,7 +76,9 @@ def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_
                 state[_FD + i] = achieved[i]
             else:
                 state[_FD + i] += params[_BETA + i] * (achieved[i] - state[_FD + i])
-            work[i] = state[_FD + i] - h[i]
+            # the normal force measured over the last sample is known: not the observer's to estimate (the
+            # force loop pushes against it; an observer that took it for a disturbance would cancel the push)
+            work[i] = state[_FD + i] + state[_FC_LAST + i] - h[i]
         cholesky_solve_into(M, work, np.empty((8, 8)), np.empty(8), a_m)
         for i in range(8):
             wo = params[_WO + i]
@@ -78,6 +87,8 @@ def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_
             state[_V + i] = v_pred + 2.0 * wo * Ts * e
             state[_SIG + i] += wo * wo * Ts * e
     state[_SEEN] = min(seen + 1.0, 2.0)
+    for i in range(8):
+        state[_FC_LAST + i] = state[_FC + i]
     # the demand: bounded for the translation, linear for the angles and joints
     a_max, v_max = params[_AMAX], params[_VMAX]
     w = np.empty(3)
@@ -145,6 +156,7 @@ class ADRCController(CompiledController):
     """
 
     law = adrc_law
+    contact_at = _FC
 
     class Config(_Strict):
         """Active disturbance rejection: PD gains kp (1/s^2), kd (1/s), observer bandwidth (rad/s), the

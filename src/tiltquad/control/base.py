@@ -93,11 +93,13 @@ class Controller(ABC):
 
 
 class ControllerPack(NamedTuple):
-    """A compiled controller as the compiled loop holds it: its law, parameters and state arrays."""
+    """A compiled controller as the compiled loop holds it: its law, parameters and state arrays, and
+    ``contact_at`` (:attr:`CompiledController.contact_at`, -1: none)."""
 
     law: object
     params: np.ndarray
     state: np.ndarray
+    contact_at: int
 
 
 class CompiledController(Controller):
@@ -111,7 +113,8 @@ class CompiledController(Controller):
     controller measures (m, rad; m/s, rad/s); ``x1d, dx1d, ddx1d`` (8,) the reference;
     ``M`` (8, 8) and ``h = V dxi + G`` (8,) of the controller's model at the measured state
     (kg, kg m, kg m^2; N, N m); ``achieved`` (8,) the generalized force the actuators could
-    achieve at the previous sample, less a force loop's push (zeros at the first); ``params`` (p,) the law's constants;
+    achieve at the previous sample, less a force loop's push (all of it for a law with
+    :attr:`contact_at`; zeros at the first); ``params`` (p,) the law's constants;
     ``state`` (m,) its own state, updated in place; outputs ``f_qm`` (8,) F_QM (N, N m) and ``s``
     (8,) a signal to log (the sliding variable, or NaN). It returns 0, or non-zero to stop the
     run as failed. Everything is in the paper's coordinate order; it must not raise.
@@ -132,6 +135,19 @@ class CompiledController(Controller):
     """
 
     law = None
+    #: Where the law takes the contact force a force loop balances: -1 (the default), it does not, and
+    #: ``achieved`` is the law's own share (the generalized force its commands achieve, less what a force
+    #: loop added: what an anti-windup law conditions on). An offset ``k`` into ``state``: before every
+    #: call the loop writes there (8,) (N, N m) what the force loop's action answers: the measured normal
+    #: force ``n (n . f_m)`` in the rows of x, y, z (the push balances it) and the measured force's
+    #: moments ``(J_E^T f_m)[3:8]`` in the rows of the angles and joints (the loop's reaction term
+    #: cancels them); ``J_E`` (3, 8) the tool tip's Jacobian at the measured state by the controller's
+    #: model, ``f_m`` (3,) the force sensor's reading, ``n`` the loop's normal; zeros without a force
+    #: loop or before its first contact. And ``achieved`` is the whole of what the commands achieve, the
+    #: loop's push included. A disturbance observer needs both to leave the force loop its axis: the push
+    #: and what it balances are known, not disturbances to cancel; the force along the surface
+    #: (friction) is left to the law (the ADRC, docs/adrc.md). The loop writes there and nowhere else.
+    contact_at = -1
 
     def __init__(self, model, law=None, params=(), state=(), checked=True):
         super().__init__(model)
@@ -153,7 +169,7 @@ class CompiledController(Controller):
 
     def pack(self):
         """The :class:`ControllerPack` the compiled loop runs (its state is this controller's, in place)."""
-        return ControllerPack(self.function, self.params, self.state)
+        return ControllerPack(self.function, self.params, self.state, int(self.contact_at))
 
     def compute(self, t, xi, dxi, ref, achieved=None):
         xi = contiguous(xi, (8,), "xi")

@@ -27,7 +27,7 @@ from ..actuation.actuators import delivered_into, delivered_torque_into, lag_der
     saturation_into, start_states_into
 from ..actuation.rotors import rotor_wrench_into
 from ..contact import contact_force_into
-from ..control.force import S_LATCHED, force_action_into, force_reference_into
+from ..control.force import P_NORMAL, S_LATCHED, force_action_into, force_reference_into
 from ..dynamics import body_wrench_into, generalized_force_into
 from ..fast.manipulator import (body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into,
                                tool_jacobian_into, tool_point_into)
@@ -111,7 +111,7 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
     surfaces = plant.surfaces
     force_params, force_state = force.params, force.state
     force_on = force_params[0] != 0.0
-    ctrl_law, ctrl_params, ctrl_state = ctrl.law, ctrl.params, ctrl.state
+    ctrl_law, ctrl_params, ctrl_state, contact_at = ctrl.law, ctrl.params, ctrl.state, ctrl.contact_at
     wind_law, wind_params, wind_data = wind.law, wind.params, wind.data
     alloc_law, alloc_params, alloc_data = alloc.law, alloc.params, alloc.data
     x1d, dx1d, ddx1d, xi_ed, valid = ref.x1d, ref.dx1d, ref.ddx1d, ref.xi_ed, ref.valid
@@ -202,6 +202,19 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
         failed = 0
         if mode == CONTROLLER or mode == RESIDUAL:
             force_reference_into(force_params, force_state, Ts, xm, dxm, f_m, r_x, r_dx, r_ddx)
+            if contact_at >= 0:  # the contact force the force loop balances (CompiledController.contact_at)
+                for i in range(8):
+                    ctrl_state[contact_at + i] = 0.0
+                if force_on and force_state[S_LATCHED] != 0.0:
+                    for i in range(8):
+                        qm[P[i]] = xm[i]
+                    tool_jacobian_into(ctrl_par, qm, 0, pE, JE)
+                    f_n = (f_m[0] * force_params[P_NORMAL] + f_m[1] * force_params[P_NORMAL + 1]
+                           + f_m[2] * force_params[P_NORMAL + 2])
+                    for i in range(3):
+                        ctrl_state[contact_at + i] = f_n * force_params[P_NORMAL + i]
+                    for i in range(3, 8):
+                        ctrl_state[contact_at + i] = JE[0, P[i]] * f_m[0] + JE[1, P[i]] * f_m[1] + JE[2, P[i]] * f_m[2]
             failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_qm,
                               s_log)
             if failed == LAW_RAISED:
@@ -261,8 +274,8 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
         rotor_wrench_into(ctrl_A_c, w_cmd, a_cmd, fw, wrench_ach)
         generalized_force_into(euler_matrix(xm[3], xm[4], xm[5]), (-np.sin(xm[5]), np.cos(xm[5]), 0.0), wrench_ach,
                                tau_cmd, total)
-        for i in range(8):
-            achieved[i] = total[i] - pushed[i]
+        for i in range(8):  # a law that takes the contact force is given the whole (CompiledController.contact_at)
+            achieved[i] = total[i] if contact_at >= 0 else total[i] - pushed[i]
         rotor_wrench_into(A_c, w_del, a_del, fw, wrench_del)
         generalized_force_into(body_rotation(fr), theta_axis(fr), wrench_del, tau_del, f_del)
         # --- log ---

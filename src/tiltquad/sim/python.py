@@ -7,6 +7,7 @@ two paths is only who composes the kernels and whose rigid-body dynamics (Pinocc
 
 import numpy as np
 
+from ..control.force import P_NORMAL
 from ..dynamics import body_wrench, generalized_force
 from ..errors import interrupted
 from ..kernel import LAW_RAISED
@@ -47,6 +48,7 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
     acts = plant.actuators
     lagged = acts.n_states > 0
     takes_achieved = getattr(controller, "takes_achieved", False)
+    contact_at = int(getattr(controller, "contact_at", -1))
     ctrl_actuation = plant.actuation if ctrl_actuation is None else ctrl_actuation
     w_l = alpha_l = achieved = None
     touchable = len(plant.surfaces) > 0
@@ -79,6 +81,13 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             log_row = {"xi_meas": xi_m, "dxi_meas": dxi_m, "f_contact": f_c, "f_contact_meas": f_m,
                        "f_contact_range": (min(f_range[0], f_abs), max(f_range[1], f_abs))}
             f_range = [np.inf, 0.0]
+            if contact_at >= 0:  # the contact force the force loop balances (CompiledController.contact_at)
+                known = np.zeros(8)
+                if force_control is not None and force_control.active:
+                    n = force_control.params[P_NORMAL:P_NORMAL + 3]
+                    known[:3] = n * float(n @ f_m)
+                    known[3:] = (controller.model.tool_jacobian(xi_m)[1].T @ f_m)[3:]
+                controller.state[contact_at:contact_at + 8] = known
             if takes_achieved:
                 out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref, achieved=achieved)
             else:
@@ -110,8 +119,9 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             # what the commands achieve (the controller's model, measured attitude; fed back at the next
             # sample) and what the actuators deliver now (the plant's rotors, true attitude)
             total = generalized_force(xi_m, ctrl_actuation.wrench(w_l, alpha_l), tau_l)
-            # the law is given its own share: a force loop's push is not the law's to condition or observe
-            achieved = total if pushed is None else total - pushed
+            # the law is given its own share: a force loop's push is not the law's to condition (a law that
+            # takes the contact force is given the whole: its observer accounts for every known force)
+            achieved = total if (pushed is None or contact_at >= 0) else total - pushed
             delivered = generalized_force(xi, plant.actuation.wrench(w_d, alpha_d), tau_d)
             log_row.update(f_qm_achieved=total, f_qm_delivered=delivered, sat_w=sat[0], sat_alpha=sat[1], sat_tau=sat[2],
                            alloc_status=getattr(allocation, "status", 0))
