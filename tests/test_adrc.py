@@ -14,6 +14,7 @@ from tiltquad.config import scenario_from_dict
 from tiltquad.control import ADRCController, CONTROLLERS
 from tiltquad.control.adrc import lag_time_constants
 from tiltquad.reference import ReferenceSample
+from tiltquad.robot import Actuators
 
 MASS = np.diag([2.0, 2.0, 2.0, 0.03, 0.03, 0.05, 0.01, 0.004])  # kg, kg m^2: a diagonal stand-in for M
 
@@ -87,6 +88,65 @@ def test_the_lag_model_keeps_the_actuators_lag_out_of_the_disturbance():
     peak_m, peak_b = np.abs(sig_m).max(axis=0), np.abs(sig_b).max(axis=0)
     assert np.all(peak_m[[0, 3, 6]] < 1e-6 * (1.0 + peak_b[[0, 3, 6]]))
     assert np.all(peak_b[[0, 3, 6]] > 0.1)
+
+
+class _IdealModel(_Model):
+    """As _Model, on a robot with the paper's ideal actuators (what "auto" reads)."""
+
+    robot = SimpleNamespace(actuators=Actuators())
+
+
+def test_auto_reads_the_actuators_ideal_ones_get_the_sample_limited_gains():
+    from tiltquad.control.adrc import DEFAULT_KD, DEFAULT_KP, ideal_actuators, sample_limited
+
+    assert ideal_actuators(_IdealModel()) and not ideal_actuators(_Model())
+    for lagged in ({"motor_time_constant": 0.03}, {"joint_time_constant": 0.01}, {"w_max": 900.0},
+                   {"alpha_min": -0.7, "alpha_max": 0.7}, {"torque_max": (1.5, 1.5)}):
+        model = SimpleNamespace(robot=SimpleNamespace(actuators=Actuators(**lagged)))
+        assert not ideal_actuators(model), lagged
+        law = ADRCController(model)
+        law.reset(1e-3)
+        np.testing.assert_array_equal(law.kp, DEFAULT_KP)
+        assert (law.a_max, law.v_max) == (5.5, 1.0)
+    law = ADRCController(_IdealModel())
+    for Ts in (1e-3, 2e-3):
+        law.reset(Ts)
+        kp, kd, wo = sample_limited(Ts)
+        np.testing.assert_allclose(wo, 0.5 / Ts)
+        np.testing.assert_allclose(kp, (0.1 / Ts) ** 2)
+        np.testing.assert_allclose(kd, 2 * 0.1 / Ts)
+        np.testing.assert_array_equal(law.kp, kp)
+        np.testing.assert_array_equal(law.observer_bandwidth, wo)
+    assert (law.a_max, law.v_max) == (0.0, 0.0)
+    # what is given is kept
+    law = ADRCController(_IdealModel(), kp=4.0, observer_bandwidth=20.0)
+    law.reset(1e-3)
+    np.testing.assert_array_equal(law.kp, 4.0)
+    np.testing.assert_array_equal(law.observer_bandwidth, 20.0)
+    np.testing.assert_array_equal(law.kd, sample_limited(1e-3)[1])
+    assert DEFAULT_KD[0] == 16.0
+
+
+def test_the_ideal_actuators_observer_is_the_discrete_map_with_eigenvalues_three_quarters_and_zero():
+    # omega_o T = 0.5: the predictor-corrector error map [[1 - 2x, (1 - 2x) T], [-x^2 / T, 1 - x^2]] has
+    # trace 3/4 and determinant 0. On a plant that integrates as the observer predicts, the estimate's
+    # error falls by exactly 3/4 a sample after the first two
+    d = np.array([1.0, -2.0, 0.5, 0.01, -0.02, 0.03, 0.004, -0.002])
+    law = ADRCController(_IdealModel(), time_constant=0.0)
+    Ts = 1e-3
+    law.reset(Ts)
+    xi, v = np.zeros(8), np.zeros(8)
+    achieved, errors = None, []
+    Minv = np.linalg.inv(MASS)
+    for k in range(40):
+        out = law.compute(k * Ts, xi, v, _hold(), achieved=achieved)
+        a = Minv @ (out.f_qm + d)
+        xi, v = xi + Ts * v + 0.5 * Ts * Ts * a, v + Ts * a
+        achieved = out.f_qm
+        errors.append(Minv @ d - law.disturbance)
+    errors = np.array(errors)
+    ratio = errors[5:30] / errors[4:29]
+    np.testing.assert_allclose(ratio, 0.75, rtol=1e-6)
 
 
 def test_the_translational_demand_is_bounded_and_keeps_its_direction():

@@ -30,7 +30,11 @@ not balance). The law
 
 Gains by bandwidth (Gao): ``kp = omega_c^2``, ``kd = 2 omega_c`` per channel, with the closed loop's
 ``omega_c`` below the actuators' corner (a double integrator behind a lag ``tau`` with a PD is stable
-only for ``kp tau < kd``).
+only for ``kp tau < kd``). ``"auto"`` (the default of the gains, the observer's bandwidth and the
+bounds) reads the robot's actuators: lagged or limited ones get the gains tuned for 20-94 ms actuators;
+the paper's ideal ones (no lag, no limit) leave the sample time ``T`` as the only limit, and get the
+observer's best-damped discrete bandwidth ``omega_o = 0.5 / T``, ``omega_c = omega_o / 5`` on every
+coordinate and no bound on the demand (:func:`sample_limited`, docs/adrc.md).
 """
 
 from typing import Literal, Union
@@ -57,6 +61,13 @@ N_STATE = 41
 #: what a 48 ms joint servo's loop has phase for (docs/adrc.md).
 DEFAULT_KP = (64.0, 64.0, 64.0, 36.0, 36.0, 36.0, 100.0, 100.0)
 DEFAULT_KD = (16.0, 16.0, 16.0, 12.0, 12.0, 12.0, 35.0, 35.0)
+DEFAULT_OBSERVER_BANDWIDTH = 10.0  # rad/s
+DEFAULT_A_MAX, DEFAULT_V_MAX = 5.5, 1.0  # m/s^2, m/s
+#: omega_o T of the ideal actuators' observer: its discrete error map (predictor-corrector Euler) has the
+#: eigenvalues 0.75 and 0 there; past it one turns negative, and at omega_o T = 1 it leaves the unit circle
+OBSERVER_STEP = 0.5
+#: omega_o / omega_c of the ideal actuators' gains (Gao's rule of thumb: the observer 3-10 times faster)
+OBSERVER_RATIO = 5.0
 
 
 @controller_law
@@ -116,6 +127,27 @@ def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_
     return 0
 
 
+def ideal_actuators(model):
+    """Whether the model's robot has the paper's ideal actuators: no lag and no limit of any kind."""
+    acts = getattr(getattr(model, "robot", None), "actuators", None)
+    if acts is None:
+        return False
+    lags = (acts.motor_time_constant, acts.servo_time_constant, getattr(acts, "joint_time_constant", 0.0))
+    limits = (acts.w_max, acts.alpha_min, acts.alpha_max, acts.tilt_rate_max, acts.torque_max)
+    return all(float(t) == 0.0 for t in lags) and float(acts.w_min) == 0.0 and all(v is None for v in limits)
+
+
+def sample_limited(sample_time):
+    """The ``"auto"`` gains for ideal actuators at the sample time ``T`` (s): ``(kp (8,), kd (8,), omega_o (8,))``.
+
+    ``omega_o = OBSERVER_STEP / T`` (500 rad/s at 1 ms), ``omega_c = omega_o / OBSERVER_RATIO``,
+    ``kp = omega_c^2``, ``kd = 2 omega_c`` (critically damped) on every coordinate.
+    """
+    omega_o = OBSERVER_STEP / float(sample_time)
+    omega_c = omega_o / OBSERVER_RATIO
+    return np.full(8, omega_c * omega_c), np.full(8, 2.0 * omega_c), np.full(8, omega_o)
+
+
 def lag_time_constants(actuators):
     """The actuators' time constant per generalized coordinate (8,) (s), as ``time_constant = "auto"`` reads them.
 
@@ -140,19 +172,22 @@ class ADRCController(CompiledController):
     Parameters
     ----------
     model : tiltquad.dynamics.Dynamics
-    kp : float or array_like (8,)
-        Proportional gains (1/s^2), > 0.
-    kd : float or array_like (8,)
-        Derivative gains (1/s), > 0.
-    observer_bandwidth : float or array_like (8,)
-        omega_o (rad/s), > 0: the observer's double pole.
+    kp : float or array_like (8,) or "auto"
+        Proportional gains (1/s^2), > 0; ``"auto"``: :data:`DEFAULT_KP`, or :func:`sample_limited` for
+        the paper's ideal actuators (:func:`ideal_actuators`).
+    kd : float or array_like (8,) or "auto"
+        Derivative gains (1/s), > 0; ``"auto"`` as ``kp``.
+    observer_bandwidth : float or array_like (8,) or "auto"
+        omega_o (rad/s), > 0: the observer's double pole; ``"auto"``: 10 rad/s, or as ``kp``.
     time_constant : float or array_like (8,) or "auto"
         The actuators' lag per coordinate (s), >= 0, as the observer models it; ``"auto"`` takes the
         model's robot actuators (:func:`lag_time_constants`).
-    a_max : float
-        Largest translational correction (m/s^2), >= 0 (0: unbounded).
-    v_max : float
-        Largest approach speed the position error asks for (m/s), >= 0 (0: unbounded).
+    a_max : float or "auto"
+        Largest translational correction (m/s^2), >= 0 (0: unbounded); ``"auto"``: 5.5, or unbounded for
+        ideal actuators.
+    v_max : float or "auto"
+        Largest approach speed the position error asks for (m/s), >= 0 (0: unbounded); ``"auto"``: 1.0, or
+        unbounded for ideal actuators.
     """
 
     law = adrc_law
@@ -160,27 +195,37 @@ class ADRCController(CompiledController):
 
     class Config(_Strict):
         """Active disturbance rejection: PD gains kp (1/s^2), kd (1/s), observer bandwidth (rad/s), the
-        actuators' time constants (s, or "auto": the robot's), translational bounds a_max (m/s^2) and
-        v_max (m/s) (docs/adrc.md)."""
+        actuators' time constants (s), translational bounds a_max (m/s^2) and v_max (m/s); each "auto"
+        by default: read from the robot's actuators (docs/adrc.md)."""
 
         kind: Literal["adrc"] = "adrc"
-        kp: Gain = DEFAULT_KP
-        kd: Gain = DEFAULT_KD
-        observer_bandwidth: Gain = 10.0
+        kp: Union[Literal["auto"], Gain] = "auto"
+        kd: Union[Literal["auto"], Gain] = "auto"
+        observer_bandwidth: Union[Literal["auto"], Gain] = "auto"
         time_constant: Union[Literal["auto"], NonNegativeReal, tuple[(NonNegativeReal,) * 8]] = "auto"
-        a_max: NonNegativeReal = 5.5
-        v_max: NonNegativeReal = 1.0
+        a_max: Union[Literal["auto"], NonNegativeReal] = "auto"
+        v_max: Union[Literal["auto"], NonNegativeReal] = "auto"
 
     @classmethod
     def from_config(cls, config, model, base_dir=None):
         return cls(model, kp=config.kp, kd=config.kd, observer_bandwidth=config.observer_bandwidth,
                    time_constant=config.time_constant, a_max=config.a_max, v_max=config.v_max)
 
-    def __init__(self, model, kp=DEFAULT_KP, kd=DEFAULT_KD, observer_bandwidth=10.0, time_constant="auto",
-                 a_max=5.5, v_max=1.0):
-        self.kp = gain_vector(kp, "controller.kp")
-        self.kd = gain_vector(kd, "controller.kd")
-        self.observer_bandwidth = gain_vector(observer_bandwidth, "controller.observer_bandwidth")
+    def __init__(self, model, kp="auto", kd="auto", observer_bandwidth="auto", time_constant="auto",
+                 a_max="auto", v_max="auto"):
+        for name, value in (("kp", kp), ("kd", kd), ("observer_bandwidth", observer_bandwidth),
+                            ("a_max", a_max), ("v_max", v_max)):
+            if isinstance(value, str) and value != "auto":
+                raise ValueError(f"controller.{name}: a number, 8 numbers or 'auto', got {value!r}")
+        self.ideal = ideal_actuators(model)  # what "auto" reads
+        self._given = {"kp": kp, "kd": kd, "observer_bandwidth": observer_bandwidth}
+        lagged = {"kp": DEFAULT_KP, "kd": DEFAULT_KD, "observer_bandwidth": DEFAULT_OBSERVER_BANDWIDTH}
+        for name, value in self._given.items():  # checked now; "auto" resolved at every reset (it reads T)
+            gain_vector(lagged[name] if isinstance(value, str) else value, f"controller.{name}")
+        if isinstance(a_max, str):
+            a_max = 0.0 if self.ideal else DEFAULT_A_MAX
+        if isinstance(v_max, str):
+            v_max = 0.0 if self.ideal else DEFAULT_V_MAX
         if isinstance(time_constant, str):
             if time_constant != "auto":
                 raise ValueError(f"controller.time_constant: a number, 8 numbers or 'auto', got {time_constant!r}")
@@ -196,7 +241,15 @@ class ADRCController(CompiledController):
         self.a_max, self.v_max = float(a_max), float(v_max)
         super().__init__(model, params=self._params(1e-3), state=np.zeros(N_STATE))
 
+    def _gains(self, sample_time):
+        """kp, kd, omega_o (8,) each at the sample time (s): the given ones, "auto" resolved."""
+        auto = sample_limited(sample_time) if self.ideal else (
+            np.asarray(DEFAULT_KP), np.asarray(DEFAULT_KD), np.full(8, DEFAULT_OBSERVER_BANDWIDTH))
+        return tuple(auto[i] if isinstance(value, str) else gain_vector(value, f"controller.{name}")
+                     for i, (name, value) in enumerate(self._given.items()))
+
     def _params(self, sample_time):
+        self.kp, self.kd, self.observer_bandwidth = self._gains(sample_time)
         tau = self.time_constant
         beta = np.where(tau > 0, -np.expm1(-sample_time / np.where(tau > 0, tau, 1.0)), 1.0)
         return np.concatenate([self.kp, self.kd, self.observer_bandwidth, beta, [self.a_max, self.v_max]])
