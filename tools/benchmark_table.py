@@ -1,11 +1,12 @@
 """Regenerate the shipped controllers' table in docs/benchmark.md from a fresh benchmark run.
 
-    .venv/bin/python tools/benchmark_table.py [--out DIR] [--jobs N]
+    .venv/bin/python tools/benchmark_table.py [--out DIR] [--jobs N] [--force-new]
 
 runs ``tiltquad benchmark`` with the shipped controllers (BC, BSTSMC, the conditioned BSTSMC, SMC, the
 contact tasks with the default hybrid loop around each; and the ADRC as examples/adrc-benchmark.toml
 gives it, with its own hybrid loop's gains) on suite v1's default seeds into DIR (default
-bench-shipped/; resumable), then replaces the text between the table markers of docs/benchmark.md with
+bench-shipped/; resumable; after a controller file changed, ``--force-new`` sets the old runs aside),
+then replaces the text between the table markers of docs/benchmark.md with
 the report's ranked tables. Nothing in the table is typed by hand.
 """
 
@@ -22,8 +23,11 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=str(ROOT / "bench-shipped"))
     parser.add_argument("--jobs", type=int, default=None)
+    parser.add_argument("--force-new", action="store_true",
+                        help="start afresh in --out when it holds other runs (a controller file changed)")
     args = parser.parse_args()
     from tiltquad.benchmark import BenchmarkPlan, run
+    from tiltquad.errors import ConfigError
     from tiltquad.benchmark.report import outcome_table, ranked_tables
     from tiltquad.report.document import _markdown
 
@@ -31,7 +35,11 @@ def main():
 
     os.chdir(ROOT)  # the controller file is named relative to the repository, as the command below shows it
     plan = BenchmarkPlan(CONTROLLERS)
-    summary = run(plan, args.out, jobs=args.jobs)
+    try:
+        summary = run(plan, args.out, jobs=args.jobs, force_new=args.force_new)
+    except ConfigError as exc:  # e.g. the folder holds the runs of an older controller file
+        print(f"benchmark_table: {exc}", file=sys.stderr)
+        sys.exit(2)
     command = "tiltquad benchmark " + " ".join(f"--controller {c}" for c in CONTROLLERS) + " --out DIR"
     from tiltquad.report.tables import Section
 
