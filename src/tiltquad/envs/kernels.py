@@ -58,9 +58,14 @@ class StepSpec(NamedTuple):
     weights: np.ndarray
 
 
+#: ``Episode.clock`` by name: the current sample, the episode's outcome, the loop's stop code
+CLOCK_SAMPLE, CLOCK_OUTCOME, CLOCK_CODE = 0, 1, 2
+N_CLOCK = 3
+
+
 class Episode(NamedTuple):
     """One episode as :func:`step_all` holds it. ``clock`` int64 (3,): the current sample, the
-    outcome, the loop's stop code; ``action`` (d,): the last action (clipped)."""
+    outcome, the loop's stop code (``CLOCK_*``); ``action`` (d,): the last action (clipped)."""
 
     plant: tuple
     ctrl: tuple
@@ -89,7 +94,7 @@ def observe_into(ep, obs):
     :data:`~tiltquad.envs.spaces.OBSERVATION`."""
     work, ref, spec = ep.work, ep.ref, ep.spec
     xm, dxm = work.xm, work.dxm
-    k = ep.clock[0]
+    k = ep.clock[CLOCK_SAMPLE]
     last = ref.valid - 1
     kr = min(k, last)
     x1d, dx1d = ref.x1d, ref.dx1d
@@ -146,13 +151,13 @@ def _begin(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spe
     sensed and observed into ``obs``; returns it and its :class:`Outcome` (RUNNING unless the initial
     state already stops the loop)."""
     ep = Episode(plant, ctrl, wind, alloc, ref, sense, step, force, logs, new_work(plant, sense, step), actions, spec,
-                 np.zeros(3, dtype=np.int64), np.zeros(actions.offset.shape[0]))
+                 np.zeros(N_CLOCK, dtype=np.int64), np.zeros(actions.offset.shape[0]))
     code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, ep.work, np.int64(0), np.int64(0),
                              np.bool_(True), actions.mode, actions.offset)  # no literals: one compiled run_samples
     observe_into(ep, obs)
     if code != 0:
-        ep.clock[1], ep.clock[2] = _STOPPED, code
-    return ep, ep.clock[1]
+        ep.clock[CLOCK_OUTCOME], ep.clock[CLOCK_CODE] = _STOPPED, code
+    return ep, ep.clock[CLOCK_OUTCOME]
 
 
 @kernel
@@ -189,7 +194,7 @@ def step_episode(ep, action, obs, terms):
         ep.action[i] = a
         command[i] = amap.offset[i] + amap.scale[i] * a
         effort += a * a
-    k0 = clock[0]
+    k0 = clock[CLOCK_SAMPLE]
     n_steps = ep.step.n_steps
     k1 = min(k0 + spec.repeat, n_steps)
     code, done = run_samples(ep.plant, ep.ctrl, ep.wind, ep.alloc, ep.ref, ep.sense, ep.step, ep.force, ep.logs, work,
@@ -207,16 +212,16 @@ def step_episode(ep, action, obs, terms):
     limit_fraction = at_limit / max(1, done - k0) / (2 * n_rot + 2)
     outcome = _RUNNING
     if code == 0:
-        clock[0] = k1
+        clock[CLOCK_SAMPLE] = k1
         if k1 >= n_steps:
             outcome = _TIME_UP
     else:
-        clock[0] = done
-        clock[2] = code
+        clock[CLOCK_SAMPLE] = done
+        clock[CLOCK_CODE] = code
         outcome = _REF_ENDS if code == _STOP_REFERENCE else _STOPPED
     observe_into(ep, obs)
     # the reward's errors: the true state (work.xi, dxi of the last sample sensed) against the reference
-    xi, x1d, kr = work.xi, ep.ref.x1d, min(clock[0], ep.ref.valid - 1)
+    xi, x1d, kr = work.xi, ep.ref.x1d, min(clock[CLOCK_SAMPLE], ep.ref.valid - 1)
     e_pos = 0.0
     for i in range(3):
         e_pos += (x1d[kr, i] - xi[i]) ** 2
@@ -236,7 +241,7 @@ def step_episode(ep, action, obs, terms):
         for i in range(1, 4):
             if not np.isfinite(terms[i]):
                 terms[i] = 0.0
-    clock[1] = outcome
+    clock[CLOCK_OUTCOME] = outcome
     return outcome
 
 
@@ -248,7 +253,7 @@ def _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples):
     for j in range(terms.shape[1]):
         total += terms[i, j]
     rewards[i] = total
-    samples[i] = ep.clock[0]
+    samples[i] = ep.clock[CLOCK_SAMPLE]
 
 
 @kernel

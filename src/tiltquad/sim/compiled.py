@@ -38,8 +38,8 @@ from ..status import STAGE_INSET, Stop
 from .checks import carrying_at, ground_stop, state_stop, surface_stop
 from .integrators import combine_into, stage_input_into, stage_time
 # the records the loop reads and carries (re-exported: they are this loop's interface)
-from .records import (ACTUATORS, CONTROLLER, RESIDUAL, WRENCH, P, CompiledRun, PlantPack, ReferencePack,  # noqa: F401
-                      SensorPack, StepPack, Work, new_work)
+from .records import (ACTUATORS, CONTROLLER, FLAG_CARRYING, FLAG_SHARED_AFTER, FLAG_SHARED_TERMS,  # noqa: F401
+                      RESIDUAL, WRENCH, P, CompiledRun, PlantPack, ReferencePack, SensorPack, StepPack, Work, new_work)
 _REFERENCE_ENDS, _CONTROL_FAILED, _CRASHED = int(Stop.REFERENCE_ENDS), int(Stop.CONTROL_FAILED), int(Stop.CRASHED)
 _LAW_RAISED = int(Stop.LAW_RAISED)
 
@@ -156,9 +156,9 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
             return code, done
         if k >= valid:
             return _REFERENCE_ENDS, done
-        if flags[0] == 0 and carrying_at(tk, t_attach):
+        if flags[FLAG_CARRYING] == 0 and carrying_at(tk, t_attach):
             par[:] = par_carrying
-            flags[0], flags[1] = 1, flags[3]
+            flags[FLAG_CARRYING], flags[FLAG_SHARED_TERMS] = 1, flags[FLAG_SHARED_AFTER]
         # --- the plant's frames, M and h at y_k: reused by the ground check, the tool log and the first RK stage ---
         terms_at(par, y, 0, y, 8, M, hb, fr)
         if ground_stop(par, y, fr, rotors, z_ground, n_surf == 0, contact) != 0:
@@ -182,7 +182,7 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
         if sense_last and k == k_end:
             break
         # --- controller, on its own model at what it measures (the plant's terms when they are equal) ---
-        if flags[1] != 0:
+        if flags[FLAG_SHARED_TERMS] != 0:
             for i in range(8):
                 hp[i] = hb[P[i]]
                 for j in range(8):

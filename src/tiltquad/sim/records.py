@@ -109,6 +109,12 @@ class CompiledRun(NamedTuple):
 CONTROLLER, RESIDUAL, WRENCH, ACTUATORS = 0, 1, 2, 3
 
 
+#: ``Work.flags`` by name: the payload is carried; the controller may reuse the plant's terms now; it
+#: may before the pick-up; it may after it (measurement exact and model equal to the plant's parameters)
+FLAG_CARRYING, FLAG_SHARED_TERMS, FLAG_SHARED_BEFORE, FLAG_SHARED_AFTER = 0, 1, 2, 3
+N_FLAGS = 4
+
+
 class Work(NamedTuple):
     """What the loop carries from one sample to the next, and its scratch arrays: one record, made once
     per run by :func:`new_work`, so that a run can be stepped a few samples at a time and resumed
@@ -116,7 +122,7 @@ class Work(NamedTuple):
 
     The state: ``y`` (16 + actuator states,) the plant in chain order; ``par`` (78,) the plant's
     parameters now (the carrying ones from the pick-up on); ``flags`` int64 (4,): carrying, the
-    controller may reuse the plant's terms now, before and after the pick-up; ``ring`` (delay + 1, 16)
+    controller may reuse the plant's terms now, before and after the pick-up (``FLAG_*``); ``ring`` (delay + 1, 16)
     the sensor's delay line; ``achieved`` (8,) the F_QM the last commands achieve; ``w_cmd, a_cmd``
     (n,), ``tau_cmd`` (2,) the commands held; ``held`` (6,) their body wrench. The rest is scratch,
     valid after a sample's measurement (``xi, dxi`` true and ``xm, dxm`` measured state of the sample;
@@ -203,10 +209,10 @@ def new_work(plant, sense, step):
     for i in range(8):
         y[P[i]] = step.xi0[i]
         y[8 + P[i]] = step.dxi0[i]
-    flags = np.zeros(4, dtype=np.int64)
-    flags[2] = (not sense.on) and np.all(plant.par == plant.ctrl_par)
-    flags[3] = (not sense.on) and np.all(plant.par_carrying == plant.ctrl_par)
-    flags[1] = flags[2]
+    flags = np.zeros(N_FLAGS, dtype=np.int64)
+    flags[FLAG_SHARED_BEFORE] = (not sense.on) and np.all(plant.par == plant.ctrl_par)
+    flags[FLAG_SHARED_AFTER] = (not sense.on) and np.all(plant.par_carrying == plant.ctrl_par)
+    flags[FLAG_SHARED_TERMS] = flags[FLAG_SHARED_BEFORE]
     z8, zn = np.zeros(8), np.zeros(n_rot)
     return Work(y, plant.par.copy(), flags, np.zeros((sense.delay + 1, 16)), z8.copy(), zn.copy(), zn.copy(),
                 np.zeros(2), np.zeros(6), z8.copy(), z8.copy(), z8.copy(), z8.copy(), z8.copy(), z8.copy(), z8.copy(),
