@@ -27,8 +27,8 @@ def main():
                         help="start afresh in --out when it holds other runs (a controller file changed)")
     args = parser.parse_args()
     from tiltquad.benchmark import BenchmarkPlan, run
-    from tiltquad.errors import ConfigError
     from tiltquad.benchmark.report import outcome_table, ranked_tables
+    from tiltquad.errors import ConfigError
     from tiltquad.report.document import _markdown
 
     import os

@@ -214,21 +214,18 @@ class ADRCController(CompiledController):
     def __init__(self, model, kp="auto", kd="auto", observer_bandwidth="auto", time_constant="auto",
                  a_max="auto", v_max="auto"):
         for name, value in (("kp", kp), ("kd", kd), ("observer_bandwidth", observer_bandwidth),
-                            ("a_max", a_max), ("v_max", v_max)):
+                            ("time_constant", time_constant), ("a_max", a_max), ("v_max", v_max)):
             if isinstance(value, str) and value != "auto":
                 raise ValueError(f"controller.{name}: a number, 8 numbers or 'auto', got {value!r}")
         self.ideal = ideal_actuators(model)  # what "auto" reads
-        self._given = {"kp": kp, "kd": kd, "observer_bandwidth": observer_bandwidth}
-        lagged = {"kp": DEFAULT_KP, "kd": DEFAULT_KD, "observer_bandwidth": DEFAULT_OBSERVER_BANDWIDTH}
-        for name, value in self._given.items():  # checked now; "auto" resolved at every reset (it reads T)
-            gain_vector(lagged[name] if isinstance(value, str) else value, f"controller.{name}")
+        # the gains given, checked once (None: "auto", resolved at every reset: the ideal ones read T)
+        self._given = tuple(None if isinstance(value, str) else gain_vector(value, f"controller.{name}")
+                            for name, value in (("kp", kp), ("kd", kd), ("observer_bandwidth", observer_bandwidth)))
         if isinstance(a_max, str):
             a_max = 0.0 if self.ideal else DEFAULT_A_MAX
         if isinstance(v_max, str):
             v_max = 0.0 if self.ideal else DEFAULT_V_MAX
         if isinstance(time_constant, str):
-            if time_constant != "auto":
-                raise ValueError(f"controller.time_constant: a number, 8 numbers or 'auto', got {time_constant!r}")
             tau = lag_time_constants(model.robot.actuators)
         else:
             tau = np.broadcast_to(np.asarray(time_constant, dtype=float), (8,)).copy()
@@ -245,8 +242,7 @@ class ADRCController(CompiledController):
         """kp, kd, omega_o (8,) each at the sample time (s): the given ones, "auto" resolved."""
         auto = sample_limited(sample_time) if self.ideal else (
             np.asarray(DEFAULT_KP), np.asarray(DEFAULT_KD), np.full(8, DEFAULT_OBSERVER_BANDWIDTH))
-        return tuple(auto[i] if isinstance(value, str) else gain_vector(value, f"controller.{name}")
-                     for i, (name, value) in enumerate(self._given.items()))
+        return tuple(a if given is None else given for a, given in zip(auto, self._given))
 
     def _params(self, sample_time):
         self.kp, self.kd, self.observer_bandwidth = self._gains(sample_time)

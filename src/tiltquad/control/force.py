@@ -128,6 +128,19 @@ def force_action_into(params, state, dxm, f_m, J, f_qm):
             f_qm[j] -= J[0, j] * push * nx + J[1, j] * push * ny + J[2, j] * push * nz
 
 
+@kernel(inline=True)
+def balanced_into(params, f_m, J, out):
+    """What :func:`force_action_into` answers of the measured force ``f_m`` (3,) N, as a generalized force
+    ``out`` (8,) N, N m: the normal force ``n (n . f_m)`` in rows 0-2 (the push balances it) and the
+    moments ``(J^T f_m)[3:8]`` (the reaction cancels them). ``J`` (3, 8) paper order, as there. It is
+    what a law with ``CompiledController.contact_at`` is told (docs/adrc.md)."""
+    f_n = _normal_force(params, f_m)
+    for j in range(3):
+        out[j] = f_n * params[P_NORMAL + j]
+    for j in range(3, 8):
+        out[j] = J[0, j] * f_m[0] + J[1, j] * f_m[1] + J[2, j] * f_m[2]
+
+
 class ForceControlConfig(_Strict):
     """The force task and its loop (``[force_control]``): ``kind`` 'none' (position control alone; the
     set-point and normal still define the task's metrics), 'hybrid' or 'admittance'.
@@ -206,6 +219,12 @@ class ForceControl:
         force_reference_into(self.params, self.state, float(sample_time), contiguous(xi_m, (8,), "xi_m"),
                              contiguous(dxi_m, (8,), "dxi_m"), contiguous(f_m, (3,), "f_m"), x1d, dx1d, ddx1d)
         return ReferenceSample(x1d, dx1d, ddx1d)
+
+    def balanced(self, f_m, J):
+        """:func:`balanced_into` (8,) for the measured force ``f_m`` (3,) N and ``J`` (3, 8) (a new array)."""
+        out = np.zeros(8)
+        balanced_into(self.params, contiguous(f_m, (3,), "f_m"), contiguous(J, (3, 8), "J"), out)
+        return out
 
     def act(self, dxi_m, f_m, J, f_qm):
         """``f_qm`` (8,) with the loop's ``J^T f_E`` added (a new array); ``J`` (3, 8) the tool tip's Jacobian

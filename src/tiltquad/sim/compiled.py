@@ -27,7 +27,7 @@ from ..actuation.actuators import delivered_into, delivered_torque_into, lag_der
     saturation_into, start_states_into
 from ..actuation.rotors import rotor_wrench_into
 from ..contact import contact_force_into
-from ..control.force import P_NORMAL, S_LATCHED, force_action_into, force_reference_into
+from ..control.force import S_LATCHED, balanced_into, force_action_into, force_reference_into
 from ..dynamics import body_wrench_into, generalized_force_into
 from ..fast.manipulator import (body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into,
                                tool_jacobian_into, tool_point_into)
@@ -202,34 +202,30 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
         failed = 0
         if mode == CONTROLLER or mode == RESIDUAL:
             force_reference_into(force_params, force_state, Ts, xm, dxm, f_m, r_x, r_dx, r_ddx)
-            if contact_at >= 0:  # the contact force the force loop balances (CompiledController.contact_at)
+            latched = force_on and force_state[S_LATCHED] != 0.0
+            if latched:  # the tool's Jacobian at the measured state, by the controller's model (force_action_into
+                # and the contact input use it from the first contact on)
                 for i in range(8):
-                    ctrl_state[contact_at + i] = 0.0
-                if force_on and force_state[S_LATCHED] != 0.0:
-                    for i in range(8):
-                        qm[P[i]] = xm[i]
-                    tool_jacobian_into(ctrl_par, qm, 0, pE, JE)
-                    f_n = (f_m[0] * force_params[P_NORMAL] + f_m[1] * force_params[P_NORMAL + 1]
-                           + f_m[2] * force_params[P_NORMAL + 2])
-                    for i in range(3):
-                        ctrl_state[contact_at + i] = f_n * force_params[P_NORMAL + i]
-                    for i in range(3, 8):
-                        ctrl_state[contact_at + i] = JE[0, P[i]] * f_m[0] + JE[1, P[i]] * f_m[1] + JE[2, P[i]] * f_m[2]
+                    qm[P[i]] = xm[i]
+                tool_jacobian_into(ctrl_par, qm, 0, pE, JE)
+                for i in range(3):
+                    for j in range(8):
+                        JP[i, j] = JE[i, P[j]]
+            if contact_at >= 0:  # the contact the force loop balances (CompiledController.contact_at)
+                contact_in = ctrl_state[contact_at:contact_at + 8]
+                if latched:
+                    balanced_into(force_params, f_m, JP, contact_in)
+                else:
+                    contact_in[:] = 0.0
             failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_qm,
                               s_log)
             if failed == LAW_RAISED:
                 return _LAW_RAISED, done
             for i in range(8):
                 pushed[i] = 0.0
-            if force_on and force_state[S_LATCHED] != 0.0:  # the tool's Jacobian at the measured state, by the
-                # controller's model (force_action_into uses it from the first contact on)
+            if latched:
                 for i in range(8):
-                    qm[P[i]] = xm[i]
                     pushed[i] = f_qm[i]
-                tool_jacobian_into(ctrl_par, qm, 0, pE, JE)
-                for i in range(3):
-                    for j in range(8):
-                        JP[i, j] = JE[i, P[j]]
                 force_action_into(force_params, force_state, dxm, f_m, JP, f_qm)
                 for i in range(8):
                     pushed[i] = f_qm[i] - pushed[i]

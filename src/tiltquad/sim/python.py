@@ -7,7 +7,6 @@ two paths is only who composes the kernels and whose rigid-body dynamics (Pinocc
 
 import numpy as np
 
-from ..control.force import P_NORMAL
 from ..dynamics import body_wrench, generalized_force
 from ..errors import interrupted
 from ..kernel import LAW_RAISED
@@ -81,22 +80,20 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             log_row = {"xi_meas": xi_m, "dxi_meas": dxi_m, "f_contact": f_c, "f_contact_meas": f_m,
                        "f_contact_range": (min(f_range[0], f_abs), max(f_range[1], f_abs))}
             f_range = [np.inf, 0.0]
-            if contact_at >= 0:  # the contact force the force loop balances (CompiledController.contact_at)
-                known = np.zeros(8)
-                if force_control is not None and force_control.active:
-                    n = force_control.params[P_NORMAL:P_NORMAL + 3]
-                    known[:3] = n * float(n @ f_m)
-                    known[3:] = (controller.model.tool_jacobian(xi_m)[1].T @ f_m)[3:]
-                controller.state[contact_at:contact_at + 8] = known
+            # the tool's Jacobian at the measured state (controller's model), once the force loop acts
+            acting = force_control is not None and force_control.active
+            J_E = controller.model.tool_jacobian(xi_m)[1] if acting else None
+            if contact_at >= 0:  # the contact the force loop balances (CompiledController.contact_at)
+                controller.state[contact_at:contact_at + 8] = 0.0 if J_E is None else force_control.balanced(f_m, J_E)
             if takes_achieved:
                 out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref, achieved=achieved)
             else:
                 out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref)
             f_qm = np.asarray(out.f_qm, dtype=float)
             pushed = None  # what the force loop adds to the law's F_QM
-            if force_control is not None and force_control.active and f_qm.shape == (8,):
+            if J_E is not None and f_qm.shape == (8,):
                 f_law = f_qm.copy()
-                f_qm = force_control.act(dxi_m, f_m, controller.model.tool_jacobian(xi_m)[1], f_qm)
+                f_qm = force_control.act(dxi_m, f_m, J_E, f_qm)
                 pushed = f_qm - f_law
             if getattr(controller, "code", 0) == LAW_RAISED:
                 status, message = stop_message(Stop.LAW_RAISED, t[k])
