@@ -240,7 +240,14 @@ def test_the_shipped_realistic_scenarios_fly_the_adrc_to_the_end(name):
     assert result.ok, result.message
 
 
-def test_both_paths_agree_with_lags_noise_payload_contact_and_a_force_loop():
+def test_both_paths_log_every_signal_alike_with_lags_noise_payload_contact_and_a_force_loop(monkeypatch):
+    """Every signal of the table (issue 24), on both paths, with both loops' logs filled with NaN
+    first: a signal one loop failed to log would show as NaN on that side."""
+    from tiltquad.sim import loop
+    from tiltquad.sim.signals import SIGNALS
+
+    monkeypatch.setattr(loop, "COMPILED_LOG_FILL", np.nan)
+
     data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-push.toml").read_text())
     data.update(duration=4.0, controller={"kind": "adrc"}, wind={"kind": "dryden", "intensity": "light", "altitude": 8.0})
     data["robot"] = {"actuators": {**FAST, "joint_time_constant": 0.01}}
@@ -256,9 +263,14 @@ def test_both_paths_agree_with_lags_noise_payload_contact_and_a_force_loop():
     assert fast.status == slow.status and fast.samples == slow.samples, (fast.message, slow.message)
     assert fast.ok, fast.message
     assert np.max(np.abs(fast.f_contact)) > 1.0  # it touched
-    for name in ("xi", "dxi", "s", "f_qm", "f_qm_achieved", "w_act", "alpha_act", "tau_act", "f_contact"):
-        a, b = getattr(fast, name), getattr(slow, name)
-        np.testing.assert_allclose(a, b, rtol=0, atol=1e-7 * max(1.0, np.abs(b).max()), err_msg=name)
+    assert set(fast.signals) == set(slow.signals) == set(SIGNALS)
+    for name in SIGNALS:
+        a, b = fast.signals[name], slow.signals[name]
+        assert a.shape == b.shape, name
+        assert not np.isnan(a).all(axis=0).any(), f"{name}: a column the compiled loop never wrote"
+        np.testing.assert_array_equal(np.isnan(a), np.isnan(b), err_msg=name)
+        scale = max(1.0, np.nanmax(np.abs(b)))
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-7 * scale, equal_nan=True, err_msg=name)
 
 
 def test_a_law_without_a_contact_input_is_given_its_own_share_of_what_was_achieved():

@@ -142,3 +142,26 @@ def test_the_steady_window_opens_after_the_last_switch_of_the_wind_or_the_payloa
     assert steady_start(scenarios.load("realistic-tracking")) == 13.5  # Dryden all along; payload at 12.5 s
     short = scenarios.load("paper-tracking").with_changes(duration=12.8, rms_windows=[])
     assert steady_start(short) == 13.5  # past the end: the steady measures are NaN, not the transient's
+
+
+def test_every_logged_signal_is_copied_from_a_work_array_of_its_width():
+    """The signal table names, for each signal, the Work array the compiled loop copies its row from
+    (issue 24: declared once); the workspace's factory builds those arrays from its own size table."""
+    from tiltquad import scenarios
+    from tiltquad.assemble import simulation_arguments
+    from tiltquad.sim.loop import prepare_compiled
+    from tiltquad.sim.result import LOG_NAMES, signal_width
+    from tiltquad.sim.signals import SIGNALS
+    from tiltquad.sim.workspace import WORK_ARRAYS, Work, new_work
+
+    names = [name for name, _, _ in WORK_ARRAYS]
+    assert len(names) == len(set(names)) and Work._fields == (*names, "log_from")
+    assert {SIGNALS[name].source for name in LOG_NAMES} <= set(names)
+    args = simulation_arguments(scenarios.load("realistic-tracking").with_changes(duration=0.01, rms_windows=[]))
+    args.pop("meta")
+    work = new_work(prepare_compiled(**args).run)
+    assert len(work.log_from) == len(LOG_NAMES)
+    for name, source in zip(LOG_NAMES, work.log_from):
+        assert source is getattr(work, SIGNALS[name].source)  # the very array, not a copy
+        assert source.shape == (signal_width(name, 4),) and source.dtype == np.float64, name
+    assert work.flags.dtype == np.int64 and work.y.shape == (16 + 4 + 4,)  # lagged rotors and tilts

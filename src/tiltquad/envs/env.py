@@ -54,10 +54,11 @@ class _Batch:
         records, info = self.maker.make(rng)
         if self.list is None:
             with compile_note(first_episode, "the environment's start"):
-                self.list, self.outcomes[i], self.works[i] = first_episode(*records, self.obs[i])
+                self.list, self.outcomes[i] = first_episode(*records, self.obs[i])
         else:
             with compile_note(start_episode, "the environment's reset"):
-                self.outcomes[i], self.works[i] = start_episode(self.list, i, *records, self.obs[i])
+                self.outcomes[i] = start_episode(self.list, i, *records, self.obs[i])
+        self.works[i] = records[2]  # the episode's Work: the compiled step writes into these very arrays
         self.samples[i] = 0
         return info
 

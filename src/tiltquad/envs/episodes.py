@@ -106,6 +106,7 @@ class EpisodeMaker:
         from ..assemble import reference_key, simulation_arguments
         from ..sim.loop import prepare_compiled
         from ..sim.result import new_logs
+        from ..sim.workspace import new_work
 
         scenario_seed, run_seed = (int(s) for s in rng.integers(0, 2**63 - 1, size=2))
         scenario, drawn = self.scenario, {}
@@ -118,11 +119,12 @@ class EpisodeMaker:
         args.pop("meta")
         tool_key = (reference_key(scenario), repr(scenario.plant_robot))
         try:
-            run = prepare_compiled(**args, tool_reference=self._tools.get(tool_key))
+            packed = prepare_compiled(**args, tool_reference=self._tools.get(tool_key))
         except ValueError as exc:
             raise ConfigError(f"scenario {scenario.name}: {exc}") from None
         if tool_key not in self._tools and len(self._tools) >= self._references.size:
             self._tools.clear()  # bounded as the references are (randomised robots make new keys)
-        self._tools[tool_key] = run.ref.xi_ed
+        self._tools[tool_key] = packed.run.ref.xi_ed
         logs = new_logs(self.spec.repeat, self.n_rotors, fill=np.nan)
-        return (*run[:8], logs, self.action_map, self.spec), {"episode_seed": run_seed, "randomized": drawn}
+        return (packed.run, logs, new_work(packed.run), self.action_map, self.spec), {"episode_seed": run_seed,
+                                                                                     "randomized": drawn}

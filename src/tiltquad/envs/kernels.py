@@ -1,7 +1,7 @@
 """The environments' step in compiled code: many episodes advanced in one call, each on the simulation's loop.
 
 An :class:`Episode` is a run of the compiled loop (:mod:`tiltquad.sim.compiled`: its records,
-its :class:`~tiltquad.sim.compiled.Work`, logs of one step's samples) with what the environment
+its :class:`~tiltquad.sim.workspace.Work`, logs of one step's samples) with what the environment
 adds: the action's map (:class:`ActionMap`), the observation's and reward's options
 (:class:`StepSpec`), a clock and the last action. Episodes live in a Numba typed list, so one
 call steps them all (:func:`step_all`) with no Python per episode; the single environment is a
@@ -18,7 +18,7 @@ from numba.typed import List
 
 from ..kernel import kernel
 from ..rotations import euler_matrix
-from ..sim.compiled import new_work, run_samples
+from ..sim.compiled import run_samples
 from ..status import Stop
 
 
@@ -64,17 +64,12 @@ N_CLOCK = 3
 
 
 class Episode(NamedTuple):
-    """One episode as :func:`step_all` holds it. ``clock`` int64 (3,): the current sample, the
-    outcome, the loop's stop code (``CLOCK_*``); ``action`` (d,): the last action (clipped)."""
+    """One episode as :func:`step_all` holds it: its :class:`~tiltquad.sim.records.Run`, logs of a
+    step's samples and :class:`~tiltquad.sim.workspace.Work`, the action's map and the step's
+    options; ``clock`` int64 (3,): the current sample, the outcome, the loop's stop code
+    (``CLOCK_*``); ``action`` (d,): the last action (clipped)."""
 
-    plant: tuple
-    ctrl: tuple
-    wind: tuple
-    alloc: tuple
-    ref: tuple
-    sense: tuple
-    step: tuple
-    force: tuple
+    run: tuple
     logs: tuple
     work: tuple
     actions: ActionMap
@@ -92,7 +87,7 @@ def _wrap(a):
 def observe_into(ep, obs):
     """The observation of ``ep`` at its current sample into ``obs`` (n,): see
     :data:`~tiltquad.envs.spaces.OBSERVATION`."""
-    work, ref, spec = ep.work, ep.ref, ep.spec
+    work, ref, spec = ep.work, ep.run.ref, ep.spec
     xm, dxm = work.xm, work.dxm
     k = ep.clock[CLOCK_SAMPLE]
     last = ref.valid - 1
@@ -146,14 +141,13 @@ def observe_into(ep, obs):
 
 
 @kernel(inline=True)
-def _begin(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spec, obs):
-    """A new :class:`Episode` of these records (its :class:`~tiltquad.sim.compiled.Work` fresh), sample 0
-    sensed and observed into ``obs``; returns it and its :class:`Outcome` (RUNNING unless the initial
-    state already stops the loop)."""
-    ep = Episode(plant, ctrl, wind, alloc, ref, sense, step, force, logs, new_work(plant, sense, step), actions, spec,
-                 np.zeros(N_CLOCK, dtype=np.int64), np.zeros(actions.offset.shape[0]))
-    code, done = run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, ep.work, np.int64(0), np.int64(0),
-                             np.bool_(True), actions.mode, actions.offset)  # no literals: one compiled run_samples
+def _begin(run, logs, work, actions, spec, obs):
+    """A new :class:`Episode` of these records (``work`` fresh: :func:`~tiltquad.sim.workspace.new_work`),
+    sample 0 sensed and observed into ``obs``; returns it and its :class:`Outcome` (RUNNING unless the
+    initial state already stops the loop)."""
+    ep = Episode(run, logs, work, actions, spec, np.zeros(N_CLOCK, dtype=np.int64), np.zeros(actions.offset.shape[0]))
+    code, done = run_samples(run, logs, work, np.int64(0), np.int64(0), np.bool_(True), actions.mode,
+                             actions.offset)  # no literals: one compiled run_samples
     observe_into(ep, obs)
     if code != 0:
         ep.clock[CLOCK_OUTCOME], ep.clock[CLOCK_CODE] = _STOPPED, code
@@ -161,24 +155,24 @@ def _begin(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spe
 
 
 @kernel
-def first_episode(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spec, obs):
-    """Begin an episode (:func:`_begin`) in a new typed list: ``(list, outcome, work)``. The list is
-    made in compiled code, so its methods are compiled once and cached."""
-    ep, outcome = _begin(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spec, obs)
+def first_episode(run, logs, work, actions, spec, obs):
+    """Begin an episode (:func:`_begin`) in a new typed list: ``(list, outcome)``. The list is made in
+    compiled code, so its methods are compiled once and cached."""
+    ep, outcome = _begin(run, logs, work, actions, spec, obs)
     episodes = List()
     episodes.append(ep)
-    return episodes, outcome, ep.work
+    return episodes, outcome
 
 
 @kernel
-def start_episode(episodes, i, plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spec, obs):
-    """Begin an episode in slot ``i`` of ``episodes`` (appended when ``i`` is its length): ``(outcome, work)``."""
-    ep, outcome = _begin(plant, ctrl, wind, alloc, ref, sense, step, force, logs, actions, spec, obs)
+def start_episode(episodes, i, run, logs, work, actions, spec, obs):
+    """Begin an episode in slot ``i`` of ``episodes`` (appended when ``i`` is its length): its outcome."""
+    ep, outcome = _begin(run, logs, work, actions, spec, obs)
     if i == len(episodes):
         episodes.append(ep)
     else:
         episodes[i] = ep
-    return outcome, ep.work
+    return outcome
 
 
 @kernel
@@ -195,10 +189,9 @@ def step_episode(ep, action, obs, terms):
         command[i] = amap.offset[i] + amap.scale[i] * a
         effort += a * a
     k0 = clock[CLOCK_SAMPLE]
-    n_steps = ep.step.n_steps
+    n_steps = ep.run.step.n_steps
     k1 = min(k0 + spec.repeat, n_steps)
-    code, done = run_samples(ep.plant, ep.ctrl, ep.wind, ep.alloc, ep.ref, ep.sense, ep.step, ep.force, ep.logs, work,
-                             k0, k1, np.bool_(True), amap.mode, command)
+    code, done = run_samples(ep.run, ep.logs, work, k0, k1, np.bool_(True), amap.mode, command)
     # the fraction of actuator commands at a limit over the samples this step controlled
     logs = ep.logs
     n_rows = logs.sat_w.shape[0]
@@ -221,7 +214,7 @@ def step_episode(ep, action, obs, terms):
         outcome = _REF_ENDS if code == _STOP_REFERENCE else _STOPPED
     observe_into(ep, obs)
     # the reward's errors: the true state (work.xi, dxi of the last sample sensed) against the reference
-    xi, x1d, kr = work.xi, ep.ref.x1d, min(clock[CLOCK_SAMPLE], ep.ref.valid - 1)
+    xi, x1d, kr = work.xi, ep.run.ref.x1d, min(clock[CLOCK_SAMPLE], ep.run.ref.valid - 1)
     e_pos = 0.0
     for i in range(3):
         e_pos += (x1d[kr, i] - xi[i]) ** 2

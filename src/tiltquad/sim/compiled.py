@@ -12,10 +12,12 @@ The plant's dynamics are the structure-specialised kernels of :mod:`tiltquad.fas
 
 The controller, wind and allocation laws are first-class functions of fixed signatures
 (:mod:`tiltquad.kernel`), so this loop is compiled once, and cached, for every law.
-Its inputs are named records (:mod:`tiltquad.sim.records`: :class:`PlantPack` ...), checked before
-they get here.
+Its inputs are named records nested in one (:mod:`tiltquad.sim.records`: :class:`Run` of
+:class:`PlantPack` ...), checked before they get here.
 
-What a run carries from one sample to the next is one record, :class:`Work`, so the samples
+What a run carries from one sample to the next is one record,
+:class:`~tiltquad.sim.workspace.Work` (declared as a table and made by its factory,
+:func:`~tiltquad.sim.workspace.new_work`), so the samples
 (:func:`run_samples`) can be run a slice at a time (:func:`tiltquad.sim.loop.simulate` does, to
 hand an interruption on between slices) or a few at a time, with the commands given in part or
 whole from outside: the learning environments of :mod:`tiltquad.envs` step the same loop.
@@ -39,7 +41,7 @@ from .checks import carrying_at, ground_stop, state_stop, surface_stop
 from .integrators import combine_into, stage_input_into, stage_time
 # the records the loop reads and carries (re-exported: they are this loop's interface)
 from .records import (ACTUATORS, CONTROLLER, FLAG_CARRYING, FLAG_SHARED_AFTER, FLAG_SHARED_TERMS,  # noqa: F401
-                      RESIDUAL, WRENCH, P, CompiledRun, PlantPack, ReferencePack, SensorPack, StepPack, Work, new_work)
+                      RESIDUAL, WRENCH, P, CompiledRun, PlantPack, ReferencePack, Run, SensorPack, StepPack)
 _REFERENCE_ENDS, _CONTROL_FAILED, _CRASHED = int(Stop.REFERENCE_ENDS), int(Stop.CONTROL_FAILED), int(Stop.CRASHED)
 _LAW_RAISED = int(Stop.LAW_RAISED)
 
@@ -88,9 +90,10 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, surfaces, t, y, held, 
 
 
 @kernel
-def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k_begin, k_end, sense_last, mode,
-                command):
-    """Samples ``k_begin .. k_end`` of a run whose :class:`Work` is ``work``; returns ``(stop code, samples
+def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
+    """Samples ``k_begin .. k_end`` of ``run`` (a :class:`~tiltquad.sim.records.Run`) whose
+    :class:`~tiltquad.sim.workspace.Work` is ``work``, logged into ``logs`` (a
+    :class:`~tiltquad.sim.result.Logs`, row ``k`` modulo its length); returns ``(stop code, samples
     done)`` (:class:`~tiltquad.status.Stop`; done counts from 0).
 
     A sample ``k``: the checks, the payload switch, the plant's terms at ``y_k`` (reused by the
@@ -104,8 +107,11 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
     force loop ``force`` (:class:`~tiltquad.control.force.ForcePack`) shapes the reference before
     the law and adds its push after it (in the modes that run the law).
 
-    Every record is unpacked once, here: the loop body reads locals only.
+    Every record is unpacked once, here: the loop body reads locals only. A sample is logged by
+    copying each signal's source array (``work.log_from``: :data:`~tiltquad.sim.signals.SIGNALS`).
     """
+    plant, ctrl, wind, alloc, ref, sense, step, force = (run.plant, run.ctrl, run.wind, run.alloc, run.ref, run.sense,
+                                                         run.step, run.force)
     lim, A_c, t_attach, ctrl_par = plant.limits, plant.A_c, plant.t_attach, plant.ctrl_par
     ctrl_A_c, rotors, z_ground, par_carrying = plant.ctrl_A_c, plant.rotors, plant.z_ground, plant.par_carrying
     surfaces = plant.surfaces
@@ -118,13 +124,10 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
     sensing, delay, noise_xi, noise_dxi, noise_f = sense.on, sense.delay, sense.noise_xi, sense.noise_dxi, sense.noise_f
     tab, Ts, n_steps, substeps = step.tableau, step.Ts, step.n_steps, step.substeps
     tab_a, tab_a_den, tab_b, tab_b_den, c_nodes = tab.a, tab.a_den, tab.b, tab.b_den, tab.c
-    L_xi, L_dxi, L_x1d, L_dx1d, L_ddx1d, L_e1, L_s = logs.xi, logs.dxi, logs.x1d, logs.dx1d, logs.ddx1d, logs.e1, logs.s
-    L_fqm, L_fq, L_w, L_alpha, L_tau, L_wind = logs.f_qm, logs.f_q, logs.w, logs.alpha, logs.tau, logs.wind
-    L_xie, L_xied, L_wact, L_aact, L_tauact = logs.xi_e, logs.xi_ed, logs.w_act, logs.alpha_act, logs.tau_act
-    L_xim, L_dxim, L_fc, L_fcm = logs.xi_meas, logs.dxi_meas, logs.f_contact, logs.f_contact_meas
-    L_frange, f_range = logs.f_contact_range, work.f_range
-    L_fach, L_fdel, L_satw, L_sata, L_satt, L_alloc = (logs.f_qm_achieved, logs.f_qm_delivered, logs.sat_w,
-                                                       logs.sat_alpha, logs.sat_tau, logs.alloc_status)
+    f_range, e1, r_tool, total, alloc_log, range_log = (work.f_range, work.e1, work.r_tool, work.total, work.alloc_log,
+                                                        work.range_log)
+    log_from = work.log_from
+    n_logs = len(log_from)
     y, par, flags, ring, achieved = work.y, work.par, work.flags, work.ring, work.achieved
     w_cmd, a_cmd, tau_cmd, held, tau_del = work.w_cmd, work.a_cmd, work.tau_cmd, work.held, work.tau_del
     xi, dxi, xm, dxm, qm, qdm = work.xi, work.dxi, work.xm, work.dxm, work.qm, work.qdm
@@ -141,11 +144,10 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
     n_rot = A_c.shape[1] // 2
     ny = y.shape[0]
     n_stages = c_nodes.shape[0]
-    n_rows = L_xi.shape[0]
+    n_rows = logs[0].shape[0]
     h = Ts / substeps
     done = k_begin
     pushed = np.zeros(8)  # what the force loop added to the law's F_QM this sample
-    total = np.empty(8)  # the F_QM the commands achieve (logged); the law is given its own share of it
     for k in range(k_begin, k_end + 1):
         tk = k * Ts
         for i in range(8):
@@ -274,46 +276,22 @@ def run_samples(plant, ctrl, wind, alloc, ref, sense, step, force, logs, work, k
             achieved[i] = total[i] if contact_at >= 0 else total[i] - pushed[i]
         rotor_wrench_into(A_c, w_del, a_del, fw, wrench_del)
         generalized_force_into(body_rotation(fr), theta_axis(fr), wrench_del, tau_del, f_del)
-        # --- log ---
+        # --- log: the sample's values not yet in Work, then each signal's row from its source ---
         wind_law(tk, xi, dxi, wind_params, wind_data, wind_log)
         tool_into(par, fr, tool_log)
-        row = k % n_rows
         for i in range(8):
-            L_xi[row, i] = xi[i]
-            L_dxi[row, i] = dxi[i]
-            L_xim[row, i] = xm[i]
-            L_dxim[row, i] = dxm[i]
-            L_x1d[row, i] = r_x[i]
-            L_dx1d[row, i] = r_dx[i]
-            L_ddx1d[row, i] = r_ddx[i]
-            L_e1[row, i] = r_x[i] - xi[i]
-            L_s[row, i] = s_log[i]
-            L_fqm[row, i] = f_qm[i]
-            L_fach[row, i] = total[i]
-            L_fdel[row, i] = f_del[i]
+            e1[i] = r_x[i] - xi[i]
         for i in range(6):
-            L_fq[row, i] = wrench[i]
-            L_xied[row, i] = xi_ed[k, i]
-            L_xie[row, i] = tool_log[i]
-        for i in range(3):
-            L_wind[row, i] = wind_log[i]
-            L_fc[row, i] = f_c[i]
-            L_fcm[row, i] = f_m[i]
+            r_tool[i] = xi_ed[k, i]
+        alloc_log[0] = alloc_code
         f_abs = np.sqrt(f_c[0] * f_c[0] + f_c[1] * f_c[1] + f_c[2] * f_c[2])
-        L_frange[row, 0] = min(f_range[0], f_abs)
-        L_frange[row, 1] = max(f_range[1], f_abs)
+        range_log[0], range_log[1] = min(f_range[0], f_abs), max(f_range[1], f_abs)
         f_range[0], f_range[1] = np.inf, 0.0
-        for i in range(n_rot):
-            L_w[row, i] = w[i]
-            L_alpha[row, i] = alpha[i]
-            L_wact[row, i] = w_del[i]
-            L_aact[row, i] = a_del[i]
-            L_satw[row, i] = sat_w[i]
-            L_sata[row, i] = sat_a[i]
-        L_tau[row, 0], L_tau[row, 1] = tau[0], tau[1]
-        L_tauact[row, 0], L_tauact[row, 1] = tau_del[0], tau_del[1]
-        L_satt[row, 0], L_satt[row, 1] = sat_t[0], sat_t[1]
-        L_alloc[row, 0] = alloc_code
+        row = k % n_rows
+        for j in range(n_logs):
+            dst, src = logs[j], log_from[j]
+            for i in range(src.shape[0]):
+                dst[row, i] = src[i]
         done = k + 1
         if k == n_steps:
             break

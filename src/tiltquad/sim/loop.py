@@ -34,6 +34,13 @@ from .result import SIGNALS, SimResult, check_fits, new_logs
 BACKENDS = ("auto", "compiled", "python")
 
 
+#: What the compiled loop's logs hold before it writes them. It writes every row it keeps (rows past a
+#: stop are cut off), each signal copied from its source in the table (sim/signals.py), so nothing:
+#: filling 30 arrays of a 22.5 s run costs about a tenth of the run. The parity tests set NaN, so
+#: that a signal the loop failed to write would show as missing.
+COMPILED_LOG_FILL = None
+
+
 def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_time, integrator="rk4",
              substeps=1, rng=None, progress=None, meta=None, backend="auto", allocator=None, sensor=None,
              force_control=None):
@@ -89,9 +96,7 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     n = n_steps + 1
     t = np.arange(n) * sample_time
     n_rotors = plant.actuation.rotors.count
-    # The compiled loop writes every row it keeps (rows past a stop are cut off below), so it
-    # skips the NaN fill.
-    logs = new_logs(n, n_rotors, fill=None if compiled else np.nan)
+    logs = new_logs(n, n_rotors, fill=COMPILED_LOG_FILL if compiled else np.nan)
     came = []  # signals the compiled loop held back, raised again once its result is built
     if compiled:
         status, message, done, came = _compiled(plant, compiled_inputs(plant, controller, setup, sample_time, sensor,
@@ -298,8 +303,8 @@ def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_referenc
         sense = loop.SensorPack(True, int(sensor.delay), noise_xi, noise_dxi, sensor.force_noise(n))
     step = loop.StepPack(xi, dxi, int(n_steps), float(sample_time), int(substeps), tableau)
     force = (ForceControl() if force_control is None else force_control).pack()
-    return loop.CompiledRun(plant_pack, controller.pack(), plant.wind.pack(n_steps * sample_time), allocation.pack(),
-                            ref, sense, step, force, table.message)
+    return loop.CompiledRun(loop.Run(plant_pack, controller.pack(), plant.wind.pack(n_steps * sample_time),
+                                     allocation.pack(), ref, sense, step, force), table.message)
 
 
 #: The compiled loop runs in slices of about this much wall time (s): between slices it hands an
@@ -307,24 +312,26 @@ def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_referenc
 SLICE_WALL = 0.2
 
 
-def _compiled(plant, run, logs, progress=None):
-    """Run :func:`tiltquad.sim.compiled.run_samples` on ``run``'s records, a slice of samples at a time,
+def _compiled(plant, packed, logs, progress=None):
+    """Run :func:`tiltquad.sim.compiled.run_samples` on ``packed`` (a
+    :class:`~tiltquad.sim.records.CompiledRun`), a slice of samples at a time,
     and say how it ended.
 
     A slice is sized to take about :data:`SLICE_WALL` s of wall time; a Ctrl-C or SIGTERM that comes
     during one stops the run after it (status ``interrupted``, every sample done kept), and
     ``progress(k, n)`` is called after each. The samples do not depend on where the slices fall: a
-    run resumes from what :class:`~tiltquad.sim.records.Work` carries.
+    run resumes from what :class:`~tiltquad.sim.workspace.Work` carries.
     """
     from time import perf_counter
 
     from ..kernel import compile_note
     from . import compiled as loop
+    from .workspace import new_work
 
+    run = packed.run
     sample_time, n_steps = run.step.Ts, run.step.n_steps
-    packs = tuple(run[:8])
     no_command = np.zeros(1)
-    work = loop.new_work(run.plant, run.sense, run.step)
+    work = new_work(run)
     code, done, first, size = 0, 0, 0, 64
     with deferred_interrupts() as came:
         while True:
@@ -332,7 +339,7 @@ def _compiled(plant, run, logs, progress=None):
             began = perf_counter()
             note = compile_note(loop.run_samples, "the simulation loop") if first == 0 else nullcontext()
             with note:
-                code, done = loop.run_samples(*packs, logs, work, np.int64(first), np.int64(last), np.bool_(False),
+                code, done = loop.run_samples(run, logs, work, np.int64(first), np.int64(last), np.bool_(False),
                                               np.int64(loop.CONTROLLER), no_command)
             if code != 0 or last == n_steps:
                 break
@@ -361,5 +368,6 @@ def _compiled(plant, run, logs, progress=None):
         from ..multibody import PIN_ORDER
 
         detail = plant.contact_message(y[:8][PIN_ORDER], y[8:16][PIN_ORDER])
-    status, message = stop_message(code, t_stop, theta=float(y[4]), reference=run.reference_message, detail=detail)
+    status, message = stop_message(code, t_stop, theta=float(y[4]), reference=packed.reference_message,
+                                   detail=detail)
     return status, message, done, came

@@ -13,6 +13,7 @@ from ..kernel import LAW_RAISED
 from ..status import STAGE_INSET, Status, Stop, stop_message
 from .checks import carrying_at, state_stop
 from .integrators import rk_step
+from .result import LOG_NAMES
 
 
 def _rhs(plant, w_cmd, alpha_cmd, held, tau):
@@ -126,10 +127,9 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
                            ddx1d=ref.ddx1d, e1=ref.x1d - xi, f_qm=f_qm, f_q=wrench, tau=tau, w=w, alpha=alpha,
                            wind=plant.wind.force(t[k], xi, dxi), xi_e=plant.kinematics.tool_coordinates(xi),
                            xi_ed=plant.kinematics.tool_coordinates(table.x1d[k]))
-            if out.s is not None:
-                log_row["s"] = out.s
-            for name, value in log_row.items():
-                logs[name][k] = value
+            log_row["s"] = np.nan if out.s is None else out.s
+            for name in LOG_NAMES:  # every signal of the table, by name (a KeyError: one not logged here)
+                logs[name][k] = log_row[name]
             done = k + 1
             if k == n_steps:
                 break

@@ -22,7 +22,7 @@ def signal_width(name, n_rotors):
 
 
 def new_logs(n, n_rotors, fill=np.nan):
-    """A :class:`Logs` record of ``n`` rows per signal (``fill=None``: uninitialised)."""
+    """A :class:`Logs` record of ``n`` rows per signal, each value ``fill`` (None: uninitialised)."""
     make = (lambda shape: np.empty(shape)) if fill is None else (lambda shape: np.full(shape, fill))
     return Logs(*(make((n, signal_width(name, n_rotors))) for name in LOG_NAMES))
 
