@@ -306,6 +306,8 @@ def test_a_law_without_a_contact_input_is_given_its_own_share_of_what_was_achiev
     pushed = total[:-1] - law_share  # what the force loop added at each sample
     touching = np.abs(pushed).max(axis=1) > 0
     assert touching.any() and not touching[:100].any()
+    # the logged push is that difference (the signal f_qm_push), and f_qm is the law's own plus it
+    np.testing.assert_allclose(result.f_qm_push[:-1], pushed, rtol=0, atol=1e-9 * np.abs(total).max())
     # without a force loop's push the two are the same
     np.testing.assert_array_equal(law_share[~touching], total[:-1][~touching])
 

@@ -126,7 +126,7 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
     tab_a, tab_a_den, tab_b, tab_b_den, c_nodes = tab.a, tab.a_den, tab.b, tab.b_den, tab.c
     f_range, e1, r_tool, total, alloc_log, range_log = (work.f_range, work.e1, work.r_tool, work.total, work.alloc_log,
                                                         work.range_log)
-    log_from = work.log_from
+    pushed, log_from = work.pushed, work.log_from
     n_logs = len(log_from)
     y, par, flags, ring, achieved = work.y, work.par, work.flags, work.ring, work.achieved
     w_cmd, a_cmd, tau_cmd, held, tau_del = work.w_cmd, work.a_cmd, work.tau_cmd, work.held, work.tau_del
@@ -147,7 +147,6 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
     n_rows = logs[0].shape[0]
     h = Ts / substeps
     done = k_begin
-    pushed = np.zeros(8)  # what the force loop added to the law's F_QM this sample
     for k in range(k_begin, k_end + 1):
         tk = k * Ts
         for i in range(8):
@@ -202,6 +201,8 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
             r_x[i], r_dx[i], r_ddx[i] = x1d[k, i], dx1d[k, i], ddx1d[k, i]
             s_log[i] = np.nan
         failed = 0
+        for i in range(8):
+            pushed[i] = 0.0
         if mode == CONTROLLER or mode == RESIDUAL:
             force_reference_into(force_params, force_state, Ts, xm, dxm, f_m, r_x, r_dx, r_ddx)
             latched = force_on and force_state[S_LATCHED] != 0.0
@@ -223,8 +224,6 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
                               s_log)
             if failed == LAW_RAISED:
                 return _LAW_RAISED, done
-            for i in range(8):
-                pushed[i] = 0.0
             if latched:
                 for i in range(8):
                     pushed[i] = f_qm[i]

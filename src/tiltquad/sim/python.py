@@ -128,6 +128,7 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
                            wind=plant.wind.force(t[k], xi, dxi), xi_e=plant.kinematics.tool_coordinates(xi),
                            xi_ed=plant.kinematics.tool_coordinates(table.x1d[k]))
             log_row["s"] = np.nan if out.s is None else out.s
+            log_row["f_qm_push"] = 0.0 if pushed is None else pushed
             for name in LOG_NAMES:  # every signal of the table, by name (a KeyError: one not logged here)
                 logs[name][k] = log_row[name]
             done = k + 1

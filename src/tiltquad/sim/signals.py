@@ -44,6 +44,9 @@ SIGNALS = {
                  "K1 e1 + e2 (BC, SMC, BSTSMC), the observer's disturbance estimate sigma_hat (ADRC), NaN for a law "
                  "without one"),
     "f_qm": _signal("f_qm", COORDS, "N, N m", "demanded generalized force F_QM"),
+    "f_qm_push": _signal("pushed", COORDS, "N, N m", "generalized force the force loop added to the law's F_QM "
+                         "(f_qm less the law's own; 0 without a force loop, before its first contact and in the "
+                         "environments' wrench and actuator modes)"),
     "f_qm_achieved": _signal("total", COORDS, "N, N m", "generalized force the allocation could achieve: its commands after "
                              "the limits, by the controller's rotor model at the measured attitude"),
     "f_qm_delivered": _signal("f_del", COORDS, "N, N m", "generalized force the actuators delivered (after their lags), by "

@@ -45,6 +45,7 @@ WORK_ARRAYS = (
     ("r_tool", (6,), "the reference's tool coordinates"),
     ("s_log", (8,), "the law's own signal (NaN: none)"),
     ("f_qm", (8,), "the F_QM demanded (N, N m)"),
+    ("pushed", (8,), "what the force loop added to the law's F_QM"),
     ("total", (8,), "the F_QM the commands achieve, by the controller's model"),
     ("f_del", (8,), "the F_QM the actuators deliver, by the plant"),
     ("wrench", (6,), "the body wrench demanded"),
