@@ -316,7 +316,7 @@ def test_the_observer_takes_the_known_normal_force_as_known_and_a_blind_one_as_a
     # a force loop pushes with 5 N along x against a contact of 5 N: the body is at rest. The loop tells
     # the law of both (the push in achieved, the contact in state[contact_at:]): nothing to estimate.
     # Hidden from it, the observer takes the push for a disturbance of -5 N / m, which the law would cancel
-    from tiltquad.control.adrc import _FC
+    from tiltquad.control.adrc import STATE
 
     Ts, push = 1e-3, np.array([5.0, 0, 0, 0, 0, 0, 0, 0])
     for told, expected in ((True, 0.0), (False, -5.0 / MASS[0, 0])):
@@ -324,7 +324,7 @@ def test_the_observer_takes_the_known_normal_force_as_known_and_a_blind_one_as_a
         law.reset(Ts)
         for k in range(3000):
             if told:
-                law.state[_FC:_FC + 8] = -push  # the contact's generalized force, as the loop writes it
+                law.state[STATE.slice("contact")] = -push  # the contact's generalized force, as the loop writes it
             law.compute(k * Ts, np.zeros(8), np.zeros(8), _hold(), achieved=push)
         np.testing.assert_allclose(law.disturbance[0], expected, atol=1e-3 * 5.0 / MASS[0, 0])
 
@@ -334,7 +334,7 @@ def test_the_loop_writes_the_normal_force_and_the_contacts_moments_where_the_law
     # at the measured state by the controller's model; zeros before the first contact. On the Python path,
     # against the logged measurements; the parity test holds the compiled path to it.
     from tiltquad.assemble import simulation_arguments
-    from tiltquad.control.adrc import _FC
+    from tiltquad.control.adrc import STATE
     from tiltquad.dynamics import Dynamics
     from tiltquad.sim import simulate
 
@@ -342,7 +342,7 @@ def test_the_loop_writes_the_normal_force_and_the_contacts_moments_where_the_law
 
     class Recording(ADRCController):
         def compute(self, t, xi, dxi, ref, achieved=None):
-            seen.append(self.state[_FC:_FC + 8].copy())
+            seen.append(self.state[STATE.slice("contact")].copy())
             return super().compute(t, xi, dxi, ref, achieved=achieved)
 
     data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-slide.toml").read_text())

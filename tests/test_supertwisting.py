@@ -8,7 +8,7 @@ super-twisting input is -u.
 import numpy as np
 import pytest
 
-from tiltquad.control.supertwisting import ANTI_WINDUPS, DISCRETIZATIONS, N_STATE, bstsmc_law, implicit_step
+from tiltquad.control.supertwisting import ANTI_WINDUPS, DISCRETIZATIONS, PARAMS, STATE, bstsmc_law, implicit_step
 
 T = 1e-3
 K1, RHO1, RHO2 = 8.0, 14.5, 100.0
@@ -16,8 +16,8 @@ K1, RHO1, RHO2 = 8.0, 14.5, 100.0
 
 def _scalar(disc, aw, x0, w, n, U=np.inf, sub=40):
     """Run one channel for ``n`` samples; returns x (n,), the applied u (n,) and the integral z (n,)."""
-    params = np.concatenate([np.full(8, K1), [RHO1, RHO2, DISCRETIZATIONS[disc], ANTI_WINDUPS[aw]]])
-    state = np.zeros(N_STATE)
+    params = PARAMS.pack(k1=K1, rho1=RHO1, rho2=RHO2, discretization=DISCRETIZATIONS[disc], anti_windup=ANTI_WINDUPS[aw])
+    state = np.zeros(STATE.size)
     eye, zeros = np.eye(8), np.zeros(8)
     achieved = np.zeros(8)
     x = x0

@@ -35,14 +35,17 @@ from typing import Literal, Optional
 import numpy as np
 
 from ..kernel import allocation_law, kernel
+from ..layout import layout
 from ..linalg import solve_qp_into
 from ..numbers import NonNegativeReal, PositiveReal
 from .actuators import ActuatorModel
 from .allocation import CompiledAllocation, _Strict, pinv_pair, speed_and_tilt
 
-# parameter layout of the law (see ConstrainedAllocation._pack)
-_N, _W, _EPS, _FACET, _WLO, _WHI, _ALO, _AHI, _DELTA, _TOL, _MAXF = 0, 1, 7, 8, 9, 10, 11, 12, 13, 14, 15
-N_PARAMS = 16
+#: The law's parameters: the rotor count, the wrench's weights (6,), the regularization eps, the facet
+#: angle (rad), the speed range w_lo, w_hi (rad/s), the tilt range a_lo, a_hi (rad), the tilt's step
+#: bound delta (rad; inf: none), the QP's tolerance ((rad/s)^2) and the facets per rotor at most.
+PARAMS = layout("ConstrainedParams", n=1, weights=6, eps=1, facet_angle=1, w_lo=1, w_hi=1, a_lo=1, a_hi=1, delta=1,
+                tol=1, max_facets=1)
 #: Facets of one rotor's polygon at most (a full circle of tilt is cut into this many).
 MAX_FACETS = 32
 #: Iterations of the QP at most (each adds one constraint; a solve takes a handful).
@@ -53,8 +56,8 @@ MAX_ITER = 200
 def rotor_arc(params, alpha_now, alpha_pinv):
     """``(lo, hi, full, alpha_p)``: the tilt arc a rotor may take next, whether it is the whole circle,
     and the tilt the minimum-speed half-plane is linearised about (rad)."""
-    lo, hi = params[_ALO], params[_AHI]
-    delta = params[_DELTA]
+    lo, hi = params[PARAMS.a_lo], params[PARAMS.a_hi]
+    delta = params[PARAMS.delta]
     if np.isfinite(delta) and np.isfinite(alpha_now):
         lo, hi = max(lo, alpha_now - delta), min(hi, alpha_now + delta)
     full = not (np.isfinite(lo) and np.isfinite(hi))
@@ -70,17 +73,17 @@ def rotor_arc(params, alpha_now, alpha_pinv):
 @kernel(inline=True)
 def n_facets(params, lo, hi):
     """Facets of the polygon over the arc ``[lo, hi]`` (at least 1, at most the cap)."""
-    m = int(np.ceil((hi - lo) / params[_FACET] - 1e-12))
-    return min(max(m, 1), int(params[_MAXF]))
+    m = int(np.ceil((hi - lo) / params[PARAMS.facet_angle] - 1e-12))
+    return min(max(m, 1), int(params[PARAMS.max_facets]))
 
 
 @kernel(inline=True)
 def _within(params, s, c, lo, hi, full, alpha_p):
     """Whether ``v = (s, c)`` meets the true limits: the arc, ``|v| <= w_max^2``, ``|v| >= w_min^2``
     (as its half-plane) -- to the QP's tolerance."""
-    tol = params[_TOL]
-    whi2 = params[_WHI] * params[_WHI]
-    wlo2 = params[_WLO] * params[_WLO]
+    tol = params[PARAMS.tol]
+    whi2 = params[PARAMS.w_hi] * params[PARAMS.w_hi]
+    wlo2 = params[PARAMS.w_lo] * params[PARAMS.w_lo]
     if np.isfinite(whi2) and s * s + c * c > whi2 * whi2 * (1.0 + 1e-12):
         return False
     if wlo2 > 0.0 and np.sin(alpha_p) * s + np.cos(alpha_p) * c < wlo2 - tol:
@@ -99,7 +102,7 @@ def constrained_law(wrench, w_now, alpha_now, params, data, w, alpha):
     ``data`` rows (2n columns): ``A_c`` (6), ``pinv(A_c)^T`` (6), ``H^-1`` (2n), ``G^T`` (6) with the
     program's linear term ``g = -G F_Q``.
     """
-    n = int(params[_N])
+    n = int(params[PARAMS.n])
     n2 = 2 * n
     fw = np.empty(n2)
     for i in range(n):
@@ -117,12 +120,12 @@ def constrained_law(wrench, w_now, alpha_now, params, data, w, alpha):
     if ok:
         return 0
     # the QP: constraint rows c . F_w <= d, each acting on one rotor's pair of unknowns
-    m_max = n * (int(params[_MAXF]) + 3)
+    m_max = n * (int(params[PARAMS.max_facets]) + 3)
     C = np.zeros((m_max, n2))
     d = np.zeros(m_max)
     m = 0
-    whi2 = params[_WHI] * params[_WHI]
-    wlo2 = params[_WLO] * params[_WLO]
+    whi2 = params[PARAMS.w_hi] * params[PARAMS.w_hi]
+    wlo2 = params[PARAMS.w_lo] * params[PARAMS.w_lo]
     for i in range(n):
         s, c = 2 * i, 2 * i + 1
         if not full[i]:
@@ -146,7 +149,7 @@ def constrained_law(wrench, w_now, alpha_now, params, data, w, alpha):
             acc += data[12 + n2 + r, col] * wrench[r]
         g[col] = -acc
     x = np.empty(n2)
-    code = solve_qp_into(data[12:12 + n2], g, C, d, m, params[_TOL], MAX_ITER, x)
+    code = solve_qp_into(data[12:12 + n2], g, C, d, m, params[PARAMS.tol], MAX_ITER, x)
     status = 0
     if code < 0:  # fall back: each rotor's pinv command, scaled into its own polygon (feasible)
         status = 1
@@ -237,12 +240,9 @@ class ConstrainedAllocation(CompiledAllocation):
         eps = 1e-4 * curvature[curvature > 1e-12 * curvature.max()].min()
         H = Q + 2.0 * eps * np.eye(n2)
         scale = model.w_hi**2 if np.isfinite(model.w_hi) else 1e6  # constraint units: (rad/s)^2
-        params = np.zeros(N_PARAMS)
-        params[_N] = actuation.rotors.count
-        params[_W:_W + 6] = self.weights
-        params[_EPS], params[_FACET] = eps, facet_angle
-        params[_WLO], params[_WHI], params[_ALO], params[_AHI] = model.w_lo, model.w_hi, a_lo, a_hi
-        params[_DELTA], params[_TOL], params[_MAXF] = delta, 1e-12 * scale, MAX_FACETS
+        params = PARAMS.pack(n=actuation.rotors.count, weights=self.weights, eps=eps, facet_angle=facet_angle,
+                             w_lo=model.w_lo, w_hi=model.w_hi, a_lo=a_lo, a_hi=a_hi, delta=delta, tol=1e-12 * scale,
+                             max_facets=MAX_FACETS)
         # the program's linear term is g = -G F_Q with G = 2 A^T W^2 + 2 eps pinv(A_c): its rows are stored
         data = np.vstack([A, actuation.A_c_pinv.T, np.linalg.inv(H), (2.0 * A.T @ W2 + 2.0 * eps * actuation.A_c_pinv).T])
         super().__init__(constrained_law, actuation.rotors.count, params=params, data=data)

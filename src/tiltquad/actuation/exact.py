@@ -12,7 +12,7 @@ import numpy as np
 
 from ..numbers import NonNegativeReal, PositiveReal
 from .allocation import Allocator, PseudoInverse, _Strict, pinv_pair
-from .constrained import _ALO, _EPS, _WHI, _WLO, ConstrainedAllocation, _within, rotor_arc
+from .constrained import PARAMS, ConstrainedAllocation, _within, rotor_arc
 
 
 class ExactAllocation(Allocator):
@@ -45,9 +45,9 @@ class ExactAllocation(Allocator):
         p = self.polygon.params
         n2 = 2 * self.n
         A, W2 = actuation.A_c, np.diag(self.weights**2)
-        self.P = 2.0 * A.T @ W2 @ A + 2.0 * p[_EPS] * np.eye(n2)
-        self.G = 2.0 * A.T @ W2 + 2.0 * p[_EPS] * actuation.A_c_pinv
-        self.w_lo, self.w_hi, self.a_lo = p[_WLO], p[_WHI], p[_ALO]
+        self.P = 2.0 * A.T @ W2 @ A + 2.0 * p[PARAMS.eps] * np.eye(n2)
+        self.G = 2.0 * A.T @ W2 + 2.0 * p[PARAMS.eps] * actuation.A_c_pinv
+        self.w_lo, self.w_hi, self.a_lo = p[PARAMS.w_lo], p[PARAMS.w_hi], p[PARAMS.a_lo]
         self._pinv = PseudoInverse(actuation)
 
     def arcs(self, alpha_now, alpha_pinv):

@@ -43,17 +43,18 @@ import numpy as np
 
 from ..dynamics import inverse_dynamics_into
 from ..kernel import controller_law
+from ..layout import layout
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, NonNegativeReal, PositiveReal
 from .base import CompiledController, _Strict, gain_vector
 
-# parameter layout: kp (8), kd (8), observer bandwidth (8), lag factor (8), a_max, v_max
-_KP, _KD, _WO, _BETA, _AMAX, _VMAX = 0, 8, 16, 24, 32, 33
-N_PARAMS = 34
-# state layout: v_hat (8), sigma_hat (8), F_d (8), samples seen, the generalized force of the force loop's
-# measured normal force now (8, written by the loop: CompiledController.contact_at) and at the last sample (8)
-_V, _SIG, _FD, _SEEN, _FC, _FC_LAST = 0, 8, 16, 24, 25, 33
-N_STATE = 41
+#: The law's parameters per coordinate: kp (1/s^2), kd (1/s), the observer's bandwidth omega_o (rad/s), the
+#: actuators' one-sample lag factor beta = 1 - exp(-T/tau); then a_max (m/s^2) and v_max (m/s).
+PARAMS = layout("ADRCParams", kp=8, kd=8, observer_bandwidth=8, beta=8, a_max=1, v_max=1)
+#: The law's state: the observer's v_hat (8) and sigma_hat (8), the delivered force F_d (8), samples seen
+#: (0, 1, 2 or more), the generalized force of the force loop's measured contact now (8, written by the
+#: loop: CompiledController.contact_at) and at the last sample (8).
+STATE = layout("ADRCState", v_hat=8, sigma_hat=8, f_delivered=8, seen=1, contact=8, contact_last=8)
 
 #: Default gains (1/s^2 and 1/s per coordinate x, y, z, phi, theta, psi, q1, q2): critically damped
 #: with omega_c 8 rad/s for the translation and 6 rad/s for the attitude; the joints' damping above the
@@ -72,58 +73,58 @@ OBSERVER_RATIO = 5.0
 
 @controller_law
 def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
-    """The ADRC law (see the module); ``params`` and ``state`` in the layouts ``_KP ...`` and ``_V ...``."""
-    seen = state[_SEEN]
+    """The ADRC law (see the module); ``params`` in :data:`PARAMS`, ``state`` in :data:`STATE`."""
+    seen = state[STATE.seen]
     work = np.empty(8)
     a_m = np.empty(8)
     if seen == 0.0:  # the first sample: the observer starts at the measurement, no disturbance known
         for i in range(8):
-            state[_V + i] = dxi[i]
-            state[_SIG + i] = 0.0
+            state[STATE.v_hat + i] = dxi[i]
+            state[STATE.sigma_hat + i] = 0.0
     else:
         # the force delivered over the last sample: the lag states start at the first commands
         for i in range(8):
             if seen == 1.0:
-                state[_FD + i] = achieved[i]
+                state[STATE.f_delivered + i] = achieved[i]
             else:
-                state[_FD + i] += params[_BETA + i] * (achieved[i] - state[_FD + i])
+                state[STATE.f_delivered + i] += params[PARAMS.beta + i] * (achieved[i] - state[STATE.f_delivered + i])
             # the normal force measured over the last sample is known: not the observer's to estimate (the
             # force loop pushes against it; an observer that took it for a disturbance would cancel the push)
-            work[i] = state[_FD + i] + state[_FC_LAST + i] - h[i]
+            work[i] = state[STATE.f_delivered + i] + state[STATE.contact_last + i] - h[i]
         cholesky_solve_into(M, work, np.empty((8, 8)), np.empty(8), a_m)
         for i in range(8):
-            wo = params[_WO + i]
-            v_pred = state[_V + i] + Ts * (a_m[i] + state[_SIG + i])
+            wo = params[PARAMS.observer_bandwidth + i]
+            v_pred = state[STATE.v_hat + i] + Ts * (a_m[i] + state[STATE.sigma_hat + i])
             e = dxi[i] - v_pred
-            state[_V + i] = v_pred + 2.0 * wo * Ts * e
-            state[_SIG + i] += wo * wo * Ts * e
-    state[_SEEN] = min(seen + 1.0, 2.0)
+            state[STATE.v_hat + i] = v_pred + 2.0 * wo * Ts * e
+            state[STATE.sigma_hat + i] += wo * wo * Ts * e
+    state[STATE.seen] = min(seen + 1.0, 2.0)
     for i in range(8):
-        state[_FC_LAST + i] = state[_FC + i]
+        state[STATE.contact_last + i] = state[STATE.contact + i]
     # the demand: bounded for the translation, linear for the angles and joints
-    a_max, v_max = params[_AMAX], params[_VMAX]
+    a_max, v_max = params[PARAMS.a_max], params[PARAMS.v_max]
     w = np.empty(3)
     norm = 0.0
     for i in range(3):
-        w[i] = params[_KP + i] / params[_KD + i] * (x1d[i] - xi[i])
+        w[i] = params[PARAMS.kp + i] / params[PARAMS.kd + i] * (x1d[i] - xi[i])
         norm += w[i] * w[i]
     norm = np.sqrt(norm)
     scale = v_max / norm if (v_max > 0.0 and norm > v_max) else 1.0
     u = np.empty(3)
     norm = 0.0
     for i in range(3):
-        u[i] = params[_KD + i] * (scale * w[i] + dx1d[i] - dxi[i])
+        u[i] = params[PARAMS.kd + i] * (scale * w[i] + dx1d[i] - dxi[i])
         norm += u[i] * u[i]
     norm = np.sqrt(norm)
     scale = a_max / norm if (a_max > 0.0 and norm > a_max) else 1.0
     for i in range(3):
-        work[i] = ddx1d[i] + scale * u[i] - state[_SIG + i]
+        work[i] = ddx1d[i] + scale * u[i] - state[STATE.sigma_hat + i]
     for i in range(3, 8):
-        work[i] = (ddx1d[i] + params[_KP + i] * (x1d[i] - xi[i]) + params[_KD + i] * (dx1d[i] - dxi[i])
-                   - state[_SIG + i])
+        work[i] = (ddx1d[i] + params[PARAMS.kp + i] * (x1d[i] - xi[i]) + params[PARAMS.kd + i] * (dx1d[i] - dxi[i])
+                   - state[STATE.sigma_hat + i])
     inverse_dynamics_into(M, h, work, f_qm)  # F_QM = M nu' + h, summed as every law sums it
     for i in range(8):
-        s[i] = state[_SIG + i]
+        s[i] = state[STATE.sigma_hat + i]
     return 0
 
 
@@ -191,7 +192,7 @@ class ADRCController(CompiledController):
     """
 
     law = adrc_law
-    contact_at = _FC
+    contact_at = STATE.contact
 
     class Config(_Strict):
         """Active disturbance rejection: PD gains kp (1/s^2), kd (1/s), observer bandwidth (rad/s), the
@@ -205,11 +206,6 @@ class ADRCController(CompiledController):
         time_constant: Union[Literal["auto"], NonNegativeReal, tuple[(NonNegativeReal,) * 8]] = "auto"
         a_max: Union[Literal["auto"], NonNegativeReal] = "auto"
         v_max: Union[Literal["auto"], NonNegativeReal] = "auto"
-
-    @classmethod
-    def from_config(cls, config, model, base_dir=None):
-        return cls(model, kp=config.kp, kd=config.kd, observer_bandwidth=config.observer_bandwidth,
-                   time_constant=config.time_constant, a_max=config.a_max, v_max=config.v_max)
 
     def __init__(self, model, kp="auto", kd="auto", observer_bandwidth="auto", time_constant="auto",
                  a_max="auto", v_max="auto"):
@@ -236,7 +232,7 @@ class ADRCController(CompiledController):
                 raise ValueError(f"controller.{name}: must be finite and >= 0, got {value}")
         self.time_constant = tau
         self.a_max, self.v_max = float(a_max), float(v_max)
-        super().__init__(model, params=self._params(1e-3), state=np.zeros(N_STATE))
+        super().__init__(model, params=self._params(1e-3), state=np.zeros(STATE.size))
 
     def _gains(self, sample_time):
         """kp, kd, omega_o (8,) each at the sample time (s): the given ones, "auto" resolved."""
@@ -248,7 +244,8 @@ class ADRCController(CompiledController):
         self.kp, self.kd, self.observer_bandwidth = self._gains(sample_time)
         tau = self.time_constant
         beta = np.where(tau > 0, -np.expm1(-sample_time / np.where(tau > 0, tau, 1.0)), 1.0)
-        return np.concatenate([self.kp, self.kd, self.observer_bandwidth, beta, [self.a_max, self.v_max]])
+        return PARAMS.pack(kp=self.kp, kd=self.kd, observer_bandwidth=self.observer_bandwidth, beta=beta,
+                           a_max=self.a_max, v_max=self.v_max)
 
     def reset(self, sample_time):
         super().reset(sample_time)
@@ -257,4 +254,4 @@ class ADRCController(CompiledController):
     @property
     def disturbance(self):
         """The observer's estimate sigma_hat (8,) (m/s^2, rad/s^2)."""
-        return self.state[_SIG:_SIG + 8]
+        return self.state[STATE.slice("sigma_hat")]

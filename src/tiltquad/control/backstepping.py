@@ -6,19 +6,24 @@ import numpy as np
 
 from ..dynamics import inverse_dynamics_into
 from ..kernel import controller_law
+from ..layout import layout
 from ..numbers import Gain
 from .base import CompiledController, _Strict, gain_vector
+
+#: The law's parameters: K1, K2 (1/s) per coordinate.
+PARAMS = layout("BacksteppingParams", k1=8, k2=8)
 
 
 @controller_law
 def bc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
-    """``F_QM = M (e1 + K1 e2 + K2 S + ddx1d) + h``; ``params = [K1 (8), K2 (8)]`` (1/s); no state."""
+    """``F_QM = M (e1 + K1 e2 + K2 S + ddx1d) + h``; ``params`` in :data:`PARAMS`; no state."""
     v = np.empty(8)
     for i in range(8):
         e1 = x1d[i] - xi[i]
         e2 = dx1d[i] - dxi[i]
-        s[i] = params[i] * e1 + e2
-        v[i] = e1 + params[i] * e2 + params[8 + i] * s[i] + ddx1d[i]
+        k1 = params[PARAMS.k1 + i]
+        s[i] = k1 * e1 + e2
+        v[i] = e1 + k1 * e2 + params[PARAMS.k2 + i] * s[i] + ddx1d[i]
     inverse_dynamics_into(M, h, v, f_qm)
     return 0
 
@@ -45,11 +50,7 @@ class BacksteppingController(CompiledController):
         k1: Gain = 8.0
         k2: Gain = 2.0
 
-    @classmethod
-    def from_config(cls, config, model, base_dir=None):
-        return cls(model, k1=config.k1, k2=config.k2)
-
     def __init__(self, model, k1=8.0, k2=2.0):
         self.k1 = gain_vector(k1, "controller.k1")
         self.k2 = gain_vector(k2, "controller.k2")
-        super().__init__(model, params=np.concatenate([self.k1, self.k2]))
+        super().__init__(model, params=PARAMS.pack(k1=self.k1, k2=self.k2))

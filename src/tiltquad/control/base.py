@@ -149,6 +149,13 @@ class CompiledController(Controller):
     #: (friction) is left to the law (the ADRC, docs/adrc.md). The loop writes there and nowhere else.
     contact_at = -1
 
+    @classmethod
+    def from_config(cls, config, model, base_dir=None):
+        """The controller of a scenario's ``[controller]`` section (``cls.Config``, checked): a built-in
+        law's keyword arguments are its ``Config``'s fields, by name (``base_dir``: for a section that
+        names files)."""
+        return cls(model, **{name: getattr(config, name) for name in type(config).model_fields if name != "kind"})
+
     def __init__(self, model, law=None, params=(), state=(), checked=True):
         super().__init__(model)
         law = law if law is not None else type(self).law

@@ -40,6 +40,7 @@ import numpy as np
 from pydantic import field_validator
 
 from ..kernel import contiguous, kernel
+from ..layout import layout
 from ..numbers import NonNegativeReal, PositiveReal, Vec3, unit_vector
 from ..numbers import Strict as _Strict
 
@@ -52,13 +53,14 @@ class ForceMode(IntEnum):
     ADMITTANCE = 2
 
 
-#: Offsets into the parameter array (11,) of :func:`pack_force`.
-P_MODE, P_NORMAL, P_FD, P_KP, P_KI, P_KV, P_THRESHOLD, P_LIMIT, P_MASS, P_DAMPING = 0, 1, 4, 5, 6, 7, 8, 9, 10, 11
-N_PARAMS = 12
-#: Offsets into the state array (4,): in contact (latched), the force error's integral (N s), the
-#: admittance offset (m) and its rate (m/s).
-S_LATCHED, S_INTEGRAL, S_OFFSET, S_RATE = 0, 1, 2, 3
-N_STATE = 4
+#: The loop's parameters (:func:`pack_force`): its law (:class:`ForceMode`), the surface's unit normal n
+#: (3,), the set-point (N), the hybrid gains kp (1), ki (1/s), kv (N s/m), the contact threshold (N), the
+#: integral's limit (N), the admittance's mass (kg) and damping (N s/m).
+PARAMS = layout("ForceParams", mode=1, normal=3, setpoint=1, kp=1, ki=1, kv=1, contact_threshold=1,
+                integral_limit=1, mass=1, damping=1)
+#: The loop's state: in contact (latched), the force error's integral (N s), the admittance offset (m)
+#: and its rate (m/s).
+STATE = layout("ForceState", latched=1, integral=1, offset=1, rate=1)
 _HYBRID, _ADMITTANCE = int(ForceMode.HYBRID), int(ForceMode.ADMITTANCE)
 
 
@@ -71,27 +73,27 @@ class ForcePack(NamedTuple):
 
 @kernel(inline=True)
 def _normal_force(params, f_m):
-    return f_m[0] * params[P_NORMAL] + f_m[1] * params[P_NORMAL + 1] + f_m[2] * params[P_NORMAL + 2]
+    return f_m[0] * params[PARAMS.normal] + f_m[1] * params[PARAMS.normal + 1] + f_m[2] * params[PARAMS.normal + 2]
 
 
 @kernel(inline=True)
 def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
     """Before the position law: update the loop's state from the measured force ``f_m`` (3,) N and shape
     the body's position reference ``x1d, dx1d, ddx1d`` (8,) in place (see the module)."""
-    mode = int(params[P_MODE])
+    mode = int(params[PARAMS.mode])
     if mode == 0:
         return
-    nx, ny, nz = params[P_NORMAL], params[P_NORMAL + 1], params[P_NORMAL + 2]
+    nx, ny, nz = params[PARAMS.normal], params[PARAMS.normal + 1], params[PARAMS.normal + 2]
     fn = _normal_force(params, f_m)
-    if state[S_LATCHED] == 0.0 and fn >= params[P_THRESHOLD]:
-        state[S_LATCHED] = 1.0
-    if state[S_LATCHED] == 0.0:
+    if state[STATE.latched] == 0.0 and fn >= params[PARAMS.contact_threshold]:
+        state[STATE.latched] = 1.0
+    if state[STATE.latched] == 0.0:
         return
     if mode == _HYBRID:
-        ki, limit = params[P_KI], params[P_LIMIT]
-        state[S_INTEGRAL] += (params[P_FD] - fn) * Ts
-        if ki > 0.0 and abs(ki * state[S_INTEGRAL]) > limit:
-            state[S_INTEGRAL] = np.copysign(limit / ki, state[S_INTEGRAL])
+        ki, limit = params[PARAMS.ki], params[PARAMS.integral_limit]
+        state[STATE.integral] += (params[PARAMS.setpoint] - fn) * Ts
+        if ki > 0.0 and abs(ki * state[STATE.integral]) > limit:
+            state[STATE.integral] = np.copysign(limit / ki, state[STATE.integral])
         dn = (x1d[0] - xm[0]) * nx + (x1d[1] - xm[1]) * ny + (x1d[2] - xm[2]) * nz
         vn = (dx1d[0] - dxm[0]) * nx + (dx1d[1] - dxm[1]) * ny + (dx1d[2] - dxm[2]) * nz
         an = ddx1d[0] * nx + ddx1d[1] * ny + ddx1d[2] * nz
@@ -99,10 +101,10 @@ def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
         dx1d[0], dx1d[1], dx1d[2] = dx1d[0] - vn * nx, dx1d[1] - vn * ny, dx1d[2] - vn * nz
         ddx1d[0], ddx1d[1], ddx1d[2] = ddx1d[0] - an * nx, ddx1d[1] - an * ny, ddx1d[2] - an * nz
     elif mode == _ADMITTANCE:
-        acc = (params[P_FD] - fn - params[P_DAMPING] * state[S_RATE]) / params[P_MASS]
-        state[S_RATE] += Ts * acc
-        state[S_OFFSET] += Ts * state[S_RATE]
-        e, de = state[S_OFFSET], state[S_RATE]
+        acc = (params[PARAMS.setpoint] - fn - params[PARAMS.damping] * state[STATE.rate]) / params[PARAMS.mass]
+        state[STATE.rate] += Ts * acc
+        state[STATE.offset] += Ts * state[STATE.rate]
+        e, de = state[STATE.offset], state[STATE.rate]
         x1d[0], x1d[1], x1d[2] = x1d[0] - e * nx, x1d[1] - e * ny, x1d[2] - e * nz
         dx1d[0], dx1d[1], dx1d[2] = dx1d[0] - de * nx, dx1d[1] - de * ny, dx1d[2] - de * nz
         ddx1d[0], ddx1d[1], ddx1d[2] = ddx1d[0] - acc * nx, ddx1d[1] - acc * ny, ddx1d[2] - acc * nz
@@ -113,16 +115,16 @@ def force_action_into(params, state, dxm, f_m, J, f_qm):
     """After the position law, in contact: rows 3-7 of ``J^T (-f_m)`` added to ``f_qm`` (8,) N, N m (the
     attitude and the arm hold the measured force's reaction) and, hybrid, the push along ``-n`` to its
     rows 0-2 (see the module). ``J`` (3, 8): the tool tip's Jacobian at the measured state (paper order)."""
-    if state[S_LATCHED] == 0.0:
+    if state[STATE.latched] == 0.0:
         return
     for j in range(3, 8):
         f_qm[j] -= J[0, j] * f_m[0] + J[1, j] * f_m[1] + J[2, j] * f_m[2]
-    if int(params[P_MODE]) == _HYBRID:
-        nx, ny, nz = params[P_NORMAL], params[P_NORMAL + 1], params[P_NORMAL + 2]
-        fd = params[P_FD]
+    if int(params[PARAMS.mode]) == _HYBRID:
+        nx, ny, nz = params[PARAMS.normal], params[PARAMS.normal + 1], params[PARAMS.normal + 2]
+        fd = params[PARAMS.setpoint]
         v_in = -(dxm[0] * nx + dxm[1] * ny + dxm[2] * nz)
-        push = (fd + params[P_KP] * (fd - _normal_force(params, f_m)) + params[P_KI] * state[S_INTEGRAL]
-                - params[P_KV] * v_in)
+        push = (fd + params[PARAMS.kp] * (fd - _normal_force(params, f_m)) + params[PARAMS.ki] * state[STATE.integral]
+                - params[PARAMS.kv] * v_in)
         push = max(push, 0.0)
         for j in range(3):  # (J's translational rows are the identity: the body presses)
             f_qm[j] -= J[0, j] * push * nx + J[1, j] * push * ny + J[2, j] * push * nz
@@ -136,7 +138,7 @@ def balanced_into(params, f_m, J, out):
     what a law with ``CompiledController.contact_at`` is told (docs/adrc.md)."""
     f_n = _normal_force(params, f_m)
     for j in range(3):
-        out[j] = f_n * params[P_NORMAL + j]
+        out[j] = f_n * params[PARAMS.normal + j]
     for j in range(3, 8):
         out[j] = J[0, j] * f_m[0] + J[1, j] * f_m[1] + J[2, j] * f_m[2]
 
@@ -176,14 +178,10 @@ class ForceControlConfig(_Strict):
 
 
 def pack_force(config):
-    """The parameter array (12,) of a :class:`ForceControlConfig`."""
-    p = np.zeros(N_PARAMS)
-    p[P_MODE] = int({"none": ForceMode.NONE, "hybrid": ForceMode.HYBRID, "admittance": ForceMode.ADMITTANCE}[config.kind])
-    p[P_NORMAL:P_NORMAL + 3] = config.unit_normal
-    p[P_FD], p[P_KP], p[P_KI], p[P_KV] = config.setpoint, config.kp, config.ki, config.kv
-    p[P_THRESHOLD], p[P_LIMIT] = config.contact_threshold, config.integral_limit
-    p[P_MASS], p[P_DAMPING] = config.mass, config.damping
-    return p
+    """The parameter array (:data:`PARAMS`) of a :class:`ForceControlConfig`."""
+    return PARAMS.pack(mode=int(ForceMode[config.kind.upper()]), normal=config.unit_normal, setpoint=config.setpoint,
+                       kp=config.kp, ki=config.ki, kv=config.kv, contact_threshold=config.contact_threshold,
+                       integral_limit=config.integral_limit, mass=config.mass, damping=config.damping)
 
 
 class ForceControl:
@@ -196,16 +194,16 @@ class ForceControl:
 
     def __init__(self, config=None):
         self.config = ForceControlConfig() if config is None else config
-        self.params = contiguous(pack_force(self.config), (N_PARAMS,), "force_control")
-        self.state = np.zeros(N_STATE)
+        self.params = contiguous(pack_force(self.config), (PARAMS.size,), "force_control")
+        self.state = np.zeros(STATE.size)
 
     @property
     def active(self):
         """Whether the loop acts now: a loop other than 'none' after the first contact."""
-        return self.config.kind != "none" and self.state[S_LATCHED] != 0.0
+        return self.config.kind != "none" and self.state[STATE.latched] != 0.0
 
     def reset(self):
-        self.state = np.zeros(N_STATE)
+        self.state = np.zeros(STATE.size)
 
     def pack(self):
         """The :class:`ForcePack` the compiled loop runs (its state is this object's, in place)."""

@@ -6,24 +6,28 @@ import numpy as np
 
 from ..dynamics import inverse_dynamics_into
 from ..kernel import controller_law
+from ..layout import layout
 from ..numbers import Gain, NonNegativeReal
 from .base import CompiledController, _Strict, gain_vector
+
+#: The law's parameters: K1 (1/s) and K (m/s^2, rad/s^2) per coordinate, the boundary layer phi.
+PARAMS = layout("SlidingModeParams", k1=8, k=8, boundary_layer=1)
 
 
 @controller_law
 def smc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
-    """``F_QM = M (K1 e2 + ddx1d + K sat(S/phi)) + h``; ``params = [K1 (8), K (8), phi]``; no state."""
-    phi = params[16]
+    """``F_QM = M (K1 e2 + ddx1d + K sat(S/phi)) + h``; ``params`` in :data:`PARAMS`; no state."""
+    phi = params[PARAMS.boundary_layer]
     v = np.empty(8)
     for i in range(8):
         e1 = x1d[i] - xi[i]
         e2 = dx1d[i] - dxi[i]
-        s[i] = params[i] * e1 + e2
+        s[i] = params[PARAMS.k1 + i] * e1 + e2
         if phi == 0.0:
             sw = 1.0 if s[i] > 0.0 else (-1.0 if s[i] < 0.0 else 0.0)
         else:
             sw = min(1.0, max(-1.0, s[i] / phi))
-        v[i] = params[i] * e2 + ddx1d[i] + params[8 + i] * sw
+        v[i] = params[PARAMS.k1 + i] * e2 + ddx1d[i] + params[PARAMS.k + i] * sw
     inverse_dynamics_into(M, h, v, f_qm)
     return 0
 
@@ -57,14 +61,10 @@ class SlidingModeController(CompiledController):
         k: Gain = 5.0
         boundary_layer: NonNegativeReal = 0.0
 
-    @classmethod
-    def from_config(cls, config, model, base_dir=None):
-        return cls(model, k1=config.k1, k=config.k, boundary_layer=config.boundary_layer)
-
     def __init__(self, model, k1=8.0, k=5.0, boundary_layer=0.0):
         self.k1 = gain_vector(k1, "controller.k1")
         self.k = gain_vector(k, "controller.k")
         if not (np.isfinite(boundary_layer) and boundary_layer >= 0):
             raise ValueError(f"controller.boundary_layer: must be finite and >= 0, got {boundary_layer}")
         self.boundary_layer = float(boundary_layer)
-        super().__init__(model, params=np.concatenate([self.k1, self.k, [self.boundary_layer]]))
+        super().__init__(model, params=PARAMS.pack(k1=self.k1, k=self.k, boundary_layer=self.boundary_layer))

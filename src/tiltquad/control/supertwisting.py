@@ -34,6 +34,7 @@ import numpy as np
 
 from ..dynamics import inverse_dynamics_into
 from ..kernel import controller_law, kernel
+from ..layout import layout
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, PositiveReal
 from .base import CompiledController, _Strict, gain_vector
@@ -42,12 +43,12 @@ from .base import CompiledController, _Strict, gain_vector
 DISCRETIZATIONS = {"explicit": 0, "implicit": 1}
 ANTI_WINDUPS = {"none": 0, "conditioned": 1, "clamp": 2}
 
-# parameter layout: K1 (8), rho1, rho2, discretization, anti-windup
-_RHO1, _RHO2, _DISC, _AW = 8, 9, 10, 11
-N_PARAMS = 12
-# state layout: z (8), then what the anti-windup needs of the previous sample
-_Z, _HAS, _U, _DZ, _P, _H, _M = 0, 8, 9, 17, 25, 33, 41
-N_STATE = 105
+#: The law's parameters: K1 (1/s) per coordinate, rho1, rho2, and the codes of the discretization and
+#: the anti-windup (:data:`DISCRETIZATIONS`, :data:`ANTI_WINDUPS`).
+PARAMS = layout("SuperTwistingParams", k1=8, rho1=1, rho2=1, discretization=1, anti_windup=1)
+#: The law's state: the integral z, then what the anti-windup needs of the previous sample: whether there
+#: is one, its demanded super-twisting input u, integral step dz, v - u (p), h and M (row-major).
+STATE = layout("SuperTwistingState", z=8, has=1, u=8, dz=8, p=8, h=8, M=64)
 
 
 @kernel(inline=True)
@@ -70,38 +71,37 @@ def implicit_step(s, T, rho1, rho2):
 @kernel(inline=True)
 def _windup_correction(params, state, achieved, Ts):
     """Condition or clamp the integral with what the actuators achieved at the previous sample."""
-    rho2, mode = params[_RHO2], params[_AW]
+    rho2, mode = params[PARAMS.rho2], params[PARAMS.anti_windup]
     # the achieved force in the previous sample's channels: v_ach = M^-1 (F_ach - h), u_ach = v_ach - p
     M = np.empty((8, 8))
     rhs = np.empty(8)
     for i in range(8):
-        rhs[i] = achieved[i] - state[_H + i]
+        rhs[i] = achieved[i] - state[STATE.h + i]
         for j in range(8):
-            M[i, j] = state[_M + 8 * i + j]
+            M[i, j] = state[STATE.M + 8 * i + j]
     v_ach = np.empty(8)
     cholesky_solve_into(M, rhs, np.empty((8, 8)), np.empty(8), v_ach)
     for i in range(8):
-        miss = (v_ach[i] - state[_P + i]) - state[_U + i]  # achieved minus demanded input
+        miss = (v_ach[i] - state[STATE.p + i]) - state[STATE.u + i]  # achieved minus demanded input
         if mode == 1:
-            state[_Z + i] += miss / rho2
-        elif abs(miss) > 1e-9 * (1.0 + abs(state[_U + i])) and miss * state[_DZ + i] < 0.0:
-            state[_Z + i] -= state[_DZ + i]  # that step pushed the demand further from what was achieved
+            state[STATE.z + i] += miss / rho2
+        elif abs(miss) > 1e-9 * (1.0 + abs(state[STATE.u + i])) and miss * state[STATE.dz + i] < 0.0:
+            state[STATE.z + i] -= state[STATE.dz + i]  # that step pushed the demand further from what was achieved
 
 
 @controller_law
 def bstsmc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
     """The BSTSMC in the variant its parameters name (see the module).
 
-    ``params = [K1 (8), rho1, rho2, discretization, anti_windup]``; ``state = [z (8), then, for the
-    anti-windup, the previous sample's demanded input, integral step, v - u, h and M]``.
+    ``params`` in :data:`PARAMS`, ``state`` in :data:`STATE`.
     """
-    rho1, rho2 = params[_RHO1], params[_RHO2]
-    disc, mode = int(params[_DISC]), int(params[_AW])
-    if mode != 0 and state[_HAS] > 0.0:
+    rho1, rho2 = params[PARAMS.rho1], params[PARAMS.rho2]
+    disc, mode = int(params[PARAMS.discretization]), int(params[PARAMS.anti_windup])
+    if mode != 0 and state[STATE.has] > 0.0:
         _windup_correction(params, state, achieved, Ts)
     norm2 = 0.0
     for i in range(8):
-        s[i] = params[i] * (x1d[i] - xi[i]) + (dx1d[i] - dxi[i])
+        s[i] = params[PARAMS.k1 + i] * (x1d[i] - xi[i]) + (dx1d[i] - dxi[i])
         norm2 += s[i] * s[i]
     v = np.empty(8)
     dz = np.empty(8)
@@ -109,31 +109,31 @@ def bstsmc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, 
         norm = np.sqrt(norm2)
         root = np.sqrt(norm)
         for i in range(8):
-            v[i] = params[i] * (dx1d[i] - dxi[i]) + ddx1d[i] + rho2 * state[_Z + i]
+            v[i] = params[PARAMS.k1 + i] * (dx1d[i] - dxi[i]) + ddx1d[i] + rho2 * state[STATE.z + i]
             if norm > 0.0:
                 v[i] += rho1 * s[i] / root
         inverse_dynamics_into(M, h, v, f_qm)
         for i in range(8):
             dz[i] = Ts * s[i] / norm if norm > 0.0 else 0.0
             if norm > 0.0:
-                state[_Z + i] += dz[i]
+                state[STATE.z + i] += dz[i]
     else:
         for i in range(8):
             s_next, w = implicit_step(s[i], Ts, rho1, rho2)
             dz[i] = Ts * w
-            state[_Z + i] += dz[i]
-            v[i] = params[i] * (dx1d[i] - dxi[i]) + ddx1d[i] + (s[i] - s_next) / Ts + rho2 * state[_Z + i]
+            state[STATE.z + i] += dz[i]
+            v[i] = params[PARAMS.k1 + i] * (dx1d[i] - dxi[i]) + ddx1d[i] + (s[i] - s_next) / Ts + rho2 * state[STATE.z + i]
         inverse_dynamics_into(M, h, v, f_qm)
     if mode != 0:  # what the next sample's correction needs of this one
-        state[_HAS] = 1.0
+        state[STATE.has] = 1.0
         for i in range(8):
-            p = params[i] * (dx1d[i] - dxi[i]) + ddx1d[i]
-            state[_U + i] = v[i] - p
-            state[_P + i] = p
-            state[_DZ + i] = dz[i]
-            state[_H + i] = h[i]
+            p = params[PARAMS.k1 + i] * (dx1d[i] - dxi[i]) + ddx1d[i]
+            state[STATE.u + i] = v[i] - p
+            state[STATE.p + i] = p
+            state[STATE.dz + i] = dz[i]
+            state[STATE.h + i] = h[i]
             for j in range(8):
-                state[_M + 8 * i + j] = M[i, j]
+                state[STATE.M + 8 * i + j] = M[i, j]
     return 0
 
 
@@ -171,11 +171,6 @@ class SuperTwistingController(CompiledController):
         discretization: Literal["explicit", "implicit"] = "explicit"
         anti_windup: Literal["none", "conditioned", "clamp"] = "none"
 
-    @classmethod
-    def from_config(cls, config, model, base_dir=None):
-        return cls(model, k1=config.k1, rho1=config.rho1, rho2=config.rho2, discretization=config.discretization,
-                   anti_windup=config.anti_windup)
-
     def __init__(self, model, k1=8.0, rho1=14.5, rho2=100.0, discretization="explicit", anti_windup="none"):
         self.k1 = gain_vector(k1, "controller.k1")
         for name, value in (("rho1", rho1), ("rho2", rho2)):
@@ -187,9 +182,9 @@ class SuperTwistingController(CompiledController):
             raise ValueError(f"controller.anti_windup: one of {list(ANTI_WINDUPS)}, got {anti_windup!r}")
         self.rho1, self.rho2 = float(rho1), float(rho2)
         self.discretization, self.anti_windup = discretization, anti_windup
-        params = np.concatenate([self.k1, [self.rho1, self.rho2, DISCRETIZATIONS[discretization],
-                                           ANTI_WINDUPS[anti_windup]]])
-        super().__init__(model, params=params, state=np.zeros(N_STATE))
+        params = PARAMS.pack(k1=self.k1, rho1=self.rho1, rho2=self.rho2,
+                             discretization=DISCRETIZATIONS[discretization], anti_windup=ANTI_WINDUPS[anti_windup])
+        super().__init__(model, params=params, state=np.zeros(STATE.size))
 
     @property
     def variant(self):
@@ -199,7 +194,7 @@ class SuperTwistingController(CompiledController):
     @property
     def z(self):
         """The super-twisting integral (8,)."""
-        return self.state[_Z:_Z + 8]
+        return self.state[STATE.slice("z")]
 
     def gain_conditions(self, disturbance_bound):
         """Which of the paper's sufficient conditions the gains meet for ``||Xi|| < d``.

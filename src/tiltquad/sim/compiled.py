@@ -29,7 +29,7 @@ from ..actuation.actuators import delivered_into, delivered_torque_into, lag_der
     saturation_into, start_states_into
 from ..actuation.rotors import rotor_wrench_into
 from ..contact import contact_force_into
-from ..control.force import S_LATCHED, balanced_into, force_action_into, force_reference_into
+from ..control.force import STATE as FORCE_STATE, balanced_into, force_action_into, force_reference_into
 from ..dynamics import body_wrench_into, generalized_force_into
 from ..fast.manipulator import (body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into,
                                tool_jacobian_into, tool_point_into)
@@ -205,7 +205,7 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
             pushed[i] = 0.0
         if mode == CONTROLLER or mode == RESIDUAL:
             force_reference_into(force_params, force_state, Ts, xm, dxm, f_m, r_x, r_dx, r_ddx)
-            latched = force_on and force_state[S_LATCHED] != 0.0
+            latched = force_on and force_state[FORCE_STATE.latched] != 0.0
             if latched:  # the tool's Jacobian at the measured state, by the controller's model (force_action_into
                 # and the contact input use it from the first contact on)
                 for i in range(8):
