@@ -111,3 +111,21 @@ def test_reproduce_exits_0_when_the_study_was_made_whatever_its_runs_did(monkeyp
     monkeypatch.setattr(tiltquad.study, "reproduce", lambda *a, **k: type("S", (), {"doc": doc})())
     assert main(["reproduce", "--out", str(tmp_path), "--set", "realistic"]) == 0
     assert "crashed" in capsys.readouterr().out
+
+
+def test_every_command_s_help_prints(capsys):
+    """`tiltquad COMMAND --help` for every command (issue 22: a '%' in one help text was a traceback)."""
+    import argparse
+
+    import pytest
+
+    from tiltquad.cli import build_parser, main
+
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    assert len(commands) >= 9
+    for name in commands:
+        with pytest.raises(SystemExit) as stop:
+            main([name, "--help"])
+        assert stop.value.code == 0, name
+        assert capsys.readouterr().out.startswith("usage: tiltquad " + name), name

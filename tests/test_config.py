@@ -164,3 +164,21 @@ def test_scenarios_load_takes_a_file_as_well_as_a_shipped_name(tmp_path):
     assert scenarios.load(str(path)).duration == 2.0 and scenarios.load(path).duration == 2.0
     with pytest.raises(ConfigError, match="nope.toml: no such scenario file, nor a shipped scenario"):
         scenarios.load(tmp_path / "nope.toml")
+
+
+def test_a_scenario_file_that_is_no_regular_file_or_nests_too_deeply_is_refused_in_one_line(tmp_path):
+    """Issue 22: a FIFO or /dev/zero given as a scenario hung (read forever); arrays nested 100,000 deep
+    were an internal error (RecursionError)."""
+    import os
+
+    from tiltquad.config import load_scenario
+    from tiltquad.errors import ConfigError
+
+    fifo = tmp_path / "s.toml"
+    os.mkfifo(fifo)
+    deep = tmp_path / "deep.toml"
+    deep.write_text("x = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    for path, said in ((fifo, "not a regular file"), ("/dev/zero", "not a regular file"), (deep, "nest too deeply")):
+        with pytest.raises(ConfigError) as err:
+            load_scenario(path)
+        assert said in str(err.value) and str(path) in str(err.value) and "\n" not in str(err.value)

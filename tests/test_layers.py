@@ -196,3 +196,21 @@ def test_a_compile_is_announced_exactly_when_it_will_happen(tmp_path):
     (tmp_path / "lawmod.py").write_text("from tiltquad.kernel import kernel\n\n@kernel\ndef double(x):\n    return 3 * x\n")
     stale = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True)
     assert stale.stdout.split() == ["True", "False"], stale.stderr  # edited: the entry is stale, it compiles
+
+
+def test_the_root_gives_the_main_entry_points_lazily():
+    """`tiltquad.run_scenario` and the others (issue 22: a newcomer's first guess) load their module on
+    first use; `import tiltquad` alone imports none of them."""
+    code = ("import sys, tiltquad\n"
+            "assert 'tiltquad.assemble' not in sys.modules and 'tiltquad.config' not in sys.modules\n"
+            "from tiltquad.assemble import run_scenario\n"
+            "from tiltquad.config import load_scenario\n"
+            "from tiltquad.sim import load_result, simulate\n"
+            "assert (tiltquad.run_scenario, tiltquad.load_scenario, tiltquad.simulate, tiltquad.load_result) == "
+            "(run_scenario, load_scenario, simulate, load_result)\n"
+            "assert tiltquad.scenarios.load('paper-stabilization').name == 'paper-stabilization'\n"
+            "assert set(dir(tiltquad)) >= {'run_scenario', 'load_scenario', 'simulate', 'load_result', 'scenarios'}\n"
+            "try:\n    tiltquad.nothing\nexcept AttributeError as e:\n    print(e)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert "has no attribute 'nothing'" in out.stdout

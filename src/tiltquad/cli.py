@@ -9,6 +9,7 @@ computed is saved as usual, only the printing stopped).
 """
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -87,6 +88,17 @@ def summary_table(doc):
 
 #: The most worker processes a command starts (far more than any machine's cores; a bound before work).
 MAX_JOBS = 1024
+
+
+def _check_dask_local(workers):
+    """``--dask-local N``: N worker processes on this machine, at most 4 per core (100,000 of them took
+    the machine down before a run started; more than the cores only adds overhead)."""
+    if workers is None:
+        return
+    most = 4 * (os.cpu_count() or 1)
+    if not 1 <= workers <= most:
+        raise UserError(f"--dask-local: must be in 1 .. {most} (4 worker processes per core of this machine), "
+                        f"got {workers}")
 
 
 def _hold_further_interrupts():
@@ -333,8 +345,7 @@ def cmd_campaign(args):
         raise UserError("campaign: give --dask-scheduler or --dask-local, not both")
     if args.jobs is not None and args.jobs < 1:
         raise UserError(f"--jobs: must be >= 1, got {args.jobs}")
-    if args.dask_local is not None and args.dask_local < 1:
-        raise UserError(f"--dask-local: must be >= 1, got {args.dask_local}")
+    _check_dask_local(args.dask_local)
     if args.dask_scheduler or args.dask_local:
         require("distributed", "campaign", "campaign --dask-*")
     from .campaign import load_campaign, run_campaign
@@ -401,8 +412,7 @@ def cmd_benchmark(args):
         raise UserError(f"--seeds: must be >= 1, got {args.seeds}")
     if args.dask_scheduler and args.dask_local:
         raise UserError("benchmark: give --dask-scheduler or --dask-local, not both")
-    if args.dask_local is not None and args.dask_local < 1:
-        raise UserError(f"--dask-local: must be >= 1, got {args.dask_local}")
+    _check_dask_local(args.dask_local)
     if args.dask_scheduler or args.dask_local:
         require("distributed", "campaign", "benchmark --dask-*")
     from .outputs import prepare_dir
@@ -478,7 +488,7 @@ def build_parser():
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--precision", default="float32", choices=["float32", "float64"],
-                   help="of the runs' series in DIR/runs/*.parquet: float32 (default, ~7 digits, about 40 % of the size) "
+                   help="of the runs' series in DIR/runs/*.parquet: float32 (default, ~7 digits, about 40 %% of the size) "
                         "or float64 (every bit); the measures are computed in float64 either way")
     p.add_argument("--csv", action="store_true", help="also write each run's series as DIR/runs/*.csv (large)")
     p.add_argument("--set", default="paper", choices=["paper", "realistic"],

@@ -526,12 +526,25 @@ def scenario_from_dict(data, source=""):
         raise ConfigError(format_validation_error(exc, source)) from None
 
 
+#: The largest TOML file read (bytes): a scenario, campaign or controller file is a few kB.
+MAX_TOML_BYTES = 16 * 2**20
+
+
 def read_toml(path, what="scenario"):
     """The mapping in a TOML file; a :class:`ConfigError` names the file if it cannot be read or parsed."""
     import tomllib
     from pathlib import Path
 
+    import stat
+
     try:
+        info = Path(path).stat()
+        # a FIFO, a device (/dev/zero) or a huge file would be read forever or into all of memory
+        if not stat.S_ISREG(info.st_mode):
+            raise ConfigError(f"{path}: not a regular file (a {what} file must be one)")
+        if info.st_size > MAX_TOML_BYTES:
+            raise ConfigError(f"{path}: {info.st_size} bytes, more than a {what} file can be "
+                              f"({MAX_TOML_BYTES // 2**20} MiB)")
         text = Path(path).read_text(encoding="utf-8-sig")  # a byte-order mark, as some editors write, is no error
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read the {what} file ({exc.strerror or exc})") from None
@@ -541,6 +554,8 @@ def read_toml(path, what="scenario"):
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    except RecursionError:  # tomllib recurses once per level of nested arrays or tables
+        raise ConfigError(f"{path}: not a {what} file (its arrays or tables nest too deeply to read)") from None
 
 
 #: The scenario fields that name files: (section, key, whether the value is "module.py:function").

@@ -110,6 +110,8 @@ def load_suite(name_or_path="v1"):
         data = tomllib.loads(text)
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ConfigError(f"{source}: cannot read the suite ({exc})") from None
+    except RecursionError:  # tomllib recurses once per level of nesting
+        raise ConfigError(f"{source}: cannot read the suite (its arrays or tables nest too deeply)") from None
     try:
         head = _SuiteFile.model_validate(data)
     except ValidationError as exc:
