@@ -1,0 +1,179 @@
+"""The commands of many runs: ``campaign``, ``campaign-report`` and ``benchmark`` (local workers or Dask)."""
+
+import sys
+from pathlib import Path
+
+from ..errors import UserError
+from .common import _check_dask_local, _hold_further_interrupts, require
+
+
+class _dask:
+    """``with _dask(args) as client``: the Dask client ``--dask-scheduler`` or ``--dask-local`` asks for
+    (None for neither), closed afterwards with the local cluster it started."""
+
+    def __init__(self, args):
+        self.args, self.client = args, None
+
+    def __enter__(self):
+        if self.args.dask_scheduler or self.args.dask_local:
+            from ..campaign.runner import dask_client
+
+            self.client = dask_client(self.args.dask_scheduler, self.args.dask_local)
+        return self.client
+
+    def __exit__(self, *exc):
+        if self.client is not None:
+            cluster = self.client.cluster if self.args.dask_local else None
+            self.client.close()
+            if cluster is not None:
+                cluster.close()
+        return False
+
+
+def cmd_campaign(args):
+    from .. import campaigns
+
+    if args.target == "list":
+        import tomllib
+
+        for name in campaigns.names():
+            print(f"{name:24s} {tomllib.loads(campaigns.text(name)).get('description', '')}")
+        return 0
+    if args.target == "show":
+        if not args.name:
+            raise UserError("campaign show: give a NAME (see 'tiltquad campaign list')")
+        print(campaigns.text(args.name), end="")
+        return 0
+    if args.name:
+        raise UserError(f"campaign: unexpected argument {args.name!r}")
+    if not args.out:
+        raise UserError("campaign: --out DIR is required to run a campaign")
+    if args.dask_scheduler and args.dask_local:
+        raise UserError("campaign: give --dask-scheduler or --dask-local, not both")
+    if args.jobs is not None and args.jobs < 1:
+        raise UserError(f"--jobs: must be >= 1, got {args.jobs}")
+    _check_dask_local(args.dask_local)
+    if args.dask_scheduler or args.dask_local:
+        require("distributed", "campaign", "campaign --dask-*")
+    from ..campaign import load_campaign, run_campaign
+    from ..campaign.runner import runs_checked
+    from ..outputs import prepare_dir
+
+    plan = load_campaign(args.target, runs=args.runs, check=False)
+    plan.check_runs(runs_checked(args.out, plan))  # all of them, or on a resume the new ones only
+    if args.run_id is not None:
+        prepare_dir(args.out)
+        return _campaign_one(plan, args.run_id, Path(args.out), args.csv)
+    with _dask(args) as client:  # a scheduler that cannot be reached is refused before --out is made
+        prepare_dir(args.out)
+        table = run_campaign(plan, args.out, jobs=args.jobs, client=client, force_new=args.force_new)
+    statuses = table.column("status").to_pylist() if table.num_rows else []
+    failed = sum(s != "ok" for s in statuses)
+    print(f"{plan.spec.name}: {len(statuses)} runs in {Path(args.out) / 'runs.parquet'}, {failed} not ok")
+    return 0
+
+
+def _campaign_one(plan, run_id, out, csv=False):
+    """Re-run one run of a campaign alone, with its full time series."""
+    from ..assemble import run_scenario
+    import numpy as np
+
+    if not 0 <= run_id < plan.n_runs:
+        raise UserError(f"--run-id: must be in 0 .. {plan.n_runs - 1}, got {run_id}")
+    scenario = plan.scenario_of(run_id)
+    from ..outputs import save_files
+
+    from ..errors import RunInterrupted
+
+    stopped = None  # a Ctrl-C or SIGTERM: the samples before it are saved, then exit 130 (as tiltquad run)
+    try:
+        result = run_scenario(scenario, rng=np.random.default_rng(plan.seeds[run_id]))
+    except RunInterrupted as exc:
+        result, stopped = exc.result, exc
+        _hold_further_interrupts()
+    writers = {f"run-{run_id}.parquet": result.save_parquet}
+    if csv:
+        writers[f"run-{run_id}.csv"] = result.save_csv
+    paths = save_files(writers, out)
+    print(f"{plan.spec.name} run {run_id} (seed {plan.seeds[run_id]}): {result.status}: {result.message}")
+    print("parameters: " + ", ".join(f"{k} = {v}" for k, v in plan.params_of(run_id).items()))
+    print("signals: " + ", ".join(str(p) for p in paths))
+    if stopped is not None:
+        print(f"interrupted: the run as far as it got ({result.samples} samples) is saved", file=sys.stderr)
+        return 130
+    return 0 if result.ok else 1
+
+
+def cmd_benchmark(args):
+    from ..benchmark import BenchmarkPlan, load_suite
+
+    if args.show_suite:
+        print(load_suite(args.suite).text, end="")
+        return 0
+    if not args.controller:
+        raise UserError("benchmark: give at least one --controller (e.g. --controller bc; a built-in kind with "
+                        "options 'bstsmc:anti_windup=conditioned', or a controller .toml file)")
+    if not args.out:
+        raise UserError("benchmark: --out DIR is required")
+    if args.seeds is not None and args.seeds < 1:
+        raise UserError(f"--seeds: must be >= 1, got {args.seeds}")
+    if args.dask_scheduler and args.dask_local:
+        raise UserError("benchmark: give --dask-scheduler or --dask-local, not both")
+    _check_dask_local(args.dask_local)
+    if args.dask_scheduler or args.dask_local:
+        require("distributed", "campaign", "benchmark --dask-*")
+    from ..outputs import prepare_dir
+
+    rerun = None
+    if args.rerun is not None:
+        parts = args.rerun.split(":")
+        if len(parts) != 3 or not parts[2].strip().isdigit():
+            raise UserError(f"--rerun: {args.rerun!r} is not TASK:TIER:SEED (e.g. push:fast:7)")
+        if int(parts[2]) > 10**9:
+            raise UserError(f"--rerun: seed {int(parts[2])} is past the last one, {10**9}")
+        if len(args.controller) != 1:
+            raise UserError("--rerun: give exactly one --controller (the one whose run to re-run)")
+        rerun = parts
+    if rerun is not None:
+        from ..benchmark import rerun as rerun_one
+
+        task, tier, seed = rerun
+        seed = int(seed)
+        plan = BenchmarkPlan(args.controller, suite=args.suite, tasks=[task], tiers=[tier], seeds=1, seed_start=seed)
+        prepare_dir(args.out)
+        row = rerun_one(plan, 0, args.out)
+        print(f"{row['controller']} on {task}, tier {tier}, seed {seed}: {row['outcome']} ({row['status']}: "
+              f"{row['message']}); score {row.get('score')}")
+        if row.get("reasons"):
+            print(f"why: {row['reasons']}")
+        print("draws: " + ", ".join(f"{k[5:]} = {v:.6g}" for k, v in row.items() if k.startswith("draw:")))
+        print(f"wrote {Path(args.out) / 'scenario.toml'}, {Path(args.out) / 'result.parquet'}, {Path(args.out) / 'row.json'}")
+        return 0
+    plan = BenchmarkPlan(args.controller, suite=args.suite, tasks=args.task, tiers=args.tier, seeds=args.seeds,
+                         seed_start=args.seed_start)
+    from ..benchmark import run as run_benchmark
+
+    with _dask(args) as client:  # a scheduler that cannot be reached is refused before --out is made
+        prepare_dir(args.out)
+        summary = run_benchmark(plan, args.out, jobs=args.jobs, client=client, force_new=args.force_new)
+    width = max(len(r["controller"]) for r in summary["ranking"])
+    for r in summary["ranking"]:
+        print(f"{r['rank']:2d}. {r['controller']:{width}s}  {r['passed']}/{r['runs']} runs passed")
+    print(f"report: {Path(args.out) / 'benchmark.html'}  (also benchmark.md, summary.json, runs.parquet)")
+    return 0
+
+
+def cmd_campaign_report(args):
+    from ..outputs import prepare_dir
+    from ..report.campaign import write_campaign_report
+
+    folder = Path(args.dir)
+    if not (folder / "runs.parquet").is_file():
+        raise UserError(f"campaign-report: {folder} has no runs.parquet (run 'tiltquad campaign FILE --out {folder}' "
+                        "first)")
+    prepare_dir(folder, "campaign-report")  # a folder it cannot write in: refused before any figure
+    path = write_campaign_report(folder)
+    print(f"report: {path}")
+    return 0
+
+
