@@ -165,3 +165,27 @@ def test_every_logged_signal_is_copied_from_a_work_array_of_its_width():
         assert source is getattr(work, SIGNALS[name].source)  # the very array, not a copy
         assert source.shape == (signal_width(name, 4),) and source.dtype == np.float64, name
     assert work.flags.dtype == np.int64 and work.y.shape == (16 + 4 + 4,)  # lagged rotors and tilts
+
+
+def test_a_failed_control_names_the_law_s_code_or_the_non_finite_force_on_both_paths(robot):
+    """Issue 22: a law's return code 7 was reported as "a non-zero code or a non-finite F_QM"."""
+    from tiltquad.control import CompiledController
+    from tiltquad.kernel import controller_law
+
+    @controller_law
+    def failing(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+        for i in range(8):
+            f_qm[i] = h[i]
+        if t > 0.0095 and params[0] == 0.0:
+            return 7
+        if t > 0.0095:
+            f_qm[2] = np.inf
+        return 0
+
+    for backend in ("compiled", "python"):
+        for flag, said in ((0.0, "its law returned code 7"), (1.0, "its F_QM is not finite")):
+            ctrl = CompiledController(Dynamics(robot), failing, params=[flag])
+            r = simulate(Plant(robot, NoWind()), ctrl, Setpoint(XID_STAB), xi0=XI0_STAB, duration=0.05,
+                         sample_time=1e-3, backend=backend)
+            assert r.status == "control_failed" and said in r.message, (backend, r.message)
+            assert r.samples == 10 and "stopped at t = 0.0100 s" in r.message, (backend, r.message)

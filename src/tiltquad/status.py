@@ -47,8 +47,7 @@ STOPS = {
     Stop.TOO_LARGE: (Status.DIVERGED, "state magnitude exceeds {limit:g}"),
     Stop.SINGULAR: (Status.SINGULARITY, "pitch theta = {theta:.6f} rad reached the Euler singularity +-pi/2"),
     Stop.REFERENCE_ENDS: (Status.UNREACHABLE_REFERENCE, "{reference}"),
-    Stop.CONTROL_FAILED: (Status.CONTROL_FAILED, "controller failed: its law returned a non-zero code or a non-finite "
-                                                 "F_QM {detail}"),
+    Stop.CONTROL_FAILED: (Status.CONTROL_FAILED, "controller failed: {detail}"),
     Stop.CRASHED: (Status.CRASHED, "{detail}"),
     Stop.LAW_RAISED: (Status.CONTROL_FAILED, "controller failed: its compiled law raised an exception (an index out "
                                              "of bounds, under its bounds checks, or a raise); call the law from "

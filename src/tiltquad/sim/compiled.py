@@ -126,7 +126,7 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
     tab_a, tab_a_den, tab_b, tab_b_den, c_nodes = tab.a, tab.a_den, tab.b, tab.b_den, tab.c
     f_range, e1, r_tool, total, alloc_log, range_log = (work.f_range, work.e1, work.r_tool, work.total, work.alloc_log,
                                                         work.range_log)
-    pushed, log_from = work.pushed, work.log_from
+    pushed, law_code, log_from = work.pushed, work.law_code, work.log_from
     n_logs = len(log_from)
     y, par, flags, ring, achieved = work.y, work.par, work.flags, work.ring, work.achieved
     w_cmd, a_cmd, tau_cmd, held, tau_del = work.w_cmd, work.a_cmd, work.tau_cmd, work.held, work.tau_del
@@ -222,6 +222,7 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
                     contact_in[:] = 0.0
             failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_qm,
                               s_log)
+            law_code[0] = failed  # (the stop's message names it)
             if failed == LAW_RAISED:
                 return _LAW_RAISED, done
             if latched:

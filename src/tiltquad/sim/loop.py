@@ -368,6 +368,10 @@ def _compiled(plant, packed, logs, progress=None):
         from ..multibody import PIN_ORDER
 
         detail = plant.contact_message(y[:8][PIN_ORDER], y[8:16][PIN_ORDER])
+    elif code == Stop.CONTROL_FAILED:
+        from .python import control_failure
+
+        detail = control_failure(int(work.law_code[0]), work.f_qm)
     status, message = stop_message(code, t_stop, theta=float(y[4]), reference=packed.reference_message,
                                    detail=detail)
     return status, message, done, came

@@ -16,6 +16,14 @@ from .integrators import rk_step
 from .result import LOG_NAMES
 
 
+def control_failure(law_code, f_qm):
+    """Why a controller failed, in words: the non-zero code its law returned, else its F_QM (8,) that
+    was not finite."""
+    if law_code != 0:
+        return f"its law returned code {law_code} (a law returns 0 when it succeeds)"
+    return f"its F_QM is not finite ({np.array2string(np.asarray(f_qm), precision=4)})"
+
+
 def _rhs(plant, w_cmd, alpha_cmd, held, tau):
     """Right-hand side of ``[xi, dxi, actuator states]`` with the commands held over a step."""
     acts = plant.actuators
@@ -99,8 +107,13 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             if getattr(controller, "code", 0) == LAW_RAISED:
                 status, message = stop_message(Stop.LAW_RAISED, t[k])
                 break
-            if f_qm.shape != (8,) or not np.all(np.isfinite(f_qm)):
-                status, message = stop_message(Stop.CONTROL_FAILED, t[k], detail=f"({f_qm!r})")
+            if f_qm.shape != (8,):
+                status, message = stop_message(Stop.CONTROL_FAILED, t[k], detail=f"its F_QM has shape {f_qm.shape}, "
+                                                                                   "not (8,)")
+                break
+            if not np.all(np.isfinite(f_qm)):
+                status, message = stop_message(Stop.CONTROL_FAILED, t[k],
+                                               detail=control_failure(int(getattr(controller, "code", 0)), f_qm))
                 break
             wrench, tau = body_wrench(xi_m, f_qm)  # the controller maps F_QM with the attitude it measures
             if k == 0:

@@ -66,6 +66,7 @@ WORK_ARRAYS = (
     ("f_c", (3,), "the true contact force (N)"),
     ("f_m", (3,), "the measured contact force (N)"),
     ("range_log", (2,), "f_range as logged"),
+    ("law_code", (1,), "the law's return code at the sample (0: it succeeded; what a control_failed stop names)"),
     # --- scratch ---
     ("qm", (8,), "measured coordinates, chain order"),
     ("qdm", (8,), "measured rates, chain order"),
