@@ -10,7 +10,7 @@ from tiltquad.dynamics import Dynamics
 from tiltquad.robot import Robot
 
 from conftest import random_states
-from test_fast import OTHER
+from test_chain import OTHER
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
 from numpy_model import NumpyDynamics  # noqa: E402

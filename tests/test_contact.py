@@ -167,8 +167,8 @@ def test_pack_surfaces_refuses_bad_values_naming_the_field():
 
 def test_the_compiled_tool_jacobian_is_pinocchio_s_and_the_position_s_derivative():
     from tiltquad.dynamics import Dynamics
-    from tiltquad.fast.manipulator import pack_params, tool_jacobian_into
-    from tiltquad.fast.model import pack
+    from tiltquad.chain.manipulator import pack_params, tool_jacobian_into
+    from tiltquad.chain.model import pack
     from tiltquad.multibody import PIN_ORDER
     from tiltquad.robot import Robot
 

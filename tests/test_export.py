@@ -9,7 +9,7 @@ from tiltquad.export import ROTOR_PLACEHOLDER_MASS, results_to_mat, robot_to_urd
 from tiltquad.kinematics import Kinematics
 from tiltquad.robot import Robot
 
-from test_fast import OTHER
+from test_chain import OTHER
 
 
 @pytest.mark.parametrize("robot", [Robot(), OTHER], ids=["table-i", "other"])

@@ -14,8 +14,8 @@ LAYERS = {
     "tiltquad": 0, "tiltquad.__main__": 9,
     "tiltquad.numbers": 0, "tiltquad.status": 0, "tiltquad.errors": 0, "tiltquad.kernel": 0, "tiltquad.linalg": 0,
     "tiltquad.registry": 0, "tiltquad.layout": 0, "tiltquad.rotations": 0, "tiltquad.system": 0, "tiltquad.outputs": 0, "tiltquad.progress": 0, "tiltquad.variants": 0, "tiltquad.paper": 0, "tiltquad.shipped": 0, "tiltquad.robot": 0,
-    "tiltquad.multibody": 1, "tiltquad.dynamics": 1, "tiltquad.contact": 1, "tiltquad.fast": 1, "tiltquad.fast.manipulator": 1,
-    "tiltquad.fast.model": 2, "tiltquad.kinematics": 2, "tiltquad.trajectories": 2, "tiltquad.fast.ik": 2,
+    "tiltquad.multibody": 1, "tiltquad.dynamics": 1, "tiltquad.contact": 1, "tiltquad.chain": 1, "tiltquad.chain.manipulator": 1,
+    "tiltquad.chain.model": 2, "tiltquad.kinematics": 2, "tiltquad.trajectories": 2, "tiltquad.chain.ik": 2,
     "tiltquad.reference": 2, "tiltquad.actuation": 2, "tiltquad.wind": 2, "tiltquad.sensing": 2,
     "tiltquad.control": 3,
     "tiltquad.sim": 4,
@@ -118,7 +118,7 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
 
     root = tmp_path / "tiltquad"
     shutil.copytree(SRC, root, ignore=shutil.ignore_patterns("__pycache__"))
-    watched = ("sim/compiled.py", "envs/kernels.py", "fast/ik.py", "wind/dryden.py", "control/supertwisting.py",
+    watched = ("sim/compiled.py", "envs/step.py", "chain/ik.py", "wind/dryden.py", "control/supertwisting.py",
                "actuation/constrained.py")
 
     def stamps():
@@ -129,7 +129,7 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     before = stamps()
     assert before == {name: kernel.module_stamp(SRC / name, SRC) for name in watched}  # where the package lies
     loop = {p.relative_to(root).as_posix() for p in kernel.module_sources(root / "sim/compiled.py", root)}
-    assert {"sim/compiled.py", "sim/records.py", "status.py", "fast/manipulator.py", "kernel.py"} <= loop
+    assert {"sim/compiled.py", "sim/records.py", "status.py", "chain/manipulator.py", "kernel.py"} <= loop
     assert not loop & {"cli/__init__.py", "report/document.py", "sim/loop.py", "sim/python.py", "config.py", "wind/dryden.py"}
 
     def changed(name, edit="\n_AN_EDIT = 1\n"):
@@ -145,10 +145,10 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     for name in ("report/document.py", "cli/runs.py", "campaign/runner.py", "study.py", "metrics.py", "sim/loop.py",
                  "sim/python.py", "sim/result.py", "config.py", "robot.py"):
         assert changed(name) == set(), name
-    assert changed("fast/manipulator.py") == {"sim/compiled.py", "envs/kernels.py"}
+    assert changed("chain/manipulator.py") == {"sim/compiled.py", "envs/step.py"}
     assert changed("wind/dryden.py") == {"wind/dryden.py"}
-    assert changed("status.py") >= {"sim/compiled.py", "envs/kernels.py", "fast/ik.py"}
-    assert changed("sim/records.py") == {"sim/compiled.py", "envs/kernels.py"}
+    assert changed("status.py") >= {"sim/compiled.py", "envs/step.py", "chain/ik.py"}
+    assert changed("sim/records.py") == {"sim/compiled.py", "envs/step.py"}
     assert changed("kernel.py") == set(watched)
     # what compiled code cannot read: a comment, a docstring (a module's or a function's), reformatting
     assert changed("sim/compiled.py", "\n# a comment\n") == set()
@@ -156,7 +156,7 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     assert changed("sim/records.py", lambda t: t.replace("Every record", "Each record", 1)) == set()
     assert changed("sim/checks.py", lambda t: t.replace("return _NONE", "return _NONE  # why", 1)) == set()
     assert changed("sim/checks.py", lambda t: t.replace("return _NONE", "return _SINGULAR", 1)) == {"sim/compiled.py",
-                                                                                             "envs/kernels.py"}
+                                                                                             "envs/step.py"}
 
 
 def test_numba_stamps_tiltquad_s_cache_entries_with_their_module_s_sources_and_a_user_s_with_numba_s_own():

@@ -63,7 +63,7 @@ class Dynamics:
     def tool_jacobian(self, xi):
         """``(p_WE (3,) m, J (3, 8))``: the tool tip's position and translational Jacobian (``v_WE = J dxi``,
         paper order) at ``xi``, by Pinocchio (the oracle of the compiled
-        :func:`~tiltquad.fast.manipulator.tool_jacobian_into`)."""
+        :func:`~tiltquad.chain.manipulator.tool_jacobian_into`)."""
         pin, p = self._pin, PIN_ORDER
         q = np.ascontiguousarray(xi[p], dtype=float)
         frame = self.multibody.tool_frame

@@ -224,7 +224,7 @@ class InverseKinematicsReference(JointReference):
         return self._tabulate_python(t, xi0, progress)
 
     def _tabulate_compiled(self, t, xi0):
-        from .fast import ik
+        from .chain import ik
 
         s = self.solver
         x1d, dx1d, ddx1d, iters, valid, code, residual = ik.tabulate(

@@ -19,7 +19,7 @@ except ImportError:  # pragma: no cover - the message is the point
     raise ImportError("tiltquad.envs needs the 'gym' extra: pip install 'tiltquad[gym]'") from None
 
 from .env import TiltquadEnv, TiltquadVectorEnv
-from .kernels import Outcome
+from .step import Outcome
 from .spaces import OBSERVATION, REWARD, EnvConfig
 
 #: The registered environments: id -> default scenario.

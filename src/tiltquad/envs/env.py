@@ -1,6 +1,6 @@
 """The Gymnasium environments: one episode (:class:`TiltquadEnv`) or many stepped in one call (:class:`TiltquadVectorEnv`).
 
-Both step the same compiled kernel (:func:`tiltquad.envs.kernels.step_all`) over a typed list of
+Both step the same compiled kernel (:func:`tiltquad.envs.step.step_all`) over a typed list of
 episodes: the single environment's list holds one. Options: :class:`~tiltquad.envs.spaces.EnvConfig`.
 """
 
@@ -11,7 +11,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 from ..errors import ConfigError
 from .episodes import EpisodeMaker
-from .kernels import N_REWARD_TERMS, Outcome, first_episode, start_episode, step_all, step_all_parallel
+from .step import N_REWARD_TERMS, Outcome, first_episode, start_episode, step_all, step_all_parallel
 from .spaces import REWARD, env_config
 
 #: The most copies of a vector environment.
@@ -103,7 +103,7 @@ class TiltquadEnv(gymnasium.Env):
     A step holds the action for ``action_repeat`` samples of the scenario's loop. ``info`` at reset:
     ``episode_seed`` (the run's seed: ``run_scenario(scenario, rng=np.random.default_rng(seed))`` is
     this episode under the scenario's own controller) and ``randomized`` (the drawn fields); at each
-    step: ``t`` (s), ``outcome`` (:class:`~tiltquad.envs.kernels.Outcome` name) and ``reward_terms``.
+    step: ``t`` (s), ``outcome`` (:class:`~tiltquad.envs.step.Outcome` name) and ``reward_terms``.
     """
 
     metadata = {"render_modes": []}

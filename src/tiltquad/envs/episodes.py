@@ -1,4 +1,4 @@
-"""From a scenario and a seed to an :class:`~tiltquad.envs.kernels.Episode`: the environments' Python side.
+"""From a scenario and a seed to an :class:`~tiltquad.envs.step.Episode`: the environments' Python side.
 
 An episode is the scenario's run on the compiled path, built by the same functions as
 ``tiltquad run`` (:func:`tiltquad.assemble.simulation_arguments`,
@@ -11,7 +11,7 @@ for the scenario's randomised fields, one for the run (its wind and sensor noise
 import numpy as np
 
 from ..errors import ConfigError
-from .kernels import ActionMap, StepSpec
+from .step import ActionMap, StepSpec
 from .spaces import ACTION_MODES, REWARD, observation_size
 
 
@@ -101,7 +101,7 @@ class EpisodeMaker:
             raise ConfigError(f"randomize: {exc}") from None
 
     def make(self, rng):
-        """The records of a new episode (what :func:`~tiltquad.envs.kernels.start_episode` takes after
+        """The records of a new episode (what :func:`~tiltquad.envs.step.start_episode` takes after
         the list and slot, but the observation) and its reset info; seeds drawn from ``rng``."""
         from ..assemble import reference_key, simulation_arguments
         from ..sim.loop import prepare_compiled

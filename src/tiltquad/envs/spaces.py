@@ -2,7 +2,7 @@
 
 :class:`EnvConfig` is every option of :mod:`tiltquad.envs`' environments (keyword arguments of
 ``gymnasium.make``), validated as a scenario file is. :data:`OBSERVATION` and :data:`REWARD`
-are the tables the compiled step (:mod:`tiltquad.envs.kernels`) fills, the docs print and the
+are the tables the compiled step (:mod:`tiltquad.envs.step`) fills, the docs print and the
 environments' ``info`` names: change them there and nowhere else.
 """
 

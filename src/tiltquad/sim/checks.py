@@ -3,7 +3,7 @@
 import numpy as np
 
 from ..contact import surface_crossed
-from ..fast.manipulator import FR_P_W7, FR_R_WB, tool_into
+from ..chain.manipulator import FR_P_W7, FR_R_WB, tool_into
 from ..kernel import kernel
 from ..status import ATTACH_TOLERANCE, DIVERGENCE_LIMIT, SINGULARITY_COS, Stop
 
@@ -47,7 +47,7 @@ NO_CONTACT, BODY, ELBOW, TOOL, ROTOR = 0, 1, 2, 3, 10
 @kernel(inline=True)
 def ground_stop(par, q, fr, rotors, z_ground, tool, point):
     """The first point of the vehicle at or below the ground ``z >= z_ground`` (z down) at the chain-order
-    coordinates ``q`` (frames ``fr`` of :func:`~tiltquad.fast.manipulator.terms_into` at ``q``): its code
+    coordinates ``q`` (frames ``fr`` of :func:`~tiltquad.chain.manipulator.terms_into` at ``q``): its code
     (0: none) and its position in ``point[:3]`` (``point`` (6,): the tool's coordinates need the room).
 
     Points: the body origin, each rotor's centre (``rotors`` (n, 3) in F_B), the elbow (the end of

@@ -7,7 +7,7 @@ the controller's law through its function pointer (:mod:`tiltquad.control`), the
 actuator model (:mod:`tiltquad.actuation.actuators`), the logs, then the plant over the sample
 with the commands held, one Runge-Kutta step over a Butcher tableau at a time
 (:mod:`tiltquad.sim.integrators`) with the wind's law at every stage (:mod:`tiltquad.wind`).
-The plant's dynamics are the structure-specialised kernels of :mod:`tiltquad.fast.manipulator`
+The plant's dynamics are the structure-specialised kernels of :mod:`tiltquad.chain.manipulator`
 (the one deliberate twin: Pinocchio, on the Python path, is their oracle).
 
 The controller, wind and allocation laws are first-class functions of fixed signatures
@@ -31,7 +31,7 @@ from ..actuation.rotors import rotor_wrench_into
 from ..contact import contact_force_into
 from ..control.force import STATE as FORCE_STATE, balanced_into, force_action_into, force_reference_into
 from ..dynamics import body_wrench_into, generalized_force_into
-from ..fast.manipulator import (body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into,
+from ..chain.manipulator import (body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into,
                                tool_jacobian_into, tool_point_into)
 from ..kernel import LAW_RAISED, kernel
 from ..rotations import body_rate_inverse, euler_matrix

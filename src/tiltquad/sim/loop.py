@@ -272,8 +272,8 @@ def _allocation_of(plant, controller):
 def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_reference=None, force_control=None):
     """Pack a run's pieces for the compiled loop (arrays checked): a :class:`~tiltquad.sim.compiled.CompiledRun`."""
     from ..control.force import ForceControl
-    from ..fast.manipulator import pack_params
-    from ..fast.model import pack
+    from ..chain.manipulator import pack_params
+    from ..chain.model import pack
     from ..robot import with_payload
     from . import compiled as loop
 

@@ -60,8 +60,8 @@ class Plant:
     def geometry(self):
         """The compiled kinematics' parameters of the robot (for the ground check; the payload does not move them)."""
         if self._geometry is None:
-            from ..fast.manipulator import pack_params
-            from ..fast.model import pack
+            from ..chain.manipulator import pack_params
+            from ..chain.model import pack
 
             self._geometry = pack_params(pack(self.robot))
         return self._geometry
@@ -70,7 +70,7 @@ class Plant:
         """``(code, point (3,) m, speed m/s)`` of the first point at or below the ground at ``xi`` (8,)
         (:func:`~tiltquad.sim.checks.ground_stop`; code 0: none). The speed (of that point, along
         ``dxi``) is for messages."""
-        from ..fast.manipulator import frames_into
+        from ..chain.manipulator import frames_into
         from ..multibody import PIN_ORDER
         from .checks import ground_stop
 
@@ -109,7 +109,7 @@ class Plant:
     def surface_crossing(self, xi):
         """``(code, surface index, point (3,) m)`` of the first part but the tool behind a contact surface at
         ``xi`` (8,) (:func:`~tiltquad.sim.checks.surface_stop`; code 0: none)."""
-        from ..fast.manipulator import frames_into
+        from ..chain.manipulator import frames_into
         from ..multibody import PIN_ORDER
         from .checks import surface_stop
 
@@ -166,7 +166,7 @@ class Plant:
 
 def _point_of(code, par, q, fr, rotors, out):
     """Position of contact point ``code`` at ``q`` into ``out[:3]`` (``out`` (6,))."""
-    from ..fast.manipulator import FR_P_W7, FR_R_WB, tool_into
+    from ..chain.manipulator import FR_P_W7, FR_R_WB, tool_into
     from .checks import BODY, ELBOW, ROTOR
 
     if code == BODY:

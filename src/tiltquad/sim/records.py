@@ -21,7 +21,7 @@ class PlantPack(NamedTuple):
     Attributes
     ----------
     par, par_carrying : ndarray (78,)
-        The plant's dynamics parameters (:func:`~tiltquad.fast.manipulator.pack_params`) before and
+        The plant's dynamics parameters (:func:`~tiltquad.chain.manipulator.pack_params`) before and
         after the payload pick-up.
     t_attach : float
         Time of the pick-up (s; inf: none).

@@ -6,7 +6,7 @@ described by plain arrays (:class:`ChainModel`) packed from a
 :class:`~tiltquad.robot.Robot`, so any parameters read from a file run on
 the compiled path without code generation. Kernels here: joint frames,
 the analytical tool Jacobian and its rate (for the compiled IK). The dynamics (M, h) of the compiled loop are in
-:mod:`tiltquad.fast.manipulator`, specialised to this chain's structure.
+:mod:`tiltquad.chain.manipulator`, specialised to this chain's structure.
 Pinocchio stays the oracle: the tests compare every kernel with it.
 
 All kernels take and return chain order; :data:`~tiltquad.multibody.PIN_ORDER`

@@ -5,8 +5,8 @@ import pytest
 
 from tiltquad.control import BacksteppingController, SlidingModeController, SuperTwistingController
 from tiltquad.dynamics import Dynamics
-from tiltquad.fast import manipulator as mp
-from tiltquad.fast import model as fm
+from tiltquad.chain import manipulator as mp
+from tiltquad.chain import model as fm
 from tiltquad.kinematics import Kinematics, LevenbergMarquardtIK
 from tiltquad.linalg import cholesky_solve_into
 from tiltquad.multibody import PIN_ORDER as P

@@ -1,6 +1,6 @@
 """Rigid-body dynamics of the compiled loop, specialised to the aerial manipulator's structure (Numba).
 
-:mod:`tiltquad.fast.model` treats the robot as a general chain of eight
+:mod:`tiltquad.chain.model` treats the robot as a general chain of eight
 joints (for the IK). Every :class:`~tiltquad.robot.Robot` has the same structure, though:
 three prismatic joints along the world axes and three Euler joints
 (``psi`` about z_W, ``theta`` about the turned y, ``phi`` about x_B), all
@@ -11,7 +11,7 @@ wrenches for the bias, block elimination of the translational block
 ``M_tt = m I`` in the solve): about 0.3 us for M, h and the accelerations, a third
 of general world-frame spatial algebra over the eight joints (measured in this repository's history).
 Any parameters read from a file still run here: they are packed from the
-:class:`~tiltquad.fast.model.ChainModel` into one flat array
+:class:`~tiltquad.chain.model.ChainModel` into one flat array
 (:func:`pack_params`), which checks that the chain has this structure.
 Pinocchio is the oracle the tests compare these with.
 
@@ -36,7 +36,7 @@ N_PARAMS = 78
 
 
 def pack_params(chain):
-    """The flat parameter array (78,) of a :class:`~tiltquad.fast.model.ChainModel` of a robot.
+    """The flat parameter array (78,) of a :class:`~tiltquad.chain.model.ChainModel` of a robot.
 
     Raises
     ------

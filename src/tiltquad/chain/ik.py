@@ -2,7 +2,7 @@
 
 The same kernels as :class:`tiltquad.reference.InverseKinematicsReference`'s Python path
 (the helix, the LM error and step, the minimum-norm rates), composed around the compiled
-chain kinematics of :mod:`tiltquad.fast.model` instead of Pinocchio's.
+chain kinematics of :mod:`tiltquad.chain.model` instead of Pinocchio's.
 """
 
 import numpy as np
