@@ -21,9 +21,32 @@ def _first_line(exc):
     """``Type: first line of the message`` (Numba's typing errors run to a dozen lines; the first says it)."""
     if isinstance(exc, SystemExit):
         return f"it called sys.exit({exc.code!r}) on import"
+    if isinstance(exc, _ExitOnImport):
+        return str(exc)
     lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
     text = lines[0] if lines else "no message"
     return f"{type(exc).__name__}: {text[:300]}" + (" ..." if len(lines) > 1 or len(text) > 300 else "")
+
+
+class _ExitOnImport(Exception):
+    """What ``os._exit`` raises while a user's law module is imported (it would end the process at once,
+    exit code and all, with nothing said and nothing saved)."""
+
+
+def _import(name):
+    """``importlib.import_module(name)`` with ``os._exit`` held: a module that calls it raises instead."""
+    import os
+
+    real = os._exit
+
+    def held(code):
+        raise _ExitOnImport(f"it called os._exit({code!r}) on import")
+
+    os._exit = held
+    try:
+        return importlib.import_module(name)
+    finally:
+        os._exit = real
 
 
 def load_law(spec, base_dir=None):
@@ -47,7 +70,7 @@ def load_law(spec, base_dir=None):
         if module is None:
             sys.path.insert(0, str(path.resolve().parent))
             try:
-                module = importlib.import_module(name_of_module)
+                module = _import(name_of_module)
             except (Exception, SystemExit) as exc:  # the user's file: whatever it raises (sys.exit too) is reported
                 sys.modules.pop(name_of_module, None)
                 raise ValueError(f"controller.law: importing {str(path)!r} failed ({_first_line(exc)})") from None
@@ -55,7 +78,7 @@ def load_law(spec, base_dir=None):
                 sys.path.pop(0)
     else:
         try:
-            module = importlib.import_module(where)
+            module = _import(where)
         except (Exception, SystemExit) as exc:  # an import error of the user's module is theirs to fix
             raise ValueError(f"controller.law: cannot import {where!r} ({_first_line(exc)})") from None
     law = getattr(module, name, None)
