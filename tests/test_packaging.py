@@ -1,5 +1,6 @@
 """The wheel carries the shipped scenarios and works from a fresh virtual environment."""
 
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -17,7 +18,14 @@ def test_the_wheel_holds_every_file_of_the_package_and_its_commands_run_from_it(
     the package's data run from an install of the wheel alone (the dependencies are this venv's;
     that they resolve from pyproject.toml is what the README's setup, run by CI, proves)."""
     dist = tmp_path / "dist"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(dist), str(ROOT)],
+    # built from a copy of the files git knows: a developer's build/ folder keeps files since renamed
+    source = tmp_path / "source"
+    for name in subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, capture_output=True,
+                               text=True, check=True).stdout.split():
+        if (ROOT / name).is_file():
+            (source / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, source / name)
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(dist), str(source)],
                    check=True, timeout=600)
     (wheel,) = dist.glob("tiltquad-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
@@ -49,7 +57,14 @@ def test_the_wheel_holds_every_file_of_the_package_and_its_commands_run_from_it(
 @pytest.mark.slow
 def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
     dist = tmp_path / "dist"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(dist), str(ROOT)],
+    # built from a copy of the files git knows: a developer's build/ folder keeps files since renamed
+    source = tmp_path / "source"
+    for name in subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, capture_output=True,
+                               text=True, check=True).stdout.split():
+        if (ROOT / name).is_file():
+            (source / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, source / name)
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(dist), str(source)],
                    check=True, timeout=600)
     (wheel,) = dist.glob("tiltquad-*.whl")
     names = zipfile.ZipFile(wheel).namelist()

@@ -145,25 +145,29 @@ def test_the_steady_window_opens_after_the_last_switch_of_the_wind_or_the_payloa
 
 
 def test_every_logged_signal_is_copied_from_a_work_array_of_its_width():
-    """The signal table names, for each signal, the Work array the compiled loop copies its row from
-    (issue 24: declared once); the workspace's factory builds those arrays from its own size table."""
+    """The signal table names, for each signal, the Work array that holds its value when the compiled
+    loop logs a sample (issue 24: declared once); the workspace's factory makes each such array a view
+    of the sample's log row at the signal's columns, so the loop logs a sample with one copy."""
     from tiltquad import scenarios
     from tiltquad.assemble import simulation_arguments
     from tiltquad.sim.loop import prepare_compiled
-    from tiltquad.sim.result import LOG_NAMES, signal_width
+    from tiltquad.sim.result import LOG_NAMES, log_columns, signal_width
     from tiltquad.sim.signals import SIGNALS
     from tiltquad.sim.workspace import WORK_ARRAYS, Work, new_work
 
     names = [name for name, _, _ in WORK_ARRAYS]
-    assert len(names) == len(set(names)) and Work._fields == (*names, "log_from")
-    assert {SIGNALS[name].source for name in LOG_NAMES} <= set(names)
+    assert len(names) == len(set(names)) and Work._fields == (*names, "log_row")
+    sources = [SIGNALS[name].source for name in LOG_NAMES]
+    assert len(set(sources)) == len(sources) and set(sources) <= set(names)  # one array per signal
     args = simulation_arguments(scenarios.load("realistic-tracking").with_changes(duration=0.01, rms_windows=[]))
     args.pop("meta")
     work = new_work(prepare_compiled(**args).run)
-    assert len(work.log_from) == len(LOG_NAMES)
-    for name, source in zip(LOG_NAMES, work.log_from):
-        assert source is getattr(work, SIGNALS[name].source)  # the very array, not a copy
+    columns, width = log_columns(4)
+    assert work.log_row.shape == (width,)
+    for name in LOG_NAMES:
+        source = getattr(work, SIGNALS[name].source)
         assert source.shape == (signal_width(name, 4),) and source.dtype == np.float64, name
+        assert source.base is work.log_row and source.ctypes.data == work.log_row[columns[name]].ctypes.data, name
     assert work.flags.dtype == np.int64 and work.y.shape == (16 + 4 + 4,)  # lagged rotors and tilts
 
 

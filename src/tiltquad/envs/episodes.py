@@ -63,8 +63,13 @@ class EpisodeMaker:
         self._references, self._tools = ReferenceCache(), {}
         self.action_map = ActionMap(ACTION_MODES[config.action], *self._action_range())
         weights = np.array([getattr(config.reward, name) for name in REWARD], dtype=float)
+        from ..sim.result import log_columns
+
+        columns = log_columns(self.n_rotors)[0]
+        if not (columns["sat_w"].stop == columns["sat_alpha"].start and columns["sat_alpha"].stop == columns["sat_tau"].start):
+            raise RuntimeError("the log table's saturation flags are not side by side")  # SIGNALS' order: a bug
         self.spec = StepSpec(int(config.action_repeat), int(config.horizon), bool(config.previous_action),
-                             float(config.max_position_error), weights)
+                             float(config.max_position_error), weights, columns["sat_w"].start, columns["sat_tau"].stop)
         self.make(np.random.default_rng(0))  # refuse a scenario the compiled loop cannot run, now
 
     def _action_range(self):
@@ -105,7 +110,7 @@ class EpisodeMaker:
         the list and slot, but the observation) and its reset info; seeds drawn from ``rng``."""
         from ..assemble import reference_key, simulation_arguments
         from ..sim.loop import prepare_compiled
-        from ..sim.result import new_logs
+        from ..sim.result import new_log_table
         from ..sim.workspace import new_work
 
         scenario_seed, run_seed = (int(s) for s in rng.integers(0, 2**63 - 1, size=2))
@@ -125,6 +130,6 @@ class EpisodeMaker:
         if tool_key not in self._tools and len(self._tools) >= self._references.size:
             self._tools.clear()  # bounded as the references are (randomised robots make new keys)
         self._tools[tool_key] = packed.run.ref.xi_ed
-        logs = new_logs(self.spec.repeat, self.n_rotors, fill=np.nan)
+        logs = new_log_table(self.spec.repeat, self.n_rotors, fill=np.nan)
         return (packed.run, logs, new_work(packed.run), self.action_map, self.spec), {"episode_seed": run_seed,
                                                                                      "randomized": drawn}

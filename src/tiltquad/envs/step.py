@@ -48,14 +48,17 @@ class ActionMap(NamedTuple):
 
 
 class StepSpec(NamedTuple):
-    """A step's samples (``repeat``), the observation's options and the reward's weights (7,), in
-    :data:`~tiltquad.envs.spaces.REWARD` order."""
+    """A step's samples (``repeat``), the observation's options, the reward's weights (7,), in
+    :data:`~tiltquad.envs.spaces.REWARD` order, and the log table's columns of the saturation flags
+    (``sat_from .. sat_to``: sat_w, sat_alpha, sat_tau side by side; :func:`~tiltquad.sim.result.log_columns`)."""
 
     repeat: int
     horizon: int
     previous_action: bool
     max_position_error: float
     weights: np.ndarray
+    sat_from: int
+    sat_to: int
 
 
 #: ``Episode.clock`` by name: the current sample, the episode's outcome, the loop's stop code
@@ -64,13 +67,13 @@ N_CLOCK = 3
 
 
 class Episode(NamedTuple):
-    """One episode as :func:`step_all` holds it: its :class:`~tiltquad.sim.records.Run`, logs of a
-    step's samples and :class:`~tiltquad.sim.workspace.Work`, the action's map and the step's
+    """One episode as :func:`step_all` holds it: its :class:`~tiltquad.sim.records.Run`, the log table
+    of a step's samples and :class:`~tiltquad.sim.workspace.Work`, the action's map and the step's
     options; ``clock`` int64 (3,): the current sample, the outcome, the loop's stop code
     (``CLOCK_*``); ``action`` (d,): the last action (clipped)."""
 
     run: tuple
-    logs: tuple
+    logs: np.ndarray
     work: tuple
     actions: ActionMap
     spec: StepSpec
@@ -194,15 +197,13 @@ def step_episode(ep, action, obs, terms):
     code, done = run_samples(ep.run, ep.logs, work, k0, k1, np.bool_(True), amap.mode, command)
     # the fraction of actuator commands at a limit over the samples this step controlled
     logs = ep.logs
-    n_rows = logs.sat_w.shape[0]
-    n_rot = logs.sat_w.shape[1]
+    n_rows = logs.shape[0]
     at_limit = 0.0
     for k in range(k0, done):
         row = k % n_rows
-        for i in range(n_rot):
-            at_limit += logs.sat_w[row, i] + logs.sat_alpha[row, i]
-        at_limit += logs.sat_tau[row, 0] + logs.sat_tau[row, 1]
-    limit_fraction = at_limit / max(1, done - k0) / (2 * n_rot + 2)
+        for i in range(spec.sat_from, spec.sat_to):
+            at_limit += logs[row, i]
+    limit_fraction = at_limit / max(1, done - k0) / (spec.sat_to - spec.sat_from)
     outcome = _RUNNING
     if code == 0:
         clock[CLOCK_SAMPLE] = k1

@@ -90,11 +90,11 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, surfaces, t, y, held, 
 
 
 @kernel
-def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
+def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
     """Samples ``k_begin .. k_end`` of ``run`` (a :class:`~tiltquad.sim.records.Run`) whose
-    :class:`~tiltquad.sim.workspace.Work` is ``work``, logged into ``logs`` (a
-    :class:`~tiltquad.sim.result.Logs`, row ``k`` modulo its length); returns ``(stop code, samples
-    done)`` (:class:`~tiltquad.status.Stop`; done counts from 0).
+    :class:`~tiltquad.sim.workspace.Work` is ``work``, logged into the log table ``log`` (rows, width)
+    (:func:`~tiltquad.sim.result.log_columns`; row ``k`` modulo its length); returns ``(stop code,
+    samples done)`` (:class:`~tiltquad.status.Stop`; done counts from 0).
 
     A sample ``k``: the checks, the payload switch, the plant's terms at ``y_k`` (reused by the
     ground check, the tool log and the first RK stage), the measurement; the controller on its own
@@ -108,7 +108,7 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
     the law and adds its push after it (in the modes that run the law).
 
     Every record is unpacked once, here: the loop body reads locals only. A sample is logged by
-    copying each signal's source array (``work.log_from``: :data:`~tiltquad.sim.signals.SIGNALS`).
+    copying ``work.log_row``, of which each signal's source array is a view (:mod:`tiltquad.sim.workspace`).
     """
     plant, ctrl, wind, alloc, ref, sense, step, force = (run.plant, run.ctrl, run.wind, run.alloc, run.ref, run.sense,
                                                          run.step, run.force)
@@ -126,8 +126,8 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
     tab_a, tab_a_den, tab_b, tab_b_den, c_nodes = tab.a, tab.a_den, tab.b, tab.b_den, tab.c
     f_range, e1, r_tool, total, alloc_log, range_log = (work.f_range, work.e1, work.r_tool, work.total, work.alloc_log,
                                                         work.range_log)
-    pushed, law_code, log_from = work.pushed, work.law_code, work.log_from
-    n_logs = len(log_from)
+    pushed, law_code, log_row = work.pushed, work.law_code, work.log_row
+    width = log_row.shape[0]
     y, par, flags, ring, achieved = work.y, work.par, work.flags, work.ring, work.achieved
     w_cmd, a_cmd, tau_cmd, held, tau_del = work.w_cmd, work.a_cmd, work.tau_cmd, work.held, work.tau_del
     xi, dxi, xm, dxm, qm, qdm = work.xi, work.dxi, work.xm, work.dxm, work.qm, work.qdm
@@ -144,7 +144,7 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
     n_rot = A_c.shape[1] // 2
     ny = y.shape[0]
     n_stages = c_nodes.shape[0]
-    n_rows = logs[0].shape[0]
+    n_rows = log.shape[0]
     h = Ts / substeps
     done = k_begin
     for k in range(k_begin, k_end + 1):
@@ -276,7 +276,7 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
             achieved[i] = total[i] if contact_at >= 0 else total[i] - pushed[i]
         rotor_wrench_into(A_c, w_del, a_del, fw, wrench_del)
         generalized_force_into(body_rotation(fr), theta_axis(fr), wrench_del, tau_del, f_del)
-        # --- log: the sample's values not yet in Work, then each signal's row from its source ---
+        # --- log: the sample's values not yet in Work, then the row every signal's source is a view of ---
         wind_law(tk, xi, dxi, wind_params, wind_data, wind_log)
         tool_into(par, fr, tool_log)
         for i in range(8):
@@ -288,10 +288,8 @@ def run_samples(run, logs, work, k_begin, k_end, sense_last, mode, command):
         range_log[0], range_log[1] = min(f_range[0], f_abs), max(f_range[1], f_abs)
         f_range[0], f_range[1] = np.inf, 0.0
         row = k % n_rows
-        for j in range(n_logs):
-            dst, src = logs[j], log_from[j]
-            for i in range(src.shape[0]):
-                dst[row, i] = src[i]
+        for i in range(width):
+            log[row, i] = log_row[i]
         done = k + 1
         if k == n_steps:
             break

@@ -29,7 +29,7 @@ from .checks import carrying_at
 from .integrators import get_tableau
 from .plant import Plant
 from .python import python_loop
-from .result import SIGNALS, SimResult, check_fits, new_logs
+from .result import SIGNALS, SimResult, check_fits, logs_of, new_log_table
 
 BACKENDS = ("auto", "compiled", "python")
 
@@ -96,11 +96,12 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     n = n_steps + 1
     t = np.arange(n) * sample_time
     n_rotors = plant.actuation.rotors.count
-    logs = new_logs(n, n_rotors, fill=COMPILED_LOG_FILL if compiled else np.nan)
+    log_table = new_log_table(n, n_rotors, fill=COMPILED_LOG_FILL if compiled else np.nan)
+    logs = logs_of(log_table, n_rotors)
     came = []  # signals the compiled loop held back, raised again once its result is built
     if compiled:
         status, message, done, came = _compiled(plant, compiled_inputs(plant, controller, setup, sample_time, sensor,
-                                                                 force_control=force_control), logs, progress)
+                                                                 force_control=force_control), log_table, progress)
         log = logs._asdict()
     else:
         log = logs._asdict()
@@ -312,7 +313,7 @@ def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_referenc
 SLICE_WALL = 0.2
 
 
-def _compiled(plant, packed, logs, progress=None):
+def _compiled(plant, packed, log_table, progress=None):
     """Run :func:`tiltquad.sim.compiled.run_samples` on ``packed`` (a
     :class:`~tiltquad.sim.records.CompiledRun`), a slice of samples at a time,
     and say how it ended.
@@ -339,7 +340,7 @@ def _compiled(plant, packed, logs, progress=None):
             began = perf_counter()
             note = compile_note(loop.run_samples, "the simulation loop") if first == 0 else nullcontext()
             with note:
-                code, done = loop.run_samples(run, logs, work, np.int64(first), np.int64(last), np.bool_(False),
+                code, done = loop.run_samples(run, log_table, work, np.int64(first), np.int64(last), np.bool_(False),
                                               np.int64(loop.CONTROLLER), no_command)
             if code != 0 or last == n_steps:
                 break

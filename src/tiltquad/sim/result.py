@@ -11,7 +11,7 @@ from .signals import COORDS, JOINTS, ROTORS, SIGNALS, TOOL, WRENCH, Signal  # no
 
 #: The names of the logged arrays (every signal but ``t``), in :data:`SIGNALS` order.
 LOG_NAMES = tuple(name for name in SIGNALS if name != "t")
-#: The logged arrays as one record, by name (what the compiled loop writes).
+#: The logged arrays as one record, by name (views of the log table the compiled loop writes).
 Logs = namedtuple("Logs", LOG_NAMES)
 
 
@@ -21,10 +21,32 @@ def signal_width(name, n_rotors):
     return n_rotors if width == ROTORS else width
 
 
+def log_columns(n_rotors):
+    """Each logged signal's columns in the log table, ``{name: slice}`` in :data:`LOG_NAMES` order, and
+    the table's width: the signals side by side, as the compiled loop writes a sample's row at once."""
+    columns, at = {}, 0
+    for name in LOG_NAMES:
+        width = signal_width(name, n_rotors)
+        columns[name] = slice(at, at + width)
+        at += width
+    return columns, at
+
+
+def new_log_table(n, n_rotors, fill=np.nan):
+    """The log table (n, width) of ``n`` samples (:func:`log_columns`), each value ``fill`` (None: uninitialised)."""
+    width = log_columns(n_rotors)[1]
+    return np.empty((n, width)) if fill is None else np.full((n, width), fill)
+
+
+def logs_of(table, n_rotors):
+    """The :class:`Logs` record of a log table: each signal a view (n, width) of its columns."""
+    columns = log_columns(n_rotors)[0]
+    return Logs(*(table[:, columns[name]] for name in LOG_NAMES))
+
+
 def new_logs(n, n_rotors, fill=np.nan):
-    """A :class:`Logs` record of ``n`` rows per signal, each value ``fill`` (None: uninitialised)."""
-    make = (lambda shape: np.empty(shape)) if fill is None else (lambda shape: np.full(shape, fill))
-    return Logs(*(make((n, signal_width(name, n_rotors))) for name in LOG_NAMES))
+    """A :class:`Logs` record of ``n`` rows per signal, each value ``fill`` (views of one new log table)."""
+    return logs_of(new_log_table(n, n_rotors, fill), n_rotors)
 
 
 def log_bytes(n, n_rotors):

@@ -2,9 +2,10 @@
 declared once as a table of arrays and their sizes (:data:`WORK_ARRAYS`) and made by one factory,
 :func:`new_work`, from a run's records (as Pinocchio's ``Data`` is made from its ``Model``).
 
-The loop (:mod:`tiltquad.sim.compiled`) reads the arrays by name; it logs a sample by copying, for
-each logged signal, the array that :data:`~tiltquad.sim.signals.SIGNALS` names as its ``source``
-(``Work.log_from``, in :data:`~tiltquad.sim.result.LOG_NAMES` order). Nothing here is compiled and
+The loop (:mod:`tiltquad.sim.compiled`) reads the arrays by name. The array that
+:data:`~tiltquad.sim.signals.SIGNALS` names as a signal's ``source`` is a view of ``Work.log_row``,
+a sample's row of the log table, at that signal's columns: the loop logs a sample with one copy of
+the row. Nothing here is compiled and
 the loop does not import this module: an edit here recompiles nothing.
 """
 
@@ -14,7 +15,7 @@ import numpy as np
 
 from ..actuation.actuators import n_states
 from .records import FLAG_SHARED_AFTER, FLAG_SHARED_BEFORE, FLAG_SHARED_TERMS, N_FLAGS, P
-from .result import LOG_NAMES, signal_width
+from .result import LOG_NAMES, log_columns
 from .signals import SIGNALS
 
 #: Every array of :class:`Work`: its name, its shape in the run's sizes (``n`` rotors, ``ny`` plant
@@ -100,10 +101,11 @@ WORK_ARRAYS = (
 _FIELDS = tuple(name for name, _, _ in WORK_ARRAYS)
 
 
-class Work(namedtuple("_Work", (*_FIELDS, "log_from"))):
+class Work(namedtuple("_Work", (*_FIELDS, "log_row"))):
     """One run's :data:`WORK_ARRAYS` by name, made once per run by :func:`new_work`, so that a run can
-    be stepped a few samples at a time and resumed (:mod:`tiltquad.envs` does), and ``log_from``: the
-    arrays each logged signal copies a row from, in :data:`~tiltquad.sim.result.LOG_NAMES` order."""
+    be stepped a few samples at a time and resumed (:mod:`tiltquad.envs` does), and ``log_row``: a
+    sample's row of the log table (:func:`~tiltquad.sim.result.log_columns`), of which each logged
+    signal's source array is a view, so that the loop logs a sample with one copy of it."""
 
     __slots__ = ()
 
@@ -119,9 +121,18 @@ def new_work(run):
     """The :class:`Work` of ``run`` (a :class:`~tiltquad.sim.records.Run`) at its start: the plant at
     ``run.step.xi0, dxi0``, nothing carried."""
     size = sizes(run)
-    arrays = {name: np.zeros(tuple(size[d] if isinstance(d, str) else d for d in shape),
-                             dtype=np.int64 if name == "flags" else float)
-              for name, shape, _ in WORK_ARRAYS}
+    columns, width = log_columns(size["n"])
+    log_row = np.zeros(width)
+    sources = {SIGNALS[name].source: columns[name] for name in LOG_NAMES}
+    arrays = {}
+    for name, shape, _ in WORK_ARRAYS:
+        shape = tuple(size[d] if isinstance(d, str) else d for d in shape)
+        if name in sources:
+            arrays[name] = log_row[sources[name]]
+            if arrays[name].shape != shape:  # a table out of step with SIGNALS: a bug, not an input
+                raise RuntimeError(f"work array {name}: shape {shape}, its signal's columns {arrays[name].shape}")
+        else:
+            arrays[name] = np.zeros(shape, dtype=np.int64 if name == "flags" else float)
     plant, step, sense = run.plant, run.step, run.sense
     for i in range(8):
         arrays["y"][P[i]] = step.xi0[i]
@@ -132,8 +143,4 @@ def new_work(run):
     flags[FLAG_SHARED_AFTER] = (not sense.on) and np.all(plant.par_carrying == plant.ctrl_par)
     flags[FLAG_SHARED_TERMS] = flags[FLAG_SHARED_BEFORE]
     arrays["f_range"][:] = np.inf, 0.0
-    log_from = tuple(arrays[SIGNALS[name].source] for name in LOG_NAMES)
-    for name, source in zip(LOG_NAMES, log_from):
-        if source.shape != (signal_width(name, size["n"]),):  # a table out of step: a bug, not an input
-            raise RuntimeError(f"signal {name}: its source {SIGNALS[name].source} has shape {source.shape}")
-    return Work(**arrays, log_from=log_from)
+    return Work(**arrays, log_row=log_row)
