@@ -47,3 +47,17 @@ def test_one_job_runs_in_this_process(monkeypatch):
     monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", no_pool)
     items = run_batch(_scenarios()[:2], jobs=1)
     assert [i.status for i in items] == ["ok", "ok"]
+
+
+def test_a_batch_of_the_wrong_kind_or_with_a_bad_entry_is_refused_before_any_run():
+    """Issue 22: run_batch('paper-stabilization') ran each character as a scenario (19 error items)."""
+    import pytest
+
+    from tiltquad.errors import ConfigError
+
+    with pytest.raises(TypeError, match="scenarios: need a list"):
+        run_batch("paper-stabilization")
+    with pytest.raises(TypeError, match="scenario"):
+        run_batch([_scenarios()[0], None])
+    with pytest.raises(ConfigError, match="no-such-scenario"):
+        run_batch([_scenarios()[0], "no-such-scenario"])

@@ -129,3 +129,18 @@ def test_every_command_s_help_prints(capsys):
             main([name, "--help"])
         assert stop.value.code == 0, name
         assert capsys.readouterr().out.startswith("usage: tiltquad " + name), name
+
+
+def test_a_signal_after_the_command_is_done_does_not_kill_the_process():
+    """Issue 22: a SIGTERM in a command's last moments killed it by the signal (143, no word): the default
+    handler was put back before the process ended. As the process's command, main leaves both ignored."""
+    code = ("import os, signal, sys\n"
+            "sys.argv = ['tiltquad', 'scenario', 'list']\n"
+            "from tiltquad.cli import main\n"
+            "code = main()\n"
+            "os.kill(os.getpid(), signal.SIGTERM)\n"
+            "os.kill(os.getpid(), signal.SIGINT)\n"
+            "print('alive', code, file=sys.stderr)\n"
+            "sys.exit(code)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and "alive 0" in out.stderr, (out.returncode, out.stderr)

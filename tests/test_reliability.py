@@ -922,6 +922,7 @@ def test_promise_nothing_lost_run_saves_an_interrupted_run_and_sigterm_is_an_int
     ({"controller": {"kind": "bstsmc", "k1": [1.0, 2.0, 3.0]}}, "controller.k1: too few values (no item 3)"),
     ({"name": "../../escape"}, "name: '../../escape' cannot name an output folder"),
     ({"name": ""}, "cannot name an output folder"),
+    ({"name": "a\nb"}, "cannot name an output folder"),  # a newline made a folder "a<newline>b"
     ({"sensing": {"delay": 10 ** 9}}, "sensing.delay: 1000000000 samples is longer than the run"),
 ])
 def test_promise_refused_before_work_values_of_the_wrong_type_or_beyond_the_run(tmp_path, capsys, changes, named):

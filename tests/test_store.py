@@ -142,3 +142,23 @@ def test_a_run_that_stops_at_its_first_sample_is_saved_and_read_back(tmp_path):
     save_scenario(sc, tmp_path / "below.toml")
     assert main(["run", str(tmp_path / "below.toml"), "--out", str(tmp_path / "o")]) == 1
     assert load_result(tmp_path / "o" / "result.parquet").status == "crashed"
+
+
+def test_a_result_whose_metadata_is_broken_is_refused_naming_the_file(tmp_path):
+    """Issue 22: metadata that is not JSON gave "Expecting property name ..." naming neither the file
+    nor the problem; metadata that names columns the file lacks was a KeyError."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    import pytest
+
+    from tiltquad.sim import load_result
+
+    table = pa.table({"t": [0.0, 0.001]})
+    for raw, said in ((b"{not json", "is not JSON"), (b'"a string"', "format 'str'"),
+                      (b'{"format": "tiltquad-result-1", "signals": {"t": {"ndim": 1, "columns": ["nope"]}}}',
+                       "disagree")):
+        path = tmp_path / "r.parquet"
+        pq.write_table(table.replace_schema_metadata({"tiltquad": raw}), path)
+        with pytest.raises(ValueError) as err:
+            load_result(path)
+        assert str(path) in str(err.value) and said in str(err.value), err.value

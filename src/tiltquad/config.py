@@ -104,8 +104,10 @@ class IntegratorConfig(_Strict):
 
 
 def _folder_name(name):
-    """A name that is one folder name: not empty, no path separator, not ``.`` or ``..``."""
-    if not name.strip() or name in (".", "..") or any(c in name for c in "/\\\0"):
+    """A name that is one folder name: not empty, no path separator or control character (a newline
+    made a folder 'a<newline>b'), not ``.`` or ``..``."""
+    if (not name.strip() or name in (".", "..") or any(c in name for c in "/\\")
+            or any(ord(c) < 32 or ord(c) == 127 for c in name)):
         raise ValueError(f"{name!r} cannot name an output folder: use letters, digits, '-', '_' or '.', "
                          "without '/' or '\\'")
     if len(name.encode()) > 200:  # a folder name is at most 255 bytes; the runs' files add to it

@@ -146,7 +146,11 @@ def _terminate_as_interrupt():
 
 
 def main(argv=None):
-    """Run the command; returns its exit code (see the module)."""
+    """Run the command; returns its exit code (see the module). ``argv`` None: the process's own command
+    line, and the process ends with this code: a Ctrl-C or SIGTERM after the command is done (its files
+    written, its code decided) is ignored, where the default handler put back would have killed the
+    process by the signal (143, no word) in its last moments."""
+    whole_process = argv is None
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     if "--quiet" in argv:
@@ -163,13 +167,22 @@ def main(argv=None):
 
     keep_int = signal.getsignal(signal.SIGINT)  # a command may hold them while it saves (restored here)
     previous = _terminate_as_interrupt()
+    code = 130  # (what a signal before the command's own handling leaves)
     try:
-        return _command(args, debug)
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
-            if keep_int is not None:
-                signal.signal(signal.SIGINT, keep_int)
+        try:
+            code = _command(args, debug)
+        finally:
+            if whole_process:
+                signal.signal(signal.SIGTERM, signal.SIG_IGN)
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+            elif previous is not None:
+                signal.signal(signal.SIGTERM, previous)
+                if keep_int is not None:
+                    signal.signal(signal.SIGINT, keep_int)
+    except KeyboardInterrupt:  # a signal between the command's end and the handlers' change
+        if not whole_process:
+            raise
+    return code
 
 
 def _command(args, debug):

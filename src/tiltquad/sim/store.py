@@ -101,16 +101,25 @@ def load(path):
     raw = (schema.metadata or {}).get(KEY)
     if raw is None:
         raise ValueError(f"{path}: not a tiltquad result (a Parquet file without its 'tiltquad' metadata)")
-    run = json.loads(raw)
-    if run.get("format") != FORMAT:
-        raise ValueError(f"{path}: not a {FORMAT} file (format {run.get('format')!r})")
-    table = pq.read_table(path)
-    signals = {}
-    for name, spec in run["signals"].items():
-        if "same_as" in spec:
-            signals[name] = signals[spec["same_as"]].copy()
-            continue
-        cols = [table.column(c).to_numpy().astype(np.float64) for c in spec["columns"]]
-        n = table.num_rows
-        signals[name] = cols[0] if spec["ndim"] == 1 else (np.stack(cols, axis=1) if cols else np.zeros((n, 0)))
-    return signals, run["status"], run["message"], run["meta"]
+    try:
+        run = json.loads(raw)
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: not a tiltquad result (its 'tiltquad' metadata is not JSON: {exc})") from None
+    if not isinstance(run, dict) or run.get("format") != FORMAT:
+        got = run.get("format") if isinstance(run, dict) else type(run).__name__
+        raise ValueError(f"{path}: not a {FORMAT} file (format {got!r})")
+    try:
+        table = pq.read_table(path)
+        signals = {}
+        for name, spec in run["signals"].items():
+            if "same_as" in spec:
+                signals[name] = signals[spec["same_as"]].copy()
+                continue
+            cols = [table.column(c).to_numpy().astype(np.float64) for c in spec["columns"]]
+            n = table.num_rows
+            signals[name] = cols[0] if spec["ndim"] == 1 else (np.stack(cols, axis=1) if cols else np.zeros((n, 0)))
+        return signals, run["status"], run["message"], run["meta"]
+    except (KeyError, TypeError, AttributeError, ValueError, pa.ArrowException) as exc:
+        # a file edited or written by another tool: its metadata does not describe its columns
+        raise ValueError(f"{path}: not a tiltquad result (its metadata and columns disagree: "
+                         f"{type(exc).__name__}: {exc})") from None
