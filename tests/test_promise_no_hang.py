@@ -1,0 +1,85 @@
+"""The promise: no hang: what would wait forever is refused or bounded before any work.
+
+Each test's name says the promise it checks: ``test_promise_<promise>_<case>`` (the promises: refused_before_work,
+refused_not_internal, refused_not_misreported, one_line, no_silent_wrong_number, no_silent_mix,
+nothing_lost, no_hang, no_traceback and no_orphans)."""
+
+from promises import *  # noqa: F401,F403
+
+
+def test_promise_no_hang_a_locked_folder_is_refused_at_once(tmp_path):
+    from tiltquad.campaign.runner import FolderLock
+
+    camp, _ = _campaign(tmp_path, runs=2)
+    out = tmp_path / "o"
+    out.mkdir()
+    with FolderLock(out):
+        other = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(camp), "--out", str(out), "--jobs", "1"],
+                               capture_output=True, text=True, timeout=120)
+    assert other.returncode == 2 and other.stderr.count("\n") == 1, other.stderr
+    assert f"{out} is in use by a campaign running now (pid {os.getpid()})" in other.stderr
+    assert not (out / "rows.jsonl").exists()
+    assert not (out / ".lock").exists()  # released, its file removed (issue 23: it stayed after a finish)
+    (out / ".lock").write_text("pid 1")  # the file a SIGKILLed campaign leaves holds no lock
+    done = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(camp), "--out", str(out), "--jobs", "1"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert not (out / ".lock").exists()
+
+
+
+def test_promise_no_hang_a_signal_whose_exception_was_dropped_still_stops_the_campaign():
+    """CPython drops an exception raised while a finalizer runs; the campaign's flag survives it."""
+    from tiltquad.campaign.runner import _Interrupts
+
+    before = signal.getsignal(signal.SIGINT)
+    with _Interrupts() as stop:
+        assert signal.getsignal(signal.SIGINT) == stop._handle
+        stop.check()  # nothing came yet
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.1)
+        except KeyboardInterrupt:
+            pass  # as if dropped inside a __del__
+        with pytest.raises(KeyboardInterrupt):
+            stop.check()
+    assert signal.getsignal(signal.SIGINT) == before
+
+
+
+@pytest.mark.parametrize("reply", [None, b"\xff" * 64 + b"garbage\r\n" * 8], ids=["silent", "garbage"])
+def test_promise_no_hang_a_server_that_is_not_a_dask_scheduler_is_refused_in_seconds(tmp_path, reply):
+    camp, _ = _campaign(tmp_path, runs=2)
+    port = _server(reply)
+    start = time.perf_counter()
+    out = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(camp), "--out", str(tmp_path / "o"),
+                          "--dask-scheduler", f"tcp://127.0.0.1:{port}"], capture_output=True, text=True, timeout=90)
+    assert out.returncode == 2, out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--dask-scheduler" in lines[0] and f"127.0.0.1:{port}" in lines[0], out.stderr
+    assert time.perf_counter() - start < 60
+    assert not (tmp_path / "o").exists()  # refused before --out is made
+
+
+
+def test_promise_no_hang_animate_bounds_its_frames_before_any_work(tmp_path, capsys):
+    from tiltquad.assemble import run_scenario
+
+    sc = scenarios.load("paper-stabilization").with_changes(duration=1.0)
+    path = tmp_path / "r.parquet"
+    run_scenario(sc).save_parquet(path)
+    start = time.perf_counter()
+    assert "--fps: at most 100" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--fps", "1e9")
+    assert "20000" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--fps", "100", "--speed", "0.001")
+    assert "--end" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--start", "0.8", "--end", "0.2")
+    assert "--start" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--start", "5")
+    assert time.perf_counter() - start < 30 and not (tmp_path / "a.gif").exists()
+
+
+
+def test_promise_no_hang_a_csv_wind_that_is_a_fifo_is_refused(tmp_path, capsys):
+    fifo = tmp_path / "wind.csv"
+    os.mkfifo(fifo)
+    path = _scenario(tmp_path, wind={"kind": "csv", "file": "wind.csv"})
+    assert "wind.file: " in refused(capsys, "run", path, "--out", tmp_path / "o")
+

@@ -1,0 +1,262 @@
+"""The promise: no silent wrong number and no silent mix of runs of different inputs.
+
+Each test's name says the promise it checks: ``test_promise_<promise>_<case>`` (the promises: refused_before_work,
+refused_not_internal, refused_not_misreported, one_line, no_silent_wrong_number, no_silent_mix,
+nothing_lost, no_hang, no_traceback and no_orphans)."""
+
+from promises import *  # noqa: F401,F403
+
+
+def test_promise_no_silent_mix_resuming_after_the_base_changed(tmp_path, capsys):
+    camp, base = _campaign(tmp_path, runs=3)
+    out = tmp_path / "o"
+    assert main(["campaign", str(camp), "--out", str(out), "--jobs", "1"]) == 0
+    capsys.readouterr()
+    import tomli_w
+
+    data = tomllib.loads(base.read_text())
+    data["reference"]["xi"][0] += 0.1  # the base edited between two sessions of the campaign
+    base.write_text(tomli_w.dumps(data))
+    line = refused(capsys, "campaign", camp, "--out", out, "--jobs", "1", "--runs", "6")
+    assert "base scenario (or a file it reads) changed" in line and "--force-new" in line
+    assert len((out / "rows.jsonl").read_text().splitlines()) == 3  # nothing added to the old rows
+    assert main(["campaign", str(camp), "--out", str(out), "--jobs", "1", "--force-new"]) == 0
+    assert len((out / "rows.jsonl").read_text().splitlines()) == 3
+    assert len(list(out.glob("rows.jsonl.old-*"))) == 1
+
+
+
+def test_promise_no_silent_mix_a_csv_the_base_reads_is_part_of_its_identity(tmp_path, capsys):
+    (tmp_path / "w.csv").write_text("t,fx,fy,fz\n0,1,0,0\n2,0,0,0\n")
+    base = _scenario(tmp_path, "base.toml", wind={"kind": "csv", "file": "w.csv"})
+    camp = tmp_path / "camp.toml"
+    camp.write_text(CAMPAIGN.format(base=base, runs=2, duration=0.2))
+    out = tmp_path / "o"
+    assert main(["campaign", str(camp), "--out", str(out), "--jobs", "1"]) == 0
+    capsys.readouterr()
+    (tmp_path / "w.csv").write_text("t,fx,fy,fz\n0,2,0,0\n2,0,0,0\n")
+    assert "changed" in refused(capsys, "campaign", camp, "--out", out, "--jobs", "1")
+
+
+
+def test_promise_no_silent_mix_a_second_writer_is_refused_at_once(tmp_path):
+    camp, _ = _campaign(tmp_path, runs=400, duration=6.0)
+    out = tmp_path / "o"
+    first = _start_campaign(camp, out, "--jobs", "1")
+    try:
+        assert first.poll() is None, "the first campaign ended before the second started"
+        start = time.perf_counter()
+        second = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(camp), "--out", str(out), "--jobs", "1"],
+                                capture_output=True, text=True, timeout=120)
+        assert second.returncode == 2 and "in use by a campaign running now" in second.stderr
+        assert len(second.stderr.strip().splitlines()) == 1 and time.perf_counter() - start < 60
+        assert first.poll() is None  # the refusal came while the first one held the folder
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.wait(timeout=60)
+    ids = [json.loads(line)["run_id"] for line in (out / "rows.jsonl").read_text().splitlines()]
+    assert len(ids) == len(set(ids))  # no run done twice
+
+
+
+def test_promise_no_silent_wrong_number_contact_is_measured_on_the_surface_touched():
+    """A wall facing +y with the force loop's default normal (-x) left as it is: the measures must see
+    the push on the wall touched, not report that the tool never touched."""
+    from types import SimpleNamespace
+
+    from tiltquad.metrics import contact_metrics
+
+    sc = scenarios.load("contact-push").with_changes({"force_control.kind": "none",
+                                                      "contact.surfaces.0.normal": [0.0, 1.0, 0.0]})
+    assert sc.force_control.normal == (-1.0, 0.0, 0.0)
+    t = np.arange(0.0, 3.0, 0.001)
+    f = np.zeros((t.size, 3))
+    f[t >= 1.0, 1] = 3.2  # the wall pushes the tool along its own outward normal, +y
+    run = SimpleNamespace(t=t, f_contact=f, xi_e=np.zeros((t.size, 6)), xi_ed=np.zeros((t.size, 6)),
+                          xi=np.zeros((t.size, 8)), x1d=np.zeros((t.size, 8)))
+    m = contact_metrics(sc, run)
+    assert m["first_contact_s"] == pytest.approx(1.0) and m["peak_force_n"] == pytest.approx(3.2)
+    assert m["normal"] == [0.0, 1.0, 0.0] and m["force_mean_n"] == pytest.approx(3.2)
+
+
+
+@pytest.mark.parametrize("normal", [[-1e200, 0.0, 0.0], [-1e-300, 0.0, 0.0], [-3e307, 0.0, 3e307]])
+def test_promise_no_silent_wrong_number_a_huge_or_tiny_normal_keeps_its_direction(normal):
+    from tiltquad.contact import SurfaceConfig, pack_surfaces
+    from tiltquad.control.force import ForceControlConfig
+    from tiltquad.numbers import unit_vector
+
+    expected = np.array(normal) / np.max(np.abs(normal))
+    expected /= np.linalg.norm(expected)
+    surface = SurfaceConfig(point=[0.5, 0.0, -8.0], normal=normal, stiffness=5000.0)
+    packed = pack_surfaces([SimpleSurface(surface)])
+    np.testing.assert_allclose(packed[0, 3:6], expected, rtol=1e-15)
+    np.testing.assert_allclose(ForceControlConfig(normal=normal).unit_normal, expected, rtol=1e-15)
+    with pytest.raises(ValueError, match="zero"):
+        unit_vector([0.0, 0.0, 0.0])
+
+
+
+def test_promise_no_silent_wrong_number_rms_of_a_window_not_inside_the_run_is_refused():
+    from tiltquad.metrics import rms
+
+    t = np.arange(0.0, 10.0 + 1e-9, 0.01)
+    e = np.column_stack([np.sin(t), np.ones_like(t)])
+    np.testing.assert_allclose(rms(t, e, 0.0, 10.0)[1], 1.0)
+    for a, b in ((11.0, 12.0), (5.0, 12.0), (-1.0, 2.0), (3.0, 3.0)):
+        with pytest.raises(ValueError, match="not inside this run"):
+            rms(t, e, a, b)
+
+
+
+def test_promise_no_silent_mix_a_law_s_helper_module_is_in_the_campaign_s_hash(tmp_path):
+    """The adversarial rerun: a law module importing a helper of its folder; the helper edited, then a
+    resume mixed rows of two laws. The hash now covers the modules of its folder a law imports."""
+    from tiltquad.campaign import load_campaign
+
+    (tmp_path / "helper.py").write_text("GAIN = 1.0\n")
+    (tmp_path / "mylaw.py").write_text("import numpy\nfrom helper import GAIN\n")
+    (tmp_path / "camp.toml").write_text('name = "h"\nbase = "paper-stabilization"\nruns = 2\nseed = 1\n')
+    from tiltquad.campaign.plan import _module_sources
+
+    assert [p.name for p in _module_sources(tmp_path / "mylaw.py")] == ["mylaw.py", "helper.py"]
+    plan = load_campaign(tmp_path / "camp.toml")
+    plan._base_dict = dict(plan._base_dict, controller={"kind": "compiled", "law": f"{tmp_path / 'mylaw.py'}:law"})
+    before = plan.content_hash()
+    (tmp_path / "helper.py").write_text("GAIN = 2.0\n")
+    assert plan.content_hash() != before  # a resume is refused on a changed hash (tested with the CSV wind)
+
+
+
+def test_promise_no_silent_mix_files_a_grid_names_are_read_from_its_folder_hashed_and_checked(tmp_path, capsys,
+                                                                                             monkeypatch):
+    folder = tmp_path / "camp"
+    folder.mkdir()
+    for name in ("a.csv", "b.csv"):
+        (folder / name).write_text("t,fx,fy,fz\n0,1,0,0\n2,0,0,0\n")
+    base = _scenario(folder, "base.toml", duration=0.2, wind={"kind": "csv", "file": "a.csv"})
+    camp = folder / "camp.toml"
+    camp.write_text(GRID_CAMPAIGN.format(base=base))
+    monkeypatch.chdir(tmp_path)  # not the campaign's folder: its grid's files are still found
+    out = tmp_path / "o"
+    assert main(["campaign", str(camp), "--out", str(out), "--jobs", "1"]) == 0
+    rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    capsys.readouterr()
+    (folder / "b.csv").write_text("t,fx,fy,fz\n0,5,0,0\n2,0,0,0\n")  # a file only the grid names
+    assert "changed" in refused(capsys, "campaign", camp, "--out", out, "--jobs", "1")
+    (folder / "b.csv").write_text("t,fx,fy,fz\n0,1,0,0\nnan,0,0,0\n")
+    line = refused(capsys, "campaign", camp, "--out", tmp_path / "o2", "--jobs", "1")
+    assert "run 1" in line and "wind.file" in line and not (tmp_path / "o2" / "rows.jsonl").exists()
+
+
+
+@pytest.mark.parametrize("backend", ["compiled", "python"])
+def test_promise_no_silent_wrong_number_a_user_law_that_raises_or_writes_out_of_bounds_stops(tmp_path, backend):
+    from tiltquad.assemble import make_controller, run_scenario
+    from tiltquad.config import load_scenario
+    from tiltquad.dynamics import Dynamics
+    from tiltquad.robot import Robot
+
+    module = f"raising_{backend}"  # one module name per test: a name is imported once per process
+    (tmp_path / f"{module}.py").write_text(_RAISING_LAW)
+    for params, ends in (([1.0, 0.0], "raised"), ([2.0, 1e6], "raised"), ([0.0, 0.0], "ok")):
+        path = _scenario(tmp_path, "law.toml", duration=0.05,
+                         controller={"kind": "compiled", "law": f"{module}.py:law", "params": params})
+        result = run_scenario(load_scenario(path), backend=backend)
+        if ends == "ok":
+            assert result.status == "ok", result.message
+        else:  # stopped at the first sample at or after 0.02 s, and saying why
+            assert result.status == "control_failed" and "law raised an exception" in result.message, result.message
+            assert result.message.startswith("stopped at t = 0.0200 s")
+    # a trusted law, unchecked: compiled without bounds checks, still guarded (a raise still stops it)
+    data = tomllib.loads(path.read_text())
+    data["controller"]["checked"] = False
+    import tomli_w
+
+    path.write_text(tomli_w.dumps(data))
+    scenario = load_scenario(path)
+    controller = make_controller(scenario.controller, Dynamics(Robot()), base_dir=tmp_path)
+    assert hasattr(controller.law, "guarded_law") and run_scenario(scenario, backend=backend).ok
+    data["controller"]["params"] = [1.0, 0.0]
+    path.write_text(tomli_w.dumps(data))
+    result = run_scenario(load_scenario(path), backend=backend)
+    assert result.status == "control_failed" and "law raised an exception" in result.message
+
+
+
+def test_promise_no_silent_wrong_number_files_are_read_beside_the_scenario_not_in_the_working_folder(
+        tmp_path, monkeypatch):
+    from tiltquad.config import load_scenario
+
+    (tmp_path / "here").mkdir()
+    (tmp_path / "there").mkdir()
+    (tmp_path / "there" / "w.csv").write_text("t,fx,fy,fz\n0,0,0,0\n1,0,0,0\n")  # beside the scenario: no wind
+    (tmp_path / "here" / "w.csv").write_text("t,fx,fy,fz\n0,30,0,0\n1,30,0,0\n")  # the working folder's: 30 N
+    path = _scenario(tmp_path / "there", wind={"kind": "csv", "file": "w.csv"})
+    monkeypatch.chdir(tmp_path / "here")
+    assert load_scenario(path).wind.file == str(tmp_path / "there" / "w.csv")
+
+
+
+def test_promise_no_silent_wrong_number_a_campaign_kind_grid_keeps_the_values_varied_before_it(tmp_path):
+    from tiltquad.campaign import load_campaign
+
+    path = tmp_path / "c.toml"
+    path.write_text('name = "c"\nbase = "paper-stabilization"\nruns = 2\n[[vary]]\nfield = "controller.k1"\n'
+                    'values = [3.0]\n[[vary]]\nfield = "controller.kind"\nvalues = ["bstsmc"]\n')
+    plan = load_campaign(path)
+    assert plan.params_of(0)["controller.k1"] == 3.0 and plan.scenario_of(0).controller.k1 == 3.0
+
+
+
+@pytest.mark.parametrize("backend", ["compiled", "python"])
+def test_promise_no_silent_wrong_number_a_law_that_writes_to_its_inputs_changes_nothing(tmp_path, backend):
+    """The adversarial rerun: a law that wrote to xi or x1d after computing f_qm changed the logged run
+    (the loop's own arrays); a user's law now gets copies of what it reads."""
+    from tiltquad.assemble import run_scenario
+    from tiltquad.config import load_scenario
+
+    module = f"writing_{backend}"
+    (tmp_path / f"{module}.py").write_text(_WRITING_LAW)
+    runs = []
+    for params in ([0.0, 0.0], [1.0, 0.0]):
+        path = _scenario(tmp_path, "law.toml", duration=0.3,
+                         controller={"kind": "compiled", "law": f"{module}.py:law", "params": params})
+        runs.append(run_scenario(load_scenario(path), backend=backend))
+    clean, writing = runs
+    assert clean.ok and writing.ok
+    for name in clean.signals:
+        assert np.array_equal(clean.signals[name], writing.signals[name], equal_nan=True), name
+
+
+
+def test_promise_no_silent_wrong_number_the_api_refuses_what_the_files_refuse():
+    """The adversarial rerun's API cases: a band of -1 read "never settled" and NaN "settled at once";
+    simulate ran 0.6 s for a duration of 0.55 s at 0.1 s samples; changing a section's kind by its dotted
+    path failed on the old kind's keys; changes that are not a mapping were a TypeError deep inside."""
+    from tiltquad.control import BacksteppingController
+    from tiltquad.dynamics import Dynamics
+    from tiltquad.errors import ConfigError
+    from tiltquad.metrics import settling_time
+    from tiltquad.reference import Setpoint
+    from tiltquad.robot import Robot
+    from tiltquad.sim import Plant, simulate
+
+    t = np.linspace(0.0, 1.0, 11)
+    for band in (-1.0, float("nan"), 0.0, 1.5):
+        with pytest.raises(ValueError, match="band: must be in"):
+            settling_time(t, np.ones((11, 2)), band=band)
+    for e in (np.ones(11), np.ones((10, 2)), np.zeros((0, 2))):
+        with pytest.raises(ValueError, match="t \\(N,\\) and error \\(N, m\\)"):
+            settling_time(t if len(e) else t[:0], e)
+    r = Robot()
+    xi0 = np.array([0, 0, -8, 0, 0, 0, 3 * np.pi / 4, np.pi / 2])
+    with pytest.raises(ValueError, match="not a whole number of 0.1 s samples"):
+        simulate(Plant(r), BacksteppingController(Dynamics(r)), Setpoint(xi0), xi0=xi0, duration=0.55, sample_time=0.1)
+    sc = scenarios.load("paper-stabilization")
+    assert sc.with_changes({"controller.kind": "smc"}).controller.kind == "smc"
+    assert sc.with_changes({"controller.k1": 5.0, "controller.kind": "bc"}).controller.k1 == 5.0
+    with pytest.raises(ConfigError, match="changes must map dotted fields to values"):
+        sc.with_changes(5)
+
