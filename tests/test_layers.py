@@ -130,7 +130,7 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     assert before == {name: kernel.module_stamp(SRC / name, SRC) for name in watched}  # where the package lies
     loop = {p.relative_to(root).as_posix() for p in kernel.module_sources(root / "sim/compiled.py", root)}
     assert {"sim/compiled.py", "sim/records.py", "status.py", "chain/manipulator.py", "kernel.py"} <= loop
-    assert not loop & {"cli/__init__.py", "report/document.py", "sim/loop.py", "sim/python.py", "config.py", "wind/dryden.py"}
+    assert not loop & {"cli/__init__.py", "report/document.py", "sim/loop.py", "sim/python.py", "config/schema.py", "wind/dryden.py"}
 
     def changed(name, edit="\n_AN_EDIT = 1\n"):
         path = root / name
@@ -143,7 +143,7 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
         return {module for module in watched if after[module] != before[module]}
 
     for name in ("report/document.py", "cli/runs.py", "campaign/runner.py", "study.py", "metrics.py", "sim/loop.py",
-                 "sim/python.py", "sim/result.py", "config.py", "robot.py"):
+                 "sim/python.py", "sim/result.py", "config/files.py", "robot.py"):
         assert changed(name) == set(), name
     assert changed("chain/manipulator.py") == {"sim/compiled.py", "envs/step.py"}
     assert changed("wind/dryden.py") == {"wind/dryden.py"}

@@ -1,8 +1,8 @@
-"""Scenario files: the validated schema (pydantic) and its loading and saving.
+"""The scenario schema (pydantic): every section, :class:`Scenario` with its cross-field checks, and
+:func:`scenario_from_dict`, which validates a mapping into one.
 
-A scenario is a TOML file. Unknown keys are rejected, every number is
-checked, and an error names the field and the reason. Angles may be written
-as expressions of ``pi`` (``"3*pi/4"``).
+Unknown keys are rejected, every number is checked, and an error names the field and the reason.
+Angles may be written as expressions of ``pi`` (``"3*pi/4"``).
 """
 
 import functools
@@ -12,17 +12,19 @@ from typing import Annotated, Literal, Optional, Union
 import numpy as np
 from pydantic import AfterValidator, BaseModel, Field, StrictBool, ValidationError, model_validator
 
-from .actuation import ALLOCATIONS
+from ..actuation import ALLOCATIONS
 # sections whose schema lives beside their law (re-exported: they are part of the scenario schema)
-from .contact import ContactConfig, SurfaceConfig  # noqa: F401
-from .control import CONTROLLERS
-from .control.force import ForceControlConfig
-from .errors import ConfigError
-from .numbers import NonNegativePrincipalInertia, NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
-from .reference import HelixConfig, IKConfig, ReferenceConfig, SetpointConfig, WaypointsConfig  # noqa: F401
-from .robot import Robot
-from .wind import WINDS
-from .numbers import Strict as _Strict
+from ..contact import ContactConfig, SurfaceConfig  # noqa: F401
+from ..control import CONTROLLERS
+from ..control.force import ForceControlConfig
+from ..errors import ConfigError
+from ..numbers import NonNegativePrincipalInertia, NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
+from ..reference import HelixConfig, IKConfig, ReferenceConfig, SetpointConfig, WaypointsConfig  # noqa: F401
+from ..robot import Robot
+from ..wind import WINDS
+from ..numbers import Strict as _Strict
+from .errors import _UNION_FIELDS, format_validation_error
+from .paths import _get_plain, parse_path, set_field, thaw
 
 
 #: The most samples a run may have (a run's logs are checked against memory as well).
@@ -31,19 +33,40 @@ MAX_SAMPLES = 1e9
 
 #: A controller section: one of the registered controllers (tiltquad.control.CONTROLLERS).
 ControllerConfig = CONTROLLERS.config_union()
+
+
 #: A wind section: one of the registered winds (tiltquad.wind.WINDS).
 WindConfig = WINDS.config_union()
+
+
 #: An allocation section: one of the registered methods (tiltquad.actuation.ALLOCATIONS).
 AllocationConfig = ALLOCATIONS.config_union()
 
+
 BCConfig = CONTROLLERS["bc"].Config
+
+
 BSTSMCConfig = CONTROLLERS["bstsmc"].Config
+
+
 SMCConfig = CONTROLLERS["smc"].Config
+
+
 NoWindConfig = WINDS["none"].Config
+
+
 SinusoidWindConfig = WINDS["sinusoid"].Config
+
+
 ConstantWindConfig = WINDS["constant"].Config
+
+
 GustWindConfig = WINDS["gust"].Config
+
+
 CsvWindConfig = WINDS["csv"].Config
+
+
 DrydenWindConfig = WINDS["dryden"].Config
 
 
@@ -182,7 +205,7 @@ class Scenario(_Strict):
         if not self.contact.surfaces:
             raise ValueError(f"force_control.kind: a {fc.kind!r} force loop needs a surface to push on "
                              "([[contact.surfaces]]); none is given")
-        from .numbers import unit_vector
+        from ..numbers import unit_vector
 
         n = unit_vector(fc.normal)
         if all(float(n @ unit_vector(s.normal)) <= 0.0 for s in self.contact.surfaces):
@@ -244,7 +267,7 @@ class Scenario(_Strict):
 
     @model_validator(mode="after")
     def _fits_in_memory(self):
-        from .sim.result import check_fits
+        from ..sim.result import check_fits
 
         check_fits(self.samples, self.robot.rotors.count, self.sample_time)
         return self
@@ -295,7 +318,7 @@ class Scenario(_Strict):
     @property
     def log_bytes(self):
         """Bytes the logs of a complete run take in memory."""
-        from .sim.result import log_bytes
+        from ..sim.result import log_bytes
 
         return log_bytes(self.samples, self.robot.rotors.count)
 
@@ -325,8 +348,8 @@ def contact_step_needs(scenario, contact=None):
     contact = scenario.contact if contact is None else contact
     if not contact.surfaces:
         return []
-    from .contact import CHECK_FORCE_WEIGHTS, substeps_needed
-    from .sim.integrators import get_tableau
+    from ..contact import CHECK_FORCE_WEIGHTS, substeps_needed
+    from ..sim.integrators import get_tableau
 
     tableau = get_tableau(scenario.integrator.method)
     robot = scenario.plant_robot
@@ -339,7 +362,7 @@ def contact_step_needs(scenario, contact=None):
 @functools.lru_cache(maxsize=64)
 def _effective_mass(robot, xi):
     # one Pinocchio model per robot (frozen, hashable) and pose: campaigns and benchmarks validate many runs of one
-    from .contact import effective_mass
+    from ..contact import effective_mass
 
     return effective_mass(robot, xi)
 
@@ -363,16 +386,6 @@ def _deep_merge(base, overrides):
     return out
 
 
-# --- dotted fields of a scenario mapping (campaigns' [[vary]], Scenario.with_changes) ------------
-
-def parse_path(field):
-    """A dotted field (``robot.body.mass``, ``initial.xi.2``) as its keys and list indices."""
-    parts = []
-    for part in field.split("."):
-        parts.append(int(part) if part.isdigit() else part)
-    return parts
-
-
 #: What a ``payload.*`` field reads when the base scenario carries no payload: no mass, the
 #: other fields at their defaults (those a created payload section gets).
 NO_PAYLOAD = {"mass": 0.0, **{name: list(f.default) if isinstance(f.default, tuple) else f.default
@@ -392,134 +405,6 @@ def get_field(data, path):
     return _get_plain(data, path)
 
 
-def _get_plain(data, path):
-    for p in path:
-        data = data[p]
-    return data
-
-
-def set_field(data, path, value):
-    """Set ``path`` to ``value``; ``plant.*`` overrides are created (from the robot's values) as needed,
-    and a ``payload`` section when the base has none (its other fields keep their defaults)."""
-    if path and path[0] == "payload" and data.get("payload") is None:
-        data["payload"] = {}
-    if path and path[0] == "plant":
-        node = data.setdefault("plant", {})
-        robot = data["robot"]
-        for p in path[1:-1]:
-            robot = robot[p]
-            if p not in node:
-                node[p] = thaw(robot) if not isinstance(robot, dict) else {}
-            node = node[p]
-        node[path[-1]] = value
-        return
-    for p in path[:-1]:
-        data = data[p]
-    data[path[-1]] = value
-
-
-def thaw(obj):
-    """model_dump output with tuples turned into lists, so fields can be set in place."""
-    if isinstance(obj, dict):
-        return {k: thaw(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [thaw(v) for v in obj]
-    return obj
-
-
-_UNION_FIELDS = ("controller", "wind", "reference", "allocation")
-_TAGS = ("grid", "uniform", "normal", "scale")
-
-
-#: Pydantic's names for the members of a plain union (``Union[Real, str]``) in an error's location.
-_MEMBER_TAGS = ("str", "int", "float", "bool")
-
-
-def format_validation_error(error, source=""):
-    """One line per problem: ``source: field.path: reason``."""
-    items = _one_member_per_field(error.errors())
-    # a list too short "after validation" because its items failed: the items' errors say it
-    deeper = [tuple(i["loc"]) for i in items]
-    items = [i for i in items if not (i["type"] == "too_short" and any(
-        len(d) > len(i["loc"]) and d[:len(i["loc"])] == tuple(i["loc"]) for d in deeper))]
-    lines = []
-    for item in items:
-        loc = [p for p in item["loc"] if not str(p).startswith("function-")]
-        loc = [p for p in loc if p not in _MEMBER_TAGS]  # a union member's name ('str'): not a field
-        # Drop the tags pydantic adds for the member of a tagged union ('controller.bstsmc.rho1').
-        loc = [p for i, p in enumerate(loc) if not (i > 0 and loc[i - 1] in _UNION_FIELDS and isinstance(p, str))]
-        # ... and those of a campaign's [[vary]] entry ('vary.0.uniform.low')
-        loc = [p for i, p in enumerate(loc) if not (i > 1 and loc[0] == "vary" and p in _TAGS
-                                                    and isinstance(loc[i - 1], int))]
-        loc = [p for p in loc if not (isinstance(p, str) and p.startswith("tuple["))]
-        kind, msg = item["type"], item["msg"]
-        if kind in ("extra_forbidden", "unexpected_keyword_argument"):
-            msg = "unknown key"
-        elif kind == "union_tag_invalid":
-            msg = f"unknown kind {item['ctx']['tag']!r}; expected one of {item['ctx']['expected_tags']}"
-            loc = loc[:-1] if loc and loc[-1] == item["ctx"]["tag"] else loc
-        elif kind == "missing" and loc and isinstance(loc[-1], int):
-            msg = f"too few values (no item {loc[-1]})"
-            loc = loc[:-1]
-        elif msg.startswith("Value error, "):
-            msg = msg[len("Value error, "):]
-        elif kind in ("tuple_type", "list_type"):
-            msg = "must be a list"
-        elif kind in ("model_type", "dict_type", "model_attributes_type"):
-            msg = "must be a table (a [section] or { key = value, ... })"
-        elif msg.startswith("Input should be "):
-            msg = "must be " + msg[len("Input should be "):]
-        where = ".".join(str(p) for p in loc)
-        # a whole-section check names its own field ('azimuth: need at least 3 rotors'): one dotted path
-        named = re.match(r"([A-Za-z_]\w*(?:\.\w+)*): (.*)", msg, re.DOTALL)
-        if named and kind == "value_error":
-            where, msg = ".".join(filter(None, (where, named.group(1)))), named.group(2)
-        line = f"{where}: {msg}" if where else msg
-        if msg.startswith("too few values") and any(seen.startswith(f"{where}: too few values") for seen in lines):
-            continue  # one line for a list that is short by several items
-        same = next((i for i, seen in enumerate(lines) if seen.startswith(f"{where}: must be a valid ")), None)
-        if same is not None and msg.startswith("must be a valid "):  # one line for a union's members
-            lines[same] += " or " + msg[len("must be "):]
-            continue
-        if line not in lines:
-            lines.append(line)
-    prefix = f"{source}: " if source else ""
-    return "\n".join(prefix + line for line in lines)
-
-
-def _one_member_per_field(items):
-    """Pydantic's errors, keeping for a field that takes a number or a list (a gain: a scalar or 8
-    values) only the errors of the form the input has: a list's problems for a list, a number's for
-    anything else (not both, each contradicting the other)."""
-    def split(item):
-        loc = list(item["loc"])
-        for i, p in enumerate(loc):
-            if isinstance(p, str) and p.startswith("tuple["):
-                return tuple(loc[:i]), "list"
-        return tuple(loc), "other"
-
-    members = {}
-    for item in items:
-        root, member = split(item)
-        members.setdefault(root, set()).add(member)
-    kept = []
-    for item in items:
-        root, member = split(item)
-        scalar_root = tuple(p for p in root if not (isinstance(p, str) and p.startswith("function-")))
-        both = {m for r, ms in members.items() if tuple(p for p in r if not (isinstance(p, str)
-                and p.startswith("function-"))) == scalar_root for m in ms}
-        if both == {"list", "other"}:
-            is_list = isinstance(item.get("input"), (list, tuple)) if member == "other" else None
-            if member == "other" and is_list:
-                continue  # the input is a list: its items' errors say what is wrong
-            if member == "list" and any(split(o)[1] == "other" and not isinstance(o.get("input"), (list, tuple))
-                                        and tuple(p for p in split(o)[0] if not (isinstance(p, str) and
-                                                  p.startswith("function-"))) == scalar_root for o in items):
-                continue  # the input is a number: "must be a list" says nothing of it
-        kept.append(item)
-    return kept
-
-
 def scenario_from_dict(data, source=""):
     """Validate a mapping into a :class:`Scenario`; raise :class:`ConfigError` naming each bad field."""
     try:
@@ -527,129 +412,3 @@ def scenario_from_dict(data, source=""):
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc, source)) from None
 
-
-#: The largest TOML file read (bytes): a scenario, campaign or controller file is a few kB.
-MAX_TOML_BYTES = 16 * 2**20
-
-
-def read_toml(path, what="scenario"):
-    """The mapping in a TOML file; a :class:`ConfigError` names the file if it cannot be read or parsed."""
-    import tomllib
-    from pathlib import Path
-
-    import stat
-
-    try:
-        info = Path(path).stat()
-        # a FIFO, a device (/dev/zero) or a huge file would be read forever or into all of memory
-        if not stat.S_ISREG(info.st_mode):
-            raise ConfigError(f"{path}: not a regular file (a {what} file must be one)")
-        if info.st_size > MAX_TOML_BYTES:
-            raise ConfigError(f"{path}: {info.st_size} bytes, more than a {what} file can be "
-                              f"({MAX_TOML_BYTES // 2**20} MiB)")
-        text = Path(path).read_text(encoding="utf-8-sig")  # a byte-order mark, as some editors write, is no error
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the {what} file ({exc.strerror or exc})") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not a text (UTF-8) {what} file (byte {exc.start} cannot be decoded)") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
-    except RecursionError:  # tomllib recurses once per level of nested arrays or tables
-        raise ConfigError(f"{path}: not a {what} file (its arrays or tables nest too deeply to read)") from None
-
-
-#: The scenario fields that name files: (section, key, whether the value is "module.py:function").
-#: The one list every place that must know a scenario's files reads (resolving them against the
-#: scenario file's folder, a campaign's hash of what its runs read).
-FILE_FIELDS = (("wind", "file", False), ("controller", "law", True))
-
-
-def files_named(data):
-    """The files a scenario mapping names, as ``[(section, key, path)]`` (:data:`FILE_FIELDS`; a law given
-    as "package.module:function" names no file)."""
-    out = []
-    for section, key, module in FILE_FIELDS:
-        fields = data.get(section)
-        value = fields.get(key) if isinstance(fields, dict) else None
-        if not isinstance(value, str):
-            continue
-        if module:
-            if ".py:" not in value:
-                continue
-            value = value.rsplit(":", 1)[0]
-        out.append((section, key, value))
-    return out
-
-
-def resolve_paths(data, base_dir):
-    """The files a scenario mapping names (:data:`FILE_FIELDS`), relative to ``base_dir``.
-
-    A relative path is made absolute from ``base_dir``, the scenario file's folder, whatever the
-    working folder holds: a file of the same name there must not be read instead.
-    """
-    from pathlib import Path
-
-    data = dict(data)
-    for section, key, path in files_named(data):
-        if Path(path).is_absolute():
-            continue
-        where = str(Path(base_dir) / path)
-        value = data[section][key]
-        data[section] = {**data[section], key: where + value[len(path):]}  # keeps a law's ":function"
-    return data
-
-
-def load_scenario(path):
-    """Read and validate a TOML scenario file (files it names are read from its folder: :func:`resolve_paths`)."""
-    from pathlib import Path
-
-    scenario = scenario_from_dict(resolve_paths(read_toml(path), Path(path).resolve().parent), str(path))
-    check_files(scenario, str(path))
-    return scenario
-
-
-def check_files(scenario, source=""):
-    """Read the files a scenario names now (a CSV wind, a compiled law's module), so that a bad one is refused before any run,
-    as bad input naming ``source`` and the field, not later as a failed run."""
-    if getattr(scenario.wind, "kind", None) == "csv":
-        from .wind.tabulated import TabulatedWind
-
-        try:
-            TabulatedWind.from_config(scenario.wind)
-        except ValueError as exc:
-            raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
-    if getattr(scenario.controller, "kind", None) == "compiled":  # a law that does not import or compile
-        from .control.userlaw import load_law
-
-        from .kernel import CONTROLLER_SIGNATURE, first_class
-
-        try:
-            first_class(load_law(scenario.controller.law), CONTROLLER_SIGNATURE)
-        except (ValueError, TypeError) as exc:
-            text = str(exc) if str(exc).startswith("controller.law") else f"controller.law: {exc}"
-            raise ConfigError(f"{source}: {text}" if source else text) from None
-
-
-def _drop_none(obj):
-    """TOML has no null: unset optional fields (None) are left out, and read back as their default."""
-    if isinstance(obj, dict):
-        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
-    if isinstance(obj, list):
-        return [_drop_none(v) for v in obj]
-    return obj
-
-
-def scenario_to_toml(scenario):
-    """The scenario as TOML text (every set field written out, defaults included)."""
-    import tomli_w
-
-    return tomli_w.dumps(_drop_none(scenario.model_dump(mode="json")))
-
-
-def save_scenario(scenario, path):
-    """Write the scenario to a TOML file that :func:`load_scenario` reads back equal."""
-    from pathlib import Path
-
-    Path(path).write_text(scenario_to_toml(scenario))

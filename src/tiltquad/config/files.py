@@ -1,0 +1,135 @@
+"""Scenario files: read (a TOML file, checked before it is read), the fields that name other files
+(resolved beside the scenario file, checked by kind), load and save."""
+
+from pathlib import Path
+
+from ..errors import ConfigError
+from .schema import Scenario, scenario_from_dict
+
+
+#: The largest TOML file read (bytes): a scenario, campaign or controller file is a few kB.
+MAX_TOML_BYTES = 16 * 2**20
+
+
+def read_toml(path, what="scenario"):
+    """The mapping in a TOML file; a :class:`ConfigError` names the file if it cannot be read or parsed."""
+    import tomllib
+    from pathlib import Path
+
+    import stat
+
+    try:
+        info = Path(path).stat()
+        # a FIFO, a device (/dev/zero) or a huge file would be read forever or into all of memory
+        if not stat.S_ISREG(info.st_mode):
+            raise ConfigError(f"{path}: not a regular file (a {what} file must be one)")
+        if info.st_size > MAX_TOML_BYTES:
+            raise ConfigError(f"{path}: {info.st_size} bytes, more than a {what} file can be "
+                              f"({MAX_TOML_BYTES // 2**20} MiB)")
+        text = Path(path).read_text(encoding="utf-8-sig")  # a byte-order mark, as some editors write, is no error
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read the {what} file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not a text (UTF-8) {what} file (byte {exc.start} cannot be decoded)") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    except RecursionError:  # tomllib recurses once per level of nested arrays or tables
+        raise ConfigError(f"{path}: not a {what} file (its arrays or tables nest too deeply to read)") from None
+
+
+#: The scenario fields that name files: (section, key, whether the value is "module.py:function").
+#: The one list every place that must know a scenario's files reads (resolving them against the
+#: scenario file's folder, a campaign's hash of what its runs read).
+FILE_FIELDS = (("wind", "file", False), ("controller", "law", True))
+
+
+def files_named(data):
+    """The files a scenario mapping names, as ``[(section, key, path)]`` (:data:`FILE_FIELDS`; a law given
+    as "package.module:function" names no file)."""
+    out = []
+    for section, key, module in FILE_FIELDS:
+        fields = data.get(section)
+        value = fields.get(key) if isinstance(fields, dict) else None
+        if not isinstance(value, str):
+            continue
+        if module:
+            if ".py:" not in value:
+                continue
+            value = value.rsplit(":", 1)[0]
+        out.append((section, key, value))
+    return out
+
+
+def resolve_paths(data, base_dir):
+    """The files a scenario mapping names (:data:`FILE_FIELDS`), relative to ``base_dir``.
+
+    A relative path is made absolute from ``base_dir``, the scenario file's folder, whatever the
+    working folder holds: a file of the same name there must not be read instead.
+    """
+    from pathlib import Path
+
+    data = dict(data)
+    for section, key, path in files_named(data):
+        if Path(path).is_absolute():
+            continue
+        where = str(Path(base_dir) / path)
+        value = data[section][key]
+        data[section] = {**data[section], key: where + value[len(path):]}  # keeps a law's ":function"
+    return data
+
+
+def load_scenario(path):
+    """Read and validate a TOML scenario file (files it names are read from its folder: :func:`resolve_paths`)."""
+    from pathlib import Path
+
+    scenario = scenario_from_dict(resolve_paths(read_toml(path), Path(path).resolve().parent), str(path))
+    check_files(scenario, str(path))
+    return scenario
+
+
+def check_files(scenario, source=""):
+    """Read the files a scenario names now (a CSV wind, a compiled law's module), so that a bad one is refused before any run,
+    as bad input naming ``source`` and the field, not later as a failed run."""
+    if getattr(scenario.wind, "kind", None) == "csv":
+        from ..wind.tabulated import TabulatedWind
+
+        try:
+            TabulatedWind.from_config(scenario.wind)
+        except ValueError as exc:
+            raise ConfigError(f"{source}: {exc}" if source else str(exc)) from None
+    if getattr(scenario.controller, "kind", None) == "compiled":  # a law that does not import or compile
+        from ..control.userlaw import load_law
+
+        from ..kernel import CONTROLLER_SIGNATURE, first_class
+
+        try:
+            first_class(load_law(scenario.controller.law), CONTROLLER_SIGNATURE)
+        except (ValueError, TypeError) as exc:
+            text = str(exc) if str(exc).startswith("controller.law") else f"controller.law: {exc}"
+            raise ConfigError(f"{source}: {text}" if source else text) from None
+
+
+def _drop_none(obj):
+    """TOML has no null: unset optional fields (None) are left out, and read back as their default."""
+    if isinstance(obj, dict):
+        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, list):
+        return [_drop_none(v) for v in obj]
+    return obj
+
+
+def scenario_to_toml(scenario):
+    """The scenario as TOML text (every set field written out, defaults included)."""
+    import tomli_w
+
+    return tomli_w.dumps(_drop_none(scenario.model_dump(mode="json")))
+
+
+def save_scenario(scenario, path):
+    """Write the scenario to a TOML file that :func:`load_scenario` reads back equal."""
+    from pathlib import Path
+
+    Path(path).write_text(scenario_to_toml(scenario))
+
