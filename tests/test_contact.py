@@ -351,10 +351,15 @@ def test_a_part_but_the_tool_behind_a_surface_is_a_crash():
 def test_a_stiffness_the_step_cannot_integrate_is_refused_with_the_steps_it_needs():
     import re
 
+    from tiltquad.config import preflight
+
+    stiff = _push(**{"contact.surfaces.0.stiffness": 1e8})  # the schema takes it: the step is physics
     with pytest.raises(ConfigError, match=r"contact.surfaces.0: stiffness 1e\+08 N/m.*integrator.substeps >= \d+") as info:
-        _push(**{"contact.surfaces.0.stiffness": 1e8})
+        preflight(stiff)
+    with pytest.raises(ConfigError, match=r"contact.surfaces.0: stiffness 1e\+08"):
+        run_scenario(stiff)  # every run is checked before it starts
     need = int(re.search(r"substeps >= (\d+)", str(info.value)).group(1))
-    assert _push(**{"contact.surfaces.0.stiffness": 1e8, "integrator.substeps": need}).integrator.substeps == need
+    assert preflight(stiff.with_changes({"integrator.substeps": need})).integrator.substeps == need
 
 
 @pytest.mark.parametrize("change, field", [

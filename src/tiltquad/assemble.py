@@ -149,10 +149,14 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
 def simulation_arguments(scenario, *, reference=None, controller=None, rng=None):
     """The arguments of :func:`tiltquad.sim.simulate` for a scenario (a dict; the parameters are
     :func:`run_scenario`'s): its plant, controller, reference, allocation and sensor built, the
-    generator seeded from the scenario's seed when none is given."""
+    generator seeded from the scenario's seed when none is given. The scenario is checked against
+    physics and this machine first (:func:`~tiltquad.config.preflight`): every run passes here."""
     import dataclasses
 
+    from .config import preflight
     from .dynamics import Dynamics
+
+    preflight(scenario, scenario.name)
     from .sensing import Sensor
     from .sim import Plant
 

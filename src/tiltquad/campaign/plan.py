@@ -146,13 +146,16 @@ class CampaignPlan:
             self.check_runs()
 
     def check_runs(self, start=0):
-        """Validate the scenario of every run from ``start`` on, and the files the grid names: a bad
+        """Validate the scenario of every run from ``start`` on (the schema and the preflight of
+        :mod:`tiltquad.config.preflight`), and the files the grid names: a bad
         combination is refused before any run starts. A campaign folder records the runs checked for
         its campaign (:func:`~tiltquad.campaign.runner.runs_checked`), so a resume checks only new ones."""
         spec = self.spec
         say = progress_line(f"checking the {spec.runs - start} runs of {spec.name}", spec.runs - start, every=20000)
+        from ..config import preflight
+
         for i in range(start, spec.runs):
-            self.scenario_of(i)
+            preflight(self.scenario_of(i), f"{self.source or spec.name} run {i}")
             say(i + 1 - start)
         self._check_grid_files()
         self.checked = spec.runs

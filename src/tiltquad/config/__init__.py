@@ -21,6 +21,7 @@ from .schema import (  # noqa: F401
     NO_PAYLOAD, NoWindConfig, PayloadConfig, ReferenceConfig, Scenario, scenario_from_dict, SensingConfig,
     SetpointConfig, SinusoidWindConfig, SMCConfig, SurfaceConfig, WaypointsConfig, WindConfig
 )
+from .preflight import preflight  # noqa: F401
 from .files import (  # noqa: F401
     check_files, FILE_FIELDS, files_named, load_scenario, MAX_TOML_BYTES, read_toml, resolve_paths, save_scenario,
     scenario_to_toml

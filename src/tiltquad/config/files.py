@@ -4,6 +4,7 @@
 from pathlib import Path
 
 from ..errors import ConfigError
+from .preflight import preflight
 from .schema import Scenario, scenario_from_dict
 
 
@@ -81,12 +82,13 @@ def resolve_paths(data, base_dir):
 
 
 def load_scenario(path):
-    """Read and validate a TOML scenario file (files it names are read from its folder: :func:`resolve_paths`)."""
+    """Read and validate a TOML scenario file (files it names are read from its folder: :func:`resolve_paths`),
+    and check it against physics and this machine (:func:`~tiltquad.config.preflight.preflight`)."""
     from pathlib import Path
 
     scenario = scenario_from_dict(resolve_paths(read_toml(path), Path(path).resolve().parent), str(path))
     check_files(scenario, str(path))
-    return scenario
+    return preflight(scenario, str(path))
 
 
 def check_files(scenario, source=""):

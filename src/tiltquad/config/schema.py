@@ -235,43 +235,6 @@ class Scenario(_Strict):
                 raise ValueError(f"rms_windows.{i}: [{a}, {b}) s ends after the run (duration {self.duration} s)")
         return self
 
-    @model_validator(mode="after")
-    def _contact_step(self):
-        for i, row, m_eff, f_n, need in contact_step_needs(self):
-            n = self.integrator.substeps
-            if need is None or need > n:
-                fix = (f"set integrator.substeps >= {need} or lower it" if need is not None
-                       else "lower it (no step count up to 1000 does)")
-                raise ValueError(
-                    f"contact.surfaces.{i}: stiffness {row[6]:g} N/m, dissipation {row[7]:g} s/m and friction "
-                    f"{row[8]:g} (slip speed {row[9]:g} m/s) need a plant step the {self.integrator.method} "
-                    f"integrator cannot take with {n} step(s) per {self.sample_time:g} s sample (the tool tip's "
-                    f"effective mass is {m_eff:.3g} kg, loads up to {f_n:.3g} N; docs/contact.md): {fix}")
-        return self
-
-    @model_validator(mode="after")
-    def _lag_step(self):
-        # A first-order lag of time constant tau integrated with a step h is stable for h < 2 tau (Euler,
-        # RK2; RK4 to 2.79 tau): a shorter lag made the integrator, not the vehicle, diverge.
-        n, h = self.integrator.substeps, self.sample_time / self.integrator.substeps
-        act = self.plant_robot.actuators
-        for name in ("motor_time_constant", "servo_time_constant", "joint_time_constant"):
-            tau = getattr(act, name)
-            if tau > 0 and h >= 1.9 * tau:
-                need = int(np.ceil(self.sample_time / (1.9 * tau) * (1 + 1e-12)))
-                where = "plant.actuators" if getattr(self.robot.actuators, name) != tau else "robot.actuators"
-                fix = f"set integrator.substeps >= {need}" if need <= 1000 else "lengthen it or shorten sample_time"
-                raise ValueError(f"{where}.{name}: {tau:g} s is too short for the plant's step of {h:g} s "
-                                 f"({n} per {self.sample_time:g} s sample; a lag needs a step under 1.9 times it): {fix}")
-        return self
-
-    @model_validator(mode="after")
-    def _fits_in_memory(self):
-        from ..sim.result import check_fits
-
-        check_fits(self.samples, self.robot.rotors.count, self.sample_time)
-        return self
-
     def with_changes(self, changes=None, /, **fields):
         """A new scenario with some fields changed, validated as a scenario file is.
 
@@ -346,16 +309,21 @@ def contact_step_needs(scenario, contact=None):
     effective mass (kg), the load assumed (N), the plant steps per sample it needs (None: no count up
     to 1000 does))`` with the scenario's integrator and sample time (docs/contact.md)."""
     contact = scenario.contact if contact is None else contact
+    return contact_step_needs_of(scenario.plant_robot, tuple(scenario.initial.xi), scenario.integrator.method,
+                                 scenario.sample_time, contact)
+
+
+def contact_step_needs_of(robot, xi, method, sample_time, contact):
+    """:func:`contact_step_needs` of a robot at the pose ``xi`` (8,), an integrator method and a sample time (s)."""
     if not contact.surfaces:
         return []
     from ..contact import CHECK_FORCE_WEIGHTS, substeps_needed
     from ..sim.integrators import get_tableau
 
-    tableau = get_tableau(scenario.integrator.method)
-    robot = scenario.plant_robot
-    m_eff = _effective_mass(robot, tuple(scenario.initial.xi))
+    tableau = get_tableau(method)
+    m_eff = _effective_mass(robot, tuple(xi))
     f_n = CHECK_FORCE_WEIGHTS * robot.total_mass * robot.gravity
-    return [(i, row, m_eff, f_n, substeps_needed(tableau, scenario.sample_time, row, m_eff, f_n))
+    return [(i, row, m_eff, f_n, substeps_needed(tableau, sample_time, row, m_eff, f_n))
             for i, row in enumerate(contact.packed())]
 
 
