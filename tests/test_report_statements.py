@@ -11,9 +11,10 @@ pytestmark = pytest.mark.xdist_group("study")
 
 
 def _report(doc, tmp_path):
-    from tiltquad.report.document import _markdown, _sections
+    from tiltquad.report.document import _sections
+    from tiltquad.report.render import markdown
 
-    return _markdown("report", _sections(doc, {}, tmp_path))
+    return markdown("report", _sections(doc, {}, tmp_path))
 
 
 def test_the_paper_set_s_report_states_what_its_results_show(study):
