@@ -18,7 +18,8 @@ import tomli_w
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from tiltquad import campaigns, scenarios
+from tiltquad import scenarios
+from tiltquad.campaign import shipped as campaigns
 from tiltquad.cli import main
 
 FUZZ = settings(max_examples=60, deadline=None, derandomize=True, database=None,

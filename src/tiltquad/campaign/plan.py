@@ -292,7 +292,7 @@ def load_campaign(path, runs=None, check=True):
 
     ``check=False`` leaves the runs' scenarios to :meth:`CampaignPlan.check_runs` (the file, its
     fields and its base are checked either way)."""
-    from .. import campaigns
+    from . import shipped as campaigns
 
     p = Path(path)
     origin = str(path)

@@ -31,7 +31,7 @@ class _dask:
 
 
 def cmd_campaign(args):
-    from .. import campaigns
+    from ..campaign import shipped as campaigns
 
     if args.target == "list":
         import tomllib
