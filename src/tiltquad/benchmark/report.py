@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..report.document import _html, _markdown
+from ..report.render import html_page, markdown
 from ..report.figures import _plt
 from ..report.tables import Section, Table
 from .tasks import Outcome
@@ -182,6 +182,6 @@ def write_benchmark_report(out, plan, summary, rows):
                                                 for name, t in plan.suite.tiers.items() if name in summary["tiers"]])])
     sections = [intro, ranked, figs, bad, tiers]
     title = f"tiltquad benchmark {summary['suite']}"
-    (out / "benchmark.md").write_text(_markdown(title, sections).replace("](figures/", f"]({FIGURES}/"))
-    (out / "benchmark.html").write_text(_html(title, sections).replace("src=\"figures/", f"src=\"{FIGURES}/"))
+    (out / "benchmark.md").write_text(markdown(title, sections).replace("](figures/", f"]({FIGURES}/"))
+    (out / "benchmark.html").write_text(html_page(title, sections).replace("src=\"figures/", f"src=\"{FIGURES}/"))
     return out / "benchmark.html"

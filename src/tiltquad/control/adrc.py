@@ -46,7 +46,7 @@ from ..kernel import controller_law
 from ..layout import layout
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, NonNegativeReal, PositiveReal
-from .base import CompiledController, _Strict, gain_vector
+from .base import CompiledController, _Strict, per_coordinate
 
 #: The law's parameters per coordinate: kp (1/s^2), kd (1/s), the observer's bandwidth omega_o (rad/s), the
 #: actuators' one-sample lag factor beta = 1 - exp(-T/tau); then a_max (m/s^2) and v_max (m/s).
@@ -207,29 +207,18 @@ class ADRCController(CompiledController):
         a_max: Union[Literal["auto"], NonNegativeReal] = "auto"
         v_max: Union[Literal["auto"], NonNegativeReal] = "auto"
 
-    def __init__(self, model, kp="auto", kd="auto", observer_bandwidth="auto", time_constant="auto",
-                 a_max="auto", v_max="auto"):
-        for name, value in (("kp", kp), ("kd", kd), ("observer_bandwidth", observer_bandwidth),
-                            ("time_constant", time_constant), ("a_max", a_max), ("v_max", v_max)):
-            if isinstance(value, str) and value != "auto":
-                raise ValueError(f"controller.{name}: a number, 8 numbers or 'auto', got {value!r}")
+    def __init__(self, model, **gains):
+        c = self.configured(gains)
         self.ideal = ideal_actuators(model)  # what "auto" reads
-        # the gains given, checked once (None: "auto", resolved at every reset: the ideal ones read T)
-        self._given = tuple(None if isinstance(value, str) else gain_vector(value, f"controller.{name}")
-                            for name, value in (("kp", kp), ("kd", kd), ("observer_bandwidth", observer_bandwidth)))
-        if isinstance(a_max, str):
-            a_max = 0.0 if self.ideal else DEFAULT_A_MAX
-        if isinstance(v_max, str):
-            v_max = 0.0 if self.ideal else DEFAULT_V_MAX
-        if isinstance(time_constant, str):
+        # the gains given (None: "auto", resolved at every reset: the ideal ones read T)
+        self._given = tuple(None if isinstance(value, str) else per_coordinate(value)
+                            for value in (c.kp, c.kd, c.observer_bandwidth))
+        a_max = (0.0 if self.ideal else DEFAULT_A_MAX) if isinstance(c.a_max, str) else c.a_max
+        v_max = (0.0 if self.ideal else DEFAULT_V_MAX) if isinstance(c.v_max, str) else c.v_max
+        if isinstance(c.time_constant, str):
             tau = lag_time_constants(model.robot.actuators)
         else:
-            tau = np.broadcast_to(np.asarray(time_constant, dtype=float), (8,)).copy()
-        if not (np.all(np.isfinite(tau)) and np.all(tau >= 0)):
-            raise ValueError(f"controller.time_constant: must be finite and >= 0, got {tau.tolist()}")
-        for name, value in (("a_max", a_max), ("v_max", v_max)):
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"controller.{name}: must be finite and >= 0, got {value}")
+            tau = per_coordinate(c.time_constant)
         self.time_constant = tau
         self.a_max, self.v_max = float(a_max), float(v_max)
         super().__init__(model, params=self._params(1e-3), state=np.zeros(STATE.size))

@@ -8,7 +8,7 @@ from ..dynamics import inverse_dynamics_into
 from ..kernel import controller_law
 from ..layout import layout
 from ..numbers import Gain
-from .base import CompiledController, _Strict, gain_vector
+from .base import CompiledController, _Strict, per_coordinate
 
 #: The law's parameters: K1, K2 (1/s) per coordinate.
 PARAMS = layout("BacksteppingParams", k1=8, k2=8)
@@ -50,7 +50,7 @@ class BacksteppingController(CompiledController):
         k1: Gain = 8.0
         k2: Gain = 2.0
 
-    def __init__(self, model, k1=8.0, k2=2.0):
-        self.k1 = gain_vector(k1, "controller.k1")
-        self.k2 = gain_vector(k2, "controller.k2")
+    def __init__(self, model, **gains):
+        c = self.configured(gains)
+        self.k1, self.k2 = per_coordinate(c.k1), per_coordinate(c.k2)
         super().__init__(model, params=PARAMS.pack(k1=self.k1, k2=self.k2))

@@ -150,6 +150,22 @@ class CompiledController(Controller):
     contact_at = -1
 
     @classmethod
+    def configured(cls, values):
+        """``cls.Config`` of these keyword values, the section's defaults for the rest: the one list of a
+        built-in law's gains, their units and their checks. ValueError naming ``controller.<field>``."""
+        from pydantic import ValidationError
+
+        from ..validation import format_validation_error
+
+        try:
+            return cls.Config(**values)
+        except ValidationError as exc:  # (a TypeError for a keyword the section lacks would say less)
+            lines = format_validation_error(exc).splitlines()
+            field = lines[0].split(":", 1)[0]  # one line: the first field's problems, each way it can be given
+            said = [line.split(": ", 1)[1] for line in lines if line.split(":", 1)[0] == field]
+            raise ValueError(f"controller.{field}: " + "; or ".join(said)) from None
+
+    @classmethod
     def from_config(cls, config, model, base_dir=None):
         """The controller of a scenario's ``[controller]`` section (``cls.Config``, checked): a built-in
         law's keyword arguments are its ``Config``'s fields, by name (``base_dir``: for a section that
@@ -194,13 +210,6 @@ class CompiledController(Controller):
         return ControlOutput(f_qm, s)
 
 
-def gain_vector(value, name):
-    """A diagonal gain as an array (8,) from a scalar or 8 values; raises ValueError naming ``name``."""
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        arr = np.full(8, float(arr))
-    if arr.shape != (8,):
-        raise ValueError(f"{name}: expected a scalar or 8 values, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise ValueError(f"{name}: gains must be finite and > 0, got {arr.tolist()}")
-    return arr
+def per_coordinate(value):
+    """A gain the section checked (a scalar or 8 values) as an array (8,), one value per coordinate."""
+    return np.array(np.broadcast_to(np.asarray(value, dtype=float), (8,)))

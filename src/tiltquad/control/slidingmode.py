@@ -8,7 +8,7 @@ from ..dynamics import inverse_dynamics_into
 from ..kernel import controller_law
 from ..layout import layout
 from ..numbers import Gain, NonNegativeReal
-from .base import CompiledController, _Strict, gain_vector
+from .base import CompiledController, _Strict, per_coordinate
 
 #: The law's parameters: K1 (1/s) and K (m/s^2, rad/s^2) per coordinate, the boundary layer phi.
 PARAMS = layout("SlidingModeParams", k1=8, k=8, boundary_layer=1)
@@ -61,10 +61,8 @@ class SlidingModeController(CompiledController):
         k: Gain = 5.0
         boundary_layer: NonNegativeReal = 0.0
 
-    def __init__(self, model, k1=8.0, k=5.0, boundary_layer=0.0):
-        self.k1 = gain_vector(k1, "controller.k1")
-        self.k = gain_vector(k, "controller.k")
-        if not (np.isfinite(boundary_layer) and boundary_layer >= 0):
-            raise ValueError(f"controller.boundary_layer: must be finite and >= 0, got {boundary_layer}")
-        self.boundary_layer = float(boundary_layer)
+    def __init__(self, model, **gains):
+        c = self.configured(gains)
+        self.k1, self.k = per_coordinate(c.k1), per_coordinate(c.k)
+        self.boundary_layer = float(c.boundary_layer)
         super().__init__(model, params=PARAMS.pack(k1=self.k1, k=self.k, boundary_layer=self.boundary_layer))

@@ -37,7 +37,7 @@ from ..kernel import controller_law, kernel
 from ..layout import layout
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, PositiveReal
-from .base import CompiledController, _Strict, gain_vector
+from .base import CompiledController, _Strict, per_coordinate
 
 #: Codes of the variants in the law's parameters.
 DISCRETIZATIONS = {"explicit": 0, "implicit": 1}
@@ -171,19 +171,13 @@ class SuperTwistingController(CompiledController):
         discretization: Literal["explicit", "implicit"] = "explicit"
         anti_windup: Literal["none", "conditioned", "clamp"] = "none"
 
-    def __init__(self, model, k1=8.0, rho1=14.5, rho2=100.0, discretization="explicit", anti_windup="none"):
-        self.k1 = gain_vector(k1, "controller.k1")
-        for name, value in (("rho1", rho1), ("rho2", rho2)):
-            if not (np.isfinite(value) and value > 0):
-                raise ValueError(f"controller.{name}: must be finite and > 0, got {value}")
-        if discretization not in DISCRETIZATIONS:
-            raise ValueError(f"controller.discretization: one of {list(DISCRETIZATIONS)}, got {discretization!r}")
-        if anti_windup not in ANTI_WINDUPS:
-            raise ValueError(f"controller.anti_windup: one of {list(ANTI_WINDUPS)}, got {anti_windup!r}")
-        self.rho1, self.rho2 = float(rho1), float(rho2)
-        self.discretization, self.anti_windup = discretization, anti_windup
-        params = PARAMS.pack(k1=self.k1, rho1=self.rho1, rho2=self.rho2,
-                             discretization=DISCRETIZATIONS[discretization], anti_windup=ANTI_WINDUPS[anti_windup])
+    def __init__(self, model, **gains):
+        c = self.configured(gains)
+        self.k1 = per_coordinate(c.k1)
+        self.rho1, self.rho2 = float(c.rho1), float(c.rho2)
+        self.discretization, self.anti_windup = c.discretization, c.anti_windup
+        params = PARAMS.pack(k1=self.k1, rho1=self.rho1, rho2=self.rho2, discretization=DISCRETIZATIONS[c.discretization],
+                             anti_windup=ANTI_WINDUPS[c.anti_windup])
         super().__init__(model, params=params, state=np.zeros(STATE.size))
 
     @property

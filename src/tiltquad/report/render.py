@@ -1,5 +1,6 @@
-"""The study report's sections (:class:`~tiltquad.report.tables.Section`) as its two files: Markdown
-(``report.md``) and one HTML page with its contents and figures (``report.html``)."""
+"""A report's sections (:class:`~tiltquad.report.tables.Section`) as its two files: Markdown and one
+HTML page with its contents and figures (the study's ``report.md`` and ``report.html``, the
+benchmark's ``benchmark.md`` and ``benchmark.html``)."""
 
 import html
 
