@@ -309,3 +309,27 @@ def test_promise_nothing_lost_a_single_file_that_cannot_be_written_is_saved_in_a
     saved = Path(err[0].split("saved ")[-1].split(";")[0].split()[0].rstrip(",."))
     assert saved.name == "robot.urdf" and saved.exists() and "<robot" in saved.read_text()  # named, and whole
 
+
+
+def test_promise_nothing_lost_a_campaign_into_a_full_disk_says_where_it_could_not_write(tmp_path, monkeypatch, capsys):
+    """Issue 22: on a disk full from the start a campaign said "the files it saved are where it said" and
+    had saved nothing: it now names the folder and says that no run was started."""
+    import errno
+    from pathlib import Path
+
+    from tiltquad.campaign.runner import CHECKED
+
+    camp, _ = _campaign(tmp_path, runs=2)
+    real = Path.write_text
+
+    def full(self, *args, **kwargs):
+        if self.name == CHECKED:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "write_text", full)
+    out = tmp_path / "o"
+    assert main(["campaign", str(camp), "--out", str(out), "--jobs", "1"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(out) in err[0] and "No space left on device" in err[0], err
+    assert "no run was started" in err[0] and not (out / "rows.jsonl").exists()

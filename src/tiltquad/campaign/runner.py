@@ -405,18 +405,24 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
     with FolderLock(out):
         if getattr(plan, "checked", plan.n_runs) < plan.n_runs:  # before the folder records anything
             plan.check_runs(runs_checked(out, plan))
-        _check_identity(out, ident, force_new)
-        if hasattr(plan, "checked"):  # a resume of this campaign need not check these runs again
-            (out / CHECKED).write_text(json.dumps({"key": _checked_key(ident), "runs": plan.checked}))
-        if plan.origin:
-            (out / "source.json").write_text(json.dumps({"campaign": plan.origin}))
+        try:  # the folder's records before any run: a full disk is said here, naming the folder
+            _check_identity(out, ident, force_new)
+            if hasattr(plan, "checked"):  # a resume of this campaign need not check these runs again
+                (out / CHECKED).write_text(json.dumps({"key": _checked_key(ident), "runs": plan.checked}))
+            if plan.origin:
+                (out / "source.json").write_text(json.dumps({"campaign": plan.origin}))
+            series_dir = None
+            if plan.keep_series:
+                series_dir = out / "series"
+                series_dir.mkdir(exist_ok=True)
+        except OSError as exc:
+            if isinstance(exc, OutputError) or exc.errno not in (errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EROFS):
+                raise
+            raise OutputError(f"could not write in {out} ({exc.strerror or exc}) before the first run: no run was "
+                              "started, nothing was lost; free space there, or give another --out") from None
         rows_path = out / "rows.jsonl"
         accept = getattr(plan, "accepts_row", None)
         rows = read_rows(rows_path, accept)
-        series_dir = None
-        if plan.keep_series:
-            series_dir = out / "series"
-            series_dir.mkdir(exist_ok=True)
         todo = [i for i in range(plan.n_runs) if i not in rows]
         tasks = (plan.task(i, series_dir if i in plan.keep_series else None) for i in todo)
         from ..progress import bar
