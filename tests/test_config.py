@@ -182,3 +182,17 @@ def test_a_scenario_file_that_is_no_regular_file_or_nests_too_deeply_is_refused_
         with pytest.raises(ConfigError) as err:
             load_scenario(path)
         assert said in str(err.value) and str(path) in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_field_a_union_takes_reads_as_one_line():
+    """A gain that may be "auto" or numbers gave two lines, the first naming pydantic's member
+    (controller.kp.literal['auto']: must be 'auto'); one line a field, in a file as in the constructor."""
+    from tiltquad.control import ADRCController
+    from tiltquad.dynamics import Dynamics
+
+    with pytest.raises(ConfigError) as err:
+        scenarios.load("paper-stabilization").with_changes(controller={"kind": "adrc", "kp": "x"})
+    lines = str(err.value).splitlines()
+    assert len(lines) == 1 and "controller.kp: must be 'auto'; or cannot read 'x' as a number" in lines[0], lines
+    with pytest.raises(ValueError, match=r"^controller\.kp: must be 'auto'; or cannot read 'x'"):
+        ADRCController(Dynamics(Robot()), kp="x")

@@ -61,6 +61,11 @@ def format_validation_error(error, source=""):
         if same is not None and msg.startswith("must be a valid "):  # one line for a union's members
             lines[same] += " or " + msg[len("must be "):]
             continue
+        # one line a field: a union's other members' reasons join it ("must be 'auto'; or must be ...")
+        first = next((i for i, seen in enumerate(lines) if where and seen.startswith(f"{where}: ")), None)
+        if first is not None and line not in lines:
+            lines[first] += "; or " + msg
+            continue
         if line not in lines:
             lines.append(line)
     prefix = f"{source}: " if source else ""

@@ -160,10 +160,7 @@ class CompiledController(Controller):
         try:
             return cls.Config(**values)
         except ValidationError as exc:  # (a TypeError for a keyword the section lacks would say less)
-            lines = format_validation_error(exc).splitlines()
-            field = lines[0].split(":", 1)[0]  # one line: the first field's problems, each way it can be given
-            said = [line.split(": ", 1)[1] for line in lines if line.split(":", 1)[0] == field]
-            raise ValueError(f"controller.{field}: " + "; or ".join(said)) from None
+            raise ValueError("controller." + format_validation_error(exc).splitlines()[0]) from None
 
     @classmethod
     def from_config(cls, config, model, base_dir=None):
