@@ -61,3 +61,8 @@ def test_a_batch_of_the_wrong_kind_or_with_a_bad_entry_is_refused_before_any_run
         run_batch([_scenarios()[0], None])
     with pytest.raises(ConfigError, match="no-such-scenario"):
         run_batch([_scenarios()[0], "no-such-scenario"])
+    from tiltquad import scenarios
+
+    stiff = scenarios.load("contact-push").with_changes({"contact.surfaces.0.stiffness": 1e8})  # the preflight's
+    with pytest.raises(ConfigError, match="contact.surfaces.0: stiffness"):
+        run_batch([_scenarios()[0], stiff])

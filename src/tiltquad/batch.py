@@ -58,7 +58,8 @@ def run_batch(scenarios, jobs=None, reference=None, keep_results=False):
     Parameters
     ----------
     scenarios : sequence of tiltquad.config.Scenario (or scenario files, or shipped scenarios' names)
-        Each is read and checked before any run: a bad one raises (TypeError, ConfigError) and nothing runs.
+        Each is read and checked (its schema and :func:`~tiltquad.config.preflight`) before any run: a bad
+        one raises (TypeError, ConfigError) and nothing runs.
     jobs : int, optional
         Worker processes (default: all cores); 1 runs in this process.
     reference : ReferenceTable, optional
@@ -72,7 +73,9 @@ def run_batch(scenarios, jobs=None, reference=None, keep_results=False):
     if isinstance(scenarios, (str, bytes)) or not hasattr(scenarios, "__iter__"):
         raise TypeError(f"scenarios: need a list of scenarios (or of files or names), got "
                         f"{type(scenarios).__name__} {scenarios!r:.60}; wrap one in a list")
-    scenarios = [as_scenario(sc) for sc in scenarios]  # every one refused or read before any run
+    from .config import preflight
+
+    scenarios = [preflight(as_scenario(sc)) for sc in scenarios]  # every one refused or read before any run
     if jobs is not None and int(jobs) < 1:
         raise ValueError(f"jobs: must be >= 1, got {jobs}")
     return run_all(_one, [(i, sc, reference, keep_results) for i, sc in enumerate(scenarios)], jobs=jobs)
