@@ -83,3 +83,12 @@ def test_promise_no_hang_a_csv_wind_that_is_a_fifo_is_refused(tmp_path, capsys):
     path = _scenario(tmp_path, wind={"kind": "csv", "file": "wind.csv"})
     assert "wind.file: " in refused(capsys, "run", path, "--out", tmp_path / "o")
 
+
+
+def test_promise_no_hang_a_local_dask_cluster_is_bounded_before_any_work(tmp_path, capsys):
+    """Issue 22: --dask-local 100000 started 100,000 worker processes and took the machine down (no output
+    for over a minute); it is refused at once, as --jobs is."""
+    for command in (["campaign", "bc-vs-bstsmc-wind", "--runs", "1"], ["benchmark", "--controller", "bc"]):
+        line = refused(capsys, *command, "--out", tmp_path / "o", "--dask-local", "100000")
+        assert "--dask-local: must be in 1 .." in line and "got 100000" in line
+        assert not (tmp_path / "o").exists()
