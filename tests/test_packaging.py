@@ -11,15 +11,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_the_wheel_holds_every_file_of_the_package_and_its_commands_run_from_it(tmp_path):
-    """What an install from the wheel needs, proved without a fresh venv or a cold compile: every
-    file of the package's source tree is in the wheel (so a run from it reads what a run from the
-    source reads), nothing else is, the console script is declared, and the commands that read
-    the package's data run from an install of the wheel alone (the dependencies are this venv's;
-    that they resolve from pyproject.toml is what the README's setup, run by CI, proves)."""
-    dist = tmp_path / "dist"
-    # built from a copy of the files git knows: a developer's build/ folder keeps files since renamed
-    source = tmp_path / "source"
+def _wheel(tmp_path):
+    """The project's wheel, built from a copy of the files git knows (a developer's build/ folder keeps
+    files since renamed, and setuptools would put them in)."""
+    dist, source = tmp_path / "dist", tmp_path / "source"
     for name in subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, capture_output=True,
                                text=True, check=True).stdout.split():
         if (ROOT / name).is_file():
@@ -28,6 +23,16 @@ def test_the_wheel_holds_every_file_of_the_package_and_its_commands_run_from_it(
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(dist), str(source)],
                    check=True, timeout=600)
     (wheel,) = dist.glob("tiltquad-*.whl")
+    return wheel
+
+
+def test_the_wheel_holds_every_file_of_the_package_and_its_commands_run_from_it(tmp_path):
+    """What an install from the wheel needs, proved without a fresh venv or a cold compile: every
+    file of the package's source tree is in the wheel (so a run from it reads what a run from the
+    source reads), nothing else is, the console script is declared, and the commands that read
+    the package's data run from an install of the wheel alone (the dependencies are this venv's;
+    that they resolve from pyproject.toml is what the README's setup, run by CI, proves)."""
+    wheel = _wheel(tmp_path)
     names = set(zipfile.ZipFile(wheel).namelist())
     tracked = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "src/tiltquad"], cwd=ROOT,
                              capture_output=True, text=True, check=True).stdout.split()
@@ -56,17 +61,7 @@ def test_the_wheel_holds_every_file_of_the_package_and_its_commands_run_from_it(
 
 @pytest.mark.slow
 def test_wheel_installs_into_a_fresh_venv_and_runs(tmp_path):
-    dist = tmp_path / "dist"
-    # built from a copy of the files git knows: a developer's build/ folder keeps files since renamed
-    source = tmp_path / "source"
-    for name in subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, capture_output=True,
-                               text=True, check=True).stdout.split():
-        if (ROOT / name).is_file():
-            (source / name).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(ROOT / name, source / name)
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(dist), str(source)],
-                   check=True, timeout=600)
-    (wheel,) = dist.glob("tiltquad-*.whl")
+    wheel = _wheel(tmp_path)
     names = zipfile.ZipFile(wheel).namelist()
     assert "tiltquad/scenarios/paper-stabilization.toml" in names and "tiltquad/scenarios/paper-tracking.toml" in names
     assert not any(n.startswith("tests/") for n in names)

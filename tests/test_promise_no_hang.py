@@ -27,7 +27,6 @@ def test_promise_no_hang_a_locked_folder_is_refused_at_once(tmp_path):
     assert not (out / ".lock").exists()
 
 
-
 def test_promise_no_hang_a_signal_whose_exception_was_dropped_still_stops_the_campaign():
     """CPython drops an exception raised while a finalizer runs; the campaign's flag survives it."""
     from tiltquad.campaign.runner import _Interrupts
@@ -46,7 +45,6 @@ def test_promise_no_hang_a_signal_whose_exception_was_dropped_still_stops_the_ca
     assert signal.getsignal(signal.SIGINT) == before
 
 
-
 @pytest.mark.parametrize("reply", [None, b"\xff" * 64 + b"garbage\r\n" * 8], ids=["silent", "garbage"])
 def test_promise_no_hang_a_server_that_is_not_a_dask_scheduler_is_refused_in_seconds(tmp_path, reply):
     camp, _ = _campaign(tmp_path, runs=2)
@@ -59,7 +57,6 @@ def test_promise_no_hang_a_server_that_is_not_a_dask_scheduler_is_refused_in_sec
     assert len(lines) == 1 and "--dask-scheduler" in lines[0] and f"127.0.0.1:{port}" in lines[0], out.stderr
     assert time.perf_counter() - start < 60
     assert not (tmp_path / "o").exists()  # refused before --out is made
-
 
 
 def test_promise_no_hang_animate_bounds_its_frames_before_any_work(tmp_path, capsys):
@@ -76,13 +73,11 @@ def test_promise_no_hang_animate_bounds_its_frames_before_any_work(tmp_path, cap
     assert time.perf_counter() - start < 30 and not (tmp_path / "a.gif").exists()
 
 
-
 def test_promise_no_hang_a_csv_wind_that_is_a_fifo_is_refused(tmp_path, capsys):
     fifo = tmp_path / "wind.csv"
     os.mkfifo(fifo)
     path = _scenario(tmp_path, wind={"kind": "csv", "file": "wind.csv"})
     assert "wind.file: " in refused(capsys, "run", path, "--out", tmp_path / "o")
-
 
 
 def test_promise_no_hang_a_local_dask_cluster_is_bounded_before_any_work(tmp_path, capsys):

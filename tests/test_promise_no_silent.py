@@ -25,7 +25,6 @@ def test_promise_no_silent_mix_resuming_after_the_base_changed(tmp_path, capsys)
     assert len(list(out.glob("rows.jsonl.old-*"))) == 1
 
 
-
 def test_promise_no_silent_mix_a_csv_the_base_reads_is_part_of_its_identity(tmp_path, capsys):
     (tmp_path / "w.csv").write_text("t,fx,fy,fz\n0,1,0,0\n2,0,0,0\n")
     base = _scenario(tmp_path, "base.toml", wind={"kind": "csv", "file": "w.csv"})
@@ -36,7 +35,6 @@ def test_promise_no_silent_mix_a_csv_the_base_reads_is_part_of_its_identity(tmp_
     capsys.readouterr()
     (tmp_path / "w.csv").write_text("t,fx,fy,fz\n0,2,0,0\n2,0,0,0\n")
     assert "changed" in refused(capsys, "campaign", camp, "--out", out, "--jobs", "1")
-
 
 
 def test_promise_no_silent_mix_a_second_writer_is_refused_at_once(tmp_path):
@@ -56,7 +54,6 @@ def test_promise_no_silent_mix_a_second_writer_is_refused_at_once(tmp_path):
         first.wait(timeout=60)
     ids = [json.loads(line)["run_id"] for line in (out / "rows.jsonl").read_text().splitlines()]
     assert len(ids) == len(set(ids))  # no run done twice
-
 
 
 def test_promise_no_silent_wrong_number_contact_is_measured_on_the_surface_touched():
@@ -79,7 +76,6 @@ def test_promise_no_silent_wrong_number_contact_is_measured_on_the_surface_touch
     assert m["normal"] == [0.0, 1.0, 0.0] and m["force_mean_n"] == pytest.approx(3.2)
 
 
-
 @pytest.mark.parametrize("normal", [[-1e200, 0.0, 0.0], [-1e-300, 0.0, 0.0], [-3e307, 0.0, 3e307]])
 def test_promise_no_silent_wrong_number_a_huge_or_tiny_normal_keeps_its_direction(normal):
     from tiltquad.contact import SurfaceConfig, pack_surfaces
@@ -96,7 +92,6 @@ def test_promise_no_silent_wrong_number_a_huge_or_tiny_normal_keeps_its_directio
         unit_vector([0.0, 0.0, 0.0])
 
 
-
 def test_promise_no_silent_wrong_number_rms_of_a_window_not_inside_the_run_is_refused():
     from tiltquad.metrics import rms
 
@@ -106,7 +101,6 @@ def test_promise_no_silent_wrong_number_rms_of_a_window_not_inside_the_run_is_re
     for a, b in ((11.0, 12.0), (5.0, 12.0), (-1.0, 2.0), (3.0, 3.0)):
         with pytest.raises(ValueError, match="not inside this run"):
             rms(t, e, a, b)
-
 
 
 def test_promise_no_silent_mix_a_law_s_helper_module_is_in_the_campaign_s_hash(tmp_path):
@@ -125,7 +119,6 @@ def test_promise_no_silent_mix_a_law_s_helper_module_is_in_the_campaign_s_hash(t
     before = plan.content_hash()
     (tmp_path / "helper.py").write_text("GAIN = 2.0\n")
     assert plan.content_hash() != before  # a resume is refused on a changed hash (tested with the CSV wind)
-
 
 
 def test_promise_no_silent_mix_files_a_grid_names_are_read_from_its_folder_hashed_and_checked(tmp_path, capsys,
@@ -148,7 +141,6 @@ def test_promise_no_silent_mix_files_a_grid_names_are_read_from_its_folder_hashe
     (folder / "b.csv").write_text("t,fx,fy,fz\n0,1,0,0\nnan,0,0,0\n")
     line = refused(capsys, "campaign", camp, "--out", tmp_path / "o2", "--jobs", "1")
     assert "run 1" in line and "wind.file" in line and not (tmp_path / "o2" / "rows.jsonl").exists()
-
 
 
 @pytest.mark.parametrize("backend", ["compiled", "python"])
@@ -184,7 +176,6 @@ def test_promise_no_silent_wrong_number_a_user_law_that_raises_or_writes_out_of_
     assert result.status == "control_failed" and "law raised an exception" in result.message
 
 
-
 def test_promise_no_silent_wrong_number_files_are_read_beside_the_scenario_not_in_the_working_folder(
         tmp_path, monkeypatch):
     from tiltquad.config import load_scenario
@@ -198,7 +189,6 @@ def test_promise_no_silent_wrong_number_files_are_read_beside_the_scenario_not_i
     assert load_scenario(path).wind.file == str(tmp_path / "there" / "w.csv")
 
 
-
 def test_promise_no_silent_wrong_number_a_campaign_kind_grid_keeps_the_values_varied_before_it(tmp_path):
     from tiltquad.campaign import load_campaign
 
@@ -207,7 +197,6 @@ def test_promise_no_silent_wrong_number_a_campaign_kind_grid_keeps_the_values_va
                     'values = [3.0]\n[[vary]]\nfield = "controller.kind"\nvalues = ["bstsmc"]\n')
     plan = load_campaign(path)
     assert plan.params_of(0)["controller.k1"] == 3.0 and plan.scenario_of(0).controller.k1 == 3.0
-
 
 
 @pytest.mark.parametrize("backend", ["compiled", "python"])
@@ -228,7 +217,6 @@ def test_promise_no_silent_wrong_number_a_law_that_writes_to_its_inputs_changes_
     assert clean.ok and writing.ok
     for name in clean.signals:
         assert np.array_equal(clean.signals[name], writing.signals[name], equal_nan=True), name
-
 
 
 def test_promise_no_silent_wrong_number_the_api_refuses_what_the_files_refuse():

@@ -20,7 +20,6 @@ def test_promise_nothing_lost_export_mat_keeps_runs_whose_files_share_a_name(tmp
     assert names == ["A_result", "B_result"]
 
 
-
 def test_promise_nothing_lost_matlab_names_never_collide():
     from tiltquad.export import _matlab_name
 
@@ -28,7 +27,6 @@ def test_promise_nothing_lost_matlab_names_never_collide():
     for name in ("a-b", "a_b", "a b", "1x", "x" * 80, "x" * 81):
         taken[_matlab_name(name, taken)] = name
     assert len(taken) == 6 and all(len(k) <= 63 and k[0].isalpha() for k in taken)
-
 
 
 def test_promise_nothing_lost_a_result_that_cannot_be_written_is_saved_elsewhere(tmp_path, capsys):
@@ -42,7 +40,6 @@ def test_promise_nothing_lost_a_result_that_cannot_be_written_is_saved_elsewhere
     from tiltquad.sim import load_result
 
     assert load_result(saved).ok and load_result(saved).samples == 201
-
 
 
 def test_promise_nothing_lost_on_a_full_disk(tmp_path, monkeypatch):
@@ -74,7 +71,6 @@ def test_promise_nothing_lost_on_a_full_disk(tmp_path, monkeypatch):
     assert not list(target.glob(".b.part-*"))  # no half-written temporary left behind
 
 
-
 def test_promise_nothing_lost_a_torn_last_row_is_cut_and_the_run_redone(tmp_path):
     from tiltquad.campaign import load_campaign, run_campaign
 
@@ -89,7 +85,6 @@ def test_promise_nothing_lost_a_torn_last_row_is_cut_and_the_run_redone(tmp_path
     assert again == whole
     ids = [json.loads(line)["run_id"] for line in rows.read_text().splitlines()]
     assert sorted(ids) == [0, 1, 2, 3]
-
 
 
 @pytest.mark.parametrize("sig, jobs", [(signal.SIGTERM, 2), (signal.SIGKILL, 2), (signal.SIGINT, 1), (signal.SIGTERM, 1)])
@@ -114,7 +109,6 @@ def test_promise_no_orphans_workers_die_with_the_campaign_and_no_run_is_lost(tmp
         import pyarrow.parquet as pq
 
         assert pq.read_table(out / "runs.parquet").num_rows == len(rows)
-
 
 
 def test_promise_nothing_lost_a_corrupt_row_mid_log_is_set_aside_and_the_rest_kept(tmp_path, capsys):
@@ -167,7 +161,6 @@ def test_promise_nothing_lost_a_corrupt_row_mid_log_is_set_aside_and_the_rest_ke
     assert sorted(json.loads(line)["run_id"] for line in rows.read_text().splitlines()) == [0, 1, 2, 3]
 
 
-
 def test_promise_nothing_lost_an_interrupted_run_keeps_its_samples_on_both_paths(monkeypatch):
     from tiltquad.control import BacksteppingController, Controller
     from tiltquad.dynamics import Dynamics
@@ -215,7 +208,6 @@ def test_promise_nothing_lost_an_interrupted_run_keeps_its_samples_on_both_paths
     assert result.meta["backend"] == "compiled"
 
 
-
 def test_promise_same_seed_same_result_the_compiled_loop_s_slices_do_not_change_a_run(monkeypatch):
     """Where the compiled loop's slices fall (sized by wall time, so by the machine's load) changes
     no bit of a run: contact, lags, sensing noise and delay, a payload, a force loop and Dryden wind."""
@@ -235,7 +227,6 @@ def test_promise_same_seed_same_result_the_compiled_loop_s_slices_do_not_change_
     assert a.status == b.status and a.samples == b.samples == 1501
     for name in a.signals:
         assert np.array_equal(a.signals[name], b.signals[name], equal_nan=True), name
-
 
 
 def test_promise_nothing_lost_run_saves_an_interrupted_run_and_sigterm_is_an_interrupt(tmp_path, monkeypatch, capsys):
@@ -288,7 +279,6 @@ def test_promise_nothing_lost_run_saves_an_interrupted_run_and_sigterm_is_an_int
     assert signal.getsignal(signal.SIGTERM) is before  # the test process's own handler is back
 
 
-
 def test_promise_nothing_lost_a_single_file_that_cannot_be_written_is_saved_in_a_named_folder(tmp_path, capsys,
                                                                                               monkeypatch):
     import errno
@@ -308,7 +298,6 @@ def test_promise_nothing_lost_a_single_file_that_cannot_be_written_is_saved_in_a
     assert "No space left on device" in err[0]
     saved = Path(err[0].split("saved ")[-1].split(";")[0].split()[0].rstrip(",."))
     assert saved.name == "robot.urdf" and saved.exists() and "<robot" in saved.read_text()  # named, and whole
-
 
 
 def test_promise_nothing_lost_a_campaign_into_a_full_disk_says_where_it_could_not_write(tmp_path, monkeypatch, capsys):

@@ -32,7 +32,6 @@ def test_promise_refused_before_work_api_arrays_that_would_reach_compiled_code()
     assert run().ok
 
 
-
 def test_promise_refused_before_work_rms_windows_outside_the_run(tmp_path, capsys):
     path = _scenario(tmp_path, duration=0.5, rms_windows=[[2.0, 3.0]])
     line = refused(capsys, "run", path, "--out", tmp_path / "o")
@@ -42,13 +41,11 @@ def test_promise_refused_before_work_rms_windows_outside_the_run(tmp_path, capsy
     assert "rms_windows.0: [3.0, 2.0) must satisfy 0 <= start < end" in line
 
 
-
 def test_promise_refused_not_misreported_a_csv_wind_with_nan_times(tmp_path, capsys):
     (tmp_path / "w.csv").write_text("t,fx,fy,fz\n0,1,0,0\nnan,1,0,0\n2,0,0,0\n")
     path = _scenario(tmp_path, wind={"kind": "csv", "file": "w.csv"})
     line = refused(capsys, "run", path, "--out", tmp_path / "o")
     assert "wind.file" in line and "finite" in line and str(path) in line
-
 
 
 @pytest.mark.parametrize("content, expected", [
@@ -67,7 +64,6 @@ def test_promise_refused_before_work_unreadable_or_overflowing_files(tmp_path, c
         assert f"{camp}: not a text (UTF-8) campaign file" in refused(capsys, "campaign", camp, "--out", tmp_path / "c")
 
 
-
 def test_promise_refused_before_work_an_overflowing_campaign_value(tmp_path, capsys):
     camp = tmp_path / "c.toml"
     camp.write_text('name = "c"\nbase = "paper-stabilization"\nruns = 2\n'
@@ -76,12 +72,10 @@ def test_promise_refused_before_work_an_overflowing_campaign_value(tmp_path, cap
     assert str(camp) in line and "10**400" in line
 
 
-
 def test_promise_refused_before_work_a_plant_with_another_rotor_count(tmp_path, capsys):
     path = _scenario(tmp_path, plant={"rotors": {"positions": [[0.3, 0, 0], [0, 0.3, 0], [-0.3, 0, 0]]}})
     line = refused(capsys, "run", path, "--out", tmp_path / "o")
     assert "plant" in line and str(path) in line
-
 
 
 def test_promise_refused_before_work_bad_out_paths(tmp_path, capsys):
@@ -95,7 +89,6 @@ def test_promise_refused_before_work_bad_out_paths(tmp_path, capsys):
     assert "must end in .urdf" in refused(capsys, "export-urdf", "--out", tmp_path / "robot.txt")
 
 
-
 def test_promise_refused_before_work_what_cannot_fit_in_memory(tmp_path, capsys):
     start = time.perf_counter()
     line = refused(capsys, "run", _scenario(tmp_path, duration=1e6), "--out", tmp_path / "o")
@@ -103,7 +96,6 @@ def test_promise_refused_before_work_what_cannot_fit_in_memory(tmp_path, capsys)
     assert "--runs: must be in 1 .. 1000000" in refused(capsys, "campaign", "bc-vs-bstsmc-wind", "--runs",
                                                          "1000000000", "--out", tmp_path / "c")
     assert time.perf_counter() - start < 30
-
 
 
 def test_promise_refused_before_work_a_corrupt_campaign_record(tmp_path, capsys):
@@ -114,7 +106,6 @@ def test_promise_refused_before_work_a_corrupt_campaign_record(tmp_path, capsys)
     assert "campaign.json: not a campaign record" in line
 
 
-
 def test_promise_one_line_a_bad_vary_is_named(tmp_path, capsys):
     camp = tmp_path / "c.toml"
     camp.write_text('name = "c"\nbase = "paper-stabilization"\nruns = 2\n'
@@ -123,14 +114,12 @@ def test_promise_one_line_a_bad_vary_is_named(tmp_path, capsys):
     assert str(camp) in line and "vary.0.high" in line
 
 
-
 def test_promise_refused_before_work_a_campaign_whose_base_has_a_bad_field(tmp_path, capsys):
     base = _scenario(tmp_path, "base.toml", rms_windows=[[3.0, 2.0]])
     camp = tmp_path / "c.toml"
     camp.write_text(f'name = "c"\nbase = "{base}"\nruns = 2\n[[vary]]\nfield = "duration"\nvalues = [0.2]\n')
     assert "rms_windows.0" in refused(capsys, "campaign", camp, "--out", tmp_path / "o")
     assert not (tmp_path / "o" / "rows.jsonl").exists()
-
 
 
 @pytest.mark.parametrize("url", ["foo://x", "tcp://", "not a url", "tcp://host:notaport"])
@@ -143,14 +132,12 @@ def test_promise_refused_not_internal_a_malformed_scheduler_address(tmp_path, ca
     assert "--dask-scheduler" in line and not (tmp_path / "b").exists()
 
 
-
 @pytest.mark.parametrize("changes, named", [
     ({"duration": 1e300}, "duration: 1e+300 s at sample_time 0.001 s"),
     ({"duration": 0.5, "sample_time": 0.2}, "not a whole number of samples"),
 ])
 def test_promise_refused_not_internal_a_run_length_that_overflows_or_is_not_whole(tmp_path, capsys, changes, named):
     assert named in refused(capsys, "run", _scenario(tmp_path, **changes), "--out", tmp_path / "o")
-
 
 
 def test_promise_refused_not_internal_waypoints_closer_than_a_sample(tmp_path, capsys):
@@ -161,7 +148,6 @@ def test_promise_refused_not_internal_waypoints_closer_than_a_sample(tmp_path, c
     path = tmp_path / "w.toml"
     path.write_text(tomli_w.dumps(data))
     assert "reference.times.1" in refused(capsys, "run", path, "--out", tmp_path / "o")
-
 
 
 @pytest.mark.parametrize("change, named", [
@@ -179,14 +165,12 @@ def test_promise_refused_before_work_an_inconsistent_force_task(tmp_path, capsys
     assert named in refused(capsys, "run", path, "--out", tmp_path / "o")
 
 
-
 def test_promise_no_traceback_a_closed_output_pipe():
     proc = subprocess.Popen([sys.executable, "-m", "tiltquad", "scenario", "show", "paper-tracking"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     proc.stdout.close()  # the reader goes away at once, as `| head -0` does
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=60) in (0, 141) and "Traceback" not in err and "internal error" not in err, err
-
 
 
 def test_promise_one_line_a_law_module_that_exits_or_is_mistyped(tmp_path, capsys):
@@ -200,7 +184,6 @@ def test_promise_one_line_a_law_module_that_exits_or_is_mistyped(tmp_path, capsy
         path = _scenario(tmp_path, f"{module}.toml", controller={"kind": "compiled", "law": f"{module}:law"})
         line = refused(capsys, "run", path, "--out", tmp_path / "o")
         assert named in line and "controller.law" in line and not (tmp_path / "o").exists()
-
 
 
 def test_promise_refused_not_internal_a_utf8_bom_and_absurd_contact_numbers(tmp_path, capsys):
@@ -220,7 +203,6 @@ def test_promise_refused_not_internal_a_utf8_bom_and_absurd_contact_numbers(tmp_
                                                                                        tmp_path / "c")
 
 
-
 def test_promise_refused_not_internal_run_scenario_takes_a_name_and_names_what_it_cannot_take():
     from tiltquad.assemble import run_scenario
     from tiltquad.errors import ConfigError
@@ -229,7 +211,6 @@ def test_promise_refused_not_internal_run_scenario_takes_a_name_and_names_what_i
         run_scenario(None)
     with pytest.raises(ConfigError, match="no such scenario file, nor a shipped scenario"):
         run_scenario("paper-stabilisation")
-
 
 
 def test_promise_no_traceback_unless_debug_which_keeps_the_internal_errors_code(tmp_path, monkeypatch, capsys):
@@ -243,7 +224,6 @@ def test_promise_no_traceback_unless_debug_which_keeps_the_internal_errors_code(
     assert main(["scenario", "list", "--debug"]) == 3
     err = capsys.readouterr().err
     assert "Traceback" in err and "ZeroDivisionError: a bug of ours" in err
-
 
 
 @pytest.mark.parametrize("changes, named", [
@@ -268,7 +248,6 @@ def test_promise_refused_before_work_values_of_the_wrong_type_or_beyond_the_run(
     assert named in line and not (tmp_path / "o").exists()
 
 
-
 def test_promise_one_line_argument_errors_and_a_law_that_is_not_one(tmp_path):
     for argv, named in ((["campaign", "x", "--runs", "abc"], "argument --runs: invalid int value"),
                         ([], "the following arguments are required"), (["frobnicate"], "invalid choice")):
@@ -284,7 +263,6 @@ def test_promise_one_line_argument_errors_and_a_law_that_is_not_one(tmp_path):
     assert "is not a compiled law of this kind" in lines[0] and len(lines[0]) < 300, lines
 
 
-
 def test_promise_refused_not_internal_a_full_standard_output():
     with open("/dev/full", "w") as full:
         out = subprocess.run([sys.executable, "-m", "tiltquad", "scenario", "show", "paper-tracking"], stdout=full,
@@ -292,7 +270,6 @@ def test_promise_refused_not_internal_a_full_standard_output():
     lines = out.stderr.strip().splitlines()
     assert out.returncode == 3 and len(lines) == 1 and "No space left on device" in lines[0], lines
     assert "internal error" not in lines[0]
-
 
 
 def test_promise_refused_not_internal_absurd_jobs_long_paths_and_folders_where_files_go(tmp_path, capsys):
@@ -314,7 +291,6 @@ def test_promise_refused_not_internal_absurd_jobs_long_paths_and_folders_where_f
     assert "is not a campaign table (no run_id, status column)" in refused(capsys, "campaign-report", bench)
 
 
-
 def test_promise_refused_not_internal_results_animate_cannot_draw(tmp_path, capsys):
     from tiltquad.assemble import run_scenario
     from tiltquad.sim import SimResult, load_result
@@ -334,7 +310,6 @@ def test_promise_refused_not_internal_results_animate_cannot_draw(tmp_path, caps
     save(odd, run.signals, "ok", "m", ["a", "list"])
     with pytest.raises(ValueError, match="odd.parquet: not a tiltquad result"):
         load_result(odd)
-
 
 
 @pytest.mark.parametrize("top, named", [
@@ -360,14 +335,12 @@ def test_promise_refused_before_work_what_made_the_integrator_diverge_hang_or_mi
     assert named in refused(capsys, "run", path, "--out", tmp_path / "o")
 
 
-
 def test_promise_refused_in_one_line_a_grid_value_of_neither_kind(tmp_path, capsys):
     camp = tmp_path / "camp.toml"
     camp.write_text('name = "c"\nbase = "paper-stabilization"\nruns = 2\nseed = 1\n\n[[vary]]\n'
                     'field = "robot.body.mass"\nvalues = [{ a = 1 }]\n')
     line = refused(capsys, "campaign", camp, "--out", tmp_path / "o")
     assert line.endswith("vary.0.values.0: must be a valid number or a valid string"), line
-
 
 
 def test_promise_refused_before_work_a_campaign_report_into_a_folder_it_cannot_write(tmp_path, capsys):
@@ -388,7 +361,6 @@ def test_promise_refused_before_work_a_campaign_report_into_a_folder_it_cannot_w
         assert "campaign-report: cannot write in" in refused(capsys, "campaign-report", tmp_path / "o")
     finally:
         (tmp_path / "o").chmod(0o755)
-
 
 
 def test_promise_refused_not_internal_api_arguments_of_the_wrong_type_are_named():

@@ -44,11 +44,6 @@ def logs_of(table, n_rotors):
     return Logs(*(table[:, columns[name]] for name in LOG_NAMES))
 
 
-def new_logs(n, n_rotors, fill=np.nan):
-    """A :class:`Logs` record of ``n`` rows per signal, each value ``fill`` (views of one new log table)."""
-    return logs_of(new_log_table(n, n_rotors, fill), n_rotors)
-
-
 def log_bytes(n, n_rotors):
     """Bytes the logs of ``n`` samples take in memory (the time column and the reference table included)."""
     width = 1 + 3 * 8 + sum(signal_width(name, n_rotors) for name in LOG_NAMES)
