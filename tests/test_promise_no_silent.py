@@ -76,6 +76,25 @@ def test_promise_no_silent_wrong_number_contact_is_measured_on_the_surface_touch
     assert m["normal"] == [0.0, 1.0, 0.0] and m["force_mean_n"] == pytest.approx(3.2)
 
 
+def test_promise_no_silent_wrong_number_a_run_without_a_force_loop_says_whose_set_point_it_is_held_to():
+    """``run`` printed "overshoot 77 %" and "(set-point 5)" for a push with no force loop, as if the run
+    had been commanded to hold 5 N; the line now says that nothing commanded it."""
+    from types import SimpleNamespace
+
+    from tiltquad.cli.runs import _contact_line
+
+    t = np.arange(0.0, 3.0, 0.001)
+    f = np.zeros((t.size, 3))
+    f[t >= 1.0, 0] = -2.0  # on contact-push's wall (outward normal -x)
+    run = SimpleNamespace(t=t, f_contact=f, xi_e=np.zeros((t.size, 6)), xi_ed=np.zeros((t.size, 6)),
+                          xi=np.zeros((t.size, 8)), x1d=np.zeros((t.size, 8)), signals={})
+    pushed = scenarios.load("contact-push")
+    alone = pushed.with_changes({"force_control.kind": "none"})
+    assert _contact_line(pushed, run).startswith("contact: first at 1.000 s, peak 2.00 N (overshoot -60 %)")
+    assert _contact_line(alone, run).startswith(
+        "contact (no force loop: overshoot and errors against [force_control]'s 5 N, for comparison): first at")
+
+
 @pytest.mark.parametrize("normal", [[-1e200, 0.0, 0.0], [-1e-300, 0.0, 0.0], [-3e307, 0.0, 3e307]])
 def test_promise_no_silent_wrong_number_a_huge_or_tiny_normal_keeps_its_direction(normal):
     from tiltquad.contact import SurfaceConfig, pack_surfaces
@@ -174,6 +193,24 @@ def test_promise_no_silent_wrong_number_a_user_law_that_raises_or_writes_out_of_
     path.write_text(tomli_w.dumps(data))
     result = run_scenario(load_scenario(path), backend=backend)
     assert result.status == "control_failed" and "law raised an exception" in result.message
+
+
+@pytest.mark.parametrize("checked", [True, False])
+def test_promise_no_silent_wrong_number_a_law_that_returns_a_fraction_is_refused(tmp_path, capsys, checked):
+    """The adversarial rerun: a law returning 0.5 was cast to 0 by its declared int64 signature, and
+    the run read as one whose law succeeded at every sample. Its own return type is now checked."""
+    module = f"fraction_{checked}"
+    (tmp_path / f"{module}.py").write_text(_FRACTION_LAW)
+    path = _scenario(tmp_path, "law.toml", duration=0.05,
+                     controller={"kind": "compiled", "law": f"{module}.py:law", "checked": checked})
+    line = refused(capsys, "run", path, "--out", tmp_path / "out")
+    assert "law.toml" in line and "controller.law" in line and "returns float64" in line, line
+    assert not (tmp_path / "out").exists()
+    module = f"narrow_{checked}"  # an integer of another width is a code all the same
+    (tmp_path / f"{module}.py").write_text(_FRACTION_LAW.replace("return 0.5", "return np.int32(0)"))
+    path = _scenario(tmp_path, "law.toml", duration=0.05,
+                     controller={"kind": "compiled", "law": f"{module}.py:law", "checked": checked})
+    assert main(["run", str(path), "--out", str(tmp_path / "out2")]) == 0
 
 
 def test_promise_no_silent_wrong_number_files_are_read_beside_the_scenario_not_in_the_working_folder(

@@ -28,11 +28,20 @@ import os
 import re
 from pathlib import Path
 
+import warnings
+
 import numba
 import numba.core.caching
 import numpy as np
 from numba import njit, types
+from numba.core.errors import NumbaExperimentalFeatureWarning
 from numba.core.types.function_type import CompileResultWAP
+
+# The compiled loop holds its laws as first-class functions, which Numba calls experimental and says
+# so at each compile of our loops: four lines a newcomer's first run printed, about nothing they did.
+# Only for warnings located in tiltquad's own files (a user's own code still gets its warnings).
+warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning,
+                        module=r".*tiltquad[/\\](sim|envs|control|actuation|wind|chain)[/\\]")
 
 #: How a module holds compiled code: a kernel, a law or a plain njit.
 _COMPILES = ("@kernel", "njit(", "@njit", "@controller_law", "@wind_law", "@allocation_law")
@@ -256,6 +265,7 @@ def compile_note(dispatcher, what):
     where = Path(numba.config.CACHE_DIR or ".")
     return step(f"compiling {what} (once per install or upgrade, about a minute; cached in {where})")
 
+
 _A1 = types.float64[::1]
 _A2 = types.float64[:, ::1]
 _F8 = types.float64
@@ -266,13 +276,17 @@ WIND_SIGNATURE = types.int64(_F8, _A1, _A1, _A1, _A2, _A1)
 ALLOCATION_SIGNATURE = types.int64(_A1, _A1, _A1, _A1, _A2, _A1, _A1)
 
 
-def kernel(fn=None, *, inline=False, parallel=False):
+def kernel(fn=None, *, inline=False, parallel=False, nogil=False):
     """Compile ``fn`` as a kernel: ``njit`` with on-disk caching and the numpy error model.
 
     ``inline=True`` inlines it into its compiled callers (hot paths); it stays callable from Python.
     ``parallel=True`` runs its ``numba.prange`` loops on all cores (iterations must be independent).
+    ``nogil=True`` releases the interpreter while it runs, so that Python's other threads (the main
+    one, whose signal handlers must run) go on meanwhile.
     """
     opts = {"cache": True, "error_model": "numpy"}
+    if nogil:
+        opts["nogil"] = True
     if inline:
         opts["inline"] = "always"
     if parallel:
@@ -334,7 +348,8 @@ def guarded(law, signature, *, boundscheck=True, inputs=()):
     A law called through a function pointer cannot raise: Numba prints "Exception ignored" and
     returns 0, so a law that fails would look like one that succeeded. The guard compiles the
     law again from its Python source, with bounds checks unless ``boundscheck=False`` (a law
-    that writes past an array's end raises instead of corrupting memory), calls it directly and
+    that writes past an array's end raises instead of corrupting memory) and with its own return
+    type (a law must return an integer: one returning 0.5 would be cast to 0), calls it directly and
     returns :data:`LAW_RAISED` for any exception; the arguments at the positions ``inputs`` (what
     the law reads: :data:`CONTROLLER_INPUTS`) are passed as copies. The guard itself is compiled without on-disk
     caching (Numba's cache index does not tell a bounds-checked build from a plain one): about a
@@ -343,7 +358,8 @@ def guarded(law, signature, *, boundscheck=True, inputs=()):
     Raises
     ------
     TypeError
-        If ``law`` is not a Numba-compiled function with exactly this signature.
+        If ``law`` is not a Numba-compiled function with exactly this signature, or its body
+        returns anything but an integer.
     """
     first_class(law, signature)  # the signature check, with its message
     key = (law, signature, bool(boundscheck), tuple(inputs))
@@ -357,7 +373,15 @@ _GUARDS = {}
 
 
 def _compile_guard(law, signature, boundscheck, inputs=()):
-    inner = njit(signature, boundscheck=True, error_model="numpy")(law.py_func) if boundscheck else law
+    # Compiled again from its source with the argument types alone, so that the return type is the
+    # law's own: under the declared int64 signature a law returning 0.5 is cast to 0 ("it succeeded")
+    # without a word, and its own decorator's build has the cast in it.
+    inner = njit(boundscheck=True if boundscheck else None, error_model="numpy")(law.py_func)
+    inner.compile(signature.args)
+    returned = inner.overloads[signature.args].signature.return_type
+    if not isinstance(returned, types.Integer):
+        raise TypeError(f"{law.py_func.__qualname__} returns {returned}, where a law returns an integer code "
+                        f"(0 when it succeeded)")
     args = ", ".join(f"a{i}" for i in range(len(signature.args)))
     passed = ", ".join(f"a{i}.copy()" if i in inputs else f"a{i}" for i in range(len(signature.args)))
     space = {"inner": inner, "raised": LAW_RAISED}

@@ -104,10 +104,11 @@ def check_files(scenario, source=""):
     if getattr(scenario.controller, "kind", None) == "compiled":  # a law that does not import or compile
         from ..control.userlaw import load_law
 
-        from ..kernel import CONTROLLER_SIGNATURE, first_class
+        from ..kernel import CONTROLLER_INPUTS, CONTROLLER_SIGNATURE, guarded
 
-        try:
-            first_class(load_law(scenario.controller.law), CONTROLLER_SIGNATURE)
+        try:  # its guard too, which checks what the law returns (compiled once a process, kept for the run)
+            guarded(load_law(scenario.controller.law), CONTROLLER_SIGNATURE, boundscheck=scenario.controller.checked,
+                    inputs=CONTROLLER_INPUTS)
         except (ValueError, TypeError) as exc:
             text = str(exc) if str(exc).startswith("controller.law") else f"controller.law: {exc}"
             raise ConfigError(f"{source}: {text}" if source else text) from None
