@@ -47,7 +47,10 @@ def _scenario(tmp_path, name="s.toml", base="paper-stabilization", **top):
 
 def refused(capsys, *argv):
     """Run the command in this process; assert exit 2 with exactly one line; return that line."""
-    code = main([str(a) for a in argv])
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:  # the parser's refusal ends the process (main raises it, as argparse does)
+        code = exc.code
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2, err
     assert len(err) == 1 and err[0].startswith("error: ") and "Traceback" not in err[0], err
@@ -207,4 +210,32 @@ def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s
 '''
 
 
-__all__ = ['CAMPAIGN', 'GRID_CAMPAIGN', 'SimpleSurface', '_RAISING_LAW', '_WRITING_LAW', '_alive', '_campaign', '_children', '_parser_with', '_scenario', '_server', '_start_campaign', 'json', 'main', 'np', 'os', 'pytest', 'refused', 'scenarios', 'signal', 'subprocess', 'sys', 'time', 'tomllib']
+_FRACTION_LAW = '''import numpy as np
+from tiltquad.kernel import controller_law
+
+
+@controller_law
+def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    for i in range(8):
+        f_qm[i] = h[i]
+    return 0.5
+'''
+
+
+_STUCK_LAW = '''from tiltquad.kernel import controller_law
+
+
+@controller_law
+def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    for i in range(8):
+        f_qm[i] = h[i]
+    if params[0] <= t < params[0] + Ts:  # at one sample: stuck for params[1] additions
+        n = 0.0
+        while n < params[1]:
+            s[0] += 1.0
+            n += 1.0
+    return 0
+'''
+
+
+__all__ = ['CAMPAIGN', 'GRID_CAMPAIGN', 'SimpleSurface', '_FRACTION_LAW', '_RAISING_LAW', '_STUCK_LAW', '_WRITING_LAW', '_alive', '_campaign', '_children', '_parser_with', '_scenario', '_server', '_start_campaign', 'json', 'main', 'np', 'os', 'pytest', 'refused', 'scenarios', 'signal', 'subprocess', 'sys', 'time', 'tomllib']

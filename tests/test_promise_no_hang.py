@@ -87,3 +87,66 @@ def test_promise_no_hang_a_local_dask_cluster_is_bounded_before_any_work(tmp_pat
         line = refused(capsys, *command, "--out", tmp_path / "o", "--dask-local", "100000")
         assert "--dask-local: must be in 1 .." in line and "got 100000" in line
         assert not (tmp_path / "o").exists()
+
+
+def test_promise_no_hang_a_compiled_law_that_does_not_return_is_stopped_by_a_signal(tmp_path, monkeypatch, capsys):
+    """The adversarial rerun's known hang: a compiled law that never returns held the interpreter, so
+    Ctrl-C and SIGTERM did nothing. The compiled loop now runs off the main thread, whose handler sees
+    the signal; it waits ``SLICE_GRACE`` s for the slice, then keeps the samples logged before the law
+    stuck and exits 130. (The law here is stuck for a few seconds, not for ever, so that its thread
+    ends with the test.)"""
+    import threading
+
+    from tiltquad.sim import load_result, loop
+
+    (tmp_path / "stuck_law.py").write_text(_STUCK_LAW)
+    law = {"kind": "compiled", "law": "stuck_law.py:law"}
+    warm = _scenario(tmp_path, "warm.toml", duration=0.05, controller={**law, "params": [1.0, 0.0]})
+    assert main(["run", str(warm), "--out", str(tmp_path / "warm")]) == 0  # compiled: the run below starts at once
+    path = _scenario(tmp_path, "stuck.toml", duration=5.0, controller={**law, "params": [0.0495, 3e9]})
+    monkeypatch.setattr(loop, "SLICE_GRACE", 0.5)
+    monkeypatch.setattr(loop, "ABANDONED", [])
+
+    def interrupt():  # once the loop's thread runs (stuck at its 51st sample within milliseconds)
+        while not any(t.name == "tiltquad-compiled-slice" for t in threading.enumerate()):
+            time.sleep(0.01)
+        time.sleep(0.3)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    threading.Thread(target=interrupt, daemon=True).start()
+    code = main(["run", str(path), "--out", str(tmp_path / "out")])
+    said = capsys.readouterr()
+    assert code == 130, said.err
+    assert "had not returned 0.5 s later (a compiled law that never returns?)" in said.out
+    assert "(50 samples) is saved" in said.err
+    result = load_result(tmp_path / "out" / "result.parquet")
+    assert result.status == "interrupted" and len(result.t) == 50 and np.isfinite(result.xi).all()
+    assert len(loop.ABANDONED) == 1
+    loop.ABANDONED[0].join(300)  # the stuck sample ends, then its slice
+    assert not loop.ABANDONED[0].is_alive()
+
+
+def test_promise_no_hang_a_campaign_stopped_does_not_wait_for_a_run_that_never_ends(tmp_path):
+    """A campaign's stop waited for its workers' runs in flight (``shutdown(wait=True)``): a worker held
+    by a compiled law that never returns kept the command for ever after SIGTERM. The workers are
+    now killed on a stop (their runs in flight are dropped either way)."""
+    (tmp_path / "stuck_law.py").write_text(_STUCK_LAW)
+    # runs of 0.03 s end before the law sticks (at 0.05 s); runs of 5 s stick (1e12 additions: hours)
+    base = _scenario(tmp_path, "base.toml", duration=5.0,
+                     controller={"kind": "compiled", "law": "stuck_law.py:law", "params": [0.0495, 1e12]})
+    camp = tmp_path / "camp.toml"
+    camp.write_text(f'name = "stuck"\nbase = "{base}"\nruns = 6\n[[vary]]\nfield = "duration"\nvalues = [0.03, 5.0]\n')
+    out = tmp_path / "o"
+    proc = _start_campaign(camp, out, "--jobs", "2")  # once a first run is done
+    workers = _children(proc.pid)
+    assert proc.poll() is None and workers
+    time.sleep(1.0)  # the other worker is stuck in its run
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=60)
+    assert proc.returncode == 130 and proc.stderr.read().strip().endswith("interrupted")
+    deadline = time.time() + 20
+    while time.time() < deadline and any(_alive(w) for w in workers):
+        time.sleep(0.1)
+    assert not any(_alive(w) for w in workers), "workers left running"
+    rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
+    assert rows and all(r["status"] == "ok" and r["param:duration"] == 0.03 for r in rows), rows

@@ -395,3 +395,12 @@ def test_promise_refused_not_internal_api_arguments_of_the_wrong_type_are_named(
     with pytest.raises(TypeError, match="wind: need a tiltquad.wind.WindModel"):
         Plant(r, wind="sinusoid")
 
+
+
+@pytest.mark.parametrize("command", [["run", "paper-stabilization"], ["reproduce"], ["campaign", "sweep-wind"]])
+def test_promise_refused_before_work_an_empty_out_is_not_the_default_folder(tmp_path, capsys, monkeypatch, command):
+    """``--out ''`` ran into out/NAME, the folder of no --out, without a word."""
+    monkeypatch.chdir(tmp_path)
+    line = refused(capsys, *command, "--out", "")
+    assert "--out: must name a file or folder, got an empty string" in line
+    assert not any(tmp_path.iterdir())

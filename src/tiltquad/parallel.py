@@ -76,7 +76,8 @@ class TaskRunner:
         Run once in each local worker process (and here when serial) before its first task, with
         ``setup_args``: what every task needs (an animation's figure) is built once per worker.
 
-    Use it as a context manager; the pool is shut down (tasks not started are dropped) on exit.
+    Use it as a context manager; the pool is shut down on exit (tasks not started are dropped). An exit
+    by an exception (a Ctrl-C, SIGTERM) kills the workers: their tasks in flight are dropped, not waited for.
     """
 
     def __init__(self, jobs=None, client=None, window=None, retries=5, setup=None, setup_args=()):
@@ -114,7 +115,16 @@ class TaskRunner:
         if self._pool is not None:
             for fut in self._running:
                 fut.cancel()
-            self._pool.shutdown(wait=True, cancel_futures=True)
+            if exc[0] is None:
+                self._pool.shutdown(wait=True, cancel_futures=True)
+            else:  # stopped (a signal, an error): the tasks in flight are dropped, so not waited for either:
+                # one may never end (a compiled law that never returns holds its worker)
+                workers = list((getattr(self._pool, "_processes", None) or {}).values())
+                self._pool.shutdown(wait=False, cancel_futures=True)
+                for worker in workers:
+                    worker.kill()
+                for worker in workers:
+                    worker.join(10)
             self._pool = None
         elif self.client is not None:
             for fut in self._running:

@@ -13,6 +13,7 @@ parses the command line and maps every outcome to its exit code.
 """
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -31,6 +32,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {self.prog}: {message} (see: {self.prog} --help)\n")
 
 
+def _named_path(text):
+    """An ``--out`` given: an empty one was taken for no option, and the run went to the default folder."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a file or folder, got an empty string")
+    return text
+
+
 def build_parser():
     parser = _Parser(
         prog="tiltquad", description="Tilt-rotor quadrotor manipulator simulation.",
@@ -38,7 +46,7 @@ def build_parser():
                "and --debug (a traceback instead of one line for an internal error).")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("reproduce", help="re-do the paper's simulation study and write a report")
-    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--out", type=_named_path, required=True, help="output folder")
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--precision", default="float32", choices=["float32", "float64"],
                    help="of the runs' series in DIR/runs/*.parquet: float32 (default, ~7 digits, about 40 %% of the size) "
@@ -50,14 +58,14 @@ def build_parser():
     p.set_defaults(func=cmd_reproduce)
     p = sub.add_parser("run", help="run one scenario (a file, or a shipped one by name)")
     p.add_argument("file", help="a TOML scenario file, or a shipped scenario's name (tiltquad scenario list)")
-    p.add_argument("--out", help="output folder (default out/NAME)")
+    p.add_argument("--out", type=_named_path, help="output folder (default out/NAME)")
     p.add_argument("--csv", action="store_true", help="also write result.csv (every signal, one column each)")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("campaign", help="run a campaign file (or 'list' / 'show NAME' the shipped ones)")
     p.add_argument("target", help="a campaign file, a shipped campaign name, 'list' or 'show'")
     p.add_argument("name", nargs="?", metavar="NAME",
                    help="with 'show': a shipped campaign's name, as 'tiltquad campaign list' prints it")
-    p.add_argument("--out", help="results folder (resumable: the same folder skips runs already done)")
+    p.add_argument("--out", type=_named_path, help="results folder (resumable: the same folder skips runs already done)")
     p.add_argument("--runs", type=int, help="run only the first N runs of the campaign's seeded sequence")
     p.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
     p.add_argument("--dask-scheduler", help="address of a running Dask scheduler (tcp://host:port)")
@@ -75,7 +83,7 @@ def build_parser():
                    help="a controller to score (repeat for more): a kind or variant with options "
                         "('bc', 'bstsmc:anti_windup=conditioned', 'bstsmc-conditioned'), or a .toml file with "
                         "[controller] (and [force_control]) tables")
-    p.add_argument("--out", help="results folder (resumable: the same command into it finishes the runs not done)")
+    p.add_argument("--out", type=_named_path, help="results folder (resumable: the same command into it finishes the runs not done)")
     p.add_argument("--suite", default="v1", help="a shipped suite's name (default v1) or a suite .toml file")
     p.add_argument("--show-suite", action="store_true", help="print the suite file and exit")
     p.add_argument("--task", action="append", help="only this task (repeat for more; default: all)")
@@ -95,7 +103,7 @@ def build_parser():
     p.set_defaults(func=cmd_campaign_report)
     p = sub.add_parser("animate", help="3-D animation of a result (.parquet) to GIF or MP4")
     p.add_argument("result", help="a result .parquet (tiltquad run, or DIR/runs/*.parquet of reproduce)")
-    p.add_argument("--out", required=True, help="FILE.gif or FILE.mp4")
+    p.add_argument("--out", type=_named_path, required=True, help="FILE.gif or FILE.mp4")
     p.add_argument("--fps", type=float, default=15.0, help="frames per second of the file (default 15)")
     p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per second of video (1 = real time; 0.5 = slowed)")
     p.add_argument("--camera", choices=["follow", "fixed"], default="follow")
@@ -105,11 +113,11 @@ def build_parser():
     p.set_defaults(func=cmd_animate)
     p = sub.add_parser("export-urdf", help="write the robot description as URDF")
     p.add_argument("--scenario", help="scenario file or shipped name whose robot to export (default: Table I)")
-    p.add_argument("--out", required=True, help="the .urdf file to write")
+    p.add_argument("--out", type=_named_path, required=True, help="the .urdf file to write")
     p.set_defaults(func=cmd_export_urdf)
     p = sub.add_parser("export-mat", help="write results (.parquet) to one MATLAB .mat file, one struct per run")
     p.add_argument("results", nargs="+", help="result .parquet files (e.g. DIR/runs/*.parquet)")
-    p.add_argument("--out", required=True, help="the .mat file to write")
+    p.add_argument("--out", type=_named_path, required=True, help="the .mat file to write")
     p.set_defaults(func=cmd_export_mat)
     p = sub.add_parser("scenario", help="list or print the shipped scenario files")
     p.add_argument("action", choices=["list", "show"], help="list: the shipped scenarios; show: print one")
@@ -182,6 +190,16 @@ def main(argv=None):
     except KeyboardInterrupt:  # a signal between the command's end and the handlers' change
         if not whole_process:
             raise
+    loop = sys.modules.get("tiltquad.sim.loop")
+    if whole_process and loop is not None and loop.ABANDONED:
+        # A slice left running (a compiled law that never returns) would run on through the
+        # interpreter's shutdown, over arrays it frees; its files are written, so end here.
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(code)
     return code
 
 

@@ -89,7 +89,7 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, surfaces, t, y, held, 
         lag_derivative_into(lim, y, 16, w_cmd, a_cmd, tau, kbuf[st], 16)
 
 
-@kernel
+@kernel(nogil=True)  # run off the main thread, whose handlers then see a signal (sim.loop._off_main)
 def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
     """Samples ``k_begin .. k_end`` of ``run`` (a :class:`~tiltquad.sim.records.Run`) whose
     :class:`~tiltquad.sim.workspace.Work` is ``work``, logged into the log table ``log`` (rows, width)
@@ -126,7 +126,7 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
     tab_a, tab_a_den, tab_b, tab_b_den, c_nodes = tab.a, tab.a_den, tab.b, tab.b_den, tab.c
     f_range, e1, r_tool, total, alloc_log, range_log = (work.f_range, work.e1, work.r_tool, work.total, work.alloc_log,
                                                         work.range_log)
-    pushed, law_code, log_row = work.pushed, work.law_code, work.log_row
+    pushed, law_code, log_row, logged = work.pushed, work.law_code, work.log_row, work.logged
     width = log_row.shape[0]
     y, par, flags, ring, achieved = work.y, work.par, work.flags, work.ring, work.achieved
     w_cmd, a_cmd, tau_cmd, held, tau_del = work.w_cmd, work.a_cmd, work.tau_cmd, work.held, work.tau_del
@@ -291,6 +291,7 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
         for i in range(width):
             log[row, i] = log_row[i]
         done = k + 1
+        logged[0] = done
         if k == n_steps:
             break
         # --- plant over [t_k, t_k+1] with the commands held: substeps of the tableau's method ---

@@ -312,6 +312,55 @@ def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_referenc
 #: interruption on (compiled code cannot be stopped midway) and reports its progress.
 SLICE_WALL = 0.2
 
+#: After a Ctrl-C or SIGTERM, how long (s) the main thread waits for a slice to return before it
+#: leaves it running (a compiled law that never returns) and stops the run with what came before.
+SLICE_GRACE = 2.0
+
+#: Slices left running past :data:`SLICE_GRACE` in this process (their threads; each holds a core
+#: until the process ends: compiled code cannot be stopped from outside).
+ABANDONED = []
+
+
+def _off_main(call, came, grace=None):
+    """``call()`` (a slice of compiled samples) on a thread of its own while the main thread waits, so
+    that a signal reaches its handler (:func:`~tiltquad.errors.deferred_interrupts` notes it in
+    ``came``) even while compiled code runs; ``(True, value)``, or ``(False, None)`` when a signal
+    came and ``call`` had not returned ``grace`` s later (it runs on: :data:`ABANDONED`).
+
+    Off the main thread (a threaded executor's worker), where no handler runs, it is ``call()``.
+    The compiled loop releases the interpreter (``nogil``); a thread's start costs some 0.1 ms a
+    slice, and the samples are the same wherever they run.
+    """
+    import threading
+    from time import perf_counter
+
+    if threading.current_thread() is not threading.main_thread():
+        return True, call()
+    grace = SLICE_GRACE if grace is None else grace
+    box = {}
+
+    def target():
+        try:
+            box["value"] = call()
+        except BaseException as exc:  # noqa: BLE001 - raised again in the main thread, as if called there
+            box["error"] = exc
+
+    worker = threading.Thread(target=target, name="tiltquad-compiled-slice", daemon=True)
+    worker.start()
+    since = None
+    while True:
+        worker.join(0.05)  # returns at once when the slice ends; wakes to look at ``came`` otherwise
+        if not worker.is_alive():
+            break
+        if came and since is None:
+            since = perf_counter()
+        if since is not None and perf_counter() - since >= grace:
+            ABANDONED.append(worker)
+            return False, None
+    if "error" in box:
+        raise box["error"]
+    return True, box["value"]
+
 
 def _compiled(plant, packed, log_table, progress=None):
     """Run :func:`tiltquad.sim.compiled.run_samples` on ``packed`` (a
@@ -333,15 +382,21 @@ def _compiled(plant, packed, log_table, progress=None):
     sample_time, n_steps = run.step.Ts, run.step.n_steps
     no_command = np.zeros(1)
     work = new_work(run)
-    code, done, first, size = 0, 0, 0, 64
+    code, done, first, size, stuck = 0, 0, 0, 64, False
     with deferred_interrupts() as came:
         while True:
             last = min(first + size - 1, n_steps)
             began = perf_counter()
             note = compile_note(loop.run_samples, "the simulation loop") if first == 0 else nullcontext()
             with note:
-                code, done = loop.run_samples(run, log_table, work, np.int64(first), np.int64(last), np.bool_(False),
-                                              np.int64(loop.CONTROLLER), no_command)
+                returned, value = _off_main(
+                    lambda: loop.run_samples(run, log_table, work, np.int64(first), np.int64(last), np.bool_(False),
+                                             np.int64(loop.CONTROLLER), no_command), came)
+            if not returned:  # the slice runs on in its thread: keep the rows it had logged (it writes no
+                # row before the one it is at)
+                code, done, stuck = int(Stop.INTERRUPTED), int(work.logged[0]), True
+                break
+            code, done = value
             if code != 0 or last == n_steps:
                 break
             if came:
@@ -373,6 +428,9 @@ def _compiled(plant, packed, log_table, progress=None):
         from .python import control_failure
 
         detail = control_failure(int(work.law_code[0]), work.f_qm)
+    elif stuck:
+        detail = (f", and the compiled loop had not returned {SLICE_GRACE:g} s later (a compiled law that never "
+                  f"returns?): it runs on, on one core, until the process ends")
     status, message = stop_message(code, t_stop, theta=float(y[4]), reference=packed.reference_message,
                                    detail=detail)
     return status, message, done, came

@@ -20,7 +20,8 @@ from .signals import SIGNALS
 
 #: Every array of :class:`Work`: its name, its shape in the run's sizes (``n`` rotors, ``ny`` plant
 #: states = 16 + actuator states, ``d`` sensor delay line rows = delay + 1, ``s`` Runge-Kutta
-#: stages; numbers as they are) and what it holds (paper order unless chain order is said; SI units).
+#: stages; numbers as they are) and what it holds (paper order unless chain order is said; SI units;
+#: float64 unless it says int64).
 WORK_ARRAYS = (
     # --- carried from one sample to the next ---
     ("y", ("ny",), "the plant's state [q, qd, actuator states], chain order"),
@@ -34,6 +35,7 @@ WORK_ARRAYS = (
     ("held", (6,), "the body wrench of the commands held (N, N m)"),
     ("fring", ("d", 3), "the force sensor's delay line (N)"),
     ("f_range", (2,), "least and largest contact force magnitude at the steps since the last sample (N)"),
+    ("logged", (1,), "int64: the samples logged so far (what a slice left running had done: sim.loop._off_main)"),
     # --- a sample's values, valid after its measurement and control (most are logged: SIGNALS' source) ---
     ("xi", (8,), "the true coordinates (m, rad)"),
     ("dxi", (8,), "the true rates (m/s, rad/s)"),
@@ -125,14 +127,14 @@ def new_work(run):
     log_row = np.zeros(width)
     sources = {SIGNALS[name].source: columns[name] for name in LOG_NAMES}
     arrays = {}
-    for name, shape, _ in WORK_ARRAYS:
+    for name, shape, holds in WORK_ARRAYS:
         shape = tuple(size[d] if isinstance(d, str) else d for d in shape)
         if name in sources:
             arrays[name] = log_row[sources[name]]
             if arrays[name].shape != shape:  # a table out of step with SIGNALS: a bug, not an input
                 raise RuntimeError(f"work array {name}: shape {shape}, its signal's columns {arrays[name].shape}")
         else:
-            arrays[name] = np.zeros(shape, dtype=np.int64 if name == "flags" else float)
+            arrays[name] = np.zeros(shape, dtype=np.int64 if holds.startswith("int64:") else float)
     plant, step, sense = run.plant, run.step, run.sense
     for i in range(8):
         arrays["y"][P[i]] = step.xi0[i]
