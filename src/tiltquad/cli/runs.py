@@ -60,7 +60,12 @@ def _contact_line(scenario, result):
     m = contact_metrics(scenario, result)
     if m["first_contact_s"] is None:
         return "contact: the tool never touched a surface"
-    line = (f"contact: first at {m['first_contact_s']:.3f} s, peak {m['peak_force_n']:.2f} N "
+    # without a force loop nothing commands the set-point: overshoot and errors are against
+    # [force_control]'s, for comparison (what a loop would change), and the line says so first
+    head = ("contact" if scenario.force_control.kind != "none" else
+            f"contact (no force loop: overshoot and errors against [force_control]'s {m['setpoint_n']:g} N, "
+            "for comparison)")
+    line = (f"{head}: first at {m['first_contact_s']:.3f} s, peak {m['peak_force_n']:.2f} N "
             f"(overshoot {100 * m['peak_overshoot']:.0f} %), {m['contact_losses']} losses ({m['contact_lost_s']:.3f} s)")
     if "force_rms_error_n" in m:
         line += (f"; from {m['window_s'][0]:.2f} s: normal force {m['force_mean_n']:.3f} N mean "
