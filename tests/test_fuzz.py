@@ -224,6 +224,7 @@ LAW_SOURCES = {
     "wrong signature": _LAW.replace("achieved, params", "params"),
     "not python": _LAW.replace("def pd_law", "def pd_law pd_law"),
     "returns a code": _LAW.replace("    return 0", "    return 7 if t > 0.1 else 0"),
+    "returns a fraction": _LAW.replace("    return 0", "    return 0.5"),
 }
 LAW_BASE = tomllib.loads((Path(__file__).resolve().parents[1] / "examples" / "compiled-controller.toml").read_text())
 LAW_BASE["duration"] = 0.3
