@@ -368,8 +368,12 @@ def dask_client(address=None, local_workers=None, wait_s=None):
                 raise ConfigError(f"--dask-scheduler: cannot reach {address} ({why})") from None
             raise ConfigError(f"--dask-scheduler: cannot use {address} as a Dask scheduler ({why})") from None
         return box["client"]
+    import logging
+
+    # its workers' own warnings (a task cancelled by a stop, a worker killed 4 s after) are not the
+    # command's to print: the campaign says how it ended
     cluster = LocalCluster(n_workers=int(local_workers), threads_per_worker=1, processes=True,
-                           dashboard_address=None)
+                           dashboard_address=None, silence_logs=logging.ERROR)
     return Client(cluster)
 
 
