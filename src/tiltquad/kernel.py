@@ -26,9 +26,8 @@ division by zero gives inf, not an exception: compiled laws must not raise).
 import hashlib
 import os
 import re
-from pathlib import Path
-
 import warnings
+from pathlib import Path
 
 import numba
 import numba.core.caching
