@@ -88,3 +88,38 @@ def redeliver(came):
     """Raise again the first signal :func:`deferred_interrupts` held (nothing if none came)."""
     if came:
         signal.raise_signal(came[0])
+
+
+class Background:
+    """``fn()`` started at once on a daemon thread of its own (named ``name``), for a call that may
+    never return (a compiled law stuck in a loop, a server that never answers): the caller waits on
+    it with a bound (:meth:`wait`) instead of being held by it, and a call it gives up on is left
+    behind, never joined."""
+
+    def __init__(self, fn, name):
+        self._box = {}
+
+        def target():
+            try:
+                self._box["value"] = fn()
+            except BaseException as exc:  # noqa: BLE001 - the caller's to raise again or to classify
+                self._box["error"] = exc
+
+        self.thread = threading.Thread(target=target, name=name, daemon=True)
+        self.thread.start()
+
+    def wait(self, timeout):
+        """Whether the call has returned (or raised), waiting up to ``timeout`` s for it."""
+        self.thread.join(timeout)
+        return not self.thread.is_alive()
+
+    @property
+    def error(self):
+        """What the call raised (None if it returned, or is still running)."""
+        return self._box.get("error")
+
+    def result(self):
+        """What the call returned, or what it raised raised again (call once it has returned)."""
+        if "error" in self._box:
+            raise self._box["error"]
+        return self._box["value"]

@@ -344,30 +344,21 @@ def dask_client(address=None, local_workers=None, wait_s=None):
     except ImportError:
         raise ConfigError("dask: install the 'campaign' extra (dask[distributed]) to use a Dask cluster") from None
     if address is not None:
-        import threading
+        from ..errors import Background
 
         address = check_dask_address(address)
         wait = DASK_CONNECT_S if wait_s is None else float(wait_s)
-        box = {}
-
-        def connect():  # in a thread of its own: a handshake that never ends is left behind, not waited on
-            try:
-                box["client"] = Client(address, timeout=f"{wait}s")
-            except BaseException as exc:  # whatever a server that is not a scheduler makes the client raise
-                box["error"] = exc
-
-        thread = threading.Thread(target=connect, name="dask-connect", daemon=True)
-        thread.start()
-        thread.join(wait + 2.0)
-        if thread.is_alive():
+        # a handshake that never ends is left behind, not waited on
+        connect = Background(lambda: Client(address, timeout=f"{wait}s"), "dask-connect")
+        if not connect.wait(wait + 2.0):
             raise ConfigError(f"--dask-scheduler: {address} did not answer as a Dask scheduler within {wait + 2:g} s")
-        if "error" in box:
-            exc = box["error"]
+        if connect.error is not None:  # whatever a server that is not a scheduler makes the client raise
+            exc = connect.error
             why = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'no answer'}"
             if isinstance(exc, (OSError, TimeoutError)):
                 raise ConfigError(f"--dask-scheduler: cannot reach {address} ({why})") from None
             raise ConfigError(f"--dask-scheduler: cannot use {address} as a Dask scheduler ({why})") from None
-        return box["client"]
+        return connect.result()
     import logging
 
     # its workers' own warnings (a task cancelled by a stop, a worker killed 4 s after) are not the

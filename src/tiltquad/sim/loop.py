@@ -20,7 +20,7 @@ import numpy as np
 from ..actuation import Actuation, CompiledAllocation
 from ..control import CompiledController
 from ..dynamics import Dynamics
-from ..errors import RunInterrupted, deferred_interrupts, redeliver
+from ..errors import Background, RunInterrupted, deferred_interrupts, redeliver
 from ..reference import ReferenceTable
 from ..sensing import Sensor
 from ..status import Status, Stop, stop_message
@@ -337,29 +337,15 @@ def _off_main(call, came, grace=None):
     if threading.current_thread() is not threading.main_thread():
         return True, call()
     grace = SLICE_GRACE if grace is None else grace
-    box = {}
-
-    def target():
-        try:
-            box["value"] = call()
-        except BaseException as exc:  # noqa: BLE001 - raised again in the main thread, as if called there
-            box["error"] = exc
-
-    worker = threading.Thread(target=target, name="tiltquad-compiled-slice", daemon=True)
-    worker.start()
+    slice_ = Background(call, "tiltquad-compiled-slice")
     since = None
-    while True:
-        worker.join(0.05)  # returns at once when the slice ends; wakes to look at ``came`` otherwise
-        if not worker.is_alive():
-            break
+    while not slice_.wait(0.05):  # returns at once when the slice ends; wakes to look at ``came`` otherwise
         if came and since is None:
             since = perf_counter()
         if since is not None and perf_counter() - since >= grace:
-            ABANDONED.append(worker)
+            ABANDONED.append(slice_.thread)
             return False, None
-    if "error" in box:
-        raise box["error"]
-    return True, box["value"]
+    return True, slice_.result()
 
 
 def _compiled(plant, packed, log_table, progress=None):
