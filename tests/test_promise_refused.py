@@ -404,3 +404,10 @@ def test_promise_refused_before_work_an_empty_out_is_not_the_default_folder(tmp_
     line = refused(capsys, *command, "--out", "")
     assert "--out: must name a file or folder, got an empty string" in line
     assert not any(tmp_path.iterdir())
+
+
+def test_promise_refused_in_one_line_a_field_left_out_says_so_in_our_words(tmp_path, capsys):
+    """A required field left out read "Field required" (pydantic's words), beside "must be ..." everywhere else."""
+    path = _scenario(tmp_path, controller={"kind": "compiled"})
+    line = refused(capsys, "run", path, "--out", tmp_path / "o")
+    assert path.name in line and line.endswith(": controller.law: must be given (it has no default)"), line

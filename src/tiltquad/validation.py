@@ -41,6 +41,8 @@ def format_validation_error(error, source=""):
         elif kind == "missing" and loc and isinstance(loc[-1], int):
             msg = f"too few values (no item {loc[-1]})"
             loc = loc[:-1]
+        elif kind == "missing":  # pydantic's "Field required", in the words of the other reasons
+            msg = "must be given (it has no default)"
         elif msg.startswith("Value error, "):
             msg = msg[len("Value error, "):]
         elif kind in ("tuple_type", "list_type"):
