@@ -411,3 +411,17 @@ def test_promise_refused_in_one_line_a_field_left_out_says_so_in_our_words(tmp_p
     path = _scenario(tmp_path, controller={"kind": "compiled"})
     line = refused(capsys, "run", path, "--out", tmp_path / "o")
     assert path.name in line and line.endswith(": controller.law: must be given (it has no default)"), line
+
+
+def test_promise_refused_not_internal_a_dryden_wind_faster_than_any_air(tmp_path, capsys):
+    """The adversarial rerun: a Dryden mean wind of 1e200 m/s overflowed its norm and the filters' design
+    (exit 3, "internal error"). An air speed component is now within +-1000 m/s, in a file and in the API."""
+    from tiltquad.wind import DrydenWind
+
+    path = _scenario(tmp_path, wind={"kind": "dryden", "mean": [1e200, 0.0, 0.0]})
+    assert refused(capsys, "run", path, "--out", tmp_path / "o").endswith(
+        "wind.mean.0: must be less than or equal to 1000")
+    for key, value in (("mean", (0.0, -1e4, 0.0)), ("gust_peak", (float("nan"), 0.0, 0.0)), ("mean", (1.0, 2.0))):
+        with pytest.raises(ValueError, match=f"wind.{key}: need 3 values within"):
+            DrydenWind(**{key: value})
+    assert DrydenWind(mean=(999.0, 0.0, 0.0)).speed == 999.0

@@ -7,9 +7,15 @@ import numpy as np
 from pydantic import BeforeValidator, Field
 
 from ..kernel import wind_law
-from ..numbers import NonNegativeReal, PositiveReal, Vec3, parse_number
+from ..numbers import NonNegativeReal, PositiveReal, parse_number
 from .base import CompiledWind, _Strict
 from .turbulence import BLOCK
+
+#: The largest air speed component (m/s), three times the speed of sound: a mean of 1e200 overflowed
+#: the speed's norm and the shaping filters' design (L/V), and read "internal error".
+MAX_AIR_SPEED = 1000.0
+AirSpeed = Annotated[float, BeforeValidator(parse_number), Field(ge=-MAX_AIR_SPEED, le=MAX_AIR_SPEED)]
+AirVelocity = tuple[AirSpeed, AirSpeed, AirSpeed]
 
 
 @wind_law
@@ -82,7 +88,7 @@ class DrydenWind(CompiledWind):
         kind: Literal["dryden"] = "dryden"
         intensity: Literal["light", "moderate", "severe"] = "light"
         altitude: PositiveReal = 8.0
-        mean: Vec3 = (0.0, 0.0, 0.0)
+        mean: AirVelocity = (0.0, 0.0, 0.0)
         drag_area: PositiveReal = 0.05
         air_density: PositiveReal = 1.225
         #: m/s; at least 0.1 (the shaping filters' time constants L/V grow without bound as V -> 0)
@@ -90,7 +96,7 @@ class DrydenWind(CompiledWind):
         #: s; at least 0.1 ms (the turbulence has nothing that fast; 1e-9 s meant 2e8 samples for 0.2 s)
         dt: Annotated[float, BeforeValidator(parse_number), Field(ge=1e-4)] = 0.01
         #: A discrete 1-cosine gust on top (MIL-F-8785C): peak air velocity (m/s, F_W; zeros: none).
-        gust_peak: Vec3 = (0.0, 0.0, 0.0)
+        gust_peak: AirVelocity = (0.0, 0.0, 0.0)
         gust_start: NonNegativeReal = 0.0   # s
         gust_length: PositiveReal = 1.0     # s
 
@@ -111,6 +117,10 @@ class DrydenWind(CompiledWind):
         from .turbulence import low_altitude_parameters
 
         self.sigma, self.length = low_altitude_parameters(altitude, intensity)
+        for name, value in (("mean", mean), ("gust_peak", gust_peak)):  # as the file's fields are checked
+            v = np.asarray(value, dtype=float)
+            if v.shape != (3,) or not np.all(np.abs(v) <= MAX_AIR_SPEED):
+                raise ValueError(f"wind.{name}: need 3 values within +-{MAX_AIR_SPEED:g} m/s, got {value!r}")
         self.mean = np.asarray(mean, dtype=float)
         self.drag_area, self.air_density, self.dt = float(drag_area), float(air_density), float(dt)
         self.speed = max(float(np.linalg.norm(self.mean)), float(min_speed))
@@ -120,8 +130,6 @@ class DrydenWind(CompiledWind):
         self.components = None
         self.gust_peak = np.asarray(gust_peak, dtype=float)
         self.gust_start, self.gust_length = float(gust_start), float(gust_length)
-        if self.gust_peak.shape != (3,) or not np.all(np.isfinite(self.gust_peak)):
-            raise ValueError(f"wind.gust_peak: need 3 finite values (m/s), got {gust_peak!r}")
         if not (np.isfinite(self.gust_length) and self.gust_length > 0):
             raise ValueError(f"wind.gust_length: must be > 0 s, got {gust_length}")
         super().__init__([*self.mean, 0.5 * self.air_density * self.drag_area, self.dt, *self.axes.ravel(),
