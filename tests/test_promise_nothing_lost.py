@@ -279,6 +279,38 @@ def test_promise_nothing_lost_run_saves_an_interrupted_run_and_sigterm_is_an_int
     assert signal.getsignal(signal.SIGTERM) is before  # the test process's own handler is back
 
 
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_promise_nothing_lost_a_signal_after_the_run_ended_keeps_the_whole_run(tmp_path, monkeypatch, capsys, sig):
+    """The adversarial rerun: a SIGTERM after a 600 s run's loop had ended, while its measures and its
+    file were written (10 s of it), ended the command with 130 and an empty folder. The signal is now
+    noted until the files are written."""
+    from tiltquad.sim import SimResult, load_result
+
+    real_save = SimResult.save_parquet
+
+    def signalled(self, path, **kw):
+        os.kill(os.getpid(), sig)
+        return real_save(self, path, **kw)
+
+    monkeypatch.setattr(SimResult, "save_parquet", signalled)
+    path = _scenario(tmp_path, duration=0.05)
+    assert main(["run", str(path), "--out", str(tmp_path / "o"), "--csv"]) == 130
+    said = capsys.readouterr()
+    assert "interrupted after the run ended: the whole run (51 samples) is saved" in said.err
+    assert "settling time" in said.out and (tmp_path / "o" / "result.csv").exists()
+    assert load_result(tmp_path / "o" / "result.parquet").status == "ok"
+
+
+def test_promise_nothing_lost_no_earlier_run_s_csv_is_left_beside_a_new_result(tmp_path, capsys):
+    """The adversarial rerun: a run with --csv, then one without into the same folder, left the first
+    run's result.csv beside the second's result.parquet, as if it were the second's."""
+    path = _scenario(tmp_path, duration=0.05)
+    out = tmp_path / "o"
+    assert main(["run", str(path), "--out", str(out), "--csv"]) == 0 and (out / "result.csv").exists()
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    assert not (out / "result.csv").exists() and "removed" in capsys.readouterr().err
+
+
 def test_promise_nothing_lost_a_single_file_that_cannot_be_written_is_saved_in_a_named_folder(tmp_path, capsys,
                                                                                               monkeypatch):
     import errno

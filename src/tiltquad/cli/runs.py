@@ -12,9 +12,8 @@ from .common import _hold_further_interrupts, _RunProgress, require
 def cmd_run(args):
     from .. import scenarios
     from ..assemble import run_scenario
-    from ..errors import RunInterrupted
-    from ..metrics import rms, settling_time
-    from ..outputs import prepare_dir, save_files
+    from ..errors import RunInterrupted, deferred_interrupts
+    from ..outputs import prepare_dir
 
     scenario = scenarios.find(args.file)
     out = prepare_dir(args.out or f"out/{scenario.name}")
@@ -27,9 +26,26 @@ def cmd_run(args):
         _hold_further_interrupts()
     finally:
         progress.close()
+    with deferred_interrupts() as late:  # a signal now, the run done, is noted: its files are written first
+        code = _save_run(args, scenario, result, out, stopped)
+    if late and stopped is None:
+        print(f"interrupted after the run ended: the whole run ({result.samples} samples) is saved", file=sys.stderr)
+        return 130
+    return code
+
+
+def _save_run(args, scenario, result, out, stopped):
+    """Write a run's files into ``out``, print its summary; the command's exit code."""
+    from ..metrics import rms, settling_time
+    from ..outputs import save_files
+
     writers = {"result.parquet": result.save_parquet}
     if args.csv:
         writers["result.csv"] = result.save_csv
+    stale = Path(out) / "result.csv"
+    if not args.csv and stale.is_file():  # an earlier run's, beside this one's result.parquet: not kept as if ours
+        stale.unlink()
+        print(f"removed {stale}: an earlier run's, and this run wrote none (--csv writes it)", file=sys.stderr)
     paths = save_files(writers, out)
     print(f"{scenario.name}: {result.status}: {result.message}")
     if result.samples > 1:
