@@ -71,6 +71,13 @@ def test_promise_no_hang_animate_bounds_its_frames_before_any_work(tmp_path, cap
     assert "--end" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--start", "0.8", "--end", "0.2")
     assert "--start" in refused(capsys, "animate", path, "--out", tmp_path / "a.gif", "--start", "5")
     assert time.perf_counter() - start < 30 and not (tmp_path / "a.gif").exists()
+    # an --end past the run animates to its end (it was passed on unclamped: 2000 s was exit 3, 10 s drew
+    # 151 frames where the frames were counted to the run's end)
+    from tiltquad.report.animation import frame_count
+
+    for end in ("2000", "1e300"):
+        assert main(["animate", str(path), "--out", str(tmp_path / "b.gif"), "--fps", "3", "--end", end]) == 0
+        assert f"{frame_count(0.0, 1.0, 3.0, 1.0)} frames" in capsys.readouterr().out
 
 
 def test_promise_no_hang_a_csv_wind_that_is_a_fifo_is_refused(tmp_path, capsys):

@@ -425,3 +425,13 @@ def test_promise_refused_not_internal_a_dryden_wind_faster_than_any_air(tmp_path
         with pytest.raises(ValueError, match=f"wind.{key}: need 3 values within"):
             DrydenWind(**{key: value})
     assert DrydenWind(mean=(999.0, 0.0, 0.0)).speed == 999.0
+
+
+@pytest.mark.parametrize("command", [["campaign", "sweep-wind"], ["benchmark", "--controller", "bc"]])
+def test_promise_refused_before_work_an_empty_dask_scheduler_is_not_the_local_pool(tmp_path, capsys, monkeypatch,
+                                                                                   command):
+    """The adversarial rerun: ``--dask-scheduler ''`` ran the campaign on the local pool (exit 0)."""
+    monkeypatch.chdir(tmp_path)
+    line = refused(capsys, *command, "--dask-scheduler", "", "--out", tmp_path / "o")
+    assert "--dask-scheduler: must name a scheduler's address (tcp://host:port), got an empty string" in line
+    assert not (tmp_path / "o").exists()

@@ -32,11 +32,16 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {self.prog}: {message} (see: {self.prog} --help)\n")
 
 
-def _named_path(text):
-    """An ``--out`` given: an empty one was taken for no option, and the run went to the default folder."""
-    if not text.strip():
-        raise argparse.ArgumentTypeError("must name a file or folder, got an empty string")
-    return text
+def _given(what):
+    """An option's value that must name ``what``: an empty one was taken for no option (``--out ''`` ran
+    into the default folder, ``--dask-scheduler ''`` on the local pool)."""
+
+    def check(text):
+        if not text.strip():
+            raise argparse.ArgumentTypeError(f"must name {what}, got an empty string")
+        return text
+
+    return check
 
 
 def build_parser():
@@ -46,7 +51,7 @@ def build_parser():
                "and --debug (a traceback instead of one line for an internal error).")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("reproduce", help="re-do the paper's simulation study and write a report")
-    p.add_argument("--out", type=_named_path, required=True, help="output folder")
+    p.add_argument("--out", type=_given("a file or folder"), required=True, help="output folder")
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--precision", default="float32", choices=["float32", "float64"],
                    help="of the runs' series in DIR/runs/*.parquet: float32 (default, ~7 digits, about 40 %% of the size) "
@@ -58,17 +63,17 @@ def build_parser():
     p.set_defaults(func=cmd_reproduce)
     p = sub.add_parser("run", help="run one scenario (a file, or a shipped one by name)")
     p.add_argument("file", help="a TOML scenario file, or a shipped scenario's name (tiltquad scenario list)")
-    p.add_argument("--out", type=_named_path, help="output folder (default out/NAME)")
+    p.add_argument("--out", type=_given("a file or folder"), help="output folder (default out/NAME)")
     p.add_argument("--csv", action="store_true", help="also write result.csv (every signal, one column each)")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("campaign", help="run a campaign file (or 'list' / 'show NAME' the shipped ones)")
     p.add_argument("target", help="a campaign file, a shipped campaign name, 'list' or 'show'")
     p.add_argument("name", nargs="?", metavar="NAME",
                    help="with 'show': a shipped campaign's name, as 'tiltquad campaign list' prints it")
-    p.add_argument("--out", type=_named_path, help="results folder (resumable: the same folder skips runs already done)")
+    p.add_argument("--out", type=_given("a file or folder"), help="results folder (resumable: the same folder skips runs already done)")
     p.add_argument("--runs", type=int, help="run only the first N runs of the campaign's seeded sequence")
     p.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
-    p.add_argument("--dask-scheduler", help="address of a running Dask scheduler (tcp://host:port)")
+    p.add_argument("--dask-scheduler", type=_given("a scheduler's address (tcp://host:port)"), help="address of a running Dask scheduler (tcp://host:port)")
     p.add_argument("--dask-local", type=int, help="start a local Dask cluster of N workers")
     p.add_argument("--run-id", type=int, help="re-run this one run alone, with its full time series, into --out "
                    "(DIR/run-N.parquet)")
@@ -83,7 +88,7 @@ def build_parser():
                    help="a controller to score (repeat for more): a kind or variant with options "
                         "('bc', 'bstsmc:anti_windup=conditioned', 'bstsmc-conditioned'), or a .toml file with "
                         "[controller] (and [force_control]) tables")
-    p.add_argument("--out", type=_named_path, help="results folder (resumable: the same command into it finishes the runs not done)")
+    p.add_argument("--out", type=_given("a file or folder"), help="results folder (resumable: the same command into it finishes the runs not done)")
     p.add_argument("--suite", default="v1", help="a shipped suite's name (default v1) or a suite .toml file")
     p.add_argument("--show-suite", action="store_true", help="print the suite file and exit")
     p.add_argument("--task", action="append", help="only this task (repeat for more; default: all)")
@@ -93,7 +98,7 @@ def build_parser():
                    help="first seed index (default 0: the scored seeds; tune your controller on others, e.g. 1000)")
     p.add_argument("--rerun", metavar="TASK:TIER:SEED", help="re-run one run alone with its series into --out")
     p.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
-    p.add_argument("--dask-scheduler", help="address of a running Dask scheduler (tcp://host:port)")
+    p.add_argument("--dask-scheduler", type=_given("a scheduler's address (tcp://host:port)"), help="address of a running Dask scheduler (tcp://host:port)")
     p.add_argument("--dask-local", type=int, help="start a local Dask cluster of N workers")
     p.add_argument("--force-new", action="store_true",
                    help="start afresh in an --out folder that holds another benchmark (its files renamed *.old-TIME)")
@@ -103,7 +108,7 @@ def build_parser():
     p.set_defaults(func=cmd_campaign_report)
     p = sub.add_parser("animate", help="3-D animation of a result (.parquet) to GIF or MP4")
     p.add_argument("result", help="a result .parquet (tiltquad run, or DIR/runs/*.parquet of reproduce)")
-    p.add_argument("--out", type=_named_path, required=True, help="FILE.gif or FILE.mp4")
+    p.add_argument("--out", type=_given("a file or folder"), required=True, help="FILE.gif or FILE.mp4")
     p.add_argument("--fps", type=float, default=15.0, help="frames per second of the file (default 15)")
     p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per second of video (1 = real time; 0.5 = slowed)")
     p.add_argument("--camera", choices=["follow", "fixed"], default="follow")
@@ -113,11 +118,11 @@ def build_parser():
     p.set_defaults(func=cmd_animate)
     p = sub.add_parser("export-urdf", help="write the robot description as URDF")
     p.add_argument("--scenario", help="scenario file or shipped name whose robot to export (default: Table I)")
-    p.add_argument("--out", type=_named_path, required=True, help="the .urdf file to write")
+    p.add_argument("--out", type=_given("a file or folder"), required=True, help="the .urdf file to write")
     p.set_defaults(func=cmd_export_urdf)
     p = sub.add_parser("export-mat", help="write results (.parquet) to one MATLAB .mat file, one struct per run")
     p.add_argument("results", nargs="+", help="result .parquet files (e.g. DIR/runs/*.parquet)")
-    p.add_argument("--out", type=_named_path, required=True, help="the .mat file to write")
+    p.add_argument("--out", type=_given("a file or folder"), required=True, help="the .mat file to write")
     p.set_defaults(func=cmd_export_mat)
     p = sub.add_parser("scenario", help="list or print the shipped scenario files")
     p.add_argument("action", choices=["list", "show"], help="list: the shipped scenarios; show: print one")

@@ -203,16 +203,17 @@ def cmd_animate(args):
         raise UserError(f"animate: --start: {start:g} s is not within the run ({t0:g} .. {t1:g} s)")
     if not start < end:
         raise UserError(f"animate: --end: {end:g} s is not after --start ({start:g} s)")
-    n = frame_count(start, min(end, t1), args.fps, args.speed)
+    end = min(end, t1)  # the run's end: an --end past it animates to there (the frames were counted so)
+    n = frame_count(start, end, args.fps, args.speed)
     if n > MAX_FRAMES:
         raise UserError(f"animate: {n} frames is more than {MAX_FRAMES} (--fps {args.fps:g}, --speed {args.speed:g}, "
-                        f"{min(end, t1) - start:g} s): lower --fps, raise --speed or shorten --start/--end")
+                        f"{end - start:g} s): lower --fps, raise --speed or shorten --start/--end")
     from ..parallel import default_jobs
 
     got = {}
     jobs = default_jobs() if args.jobs is None else args.jobs
     save_files({out.name: lambda p: got.update(frames=animate(result, p, fps=args.fps, speed=args.speed, camera=args.camera,
-                                                          start=args.start, end=args.end, jobs=jobs,
+                                                          start=start, end=end, jobs=jobs,
                                                           label=out.name))}, out.parent)
     print(f"wrote {out}: {got['frames']} frames at {args.fps:g} fps, {args.speed:g}x speed")
     return 0
