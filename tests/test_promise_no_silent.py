@@ -284,4 +284,7 @@ def test_promise_no_silent_wrong_number_the_api_refuses_what_the_files_refuse():
     assert sc.with_changes({"controller.k1": 5.0, "controller.kind": "bc"}).controller.k1 == 5.0
     with pytest.raises(ConfigError, match="changes must map dotted fields to values"):
         sc.with_changes(5)
+    for key in (3, None, ("robot", "body")):  # the adversarial rerun: 3 was an AttributeError
+        with pytest.raises(ConfigError, match="a field is a dotted path as a string"):
+            sc.with_changes({key: 1.0})
 
