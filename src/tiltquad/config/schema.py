@@ -257,9 +257,9 @@ class Scenario(_Strict):
             data[key] = value
         if changes is not None and not isinstance(changes, dict):
             raise ConfigError(f"with_changes: changes must map dotted fields to values, got {type(changes).__name__}")
-        bad = next((key for key in changes or {} if not isinstance(key, str)), None)
-        if bad is not None:  # (3: 1.0 was an AttributeError from the path's split)
-            raise ConfigError(f"with_changes: a field is a dotted path as a string ('robot.body.mass'), got {bad!r}")
+        bad = [key for key in changes or {} if not isinstance(key, str)]
+        if bad:  # (3: 1.0 was an AttributeError from the path's split)
+            raise ConfigError(f"with_changes: a field is a dotted path as a string ('robot.body.mass'), got {bad[0]!r}")
         # a section's kind first: it replaces the section (the old kind's fields would be unknown keys),
         # and the other changes go into the new one (as a campaign's [[vary]] does)
         ordered = sorted((changes or {}).items(), key=lambda fv: not (str(fv[0]).count(".") == 1
