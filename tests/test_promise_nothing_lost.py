@@ -159,6 +159,14 @@ def test_promise_nothing_lost_a_corrupt_row_mid_log_is_set_aside_and_the_rest_ke
     assert run_campaign(load_campaign(camp), out, jobs=1, progress=False).to_pylist() == whole
     assert "set aside 3 unreadable row" in capsys.readouterr().err
     assert sorted(json.loads(line)["run_id"] for line in rows.read_text().splitlines()) == [0, 1, 2, 3]
+    # ... and one whose varied value was edited (the adversarial rerun: the table then said it flew so)
+    lines = rows.read_text().splitlines(keepends=True)
+    bad = json.loads(lines[1])
+    key = next(k for k in bad if k.startswith("param:"))
+    bad[key] = 9.99 if isinstance(bad[key], float) else "bstsmc" if bad[key] == "bc" else "bc"
+    rows.write_text(lines[0] + json.dumps(bad) + "\n" + "".join(lines[2:]))
+    assert run_campaign(load_campaign(camp), out, jobs=1, progress=False).to_pylist() == whole
+    assert "set aside 1 unreadable row" in capsys.readouterr().err
 
 
 def test_promise_nothing_lost_an_interrupted_run_keeps_its_samples_on_both_paths(monkeypatch):

@@ -231,11 +231,12 @@ class CampaignPlan:
 
         return run_row(task)
 
-    def params_of(self, run_id):
-        """The varied fields' values of run ``run_id`` (grid first, then draws from its seed)."""
+    def params_of(self, run_id, seed=None):
+        """The varied fields' values of run ``run_id`` (grid first, then draws from its seed: ``seed``,
+        or the run's own)."""
         spec = self.spec
         params = dict(zip(self._grid_fields, self._grid[run_id % len(self._grid)]))
-        rng = np.random.default_rng(self.seeds[run_id])
+        rng = np.random.default_rng(self.seeds[run_id] if seed is None else seed)
         for v in spec.vary:
             if isinstance(v, UniformVary):
                 params[v.field] = float(rng.uniform(v.low, v.high))
@@ -249,16 +250,22 @@ class CampaignPlan:
     def accepts_row(self, row):
         """Whether a logged row is one of this campaign's: a run id of the campaign file (0 up to its
         runs; one past ``--runs`` is kept in the file, not in the table), the seed that run id gets, and
-        its varied fields (``param:<field>``) exactly this campaign's. A row edited by hand, torn into
-        another key, or written by another campaign is not."""
+        its varied fields (``param:<field>``) and their values exactly this campaign's. A row torn into
+        another key, written by another campaign, or whose run id, seed or varied values were edited
+        by hand is not; its status and measures are taken as written (nothing records what they were)."""
         from .spec import MAX_RUNS
 
         run_id = row["run_id"]
         if not 0 <= run_id < max(self.spec.runs, self.declared_runs) or run_id >= MAX_RUNS:
             return False
-        if row.get("seed") != RunSeeds(self.spec.seed, run_id + 1)[run_id]:
+        seed = RunSeeds(self.spec.seed, run_id + 1)[run_id]
+        if row.get("seed") != seed:
             return False
-        return {k for k in row if k.startswith("param:")} == {f"param:{v.field}" for v in self.spec.vary}
+        if {k for k in row if k.startswith("param:")} != {f"param:{v.field}" for v in self.spec.vary}:
+            return False
+        # as the row was written (JSON: a tuple reads back as a list)
+        values = json.loads(json.dumps(self.params_of(run_id, seed)))
+        return all(row[f"param:{field}"] == value for field, value in values.items())
 
     def run_plan(self, run_id):
         return RunPlan(run_id, self.seeds[run_id], self.params_of(run_id))

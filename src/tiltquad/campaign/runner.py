@@ -107,7 +107,8 @@ def read_rows(path, accept=None, quiet=False):
         aside.write_bytes(b"".join(line if line.endswith(b"\n") else line + b"\n" for _, line in bad))
         write_atomic(path, lambda p: Path(p).write_bytes(b"".join(good)))
         where = ", ".join(str(n) for n, _ in bad[:5]) + (" ..." if len(bad) > 5 else "")
-        print(f"{path}: set aside {len(bad)} unreadable row(s) (line {where}) in {aside}; every other row is kept "
+        print(f"{path}: set aside {len(bad)} unreadable row(s) or rows not as this campaign wrote them (line {where}) "
+              f"in {aside}; every other row is kept "
               "and those runs are done again", file=sys.stderr)
     elif torn:
         with open(path, "r+b") as fh:
