@@ -397,7 +397,7 @@ def test_promise_refused_not_internal_api_arguments_of_the_wrong_type_are_named(
 
 
 
-@pytest.mark.parametrize("command", [["run", "paper-stabilization"], ["reproduce"], ["campaign", "sweep-wind"]])
+@pytest.mark.parametrize("command", [["run", "paper-stabilization"], ["reproduce"], ["campaign", "bc-vs-bstsmc-wind"]])
 def test_promise_refused_before_work_an_empty_out_is_not_the_default_folder(tmp_path, capsys, monkeypatch, command):
     """``--out ''`` ran into out/NAME, the folder of no --out, without a word."""
     monkeypatch.chdir(tmp_path)
@@ -427,7 +427,7 @@ def test_promise_refused_not_internal_a_dryden_wind_faster_than_any_air(tmp_path
     assert DrydenWind(mean=(999.0, 0.0, 0.0)).speed == 999.0
 
 
-@pytest.mark.parametrize("command", [["campaign", "sweep-wind"], ["benchmark", "--controller", "bc"]])
+@pytest.mark.parametrize("command", [["campaign", "bc-vs-bstsmc-wind"], ["benchmark", "--controller", "bc"]])
 def test_promise_refused_before_work_an_empty_dask_scheduler_is_not_the_local_pool(tmp_path, capsys, monkeypatch,
                                                                                    command):
     """The adversarial rerun: ``--dask-scheduler ''`` ran the campaign on the local pool (exit 0)."""

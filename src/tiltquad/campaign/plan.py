@@ -263,9 +263,9 @@ class CampaignPlan:
             return False
         if {k for k in row if k.startswith("param:")} != {f"param:{v.field}" for v in self.spec.vary}:
             return False
-        # as the row was written (JSON: a tuple reads back as a list)
-        values = json.loads(json.dumps(self.params_of(run_id, seed)))
-        return all(row[f"param:{field}"] == value for field, value in values.items())
+        return all(row[f"param:{field}"] == (json.loads(json.dumps(value)) if isinstance(value, (tuple, list, dict))
+                                             else value)  # (as written: a tuple reads back as a list)
+                   for field, value in self.params_of(run_id, seed).items())
 
     def run_plan(self, run_id):
         return RunPlan(run_id, self.seeds[run_id], self.params_of(run_id))
