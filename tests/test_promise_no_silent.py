@@ -120,6 +120,13 @@ def test_promise_no_silent_wrong_number_rms_of_a_window_not_inside_the_run_is_re
     for a, b in ((11.0, 12.0), (5.0, 12.0), (-1.0, 2.0), (3.0, 3.0)):
         with pytest.raises(ValueError, match="not inside this run"):
             rms(t, e, a, b)
+    # the adversarial rerun: a signal of another length was numpy's IndexError, a NaN time a silent answer
+    with pytest.raises(ValueError, match=r"t \(N,\) and signal \(N, m\)"):
+        rms(t, e[:10], 0.0, 5.0)
+    t_nan = t.copy()
+    t_nan[5] = np.nan
+    with pytest.raises(ValueError, match="must be finite"):
+        rms(t_nan, e, 0.0, 5.0)
 
 
 def test_promise_no_silent_mix_a_law_s_helper_module_is_in_the_campaign_s_hash(tmp_path):

@@ -69,16 +69,20 @@ def rms(t, signal, start, end):
 
     ValueError for a window that is not inside the run (``t[0] <= start < end <= t[-1]``, to rounding):
     a window past the end would be the RMS of the part inside it, or of the last sample alone."""
-    t = np.asarray(t, dtype=float)
+    t, signal = np.asarray(t, dtype=float), np.asarray(signal)
     if not t.size:
         raise ValueError("the run holds no samples")
+    if t.ndim != 1 or signal.ndim not in (1, 2) or signal.shape[0] != t.shape[0]:
+        raise ValueError(f"t (N,) and signal (N, m): got shapes {t.shape} and {signal.shape}")
+    if not np.all(np.isfinite(t)):  # (a NaN time fell out of every window without a word)
+        raise ValueError("t: sample times must be finite")
     tol = 1e-9 * max(1.0, abs(float(t[-1])))
     if not (start < end and start >= t[0] - tol and end <= t[-1] + tol):
         raise ValueError(f"window [{start}, {end}) s is not inside this run (t = {t[0]} .. {t[-1]} s)")
     mask = window_mask(t, start, end)
     if not mask.any():
         raise ValueError(f"window [{start}, {end}) s holds no samples of this run (t = {t[0]} .. {t[-1]} s)")
-    return np.sqrt(np.mean(np.asarray(signal)[mask] ** 2, axis=0))
+    return np.sqrt(np.mean(signal[mask] ** 2, axis=0))
 
 
 def total_variation_rate(t, u):
