@@ -321,11 +321,11 @@ SLICE_GRACE = 2.0
 ABANDONED = []
 
 
-def _off_main(call, came, grace=None):
+def _off_main(call, came):
     """``call()`` (a slice of compiled samples) on a thread of its own while the main thread waits, so
     that a signal reaches its handler (:func:`~tiltquad.errors.deferred_interrupts` notes it in
     ``came``) even while compiled code runs; ``(True, value)``, or ``(False, None)`` when a signal
-    came and ``call`` had not returned ``grace`` s later (it runs on: :data:`ABANDONED`).
+    came and ``call`` had not returned :data:`SLICE_GRACE` s later (it runs on: :data:`ABANDONED`).
 
     Off the main thread (a threaded executor's worker), where no handler runs, it is ``call()``.
     The compiled loop releases the interpreter (``nogil``); a thread's start costs some 0.1 ms a
@@ -336,13 +336,12 @@ def _off_main(call, came, grace=None):
 
     if threading.current_thread() is not threading.main_thread():
         return True, call()
-    grace = SLICE_GRACE if grace is None else grace
     slice_ = Background(call, "tiltquad-compiled-slice")
     since = None
     while not slice_.wait(0.05):  # returns at once when the slice ends; wakes to look at ``came`` otherwise
         if came and since is None:
             since = perf_counter()
-        if since is not None and perf_counter() - since >= grace:
+        if since is not None and perf_counter() - since >= SLICE_GRACE:
             ABANDONED.append(slice_.thread)
             return False, None
     return True, slice_.result()
