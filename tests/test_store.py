@@ -156,7 +156,7 @@ def test_a_result_whose_metadata_is_broken_is_refused_naming_the_file(tmp_path):
     table = pa.table({"t": [0.0, 0.001]})
     for raw, said in ((b"{not json", "is not JSON"), (b'"a string"', "format 'str'"),
                       (b'{"format": "tiltquad-result-1", "signals": {"t": {"ndim": 1, "columns": ["nope"]}}}',
-                       "disagree")):
+                       "columns ['nope'], where t's are ['t']")):
         path = tmp_path / "r.parquet"
         pq.write_table(table.replace_schema_metadata({"tiltquad": raw}), path)
         with pytest.raises(ValueError) as err:

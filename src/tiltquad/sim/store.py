@@ -20,7 +20,7 @@ import json
 
 import numpy as np
 
-from .signals import SIGNALS
+from .signals import ROTORS, SIGNALS
 
 #: The ``format`` of the file's ``tiltquad`` metadata.
 FORMAT = "tiltquad-result-1"
@@ -110,16 +110,86 @@ def load(path):
         raise ValueError(f"{path}: not a {FORMAT} file (format {got!r})")
     try:
         table = pq.read_table(path)
-        signals = {}
-        for name, spec in run["signals"].items():
-            if "same_as" in spec:
-                signals[name] = signals[spec["same_as"]].copy()
-                continue
-            cols = [table.column(c).to_numpy().astype(np.float64) for c in spec["columns"]]
-            n = table.num_rows
-            signals[name] = cols[0] if spec["ndim"] == 1 else (np.stack(cols, axis=1) if cols else np.zeros((n, 0)))
-        return signals, run["status"], run["message"], run["meta"]
-    except (KeyError, TypeError, AttributeError, ValueError, pa.ArrowException) as exc:
-        # a file edited or written by another tool: its metadata does not describe its columns
-        raise ValueError(f"{path}: not a tiltquad result (its metadata and columns disagree: "
-                         f"{type(exc).__name__}: {exc})") from None
+    except (pa.ArrowException, OSError) as exc:
+        raise ValueError(f"{path}: not a tiltquad result (its columns cannot be read: {exc})") from None
+    return _signals(path, run, table) + (run.get("status"), run.get("message"), run.get("meta"))
+
+
+def _signals(path, run, table):
+    """The signals of a file's ``run`` metadata and ``table``, each checked against its declaration
+    (:data:`~tiltquad.sim.signals.SIGNALS`) before it is used: ``t`` first, finite and increasing;
+    the columns :func:`column_names` gives each signal, each a float column of the file; a declared
+    signal 2-D and of its width (one column a rotor for the rotors' signals, the same number for
+    each); ``same_as`` a signal stored before it, of the same shape. A signal that tiltquad does not
+    declare (:func:`save` takes any) is checked for its columns and shape alone. ValueError naming the file and the signal
+    (or column) otherwise: a file edited by hand is refused, never read as something it is not."""
+    import pyarrow as pa
+
+    def bad(what):
+        return ValueError(f"{path}: not a tiltquad result ({what})")
+
+    layout = run.get("signals")
+    if not isinstance(layout, dict) or not layout:
+        raise bad("its metadata has no 'signals' table")
+    if list(layout)[0] != "t":
+        raise bad("its first signal is not t, the sample time")
+    n_rotors = None
+    signals = {}
+    for name, spec in layout.items():
+        if not isinstance(spec, dict):
+            raise bad(f"signal {name}: its entry in the metadata is not a table")
+        declared = SIGNALS.get(name)  # a signal of another writer's (save takes any): its columns checked alone
+        ndim = 1 if name == "t" else 2 if declared is not None else spec.get("ndim")
+        if ndim not in (1, 2) or spec.get("ndim") != ndim:
+            raise bad(f"signal {name}: ndim {spec.get('ndim')!r}, where {name} is {ndim if ndim in (1, 2) else '1- or 2'}-D")
+        if "same_as" in spec:
+            other = spec["same_as"]
+            if not isinstance(other, str) or other not in signals or other == name:
+                raise bad(f"signal {name}: same_as {other!r} names no signal stored before it")
+            if signals[other].ndim != ndim or (ndim == 2 and declared is not None
+                                               and not _width_fits(name, signals[other].shape[1], n_rotors)):
+                raise bad(f"signal {name}: same_as {other}, whose shape {signals[other].shape} is not {name}'s")
+            signals[name] = signals[other].copy()
+            if declared is not None and declared.width == ROTORS:
+                n_rotors = signals[name].shape[1]
+            continue
+        columns = spec.get("columns")
+        if not isinstance(columns, list) or not all(isinstance(c, str) for c in columns):
+            raise bad(f"signal {name}: its 'columns' is not a list of column names")
+        width = len(columns)
+        if ndim == 2 and declared is not None:
+            if declared.width == ROTORS:
+                if width < 1 or (n_rotors is not None and width != n_rotors):
+                    raise bad(f"signal {name}: {width} columns, where the rotors' signals have "
+                              f"{n_rotors if n_rotors is not None else 'one a rotor, at least one'}")
+                n_rotors = width
+            elif width != declared.width:
+                raise bad(f"signal {name}: {width} columns, where {name} has {declared.width} "
+                          f"({', '.join(declared.labels)})")
+        elif ndim == 1 and width != 1:
+            raise bad(f"signal {name}: {width} columns, where {name} is one")
+        expected = [name] if ndim == 1 else column_names(name, np.zeros((0, width)))
+        if columns != expected:
+            raise bad(f"signal {name}: columns {columns}, where {name}'s are {expected}")
+        cols = []
+        for column in columns:
+            if column not in table.column_names:
+                raise bad(f"column {column}: named in the metadata, not in the file")
+            data = table.column(column)
+            if not pa.types.is_floating(data.type):
+                raise bad(f"column {column}: of type {data.type}, where a signal's values are floats")
+            cols.append(data.to_numpy().astype(np.float64))
+        signals[name] = cols[0] if ndim == 1 else np.stack(cols, axis=1) if cols else np.zeros((table.num_rows, 0))
+        if name == "t":
+            t = signals["t"]
+            if not np.all(np.isfinite(t)):
+                raise bad(f"column t: holds a value that is not finite (row {int(np.argmin(np.isfinite(t)))})")
+            if t.size > 1 and not np.all(np.diff(t) > 0):
+                raise bad(f"column t: not increasing (row {int(np.argmin(np.diff(t) > 0)) + 1})")
+    return (signals,)
+
+
+def _width_fits(name, width, n_rotors):
+    declared = SIGNALS[name].width
+    return width == n_rotors if declared == ROTORS and n_rotors is not None else (
+        width >= 1 if declared == ROTORS else width == declared)
