@@ -74,6 +74,11 @@ def format_validation_error(error, source=""):
     return "\n".join(prefix + line for line in lines)
 
 
+def _member_tag(part):
+    """Whether a part of an error's location names a union's member (a validator, a literal), not a field."""
+    return isinstance(part, str) and part.startswith(("function-", "literal["))
+
+
 def _one_member_per_field(items):
     """Pydantic's errors, keeping for a field that takes a number or a list (a gain: a scalar or 8
     values) only the errors of the form the input has: a list's problems for a list, a number's for
@@ -92,16 +97,14 @@ def _one_member_per_field(items):
     kept = []
     for item in items:
         root, member = split(item)
-        scalar_root = tuple(p for p in root if not (isinstance(p, str) and p.startswith("function-")))
-        both = {m for r, ms in members.items() if tuple(p for p in r if not (isinstance(p, str)
-                and p.startswith("function-"))) == scalar_root for m in ms}
+        scalar_root = tuple(p for p in root if not _member_tag(p))
+        both = {m for r, ms in members.items() if tuple(p for p in r if not _member_tag(p)) == scalar_root for m in ms}
         if both == {"list", "other"}:
             is_list = isinstance(item.get("input"), (list, tuple)) if member == "other" else None
             if member == "other" and is_list:
-                continue  # the input is a list: its items' errors say what is wrong
+                continue  # the input is a list: its items' errors say what is wrong (not "must be 'auto'")
             if member == "list" and any(split(o)[1] == "other" and not isinstance(o.get("input"), (list, tuple))
-                                        and tuple(p for p in split(o)[0] if not (isinstance(p, str) and
-                                                  p.startswith("function-"))) == scalar_root for o in items):
+                                        and tuple(p for p in split(o)[0] if not _member_tag(p)) == scalar_root for o in items):
                 continue  # the input is a number: "must be a list" says nothing of it
         kept.append(item)
     return kept
