@@ -26,6 +26,10 @@ class Status(StrEnum):
     INTERRUPTED = "interrupted"
 
 
+#: What a campaign's or a benchmark's row may hold as its ``status``: a run's status, or 'error' (it could not run).
+ROW_STATUSES = frozenset({str(s) for s in Status} | {"error"})
+
+
 class Stop(IntEnum):
     """Why a loop stopped at a sample (0: it did not)."""
 

@@ -13,6 +13,7 @@ from pydantic import ValidationError
 from ..config import format_validation_error, get_field, load_scenario, parse_path, read_toml, resolve_paths, \
     scenario_from_dict, set_field, thaw
 from ..errors import ConfigError
+from ..status import ROW_STATUSES
 from .spec import GridVary, NormalVary, ScaleVary, UniformVary, CampaignSpec
 
 
@@ -54,39 +55,6 @@ def _files_named(data):
     from ..config import files_named
 
     return [path for _, _, path in files_named(data)]
-
-
-def _module_sources(path):
-    """A user's module file and the modules of its own folder it imports (``import helper``, ``from
-    helper import f``, ``from pkg.sub import g``), transitively: the files whose edit changes what it
-    does. Imports of installed packages are not followed (their version is the environment's)."""
-    import ast
-
-    first = Path(path)
-    folder = first.resolve().parent
-    todo, seen = [first], []
-    while todo:
-        current = todo.pop()
-        if current in seen:
-            continue
-        seen.append(current)
-        try:
-            tree = ast.parse(current.read_text(encoding="utf-8", errors="replace"))
-        except (OSError, SyntaxError):
-            continue
-        names = []
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Import):
-                names += [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-                names.append(node.module)
-                names += [f"{node.module}.{a.name}" for a in node.names]
-        for name in names:
-            parts = name.split(".")
-            for candidate in (folder.joinpath(*parts).with_suffix(".py"), folder.joinpath(*parts) / "__init__.py"):
-                if candidate.is_file() and candidate not in seen:
-                    todo.append(candidate)
-    return seen
 
 
 def progress_line(label, total, every):
@@ -190,14 +158,9 @@ class CampaignPlan:
             for path in _files_named(thaw(self.scenario_of(i).model_dump(mode="json"))):
                 if path not in files:
                     files.append(path)
-        for path in files:
-            try:
-                digest.update(Path(path).read_bytes())
-            except OSError as exc:
-                raise ConfigError(f"base: cannot read {path} ({exc.strerror or exc})") from None
-            if str(path).endswith(".py"):  # a law's module: and the modules of its folder it imports
-                for source in _module_sources(path)[1:]:
-                    digest.update(str(source.relative_to(Path(path).resolve().parent)).encode() + source.read_bytes())
+        from ..config import files_digest
+
+        files_digest(files, digest, "base")
         return digest.hexdigest()
 
     @property
@@ -247,25 +210,25 @@ class CampaignPlan:
                 params[v.field] = float(base * rng.uniform(1 - v.spread, 1 + v.spread))
         return params
 
-    def accepts_row(self, row):
-        """Whether a logged row is one of this campaign's: a run id of the campaign file (0 up to its
-        runs; one past ``--runs`` is kept in the file, not in the table), the seed that run id gets, and
-        its varied fields (``param:<field>``) and their values exactly this campaign's. A row torn into
-        another key, written by another campaign, or whose run id, seed or varied values were edited
-        by hand is not; its status and measures are taken as written (nothing records what they were)."""
+    #: A row's keys of these prefixes are exactly those :meth:`expected_row` names (no varied field more or less).
+    row_prefixes = ("param:",)
+
+    def expected_row(self, run_id):
+        """What a logged row of run ``run_id`` must hold to be this campaign's (the runner's one check,
+        :func:`tiltquad.campaign.runner.accepts_row`): the seed that run id gets and its varied fields
+        (``param:<field>``) with their values; None for a run id that is not the campaign file's (0 up
+        to its runs: one past ``--runs`` is kept in the file, not in the table). A status or measure
+        edited by hand is told by the row's seal (:data:`tiltquad.campaign.runner.SEAL`)."""
         from .spec import MAX_RUNS
 
-        run_id = row["run_id"]
         if not 0 <= run_id < max(self.spec.runs, self.declared_runs) or run_id >= MAX_RUNS:
-            return False
+            return None
         seed = RunSeeds(self.spec.seed, run_id + 1)[run_id]
-        if row.get("seed") != seed:
-            return False
-        if {k for k in row if k.startswith("param:")} != {f"param:{v.field}" for v in self.spec.vary}:
-            return False
-        return all(row[f"param:{field}"] == (json.loads(json.dumps(value)) if isinstance(value, (tuple, list, dict))
-                                             else value)  # (as written: a tuple reads back as a list)
-                   for field, value in self.params_of(run_id, seed).items())
+        return {"seed": seed, **{f"param:{field}": value for field, value in self.params_of(run_id, seed).items()}}
+
+    #: The columns every row of a campaign holds, and what each may be (a row edited into anything else is
+    #: set aside and its run done again).
+    row_columns = {"status": lambda v: v in ROW_STATUSES, "message": lambda v: isinstance(v, str)}
 
     def run_plan(self, run_id):
         return RunPlan(run_id, self.seeds[run_id], self.params_of(run_id))

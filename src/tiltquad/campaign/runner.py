@@ -60,6 +60,33 @@ def run_row(task):
     return row
 
 
+#: The key of a logged row's seal: a hash of the row as written, so that a row edited by hand in any
+#: value (a status, a measure, which nothing else records) is told from one a run wrote.
+SEAL = "row_sha256"
+
+
+def _seal_of(row):
+    """The seal of a row (a JSON mapping without its seal): a short SHA-256 of its canonical JSON."""
+    import hashlib
+
+    return hashlib.sha256(json.dumps(row, sort_keys=True).encode()).hexdigest()[:32]
+
+
+def sealed_line(row):
+    """A row's line of ``rows.jsonl``: its JSON with its seal (:data:`SEAL`) added, and a newline."""
+    plain = json.loads(json.dumps(row))  # the row as it reads back (a tuple as a list, numpy floats as floats)
+    return (json.dumps({**plain, SEAL: _seal_of(plain)}) + "\n").encode()
+
+
+def _unsealed(row):
+    """The row without its seal if the seal is the row's own; None if it is missing or another's."""
+    if not isinstance(row, dict):
+        return None
+    row = dict(row)
+    seal = row.pop(SEAL, None)
+    return row if isinstance(seal, str) and seal == _seal_of(row) else None
+
+
 def _is_row(row):
     """Whether a parsed line has a row's shape: a mapping with a whole ``run_id``, text ``status`` and
     ``message`` where present, and plain values (a number, text, a boolean or null) in every column."""
@@ -76,8 +103,9 @@ def read_rows(path, accept=None, quiet=False):
     A last line torn by a crash mid-write (no newline) is cut off the file, so the rows appended next
     start on a line of their own. A line that is not a row (not JSON, or not of a row's shape: :func:`_is_row`)
     elsewhere in the file is set aside in ``rows.jsonl.bad-<time>`` and said on stderr; every good row
-    is kept, and the runs of the lines set aside are run again. ``accept(row)``, where given, is what
-    else a row of this campaign must be (its varied fields, by name): a row that is not is set aside too.
+    is kept, and the runs of the lines set aside are run again. A row whose seal (:data:`SEAL`, written
+    with it) is missing or is not its own was edited by hand: it is set aside too, as is one that
+    ``accept(row)``, where given, refuses (:func:`accepts_row`). The rows returned are without their seals.
     """
     rows = {}
     path = Path(path)
@@ -91,8 +119,8 @@ def read_rows(path, accept=None, quiet=False):
     good, bad = [], []
     for number, line in enumerate(lines, 1):
         try:
-            row = json.loads(line)
-        except (json.JSONDecodeError, UnicodeDecodeError):
+            row = _unsealed(json.loads(line))
+        except (json.JSONDecodeError, UnicodeDecodeError, ValueError, TypeError):  # (a NaN edited into a key)
             row = None
         if not _is_row(row) or (accept is not None and not accept(row)):
             if line.strip():
@@ -118,18 +146,53 @@ def read_rows(path, accept=None, quiet=False):
     return rows
 
 
+def _same(a, b):
+    """Whether two JSON values are the same value of the same type (1 is not 1.0 nor True; NaN is NaN)."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, float):
+        return a == b or (a != a and b != b)
+    return a == b
+
+
+def accepts_row(plan, row):
+    """Whether a logged row (of :func:`_is_row`'s shape) is one that ``plan`` wrote: the one check of a
+    campaign's and a benchmark's resume. ``plan.expected_row(run_id)`` names what a row of that run
+    holds (None: no run of the plan has that id): each of those values exactly, as JSON writes it; a
+    row's keys of each prefix in ``plan.row_prefixes`` exactly the expected ones; and every column of
+    ``plan.row_columns`` present, with a value its check accepts. A row edited by hand, torn into
+    another key or written by another plan is not one of them."""
+    expected = plan.expected_row(row["run_id"])
+    if expected is None:
+        return False
+    expected = json.loads(json.dumps(expected))  # as the row was written (a tuple reads back as a list)
+    for prefix in plan.row_prefixes:
+        if {k for k in row if k.startswith(prefix)} != {k for k in expected if k.startswith(prefix)}:
+            return False
+    if not all(key in row and _same(row[key], value) for key, value in expected.items()):
+        return False
+    return all(key in row and check(row[key]) for key, check in plan.row_columns.items())
+
+
 #: The files a campaign folder holds (a folder of that name where one goes is refused before any work).
 FILES = (".lock", "rows.jsonl", "campaign.json", "checked.json", "source.json", "runs.parquet", "runs.csv")
 
 
-def _check_layout(out, series):
+def _check_layout(out, plan):
     """Refuse (ConfigError naming --out) a campaign folder whose files are folders, or whose ``series``
-    is a file: found before any run, where writing them would fail after the work."""
-    for name in FILES:
+    is a file: found before any run, where writing them would fail after the work. A plan's own
+    outputs (``plan.output_files``: a benchmark's summary and report) are checked the same way."""
+    for name in FILES + tuple(getattr(plan, "output_files", ())):
         if (out / name).is_dir():
-            raise ConfigError(f"--out: {out / name} is a folder where the campaign keeps a file; move it away")
-    if series and (out / "series").exists() and not (out / "series").is_dir():
-        raise ConfigError(f"--out: {out / 'series'} is a file where the campaign keeps its series folder; move it away")
+            raise ConfigError(f"--out: {out / name} is a folder where the {_what(plan)} keeps a file; move it away")
+    for name in ("series",) * bool(plan.keep_series) + tuple(getattr(plan, "output_folders", ())):
+        if (out / name).exists() and not (out / name).is_dir():
+            raise ConfigError(f"--out: {out / name} is a file where the {_what(plan)} keeps its {name} folder; move "
+                              "it away")
+
+
+def _what(plan):
+    return "benchmark" if getattr(plan, "output_files", ()) else "campaign"
 
 
 class FolderLock:
@@ -243,6 +306,15 @@ def runs_checked(out_dir, plan):
 def _check_identity(out, ident, force_new):
     """The folder's record of what it holds; refuse to mix campaigns, or (``force_new``) set the old rows aside."""
     ident_path = out / "campaign.json"
+    foreign = [name for name in ("rows.jsonl", "runs.parquet", "runs.csv", CHECKED) if (out / name).exists()]
+    if not ident_path.exists() and foreign:  # files of a campaign's names that no campaign record vouches for
+        if not force_new:
+            raise ConfigError(f"--out: {out} holds {', '.join(foreign)} but no campaign.json: not a campaign's "
+                              "folder that this one can resume, and they would be overwritten; give a new folder, or "
+                              "--force-new to set them aside")
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        for name in foreign:
+            (out / name).rename(out / f"{name}.old-{stamp}")
     if ident_path.exists():
         try:
             held = json.loads(ident_path.read_text())
@@ -396,7 +468,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
     from ..outputs import OutputError, prepare_dir
 
     out = prepare_dir(out_dir)
-    _check_layout(out, bool(plan.keep_series))
+    _check_layout(out, plan)
     ident = plan.identity()
     with FolderLock(out):
         if getattr(plan, "checked", plan.n_runs) < plan.n_runs:  # before the folder records anything
@@ -417,7 +489,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
             raise OutputError(f"could not write in {out} ({exc.strerror or exc}) before the first run: no run was "
                               "started, nothing was lost; free space there, or give another --out") from None
         rows_path = out / "rows.jsonl"
-        accept = getattr(plan, "accepts_row", None)
+        accept = lambda row: accepts_row(plan, row)  # noqa: E731
         rows = read_rows(rows_path, accept)
         todo = [i for i in range(plan.n_runs) if i not in rows]
         tasks = (plan.task(i, series_dir if i in plan.keep_series else None) for i in todo)
@@ -443,7 +515,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
                     if row["run_id"] in rows:
                         continue  # a retried task that finished twice: keep the first
                     try:
-                        line = (json.dumps(row) + "\n").encode()
+                        line = sealed_line(row)
                         if fh.write(line) != len(line):  # unbuffered: nothing left for the close to fail on
                             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
                         os.fsync(fh.fileno())

@@ -63,6 +63,59 @@ def files_named(data):
     return out
 
 
+def module_sources(path):
+    """A user's module file and the modules of its own folder it imports (``import helper``, ``from
+    helper import f``, ``from pkg.sub import g``), transitively: the files whose edit changes what it
+    does. Imports of installed packages are not followed (their version is the environment's)."""
+    import ast
+
+    first = Path(path)
+    folder = first.resolve().parent
+    todo, seen = [first], []
+    while todo:
+        current = todo.pop()
+        if current in seen:
+            continue
+        seen.append(current)
+        try:
+            tree = ast.parse(current.read_text(encoding="utf-8", errors="replace"))
+        except (OSError, SyntaxError, ValueError):
+            continue
+        names = []
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names += [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.append(node.module)
+                names += [f"{node.module}.{a.name}" for a in node.names]
+        for name in names:
+            parts = name.split(".")
+            for candidate in (folder.joinpath(*parts).with_suffix(".py"), folder.joinpath(*parts) / "__init__.py"):
+                if candidate.is_file() and candidate not in seen:
+                    todo.append(candidate)
+    return seen
+
+
+def files_digest(paths, digest, where="base"):
+    """Update ``digest`` (a hashlib object) with the bytes of every file in ``paths`` and, for a law's
+    module (``.py``), of the modules of its folder it imports (:func:`module_sources`): the one hash of
+    what a campaign's or a benchmark's runs read, so that a resume after any of them changed is refused.
+    :class:`ConfigError` naming ``where`` if one cannot be read."""
+    for path in paths:
+        try:
+            digest.update(Path(path).read_bytes())
+        except OSError as exc:
+            raise ConfigError(f"{where}: cannot read {path} ({exc.strerror or exc})") from None
+        if str(path).endswith(".py"):
+            for source in module_sources(path)[1:]:
+                try:
+                    data = source.read_bytes()
+                except OSError as exc:
+                    raise ConfigError(f"{where}: cannot read {source} ({exc.strerror or exc})") from None
+                digest.update(str(source.relative_to(Path(path).resolve().parent)).encode() + data)
+    return digest
+
+
 def resolve_paths(data, base_dir):
     """The files a scenario mapping names (:data:`FILE_FIELDS`), relative to ``base_dir``.
 
