@@ -59,6 +59,23 @@ def _whole(value):
     return value
 
 
+def whole_argument(value, name, low=None, high=None):
+    """An API argument that is a whole number (a count, a seed index): an ``int`` or a numpy integer, never a
+    boolean nor a float (``seeds=1.7`` is not 1), within ``low`` .. ``high``; else a
+    :class:`~tiltquad.errors.ConfigError` naming the argument."""
+    import numbers
+
+    from .errors import ConfigError
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ConfigError(f"{name}: must be a whole number, got {value!r} ({type(value).__name__})")
+    value = int(value)
+    if (low is not None and value < low) or (high is not None and value > high):
+        span = f"{low if low is not None else '...'} .. {high if high is not None else '...'}"
+        raise ConfigError(f"{name}: must be in {span}, got {value}")
+    return value
+
+
 #: A whole number (a count, a seed, an index): refused when given as a boolean.
 Whole = Annotated[int, BeforeValidator(_whole)]
 PositiveReal = Annotated[float, BeforeValidator(parse_number), Field(gt=0.0)]

@@ -83,6 +83,22 @@ def write_atomic(path, write):
     return path
 
 
+def drop_stale(out_dir, names, writers, why):
+    """Remove each file of ``names`` in ``out_dir`` that ``writers`` will not write again (an earlier run's, which
+    would stand beside this run's files as if this run wrote it), saying so on stderr with ``why``; returns
+    the paths removed."""
+    import sys
+
+    removed = []
+    for name in names:
+        stale = Path(out_dir) / name
+        if name not in writers and stale.is_file():
+            stale.unlink()
+            removed.append(stale)
+            print(f"removed {stale}: an earlier run's, and this run wrote none ({why})", file=sys.stderr)
+    return removed
+
+
 def save_files(writers, out_dir):
     """Write each ``name -> write(path)`` into ``out_dir``; any that fails goes to a fallback folder instead.
 

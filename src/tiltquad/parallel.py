@@ -16,6 +16,10 @@ import signal
 import threading
 from collections import deque
 
+#: The most worker processes a command starts (far more than any machine's cores; a bound before work).
+MAX_JOBS = 1024
+
+
 #: How often (s) a worker checks that its parent still lives (where the kernel cannot tell it).
 PARENT_CHECK_S = 1.0
 

@@ -15,7 +15,8 @@ import numpy as np
 
 from ..config import files_named, resolve_paths, scenario_from_dict, thaw
 from ..errors import ConfigError
-from .suite import MAX_SEEDS, load_suite
+from ..status import ROW_STATUSES
+from .suite import MAX_SEED_INDEX, MAX_SEEDS, load_suite
 from .tasks import TASKS, Outcome
 
 #: Keys a controller file may hold.
@@ -52,6 +53,43 @@ def _option_value(text):
         return text
 
 
+def _split_options(text):
+    """``key=value`` options split at the commas outside brackets and quotes (a gain of 8 values,
+    ``k1=[1, 2, 3, 4, 5, 6, 7, 8]``, is one option)."""
+    items, depth, quote, start = [], 0, None, 0
+    for i, ch in enumerate(text):
+        if quote:
+            quote = None if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth = max(0, depth - 1)
+        elif ch == "," and depth == 0:
+            items.append(text[start:i])
+            start = i + 1
+    items.append(text[start:])
+    return [item.strip() for item in items if item.strip()]
+
+
+def check_name(name, where):
+    """A controller's name as the tables show it: text without control characters (a line break splits a
+    table's row and a terminal's line), at most :data:`MAX_NAME` characters; :class:`ConfigError` naming ``where``."""
+    if not isinstance(name, str) or not name.strip():
+        raise ConfigError(f"{where}: a controller's name must be non-empty text")
+    if any(ord(ch) < 32 or ord(ch) == 127 for ch in name):
+        raise ConfigError(f"{where}: a controller's name cannot hold a control character (a line break, a tab): "
+                          f"{name!r}")
+    if len(name) > MAX_NAME:
+        raise ConfigError(f"{where}: a controller's name is at most {MAX_NAME} characters, got {len(name)}")
+    return name
+
+
+#: The longest controller name (a table's row label).
+MAX_NAME = 200
+
+
 def parse_controller(text):
     """A :class:`ControllerEntry` from a command line's ``--controller``: a built-in kind or a named variant
     with options (``bstsmc:anti_windup=conditioned,k1=6``), or a TOML file with ``[controller]`` (and
@@ -61,8 +99,13 @@ def parse_controller(text):
     from ..variants import VARIANTS, section
 
     if isinstance(text, ControllerEntry):
+        check_name(text.name, f"controller {text.name!r}")
         return text
+    if not isinstance(text, (str, Path)):
+        raise ConfigError(f"controllers: each is a --controller string, a controller file's path or a ControllerEntry, "
+                          f"got {type(text).__name__}")
     text = str(text).strip()
+    check_name(text, "--controller")  # (a NUL would also make the path checks below raise)
     if text.endswith(".toml") or Path(text).is_file():
         from ..config import read_toml
 
@@ -90,7 +133,11 @@ def parse_controller(text):
         fc = data.get("force_control")
         if fc is not None and not isinstance(fc, dict):
             raise ConfigError(f"{text}: force_control: must be a table")
-        return ControllerEntry(name=str(data.get("name") or path.stem), controller=dict(data["controller"]),
+        name = data.get("name") or path.stem
+        if not isinstance(name, str):
+            raise ConfigError(f"{text}: name: must be text")
+        check_name(name, f"{text}: name")
+        return ControllerEntry(name=name, controller=dict(data["controller"]),
                                force_control=dict(fc) if fc else None, source=text)
     name, _, options = text.partition(":")
     name = name.strip()
@@ -102,23 +149,43 @@ def parse_controller(text):
         raise ConfigError(f"--controller {text!r}: unknown controller {name!r}; expected one of "
                           f"{sorted(set(CONTROLLERS.names()) | set(VARIANTS))} (with options 'kind:key=value,...') "
                           "or a controller .toml file")
-    for item in filter(None, (o.strip() for o in options.split(","))):
+    given = set()
+    for item in _split_options(options):
         key, eq, value = item.partition("=")
-        if not eq or not key.strip():
+        key = key.strip()
+        if not eq or not key:
             raise ConfigError(f"--controller {text!r}: option {item!r} is not key=value")
-        controller[key.strip()] = _option_value(value.strip())
+        if key in given:  # the last would win without a word
+            raise ConfigError(f"--controller {text!r}: {key}: given twice")
+        given.add(key)
+        controller[key] = _option_value(value.strip())
     return ControllerEntry(name=text, controller=controller, source=text)
 
 
 def _file_digest(entry):
-    """A hash of the files a controller reads (a compiled law's module file)."""
-    digest = hashlib.sha256()
-    for _, _, path in files_named({"controller": entry.controller}):
-        try:
-            digest.update(Path(path).read_bytes())
-        except OSError as exc:
-            raise ConfigError(f"--controller {entry.source}: cannot read {path} ({exc.strerror or exc})") from None
-    return digest.hexdigest()
+    """A hash of the files a controller reads: a compiled law's module and the modules of its folder it
+    imports (the campaign's one hash: :func:`tiltquad.config.files_digest`)."""
+    from ..config import files_digest
+
+    paths = [path for _, _, path in files_named({"controller": entry.controller})]
+    return files_digest(paths, hashlib.sha256(), f"--controller {entry.source or entry.name}").hexdigest()
+
+
+def _names(chosen, known, flag, version):
+    """The tasks or tiers chosen (None or empty: all the suite's, in its order); one name alone is a list of one."""
+    if not chosen:
+        return list(known)
+    if isinstance(chosen, str):
+        chosen = [chosen]
+    if not isinstance(chosen, (list, tuple)) or not all(isinstance(n, str) for n in chosen):
+        raise ConfigError(f"{flag}: a list of names, got {chosen!r}")
+    for name in chosen:
+        if name not in known:
+            raise ConfigError(f"{flag}: unknown {flag[2:]} {name!r} in suite {version}; expected one of "
+                              f"{', '.join(known)}")
+    if len(set(chosen)) != len(chosen):
+        raise ConfigError(f"{flag}: a {flag[2:]} is given twice")
+    return list(chosen)
 
 
 class BenchmarkPlan:
@@ -141,8 +208,17 @@ class BenchmarkPlan:
     def __init__(self, controllers, suite="v1", tasks=None, tiers=None, seeds=None, seed_start=0):
         from .suite import Suite
 
+        from ..numbers import whole_argument
+
+        if not isinstance(suite, (Suite, str, Path)):
+            raise ConfigError(f"suite: a shipped suite's name, a suite file's path or a Suite, got {type(suite).__name__}")
         self.suite = suite if isinstance(suite, Suite) else load_suite(suite)
         s = self.suite
+        if isinstance(controllers, (str, Path, ControllerEntry)):  # one controller, not its characters
+            controllers = [controllers]
+        if not isinstance(controllers, (list, tuple)):
+            raise ConfigError(f"controllers: a list of --controller strings or ControllerEntry, got "
+                              f"{type(controllers).__name__}")
         if not controllers:
             raise ConfigError("--controller: give at least one controller to score")
         self.controllers = [parse_controller(c) for c in controllers]
@@ -150,21 +226,13 @@ class BenchmarkPlan:
         for n in names:
             if names.count(n) > 1:
                 raise ConfigError(f"--controller: {n!r} is given twice")
-        self.tasks = list(s.tasks) if not tasks else list(tasks)
-        self.tiers = list(s.tiers) if not tiers else list(tiers)
-        for flag, chosen, known in (("--task", self.tasks, s.tasks), ("--tier", self.tiers, s.tiers)):
-            for name in chosen:
-                if name not in known:
-                    raise ConfigError(f"{flag}: unknown {flag[2:]} {name!r} in suite {s.version}; expected one of "
-                                      f"{', '.join(known)}")
-            if len(set(chosen)) != len(chosen):
-                raise ConfigError(f"{flag}: a {flag[2:]} is given twice")
-        self.seeds = s.seeds if seeds is None else int(seeds)
-        if not 1 <= self.seeds <= MAX_SEEDS:
-            raise ConfigError(f"--seeds: must be in 1 .. {MAX_SEEDS}, got {seeds}")
-        if not 0 <= int(seed_start) <= 10**9:
-            raise ConfigError(f"--seed-start: must be in 0 .. {10**9}, got {seed_start}")
-        self.seed_start = int(seed_start)
+        self.tasks = _names(tasks, s.tasks, "--task", s.version)
+        self.tiers = _names(tiers, s.tiers, "--tier", s.version)
+        self.seeds = s.seeds if seeds is None else whole_argument(seeds, "--seeds", 1, MAX_SEEDS)
+        self.seed_start = whole_argument(seed_start, "--seed-start", 0, MAX_SEED_INDEX)
+        if self.seed_start + self.seeds - 1 > MAX_SEED_INDEX:  # the last seed index, as --rerun takes it
+            raise ConfigError(f"--seed-start: {self.seed_start} with {self.seeds} seeds runs past the last seed "
+                              f"index, {MAX_SEED_INDEX}")
         self.origin = None
         self.keep_series = ()
         self.name = f"benchmark {s.version}"
@@ -178,9 +246,10 @@ class BenchmarkPlan:
                     self.scenario_of(self.run_id(c, k, r, 0))
             # a compiled law that does not import or compile is refused now, not as every run an 'error'
             check_files(self.scenario_of(self.run_id(c, 0, 0, 0)), f"--controller {self.controllers[c].source}")
-        self._check_python_controllers()
 
-    def _check_python_controllers(self):
+    def check_sendable(self):
+        """Refuse (:class:`ConfigError`) a Python controller whose factory cannot be sent to worker processes
+        (a lambda, a closure): asked before runs on worker processes or Dask, not for ``jobs=1``."""
         import pickle
 
         for entry in self.controllers:
@@ -265,13 +334,18 @@ class BenchmarkPlan:
 
     def identity(self):
         """What a results folder records (it refuses to mix two benchmarks): the suite's text, the runs
-        chosen and each controller's resolved sections and the files it reads."""
+        chosen and each controller's resolved sections; ``base_hash`` (the campaign's key for it) a hash of
+        the files the controllers read (:func:`_file_digest`), so that a resume after an edit to one is
+        refused as "changed since", as a campaign's is."""
+        files = hashlib.sha256()
+        for e in self.controllers:
+            files.update(_file_digest(e).encode())
         return {"benchmark": self.suite.version,
                 "suite_sha256": hashlib.sha256(self.suite.text.encode()).hexdigest(),
                 "tasks": self.tasks, "tiers": self.tiers, "seeds": self.seeds, "seed_start": self.seed_start,
                 "controllers": [{"name": e.name, "controller": e.controller, "force_control": e.force_control,
-                                 "python": e.factory is not None, "files_sha256": _file_digest(e)}
-                                for e in self.controllers]}
+                                 "python": e.factory is not None} for e in self.controllers],
+                "base_hash": files.hexdigest()}
 
     def task(self, run_id, series_dir=None):
         c, k, r, i = self.indices(run_id)
@@ -282,6 +356,33 @@ class BenchmarkPlan:
     @staticmethod
     def row_function(task):
         return benchmark_row(task)
+
+    #: What the benchmark writes into its folder besides the campaign's files, checked before the first run.
+    output_files = ("summary.json", "benchmark.html", "benchmark.md", "benchmark-figures/success.png",
+                    "benchmark-figures/scores.png")
+    output_folders = ("benchmark-figures",)
+
+    #: A row's keys of these prefixes are exactly those :meth:`expected_row` names (the task's draws).
+    row_prefixes = ("draw:",)
+
+    def expected_row(self, run_id):
+        """What a logged row of run ``run_id`` holds if this benchmark wrote it (the runner's one check,
+        :func:`tiltquad.campaign.runner.accepts_row`): its controller, task, tier, seed index and seed and
+        the task's draws; None for a run id this benchmark does not have."""
+        if not isinstance(run_id, int) or not 0 <= run_id < self.n_runs:
+            return None
+        c, k, r, i = self.indices(run_id)
+        return {**self.labels(run_id),
+                **{f"draw:{key}": v for key, v in self.draws(self.tasks[k], self.seed_start + i).items()}}
+
+    #: The columns every benchmark row holds and what each may be: a row edited into anything else (an
+    #: outcome no run has, a score that is not a number) is set aside and its run done again.
+    row_columns = {"outcome": lambda v: v in {str(o) for o in Outcome},
+                   "status": lambda v: v in ROW_STATUSES,
+                   "message": lambda v: isinstance(v, str),
+                   "reasons": lambda v: isinstance(v, str),
+                   "score": lambda v: v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                    and np.isfinite(v))}
 
     @staticmethod
     def not_ok(row):
@@ -330,7 +431,21 @@ def run_and_judge(task):
         row.update(outcome=str(Outcome.ERROR), status="error", message=f"{type(exc).__name__}: {exc}", score=None,
                    reasons="could not run")
         return row, None
-    judged = TASKS[config.kind].judge(config, scenario, result, draws)
+    if not result.ok and result.samples < 2:  # stopped at its start: nothing a task's measures can reduce
+        from .tasks import Judgement
+
+        judged = Judgement(Outcome.STOPPED, None, {"stopped_at_s": float(result.t[-1]) if result.samples else 0.0},
+                           [f"{result.status}: {result.message}"])
+    else:
+        try:
+            judged = TASKS[config.kind].judge(config, scenario, result, draws)
+        except Exception as exc:  # a bug of ours in a judge: this row says so, the benchmark goes on
+            if interrupted(exc):
+                raise KeyboardInterrupt from None
+            row.update(outcome=str(Outcome.ERROR), status=str(result.status), message=result.message, score=None,
+                       reasons=f"internal error judging the run ({type(exc).__name__}: {exc}); please report it",
+                       backend=result.meta.get("backend", ""))
+            return row, result
     row.update(outcome=str(judged.outcome), status=str(result.status), message=result.message,
                score=None if judged.score is None else float(judged.score), reasons="; ".join(judged.reasons),
                backend=result.meta.get("backend", ""))

@@ -28,6 +28,8 @@ def cell_text(cell):
     """A cell of the ranked table: ``success (median score; 95th percentile)``."""
     if not cell["runs"]:
         return "not run"
+    if not cell.get("scored"):
+        return f"{_pct(cell['success_rate'])} (no run scored)"
     return f"{_pct(cell['success_rate'])} ({_num(cell['score_median'])}; {_num(cell['score_p95'])})"
 
 
@@ -82,7 +84,7 @@ def _success_figure(summary, path):
         ax.axis("off")
     axes[0, 0].set_ylabel("runs passed [%]")
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=8)
+    fig.legend(handles, labels, loc="lower center", ncol=max(1, min(4, len(labels))), fontsize=8)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -117,8 +119,11 @@ def _score_figure(summary, rows, path):
         ax.grid(alpha=0.3)
     for ax in axes.flat[len(tasks):]:
         ax.axis("off")
-    handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=8)
+    # every controller in the legend: one with no completed run anywhere says so, not nothing
+    scored = {r["controller"] for r in rows if r.get("score") is not None}
+    handles = [plt.Line2D([], [], marker="o", linestyle="none", color=f"C{j}") for j in range(len(names))]
+    labels = [name if name in scored else f"{name} (no run scored)" for name in names]
+    fig.legend(handles, labels, loc="lower center", ncol=max(1, min(4, len(labels))), fontsize=8)
     fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(path, dpi=90)
     plt.close(fig)

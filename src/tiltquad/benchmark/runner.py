@@ -1,10 +1,12 @@
 """Running a benchmark (through the campaign machinery: local pool or Dask, resumable) and its statistics."""
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
 
+from ..errors import ConfigError, RunInterrupted, deferred_interrupts, redeliver
 from .plan import BenchmarkPlan
 from .tasks import Outcome
 
@@ -35,6 +37,15 @@ def run(controllers, out, suite="v1", tasks=None, tiers=None, seeds=None, seed_s
     plan = controllers if isinstance(controllers, BenchmarkPlan) else BenchmarkPlan(
         controllers, suite=suite, tasks=tasks, tiers=tiers, seeds=seeds, seed_start=seed_start)
     from ..campaign import run_campaign
+    from ..numbers import whole_argument
+    from ..parallel import MAX_JOBS
+
+    if jobs is not None:
+        jobs = whole_argument(jobs, "jobs", 1, MAX_JOBS)
+    if not isinstance(out, (str, os.PathLike)) or not str(out).strip():
+        raise ConfigError(f"out: a folder's path, got {out!r}")
+    if client is not None or jobs != 1:  # worker processes receive the Python controllers' factories
+        plan.check_sendable()
 
     rows = run_campaign(plan, out, jobs=jobs, client=client, progress=progress, force_new=force_new).to_pylist()
     summary = summarize(plan, rows)
@@ -52,18 +63,36 @@ def rerun(plan, run_id, out):
     """Re-run one run of a plan alone: ``out/scenario.toml`` (``tiltquad run`` re-runs it exactly),
     ``out/result.parquet`` (every signal) and ``out/row.json``; returns the row."""
     from ..config import save_scenario
-    from ..outputs import prepare_dir, save_files
+    from ..outputs import drop_stale, prepare_dir, save_files
     from .plan import run_and_judge
 
     out = prepare_dir(out)
+    for name in RERUN_FILES:
+        if (out / name).is_dir():
+            raise ConfigError(f"--out: {out / name} is a folder where the re-run writes a file; move it away")
     task = plan.task(run_id)
-    row, result = run_and_judge(task)
+    stopped = None
+    try:
+        row, result = run_and_judge(task)
+    except RunInterrupted as exc:  # Ctrl-C or SIGTERM: the samples before it are saved, then raised again
+        stopped, result = exc, exc.result
+        row = {"run_id": run_id, **plan.labels(run_id), "outcome": None, "status": str(result.status),
+               "message": result.message, "score": None, "reasons": "interrupted: not judged"}
     writers = {"scenario.toml": lambda p: save_scenario(task[2], p),
                "row.json": lambda p: Path(p).write_text(json.dumps(row, indent=1))}
     if result is not None:
         writers["result.parquet"] = result.save_parquet
-    save_files(writers, out)
+    drop_stale(out, RERUN_FILES, writers, "it could not run")
+    with deferred_interrupts() as late:  # a second signal waits for the files, then stops the command
+        save_files(writers, out)
+    if stopped is not None:
+        raise stopped
+    redeliver(late)
     return row
+
+
+#: The files :func:`rerun` writes (``result.parquet`` only for a run that ran).
+RERUN_FILES = ("scenario.toml", "row.json", "result.parquet")
 
 
 def _stats(values):

@@ -20,6 +20,8 @@ from .tasks import TASKS, TaskConfig
 
 #: Seeds per task and tier by default, and the most a run may ask for.
 MAX_SEEDS = 100_000
+#: The last seed index a benchmark may run (``--seed-start`` plus its seeds, and ``--rerun``'s).
+MAX_SEED_INDEX = 10**9
 SUITES_DIR = Path(__file__).resolve().parent
 
 

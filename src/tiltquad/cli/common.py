@@ -33,8 +33,7 @@ class _RunProgress:
             self.bar.close()
 
 
-#: The most worker processes a command starts (far more than any machine's cores; a bound before work).
-MAX_JOBS = 1024
+from ..parallel import MAX_JOBS  # noqa: F401 (the bound on --jobs)
 
 
 def _check_dask_local(workers):

@@ -129,8 +129,10 @@ def cmd_benchmark(args):
         parts = args.rerun.split(":")
         if len(parts) != 3 or not parts[2].strip().isdigit():
             raise UserError(f"--rerun: {args.rerun!r} is not TASK:TIER:SEED (e.g. push:fast:7)")
-        if int(parts[2]) > 10**9:
-            raise UserError(f"--rerun: seed {int(parts[2])} is past the last one, {10**9}")
+        from ..benchmark.suite import MAX_SEED_INDEX
+
+        if int(parts[2]) > MAX_SEED_INDEX:
+            raise UserError(f"--rerun: seed {int(parts[2])} is past the last one, {MAX_SEED_INDEX}")
         if len(args.controller) != 1:
             raise UserError("--rerun: give exactly one --controller (the one whose run to re-run)")
         rerun = parts
@@ -141,13 +143,22 @@ def cmd_benchmark(args):
         seed = int(seed)
         plan = BenchmarkPlan(args.controller, suite=args.suite, tasks=[task], tiers=[tier], seeds=1, seed_start=seed)
         prepare_dir(args.out)
-        row = rerun_one(plan, 0, args.out)
+        from ..errors import RunInterrupted
+
+        try:
+            row = rerun_one(plan, 0, args.out)
+        except RunInterrupted as exc:
+            print(f"interrupted: the run as far as it got ({exc.result.samples} samples) is saved in "
+                  f"{Path(args.out) / 'result.parquet'}", file=sys.stderr)
+            return 130
         print(f"{row['controller']} on {task}, tier {tier}, seed {seed}: {row['outcome']} ({row['status']}: "
               f"{row['message']}); score {row.get('score')}")
         if row.get("reasons"):
             print(f"why: {row['reasons']}")
         print("draws: " + ", ".join(f"{k[5:]} = {v:.6g}" for k, v in row.items() if k.startswith("draw:")))
-        print(f"wrote {Path(args.out) / 'scenario.toml'}, {Path(args.out) / 'result.parquet'}, {Path(args.out) / 'row.json'}")
+        from ..benchmark.runner import RERUN_FILES
+
+        print("wrote " + ", ".join(str(Path(args.out) / n) for n in RERUN_FILES if (Path(args.out) / n).is_file()))
         return 0
     plan = BenchmarkPlan(args.controller, suite=args.suite, tasks=args.task, tiers=args.tier, seeds=args.seeds,
                          seed_start=args.seed_start)

@@ -37,15 +37,12 @@ def cmd_run(args):
 def _save_run(args, scenario, result, out, stopped):
     """Write a run's files into ``out``, print its summary; the command's exit code."""
     from ..metrics import rms, settling_time
-    from ..outputs import save_files
+    from ..outputs import drop_stale, save_files
 
     writers = {"result.parquet": result.save_parquet}
     if args.csv:
         writers["result.csv"] = result.save_csv
-    stale = Path(out) / "result.csv"
-    if not args.csv and stale.is_file():  # an earlier run's, beside this one's result.parquet: not kept as if ours
-        stale.unlink()
-        print(f"removed {stale}: an earlier run's, and this run wrote none (--csv writes it)", file=sys.stderr)
+    drop_stale(out, ["result.csv"], writers, "--csv writes it")
     paths = save_files(writers, out)
     print(f"{scenario.name}: {result.status}: {result.message}")
     if result.samples > 1:

@@ -5,6 +5,12 @@ benchmark's ``benchmark.md`` and ``benchmark.html``)."""
 import html
 
 
+def md_cell(value):
+    """A Markdown table cell's text: a '|' escaped and line breaks as spaces (a controller named with either
+    would otherwise split the table's row)."""
+    return " ".join(str(value).split("\n")).replace("\r", " ").replace("|", "\\|")
+
+
 def markdown(title, sections):
     out = [f"# {title}", ""]
     for sec in sections:
@@ -12,8 +18,8 @@ def markdown(title, sections):
         for p in sec.paragraphs:
             out += [p, ""]
         for tab in sec.tables:
-            out += [f"**{tab.caption}**", "", "| " + " | ".join(tab.header) + " |", "|" + "---|" * len(tab.header)]
-            out += ["| " + " | ".join(str(c) for c in row) + " |" for row in tab.rows]
+            out += [f"**{tab.caption}**", "", "| " + " | ".join(md_cell(h) for h in tab.header) + " |", "|" + "---|" * len(tab.header)]
+            out += ["| " + " | ".join(md_cell(c) for c in row) + " |" for row in tab.rows]
             out += [""] + ([tab.note, ""] if tab.note else [])
         for name, caption in sec.figures:
             out += [f"![{caption}](figures/{name})", "", f"*{caption}*", ""]
