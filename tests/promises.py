@@ -238,4 +238,55 @@ def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s
 '''
 
 
-__all__ = ['CAMPAIGN', 'GRID_CAMPAIGN', 'SimpleSurface', '_FRACTION_LAW', '_RAISING_LAW', '_STUCK_LAW', '_WRITING_LAW', '_alive', '_campaign', '_children', '_parser_with', '_scenario', '_server', '_start_campaign', 'json', 'main', 'np', 'os', 'pytest', 'refused', 'scenarios', 'signal', 'subprocess', 'sys', 'time', 'tomllib']
+
+
+#: A compiled law that imports a helper module of its folder (its gain): the benchmark's hash must see both.
+HELPED_LAW = '''
+from tiltquad.kernel import controller_law
+
+from helper import GAIN
+
+
+@controller_law
+def pd(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    for i in range(8):
+        f_qm[i] = h[i]
+        for j in range(8):
+            f_qm[i] += M[i, j] * (ddx1d[j] + GAIN * 8.0 * (dx1d[j] - dxi[j]) + GAIN * 16.0 * (x1d[j] - xi[j]))
+        s[i] = 0.0
+    return 0
+'''
+
+#: A compiled law that fails at every call (returns 7): a controller no run of which is scored.
+FAILING_LAW = '''
+from tiltquad.kernel import controller_law
+
+
+@controller_law
+def fails(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    for i in range(8):
+        f_qm[i] = h[i]
+        s[i] = 0.0
+    return 7
+'''
+
+
+def _law_controller(tmp_path, source, name="law", function="pd", helper=None):
+    """A controller file ``NAME.toml`` naming the compiled law ``source`` (written beside it, with ``helper.py``)."""
+    (tmp_path / f"{name}.py").write_text(source)
+    if helper is not None:
+        (tmp_path / "helper.py").write_text(helper)
+    path = tmp_path / f"{name}.toml"
+    path.write_text(f'name = "{name}"\n[controller]\nkind = "compiled"\nlaw = "{name}.py:{function}"\n'
+                    'params = []\nstate = []\n')
+    return path
+
+
+def _small_benchmark(out, controllers=("bc",), seeds=2, **kwargs):
+    """The benchmark's hover task on its ideal tier (each run 8 s of flight, a fraction of a second here)."""
+    from tiltquad.benchmark import run
+
+    return run(list(controllers), out, tasks=["hover"], tiers=["ideal"], seeds=seeds, jobs=1, progress=False, **kwargs)
+
+
+__all__ = ['CAMPAIGN', 'FAILING_LAW', 'HELPED_LAW', '_law_controller', '_small_benchmark', 'GRID_CAMPAIGN', 'SimpleSurface', '_FRACTION_LAW', '_RAISING_LAW', '_STUCK_LAW', '_WRITING_LAW', '_alive', '_campaign', '_children', '_parser_with', '_scenario', '_server', '_start_campaign', 'json', 'main', 'np', 'os', 'pytest', 'refused', 'scenarios', 'signal', 'subprocess', 'sys', 'time', 'tomllib']

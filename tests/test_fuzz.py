@@ -10,9 +10,11 @@ fluke, and a new one is found by raising ``max_examples`` locally.
 """
 
 import copy
+import json
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 import tomli_w
 from hypothesis import HealthCheck, event, given, settings
@@ -302,3 +304,182 @@ def test_the_grid_fuzz_base_runs(tmp_path, capsys):
     path.write_text(tomli_w.dumps(_grid_campaign()))
     code = main(["campaign", str(path), "--out", str(tmp_path / "out"), "--jobs", "1"])
     assert code == 0, capsys.readouterr().err
+
+
+# --- the benchmark's inputs (issue 37): controller specs, suite files, rows edited on resume, result files ---
+
+_OPTION_KEYS = st.sampled_from(["k1", "k2", "rho1", "kp", "anti_windup", "discretization", "k1 ", "", "kind", "x"])
+_OPTION_VALUES = st.one_of(
+    st.sampled_from(["6", "-1", "nan", "inf", "1e400", "[1, 2, 3, 4, 5, 6, 7, 8]", "[1, -1, 1, 1, 1, 1, 1, 1]", "[1,",
+                     "]", "\"a,b\"", "'x", "auto", "conditioned", "true", "", "{a = 1}", "[[1]]", "pi/2"]),
+    st.text(max_size=6))
+
+
+@st.composite
+def controller_specs(draw):
+    """A --controller string: a kind (or not one), then options (some given twice, some broken)."""
+    name = draw(st.sampled_from(["bc", "smc", "bstsmc", "adrc", "bstsmc-conditioned", "bcc", "", "b|c", "bc\n"]))
+    options = [f"{draw(_OPTION_KEYS)}={draw(_OPTION_VALUES)}" for _ in range(draw(st.integers(0, 3)))]
+    if options and draw(st.booleans()):
+        options.append(options[0])
+    separator = draw(st.sampled_from([",", ", ", ",,"]))
+    return name + (":" + separator.join(options) if options or draw(st.booleans()) else "")
+
+
+@FUZZ
+@given(spec=controller_specs())
+def test_fuzzed_benchmark_controller_specs_plan_or_are_refused(spec):
+    """A --controller string either gives a plan whose every scenario validated, or a ConfigError of one line
+    per problem naming --controller (never another exception: the plan is made before any run)."""
+    from tiltquad.benchmark import BenchmarkPlan
+    from tiltquad.errors import ConfigError
+
+    try:
+        plan = BenchmarkPlan([spec], tasks=["hover"], tiers=["fast"], seeds=1)
+    except ConfigError as exc:
+        event("refused")
+        assert str(exc) and all("--controller" in line or "controller" in line for line in str(exc).splitlines()), exc
+        return
+    event("planned")
+    assert plan.scenario_of(0).controller.kind in ("bc", "smc", "bstsmc", "adrc")
+    assert "\n" not in plan.controllers[0].name
+
+
+def _suite_base():
+    """The shipped suite cut to two tasks (its tiers whole): a suite file a user starts from."""
+    from tiltquad.benchmark.suite import SUITES_DIR
+
+    data = tomllib.loads((SUITES_DIR / "v1.toml").read_text())
+    data["tasks"] = {k: data["tasks"][k] for k in ("hover", "push")}
+    return {"v1": data}
+
+
+SUITES = _suite_base()
+
+
+@settings(FUZZ, max_examples=40)
+@given(case=mutated(SUITES), data=st.data())
+def test_fuzzed_suite_files_load_or_are_refused(tmp_path_factory, case, data):
+    """A suite file edited anyhow loads (every task valid under every tier) or is refused naming the file."""
+    from tiltquad.benchmark import load_suite
+    from tiltquad.errors import ConfigError
+
+    _, tree = case
+    path = tmp_path_factory.mktemp("fuzz-suite") / "suite.toml"
+    try:
+        text = tomli_w.dumps(tree)
+    except (TypeError, ValueError):
+        return
+    if data.draw(st.booleans(), label="break bytes"):
+        path.write_bytes(_broken_bytes(text, data.draw))
+    else:
+        path.write_text(text)
+    try:
+        suite = load_suite(path)
+    except ConfigError as exc:
+        event("refused")
+        assert all(str(path) in line for line in str(exc).splitlines()), exc
+        return
+    event("loaded")
+    assert suite.tasks and suite.tiers
+
+
+@pytest.fixture(scope="module")
+def benchmark_folder(tmp_path_factory):
+    """A finished small benchmark (BC, the hover task on the ideal tier, 2 seeds) and its rows."""
+    import pyarrow.parquet as pq
+
+    from tiltquad.benchmark import run
+
+    out = tmp_path_factory.mktemp("fuzz-bench") / "done"
+    run(["bc"], out, tasks=["hover"], tiers=["ideal"], seeds=2, jobs=1, progress=False, report=False)
+    return out, pq.read_table(out / "runs.parquet").to_pylist()
+
+
+_ROW_VALUES = st.one_of(st.sampled_from([None, True, 0, 1, -1, 0.5, "pass", "fail", "error", "ok", "bc", "ideal",
+                                         "hover", "", float("nan")]),
+                        st.integers(-3, 2**40), st.floats(allow_nan=False), st.text(max_size=5))
+
+
+@settings(FUZZ, max_examples=12)
+@given(data=st.data())
+def test_fuzzed_benchmark_rows_edited_on_resume_are_never_kept(benchmark_folder, tmp_path_factory, data):
+    """Any edit of a row's keys or values, or a line broken, on resume: the benchmark's table comes out as a
+    fresh one's (an edited row set aside and its run done again; an edit that changes nothing kept)."""
+    import shutil
+
+    import pyarrow.parquet as pq
+
+    from tiltquad.benchmark import run
+
+    done, rows = benchmark_folder
+    out = tmp_path_factory.mktemp("fuzz-resume") / "out"
+    shutil.copytree(done, out)
+    lines = (out / "rows.jsonl").read_text().splitlines()
+    at = data.draw(st.integers(0, len(lines) - 1), label="line")
+    row = json.loads(lines[at])
+    for _ in range(data.draw(st.integers(1, 3), label="edits")):
+        key = data.draw(st.sampled_from(sorted(row) + ["draw:new", "param:x", "extra"]), label="key")
+        if data.draw(st.booleans(), label="delete") and key in row:
+            del row[key]
+        else:
+            row[key] = data.draw(_ROW_VALUES, label="value")
+    text = json.dumps(row)
+    if data.draw(st.integers(0, 5), label="break") == 0:
+        text = text[: data.draw(st.integers(0, len(text)), label="cut")]
+    lines[at] = text
+    (out / "rows.jsonl").write_text("\n".join(lines) + "\n")
+    run(["bc"], out, tasks=["hover"], tiers=["ideal"], seeds=2, jobs=1, progress=False, report=False)
+    assert pq.read_table(out / "runs.parquet").to_pylist() == rows
+
+
+@pytest.fixture(scope="module")
+def result_path(tmp_path_factory):
+    from tiltquad.assemble import run_scenario
+
+    path = tmp_path_factory.mktemp("fuzz-result") / "r.parquet"
+    run_scenario(scenarios.load("paper-stabilization").with_changes(duration=0.02)).save_parquet(path)
+    return path
+
+
+@FUZZ
+@given(data=st.data())
+def test_fuzzed_result_files_edited_by_hand_load_in_their_shapes_or_are_refused(result_path, tmp_path_factory, data):
+    """A result file whose metadata (its signals' table) or columns were edited: load_result gives every
+    signal in its declared shape, with a finite increasing time, or a ValueError naming the file."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from tiltquad.sim import load_result
+    from tiltquad.sim.result import signal_width
+
+    table = pq.read_table(result_path)
+    run = json.loads(table.schema.metadata[b"tiltquad"])
+    _, tree = data.draw(mutated({"signals": run["signals"]}), label="metadata")
+    run["signals"] = tree
+    if data.draw(st.booleans(), label="edit a column"):
+        name = data.draw(st.sampled_from(table.column_names), label="column")
+        values = table.column(name).to_numpy().copy()
+        values[data.draw(st.integers(0, len(values) - 1), label="row")] = data.draw(
+            st.sampled_from([np.nan, np.inf, -1.0, 0.0, 1e300]), label="to")
+        table = table.set_column(table.column_names.index(name), name, pa.array(values))
+    path = tmp_path_factory.mktemp("fuzz-parquet") / "edited.parquet"
+    try:
+        pq.write_table(table.replace_schema_metadata({b"tiltquad": json.dumps(run).encode()}), path)
+    except (TypeError, ValueError):
+        return
+    try:
+        result = load_result(path)
+    except ValueError as exc:
+        event("refused")
+        assert str(path) in str(exc)
+        return
+    event("loaded")
+    n = result.samples
+    from tiltquad.sim.signals import ROTORS, SIGNALS
+
+    rotors = next((v.shape[1] for k, v in result.signals.items() if SIGNALS[k].width == ROTORS), None)
+    assert np.all(np.isfinite(result.t)) and np.all(np.diff(result.t) > 0)
+    for name, value in result.signals.items():
+        width = signal_width(name, rotors) if name != "t" else None
+        assert value.shape == ((n,) if name == "t" else (n, width)), (name, value.shape)

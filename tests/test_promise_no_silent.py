@@ -137,7 +137,7 @@ def test_promise_no_silent_mix_a_law_s_helper_module_is_in_the_campaign_s_hash(t
     (tmp_path / "helper.py").write_text("GAIN = 1.0\n")
     (tmp_path / "mylaw.py").write_text("import numpy\nfrom helper import GAIN\n")
     (tmp_path / "camp.toml").write_text('name = "h"\nbase = "paper-stabilization"\nruns = 2\nseed = 1\n')
-    from tiltquad.campaign.plan import _module_sources
+    from tiltquad.config import module_sources as _module_sources
 
     assert [p.name for p in _module_sources(tmp_path / "mylaw.py")] == ["mylaw.py", "helper.py"]
     plan = load_campaign(tmp_path / "camp.toml")
@@ -295,3 +295,179 @@ def test_promise_no_silent_wrong_number_the_api_refuses_what_the_files_refuse():
         with pytest.raises(ConfigError, match="a field is a dotted path as a string"):
             sc.with_changes({key: 1.0})
 
+
+
+def test_promise_no_silent_mix_a_benchmark_resumed_after_its_law_s_helper_changed_is_refused(tmp_path):
+    """Issue 37: a benchmark resumed after an edit to a module its compiled law imports kept the old law's
+    rows (its hash covered the law's file only); it is the campaign's one hash now."""
+    from tiltquad.errors import ConfigError
+
+    controller = _law_controller(tmp_path, HELPED_LAW, helper="GAIN = 1.0\n")
+    out = tmp_path / "out"
+    _small_benchmark(out, [str(controller)], seeds=1, report=False)
+    (tmp_path / "helper.py").write_text("GAIN = 0.5\n")
+    with pytest.raises(ConfigError, match="changed since"):
+        _small_benchmark(out, [str(controller)], seeds=1, report=False)
+
+
+@pytest.fixture(scope="module")
+def hover_rows(tmp_path_factory):
+    """A small benchmark's folder and its rows (two controllers, two seeds of the hover task)."""
+    import pyarrow.parquet as pq
+
+    out = tmp_path_factory.mktemp("bench") / "done"
+    _small_benchmark(out, ["bc", "smc"], report=False)
+    return out, pq.read_table(out / "runs.parquet").to_pylist()
+
+
+def _edit_row(row, edit):
+    key, value = edit
+    if value is KeyError:
+        row.pop(key)
+    else:
+        row[key] = value(row[key]) if callable(value) else value
+    return row
+
+
+@pytest.mark.parametrize("edit", [("controller", "smc"), ("tier", "fast"), ("task", "step"), ("seed", lambda s: s + 1),
+                                  ("seed_index", 1), ("draw:gust_speed_m_s", lambda v: v + 1.0), ("outcome", "maybe"),
+                                  ("outcome", KeyError), ("score", "low"), ("status", "great"), ("reasons", KeyError),
+                                  ("draw:extra", 1.0), ("run_id", 99)],
+                         ids=lambda e: f"{e[0]}-{'removed' if e[1] is KeyError else 'edited'}")
+def test_promise_no_silent_mix_a_benchmark_keeps_no_row_that_no_run_of_it_wrote(hover_rows, tmp_path, capsys, edit):
+    """Issue 37: rows edited by hand were kept on resume (a cell then lacked a run while the summary said
+    complete; an outcome no run has ended every later command in an internal error). Such a row is set
+    aside, as the campaign's are, and its run done again: the table comes out as a fresh benchmark's."""
+    import shutil
+
+    import pyarrow.parquet as pq
+
+    done, rows = hover_rows
+    out = tmp_path / "out"
+    shutil.copytree(done, out)
+    lines = (out / "rows.jsonl").read_text().splitlines()
+    lines[0] = json.dumps(_edit_row(json.loads(lines[0]), edit))
+    (out / "rows.jsonl").write_text("\n".join(lines) + "\n")
+    summary = _small_benchmark(out, ["bc", "smc"], report=False)
+    assert "set aside 1 unreadable row(s) or rows not as this campaign wrote them" in capsys.readouterr().err
+    assert pq.read_table(out / "runs.parquet").to_pylist() == rows
+    assert summary["complete"] and all(c["runs"] == 2 for c in summary["cells"])
+
+
+@pytest.mark.parametrize("option, named", [
+    ("bc:k1=6,k1=7", "k1: given twice"),
+    ("bc:k1 = 6, k1=6", "k1: given twice"),
+])
+def test_promise_no_silent_wrong_number_a_controller_option_given_twice_is_refused(option, named):
+    """Issue 37: 'bc:k1=6,k1=7' ran with k1 = 7 without a word (a campaign refuses a field given twice)."""
+    from tiltquad.benchmark import parse_controller
+    from tiltquad.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=named):
+        parse_controller(option)
+
+
+@pytest.mark.parametrize("kwargs, named", [
+    ({"seeds": 1.7}, "--seeds: must be a whole number, got 1.7"),
+    ({"seeds": True}, "--seeds: must be a whole number, got True"),
+    ({"seed_start": 2.9}, "--seed-start: must be a whole number, got 2.9"),
+    ({"seeds": "2"}, "--seeds: must be a whole number"),
+    ({"tasks": 3}, "--task: a list of names"),
+    ({"controllers": 7}, "controllers: a list of --controller strings"),
+    ({"controllers": [3.5]}, "controllers: each is a --controller string"),
+    ({"suite": 1}, "suite: a shipped suite's name"),
+])
+def test_promise_no_silent_wrong_number_benchmark_api_arguments_are_taken_as_given_or_refused(kwargs, named):
+    """Issue 37: seeds=1.7, seeds=True and seed_start=2.9 became 1, 1 and 2 without a word; arguments of
+    the wrong type failed from inside, naming nothing."""
+    from tiltquad.benchmark import BenchmarkPlan
+    from tiltquad.errors import ConfigError
+
+    args = {"controllers": ["bc"], "tasks": ["hover"], "tiers": ["ideal"], **kwargs}
+    with pytest.raises(ConfigError, match=named):
+        BenchmarkPlan(args.pop("controllers"), **args)
+
+
+def test_promise_no_silent_wrong_number_one_controller_or_task_given_alone_is_one_not_its_letters():
+    """Issue 37: run("bc", ...) iterated the string ("unknown controller 'b'")."""
+    from tiltquad.benchmark import BenchmarkPlan
+
+    plan = BenchmarkPlan("bc", tasks="hover", tiers="ideal", seeds=np.int64(2))
+    assert [c.name for c in plan.controllers] == ["bc"] and plan.tasks == ["hover"] and plan.seeds == 2
+    assert plan.n_runs == 2
+
+
+@pytest.fixture(scope="module")
+def result_file(tmp_path_factory):
+    """A short run's result file (every signal; the measured state stored once, as ``same_as`` xi)."""
+    from tiltquad.assemble import run_scenario
+
+    path = tmp_path_factory.mktemp("result") / "r.parquet"
+    run_scenario(scenarios.load("paper-stabilization").with_changes(duration=0.05)).save_parquet(path)
+    return path
+
+
+def _tampered(path, out, edit_meta=None, edit_columns=None):
+    """A copy of a result file with its 'tiltquad' metadata (and columns) edited, as by hand with pyarrow."""
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    run = json.loads(table.schema.metadata[b"tiltquad"])
+    if edit_meta:
+        edit_meta(run["signals"])
+    if edit_columns:
+        table = edit_columns(table)
+    table = table.replace_schema_metadata({b"tiltquad": json.dumps(run).encode()})
+    pq.write_table(table, out)
+    return out
+
+
+def _set_column(name, values):
+    import pyarrow as pa
+
+    return lambda table: table.set_column(table.column_names.index(name), name, pa.array(values))
+
+
+@pytest.mark.parametrize("edit, named", [
+    ({"meta": lambda s: s.update(xi={"same_as": "t", "ndim": 2})}, "signal xi: same_as t, whose shape"),
+    ({"meta": lambda s: s["xi"].update(columns=s["xi"]["columns"][:7])}, "signal xi: 7 columns, where xi has 8"),
+    ({"meta": lambda s: s["xi"].update(columns=["xi_x"] * 8)}, "signal xi: columns ['xi_x', 'xi_x'"),
+    ({"meta": lambda s: s["xi"].update(columns=[])}, "signal xi: 0 columns"),
+    ({"meta": lambda s: s["alpha"].update(columns=s["alpha"]["columns"][:3])}, "signal alpha: 3 columns"),
+    ({"meta": lambda s: s.update(vel={"columns": ["xi_x"], "ndim": 2})}, "signal vel: columns ['xi_x'], where vel's "
+     "are ['vel_1']"),
+    ({"meta": lambda s: s.update(xi_meas={"same_as": "later", "ndim": 2})}, "signal xi_meas: same_as 'later' names no signal"),
+    ({"meta": lambda s: s["xi"].update(ndim=1)}, "signal xi: ndim 1"),
+    ({"columns": lambda n: _set_column("t", [np.nan] + [0.001 * i for i in range(1, n)])}, "column t: holds a value "
+     "that is not finite (row 0)"),
+    ({"columns": lambda n: _set_column("t", [0.0] * n)}, "column t: not increasing (row 1)"),
+])
+def test_promise_no_silent_wrong_number_a_result_file_edited_by_hand_is_refused(result_file, tmp_path, capsys, edit,
+                                                                               named):
+    """Issue 37: load_result (and so animate and export-mat) read an xi whose same_as named t as the
+    time, an xi of 7 columns or of one column eight times, and a NaN time, each with exit 0. Every signal
+    is checked against its declaration now, and every command that reads a file refuses it by name."""
+    import pyarrow.parquet as pq
+
+    from tiltquad.sim import load_result
+
+    n = pq.read_metadata(result_file).num_rows
+    bad = _tampered(result_file, tmp_path / "bad.parquet", edit.get("meta"),
+                    edit["columns"](n) if "columns" in edit else None)
+    with pytest.raises(ValueError, match=f"bad.parquet: not a tiltquad result \\({__import__('re').escape(named)}"):
+        load_result(bad)
+    for command in (["export-mat", bad, "--out", tmp_path / "r.mat"], ["animate", bad, "--out", tmp_path / "a.gif"]):
+        line = refused(capsys, *command)
+        assert "bad.parquet" in line and named in line
+    assert not (tmp_path / "r.mat").exists() and not (tmp_path / "a.gif").exists()
+
+
+def test_promise_no_silent_wrong_number_a_result_file_as_written_reads_back(result_file):
+    """The checks refuse only what a file written by tiltquad never holds: every signal comes back in its shape."""
+    from tiltquad.sim import load_result
+    from tiltquad.sim.result import signal_width
+
+    result = load_result(result_file)
+    n = result.samples
+    for name, value in result.signals.items():
+        assert value.shape == ((n,) if name == "t" else (n, signal_width(name, 4))), name

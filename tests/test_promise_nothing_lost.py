@@ -362,3 +362,43 @@ def test_promise_nothing_lost_a_campaign_into_a_full_disk_says_where_it_could_no
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(out) in err[0] and "No space left on device" in err[0], err
     assert "no run was started" in err[0] and not (out / "rows.jsonl").exists()
+
+
+def test_promise_nothing_lost_a_controller_that_never_scored_still_gets_its_report(tmp_path, capsys):
+    """Issue 37: a controller with no scored run (every run stopped) made the report fail with an internal
+    error after every run: no benchmark.html, no benchmark.md. It reads as such in every table now."""
+    controller = _law_controller(tmp_path, FAILING_LAW, name="fails", function="fails")
+    out = tmp_path / "out"
+    assert main(["benchmark", "--controller", str(controller), "--controller", "bc", "--task", "hover", "--tier",
+                 "ideal", "--seeds", "1", "--out", str(out), "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    cell = next(c for c in summary["cells"] if c["controller"] == "fails")
+    assert cell["stopped"] == 1 and cell["score_median"] is None
+    md = (out / "benchmark.md").read_text()
+    assert "| fails |" in md and (out / "benchmark.html").is_file()
+    assert (out / "benchmark-figures" / "scores.png").is_file()
+    alone = tmp_path / "alone"
+    assert main(["benchmark", "--controller", str(controller), "--task", "hover", "--tier", "ideal", "--seeds", "1",
+                 "--out", str(alone), "--quiet"]) == 0
+    assert "| fails |" in (alone / "benchmark.md").read_text()
+
+
+def _raising_factory(model):
+    raise RuntimeError("this controller cannot be built")
+
+
+def test_promise_nothing_lost_a_rerun_leaves_no_earlier_run_s_result_beside_its_own(tmp_path, capsys):
+    """Issue 37: --rerun into a folder holding another run's result.parquet left it beside the new row.json
+    when the new run wrote none, and the command said it had written result.parquet."""
+    from tiltquad.benchmark import BenchmarkPlan, ControllerEntry
+    from tiltquad.benchmark import rerun
+
+    out = tmp_path / "one"
+    plan = BenchmarkPlan(["bc"], tasks=["hover"], tiers=["ideal"], seeds=1)
+    rerun(plan, 0, out)
+    assert (out / "result.parquet").is_file()
+    broken = BenchmarkPlan([ControllerEntry.python("broken", _raising_factory)], tasks=["hover"], tiers=["ideal"],
+                           seeds=1)
+    row = rerun(broken, 0, out)
+    assert row["outcome"] == "error" and not (out / "result.parquet").exists()
+    assert f"removed {out / 'result.parquet'}" in capsys.readouterr().err

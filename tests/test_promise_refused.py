@@ -435,3 +435,87 @@ def test_promise_refused_before_work_an_empty_dask_scheduler_is_not_the_local_po
     line = refused(capsys, *command, "--dask-scheduler", "", "--out", tmp_path / "o")
     assert "--dask-scheduler: must name a scheduler's address (tcp://host:port), got an empty string" in line
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("name", ["summary.json", "benchmark.html", "benchmark.md", "benchmark-figures/scores.png"])
+def test_promise_refused_before_work_a_benchmark_output_that_is_a_folder(tmp_path, capsys, name):
+    """Issue 37: summary.json or benchmark.html being a folder was found only after every run."""
+    out = tmp_path / "out"
+    (out / name).mkdir(parents=True)
+    line = refused(capsys, "benchmark", "--controller", "bc", "--task", "hover", "--tier", "ideal", "--seeds", "1",
+                   "--out", out, "--quiet")
+    assert f"{out / name} is a folder where the benchmark keeps a file" in line
+    assert not (out / "rows.jsonl").exists()
+
+
+def test_promise_refused_before_work_a_foreign_table_in_out_is_not_overwritten(tmp_path, capsys):
+    """Issue 37: a runs.parquet that no campaign record vouches for was overwritten without a word."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "runs.parquet").write_bytes(b"someone else's table")
+    args = ["benchmark", "--controller", "bc", "--task", "hover", "--tier", "ideal", "--seeds", "1", "--out", out,
+            "--quiet"]
+    line = refused(capsys, *args)
+    assert "holds runs.parquet but no campaign.json" in line and "--force-new" in line
+    assert (out / "runs.parquet").read_bytes() == b"someone else's table" and not (out / "rows.jsonl").exists()
+    assert main([str(a) for a in args + ["--force-new"]]) == 0
+    kept = list(out.glob("runs.parquet.old-*"))
+    assert len(kept) == 1 and kept[0].read_bytes() == b"someone else's table"
+
+
+@pytest.mark.parametrize("option, named", [
+    ("adrc:kp=[1, 1, 1, -1, 1, 1, 1, 1]", "controller.kp.3: must be greater than 0"),
+    ("adrc:kp=[1, 1]", "controller.kp: too few values"),
+    ("bc\nk1", "cannot hold a control character"),
+])
+def test_promise_refused_in_one_line_benchmark_controller_options_with_their_own_reason(tmp_path, capsys, option,
+                                                                                        named):
+    """Issue 37: a gain vector with one negative entry was refused as "must be 'auto'", its own reason lost;
+    a controller name with a line break split benchmark.md's tables."""
+    line = refused(capsys, "benchmark", "--controller", option, "--task", "hover", "--tier", "ideal", "--out",
+                   tmp_path / "out")
+    assert named in line and "must be 'auto'" not in line
+
+
+def test_promise_refused_not_misreported_a_gain_vector_is_one_option_and_names_are_escaped(tmp_path):
+    """Issue 37: an 8-value gain could not be given as a --controller option (its commas split it), though
+    each option is a [controller] field; a '|' in a name broke benchmark.md's tables."""
+    from tiltquad.benchmark import BenchmarkPlan, parse_controller
+    from tiltquad.report.render import md_cell
+
+    entry = parse_controller("bc:k1=[1, 2, 3, 4, 5, 6, 7, 8],k2=3")
+    assert entry.controller == {"kind": "bc", "k1": [1, 2, 3, 4, 5, 6, 7, 8], "k2": 3}
+    plan = BenchmarkPlan([entry], tasks=["hover"], tiers=["ideal"], seeds=1)
+    assert list(plan.scenario_of(0).controller.k1) == [1, 2, 3, 4, 5, 6, 7, 8]
+    assert md_cell("a|b\nc") == "a\\|b c"
+
+
+def test_promise_refused_not_misreported_the_last_seed_index_is_one_bound(tmp_path, capsys):
+    """Issue 37: --seed-start 1000000000 --seeds 2 flew seed index 1000000001, which --rerun then refused as
+    past the last one. The last seed index is one bound for both."""
+    from tiltquad.benchmark import BenchmarkPlan
+    from tiltquad.benchmark.suite import MAX_SEED_INDEX
+    from tiltquad.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=f"runs past the last seed index, {MAX_SEED_INDEX}"):
+        BenchmarkPlan(["bc"], tasks=["hover"], tiers=["ideal"], seeds=2, seed_start=MAX_SEED_INDEX)
+    plan = BenchmarkPlan(["bc"], tasks=["hover"], tiers=["ideal"], seeds=2, seed_start=MAX_SEED_INDEX - 1)
+    assert plan.labels(1)["seed_index"] == MAX_SEED_INDEX
+    line = refused(capsys, "benchmark", "--controller", "bc", "--rerun", f"hover:ideal:{MAX_SEED_INDEX + 1}", "--out",
+                   tmp_path / "r")
+    assert f"past the last one, {MAX_SEED_INDEX}" in line
+
+
+def test_promise_refused_not_misreported_a_lambda_factory_runs_with_one_job(tmp_path):
+    """Issue 37: a lambda factory with jobs=1 was refused with a message that said "or run with jobs=1"."""
+    from tiltquad.benchmark import ControllerEntry, run
+    from tiltquad.control import BacksteppingController
+    from tiltquad.errors import ConfigError
+
+    entry = ControllerEntry.python("lam", lambda model: BacksteppingController(model))
+    summary = run([entry], tmp_path / "one", tasks=["hover"], tiers=["ideal"], seeds=1, jobs=1, progress=False,
+                  report=False)
+    assert summary["cells"][0]["runs"] == 1
+    with pytest.raises(ConfigError, match="cannot be sent to worker processes"):
+        run([entry], tmp_path / "two", tasks=["hover"], tiers=["ideal"], seeds=1, jobs=2, progress=False)
+    assert not (tmp_path / "two" / "rows.jsonl").exists()
