@@ -101,6 +101,20 @@ def _broken_bytes(text, draw):
     return bytes(raw)
 
 
+def _write_toml(path, tree, draw):
+    """Write ``tree`` as TOML to ``path``, its bytes broken when ``draw`` says so; False when the tree
+    has no TOML form (a user cannot write it either)."""
+    try:
+        text = tomli_w.dumps(tree)
+    except (TypeError, ValueError):
+        return False
+    if draw(st.booleans(), label="break bytes"):
+        path.write_bytes(_broken_bytes(text, draw))
+    else:
+        path.write_text(text)
+    return True
+
+
 def assert_rule(code, err, source, out=None):
     """The rule, for one command's exit code and standard error."""
     lines = err.strip().splitlines()
@@ -122,14 +136,8 @@ def test_fuzzed_scenarios_run_or_are_refused(tmp_path_factory, capsys, case, dat
     name, tree = case
     folder = tmp_path_factory.mktemp("fuzz")
     path = folder / f"{name}.toml"
-    try:
-        text = tomli_w.dumps(tree)
-    except (TypeError, ValueError):
-        return  # not expressible in TOML: a user cannot write it either
-    if data.draw(st.booleans(), label="break bytes"):
-        path.write_bytes(_broken_bytes(text, data.draw))
-    else:
-        path.write_text(text)
+    if not _write_toml(path, tree, data.draw):
+        return
     out = folder / "out"
     code = main(["run", str(path), "--out", str(out)])
     assert_rule(code, capsys.readouterr().err, path, out)
@@ -155,14 +163,8 @@ def test_fuzzed_campaigns_run_or_are_refused(tmp_path_factory, capsys, case, dat
     folder = tmp_path_factory.mktemp("fuzz-campaign")
     (folder / "fuzz-base.toml").write_text(tomli_w.dumps(BASES["paper-stabilization"]))
     path = folder / "campaign.toml"
-    try:
-        text = tomli_w.dumps(tree)
-    except (TypeError, ValueError):
+    if not _write_toml(path, tree, data.draw):
         return
-    if data.draw(st.booleans(), label="break bytes"):
-        path.write_bytes(_broken_bytes(text, data.draw))
-    else:
-        path.write_text(text)
     code = main(["campaign", str(path), "--out", str(folder / "out"), "--runs", "2", "--jobs", "1"])
     err = capsys.readouterr().err
     assert_rule(code, err, path)
@@ -366,14 +368,8 @@ def test_fuzzed_suite_files_load_or_are_refused(tmp_path_factory, case, data):
 
     _, tree = case
     path = tmp_path_factory.mktemp("fuzz-suite") / "suite.toml"
-    try:
-        text = tomli_w.dumps(tree)
-    except (TypeError, ValueError):
+    if not _write_toml(path, tree, data.draw):
         return
-    if data.draw(st.booleans(), label="break bytes"):
-        path.write_bytes(_broken_bytes(text, data.draw))
-    else:
-        path.write_text(text)
     try:
         suite = load_suite(path)
     except ConfigError as exc:

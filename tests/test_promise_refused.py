@@ -352,7 +352,7 @@ def test_promise_refused_before_work_a_campaign_report_into_a_folder_it_cannot_w
         (tmp_path / "o" / "campaign-figures").write_text("not a folder")
         code = main(["campaign-report", str(tmp_path / "o")])
         err = capsys.readouterr().err.strip().splitlines()
-        assert code == 2 and len(err) == 1 and "is a file where the report keeps its figures" in err[0], err
+        assert code == 2 and len(err) == 1 and "is a file where the report keeps its campaign-figures folder" in err[0], err
         return
     camp, _ = _campaign(tmp_path, runs=2)
     run_campaign(load_campaign(camp), tmp_path / "o", jobs=1, progress=False)
@@ -519,3 +519,15 @@ def test_promise_refused_not_misreported_a_lambda_factory_runs_with_one_job(tmp_
     with pytest.raises(ConfigError, match="cannot be sent to worker processes"):
         run([entry], tmp_path / "two", tasks=["hover"], tiers=["ideal"], seeds=1, jobs=2, progress=False)
     assert not (tmp_path / "two" / "rows.jsonl").exists()
+
+
+@pytest.mark.parametrize("name, kind", [("report.html", "folder"), ("results.json", "folder"), ("figures", "file")])
+def test_promise_refused_before_work_a_study_output_in_the_way(tmp_path, capsys, name, kind):
+    """Issue 37 (every output path checked before the first run): reproduce found a folder where its report
+    goes only after every run of the study."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / name).mkdir() if kind == "folder" else (out / name).write_text("")
+    line = refused(capsys, "reproduce", "--out", out, "--quiet")
+    assert str(out / name) in line and "the study keeps" in line
+    assert not (out / "runs").exists()

@@ -83,6 +83,19 @@ def write_atomic(path, write):
     return path
 
 
+def check_places(out_dir, files=(), folders=(), owner="command", what="--out"):
+    """Refuse (:class:`UserError` naming ``what``) a folder standing where ``owner`` will write one of
+    ``files``, or a file where it keeps one of ``folders``: found before any work, where writing
+    them would fail after it."""
+    out = Path(out_dir)
+    for name in files:
+        if (out / name).is_dir():
+            raise UserError(f"{what}: {out / name} is a folder where the {owner} keeps a file; move it away")
+    for name in folders:
+        if (out / name).exists() and not (out / name).is_dir():
+            raise UserError(f"{what}: {out / name} is a file where the {owner} keeps its {name} folder; move it away")
+
+
 def drop_stale(out_dir, names, writers, why):
     """Remove each file of ``names`` in ``out_dir`` that ``writers`` will not write again (an earlier run's, which
     would stand beside this run's files as if this run wrote it), saying so on stderr with ``why``; returns

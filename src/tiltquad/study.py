@@ -411,9 +411,11 @@ def reproduce(out_dir, jobs=2, say=_say, set_name="paper", storage=Storage()):
     ``storage``: the precision of the runs' series in ``out_dir/runs`` and whether CSV copies are
     written (:class:`Storage`; the measures in ``results.json`` are computed in float64 whatever it is).
     """
+    from .outputs import check_places
     from .report import write_report
 
     out = Path(out_dir)
+    check_places(out, ("results.json", "report.html", "report.md"), ("runs", "figures"), "study")  # before any run
     runs_dir = out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()

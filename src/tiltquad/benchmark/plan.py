@@ -105,12 +105,13 @@ def parse_controller(text):
         raise ConfigError(f"controllers: each is a --controller string, a controller file's path or a ControllerEntry, "
                           f"got {type(text).__name__}")
     text = str(text).strip()
-    check_name(text, "--controller")  # (a NUL would also make the path checks below raise)
-    if text.endswith(".toml") or Path(text).is_file():
+    if any(ord(ch) < 32 or ord(ch) == 127 for ch in text):  # (a NUL would also make the path checks raise)
+        check_name(text, "--controller")
+    if text.endswith(".toml") or _is_file(text):
         from ..config import read_toml
 
         path = Path(text)
-        if not path.is_file():
+        if not _is_file(text):
             raise ConfigError(f"--controller {text}: no such controller file")
         data = read_toml(path, "controller")
         unknown = sorted(set(data) - set(CONTROLLER_FILE_KEYS))
@@ -139,6 +140,7 @@ def parse_controller(text):
         check_name(name, f"{text}: name")
         return ControllerEntry(name=name, controller=dict(data["controller"]),
                                force_control=dict(fc) if fc else None, source=text)
+    check_name(text, "--controller")
     name, _, options = text.partition(":")
     name = name.strip()
     if name in VARIANTS:
@@ -160,6 +162,14 @@ def parse_controller(text):
         given.add(key)
         controller[key] = _option_value(value.strip())
     return ControllerEntry(name=text, controller=controller, source=text)
+
+
+def _is_file(text):
+    """Whether ``text`` names a file (False for a name too long to be a path, which ``Path.is_file`` raises for)."""
+    try:
+        return Path(text).is_file()
+    except OSError:
+        return False
 
 
 def _file_digest(entry):
@@ -206,9 +216,8 @@ class BenchmarkPlan:
     """
 
     def __init__(self, controllers, suite="v1", tasks=None, tiers=None, seeds=None, seed_start=0):
-        from .suite import Suite
-
         from ..numbers import whole_argument
+        from .suite import Suite
 
         if not isinstance(suite, (Suite, str, Path)):
             raise ConfigError(f"suite: a shipped suite's name, a suite file's path or a Suite, got {type(suite).__name__}")

@@ -63,13 +63,11 @@ def rerun(plan, run_id, out):
     """Re-run one run of a plan alone: ``out/scenario.toml`` (``tiltquad run`` re-runs it exactly),
     ``out/result.parquet`` (every signal) and ``out/row.json``; returns the row."""
     from ..config import save_scenario
-    from ..outputs import drop_stale, prepare_dir, save_files
+    from ..outputs import check_places, drop_stale, prepare_dir, save_files
     from .plan import run_and_judge
 
     out = prepare_dir(out)
-    for name in RERUN_FILES:
-        if (out / name).is_dir():
-            raise ConfigError(f"--out: {out / name} is a folder where the re-run writes a file; move it away")
+    check_places(out, RERUN_FILES, owner="re-run")
     task = plan.task(run_id)
     stopped = None
     try:

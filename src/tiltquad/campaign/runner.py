@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, interrupted
+from ..errors import ConfigError, UserError, interrupted
 from ..parallel import TaskRunner
 from ..sim.result import COORDS
 
@@ -181,18 +181,15 @@ FILES = (".lock", "rows.jsonl", "campaign.json", "checked.json", "source.json", 
 def _check_layout(out, plan):
     """Refuse (ConfigError naming --out) a campaign folder whose files are folders, or whose ``series``
     is a file: found before any run, where writing them would fail after the work. A plan's own
-    outputs (``plan.output_files``: a benchmark's summary and report) are checked the same way."""
-    for name in FILES + tuple(getattr(plan, "output_files", ())):
-        if (out / name).is_dir():
-            raise ConfigError(f"--out: {out / name} is a folder where the {_what(plan)} keeps a file; move it away")
-    for name in ("series",) * bool(plan.keep_series) + tuple(getattr(plan, "output_folders", ())):
-        if (out / name).exists() and not (out / name).is_dir():
-            raise ConfigError(f"--out: {out / name} is a file where the {_what(plan)} keeps its {name} folder; move "
-                              "it away")
+    outputs (``plan.output_files`` and ``output_folders``: a benchmark's summary and report) too."""
+    from ..outputs import check_places
 
-
-def _what(plan):
-    return "benchmark" if getattr(plan, "output_files", ()) else "campaign"
+    owner = "benchmark" if getattr(plan, "output_files", ()) else "campaign"
+    try:
+        check_places(out, FILES + tuple(getattr(plan, "output_files", ())),
+                     ("series",) * bool(plan.keep_series) + tuple(getattr(plan, "output_folders", ())), owner)
+    except UserError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 class FolderLock:

@@ -178,8 +178,10 @@ def write_campaign_report(out):
     ident = json.loads((out / "campaign.json").read_text()) if (out / "campaign.json").exists() else {}
     source = json.loads((out / "source.json").read_text())["campaign"] if (out / "source.json").exists() else "CAMPAIGN.toml"
     fig_dir = out / "campaign-figures"
-    if fig_dir.exists() and not fig_dir.is_dir():
-        raise UserError(f"campaign-report: {fig_dir} is a file where the report keeps its figures; move it away")
+    from ..outputs import check_places
+
+    check_places(out, ("campaign-report.html", "campaign-report.md"), ("campaign-figures",), "report",
+                 "campaign-report")
     fig_dir.mkdir(exist_ok=True)
     figs = []
     _hist(rows, _position_settling, "position settling time [s] (2 % band, max of x, y, z)", fig_dir / "settling.png",
