@@ -306,6 +306,12 @@ def test_promise_refused_not_internal_results_animate_cannot_draw(tmp_path, caps
     SimResult("diverged", "m", signals, {}).save_parquet(broken)
     line = refused(capsys, "animate", broken, "--out", tmp_path / "b.gif")
     assert "not finite from t = 0.02 s (sample 20)" in line and "--end 0.019" in line
+    assert "xi_x, xi_y, xi_z" in line, line  # the columns named (issue 37: an inf in one column said none)
+    signals["xi"][20:] = 0.0
+    signals["xi_e"][30, 1] = np.inf
+    SimResult("ok", "m", signals, {}).save_parquet(broken)
+    line = refused(capsys, "animate", broken, "--out", tmp_path / "b.gif")
+    assert ": xi_e_y not finite from t = 0.03 s" in line, line
     odd = tmp_path / "odd.parquet"
     save(odd, run.signals, "ok", "m", ["a", "list"])
     with pytest.raises(ValueError, match="odd.parquet: not a tiltquad result"):

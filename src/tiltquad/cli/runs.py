@@ -188,11 +188,16 @@ def cmd_animate(args):
     if missing:
         raise UserError(f"animate: {args.result} holds no {', '.join(missing)}: a result of tiltquad run or reproduce "
                         "has them")
-    bad = ~np.all(np.isfinite(np.column_stack([result.signals[n] for n in ("xi", "xi_e")])), axis=1)
+    from ..sim.store import column_names
+
+    drawn = {n: np.asarray(result.signals[n], dtype=float) for n in ("xi", "xi_e")}
+    bad = ~np.all(np.isfinite(np.column_stack(list(drawn.values()))), axis=1)
     if bad.any():
         k = int(np.argmax(bad))
-        raise UserError(f"animate: {args.result}'s coordinates are not finite from t = {result.t[k]:g} s (sample {k}); "
-                        f"animate the run before it with --end {result.t[max(k - 1, 0)]:g}")
+        columns = [c for n, a in drawn.items() for c, v in zip(column_names(n, a), np.atleast_1d(a[k]))
+                   if not np.isfinite(v)]
+        raise UserError(f"animate: {args.result}: {', '.join(columns)} not finite from t = {result.t[k]:g} s "
+                        f"(sample {k}); animate the run before it with --end {result.t[max(k - 1, 0)]:g}")
     t0, t1 = float(result.t[0]), float(result.t[-1])
     start = t0 if args.start is None else args.start
     end = t1 if args.end is None else args.end
