@@ -368,14 +368,15 @@ def test_promise_no_silent_wrong_number_a_controller_option_given_twice_is_refus
 
 
 @pytest.mark.parametrize("kwargs, named", [
-    ({"seeds": 1.7}, "--seeds: must be a whole number, got 1.7"),
-    ({"seeds": True}, "--seeds: must be a whole number, got True"),
-    ({"seed_start": 2.9}, "--seed-start: must be a whole number, got 2.9"),
-    ({"seeds": "2"}, "--seeds: must be a whole number"),
+    ({"seeds": 1.7}, "seeds (--seeds): must be a whole number, got 1.7"),
+    ({"seeds": True}, "seeds (--seeds): must be a whole number, got True"),
+    ({"seed_start": 2.9}, "seed_start (--seed-start): must be a whole number, got 2.9"),
+    ({"seeds": "2"}, "seeds (--seeds): must be a whole number"),
     ({"tasks": 3}, "--task: a list of names"),
     ({"controllers": 7}, "controllers: a list of --controller strings"),
     ({"controllers": [3.5]}, "controllers: each is a --controller string"),
     ({"suite": 1}, "suite: a shipped suite's name"),
+    ({"controllers": "a factory of 42"}, "controller 'x': factory: must be callable"),
 ])
 def test_promise_no_silent_wrong_number_benchmark_api_arguments_are_taken_as_given_or_refused(kwargs, named):
     """Issue 37: seeds=1.7, seeds=True and seed_start=2.9 became 1, 1 and 2 without a word; arguments of
@@ -383,8 +384,14 @@ def test_promise_no_silent_wrong_number_benchmark_api_arguments_are_taken_as_giv
     from tiltquad.benchmark import BenchmarkPlan
     from tiltquad.errors import ConfigError
 
+    import re
+
     args = {"controllers": ["bc"], "tasks": ["hover"], "tiers": ["ideal"], **kwargs}
-    with pytest.raises(ConfigError, match=named):
+    if args["controllers"] == "a factory of 42":  # (an adversarial case: every run was an 'error', exit 0)
+        from tiltquad.benchmark import ControllerEntry
+
+        args["controllers"] = [ControllerEntry.python("x", 42)]
+    with pytest.raises(ConfigError, match=re.escape(named)):
         BenchmarkPlan(args.pop("controllers"), **args)
 
 

@@ -100,6 +100,9 @@ def parse_controller(text):
 
     if isinstance(text, ControllerEntry):
         check_name(text.name, f"controller {text.name!r}")
+        if text.factory is not None and not callable(text.factory):  # else every run an 'error', exit 0
+            raise ConfigError(f"controller {text.name!r}: factory: must be callable (factory(model) builds the "
+                              f"controller), got {type(text.factory).__name__}")
         return text
     if not isinstance(text, (str, Path)):
         raise ConfigError(f"controllers: each is a --controller string, a controller file's path or a ControllerEntry, "
@@ -237,8 +240,8 @@ class BenchmarkPlan:
                 raise ConfigError(f"--controller: {n!r} is given twice")
         self.tasks = _names(tasks, s.tasks, "--task", s.version)
         self.tiers = _names(tiers, s.tiers, "--tier", s.version)
-        self.seeds = s.seeds if seeds is None else whole_argument(seeds, "--seeds", 1, MAX_SEEDS)
-        self.seed_start = whole_argument(seed_start, "--seed-start", 0, MAX_SEED_INDEX)
+        self.seeds = s.seeds if seeds is None else whole_argument(seeds, "seeds (--seeds)", 1, MAX_SEEDS)
+        self.seed_start = whole_argument(seed_start, "seed_start (--seed-start)", 0, MAX_SEED_INDEX)
         if self.seed_start + self.seeds - 1 > MAX_SEED_INDEX:  # the last seed index, as --rerun takes it
             raise ConfigError(f"--seed-start: {self.seed_start} with {self.seeds} seeds runs past the last seed "
                               f"index, {MAX_SEED_INDEX}")
