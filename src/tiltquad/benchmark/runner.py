@@ -81,6 +81,8 @@ def rerun(plan, run_id, out):
     if result is not None:
         writers["result.parquet"] = result.save_parquet
     drop_stale(out, RERUN_FILES, writers, "it could not run")
+    # an earlier `tiltquad run --csv` into this folder: its CSV would read as this re-run's series
+    drop_stale(out, ("result.csv",), writers, "a re-run writes no CSV; its series is result.parquet")
     with deferred_interrupts() as late:  # a second signal waits for the files, then stops the command
         save_files(writers, out)
     if stopped is not None:
