@@ -64,7 +64,7 @@ def test_allocation_uses_the_nominal_rotor_model_and_both_paths_agree():
 
 
 def test_bad_plant_override_names_the_field():
-    with pytest.raises(ConfigError, match="plant: body.mass: must be greater than 0"):
+    with pytest.raises(ConfigError, match="plant.body.mass: must be greater than 0"):
         _scenario("bc", {"body": {"mass": -1.0}})
-    with pytest.raises(ConfigError, match="plant: .*unknown key"):
+    with pytest.raises(ConfigError, match=r"plant\..*unknown key"):
         _scenario("bc", {"bodee": {"mass": 1.0}})

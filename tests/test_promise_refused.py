@@ -537,3 +537,14 @@ def test_promise_refused_before_work_a_study_output_in_the_way(tmp_path, capsys,
     line = refused(capsys, "reproduce", "--out", out, "--quiet")
     assert str(out / name) in line and "the study keeps" in line
     assert not (out / "runs").exists()
+
+
+def test_promise_refused_before_work_a_seed_past_64_bits_and_a_plant_field_by_its_path(tmp_path, capsys):
+    """Issue 37 (the adversarial set's scen-seed-huge, scen-plant-mass-negative): seed = 2**70 was taken and
+    run (TOML promises 64-bit integers; a Parquet seed column holds int64); a plant's bad mass was named
+    'plant: body.mass', not by its path in the file."""
+    line = refused(capsys, "run", _scenario(tmp_path, seed=2**70), "--out", tmp_path / "o")
+    assert "seed: must be less than or equal to 9223372036854775807" in line
+    line = refused(capsys, "run", _scenario(tmp_path, plant={"body": {"mass": -1.0}}), "--out", tmp_path / "o")
+    assert "plant.body.mass: must be greater than 0" in line
+    assert not (tmp_path / "o").exists()

@@ -14,6 +14,7 @@ import numpy as np
 from pydantic import Field, TypeAdapter, ValidationError
 
 from ..config import format_validation_error, scenario_from_dict, thaw
+from ..config.schema import MAX_SEED
 from ..errors import ConfigError
 from ..numbers import Strict as _Strict
 from .tasks import TASKS, TaskConfig
@@ -84,7 +85,7 @@ class Suite:
 class _SuiteFile(_Strict):
     suite: str = Field(min_length=1)
     description: str = ""
-    seed: Annotated[int, Field(ge=0)]
+    seed: Annotated[int, Field(ge=0, le=MAX_SEED)]
     seeds: Annotated[int, Field(ge=1, le=MAX_SEEDS)] = 20
     tiers: dict[str, TierConfig] = Field(min_length=1)
     tasks: dict[str, dict] = Field(min_length=1)

@@ -4,6 +4,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import Discriminator, Field, Tag, model_validator
 
+from ..config.schema import MAX_SEED
 from ..numbers import Real, Whole, Strict as _Strict
 
 
@@ -79,7 +80,7 @@ class CampaignSpec(_Strict):
     description: str = ""
     base: str
     runs: Annotated[Whole, Field(ge=1, le=MAX_RUNS)]
-    seed: Annotated[Whole, Field(ge=0)] = 0
+    seed: Annotated[Whole, Field(ge=0, le=MAX_SEED)] = 0
     vary: tuple[Vary, ...] = ()
     #: run ids whose whole time series are kept (as DIR/series/<run_id>.parquet)
     keep_series: tuple[Annotated[Whole, Field(ge=0)], ...] = ()

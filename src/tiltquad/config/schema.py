@@ -29,6 +29,9 @@ from .paths import _get_plain, parse_path, set_field, thaw
 
 #: The most samples a run may have (a run's logs are checked against memory as well).
 MAX_SAMPLES = 1e9
+#: The largest seed (a scenario's, a campaign's, a suite's): a 64-bit signed integer, what TOML promises to
+#: hold losslessly and a Parquet or numpy int64 column holds (2**70 was taken and run).
+MAX_SEED = 2**63 - 1
 
 
 #: A controller section: one of the registered controllers (tiltquad.control.CONTROLLERS).
@@ -165,7 +168,7 @@ class Scenario(_Strict):
     #: RMS windows (s) reported for this scenario, as [start, end) pairs.
     rms_windows: tuple[tuple[Real, Real], ...] = ()
     #: Seed of the run's random numbers (turbulence); none: fresh entropy each run.
-    seed: Optional[Annotated[Whole, Field(ge=0)]] = None
+    seed: Optional[Annotated[Whole, Field(ge=0, le=MAX_SEED)]] = None
     #: Model mismatch: fields of ``robot`` that differ for the simulated plant only (same layout as
     #: ``[robot]``, e.g. ``[plant.body] mass = 1.3``). The controller and the allocation keep ``robot``.
     plant: dict = Field(default_factory=dict)
@@ -218,7 +221,8 @@ class Scenario(_Strict):
         try:
             plant = self.plant_robot
         except ValidationError as exc:
-            raise ValueError(format_validation_error(exc).replace("\n", "; ").join(["plant: ", ""])) from None
+            # each problem at its own path in the scenario ('plant.body.mass: must be greater than 0')
+            raise ValueError("; ".join(f"plant.{line}" for line in format_validation_error(exc).splitlines())) from None
         except TypeError as exc:
             raise ValueError(f"plant: {exc}") from None
         if plant.rotors.count != self.robot.rotors.count:
