@@ -17,7 +17,7 @@ from ..config import files_named, resolve_paths, scenario_from_dict, thaw
 from ..errors import ConfigError
 from ..status import ROW_STATUSES
 from .suite import MAX_SEED_INDEX, MAX_SEEDS, load_suite
-from .tasks import TASKS, Outcome
+from .tasks import Outcome, judge_run
 
 #: Keys a controller file may hold.
 CONTROLLER_FILE_KEYS = ("name", "description", "controller", "force_control")
@@ -321,7 +321,8 @@ class BenchmarkPlan:
         c, k, r, i = self.indices(run_id)
         task, index = self.tasks[k], self.seed_start + i
         return {"controller": self.controllers[c].name, "task": task, "tier": self.tiers[r], "seed_index": index,
-                "seed": self.suite.seed_of(task, index)[1]}
+                "seed": self.suite.seed_of(task, index)[1],
+                **{f"tier:{path}": v for path, v in self.suite.tier_draws(self.tiers[r], task, index).items()}}
 
     def scenario_of(self, run_id):
         """The validated scenario of a run (its ``seed`` the run's simulation seed: ``tiltquad run`` of the
@@ -331,12 +332,13 @@ class BenchmarkPlan:
         task, tier = self.suite.tasks[task_name], self.suite.tiers[tier_name]
         index = self.seed_start + i
         draws = self.draws(task_name, index)
-        data = task.scenario_data(tier)  # the tier first; the controller next; the draws last
-        data = thaw(data)
+        # the tier first (its drawn factors with it); the controller next; the draws, then the tier's wind, last
+        data = thaw(task.scenario_data(tier, tier_draws=self.suite.tier_draws(tier_name, task_name, index)))
         data["controller"] = dict(entry.controller)
         if entry.force_control is not None and (data.get("force_control") or {}).get("kind", "none") != "none":
             data["force_control"] = {**data["force_control"], **entry.force_control}
         task.kind.apply(task.config, data, draws)
+        task.finish(tier, data)
         data["name"] = f"{task_name}-{tier_name}-{index}"
         data["seed"] = self.suite.seed_of(task_name, index)[1]
         where = f"--controller {entry.source or entry.name} on task {task_name}, tier {tier_name}"
@@ -374,8 +376,9 @@ class BenchmarkPlan:
                     "benchmark-figures/scores.png")
     output_folders = ("benchmark-figures",)
 
-    #: A row's keys of these prefixes are exactly those :meth:`expected_row` names (the task's draws).
-    row_prefixes = ("draw:",)
+    #: A row's keys of these prefixes are exactly those :meth:`expected_row` names (the task's draws, the
+    #: tier's drawn factors).
+    row_prefixes = ("draw:", "tier:")
 
     def expected_row(self, run_id):
         """What a logged row of run ``run_id`` holds if this benchmark wrote it (the runner's one check,
@@ -440,21 +443,24 @@ def run_and_judge(task):
     except Exception as exc:
         if interrupted(exc):
             raise KeyboardInterrupt from None
-        row.update(outcome=str(Outcome.ERROR), status="error", message=f"{type(exc).__name__}: {exc}", score=None,
+        row.update(outcome=str(Outcome.ERROR), status="error", message=f"{type(exc).__name__}: {exc}",
+                   score=config.worst_score,
                    reasons="could not run")
         return row, None
     if not result.ok and result.samples < 2:  # stopped at its start: nothing a task's measures can reduce
-        from .tasks import Judgement
+        from .tasks import Judgement, censored
 
-        judged = Judgement(Outcome.STOPPED, None, {"stopped_at_s": float(result.t[-1]) if result.samples else 0.0},
-                           [f"{result.status}: {result.message}"])
+        judged = censored(config, Judgement(Outcome.STOPPED, None,
+                                            {"stopped_at_s": float(result.t[-1]) if result.samples else 0.0},
+                                            [f"{result.status}: {result.message}"]))
     else:
         try:
-            judged = TASKS[config.kind].judge(config, scenario, result, draws)
+            judged = judge_run(config, scenario, result, draws)
         except Exception as exc:  # a bug of ours in a judge: this row says so, the benchmark goes on
             if interrupted(exc):
                 raise KeyboardInterrupt from None
-            row.update(outcome=str(Outcome.ERROR), status=str(result.status), message=result.message, score=None,
+            row.update(outcome=str(Outcome.ERROR), status=str(result.status), message=result.message,
+                       score=config.worst_score,
                        reasons=f"internal error judging the run ({type(exc).__name__}: {exc}); please report it",
                        backend=result.meta.get("backend", ""))
             return row, result

@@ -54,14 +54,22 @@ def ranked_tables(summary):
     return tables
 
 
+#: What each outcome's count is called in the outcome table.
+OUTCOME_WORDS = {Outcome.PASS: "passed", Outcome.FAIL: "completed but failed", Outcome.DIVERGED: "diverged",
+                 Outcome.STOPPED: "stopped early", Outcome.ERROR: "could not run"}
+
+
 def outcome_table(summary):
     cells = _cells(summary)
+    # v1's four counts; 'diverged' where a task of the suite can say it (its count is there and not all 0)
+    shown = [o for o in Outcome if o is not Outcome.DIVERGED
+             or any(c.get(str(Outcome.DIVERGED)) for c in summary["cells"])]
     rows = []
     for r in summary["ranking"]:
         for tier in summary["tiers"]:
             mine = [cells[(r["controller"], t, tier)] for t in summary["tasks"]]
-            rows.append([r["controller"], tier] + [f"{c['pass']}/{c['fail']}/{c['stopped']}/{c['error']}" for c in mine])
-    return Table("Runs passed / completed but failed / stopped early / could not run, per task",
+            rows.append([r["controller"], tier] + ["/".join(str(c.get(str(o), 0)) for o in shown) for c in mine])
+    return Table(f"Runs {' / '.join(OUTCOME_WORDS[o] for o in shown)}, per task",
                  ["controller", "tier"] + summary["tasks"], rows)
 
 
@@ -129,7 +137,8 @@ def _score_figure(summary, rows, path):
     plt.close(fig)
 
 
-_BADNESS = {str(Outcome.ERROR): 3, str(Outcome.STOPPED): 2, str(Outcome.FAIL): 1, str(Outcome.PASS): 0}
+_BADNESS = {str(Outcome.ERROR): 4, str(Outcome.STOPPED): 3, str(Outcome.DIVERGED): 2, str(Outcome.FAIL): 1,
+            str(Outcome.PASS): 0}
 
 
 def worst_runs(rows, per_task=2):
@@ -141,6 +150,28 @@ def worst_runs(rows, per_task=2):
                                  -(r.get("score") if r.get("score") is not None else 0.0)))
         out += mine[:per_task]
     return out
+
+
+def _score_words(plan, summary):
+    """How the report's scores were taken: over the completed runs (v1), or over every run where a task states
+    a censored worst score (and, where a task states them, its divergence bounds and score resolution)."""
+    configs = {t: plan.suite.tasks[t].config for t in summary["tasks"]}
+    censored = [t for t, c in configs.items() if c.worst_score is not None]
+    bounded = [t for t, c in configs.items() if c.diverged_m is not None or c.diverged_deg is not None]
+    words = []
+    if bounded:
+        words.append(f"A run of {', '.join(bounded)} that leaves its task's stated bounds (body position or roll and "
+                     "pitch error) is diverged, whatever else it did.")
+    if censored:
+        rest = [t for t in configs if t not in censored]
+        words.append("The score is the task's one number (lower is better), over every run: a run with no score of "
+                     f"its own (stopped, diverged, could not run) counts as its task's worst score ({', '.join(censored)})"
+                     + (f"; over the completed runs for {', '.join(rest)}." if rest else ".")
+                     + " The 95th percentile is of the same runs.")
+    else:
+        words.append("The score is the task's one number (lower is better), over the runs that completed; the 95th "
+                     "percentile is of the same runs.")
+    return " ".join(words)
 
 
 def write_benchmark_report(out, plan, summary, rows):
@@ -156,8 +187,7 @@ def write_benchmark_report(out, plan, summary, rows):
         + ("." if summary["complete"] else " (the benchmark was stopped: run the same command again to finish it)."),
         "A run passes when it completes and meets its task's criterion; it fails when it completes and misses it "
         "(the row's reasons say which part); it stops early when the simulation ends before its time "
-        "(diverged, Euler singularity, crashed: the row's status says which). The score is the task's one number "
-        "(lower is better), over the runs that completed; the 95th percentile is of the same runs."],
+        "(diverged, Euler singularity, crashed: the row's status says which). " + _score_words(plan, summary)],
         tables=[Table("Each task's score", ["task", "score"], [[t, summary["scores"][t]] for t in summary["tasks"]])])
     rank_rows = [[str(r["rank"]), r["controller"], f"{r['passed']}/{r['runs']}", _pct(r["success_rate"]),
                   _num(r["relative_score"])] for r in summary["ranking"]]

@@ -11,7 +11,7 @@ from .plan import BenchmarkPlan
 from .tasks import Outcome
 
 #: Order of the outcomes in tables (best first).
-OUTCOMES = (Outcome.PASS, Outcome.FAIL, Outcome.STOPPED, Outcome.ERROR)
+OUTCOMES = tuple(Outcome)
 
 
 def run(controllers, out, suite="v1", tasks=None, tiers=None, seeds=None, seed_start=0, jobs=None, client=None,
@@ -158,18 +158,24 @@ def _resolved(plan, entry):
 
 def ranking(plan, cells):
     """Controllers best first: by the share of all their runs that passed, ties by the mean over cells of
-    the median score over the best median of that cell (1: the best everywhere)."""
+    the median score over the best median of that cell (1: the best everywhere), medians taken at their
+    task's ``score_resolution`` where it states one (below it, scores are equal)."""
+    def level(cell):  # a median at the task's stated resolution (none stated: as it is)
+        res = plan.suite.tasks[cell["task"]].config.score_resolution
+        v = cell["score_median"]
+        return v if res is None or v is None else res * max(1.0, round(v / res))
+
     best = {}
     for cell in cells:
         if cell["score_median"] is not None:
             key = (cell["task"], cell["tier"])
-            best[key] = min(best.get(key, np.inf), cell["score_median"])
+            best[key] = min(best.get(key, np.inf), level(cell))
     out = []
     for entry in plan.controllers:
         mine = [c for c in cells if c["controller"] == entry.name]
         runs = sum(c["runs"] for c in mine)
         passed = sum(c["pass"] for c in mine)
-        ratios = [c["score_median"] / best[(c["task"], c["tier"])] for c in mine
+        ratios = [level(c) / best[(c["task"], c["tier"])] for c in mine
                   if c["score_median"] is not None and best[(c["task"], c["tier"])] > 0]
         out.append({"controller": entry.name, "runs": runs, "passed": passed,
                     "success_rate": passed / runs if runs else None,

@@ -2,8 +2,9 @@
 
 The shipped suite is ``v1.toml`` beside this module (``tiltquad benchmark --show-suite`` prints
 it). A tier is a set of scenario sections applied to every task (``robot.actuators``,
-``allocation``, ``sensing``, and ``plant`` overrides); a task is a base scenario (a full
-scenario table) and its kind's draws and criterion (:mod:`tiltquad.benchmark.tasks`).
+``allocation``, ``sensing``, ``plant`` overrides and ``wind``), and factors on the plant's
+nominal values drawn per seed (``plant_factors``: a robot unlike its model); a task is a base
+scenario (a full scenario table) and its kind's draws and criterion (:mod:`tiltquad.benchmark.tasks`).
 """
 
 import zlib
@@ -11,13 +12,42 @@ from pathlib import Path
 from typing import Annotated, Optional
 
 import numpy as np
-from pydantic import Field, TypeAdapter, ValidationError
+from pydantic import Field, TypeAdapter, ValidationError, field_validator
 
 from ..config import format_validation_error, scenario_from_dict, thaw
 from ..config.schema import MAX_SEED
 from ..errors import ConfigError
-from ..numbers import Strict as _Strict
-from .tasks import TASKS, TaskConfig
+from ..numbers import PositiveReal, Strict as _Strict
+from .tasks import TASKS, Range, TaskConfig
+
+
+class Factor(Range):
+    """A factor on a nominal value drawn uniformly from ``[low, high]`` (1: the model's value), low > 0."""
+
+    @field_validator("low")
+    @classmethod
+    def _positive(cls, v):
+        if not v > 0:
+            raise ValueError(f"a factor must be greater than 0 (a mass, an inertia or a coefficient of the "
+                             f"model times {v} is not a robot), got {v}")
+        return v
+
+
+def _robot_value(robot, path):
+    """The value (a number or a tuple of numbers) of the field ``path`` ('body.mass') of a Robot, or None."""
+    value = robot
+    for part in path.split("."):
+        if not hasattr(value, "__dataclass_fields__") or part not in value.__dataclass_fields__:
+            return None
+        value = getattr(value, part)
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, tuple) and value and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                  for v in value):
+        return tuple(float(v) for v in value)
+    return None
 
 #: Seeds per task and tier by default, and the most a run may ask for.
 MAX_SEEDS = 100_000
@@ -27,7 +57,8 @@ SUITES_DIR = Path(__file__).resolve().parent
 
 
 class TierConfig(_Strict):
-    """An actuator tier: what it applies to every task's scenario, and where each number comes from."""
+    """A tier: what it applies to every task's scenario (its actuators, allocation, sensing, plant and wind), and
+    where each number comes from."""
 
     description: str = ""
     #: The published source of each number (free text, one entry per source).
@@ -38,6 +69,67 @@ class TierConfig(_Strict):
     allocation: Optional[dict] = None
     #: ``[sensing]`` of every task (empty: exact, undelayed measurements).
     sensing: dict = Field(default_factory=dict)
+    #: ``[plant]`` of every task: fields of ``[robot]`` the simulated robot has instead of the model's (the
+    #: controller and the allocation keep the model), SI units, e.g. ``{ rotors = { kf = 8.8e-6 } }``.
+    plant: dict = Field(default_factory=dict)
+    #: Factors on the model's values that the plant has instead, drawn per seed and tier: a robot field's
+    #: path -> its range, e.g. ``"body.mass" = { low = 1.0, high = 1.25 }`` (a vector field, such as
+    #: ``body.inertia``, is scaled whole by one factor). Applied after ``plant``, to the model's value.
+    plant_factors: dict[str, Factor] = Field(default_factory=dict)
+    #: ``[wind]`` fields of every task: merged into a task's own wind (``{ intensity = "moderate" }``), or,
+    #: with a ``kind``, the wind of a task in still air too (empty: the task's wind).
+    wind: dict = Field(default_factory=dict)
+    #: Times the task's mean wind and gust speeds (m/s), after its draws (1: the task's own).
+    wind_factor: PositiveReal = 1.0
+
+    @field_validator("plant_factors")
+    @classmethod
+    def _paths(cls, v):
+        from ..robot import Robot
+
+        robot = Robot()
+        for path in v:
+            if path.split(".")[0] == "actuators" or _robot_value(robot, path) is None:
+                raise ValueError(f"{path!r} is not a number or vector of numbers of the robot (body.mass, "
+                                 "body.inertia, rotors.kf, rotors.kd, arm.link1.mass, arm.link2.com_fraction, ...)")
+        return v
+
+    def draw(self, rng):
+        """This tier's random values of one run: ``{path: factor}`` of its ``plant_factors`` (file order)."""
+        return {path: r.draw(rng) for path, r in self.plant_factors.items()}
+
+    def apply(self, data, robot, draws):
+        """Write this tier's plant and drawn factors into the scenario mapping ``data`` (its model ``robot``)."""
+        if self.plant:
+            data["plant"] = _merge(data.get("plant") or {}, self.plant)
+        for path, factor in draws.items():
+            nominal = _robot_value(robot, path)
+            value = [factor * v for v in nominal] if isinstance(nominal, tuple) else factor * nominal
+            node = data.setdefault("plant", {})
+            *parents, last = path.split(".")
+            for part in parents:
+                node = node.setdefault(part, {})
+            node[last] = value
+
+    def apply_wind(self, data):
+        """Write this tier's wind into ``data``, after the task's draws (its factor scales what they drew)."""
+        wind = data.get("wind")
+        if self.wind and (wind or "kind" in self.wind):
+            if wind and self.wind.get("kind", wind.get("kind")) != wind.get("kind"):
+                wind = {}
+            data["wind"] = wind = {**(wind or {}), **self.wind}
+        if wind and self.wind_factor != 1.0:
+            for key in ("mean", "gust_peak"):
+                if key in wind:
+                    wind[key] = [self.wind_factor * float(v) for v in wind[key]]
+
+
+def _merge(base, over):
+    """``over`` merged into a copy of ``base``, tables into tables."""
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
 
 
 class Task:
@@ -50,8 +142,10 @@ class Task:
         #: A stable number of the task's name (its runs' seeds are spawned from it, not from its position).
         self.key = zlib.crc32(name.encode())
 
-    def scenario_data(self, tier, draws=None):
-        """The scenario mapping of this task under ``tier`` (a :class:`TierConfig`), with ``draws`` applied if given."""
+    def scenario_data(self, tier, draws=None, tier_draws=None):
+        """The scenario mapping of this task under ``tier`` (a :class:`TierConfig`) and its drawn factors
+        ``tier_draws`` (:meth:`TierConfig.draw`), with the task's ``draws`` applied if given (then the tier's
+        wind: :meth:`finish`, which a caller that applies the draws itself calls after them)."""
         data = thaw(self._base_dict)
         data["robot"]["actuators"] = dict(tier.actuators)
         if tier.allocation is not None:
@@ -60,9 +154,16 @@ class Task:
             data.pop("allocation", None)
         if tier.sensing:
             data["sensing"] = {**(data.get("sensing") or {}), **tier.sensing}
+        tier.apply(data, self.base.robot, tier_draws or {})
         if draws is not None:
             self.kind.apply(self.config, data, draws)
+            self.finish(tier, data)
         return data
+
+    @staticmethod
+    def finish(tier, data):
+        """What a tier applies after the task's draws: its wind."""
+        tier.apply_wind(data)
 
 
 class Suite:
@@ -80,6 +181,16 @@ class Suite:
         a, b = parent.spawn(2)
         return (int(a.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1)),
                 int(b.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1)))
+
+    def tier_draws(self, tier, task, index):
+        """The drawn factors of ``tier`` for run ``index`` of ``task`` (:meth:`TierConfig.draw`), from
+        ``SeedSequence(seed, spawn_key=(crc32(task name), index, crc32(tier name)))``: the same for every
+        controller, apart from the task's own draws (a tier with no factors draws nothing)."""
+        t = self.tiers[tier]
+        if not t.plant_factors:
+            return {}
+        ss = np.random.SeedSequence(self.seed, spawn_key=(self.tasks[task].key, int(index), zlib.crc32(tier.encode())))
+        return t.draw(np.random.default_rng(ss))
 
 
 class _SuiteFile(_Strict):
@@ -137,5 +248,13 @@ def load_suite(name_or_path="v1"):
     for tname, task in tasks.items():  # every tier applies to every task (draws of one seed)
         draws = task.kind.draw(task.config, rng)
         for tier_name, tier in suite.tiers.items():
-            scenario_from_dict(task.scenario_data(tier, draws), f"{source}: tiers.{tier_name} on tasks.{tname}")
+            for factors in _extreme_factors(tier):  # the ranges' ends: a factor that breaks the robot is found now
+                scenario_from_dict(task.scenario_data(tier, draws, factors), f"{source}: tiers.{tier_name} on tasks.{tname}")
     return suite
+
+
+def _extreme_factors(tier):
+    """A tier's factors at the low and the high ends of their ranges ({} for a tier with none)."""
+    if not tier.plant_factors:
+        return [{}]
+    return [{p: r.low for p, r in tier.plant_factors.items()}, {p: r.high for p, r in tier.plant_factors.items()}]

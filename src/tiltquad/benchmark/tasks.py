@@ -13,7 +13,7 @@ Every judge reads a finished run's signals only (arrays in SI units), never the 
 import enum
 import math
 from dataclasses import dataclass, field
-from typing import Annotated, Literal
+from typing import Annotated, Literal, Optional
 
 import numpy as np
 from pydantic import Field
@@ -33,6 +33,7 @@ class Outcome(enum.Enum):
     PASS = "pass"          # completed and met the task's criterion
     FAIL = "fail"          # completed, criterion not met (the reasons say which part)
     STOPPED = "stopped"    # stopped early: diverged, Euler singularity, crashed, ... (status says which)
+    DIVERGED = "diverged"  # left the task's stated bound (``diverged_m``, ``diverged_deg``): a flyaway, not a miss
     ERROR = "error"        # could not run (an exception; the message says why)
 
     def __str__(self):
@@ -81,6 +82,95 @@ def _stop_time(result):
     return float(result.t[-1]) if result.samples else 0.0
 
 
+class JudgeConfig(_Strict):
+    """What every task kind may judge besides its own criterion (suite v2; each None: not judged, as in v1).
+
+    The arm: an aerial manipulator is flown for its tool, so a law that holds the body and lets the
+    joints go must fail. The bounds: a run that leaves them is ``diverged`` (a flyaway is not a near
+    miss). The score: ``worst_score`` is the censored score of every run that has none of its own
+    (stopped, diverged, could not run, or short of the score's window), so that a cell's median and
+    95th percentile count every run; ``score_resolution`` is the score's resolution, below which two
+    medians are one in the ranking.
+    """
+
+    joints_max_rad: Optional[PositiveReal] = None      # rad: largest |joint error| from arm_from_s on
+    tool_max_m: Optional[PositiveReal] = None          # m: largest tool position error from arm_from_s on
+    tool_max_deg: Optional[PositiveReal] = None        # deg: largest tool orientation error from arm_from_s on
+    arm_from_s: NonNegativeReal = 0.0                  # s: the arm's bounds hold from here on
+    diverged_m: Optional[PositiveReal] = None          # m: body position error that makes the run diverged
+    diverged_deg: Optional[PositiveReal] = None        # deg: roll or pitch error that makes the run diverged
+    worst_score: Optional[NonNegativeReal] = None      # the score's unit: of a run with no score of its own
+    score_resolution: Optional[PositiveReal] = None    # the score's unit: medians this close rank equal
+
+
+def arm_measures(config, result):
+    """The arm's measures a task's config asks for (none for v1's tasks): the joints' and the tool's
+    largest errors from ``arm_from_s`` on, and the checks of their bounds."""
+    from ..metrics import tool_error
+
+    m, checks = {}, []
+    window = result.t >= config.arm_from_s
+    if not window.any():
+        return m, checks
+    if config.joints_max_rad is not None:
+        m["joints_max_rad"] = float(np.max(np.abs(result.e1[window, 6:8])))
+        checks.append((m["joints_max_rad"] <= config.joints_max_rad,
+                       f"joint error reached {m['joints_max_rad']:.3g} rad after {config.arm_from_s:g} s "
+                       f"(> {config.joints_max_rad:g} rad)"))
+    if config.tool_max_m is not None or config.tool_max_deg is not None:
+        pos, ang = tool_error(result.xi_e[window], result.xi_ed[window])
+        m["tool_max_m"], m["tool_max_deg"] = float(pos.max()), float(np.degrees(ang.max()))
+        if config.tool_max_m is not None:
+            checks.append((m["tool_max_m"] <= config.tool_max_m,
+                           f"tool position error reached {m['tool_max_m']:.3g} m after {config.arm_from_s:g} s "
+                           f"(> {config.tool_max_m:g} m)"))
+        if config.tool_max_deg is not None:
+            checks.append((m["tool_max_deg"] <= config.tool_max_deg,
+                           f"tool orientation error reached {m['tool_max_deg']:.3g} deg after {config.arm_from_s:g} s "
+                           f"(> {config.tool_max_deg:g} deg)"))
+    return m, checks
+
+
+def divergence(config, result):
+    """Why a run left the task's bounds (``diverged_m``, ``diverged_deg``), or None."""
+    if result.samples == 0:
+        return None
+    if config.diverged_m is not None:
+        pos = float(np.max(np.linalg.norm(result.e1[:, :3], axis=1)))
+        if not pos <= config.diverged_m:
+            return f"the body went {pos:.3g} m from its reference (diverged: > {config.diverged_m:g} m)"
+    if config.diverged_deg is not None:
+        tilt = _tilt_deviation_deg(result)
+        if not tilt <= config.diverged_deg:
+            return f"roll/pitch reached {tilt:.3g} deg from the reference (diverged: > {config.diverged_deg:g} deg)"
+    return None
+
+
+def judge_run(config, scenario, result, draws):
+    """The :class:`Judgement` of a finished run: its task kind's judge, then what :class:`JudgeConfig`
+    asks for (the arm's bounds, divergence, the censored score); v1's tasks ask for none of it."""
+    judged = TASKS[config.kind].judge(config, scenario, result, draws)
+    if judged.outcome in (Outcome.PASS, Outcome.FAIL):
+        m, checks = arm_measures(config, result)
+        judged.measures.update(m)
+        judged.reasons += [why for ok, why in checks if not ok]
+        if judged.reasons and judged.outcome is Outcome.PASS:
+            judged.outcome = Outcome.FAIL
+    why = divergence(config, result)
+    if why is not None:
+        judged.outcome, judged.score = Outcome.DIVERGED, None
+        judged.reasons = [why] + judged.reasons
+    return censored(config, judged)
+
+
+def censored(config, judged):
+    """``judged`` with the task's worst score where it has none of its own (a stopped, diverged or
+    unscored run; nothing changes where the task states no ``worst_score``)."""
+    if config.worst_score is not None and (judged.score is None or judged.outcome is Outcome.DIVERGED):
+        judged.score = float(config.worst_score)
+    return judged
+
+
 TASKS = Registry("task")
 
 
@@ -94,7 +184,7 @@ class Hover:
     error at most ``position_max_m`` and largest roll or pitch deviation at most ``tilt_max_deg``.
     """
 
-    class Config(_Strict):
+    class Config(JudgeConfig):
         kind: Literal["hover"] = "hover"
         description: str = ""
         gust_speed: Range = Range(low=3.0, high=8.0)       # m/s, peak horizontal air speed of the gust
@@ -143,7 +233,7 @@ class Step:
     within ``yaw_max_deg`` of their reference throughout.
     """
 
-    class Config(_Strict):
+    class Config(JudgeConfig):
         kind: Literal["step"] = "step"
         description: str = ""
         distance_m: PositiveReal = 1.0          # m
@@ -198,30 +288,41 @@ class Turn:
     settled by ``settle_by_s`` and the position within ``position_max_m`` of its hold throughout.
     """
 
-    class Config(_Strict):
+    class Config(JudgeConfig):
         kind: Literal["turn"] = "turn"
         description: str = ""
         angle_deg: PositiveReal = 20.0          # deg, roll and pitch
         band_deg: PositiveReal = 0.5            # deg
         settle_by_s: PositiveReal = 5.0         # s
         position_max_m: PositiveReal = 0.05     # m
+        #: deg: where given, the turn's size is drawn from it and its axis uniformly in the horizontal plane
+        #: (roll = a cos(az), pitch = a sin(az)); None: ``angle_deg`` in roll and in pitch, random signs (v1)
+        angle: Optional[Range] = None
+        position_from_s: NonNegativeReal = 0.0  # s: the position bound holds from here on (0: from the start)
 
     @staticmethod
     def draw(config, rng):
+        if config.angle is not None:
+            return {"angle_deg": config.angle.draw(rng), "axis_azimuth_rad": float(rng.uniform(0.0, 2.0 * math.pi))}
         return {"roll_sign": float(rng.choice((-1.0, 1.0))), "pitch_sign": float(rng.choice((-1.0, 1.0)))}
 
     @staticmethod
     def apply(config, data, draws):
         xi = list(data["reference"]["xi"])
-        a = math.radians(config.angle_deg)
-        xi[3], xi[4] = draws["roll_sign"] * a, draws["pitch_sign"] * a
+        if "angle_deg" in draws:
+            a, az = math.radians(draws["angle_deg"]), draws["axis_azimuth_rad"]
+            xi[3], xi[4] = a * math.cos(az), a * math.sin(az)
+        else:
+            a = math.radians(config.angle_deg)
+            xi[3], xi[4] = draws["roll_sign"] * a, draws["pitch_sign"] * a
         data["reference"]["xi"] = xi
 
     @staticmethod
     def judge(config, scenario, result, draws):
         t = result.t
         att = np.degrees(np.linalg.norm(result.e1[:, 3:6], axis=1))
-        pos = float(np.max(np.linalg.norm(result.e1[:, :3], axis=1)))
+        held = t >= config.position_from_s
+        pos = float(np.max(np.linalg.norm(result.e1[held, :3], axis=1))) if held.any() else 0.0
         settle = settle_time(t, att, config.band_deg)
         m = {"settling_s": settle, "position_max_m": pos, "final_error_deg": float(att[-1]),
              "stopped_at_s": _stop_time(result)}
@@ -241,13 +342,16 @@ class Helix:
     most ``rms_max_m`` and the largest tool position error (same window) at most ``max_m``.
     """
 
-    class Config(_Strict):
+    class Config(JudgeConfig):
         kind: Literal["helix"] = "helix"
         description: str = ""
         mean_wind: Range = Range(low=0.0, high=3.0)   # m/s, horizontal, random direction
         from_s: NonNegativeReal = 2.5                 # s
         rms_max_m: PositiveReal = 0.02                # m
         max_m: PositiveReal = 0.05                    # m
+        #: s: the largest-error bound's window starts here (None: at ``from_s``, as v1); later than
+        #: ``from_s`` it judges the tracking, not the transient of the reference's own start
+        max_from_s: Optional[NonNegativeReal] = None
 
     @staticmethod
     def draw(config, rng):
@@ -268,9 +372,12 @@ class Helix:
         m = {"stopped_at_s": _stop_time(result)}
         if not result.ok:
             return Judgement(Outcome.STOPPED, None, m, [f"{result.status}: {result.message}"])
+        if not window.any():  # a suite's own from_s past the run
+            return Judgement(Outcome.FAIL, None, m, ["no samples in the score's window"])
         pos, ang = tool_error(result.xi_e[window], result.xi_ed[window])
         rms = float(np.sqrt(np.mean(pos ** 2)))
-        m.update(tool_position_rms_m=rms, tool_position_max_m=float(pos.max()),
+        late = result.t[window] >= (config.from_s if config.max_from_s is None else config.max_from_s)
+        m.update(tool_position_rms_m=rms, tool_position_max_m=float(pos[late].max()) if late.any() else 0.0,
                  tool_orientation_rms_deg=float(np.degrees(np.sqrt(np.mean(ang ** 2)))))
         return _verdict(result, rms, m, [
             (rms <= config.rms_max_m, f"tool position RMS {rms:.3g} m (> {config.rms_max_m:g} m)"),
@@ -290,7 +397,7 @@ class Payload:
     at the end within ``band_m``.
     """
 
-    class Config(_Strict):
+    class Config(JudgeConfig):
         kind: Literal["payload"] = "payload"
         description: str = ""
         mass: Range = Range(low=0.02, high=0.3)         # kg
@@ -415,16 +522,22 @@ class _Contact:
                  f"force RMS error {m['force_rms_error_n']:.3g} N is {100 * m['relative_rms_error']:.3g} % of the "
                  f"{draws['setpoint_n']:.3g} N set-point (> {100 * config.rms_max_fraction:g} %)"),
                 (m["contact_losses"] <= config.losses_max,
-                 f"{m['contact_losses']} contact losses after the transient (> {config.losses_max})")]
+                 f"{m['contact_losses']} contact losses after the transient (> {config.losses_max})")] + (
+            [] if config.impact_max_n is None else
+            [(m["peak_force_n"] <= config.impact_max_n,
+              f"the normal force peaked at {m['peak_force_n']:.3g} N (> {config.impact_max_n:g} N)")])
 
 
-class _ContactConfig(_Strict):
+class _ContactConfig(JudgeConfig):
     stiffness: Range = Range(low=2e3, high=2e4)         # N/m
     friction: Range = Range(low=0.1, high=0.5)          # Coulomb coefficient, 1
     setpoint: Range = Range(low=2.0, high=8.0)          # N
     transient_s: NonNegativeReal = 1.0                  # s after the first contact left out
     rms_max_fraction: PositiveReal = 0.10               # of the set-point
     losses_max: Annotated[int, Field(ge=0)] = 0
+    #: N: the largest normal force from the first contact on (None: not judged, as in v1); what a
+    #: probe, a tool tip or the wall tolerates, and what an approach too fast shows first.
+    impact_max_n: Optional[PositiveReal] = None
 
 
 @TASKS.add
