@@ -353,7 +353,16 @@ def _suite_base():
 
     data = tomllib.loads((SUITES_DIR / "v1.toml").read_text())
     data["tasks"] = {k: data["tasks"][k] for k in ("hover", "push")}
-    return {"v1": data}
+    # and v2's fields: a tier with a plant unlike the model, drawn factors and wind; the arm judged
+    v2 = tomllib.loads(tomli_w.dumps(data))
+    v2["tiers"]["mismatch"] = {**v2["tiers"]["hardware"], "plant": {"rotors": {"kd": 2.0e-7}},
+                               "plant_factors": {"body.mass": {"low": 1.0, "high": 1.25},
+                                                 "arm.link1.mass": {"low": 0.8, "high": 1.2}},
+                               "wind": {"intensity": "moderate"}, "wind_factor": 1.5}
+    v2["tasks"]["hover"].update(joints_max_rad=0.1, tool_max_m=0.1, arm_from_s=1.0, diverged_m=1.0,
+                                diverged_deg=45.0, worst_score=1.0, score_resolution=1e-4)
+    v2["tasks"]["push"].update(impact_max_n=30.0)
+    return {"v1": data, "v2": v2}
 
 
 SUITES = _suite_base()
@@ -378,6 +387,9 @@ def test_fuzzed_suite_files_load_or_are_refused(tmp_path_factory, case, data):
         return
     event("loaded")
     assert suite.tasks and suite.tiers
+    for tier_name, tier in suite.tiers.items():  # a loaded tier's factors draw within their ranges
+        for path, factor in suite.tier_draws(tier_name, next(iter(suite.tasks)), 0).items():
+            assert tier.plant_factors[path].low <= factor <= tier.plant_factors[path].high
 
 
 @pytest.fixture(scope="module")
