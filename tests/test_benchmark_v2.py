@@ -301,3 +301,14 @@ def test_helix_judges_the_largest_error_after_the_references_start_where_asked()
     later = judge_run(config.model_copy(update={"max_from_s": 4.0}), None, r, {})
     assert later.outcome is Outcome.PASS and later.measures["tool_position_max_m"] == pytest.approx(0.004)
     assert later.score == v1.score  # the RMS's window is the same
+
+
+def test_the_ranking_names_each_controllers_worst_tier(suite_file):
+    plan = BenchmarkPlan(["bc", "adrc"], suite=suite_file, tiers=["ideal", "mismatch", "gusty"])
+    rates = {("bc", "ideal"): 3, ("bc", "mismatch"): 1, ("bc", "gusty"): 2,
+             ("adrc", "ideal"): 3, ("adrc", "mismatch"): 3, ("adrc", "gusty"): 3}
+    cells = [{"controller": c, "task": "hover", "tier": t, "runs": 3, "pass": p, "score_median": 0.01}
+             for (c, t), p in rates.items()]
+    ranked = {r["controller"]: r for r in ranking(plan, cells)}
+    assert ranked["bc"]["worst_tier"] == "mismatch" and ranked["bc"]["worst_tier_success_rate"] == pytest.approx(1 / 3)
+    assert ranked["adrc"]["worst_tier"] == "ideal" and ranked["adrc"]["worst_tier_success_rate"] == 1.0

@@ -190,11 +190,14 @@ def write_benchmark_report(out, plan, summary, rows):
         "(diverged, Euler singularity, crashed: the row's status says which). " + _score_words(plan, summary)],
         tables=[Table("Each task's score", ["task", "score"], [[t, summary["scores"][t]] for t in summary["tasks"]])])
     rank_rows = [[str(r["rank"]), r["controller"], f"{r['passed']}/{r['runs']}", _pct(r["success_rate"]),
-                  _num(r["relative_score"])] for r in summary["ranking"]]
+                  _num(r["relative_score"]),
+                  "n/a" if r.get("worst_tier") is None else f"{r['worst_tier']} ({_pct(r['worst_tier_success_rate'])})"]
+                 for r in summary["ranking"]]
     ranked = Section("Ranking", paragraphs=[
         "Controllers ranked by the share of all their runs that passed, ties broken by the mean, over the "
         "(task, tier) cells, of their median score over the best median score of that cell (1: the best in every cell)."],
-        tables=[Table("Overall", ["rank", "controller", "passed", "share", "relative score"], rank_rows),
+        tables=[Table("Overall", ["rank", "controller", "passed", "share", "relative score",
+                                  "worst tier (its share passed)"], rank_rows),
                 *ranked_tables(summary), outcome_table(summary)])
     _success_figure(summary, fig_dir / "success.png")
     _score_figure(summary, rows, fig_dir / "scores.png")

@@ -177,8 +177,17 @@ def ranking(plan, cells):
         passed = sum(c["pass"] for c in mine)
         ratios = [level(c) / best[(c["task"], c["tier"])] for c in mine
                   if c["score_median"] is not None and best[(c["task"], c["tier"])] > 0]
+        by_tier = {}
+        for c in mine:
+            done = by_tier.setdefault(c["tier"], [0, 0])
+            done[0] += c["pass"]
+            done[1] += c["runs"]
+        rates = {tier: p / n for tier, (p, n) in by_tier.items() if n}
         out.append({"controller": entry.name, "runs": runs, "passed": passed,
                     "success_rate": passed / runs if runs else None,
+                    # the tier it passes least of (the first of equals, in the suite's order)
+                    "worst_tier": min(rates, key=rates.get) if rates else None,
+                    "worst_tier_success_rate": min(rates.values()) if rates else None,
                     "relative_score": float(np.mean(ratios)) if ratios else None})
     out.sort(key=lambda r: (-(r["success_rate"] or 0.0), r["relative_score"] if r["relative_score"] is not None else np.inf))
     for i, r in enumerate(out):
