@@ -411,10 +411,10 @@ def test_promise_nothing_lost_a_rerun_leaves_no_earlier_run_s_result_beside_its_
 def test_promise_nothing_lost_a_rerun_that_stops_early_exits_1_with_its_files(tmp_path, capsys):
     """Issue 37 (the adversarial set's rerun-stopped-run-exit-1): --rerun of a run that stops early exited 0;
     `tiltquad run` of the same scenario exits 1 (stopped early, its results saved)."""
-    ctrl = _law_controller(tmp_path, FAILING_LAW, "fails", "fails")
+    ctrl = _law_controller(tmp_path, FAILING_LAW, "fails_rerun", "fails")  # (one module name a process)
     out = tmp_path / "one"
     code = main(["benchmark", "--controller", str(ctrl), "--rerun", "hover:ideal:0", "--out", str(out)])
-    printed = capsys.readouterr().out
-    assert code == 1 and "stopped" in printed
+    printed = capsys.readouterr()
+    assert code == 1 and "stopped" in printed.out, printed.err
     assert all((out / name).is_file() for name in ("row.json", "scenario.toml", "result.parquet"))
     assert main(["run", str(out / "scenario.toml"), "--out", str(tmp_path / "again"), "--quiet"]) == 1
