@@ -4,6 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
@@ -71,9 +73,21 @@ def test_a_bad_law_in_a_scenario_file_is_one_line_and_exit_2(tmp_path):
         assert len(lines) == 1 and "controller.law" in lines[0] and expected in lines[0], out.stderr
 
 
+def test_gym_residual_example_runs_and_draws_its_curve(tmp_path):
+    """The example end to end at its smallest (one generation of two, 1 s episodes): it prints its
+    comparison and draws the curve; that the search improves is the slow test below (48 s in CI)."""
+    out = _run(str(EXAMPLES / "gym_residual.py"), "--generations", "1", "--population", "2", "--duration", "1.0",
+               "--out", str(tmp_path / "curve.png"), cwd=tmp_path)
+    line = next(line for line in out.splitlines() if line.startswith("best residual PD"))
+    assert "for the controller alone" in line and "not tuned on" in line, out
+    assert (tmp_path / "curve.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
 def test_gym_residual_search_improves_on_the_bare_controller(tmp_path):
     """A short search (the full one: 12 generations of 24, 218 s on 2 cores) still finds a residual
-    whose return beats the BC alone on the same seed."""
+    whose return beats the BC alone on the same seed (8 generations of 16, 12.5 s episodes: smaller
+    searches measured here found none, +0.000)."""
     out = _run(str(EXAMPLES / "gym_residual.py"), "--generations", "8", "--population", "16", "--duration", "12.5",
                "--out", str(tmp_path / "curve.png"), cwd=tmp_path)
     line = next(line for line in out.splitlines() if line.startswith("best residual PD"))
