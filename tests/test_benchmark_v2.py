@@ -312,3 +312,18 @@ def test_the_ranking_names_each_controllers_worst_tier(suite_file):
     ranked = {r["controller"]: r for r in ranking(plan, cells)}
     assert ranked["bc"]["worst_tier"] == "mismatch" and ranked["bc"]["worst_tier_success_rate"] == pytest.approx(1 / 3)
     assert ranked["adrc"]["worst_tier"] == "ideal" and ranked["adrc"]["worst_tier_success_rate"] == 1.0
+
+
+def test_the_report_gives_each_cells_impact_peaks_from_its_rows():
+    from tiltquad.benchmark.report import impact_table
+
+    summary = {"tasks": ["hover", "push"], "tiers": ["ideal", "noisy"], "ranking": [{"controller": "bc"}]}
+    rows = [{"controller": "bc", "task": "push", "tier": "ideal", "m:peak_force_n": p, "draw:setpoint_n": 2.0}
+            for p in (4.0, 6.0, 40.0)]
+    rows.append({"controller": "bc", "task": "hover", "tier": "ideal"})
+    rows.append({"controller": "bc", "task": "push", "tier": "noisy", "m:peak_force_n": None, "draw:setpoint_n": 5.0})
+    table = impact_table(summary, rows)
+    assert table.header == ["controller", "tier", "push"]  # the tasks that touched, only
+    assert table.rows[0] == ["bc", "ideal", "6 N, 40 N (3x, 20x; 3 runs)"]
+    assert table.rows[1] == ["bc", "noisy", "no contact"]
+    assert impact_table(summary, rows[3:4]) is None  # no wall touched: no table

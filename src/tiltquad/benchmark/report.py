@@ -137,6 +137,32 @@ def _score_figure(summary, rows, path):
     plt.close(fig)
 
 
+def impact_table(summary, rows):
+    """The contact tasks' impact peaks per controller and tier: the median and the largest normal force
+    from the first contact on (N), and the same as multiples of the run's drawn set-point; None where no
+    run of the suite's tasks touched a wall."""
+    tasks = [t for t in summary["tasks"] if any(r["task"] == t and r.get("m:peak_force_n") is not None for r in rows)]
+    if not tasks:
+        return None
+    out = []
+    for r in summary["ranking"]:
+        for tier in summary["tiers"]:
+            cells = []
+            for task in tasks:
+                mine = [x for x in rows if (x["controller"], x["task"], x["tier"]) == (r["controller"], task, tier)
+                        and x.get("m:peak_force_n") is not None]
+                if not mine:
+                    cells.append("no contact")
+                    continue
+                peak = np.array([x["m:peak_force_n"] for x in mine], dtype=float)
+                ratio = np.array([x["m:peak_force_n"] / x["draw:setpoint_n"] for x in mine], dtype=float)
+                cells.append(f"{np.median(peak):.3g} N, {peak.max():.3g} N ({np.median(ratio):.2g}x, "
+                             f"{ratio.max():.2g}x; {len(mine)} runs)")
+            out.append([r["controller"], tier] + cells)
+    return Table("Impact peaks: the median and the largest normal force from the first contact on (and as multiples "
+                 "of the run's set-point), over the runs that touched", ["controller", "tier"] + tasks, out)
+
+
 _BADNESS = {str(Outcome.ERROR): 4, str(Outcome.STOPPED): 3, str(Outcome.DIVERGED): 2, str(Outcome.FAIL): 1,
             str(Outcome.PASS): 0}
 
@@ -215,10 +241,14 @@ def write_benchmark_report(out, plan, summary, rows):
         if worst else "Every run passed."],
         tables=[Table("Worst runs", ["controller", "task", "tier", "seed", "outcome", "status", "score", "why",
                                      "re-run it alone"], worst_rows)] if worst else [])
+    impacts = impact_table(summary, rows)
+    contact = Section("Impact peaks", paragraphs=[
+        "What the tool and the wall took on contact: a peak many times the set-point breaks a probe or a tool "
+        "tip, whatever the force's RMS afterwards."], tables=[impacts]) if impacts is not None else None
     tiers = Section("The tiers", tables=[Table("Actuator tiers", ["tier", "what", "sources"],
                                                [[name, t.description, "; ".join(t.sources)]
                                                 for name, t in plan.suite.tiers.items() if name in summary["tiers"]])])
-    sections = [intro, ranked, figs, bad, tiers]
+    sections = [intro, ranked, figs, bad] + ([contact] if contact is not None else []) + [tiers]
     title = f"tiltquad benchmark {summary['suite']}"
     (out / "benchmark.md").write_text(markdown(title, sections).replace("](figures/", f"]({FIGURES}/"))
     (out / "benchmark.html").write_text(html_page(title, sections).replace("src=\"figures/", f"src=\"{FIGURES}/"))
