@@ -157,3 +157,21 @@ def test_promise_no_hang_a_campaign_stopped_does_not_wait_for_a_run_that_never_e
     assert not any(_alive(w) for w in workers), "workers left running"
     rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
     assert rows and all(r["status"] == "ok" and r["param:duration"] == 0.03 for r in rows), rows
+
+
+def test_promise_no_hang_an_interrupted_exit_is_bounded_even_when_a_thread_never_ends():
+    """Issue 37 (the adversarial set's int-reproduce-term, once in about ten tries of it): reproduce under
+    SIGTERM said 'interrupted', its files written, and was alive 180 s later: the interpreter's exit
+    joined a pool thread that never ended. An interrupted command's process now ends within its grace."""
+    script = ("import threading, time\n"
+              "from tiltquad.cli import exit_within\n"
+              "threading.Thread(target=time.sleep, args=(600,)).start()  # a thread the exit would join\n"
+              "print('saved', flush=True)\n"
+              "exit_within(0.5, 130)\n")
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 130 and done.stdout == "saved\n", done
+    assert time.perf_counter() - start < 30
+    quick = subprocess.run([sys.executable, "-c", "import sys\nfrom tiltquad.cli import exit_within\n"
+                            "exit_within(30.0, 130)\nsys.exit(0)"], capture_output=True, text=True, timeout=60)
+    assert quick.returncode == 0  # a process that ends by itself ends with its own code

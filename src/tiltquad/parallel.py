@@ -124,6 +124,9 @@ class TaskRunner:
             else:  # stopped (a signal, an error): the tasks in flight are dropped, so not waited for either:
                 # one may never end (a compiled law that never returns holds its worker)
                 workers = list((getattr(self._pool, "_processes", None) or {}).values())
+                calls = getattr(self._pool, "_call_queue", None)
+                if calls is not None:  # its feeder may be stuck writing a task's arguments to a worker killed
+                    calls.cancel_join_thread()  # below: the interpreter's exit would wait on it for good
                 self._pool.shutdown(wait=False, cancel_futures=True)
                 for worker in workers:
                     worker.kill()

@@ -195,6 +195,8 @@ def main(argv=None):
     except KeyboardInterrupt:  # a signal between the command's end and the handlers' change
         if not whole_process:
             raise
+    if whole_process and code == 130:  # the files are written; an exit stuck in the pool's threads is not waited on
+        exit_within(EXIT_GRACE_S, code)
     loop = sys.modules.get("tiltquad.sim.loop")
     if whole_process and loop is not None and loop.ABANDONED:
         # A slice left running (a compiled law that never returns) would run on through the
@@ -206,6 +208,30 @@ def main(argv=None):
                 pass
         os._exit(code)
     return code
+
+
+#: Seconds an interrupted command's process has to end once its files are written (README: 130).
+EXIT_GRACE_S = 10.0
+
+
+def exit_within(seconds, code):
+    """End this process with ``code`` if it has not ended ``seconds`` from now: the interpreter's exit
+    joins the threads of a process pool, and one of them can wait for good on a pipe to a worker the
+    stop killed (seen once in the adversarial set: ``tiltquad reproduce`` under SIGTERM said
+    'interrupted' and was still alive 180 s later). Nothing is lost: the command has written its files."""
+    import threading
+    import time
+
+    def watchdog():
+        time.sleep(seconds)
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(code)
+
+    threading.Thread(target=watchdog, name="exit-watchdog", daemon=True).start()
 
 
 def _command(args, debug):
