@@ -18,7 +18,8 @@ import sys
 from pathlib import Path
 
 from ..errors import UserError
-from .common import MAX_JOBS, require  # noqa: F401 (require: re-exported)
+from ..parallel import MAX_JOBS
+from .common import require  # noqa: F401 (require: re-exported)
 from .many import cmd_benchmark, cmd_campaign, cmd_campaign_report
 from .runs import cmd_animate, cmd_export_mat, cmd_export_urdf, cmd_run, cmd_scenario
 from .reproduce import cmd_reproduce, summary_table  # noqa: F401 (summary_table: re-exported)
@@ -201,13 +202,19 @@ def main(argv=None):
     if whole_process and loop is not None and loop.ABANDONED:
         # A slice left running (a compiled law that never returns) would run on through the
         # interpreter's shutdown, over arrays it frees; its files are written, so end here.
-        for stream in (sys.stdout, sys.stderr):
-            try:
-                stream.flush()
-            except (OSError, ValueError):
-                pass
-        os._exit(code)
+        end_now(code)
     return code
+
+
+def end_now(code):
+    """End this process with ``code`` at once, what it printed flushed, the interpreter's exit skipped (the
+    command's files are written by then)."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(code)
 
 
 #: Seconds an interrupted command's process has to end once its files are written (README: 130).
@@ -224,12 +231,7 @@ def exit_within(seconds, code):
 
     def watchdog():
         time.sleep(seconds)
-        for stream in (sys.stdout, sys.stderr):
-            try:
-                stream.flush()
-            except (OSError, ValueError):
-                pass
-        os._exit(code)
+        end_now(code)
 
     threading.Thread(target=watchdog, name="exit-watchdog", daemon=True).start()
 

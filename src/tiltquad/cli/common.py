@@ -33,9 +33,6 @@ class _RunProgress:
             self.bar.close()
 
 
-from ..parallel import MAX_JOBS  # noqa: F401 (the bound on --jobs)
-
-
 def _check_dask_local(workers):
     """``--dask-local N``: N worker processes on this machine, at most 4 per core (100,000 of them took
     the machine down before a run started; more than the cores only adds overhead)."""

@@ -160,11 +160,13 @@ def cmd_benchmark(args):
 
         print("wrote " + ", ".join(str(Path(args.out) / n) for n in RERUN_FILES if (Path(args.out) / n).is_file()))
         # the exit of `tiltquad run` on the same scenario: 1 for a run that stopped early (its files saved)
-        if row["outcome"] == "error":
+        from ..benchmark import Outcome
+
+        if row["outcome"] == str(Outcome.ERROR):
             print(f"error: --rerun: the run could not run ({row['message']}); its row is in "
                   f"{Path(args.out) / 'row.json'}", file=sys.stderr)
             return 3
-        return 1 if row["outcome"] == "stopped" else 0
+        return 1 if row["outcome"] == str(Outcome.STOPPED) else 0
     plan = BenchmarkPlan(args.controller, suite=args.suite, tasks=args.task, tiers=args.tier, seeds=args.seeds,
                          seed_start=args.seed_start)
     from ..benchmark import run as run_benchmark
