@@ -11,7 +11,8 @@ ranked report. ``docs/benchmark.md`` states every task, criterion and threshold 
 from .plan import BenchmarkPlan, ControllerEntry, parse_controller
 from .runner import rerun, run, summarize
 from .suite import load_suite, shipped_suites
-from .tasks import TASKS, Outcome
+from .judging import Outcome
+from .tasks import TASKS
 
 __all__ = ["BenchmarkPlan", "ControllerEntry", "Outcome", "TASKS", "load_suite", "parse_controller", "rerun", "run",
            "shipped_suites", "summarize"]

@@ -17,7 +17,8 @@ from ..config import files_named, resolve_paths, scenario_from_dict, thaw
 from ..errors import ConfigError
 from ..status import ROW_STATUSES
 from .suite import MAX_SEED_INDEX, MAX_SEEDS, load_suite
-from .tasks import Outcome, judge_run
+from .judging import Outcome
+from .tasks import judge_run
 
 #: Keys a controller file may hold.
 CONTROLLER_FILE_KEYS = ("name", "description", "controller", "force_control")
@@ -78,12 +79,17 @@ def check_name(name, where):
     table's row and a terminal's line), at most :data:`MAX_NAME` characters; :class:`ConfigError` naming ``where``."""
     if not isinstance(name, str) or not name.strip():
         raise ConfigError(f"{where}: a controller's name must be non-empty text")
-    if any(ord(ch) < 32 or ord(ch) == 127 for ch in name):
+    if _has_control(name):
         raise ConfigError(f"{where}: a controller's name cannot hold a control character (a line break, a tab): "
                           f"{name!r}")
     if len(name) > MAX_NAME:
         raise ConfigError(f"{where}: a controller's name is at most {MAX_NAME} characters, got {len(name)}")
     return name
+
+
+def _has_control(text):
+    """Whether ``text`` holds a control character (a line break, a tab, a NUL, DEL)."""
+    return any(ord(ch) < 32 or ord(ch) == 127 for ch in text)
 
 
 #: The longest controller name (a table's row label).
@@ -108,7 +114,7 @@ def parse_controller(text):
         raise ConfigError(f"controllers: each is a --controller string, a controller file's path or a ControllerEntry, "
                           f"got {type(text).__name__}")
     text = str(text).strip()
-    if any(ord(ch) < 32 or ord(ch) == 127 for ch in text):  # (a NUL would also make the path checks raise)
+    if _has_control(text):  # refused before the path checks (a NUL would make them raise)
         check_name(text, "--controller")
     if text.endswith(".toml") or _is_file(text):
         from ..config import read_toml
@@ -447,23 +453,16 @@ def run_and_judge(task):
                    score=config.worst_score,
                    reasons="could not run")
         return row, None
-    if not result.ok and result.samples < 2:  # stopped at its start: nothing a task's measures can reduce
-        from .tasks import Judgement, censored
-
-        judged = censored(config, Judgement(Outcome.STOPPED, None,
-                                            {"stopped_at_s": float(result.t[-1]) if result.samples else 0.0},
-                                            [f"{result.status}: {result.message}"]))
-    else:
-        try:
-            judged = judge_run(config, scenario, result, draws)
-        except Exception as exc:  # a bug of ours in a judge: this row says so, the benchmark goes on
-            if interrupted(exc):
-                raise KeyboardInterrupt from None
-            row.update(outcome=str(Outcome.ERROR), status=str(result.status), message=result.message,
-                       score=config.worst_score,
-                       reasons=f"internal error judging the run ({type(exc).__name__}: {exc}); please report it",
-                       backend=result.meta.get("backend", ""))
-            return row, result
+    try:
+        judged = judge_run(config, scenario, result, draws)
+    except Exception as exc:  # a bug of ours in a judge: this row says so, the benchmark goes on
+        if interrupted(exc):
+            raise KeyboardInterrupt from None
+        row.update(outcome=str(Outcome.ERROR), status=str(result.status), message=result.message,
+                   score=config.worst_score,
+                   reasons=f"internal error judging the run ({type(exc).__name__}: {exc}); please report it",
+                   backend=result.meta.get("backend", ""))
+        return row, result
     row.update(outcome=str(judged.outcome), status=str(result.status), message=result.message,
                score=None if judged.score is None else float(judged.score), reasons="; ".join(judged.reasons),
                backend=result.meta.get("backend", ""))

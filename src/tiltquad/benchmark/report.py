@@ -11,7 +11,7 @@ import numpy as np
 from ..report.render import html_page, markdown
 from ..report.figures import _plt
 from ..report.tables import Section, Table
-from .tasks import Outcome
+from .judging import Outcome
 
 FIGURES = "benchmark-figures"
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import ConfigError, RunInterrupted, deferred_interrupts, redeliver
 from .plan import BenchmarkPlan
-from .tasks import Outcome
+from .judging import Outcome
 
 #: Order of the outcomes in tables (best first).
 OUTCOMES = tuple(Outcome)

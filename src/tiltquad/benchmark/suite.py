@@ -34,19 +34,20 @@ class Factor(Range):
 
 
 def _robot_value(robot, path):
-    """The value (a number or a tuple of numbers) of the field ``path`` ('body.mass') of a Robot, or None."""
+    """The value of the field ``path`` ('body.mass') of a robot's plain mapping (a scenario's ``robot``): a
+    number, or a list of numbers (a vector); None where the path names no such field."""
     value = robot
     for part in path.split("."):
-        if not hasattr(value, "__dataclass_fields__") or part not in value.__dataclass_fields__:
+        if not isinstance(value, dict) or part not in value:
             return None
-        value = getattr(value, part)
+        value = value[part]
     if isinstance(value, bool):
         return None
     if isinstance(value, (int, float)):
         return float(value)
-    if isinstance(value, tuple) and value and all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                  for v in value):
-        return tuple(float(v) for v in value)
+    if isinstance(value, (list, tuple)) and value and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                          for v in value):
+        return [float(v) for v in value]
     return None
 
 #: Seeds per task and tier by default, and the most a run may ask for.
@@ -85,9 +86,11 @@ class TierConfig(_Strict):
     @field_validator("plant_factors")
     @classmethod
     def _paths(cls, v):
+        import dataclasses
+
         from ..robot import Robot
 
-        robot = Robot()
+        robot = dataclasses.asdict(Robot())
         for path in v:
             if path.split(".")[0] == "actuators" or _robot_value(robot, path) is None:
                 raise ValueError(f"{path!r} is not a number or vector of numbers of the robot (body.mass, "
@@ -98,18 +101,18 @@ class TierConfig(_Strict):
         """This tier's random values of one run: ``{path: factor}`` of its ``plant_factors`` (file order)."""
         return {path: r.draw(rng) for path, r in self.plant_factors.items()}
 
-    def apply(self, data, robot, draws):
-        """Write this tier's plant and drawn factors into the scenario mapping ``data`` (its model ``robot``)."""
+    def apply(self, data, draws):
+        """Write this tier's plant and drawn factors into the scenario mapping ``data`` (a factor multiplies the
+        model's value, ``data['robot']``, not the plant's)."""
+        from ..config import parse_path, set_field
+        from ..config.schema import _deep_merge
+
         if self.plant:
-            data["plant"] = _merge(data.get("plant") or {}, self.plant)
+            data["plant"] = _deep_merge(data.get("plant") or {}, self.plant)
         for path, factor in draws.items():
-            nominal = _robot_value(robot, path)
-            value = [factor * v for v in nominal] if isinstance(nominal, tuple) else factor * nominal
-            node = data.setdefault("plant", {})
-            *parents, last = path.split(".")
-            for part in parents:
-                node = node.setdefault(part, {})
-            node[last] = value
+            nominal = _robot_value(data["robot"], path)
+            value = [factor * v for v in nominal] if isinstance(nominal, list) else factor * nominal
+            set_field(data, ["plant", *parse_path(path)], value)
 
     def apply_wind(self, data):
         """Write this tier's wind into ``data``, after the task's draws (its factor scales what they drew)."""
@@ -122,14 +125,6 @@ class TierConfig(_Strict):
             for key in ("mean", "gust_peak"):
                 if key in wind:
                     wind[key] = [self.wind_factor * float(v) for v in wind[key]]
-
-
-def _merge(base, over):
-    """``over`` merged into a copy of ``base``, tables into tables."""
-    out = dict(base)
-    for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
 
 
 class Task:
@@ -154,7 +149,7 @@ class Task:
             data.pop("allocation", None)
         if tier.sensing:
             data["sensing"] = {**(data.get("sensing") or {}), **tier.sensing}
-        tier.apply(data, self.base.robot, tier_draws or {})
+        tier.apply(data, tier_draws or {})
         if draws is not None:
             self.kind.apply(self.config, data, draws)
             self.finish(tier, data)

@@ -3,152 +3,42 @@
 A task kind is a class with a ``Config`` (its pydantic model: ``kind``, the ranges it draws
 from, the thresholds of its success criterion; units in every field), ``draw(config, rng)``
 (the run's random values, a dict of numbers), ``apply(config, data, draws)`` (writes them into
-the scenario mapping) and ``judge(config, scenario, result, draws)`` (a :class:`Judgement`).
+the scenario mapping) and ``judge(config, scenario, result, draws)`` (a
+:class:`~tiltquad.benchmark.judging.Judgement`); :func:`judge_run` adds what every task may judge
+(:mod:`tiltquad.benchmark.judging`).
 The suite file (``v1.toml``) holds each task's base scenario and its ``Config`` values;
 ``docs/benchmark.md`` gives the reason for every threshold.
 
 Every judge reads a finished run's signals only (arrays in SI units), never the simulator.
 """
 
-import enum
 import math
-from dataclasses import dataclass, field
 from typing import Annotated, Literal, Optional
 
 import numpy as np
 from pydantic import Field
 
 from ..campaign.spec import Bounds
-from ..numbers import NonNegativeReal, PositiveReal, Strict as _Strict
+from ..numbers import NonNegativeReal, PositiveReal
 from ..registry import Registry
+from .judging import (JudgeConfig, Judgement, Outcome, _stop_time, _tilt_deviation_deg, _verdict,
+                      arm_measures, censored, divergence, settle_time)
 
 
 class Range(Bounds):
     """A value drawn uniformly from ``[low, high]`` (the field's units)."""
 
 
-class Outcome(enum.Enum):
-    """How a benchmark run ended (one table: the value is what ``runs.parquet`` holds)."""
-
-    PASS = "pass"          # completed and met the task's criterion
-    FAIL = "fail"          # completed, criterion not met (the reasons say which part)
-    STOPPED = "stopped"    # stopped early: diverged, Euler singularity, crashed, ... (status says which)
-    DIVERGED = "diverged"  # left the task's stated bound (``diverged_m``, ``diverged_deg``): a flyaway, not a miss
-    ERROR = "error"        # could not run (an exception; the message says why)
-
-    def __str__(self):
-        return self.value
-
-
-@dataclass
-class Judgement:
-    """A judged run: its outcome, its score (the task's one number, lower is better; None where the
-    run did not complete), the task's measures (JSON numbers, SI units) and, for a fail, why."""
-
-    outcome: Outcome
-    score: float = None
-    measures: dict = field(default_factory=dict)
-    reasons: list = field(default_factory=list)
-
-
-def _verdict(result, score, measures, checks):
-    """A :class:`Judgement` from ``checks``: (passed, reason if not) pairs, for a completed run."""
-    if not result.ok:
-        return Judgement(Outcome.STOPPED, None, measures, [f"{result.status}: {result.message}"])
-    reasons = [why for ok, why in checks if not ok]
-    if score is None:  # a window of the score the run does not reach (a suite's own settings)
-        return Judgement(Outcome.FAIL, None, measures, reasons + ["no samples in the score's window"])
-    return Judgement(Outcome.FAIL if reasons else Outcome.PASS, float(score), measures, reasons)
-
-
-def settle_time(t, error_norm, band, t0=0.0):
-    """Seconds from ``t0`` until ``error_norm`` (N,) stays within ``band`` for good: 0 if it never
-    leaves it after ``t0``, ``t[-1] - t0`` (censored at the run's end) if it is outside at the end
-    (:func:`tiltquad.metrics.settling_after`, censored)."""
-    from ..metrics import settling_after
-
-    t = np.asarray(t)
-    settled = settling_after(t, np.asarray(error_norm, dtype=float)[:, None], t0, band)
-    return float(t[-1] - t0) if settled is None else settled
-
-
-def _tilt_deviation_deg(result, held=(3, 4)):
-    """Largest deviation of roll and pitch from their reference (deg)."""
-    e = result.e1[:, list(held)]
-    return float(np.degrees(np.max(np.abs(e)))) if e.size else 0.0
-
-
-def _stop_time(result):
-    return float(result.t[-1]) if result.samples else 0.0
-
-
-class JudgeConfig(_Strict):
-    """What every task kind may judge besides its own criterion (suite v2; each None: not judged, as in v1).
-
-    The arm: an aerial manipulator is flown for its tool, so a law that holds the body and lets the
-    joints go must fail. The bounds: a run that leaves them is ``diverged`` (a flyaway is not a near
-    miss). The score: ``worst_score`` is the censored score of every run that has none of its own
-    (stopped, diverged, could not run, or short of the score's window), so that a cell's median and
-    95th percentile count every run; ``score_resolution`` is the score's resolution, below which two
-    medians are one in the ranking.
-    """
-
-    joints_max_rad: Optional[PositiveReal] = None      # rad: largest |joint error| from arm_from_s on
-    tool_max_m: Optional[PositiveReal] = None          # m: largest tool position error from arm_from_s on
-    tool_max_deg: Optional[PositiveReal] = None        # deg: largest tool orientation error from arm_from_s on
-    arm_from_s: NonNegativeReal = 0.0                  # s: the arm's bounds hold from here on
-    diverged_m: Optional[PositiveReal] = None          # m: body position error that makes the run diverged
-    diverged_deg: Optional[PositiveReal] = None        # deg: roll or pitch error that makes the run diverged
-    worst_score: Optional[NonNegativeReal] = None      # the score's unit: of a run with no score of its own
-    score_resolution: Optional[PositiveReal] = None    # the score's unit: medians this close rank equal
-
-
-def arm_measures(config, result):
-    """The arm's measures a task's config asks for (none for v1's tasks): the joints' and the tool's
-    largest errors from ``arm_from_s`` on, and the checks of their bounds."""
-    from ..metrics import tool_error
-
-    m, checks = {}, []
-    window = result.t >= config.arm_from_s
-    if not window.any():
-        return m, checks
-    if config.joints_max_rad is not None:
-        m["joints_max_rad"] = float(np.max(np.abs(result.e1[window, 6:8])))
-        checks.append((m["joints_max_rad"] <= config.joints_max_rad,
-                       f"joint error reached {m['joints_max_rad']:.3g} rad after {config.arm_from_s:g} s "
-                       f"(> {config.joints_max_rad:g} rad)"))
-    if config.tool_max_m is not None or config.tool_max_deg is not None:
-        pos, ang = tool_error(result.xi_e[window], result.xi_ed[window])
-        m["tool_max_m"], m["tool_max_deg"] = float(pos.max()), float(np.degrees(ang.max()))
-        if config.tool_max_m is not None:
-            checks.append((m["tool_max_m"] <= config.tool_max_m,
-                           f"tool position error reached {m['tool_max_m']:.3g} m after {config.arm_from_s:g} s "
-                           f"(> {config.tool_max_m:g} m)"))
-        if config.tool_max_deg is not None:
-            checks.append((m["tool_max_deg"] <= config.tool_max_deg,
-                           f"tool orientation error reached {m['tool_max_deg']:.3g} deg after {config.arm_from_s:g} s "
-                           f"(> {config.tool_max_deg:g} deg)"))
-    return m, checks
-
-
-def divergence(config, result):
-    """Why a run left the task's bounds (``diverged_m``, ``diverged_deg``), or None."""
-    if result.samples == 0:
-        return None
-    if config.diverged_m is not None:
-        pos = float(np.max(np.linalg.norm(result.e1[:, :3], axis=1)))
-        if not pos <= config.diverged_m:
-            return f"the body went {pos:.3g} m from its reference (diverged: > {config.diverged_m:g} m)"
-    if config.diverged_deg is not None:
-        tilt = _tilt_deviation_deg(result)
-        if not tilt <= config.diverged_deg:
-            return f"roll/pitch reached {tilt:.3g} deg from the reference (diverged: > {config.diverged_deg:g} deg)"
-    return None
+TASKS = Registry("task")
 
 
 def judge_run(config, scenario, result, draws):
     """The :class:`Judgement` of a finished run: its task kind's judge, then what :class:`JudgeConfig`
-    asks for (the arm's bounds, divergence, the censored score); v1's tasks ask for none of it."""
+    asks for (the arm's bounds, divergence, the censored score); v1's tasks ask for none of it. A run
+    stopped at its first sample is ``stopped`` here: it has nothing a kind's measures can reduce."""
+    if not result.ok and result.samples < 2:
+        return censored(config, Judgement(Outcome.STOPPED, None, {"stopped_at_s": _stop_time(result)},
+                                          [f"{result.status}: {result.message}"]))
     judged = TASKS[config.kind].judge(config, scenario, result, draws)
     if judged.outcome in (Outcome.PASS, Outcome.FAIL):
         m, checks = arm_measures(config, result)
@@ -161,17 +51,6 @@ def judge_run(config, scenario, result, draws):
         judged.outcome, judged.score = Outcome.DIVERGED, None
         judged.reasons = [why] + judged.reasons
     return censored(config, judged)
-
-
-def censored(config, judged):
-    """``judged`` with the task's worst score where it has none of its own (a stopped, diverged or
-    unscored run; nothing changes where the task states no ``worst_score``)."""
-    if config.worst_score is not None and (judged.score is None or judged.outcome is Outcome.DIVERGED):
-        judged.score = float(config.worst_score)
-    return judged
-
-
-TASKS = Registry("task")
 
 
 # --- hover ----------------------------------------------------------------------------------------
