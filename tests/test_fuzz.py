@@ -265,7 +265,7 @@ _GRID_BASE = dict(LAW_BASE, wind={"kind": "csv", "file": "w0.csv"})
 _WIND_CSV = "t,fx,fy,fz\n0,0.5,0,0\n0.2,1.0,0.5,0\n1,0,0,0\n"
 
 
-@settings(FUZZ, max_examples=30)
+@settings(FUZZ, max_examples=12)  # each example compiles two laws of its own: about 1.3 s apiece
 @given(case=mutated(GRID_CAMPAIGNS), data=st.data())
 def test_fuzzed_campaign_grids_of_files_run_or_are_refused(tmp_path_factory, capsys, case, data):
     _, tree = case

@@ -26,6 +26,7 @@ def _wheel(tmp_path):
     return wheel
 
 
+@pytest.mark.slow  # building and installing the wheel: about 30 s of CI's 10 minutes
 def test_the_wheel_holds_every_file_of_the_package_and_its_commands_run_from_it(tmp_path):
     """What an install from the wheel needs, proved without a fresh venv or a cold compile: every
     file of the package's source tree is in the wheel (so a run from it reads what a run from the
