@@ -304,7 +304,8 @@ def test_the_two_paths_agree_in_contact():
 
 
 def test_the_force_loop_is_the_same_on_both_paths():
-    sc = _push(**{"duration": 3.6, "sensing.noise_force": 0.1, "sensing.delay": 2, "seed": 4})
+    sc = _push(**{"duration": 3.6, "sensing.noise_force": 0.1, "sensing.bias_force": [0.2, -0.1, 0.05],
+                  "sensing.delay": 2, "seed": 4})
     a = run_scenario(sc, backend="compiled")
     b = run_scenario(sc, backend="python")
     assert a.samples == b.samples
@@ -324,6 +325,21 @@ def test_the_force_sensor_has_the_scenario_s_noise_and_delay():
     assert np.array_equal(r.f_contact_meas, again.f_contact_meas)  # same seed, same noise
     quiet = run_scenario(_push(**{"duration": 6.0, "seed": 9, "sensing.noise_xi": 0.0}))
     assert np.array_equal(quiet.f_contact, quiet.f_contact_meas)  # no sensor: the true force
+
+
+@pytest.mark.parametrize("backend", ["compiled", "python"])
+def test_a_biased_force_sensor_reads_its_bias_in_free_flight_and_on_the_wall(backend):
+    bias = np.array([0.3, -0.2, 0.1])
+    sc = _push(**{"duration": 3.0 if backend == "compiled" else 0.3, "sensing.bias_force": bias.tolist(),
+                  "sensing.noise_force": 0.05, "sensing.delay": 1, "seed": 5})
+    r = run_scenario(sc, backend=backend)
+    offset = r.f_contact_meas[1:] - r.f_contact[:-1]
+    assert np.allclose(np.mean(offset, axis=0), bias, atol=0.01)  # the bias, plus zero-mean noise
+    free = ~np.any(r.f_contact[:-1] != 0.0, axis=1)
+    assert free.any() and np.allclose(np.mean(offset[free], axis=0), bias, atol=0.02)  # before contact too
+    if backend == "compiled":
+        assert np.any(r.f_contact != 0.0)  # the wall was touched: the bias is read on it as well
+        assert np.allclose(np.mean(offset[~free], axis=0), bias, atol=0.02)
 
 
 def test_a_surface_never_touched_changes_nothing():
@@ -368,6 +384,7 @@ def test_a_stiffness_the_step_cannot_integrate_is_refused_with_the_steps_it_need
     ({"force_control.kind": "impedance"}, "force_control.kind"),
     ({"force_control.normal": [0, 0, 0]}, "force_control.normal"),
     ({"sensing.noise_force": -1}, "sensing.noise_force"),
+    ({"sensing.bias_force": [0.1, 0.2]}, "sensing.bias_force"),
 ])
 def test_bad_contact_fields_are_refused_naming_them(change, field):
     with pytest.raises(ConfigError, match=field.replace(".", r"\.")):

@@ -1,13 +1,13 @@
 """Regenerate the shipped controllers' table in docs/benchmark.md from a fresh benchmark run.
 
-    .venv/bin/python tools/benchmark_table.py [--out DIR] [--jobs N] [--force-new]
+    .venv/bin/python tools/benchmark_table.py [--suite v1|v2] [--out DIR] [--jobs N] [--force-new]
 
 runs ``tiltquad benchmark`` with the shipped controllers (BC, BSTSMC, the conditioned BSTSMC, SMC, the
 contact tasks with the default hybrid loop around each; and the ADRC as examples/adrc-benchmark.toml
-gives it, with its own hybrid loop's gains) on suite v1's default seeds into DIR (default
-bench-shipped/; resumable; after a controller file changed, ``--force-new`` sets the old runs aside),
-then replaces the text between the table markers of docs/benchmark.md with
-the report's ranked tables. Nothing in the table is typed by hand.
+gives it, with its own hybrid loop's gains) on the suite's default seeds (``--suite``, v1 by
+default) into DIR (default bench-shipped/, bench-shipped-v2/ for v2; resumable; after a controller file changed, ``--force-new`` sets the old runs aside),
+then replaces the text between that suite's table markers of docs/benchmark.md
+with the report's ranked tables and its outcome table. Nothing in the table is typed by hand.
 """
 
 import argparse
@@ -16,12 +16,18 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTROLLERS = ["bc", "bstsmc", "bstsmc-conditioned", "smc", "examples/adrc-benchmark.toml"]  # relative to ROOT
-BEGIN, END = "<!-- benchmark table: begin -->", "<!-- benchmark table: end -->"
+
+
+def markers(suite):
+    """The lines between which docs/benchmark.md holds ``suite``'s table (v1's kept their first spelling)."""
+    name = "" if suite == "v1" else f" {suite}"
+    return f"<!-- benchmark table{name}: begin -->", f"<!-- benchmark table{name}: end -->"
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=str(ROOT / "bench-shipped"))
+    parser.add_argument("--suite", default="v1", choices=["v1", "v2"])
+    parser.add_argument("--out", default=None, help="default: bench-shipped/ (v1), bench-shipped-v2/ (v2)")
     parser.add_argument("--jobs", type=int, default=None)
     parser.add_argument("--force-new", action="store_true",
                         help="start afresh in --out when it holds other runs (a controller file changed)")
@@ -34,20 +40,23 @@ def main():
     import os
 
     os.chdir(ROOT)  # the controller file is named relative to the repository, as the command below shows it
-    plan = BenchmarkPlan(CONTROLLERS)
+    BEGIN, END = markers(args.suite)
+    out = args.out or str(ROOT / ("bench-shipped" if args.suite == "v1" else f"bench-shipped-{args.suite}"))
+    plan = BenchmarkPlan(CONTROLLERS, suite=args.suite)
     try:
-        summary = run(plan, args.out, jobs=args.jobs, force_new=args.force_new)
+        summary = run(plan, out, jobs=args.jobs, force_new=args.force_new)
     except ConfigError as exc:  # e.g. the folder holds the runs of an older controller file
         print(f"benchmark_table: {exc}", file=sys.stderr)
         sys.exit(2)
-    command = "tiltquad benchmark " + " ".join(f"--controller {c}" for c in CONTROLLERS) + " --out DIR"
+    suite_flag = "" if args.suite == "v1" else f"--suite {args.suite} "
+    command = f"tiltquad benchmark {suite_flag}" + " ".join(f"--controller {c}" for c in CONTROLLERS) + " --out DIR"
     from tiltquad.report.tables import Section
 
     body = _markdown("x", [Section("x", tables=[*ranked_tables(summary), outcome_table(summary)])])
     body = body.split("## x", 1)[1].strip()
     text = (f"{BEGIN}\n\nSuite {summary['suite']}, tiltquad {summary['tiltquad']}, {summary['seeds']} seeds per task "
             f"and tier (seed indices {summary['seed_start']}-{summary['seed_start'] + summary['seeds'] - 1}), "
-            f"{sum(r['runs'] for r in summary['ranking'])} runs; made by `python tools/benchmark_table.py` "
+            f"{sum(r['runs'] for r in summary['ranking'])} runs; made by `python tools/benchmark_table.py{' --suite ' + args.suite if suite_flag else ''}` "
             f"(the same runs as `{command}`).\n\n{body}\n\n{END}")
     doc = ROOT / "docs" / "benchmark.md"
     old = doc.read_text()

@@ -178,7 +178,7 @@ def simulation_arguments(scenario, *, reference=None, controller=None, rng=None)
     sensor = None
     if not scenario.sensing.ideal:
         sensor = Sensor(scenario.sensing.noise_xi, scenario.sensing.noise_dxi, scenario.sensing.delay,
-                        scenario.sensing.noise_force)
+                        scenario.sensing.noise_force, scenario.sensing.bias_force)
     force_control = None
     if scenario.force_control.kind != "none":
         from .control.force import ForceControl

@@ -46,7 +46,8 @@ class Sensor:
     ``dxi``), so both simulation paths see the same noise for the same seed.
 
     The force sensor at the tool (:func:`measure_force_into`) has the same delay; its noise comes
-    from a generator of its own (spawned from the run's), so adding it leaves the state's noise as it was.
+    from a generator of its own (spawned from the run's), so adding it leaves the state's noise as it was;
+    its bias is added to every sample's noise (both paths read the force's offsets from :meth:`force_noise`).
 
     Parameters
     ----------
@@ -56,9 +57,11 @@ class Sensor:
         Samples of delay, >= 0 (before enough samples exist, the first state is repeated).
     noise_force : float or array_like (3,)
         Standard deviation of the force sensor's noise (N, per F_W axis), >= 0.
+    bias_force : float or array_like (3,)
+        The force sensor's constant offset (N, per F_W axis), any sign.
     """
 
-    def __init__(self, noise_xi=0.0, noise_dxi=0.0, delay=0, noise_force=0.0):
+    def __init__(self, noise_xi=0.0, noise_dxi=0.0, delay=0, noise_force=0.0, bias_force=0.0):
         self.noise_xi = np.broadcast_to(np.asarray(noise_xi, float), (8,)).copy()
         self.noise_dxi = np.broadcast_to(np.asarray(noise_dxi, float), (8,)).copy()
         if not (np.all(np.isfinite(self.noise_xi)) and np.all(np.isfinite(self.noise_dxi))):
@@ -68,6 +71,9 @@ class Sensor:
         self.noise_force = np.broadcast_to(np.asarray(noise_force, float), (3,)).copy()
         if not np.all(np.isfinite(self.noise_force)) or np.any(self.noise_force < 0):
             raise ValueError("sensing.noise_force: standard deviations must be finite and >= 0")
+        self.bias_force = np.broadcast_to(np.asarray(bias_force, float), (3,)).copy()
+        if not np.all(np.isfinite(self.bias_force)):
+            raise ValueError("sensing.bias_force: must be finite")
         if int(delay) != delay or delay < 0:
             raise ValueError(f"sensing.delay: must be a whole number >= 0, got {delay}")
         self.delay = int(delay)
@@ -78,7 +84,7 @@ class Sensor:
     @property
     def ideal(self):
         return (self.delay == 0 and not np.any(self.noise_xi) and not np.any(self.noise_dxi)
-                and not np.any(self.noise_force))
+                and not np.any(self.noise_force) and not np.any(self.bias_force))
 
     def reset(self, rng=None):
         self.rng = np.random.default_rng() if rng is None else rng
@@ -90,10 +96,10 @@ class Sensor:
         self._kf = 0
 
     def force_noise(self, n):
-        """The force sensor's scaled noise of the next ``n`` samples (n, 3) N."""
+        """The force sensor's offsets of the next ``n`` samples (n, 3) N: its scaled noise plus its bias."""
         if self.force_rng is None:
-            return np.zeros((n, 3))
-        return self.noise_force * self.force_rng.standard_normal((n, 3))
+            return np.broadcast_to(self.bias_force, (n, 3)).copy()
+        return self.noise_force * self.force_rng.standard_normal((n, 3)) + self.bias_force
 
     def measure_force(self, f):
         """The measured contact force (3,) N for the true one ``f`` at this sample (once per sample, in order)."""

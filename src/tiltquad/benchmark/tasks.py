@@ -271,9 +271,10 @@ class Payload:
     """A payload of random mass picked up at the tool at a random time, unknown to the controller.
 
     Score: recovery time (s): from the pick-up until the position error stays within ``band_m``
-    (censored at the run's end). Pass: completed, recovered within ``recover_by_s``, the joints'
-    largest error over the last ``final_window_s`` at most ``joint_max_rad`` and the position error
-    at the end within ``band_m``.
+    (censored at the run's end); the body's position error, or with ``recover_on = "tool"`` the tool's.
+    Pass: completed, recovered within ``recover_by_s``, the joints' largest error over the last
+    ``final_window_s`` at most ``joint_max_rad``, the position error at the end within ``band_m`` and,
+    where ``sag_max_rad`` is given, the joints' largest error from the pick-up on at most it.
     """
 
     class Config(JudgeConfig):
@@ -285,6 +286,11 @@ class Payload:
         recover_by_s: PositiveReal = 3.0                # s after the pick-up
         final_window_s: PositiveReal = 1.0              # s
         joint_max_rad: PositiveReal = 0.05              # rad
+        #: whose position error the recovery and the final band judge: the body's (v1) or the tool's, which
+        #: the payload hangs from and an aerial manipulator is flown for
+        recover_on: Literal["body", "tool"] = "body"
+        #: rad: the joints' largest error from the pick-up on (their sag under the unknown load; None: not judged)
+        sag_max_rad: Optional[PositiveReal] = None
 
     @staticmethod
     def draw(config, rng):
@@ -298,18 +304,30 @@ class Payload:
 
     @staticmethod
     def judge(config, scenario, result, draws):
+        from ..metrics import tool_error
+
         t = result.t
         t0 = draws["t_attach_s"]
-        pos = np.linalg.norm(result.e1[:, :3], axis=1)
+        if config.recover_on == "tool":
+            pos = tool_error(result.xi_e, result.xi_ed)[0]
+        else:
+            pos = np.linalg.norm(result.e1[:, :3], axis=1)
         rec = settle_time(t, pos, config.band_m, t0) if t[-1] > t0 else None
         last = t >= t[-1] - config.final_window_s
         joint = float(np.max(np.abs(result.e1[last, 6:8])))
         after = t >= t0
+        sag = float(np.max(np.abs(result.e1[after, 6:8]))) if after.any() else None
         m = {"recovery_s": rec, "position_max_after_m": float(pos[after].max()) if after.any() else None,
              "joint_error_final_rad": joint, "final_position_error_m": float(pos[-1]), "stopped_at_s": _stop_time(result)}
-        return _verdict(result, rec, m, [
+        sag_checks = []
+        if config.sag_max_rad is not None:
+            m["joint_sag_rad"] = sag
+            sag_checks = [(sag is None or sag <= config.sag_max_rad,
+                           f"the joints sagged {sag:.3g} rad after the pick-up (> {config.sag_max_rad:g} rad)")]
+        return _verdict(result, rec, m, sag_checks + [
             (rec is not None and rec <= config.recover_by_s and pos[-1] <= config.band_m,
-             f"position not back within {config.band_m:g} m by {config.recover_by_s:g} s after the pick-up"
+             ("tool " if config.recover_on == "tool" else "")
+             + f"position not back within {config.band_m:g} m by {config.recover_by_s:g} s after the pick-up"
              + (f" (at {rec:.3g} s)" if rec is not None else "")),
             (joint <= config.joint_max_rad, f"joint error {joint:.3g} rad at the end (> {config.joint_max_rad:g} rad)")])
 
@@ -362,6 +380,8 @@ class _Contact:
         w = t >= start
         m["first_contact_s"] = float(t[i0])
         m["peak_force_n"] = float(fn[i0:].max())
+        if config.approach_max_m_s is not None:
+            m["approach_speed_m_s"] = _approach_speed(result, n, i0)
         if not w.any():
             return m, None, w
         on = touching[w]
@@ -404,7 +424,19 @@ class _Contact:
                  f"{m['contact_losses']} contact losses after the transient (> {config.losses_max})")] + (
             [] if config.impact_max_n is None else
             [(m["peak_force_n"] <= config.impact_max_n,
-              f"the normal force peaked at {m['peak_force_n']:.3g} N (> {config.impact_max_n:g} N)")])
+              f"the normal force peaked at {m['peak_force_n']:.3g} N (> {config.impact_max_n:g} N)")]) + (
+            [] if config.approach_max_m_s is None else
+            [(m["approach_speed_m_s"] <= config.approach_max_m_s,
+              f"the tool met the wall at {m['approach_speed_m_s']:.3g} m/s (> {config.approach_max_m_s:g} m/s)")])
+
+
+def _approach_speed(result, n, i0):
+    """The tool's speed into the wall (m/s, along ``-n``, the unit outward normal) over the sample interval
+    that ends at the first contact ``i0`` (0 where the run starts touching)."""
+    if i0 == 0:
+        return 0.0
+    p = result.xi_e[i0 - 1:i0 + 1, :3]
+    return float(max(0.0, -(p[1] - p[0]) @ n / (result.t[i0] - result.t[i0 - 1])))
 
 
 class _ContactConfig(JudgeConfig):
@@ -417,6 +449,8 @@ class _ContactConfig(JudgeConfig):
     #: N: the largest normal force from the first contact on (None: not judged, as in v1); what a
     #: probe, a tool tip or the wall tolerates, and what an approach too fast shows first.
     impact_max_n: Optional[PositiveReal] = None
+    #: m/s: the tool's largest speed into the wall at the first contact (None: not judged, as in v1)
+    approach_max_m_s: Optional[PositiveReal] = None
 
 
 @TASKS.add

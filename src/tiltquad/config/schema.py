@@ -89,6 +89,9 @@ class SensingConfig(_Strict):
     delay: Annotated[Whole, Field(ge=0)] = 0
     #: The force sensor at the tool: its noise's standard deviation (N; scalar or per F_W axis), same delay.
     noise_force: Union[NonNegativeReal, Vec3] = 0.0
+    #: The force sensor's bias: a constant offset (N; scalar or per F_W axis) in every force it measures, the
+    #: sensor's zero drifted or never tared; a law that tares it in free flight removes it.
+    bias_force: Union[Real, Vec3] = 0.0
 
     @model_validator(mode="after")
     def _non_negative(self):
