@@ -1,7 +1,7 @@
-"""The benchmark's cost: the default suite for one controller (7 tasks x 3 tiers x 20 seeds = 420 runs) on
-2 local workers, warm (compiled code cached), and the cost of a run per task, serially, side by side.
+"""The benchmark's cost: a suite for one controller (v1: 7 tasks x 3 tiers x 20 seeds = 420 runs; v2: 7 x 7 x 20
+= 980) on 2 local workers, warm (compiled code cached), and the cost of a run per task, serially, side by side.
 
-Run: python bench/bench_benchmark.py [--controller bc] [--seeds 20] [--jobs 2]
+Run: python bench/bench_benchmark.py [--suite v1|v2] [--controller bc] [--seeds 20] [--jobs 2]
 """
 
 import argparse
@@ -13,6 +13,7 @@ from pathlib import Path
 
 def main():
     parser = argparse.ArgumentParser(description="benchmark suite throughput")
+    parser.add_argument("--suite", default="v1")
     parser.add_argument("--controller", default="bc")
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--jobs", type=int, default=2)
@@ -22,9 +23,10 @@ def main():
 
     tmp = Path(tempfile.mkdtemp())
     try:
-        run([args.controller], tmp / "warm", seeds=1, jobs=args.jobs, progress=False, report=False)  # compile caches
+        run([args.controller], tmp / "warm", suite=args.suite, seeds=1, jobs=args.jobs, progress=False,
+            report=False)  # compile caches
         start = time.perf_counter()
-        plan = BenchmarkPlan([args.controller], seeds=args.seeds)
+        plan = BenchmarkPlan([args.controller], suite=args.suite, seeds=args.seeds)
         planned = time.perf_counter() - start
         start = time.perf_counter()
         summary = run(plan, tmp / "suite", jobs=args.jobs, progress=False)

@@ -24,10 +24,19 @@ ROOT = Path(__file__).resolve().parents[1]
 V1_DIGEST = "1936145feb225d8e7d24bbbd8a6e40abee615a928a480dc676f44b9760795471"
 
 
+#: Scenario fields added since the digest was taken, at the value every v1 run has (their default): a v1 run
+#: that set one would change its numbers, and the digest.
+ADDED_SINCE = {("sensing", "bias_force"): 0.0}
+
+
 def _digest(plan):
     h = hashlib.sha256()
     for rid in range(plan.n_runs):
-        h.update(json.dumps(plan.scenario_of(rid).model_dump(mode="json"), sort_keys=True).encode())
+        data = plan.scenario_of(rid).model_dump(mode="json")
+        for (section, key), value in ADDED_SINCE.items():
+            if data[section].get(key) == value:
+                del data[section][key]
+        h.update(json.dumps(data, sort_keys=True).encode())
         h.update(json.dumps(plan.expected_row(rid), sort_keys=True).encode())
     return h.hexdigest()
 
@@ -327,3 +336,146 @@ def test_the_report_gives_each_cells_impact_peaks_from_its_rows():
     assert table.rows[0] == ["bc", "ideal", "6 N, 40 N (3x, 20x; 3 runs)"]
     assert table.rows[1] == ["bc", "noisy", "no contact"]
     assert impact_table(summary, rows[3:4]) is None  # no wall touched: no table
+
+
+# --- the shipped suite v2 -----------------------------------------------------------------------------
+
+def test_v2_ships_seven_tiers_with_sources_and_every_task_judges_the_arm_the_flyaway_and_every_run():
+    suite = load_suite("v2")
+    assert list(suite.tiers) == ["ideal", "fast", "hardware", "mismatch", "slow", "noisy", "gusty"]
+    for name, tier in suite.tiers.items():
+        assert tier.sources and tier.description, name  # every number says where it comes from
+    v1 = load_suite("v1")
+    for name in ("ideal", "fast", "hardware"):  # v1's actuator tiers, unchanged
+        assert suite.tiers[name] == v1.tiers[name]
+    assert set(suite.tiers["mismatch"].plant_factors) >= {"body.mass", "body.inertia", "rotors.kf", "rotors.kd"}
+    assert suite.tiers["noisy"].sensing["bias_force"] > 0 and suite.tiers["gusty"].wind["kind"] == "dryden"
+    assert suite.tiers["slow"].actuators["servo_time_constant"] > suite.tiers["hardware"].actuators["servo_time_constant"]
+    assert suite.tasks.keys() == v1.tasks.keys() and suite.seed != v1.seed
+    for name, task in suite.tasks.items():
+        c = task.config
+        assert c.diverged_m and c.diverged_deg and c.worst_score is not None and c.score_resolution, name
+        arm = (c.joints_max_rad, c.tool_max_m, c.tool_max_deg, getattr(c, "sag_max_rad", None),
+               getattr(c, "impact_max_n", None))
+        assert any(v is not None for v in arm), name  # the arm or the tool is judged in every task
+    assert suite.tasks["payload"].config.recover_on == "tool"
+    assert suite.tasks["turn"].config.angle is not None and suite.tasks["helix"].config.max_from_s > 2.5
+    assert all(suite.tasks[t].config.approach_max_m_s for t in ("push", "slide"))
+
+
+LIMP = '''
+from tiltquad.kernel import controller_law
+
+
+@controller_law
+def limp(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    """Computed torque on the body's six coordinates; no torque at the joints: the arm hangs and swings."""
+    for i in range(6):
+        f_qm[i] = h[i]
+        for j in range(6):
+            f_qm[i] += M[i, j] * (ddx1d[j] + 8.0 * (dx1d[j] - dxi[j]) + 16.0 * (x1d[j] - xi[j]))
+    f_qm[6] = 0.0
+    f_qm[7] = 0.0
+    for i in range(8):
+        s[i] = 0.0
+    return 0
+'''
+
+
+def test_a_law_that_lets_the_joints_go_fails_every_v2_task_and_passes_v1s_hover(tmp_path):
+    """Not gameable (issue 33, item 5): the body held, the arm limp. v1's judges pass its hover (the same run,
+    judged by v1's task config) with the joints 3 rad off; v2's fail it on all seven tasks, naming the arm
+    or the tool where the run completed."""
+    from tiltquad.benchmark.plan import run_and_judge
+    from promises import _law_controller
+
+    ctrl = _law_controller(tmp_path, LIMP, "limp", "limp")
+    plan = BenchmarkPlan([str(ctrl)], suite="v2", tiers=["ideal"], seeds=1, seed_start=1000)
+    v1 = load_suite("v1")
+    passed_v1 = []
+    for rid in range(plan.n_runs):
+        spec = plan.task(rid)
+        row, result = run_and_judge(spec)
+        task = row["task"]
+        assert row["outcome"] != "pass", (task, row["reasons"])
+        if row["outcome"] == "fail" and task not in ("push", "slide"):
+            assert any(w in row["reasons"] for w in ("joint", "tool", "sagged")), (task, row["reasons"])
+        old = judge_run(v1.tasks[task].config, plan.scenario_of(rid), result, plan.draws(task, 1000))
+        if old.outcome is Outcome.PASS:
+            passed_v1.append(task)
+    assert "hover" in passed_v1, passed_v1  # what v1 could not see
+
+
+SLAMMER = '''
+from tiltquad.kernel import controller_law
+
+
+@controller_law
+def slam(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    """Computed torque on all eight coordinates, and a shove of 5 m/s^2 toward the wall (+x) from 1 s while
+    the body is less than 9 cm on (the tool 1 cm short of the wall): the approach is fast, the hold the law's."""
+    shove = 5.0 if (1.0 <= t < 1.6 and xi[0] < 0.09) else 0.0
+    for i in range(8):
+        f_qm[i] = h[i] + M[i, 0] * shove
+        for j in range(8):
+            f_qm[i] += M[i, j] * (ddx1d[j] + 8.0 * (dx1d[j] - dxi[j]) + 16.0 * (x1d[j] - xi[j]))
+        s[i] = 0.0
+    return 0
+'''
+
+
+def test_a_law_that_slams_the_wall_passes_v1s_push_and_fails_v2s_on_its_impact_and_approach(tmp_path):
+    """Not gameable (issue 33, item 5): the same hold on the wall after an approach five times the reference's
+    speed; v1 judges the force from 1 s after the first contact only, v2 the impact and the approach too."""
+    from tiltquad.benchmark.plan import run_and_judge
+    from promises import _law_controller
+
+    ctrl = _law_controller(tmp_path, SLAMMER, "slammer", "slam")
+    plan = BenchmarkPlan([str(ctrl)], suite="v2", tasks=["push"], tiers=["ideal"], seeds=1, seed_start=1000)
+    row, result = run_and_judge(plan.task(0))
+    assert row["outcome"] == "fail", row["reasons"]
+    assert "the normal force peaked at" in row["reasons"] and "the tool met the wall at" in row["reasons"]
+    assert row["m:approach_speed_m_s"] > 0.1 and row["m:peak_force_n"] > 20.0, row
+    v1 = load_suite("v1").tasks["push"].config
+    old = judge_run(v1, plan.scenario_of(0), result, plan.draws("push", 1000))
+    assert old.outcome is Outcome.PASS, old.reasons  # v1's push sees nothing wrong with it
+
+
+def test_the_approach_is_the_tools_speed_into_the_wall_at_the_first_contact():
+    from tiltquad.benchmark.tasks import _approach_speed
+
+    class R:
+        t = np.array([0.0, 0.001, 0.002])
+        xi_e = np.zeros((3, 6))
+    R.xi_e[:, 0] = [0.49, 0.4903, 0.4906]  # 0.3 m/s in +x, into a wall whose outward normal is -x
+    n = np.array([-1.0, 0.0, 0.0])
+    assert _approach_speed(R, n, 2) == pytest.approx(0.3)
+    assert _approach_speed(R, -n, 2) == 0.0  # moving away from it: no approach
+    assert _approach_speed(R, n, 0) == 0.0   # touching from the start
+
+
+def test_payload_recovers_on_the_tool_and_judges_the_sag_where_asked():
+    suite = load_suite("v2")
+    config = suite.tasks["payload"].config
+    t = np.arange(0.0, 8.0, 0.001)
+    e = np.zeros((t.size, 8))
+    e[:, 6] = np.where((t > 3.0) & (t < 3.5), 0.4, 0.0)  # the shoulder sags 0.4 rad for half a second
+    r = _result(t, e)
+    r.xi_e = np.zeros((t.size, 6))
+    r.xi_ed = np.zeros((t.size, 6))
+    r.xi_e[:, 2] = np.where((t > 3.0) & (t < 4.0), 0.05, 0.0)  # the tool 5 cm off until 4 s
+    judged = judge_run(config, None, r, {"t_attach_s": 3.0, "mass_kg": 0.3})
+    assert judged.outcome is Outcome.FAIL
+    assert any("sagged 0.4 rad" in why for why in judged.reasons)
+    assert judged.score == pytest.approx(1.0, abs=2e-3)  # the tool back within 2 cm 1 s after the pick-up
+    v1 = load_suite("v1").tasks["payload"].config
+    assert judge_run(v1, None, r, {"t_attach_s": 3.0, "mass_kg": 0.3}).score == 0.0  # the body never moved
+
+
+def test_payload_judges_a_run_that_ended_before_the_pick_up_without_an_error():
+    """Found in v2's table: the SMC crashes before its payload; the sag is then nothing to judge, not a judge's error."""
+    config = load_suite("v2").tasks["payload"].config
+    t = np.arange(0.0, 2.5, 0.001)
+    judged = judge_run(config, None, _result(t, np.zeros((t.size, 8)), ok=False), {"t_attach_s": 3.0, "mass_kg": 0.2})
+    assert judged.outcome is Outcome.STOPPED and judged.score == config.worst_score
+    assert "joint_sag_rad" not in judged.measures

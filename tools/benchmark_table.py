@@ -24,6 +24,21 @@ def markers(suite):
     return f"<!-- benchmark table{name}: begin -->", f"<!-- benchmark table{name}: end -->"
 
 
+def table_text(summary, made_by, command, suite="v1"):
+    """The text between ``suite``'s markers: what made it, then the report's ranked tables and its outcome table."""
+    from tiltquad.benchmark.report import outcome_table, ranked_tables
+    from tiltquad.report.render import markdown
+    from tiltquad.report.tables import Section
+
+    BEGIN, END = markers(suite)
+    body = markdown("x", [Section("x", tables=[*ranked_tables(summary), outcome_table(summary)])])
+    body = body.split("## x", 1)[1].strip()
+    return (f"{BEGIN}\n\nSuite {summary['suite']}, tiltquad {summary['tiltquad']}, {summary['seeds']} seeds per task "
+            f"and tier (seed indices {summary['seed_start']}-{summary['seed_start'] + summary['seeds'] - 1}), "
+            f"{sum(r['runs'] for r in summary['ranking'])} runs; made by `{made_by}` "
+            f"(the same runs as `{command}`).\n\n{body}\n\n{END}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--suite", default="v1", choices=["v1", "v2"])
@@ -33,14 +48,11 @@ def main():
                         help="start afresh in --out when it holds other runs (a controller file changed)")
     args = parser.parse_args()
     from tiltquad.benchmark import BenchmarkPlan, run
-    from tiltquad.benchmark.report import outcome_table, ranked_tables
     from tiltquad.errors import ConfigError
-    from tiltquad.report.document import _markdown
 
     import os
 
     os.chdir(ROOT)  # the controller file is named relative to the repository, as the command below shows it
-    BEGIN, END = markers(args.suite)
     out = args.out or str(ROOT / ("bench-shipped" if args.suite == "v1" else f"bench-shipped-{args.suite}"))
     plan = BenchmarkPlan(CONTROLLERS, suite=args.suite)
     try:
@@ -50,16 +62,11 @@ def main():
         sys.exit(2)
     suite_flag = "" if args.suite == "v1" else f"--suite {args.suite} "
     command = f"tiltquad benchmark {suite_flag}" + " ".join(f"--controller {c}" for c in CONTROLLERS) + " --out DIR"
-    from tiltquad.report.tables import Section
-
-    body = _markdown("x", [Section("x", tables=[*ranked_tables(summary), outcome_table(summary)])])
-    body = body.split("## x", 1)[1].strip()
-    text = (f"{BEGIN}\n\nSuite {summary['suite']}, tiltquad {summary['tiltquad']}, {summary['seeds']} seeds per task "
-            f"and tier (seed indices {summary['seed_start']}-{summary['seed_start'] + summary['seeds'] - 1}), "
-            f"{sum(r['runs'] for r in summary['ranking'])} runs; made by `python tools/benchmark_table.py{' --suite ' + args.suite if suite_flag else ''}` "
-            f"(the same runs as `{command}`).\n\n{body}\n\n{END}")
+    made_by = "python tools/benchmark_table.py" + (f" --suite {args.suite}" if suite_flag else "")
+    text = table_text(summary, made_by, command, args.suite)
     doc = ROOT / "docs" / "benchmark.md"
     old = doc.read_text()
+    BEGIN, END = markers(args.suite)
     if BEGIN not in old or END not in old:
         sys.exit(f"{doc}: no table markers ({BEGIN} ... {END})")
     head, rest = old.split(BEGIN, 1)

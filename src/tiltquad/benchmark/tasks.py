@@ -320,9 +320,9 @@ class Payload:
         m = {"recovery_s": rec, "position_max_after_m": float(pos[after].max()) if after.any() else None,
              "joint_error_final_rad": joint, "final_position_error_m": float(pos[-1]), "stopped_at_s": _stop_time(result)}
         sag_checks = []
-        if config.sag_max_rad is not None:
+        if config.sag_max_rad is not None and sag is not None:  # (none: the run ended before the pick-up)
             m["joint_sag_rad"] = sag
-            sag_checks = [(sag is None or sag <= config.sag_max_rad,
+            sag_checks = [(sag <= config.sag_max_rad,
                            f"the joints sagged {sag:.3g} rad after the pick-up (> {config.sag_max_rad:g} rad)")]
         return _verdict(result, rec, m, sag_checks + [
             (rec is not None and rec <= config.recover_by_s and pos[-1] <= config.band_m,
