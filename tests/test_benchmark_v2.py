@@ -479,3 +479,22 @@ def test_payload_judges_a_run_that_ended_before_the_pick_up_without_an_error():
     judged = judge_run(config, None, _result(t, np.zeros((t.size, 8)), ok=False), {"t_attach_s": 3.0, "mass_kg": 0.2})
     assert judged.outcome is Outcome.STOPPED and judged.score == config.worst_score
     assert "joint_sag_rad" not in judged.measures
+
+
+def test_the_docs_table_tool_writes_a_suites_ranking_between_its_own_markers(tmp_path):
+    """tools/benchmark_table.py makes the docs' tables (it had stopped importing, unseen: no test ran it)."""
+    import importlib.util
+
+    from tiltquad.benchmark import run
+
+    spec = importlib.util.spec_from_file_location("benchmark_table", ROOT / "tools" / "benchmark_table.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    summary = run(["bc"], tmp_path / "b", suite="v2", tasks=["hover"], tiers=["ideal"], seeds=1, jobs=1,
+                  progress=False, report=False)
+    text = tool.table_text(summary, "made", "command", "v2")
+    begin, end = tool.markers("v2")
+    assert text.startswith(begin) and text.endswith(end) and tool.markers("v1")[0] != begin
+    assert "**Overall**" in text and "**Tier ideal" in text and "| bc |" in text and "Suite v2" in text
+    doc = (ROOT / "docs" / "benchmark.md").read_text()
+    assert all(m in doc for m in (*tool.markers("v1"), begin, end))

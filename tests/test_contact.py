@@ -330,7 +330,7 @@ def test_the_force_sensor_has_the_scenario_s_noise_and_delay():
 @pytest.mark.parametrize("backend", ["compiled", "python"])
 def test_a_biased_force_sensor_reads_its_bias_in_free_flight_and_on_the_wall(backend):
     bias = np.array([0.3, -0.2, 0.1])
-    sc = _push(**{"duration": 3.0 if backend == "compiled" else 0.3, "sensing.bias_force": bias.tolist(),
+    sc = _push(**{"duration": 4.0 if backend == "compiled" else 0.3, "sensing.bias_force": bias.tolist(),
                   "sensing.noise_force": 0.05, "sensing.delay": 1, "seed": 5})
     r = run_scenario(sc, backend=backend)
     offset = r.f_contact_meas[1:] - r.f_contact[:-1]

@@ -25,13 +25,13 @@ def markers(suite):
 
 
 def table_text(summary, made_by, command, suite="v1"):
-    """The text between ``suite``'s markers: what made it, then the report's ranked tables and its outcome table."""
-    from tiltquad.benchmark.report import outcome_table, ranked_tables
+    """The text between ``suite``'s markers: what made it, then the report's ranking, its tables per tier and its outcome table."""
+    from tiltquad.benchmark.report import outcome_table, overall_table, ranked_tables
     from tiltquad.report.render import markdown
     from tiltquad.report.tables import Section
 
     BEGIN, END = markers(suite)
-    body = markdown("x", [Section("x", tables=[*ranked_tables(summary), outcome_table(summary)])])
+    body = markdown("x", [Section("x", tables=[overall_table(summary), *ranked_tables(summary), outcome_table(summary)])])
     body = body.split("## x", 1)[1].strip()
     return (f"{BEGIN}\n\nSuite {summary['suite']}, tiltquad {summary['tiltquad']}, {summary['seeds']} seeds per task "
             f"and tier (seed indices {summary['seed_start']}-{summary['seed_start'] + summary['seeds'] - 1}), "

@@ -59,6 +59,16 @@ OUTCOME_WORDS = {Outcome.PASS: "passed", Outcome.FAIL: "completed but failed", O
                  Outcome.STOPPED: "stopped early", Outcome.ERROR: "could not run"}
 
 
+def overall_table(summary):
+    """The ranking over every task and tier: each controller's runs passed, its relative score and its worst tier."""
+    rows = [[str(r["rank"]), r["controller"], f"{r['passed']}/{r['runs']}", _pct(r["success_rate"]),
+             _num(r["relative_score"]),
+             "n/a" if r.get("worst_tier") is None else f"{r['worst_tier']} ({_pct(r['worst_tier_success_rate'])})"]
+            for r in summary["ranking"]]
+    return Table("Overall", ["rank", "controller", "passed", "share", "relative score", "worst tier (its share passed)"],
+                 rows)
+
+
 def outcome_table(summary):
     cells = _cells(summary)
     # v1's four counts; 'diverged' where a task of the suite can say it (its count is there and not all 0)
@@ -215,16 +225,10 @@ def write_benchmark_report(out, plan, summary, rows):
         "(the row's reasons say which part); it stops early when the simulation ends before its time "
         "(diverged, Euler singularity, crashed: the row's status says which). " + _score_words(plan, summary)],
         tables=[Table("Each task's score", ["task", "score"], [[t, summary["scores"][t]] for t in summary["tasks"]])])
-    rank_rows = [[str(r["rank"]), r["controller"], f"{r['passed']}/{r['runs']}", _pct(r["success_rate"]),
-                  _num(r["relative_score"]),
-                  "n/a" if r.get("worst_tier") is None else f"{r['worst_tier']} ({_pct(r['worst_tier_success_rate'])})"]
-                 for r in summary["ranking"]]
     ranked = Section("Ranking", paragraphs=[
         "Controllers ranked by the share of all their runs that passed, ties broken by the mean, over the "
         "(task, tier) cells, of their median score over the best median score of that cell (1: the best in every cell)."],
-        tables=[Table("Overall", ["rank", "controller", "passed", "share", "relative score",
-                                  "worst tier (its share passed)"], rank_rows),
-                *ranked_tables(summary), outcome_table(summary)])
+        tables=[overall_table(summary), *ranked_tables(summary), outcome_table(summary)])
     _success_figure(summary, fig_dir / "success.png")
     _score_figure(summary, rows, fig_dir / "scores.png")
     figs = Section("Success against tier, and the scores", figures=[
