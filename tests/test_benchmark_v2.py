@@ -26,7 +26,8 @@ V1_DIGEST = "1936145feb225d8e7d24bbbd8a6e40abee615a928a480dc676f44b9760795471"
 
 #: Scenario fields added since the digest was taken, at the value every v1 run has (their default): a v1 run
 #: that set one would change its numbers, and the digest.
-ADDED_SINCE = {("sensing", "bias_force"): 0.0}
+ADDED_SINCE = {("sensing", "bias_force"): 0.0, ("force_control", "profile_amplitude"): 0.0,
+               ("force_control", "profile_period"): 2.0, ("force_control", "profile_start"): 1.0}
 
 
 def _digest(plan):
@@ -351,7 +352,7 @@ def test_v2_ships_seven_tiers_with_sources_and_every_task_judges_the_arm_the_fly
     assert set(suite.tiers["mismatch"].plant_factors) >= {"body.mass", "body.inertia", "rotors.kf", "rotors.kd"}
     assert suite.tiers["noisy"].sensing["bias_force"] > 0 and suite.tiers["gusty"].wind["kind"] == "dryden"
     assert suite.tiers["slow"].actuators["servo_time_constant"] > suite.tiers["hardware"].actuators["servo_time_constant"]
-    assert suite.tasks.keys() == v1.tasks.keys() and suite.seed != v1.seed
+    assert list(suite.tasks) == [*v1.tasks, "write"] and suite.seed != v1.seed
     for name, task in suite.tasks.items():
         c = task.config
         assert c.diverged_m and c.diverged_deg and c.worst_score is not None and c.score_resolution, name
@@ -360,7 +361,8 @@ def test_v2_ships_seven_tiers_with_sources_and_every_task_judges_the_arm_the_fly
         assert any(v is not None for v in arm), name  # the arm or the tool is judged in every task
     assert suite.tasks["payload"].config.recover_on == "tool"
     assert suite.tasks["turn"].config.angle is not None and suite.tasks["helix"].config.max_from_s > 2.5
-    assert all(suite.tasks[t].config.approach_max_m_s for t in ("push", "slide"))
+    assert all(suite.tasks[t].config.approach_max_m_s for t in ("push", "slide", "write"))
+    assert suite.tasks["write"].config.rms_max_n == 0.7  # the flown figure (Guo et al. 2024)
 
 
 LIMP = '''
@@ -384,7 +386,7 @@ def limp(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, 
 
 def test_a_law_that_lets_the_joints_go_fails_every_v2_task_and_passes_v1s_hover(tmp_path):
     """Not gameable (issue 33, item 5): the body held, the arm limp. v1's judges pass its hover (the same run,
-    judged by v1's task config) with the joints 3 rad off; v2's fail it on all seven tasks, naming the arm
+    judged by v1's task config) with the joints 3 rad off; v2's fail it on all eight tasks, naming the arm
     or the tool where the run completed."""
     from tiltquad.benchmark.plan import run_and_judge
     from promises import _law_controller
@@ -400,6 +402,8 @@ def test_a_law_that_lets_the_joints_go_fails_every_v2_task_and_passes_v1s_hover(
         assert row["outcome"] != "pass", (task, row["reasons"])
         if row["outcome"] == "fail" and task not in ("push", "slide"):
             assert any(w in row["reasons"] for w in ("joint", "tool", "sagged")), (task, row["reasons"])
+        if task not in v1.tasks:
+            continue
         old = judge_run(v1.tasks[task].config, plan.scenario_of(rid), result, plan.draws(task, 1000))
         if old.outcome is Outcome.PASS:
             passed_v1.append(task)

@@ -468,3 +468,62 @@ def test_the_contact_range_brackets_the_sampled_force_and_is_the_same_on_both_pa
     one = run_scenario(sc.with_changes(duration=0.5, integrator={"method": "rk4", "substeps": 1},
                                        contact={"surfaces": []}))
     np.testing.assert_array_equal(one.f_contact_range, 0.0)
+
+
+# --- a set-point that varies: the force profile -----------------------------------------------------------
+
+def test_setpoint_series_is_the_set_point_the_loop_followed():
+    """The judge's series (from the measured force and the loop's threshold) equals, sample by sample, the
+    set-point the loop's own kernel used, through the latch and the profile's start."""
+    from tiltquad.control.force import ForceControl, ForceControlConfig, force_setpoint, setpoint_series
+
+    config = ForceControlConfig(kind="hybrid", setpoint=4.0, profile_amplitude=1.5, profile_period=0.05,
+                                profile_start=0.02, contact_threshold=0.5)
+    fc = ForceControl(config)
+    Ts, n = 0.001, 200
+    t = np.arange(n) * Ts
+    fn = np.clip((t - 0.03) * 40.0, 0.0, None)  # the measured normal force ramps from 0 at 30 ms
+    f_meas = np.outer(fn, config.unit_normal)  # the wall pushes the tool along its outward normal: f . n = fn
+    used = []
+    ref = (np.zeros(8), np.zeros(8), np.zeros(8))
+    for k in range(n):
+        fc.shape(Ts, np.zeros(8), np.zeros(8), f_meas[k], ref)
+        used.append(force_setpoint(fc.params, fc.state))
+    series = setpoint_series(config, t, f_meas)
+    assert np.max(np.abs(np.array(used) - series)) < 1e-9
+    k0 = int(np.argmax(fn >= 0.5))
+    assert np.all(series[:k0 + 21] == 4.0) and np.ptp(series[k0 + 21:]) > 2.9  # the swing, 20 ms after the latch
+    flat = setpoint_series(config.model_copy(update={"profile_amplitude": 0.0}), t, f_meas)
+    assert np.all(flat == 4.0)
+
+
+def test_the_force_follows_its_profile_on_both_paths():
+    """Physics: the hybrid loop makes the normal force swing with the profile (its component at the profile's
+    frequency has the profile's amplitude, within 30 %), the same on both paths."""
+    from tiltquad.control.force import setpoint_series
+
+    start = [0.095, 0.0, -8.0, 0.0, 0.0, 0.0, math.pi / 2, 0.0]  # the tool 5 mm from the wall: it touches at once
+    changes = {"duration": 3.0, "force_control.profile_amplitude": 2.0, "force_control.profile_period": 0.8,
+               "force_control.profile_start": 0.3, "wind": {"kind": "none"}, "initial": {"xi": start},
+               "reference": {"kind": "setpoint", "xi": [0.11, *start[1:]]}}
+    sc = _push(**changes)
+    a = run_scenario(sc, backend="compiled")
+    b = run_scenario(sc, backend="python")
+    for name in ("xi", "f_qm", "f_contact", "f_contact_meas"):
+        assert np.max(np.abs(getattr(a, name) - getattr(b, name))) < 1e-7, name
+    fd = setpoint_series(sc.force_control, a.t, a.f_contact_meas)
+    swinging = fd != sc.force_control.setpoint
+    assert swinging.sum() > 1600  # two periods or more of the swing
+    w = np.flatnonzero(swinging)
+    k = slice(w[0] + 200, w[-1])  # after its first quarter second
+    t, fn = a.t[k], _normal(sc, a)[k]
+    phase = 2 * np.pi * t / 0.8
+    basis = np.column_stack([np.sin(phase), np.cos(phase), np.ones_like(t)])
+    coef = np.linalg.lstsq(basis, fn, rcond=None)[0]
+    assert np.hypot(coef[0], coef[1]) == pytest.approx(2.0, rel=0.3)
+    assert coef[2] == pytest.approx(5.0, rel=0.1)  # about the mean set-point
+
+
+def test_a_profile_that_would_pull_the_tool_off_is_refused():
+    with pytest.raises(ConfigError, match=r"force_control.*profile_amplitude"):
+        _push(**{"force_control.profile_amplitude": 6.0})  # the shipped set-point is 5 N

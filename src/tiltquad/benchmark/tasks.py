@@ -362,7 +362,12 @@ class _Contact:
             data["integrator"] = integrator
 
     @staticmethod
-    def _force(config, scenario, result, draws):
+    def _setpoint(scenario, result, draws):
+        """The normal force the run was asked for at each sample (N,) N: the drawn set-point (push, slide)."""
+        return np.full(len(result.t), draws["setpoint_n"])
+
+    @classmethod
+    def _force(cls, config, scenario, result, draws):
         """Force measures from the first contact on, along the wall's normal (the surfaces touched)."""
         from ..metrics import contact_samples
 
@@ -385,7 +390,7 @@ class _Contact:
         if not w.any():
             return m, None, w
         on = touching[w]
-        err = fn[w] - draws["setpoint_n"]
+        err = fn[w] - cls._setpoint(scenario, result, draws)[w]
         inside = inside[w][1:]  # lost and regained inside a sample interval
         m.update(window_start_s=float(start), force_rms_error_n=float(np.sqrt(np.mean(err ** 2))),
                  force_max_error_n=float(np.max(np.abs(err))), force_mean_n=float(np.mean(fn[w])),
@@ -486,6 +491,52 @@ class Slide(_Contact):
             return []
         return [(m["tangential_rms_m"] <= config.tangential_max_m,
                  f"tangential RMS error {m['tangential_rms_m']:.3g} m (> {config.tangential_max_m:g} m)")]
+
+
+@TASKS.add
+class Write(Slide):
+    """Write on the wall: the slide's path along it while the normal force follows a drawn profile, a swing of
+    ``amplitude_fraction`` of the set-point with period ``period`` from ``transient_s`` after the first contact
+    (the literature's hardest interaction figure: Guo et al., "Flying Calligrapher", 2024, flew 0.7 N force
+    RMSE and 2.9 cm tool RMSE while writing with a varying force).
+
+    Score: RMS of the normal force's error against the profile (N) from ``transient_s`` after the first
+    contact. Pass: as the slide (the RMS at most ``rms_max_fraction`` of the mean set-point, no loss, the
+    tool's RMS error along the wall at most ``tangential_max_m``), and that RMS at most ``rms_max_n``.
+    """
+
+    class Config(_ContactConfig):
+        kind: Literal["write"] = "write"
+        description: str = ""
+        tangential_max_m: PositiveReal = 0.02           # m
+        amplitude_fraction: Range = Range(low=0.2, high=0.5)   # of the drawn set-point
+        period: Range = Range(low=1.5, high=4.0)        # s
+        rms_max_n: PositiveReal = 0.7                   # N
+
+    @classmethod
+    def draw(cls, config, rng):
+        return {**_Contact.draw(config, rng), "amplitude_fraction": config.amplitude_fraction.draw(rng),
+                "period_s": config.period.draw(rng)}
+
+    @staticmethod
+    def apply(config, data, draws):
+        _Contact.apply(config, data, draws)
+        data["force_control"].update(profile_amplitude=draws["amplitude_fraction"] * draws["setpoint_n"],
+                                     profile_period=draws["period_s"], profile_start=config.transient_s)
+
+    @staticmethod
+    def _setpoint(scenario, result, draws):
+        from ..control.force import setpoint_series
+
+        return setpoint_series(scenario.force_control, result.t, result.f_contact_meas)
+
+    @staticmethod
+    def _more_checks(config, m):
+        if "force_rms_error_n" not in m:
+            return []
+        return Slide._more_checks(config, m) + [
+            (m["force_rms_error_n"] <= config.rms_max_n,
+             f"force RMS error {m['force_rms_error_n']:.3g} N against the profile (> {config.rms_max_n:g} N)")]
 
 
 #: A task section of a suite file: one of the registered task kinds.

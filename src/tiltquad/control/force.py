@@ -7,6 +7,11 @@ the reference) and after it (:func:`force_action_into`, which adds to its F_QM).
 the first contact: until the measured normal force first reaches ``contact_threshold`` the
 position controller flies the reference alone (the approach).
 
+The set-point ``f_d`` is ``setpoint``, or a profile (:func:`force_setpoint`): with ``profile_amplitude``
+A > 0 it swings as ``setpoint + A sin(2 pi (tau - profile_start) / profile_period)`` once ``tau``, the time
+since the first contact (the latch), passes ``profile_start`` (a tool that writes or polishes with a
+varying pressure; :func:`setpoint_series` gives the series a run's loop followed).
+
 - ``hybrid`` (explicit force control along ``n``, position along the surface; after Raibert and
   Craig's hybrid position/force control, as aerial manipulators use it, e.g. Ryll et al., IJRR
   2019). Along ``n`` the body's position and velocity references are what is measured and its
@@ -37,7 +42,7 @@ from enum import IntEnum
 from typing import Literal, NamedTuple
 
 import numpy as np
-from pydantic import field_validator
+from pydantic import field_validator, model_validator
 
 from ..kernel import contiguous, kernel
 from ..layout import layout
@@ -55,17 +60,19 @@ class ForceMode(IntEnum):
 
 #: The loop's parameters (:func:`pack_force`): its law (:class:`ForceMode`), the surface's unit normal n
 #: (3,), the set-point (N), the hybrid gains kp (1), ki (1/s), kv (N s/m), the contact threshold (N), the
-#: integral's limit (N), the admittance's mass (kg) and damping (N s/m).
+#: integral's limit (N), the admittance's mass (kg) and damping (N s/m), the set-point profile's amplitude
+#: (N), period (s) and start (s after the latch).
 PARAMS = layout("ForceParams", mode=1, normal=3, setpoint=1, kp=1, ki=1, kv=1, contact_threshold=1,
-                integral_limit=1, mass=1, damping=1)
+                integral_limit=1, mass=1, damping=1, amplitude=1, period=1, profile_start=1)
 #: The loop's state: in contact (latched), the force error's integral (N s), the admittance offset (m)
-#: and its rate (m/s).
-STATE = layout("ForceState", latched=1, integral=1, offset=1, rate=1)
+#: and its rate (m/s), and the time since the latch (s: 0 at the sample that latched).
+STATE = layout("ForceState", latched=1, integral=1, offset=1, rate=1, since=1)
 _HYBRID, _ADMITTANCE = int(ForceMode.HYBRID), int(ForceMode.ADMITTANCE)
 
 
 class ForcePack(NamedTuple):
-    """The force loop as the compiled loop holds it: ``params`` (12,) and ``state`` (4,) (updated in place)."""
+    """The force loop as the compiled loop holds it: ``params`` (:data:`PARAMS`) and ``state`` (:data:`STATE`,
+    updated in place)."""
 
     params: np.ndarray
     state: np.ndarray
@@ -77,6 +84,19 @@ def _normal_force(params, f_m):
 
 
 @kernel(inline=True)
+def force_setpoint(params, state):
+    """The set-point ``f_d`` (N) at this sample: ``setpoint``, plus the profile's swing once the time since the
+    latch passes ``profile_start`` (see the module)."""
+    fd = params[PARAMS.setpoint]
+    amplitude = params[PARAMS.amplitude]
+    if amplitude != 0.0:
+        tau = state[STATE.since] - params[PARAMS.profile_start]
+        if tau > 0.0:
+            fd += amplitude * np.sin(2.0 * np.pi * tau / params[PARAMS.period])
+    return fd
+
+
+@kernel(inline=True)
 def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
     """Before the position law: update the loop's state from the measured force ``f_m`` (3,) N and shape
     the body's position reference ``x1d, dx1d, ddx1d`` (8,) in place (see the module)."""
@@ -85,13 +105,16 @@ def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
         return
     nx, ny, nz = params[PARAMS.normal], params[PARAMS.normal + 1], params[PARAMS.normal + 2]
     fn = _normal_force(params, f_m)
-    if state[STATE.latched] == 0.0 and fn >= params[PARAMS.contact_threshold]:
-        state[STATE.latched] = 1.0
     if state[STATE.latched] == 0.0:
-        return
+        if fn < params[PARAMS.contact_threshold]:
+            return
+        state[STATE.latched] = 1.0  # this sample latches: the time since is 0
+    else:
+        state[STATE.since] += Ts
+    fd = force_setpoint(params, state)
     if mode == _HYBRID:
         ki, limit = params[PARAMS.ki], params[PARAMS.integral_limit]
-        state[STATE.integral] += (params[PARAMS.setpoint] - fn) * Ts
+        state[STATE.integral] += (fd - fn) * Ts
         if ki > 0.0 and abs(ki * state[STATE.integral]) > limit:
             state[STATE.integral] = np.copysign(limit / ki, state[STATE.integral])
         dn = (x1d[0] - xm[0]) * nx + (x1d[1] - xm[1]) * ny + (x1d[2] - xm[2]) * nz
@@ -101,7 +124,7 @@ def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
         dx1d[0], dx1d[1], dx1d[2] = dx1d[0] - vn * nx, dx1d[1] - vn * ny, dx1d[2] - vn * nz
         ddx1d[0], ddx1d[1], ddx1d[2] = ddx1d[0] - an * nx, ddx1d[1] - an * ny, ddx1d[2] - an * nz
     elif mode == _ADMITTANCE:
-        acc = (params[PARAMS.setpoint] - fn - params[PARAMS.damping] * state[STATE.rate]) / params[PARAMS.mass]
+        acc = (fd - fn - params[PARAMS.damping] * state[STATE.rate]) / params[PARAMS.mass]
         state[STATE.rate] += Ts * acc
         state[STATE.offset] += Ts * state[STATE.rate]
         e, de = state[STATE.offset], state[STATE.rate]
@@ -121,7 +144,7 @@ def force_action_into(params, state, dxm, f_m, J, f_qm):
         f_qm[j] -= J[0, j] * f_m[0] + J[1, j] * f_m[1] + J[2, j] * f_m[2]
     if int(params[PARAMS.mode]) == _HYBRID:
         nx, ny, nz = params[PARAMS.normal], params[PARAMS.normal + 1], params[PARAMS.normal + 2]
-        fd = params[PARAMS.setpoint]
+        fd = force_setpoint(params, state)
         v_in = -(dxm[0] * nx + dxm[1] * ny + dxm[2] * nz)
         push = (fd + params[PARAMS.kp] * (fd - _normal_force(params, f_m)) + params[PARAMS.ki] * state[STATE.integral]
                 - params[PARAMS.kv] * v_in)
@@ -164,6 +187,18 @@ class ForceControlConfig(_Strict):
     damping: PositiveReal = 5.0
     #: Seconds after the first contact that the metrics leave out (the impact and its transient).
     transient: NonNegativeReal = 1.0
+    #: The set-point's profile: a swing of this amplitude (N; 0: a constant set-point), less than ``setpoint``
+    #: (the tool keeps pressing), with this period (s), from ``profile_start`` s after the first contact.
+    profile_amplitude: NonNegativeReal = 0.0
+    profile_period: PositiveReal = 2.0
+    profile_start: NonNegativeReal = 1.0
+
+    @model_validator(mode="after")
+    def _presses(self):
+        if self.profile_amplitude >= self.setpoint:
+            raise ValueError(f"profile_amplitude: must be below the setpoint ({self.setpoint:g} N: the tool keeps "
+                             f"pressing), got {self.profile_amplitude:g} N")
+        return self
 
     @field_validator("normal")
     @classmethod
@@ -181,7 +216,29 @@ def pack_force(config):
     """The parameter array (:data:`PARAMS`) of a :class:`ForceControlConfig`."""
     return PARAMS.pack(mode=int(ForceMode[config.kind.upper()]), normal=config.unit_normal, setpoint=config.setpoint,
                        kp=config.kp, ki=config.ki, kv=config.kv, contact_threshold=config.contact_threshold,
-                       integral_limit=config.integral_limit, mass=config.mass, damping=config.damping)
+                       integral_limit=config.integral_limit, mass=config.mass, damping=config.damping,
+                       amplitude=config.profile_amplitude, period=config.profile_period,
+                       profile_start=config.profile_start)
+
+
+def setpoint_series(config, t, f_meas):
+    """The set-point (N) the loop of ``config`` (:class:`ForceControlConfig`) followed at each sample ``t`` (N,) s,
+    from the measured force ``f_meas`` (N, 3) N it latched on (:func:`force_setpoint`'s profile, the latch at
+    the first sample whose measured normal force reaches ``contact_threshold``); ``setpoint`` before it. For
+    ``kind = "none"`` (no loop) it is the profile the task asks the position controller to press."""
+    t = np.asarray(t, dtype=float)
+    out = np.full(t.shape, float(config.setpoint))
+    if config.profile_amplitude == 0.0 or t.size == 0:
+        return out
+    fn = np.asarray(f_meas, dtype=float) @ config.unit_normal
+    hit = np.flatnonzero(fn >= config.contact_threshold)
+    if hit.size == 0:
+        return out
+    k0 = int(hit[0])
+    tau = (np.arange(t.size - k0) * (t[1] - t[0] if t.size > 1 else 0.0)) - config.profile_start
+    swing = np.where(tau > 0.0, config.profile_amplitude * np.sin(2.0 * np.pi * tau / config.profile_period), 0.0)
+    out[k0:] += swing
+    return out
 
 
 class ForceControl:
