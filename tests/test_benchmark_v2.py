@@ -27,7 +27,9 @@ V1_DIGEST = "1936145feb225d8e7d24bbbd8a6e40abee615a928a480dc676f44b9760795471"
 #: Scenario fields added since the digest was taken, at the value every v1 run has (their default): a v1 run
 #: that set one would change its numbers, and the digest.
 ADDED_SINCE = {("sensing", "bias_force"): 0.0, ("force_control", "profile_amplitude"): 0.0,
-               ("force_control", "profile_period"): 2.0, ("force_control", "profile_start"): 1.0}
+               ("force_control", "profile_period"): 2.0, ("force_control", "profile_start"): 1.0,
+               ("force_control", "latch_samples"): 1, ("force_control", "tare"): False,
+               ("force_control", "tare_time"): 0.5}
 
 
 def _digest(plan):
@@ -502,3 +504,36 @@ def test_the_docs_table_tool_writes_a_suites_ranking_between_its_own_markers(tmp
     assert "**Overall**" in text and "**Tier ideal" in text and "| bc |" in text and "Suite v2" in text
     doc = (ROOT / "docs" / "benchmark.md").read_text()
     assert all(m in doc for m in (*tool.markers("v1"), begin, end))
+
+
+def test_write_judges_the_force_against_its_profile_not_its_mean():
+    """A normal force that follows the drawn swing passes write; one that holds the mean set-point (a push's
+    perfect run) fails it by about the swing's RMS, A / sqrt(2)."""
+    from tiltquad.control.force import setpoint_series
+
+    plan = BenchmarkPlan(["bc"], suite="v2", tasks=["write"], tiers=["ideal"], seeds=1, seed_start=1000)
+    scenario = plan.scenario_of(0)
+    draws = plan.draws("write", 1000)
+    config = plan.suite.tasks["write"].config
+    fc = scenario.force_control
+    assert fc.profile_amplitude == pytest.approx(draws["amplitude_fraction"] * draws["setpoint_n"])
+    t = np.arange(0.0, 13.0, 0.001)
+    n = np.asarray(fc.unit_normal)
+    contact = t >= 3.0
+    e = np.zeros((t.size, 8))
+
+    def run(fn):
+        f = np.outer(np.where(contact, fn, 0.0), n)
+        r = _result(t, e, f_contact=f)
+        r.f_contact_meas = f
+        return r
+
+    flat = run(np.full(t.size, draws["setpoint_n"]))
+    target = setpoint_series(fc, t, flat.f_contact_meas)
+    follows = judge_run(config, scenario, run(target), draws)
+    assert follows.outcome is Outcome.PASS, follows.reasons
+    holds = judge_run(config, scenario, flat, draws)
+    assert holds.outcome is Outcome.FAIL and any("force RMS error" in r for r in holds.reasons)
+    assert holds.score == pytest.approx(fc.profile_amplitude / np.sqrt(2), rel=0.1)
+    push = judge_run(load_suite("v2").tasks["push"].config, scenario, flat, draws)
+    assert push.score < 1e-9  # the same force is a perfect push
