@@ -527,3 +527,50 @@ def test_the_force_follows_its_profile_on_both_paths():
 def test_a_profile_that_would_pull_the_tool_off_is_refused():
     with pytest.raises(ConfigError, match=r"force_control.*profile_amplitude"):
         _push(**{"force_control.profile_amplitude": 6.0})  # the shipped set-point is 5 N
+
+
+def test_the_tare_learns_the_sensors_zero_in_free_flight_and_holds_it_after_the_latch():
+    from tiltquad.control.force import STATE, ForceControl, ForceControlConfig
+
+    rng = np.random.default_rng(3)
+    bias = np.array([0.15, -0.1, 0.05])
+    config = ForceControlConfig(kind="hybrid", tare=True, latch_samples=10, contact_threshold=0.5)
+    fc = ForceControl(config)
+    ref = (np.zeros(8), np.zeros(8), np.zeros(8))
+    for _ in range(2000):  # 2 s free: the bias and 0.3 N of noise
+        fc.shape(0.001, np.zeros(8), np.zeros(8), bias + 0.3 * rng.standard_normal(3), ref)
+    assert not fc.active  # 2000 samples of noise at 0.6 times the threshold: no latch
+    learnt = fc.state[STATE.bias:STATE.bias + 3].copy()
+    assert np.allclose(learnt, bias, atol=0.05)  # 0.01 N of the average's noise, 0.03 N of the truncated tail (docs)
+    wall = config.unit_normal * 3.0  # then the wall: 3 N on the tool along its outward normal
+    for k in range(12):
+        fc.shape(0.001, np.zeros(8), np.zeros(8), bias + wall, ref)
+        assert fc.active == (k >= 9)  # the tenth sample in a row latches
+    fc.shape(0.001, np.zeros(8), np.zeros(8), bias + wall, ref)
+    assert np.allclose(fc.state[STATE.bias:STATE.bias + 3], learnt, atol=0.01)  # held: the wall is not the zero
+    J = np.zeros((3, 8))
+    J[:, :3] = np.eye(3)
+    assert np.allclose(fc.balanced(bias + wall, J)[:3], wall, atol=0.05)  # what a law is told: the tared force
+
+
+def test_a_biased_noisy_sensor_latches_the_plain_loop_in_free_flight_and_not_the_tared_one():
+    """Physics (v2's noisy tier): with the plain latch the loop closes before the wall and drives the tool into
+    it; tared, and latched on ten samples in a row, it latches at the wall, and the tool meets it slowly."""
+    from tiltquad.benchmark.tasks import _approach_speed
+    from tiltquad.control.force import latch_index, pack_force
+
+    noisy = {"duration": 4.0, "seed": 11, "wind": {"kind": "none"},
+             "sensing": {"noise_xi": 0.003, "noise_dxi": 0.03, "delay": 5, "noise_force": 0.3, "bias_force": 0.15}}
+    runs = {}
+    for name, extra in (("plain", {}), ("tared", {"force_control.tare": True, "force_control.latch_samples": 10})):
+        sc = _push(**noisy, **extra)
+        r = run_scenario(sc)
+        fn = _normal(sc, r)
+        touch = int(np.argmax(fn > 0.0)) if np.any(fn > 0.0) else None
+        latch = int(latch_index(pack_force(sc.force_control), sc.sample_time, np.ascontiguousarray(r.f_contact_meas)))
+        runs[name] = (touch, latch, _approach_speed(r, np.asarray(sc.force_control.unit_normal), touch or 0))
+    touch, latch, _ = runs["plain"]
+    assert latch >= 0 and (touch is None or latch < touch)  # closed on the sensor, before the wall
+    touch, latch, speed = runs["tared"]
+    assert touch is not None and touch <= latch <= touch + 60  # at the wall (10 samples, and the 5-sample delay)
+    assert speed < runs["plain"][2] or runs["plain"][0] is None

@@ -7,6 +7,16 @@ the reference) and after it (:func:`force_action_into`, which adds to its F_QM).
 the first contact: until the measured normal force first reaches ``contact_threshold`` the
 position controller flies the reference alone (the approach).
 
+A sensor's bias and noise must not close the loop before the wall: with ``tare`` the loop averages the
+measured force before it latches (the sensor's zero in free flight: a running mean over the first
+``tare_time`` s, in which it does not latch, then an exponential average of that time constant over the
+samples below the threshold) and subtracts that average from every force it reads; with ``latch_samples``
+N > 1 it latches only when the (tared) normal force has reached
+``contact_threshold`` on N samples in a row. White noise of standard deviation sigma then latches falsely
+with probability ``p^N`` per window, ``p = Q(contact_threshold / sigma)``: at the default 0.5 N threshold,
+N = 10 keeps the chance of a false latch over a 10 s approach at 1 kHz at about 1e-3 for a sigma of
+0.6 N (p = 0.20), and far below for less, at the price of 10 samples' delay at the real contact (docs/contact.md).
+
 The set-point ``f_d`` is ``setpoint``, or a profile (:func:`force_setpoint`): with ``profile_amplitude``
 A > 0 it swings as ``setpoint + A sin(2 pi (tau - profile_start) / profile_period)`` once ``tau``, the time
 since the first contact (the latch), passes ``profile_start`` (a tool that writes or polishes with a
@@ -39,14 +49,14 @@ body. The positions along the surface are tracked by the position controller.
 """
 
 from enum import IntEnum
-from typing import Literal, NamedTuple
+from typing import Annotated, Literal, NamedTuple
 
 import numpy as np
-from pydantic import field_validator, model_validator
+from pydantic import Field, StrictBool, field_validator, model_validator
 
 from ..kernel import contiguous, kernel
 from ..layout import layout
-from ..numbers import NonNegativeReal, PositiveReal, Vec3, unit_vector
+from ..numbers import NonNegativeReal, PositiveReal, Vec3, Whole, unit_vector
 from ..numbers import Strict as _Strict
 
 
@@ -61,12 +71,15 @@ class ForceMode(IntEnum):
 #: The loop's parameters (:func:`pack_force`): its law (:class:`ForceMode`), the surface's unit normal n
 #: (3,), the set-point (N), the hybrid gains kp (1), ki (1/s), kv (N s/m), the contact threshold (N), the
 #: integral's limit (N), the admittance's mass (kg) and damping (N s/m), the set-point profile's amplitude
-#: (N), period (s) and start (s after the latch).
+#: (N), period (s) and start (s after the latch), the samples in a row that latch, tare (0 or 1) and its time (s).
 PARAMS = layout("ForceParams", mode=1, normal=3, setpoint=1, kp=1, ki=1, kv=1, contact_threshold=1,
-                integral_limit=1, mass=1, damping=1, amplitude=1, period=1, profile_start=1)
+                integral_limit=1, mass=1, damping=1, amplitude=1, period=1, profile_start=1,
+                latch_samples=1, tare=1, tare_time=1)
 #: The loop's state: in contact (latched), the force error's integral (N s), the admittance offset (m)
-#: and its rate (m/s), and the time since the latch (s: 0 at the sample that latched).
-STATE = layout("ForceState", latched=1, integral=1, offset=1, rate=1, since=1)
+#: and its rate (m/s), the time since the latch (s: 0 at the sample that latched), the samples in a row
+#: at or above the threshold before it, the samples the tare has averaged and its average (3,) N.
+STATE = layout("ForceState", latched=1, integral=1, offset=1, rate=1, since=1, above=1, tared=1, bias=3)
+_STATE_SIZE = STATE.size  # (compiled code reads a module's plain numbers, not a layout's attributes)
 _HYBRID, _ADMITTANCE = int(ForceMode.HYBRID), int(ForceMode.ADMITTANCE)
 
 
@@ -79,8 +92,16 @@ class ForcePack(NamedTuple):
 
 
 @kernel(inline=True)
-def _normal_force(params, f_m):
-    return f_m[0] * params[PARAMS.normal] + f_m[1] * params[PARAMS.normal + 1] + f_m[2] * params[PARAMS.normal + 2]
+def _tared(state, f_m):
+    """The measured force less the tare's average (3 values, N; the average stays 0 without a tare)."""
+    b = STATE.bias
+    return f_m[0] - state[b], f_m[1] - state[b + 1], f_m[2] - state[b + 2]
+
+
+@kernel(inline=True)
+def _normal_force(params, state, f_m):
+    fx, fy, fz = _tared(state, f_m)
+    return fx * params[PARAMS.normal] + fy * params[PARAMS.normal + 1] + fz * params[PARAMS.normal + 2]
 
 
 @kernel(inline=True)
@@ -97,6 +118,47 @@ def force_setpoint(params, state):
 
 
 @kernel(inline=True)
+def _learn(state, f_m, weight):
+    """The tare's average moved toward the sample ``f_m`` by ``weight`` (and one more sample counted)."""
+    for i in range(3):
+        state[STATE.bias + i] += weight * (f_m[i] - state[STATE.bias + i])
+    state[STATE.tared] += 1.0
+
+
+@kernel(inline=True)
+def _approach(params, state, Ts, f_m):
+    """One sample before the latch: the tare's average (a running mean over the first ``tare_time`` s, which
+    do not latch: the tool starts free; then of the samples below the threshold only: a wall's first samples
+    are not the sensor's zero), the samples in a row at the threshold, and whether this sample latches (the
+    state's ``latched`` set; the time since is 0 at this sample)."""
+    tare = params[PARAMS.tare] != 0.0
+    if tare and state[STATE.tared] * Ts < params[PARAMS.tare_time]:
+        _learn(state, f_m, 1.0 / (state[STATE.tared] + 1.0))  # the first tare_time s: a running mean, no latch
+        return False
+    if _normal_force(params, state, f_m) < params[PARAMS.contact_threshold]:
+        state[STATE.above] = 0.0
+        if tare:  # a free sample: the sensor's zero, an exponential average from here on
+            _learn(state, f_m, Ts / params[PARAMS.tare_time])
+        return False
+    state[STATE.above] += 1.0
+    if state[STATE.above] < params[PARAMS.latch_samples]:
+        return False
+    state[STATE.latched] = 1.0
+    return True
+
+
+@kernel
+def latch_index(params, Ts, f_meas):
+    """The sample at which the loop of ``params`` latches on the measured forces ``f_meas`` (N, 3) N, sampled
+    every ``Ts`` s (:func:`_approach`, as the loop runs it), or -1 if it never does."""
+    state = np.zeros(_STATE_SIZE)
+    for k in range(f_meas.shape[0]):
+        if _approach(params, state, Ts, f_meas[k]):
+            return k
+    return -1
+
+
+@kernel(inline=True)
 def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
     """Before the position law: update the loop's state from the measured force ``f_m`` (3,) N and shape
     the body's position reference ``x1d, dx1d, ddx1d`` (8,) in place (see the module)."""
@@ -104,13 +166,12 @@ def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
     if mode == 0:
         return
     nx, ny, nz = params[PARAMS.normal], params[PARAMS.normal + 1], params[PARAMS.normal + 2]
-    fn = _normal_force(params, f_m)
     if state[STATE.latched] == 0.0:
-        if fn < params[PARAMS.contact_threshold]:
+        if not _approach(params, state, Ts, f_m):
             return
-        state[STATE.latched] = 1.0  # this sample latches: the time since is 0
     else:
         state[STATE.since] += Ts
+    fn = _normal_force(params, state, f_m)
     fd = force_setpoint(params, state)
     if mode == _HYBRID:
         ki, limit = params[PARAMS.ki], params[PARAMS.integral_limit]
@@ -140,13 +201,14 @@ def force_action_into(params, state, dxm, f_m, J, f_qm):
     rows 0-2 (see the module). ``J`` (3, 8): the tool tip's Jacobian at the measured state (paper order)."""
     if state[STATE.latched] == 0.0:
         return
+    fx, fy, fz = _tared(state, f_m)
     for j in range(3, 8):
-        f_qm[j] -= J[0, j] * f_m[0] + J[1, j] * f_m[1] + J[2, j] * f_m[2]
+        f_qm[j] -= J[0, j] * fx + J[1, j] * fy + J[2, j] * fz
     if int(params[PARAMS.mode]) == _HYBRID:
         nx, ny, nz = params[PARAMS.normal], params[PARAMS.normal + 1], params[PARAMS.normal + 2]
         fd = force_setpoint(params, state)
         v_in = -(dxm[0] * nx + dxm[1] * ny + dxm[2] * nz)
-        push = (fd + params[PARAMS.kp] * (fd - _normal_force(params, f_m)) + params[PARAMS.ki] * state[STATE.integral]
+        push = (fd + params[PARAMS.kp] * (fd - _normal_force(params, state, f_m)) + params[PARAMS.ki] * state[STATE.integral]
                 - params[PARAMS.kv] * v_in)
         push = max(push, 0.0)
         for j in range(3):  # (J's translational rows are the identity: the body presses)
@@ -154,16 +216,17 @@ def force_action_into(params, state, dxm, f_m, J, f_qm):
 
 
 @kernel(inline=True)
-def balanced_into(params, f_m, J, out):
-    """What :func:`force_action_into` answers of the measured force ``f_m`` (3,) N, as a generalized force
+def balanced_into(params, state, f_m, J, out):
+    """What :func:`force_action_into` answers of the measured force ``f_m`` (3,) N (tared as it is there), as a generalized force
     ``out`` (8,) N, N m: the normal force ``n (n . f_m)`` in rows 0-2 (the push balances it) and the
     moments ``(J^T f_m)[3:8]`` (the reaction cancels them). ``J`` (3, 8) paper order, as there. It is
     what a law with ``CompiledController.contact_at`` is told (docs/adrc.md)."""
-    f_n = _normal_force(params, f_m)
+    f_n = _normal_force(params, state, f_m)
+    fx, fy, fz = _tared(state, f_m)
     for j in range(3):
         out[j] = f_n * params[PARAMS.normal + j]
     for j in range(3, 8):
-        out[j] = J[0, j] * f_m[0] + J[1, j] * f_m[1] + J[2, j] * f_m[2]
+        out[j] = J[0, j] * fx + J[1, j] * fy + J[2, j] * fz
 
 
 class ForceControlConfig(_Strict):
@@ -192,6 +255,12 @@ class ForceControlConfig(_Strict):
     profile_amplitude: NonNegativeReal = 0.0
     profile_period: PositiveReal = 2.0
     profile_start: NonNegativeReal = 1.0
+    #: The samples in a row the (tared) normal force must reach ``contact_threshold`` on before the loop latches
+    #: (1: the first, as a noiseless sensor allows; see the module for the choice against a sensor's noise).
+    latch_samples: Annotated[Whole, Field(ge=1, le=10_000)] = 1
+    #: Average the measured force before the latch (the sensor's zero in free flight) and subtract it after.
+    tare: StrictBool = False
+    tare_time: PositiveReal = 0.5           # s: the tare's running mean, then its average's time constant
 
     @model_validator(mode="after")
     def _presses(self):
@@ -218,24 +287,25 @@ def pack_force(config):
                        kp=config.kp, ki=config.ki, kv=config.kv, contact_threshold=config.contact_threshold,
                        integral_limit=config.integral_limit, mass=config.mass, damping=config.damping,
                        amplitude=config.profile_amplitude, period=config.profile_period,
-                       profile_start=config.profile_start)
+                       profile_start=config.profile_start, latch_samples=config.latch_samples,
+                       tare=float(config.tare), tare_time=config.tare_time)
 
 
 def setpoint_series(config, t, f_meas):
     """The set-point (N) the loop of ``config`` (:class:`ForceControlConfig`) followed at each sample ``t`` (N,) s,
-    from the measured force ``f_meas`` (N, 3) N it latched on (:func:`force_setpoint`'s profile, the latch at
-    the first sample whose measured normal force reaches ``contact_threshold``); ``setpoint`` before it. For
+    from the measured force ``f_meas`` (N, 3) N it latched on (:func:`force_setpoint`'s profile, from the
+    sample :func:`latch_index` finds: the loop's own tare and latch); ``setpoint`` before it. For
     ``kind = "none"`` (no loop) it is the profile the task asks the position controller to press."""
     t = np.asarray(t, dtype=float)
     out = np.full(t.shape, float(config.setpoint))
-    if config.profile_amplitude == 0.0 or t.size == 0:
+    if config.profile_amplitude == 0.0 or t.size < 2:
         return out
-    fn = np.asarray(f_meas, dtype=float) @ config.unit_normal
-    hit = np.flatnonzero(fn >= config.contact_threshold)
-    if hit.size == 0:
+    Ts = float(t[1] - t[0])
+    f = contiguous(np.asarray(f_meas, dtype=float), (t.size, 3), "f_meas")
+    k0 = int(latch_index(pack_force(config), Ts, f))
+    if k0 < 0:
         return out
-    k0 = int(hit[0])
-    tau = (np.arange(t.size - k0) * (t[1] - t[0] if t.size > 1 else 0.0)) - config.profile_start
+    tau = np.arange(t.size - k0) * Ts - config.profile_start
     swing = np.where(tau > 0.0, config.profile_amplitude * np.sin(2.0 * np.pi * tau / config.profile_period), 0.0)
     out[k0:] += swing
     return out
@@ -278,7 +348,7 @@ class ForceControl:
     def balanced(self, f_m, J):
         """:func:`balanced_into` (8,) for the measured force ``f_m`` (3,) N and ``J`` (3, 8) (a new array)."""
         out = np.zeros(8)
-        balanced_into(self.params, contiguous(f_m, (3,), "f_m"), contiguous(J, (3, 8), "J"), out)
+        balanced_into(self.params, self.state, contiguous(f_m, (3,), "f_m"), contiguous(J, (3, 8), "J"), out)
         return out
 
     def act(self, dxi_m, f_m, J, f_qm):

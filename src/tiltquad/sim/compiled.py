@@ -217,7 +217,7 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
             if contact_at >= 0:  # the contact the force loop balances (CompiledController.contact_at)
                 contact_in = ctrl_state[contact_at:contact_at + 8]
                 if latched:
-                    balanced_into(force_params, f_m, JP, contact_in)
+                    balanced_into(force_params, force_state, f_m, JP, contact_in)
                 else:
                     contact_in[:] = 0.0
             failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_qm,
