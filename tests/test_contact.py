@@ -555,22 +555,43 @@ def test_the_tare_learns_the_sensors_zero_in_free_flight_and_holds_it_after_the_
 
 def test_a_biased_noisy_sensor_latches_the_plain_loop_in_free_flight_and_not_the_tared_one():
     """Physics (v2's noisy tier): with the plain latch the loop closes before the wall and drives the tool into
-    it; tared, and latched on ten samples in a row, it latches at the wall, and the tool meets it slowly."""
+    it; tared, and latched on as many samples in a row as the sensor's noise asks ("auto"), it latches at the
+    wall, and the tool meets it slowly."""
     from tiltquad.benchmark.tasks import _approach_speed
     from tiltquad.control.force import latch_index, pack_force
 
     noisy = {"duration": 4.0, "seed": 11, "wind": {"kind": "none"},
              "sensing": {"noise_xi": 0.003, "noise_dxi": 0.03, "delay": 5, "noise_force": 0.3, "bias_force": 0.15}}
     runs = {}
-    for name, extra in (("plain", {}), ("tared", {"force_control.tare": True, "force_control.latch_samples": 10})):
+    for name, extra in (("plain", {}), ("tared", {"force_control.tare": True, "force_control.latch_samples": "auto"})):
         sc = _push(**noisy, **extra)
         r = run_scenario(sc)
         fn = _normal(sc, r)
         touch = int(np.argmax(fn > 0.0)) if np.any(fn > 0.0) else None
-        latch = int(latch_index(pack_force(sc.force_control), sc.sample_time, np.ascontiguousarray(r.f_contact_meas)))
+        loop = sc.force_control.resolved(sc.sensing.noise_force)  # "auto": 6 samples for 0.3 N
+        assert loop.latch_samples == (1 if name == "plain" else 6)
+        latch = int(latch_index(pack_force(loop), sc.sample_time, np.ascontiguousarray(r.f_contact_meas)))
         runs[name] = (touch, latch, _approach_speed(r, np.asarray(sc.force_control.unit_normal), touch or 0))
     touch, latch, _ = runs["plain"]
     assert latch >= 0 and (touch is None or latch < touch)  # closed on the sensor, before the wall
     touch, latch, speed = runs["tared"]
     assert touch is not None and touch <= latch <= touch + 60  # at the wall (10 samples, and the 5-sample delay)
     assert speed < runs["plain"][2] or runs["plain"][0] is None
+
+
+def test_auto_latch_is_the_fewest_samples_that_keep_a_false_latch_that_unlikely():
+    from scipy.stats import norm
+
+    from tiltquad.control.force import ForceControlConfig, latch_samples_for, pack_force
+
+    assert latch_samples_for(0.5, 0.0) == 1  # an exact sensor waits for nothing
+    for sigma in (0.05, 0.1, 0.2, 0.3, 0.6, 1.0):
+        n = latch_samples_for(0.5, sigma)
+        p = norm.sf(0.5 / sigma)
+        assert 1e4 * p ** n <= 1e-3 and (n == 1 or 1e4 * p ** (n - 1) > 1e-3), sigma
+    assert [latch_samples_for(0.5, s) for s in (0.1, 0.3)] == [2, 6]
+    auto = ForceControlConfig(kind="hybrid", latch_samples="auto")
+    assert auto.resolved([0.1, 0.3, 0.2]).latch_samples == 6  # the noisiest axis counts
+    assert auto.resolved().latch_samples == 1
+    with pytest.raises(ValueError, match="auto"):
+        pack_force(auto)

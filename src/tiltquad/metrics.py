@@ -325,7 +325,7 @@ def contact_metrics(scenario, result):
         return out
     from .control.force import setpoint_series
 
-    err = fn[m] - setpoint_series(fc, t, getattr(result, "f_contact_meas", result.f_contact))[m]
+    err = fn[m] - setpoint_series(fc, t, getattr(result, "f_contact_meas", result.f_contact), scenario.sensing.noise_force)[m]
     pos = (result.xi_e - result.xi_ed)[m, :3]
     tangential = pos - np.outer(pos @ n, n)
     out.update(window_s=[float(start), float(t[-1])], force_rms_error_n=float(np.sqrt(np.mean(err ** 2))),

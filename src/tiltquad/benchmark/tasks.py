@@ -528,7 +528,7 @@ class Write(Slide):
     def _setpoint(scenario, result, draws):
         from ..control.force import setpoint_series
 
-        return setpoint_series(scenario.force_control, result.t, result.f_contact_meas)
+        return setpoint_series(scenario.force_control, result.t, result.f_contact_meas, scenario.sensing.noise_force)
 
     @staticmethod
     def _more_checks(config, m):

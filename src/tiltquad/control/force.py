@@ -15,7 +15,9 @@ N > 1 it latches only when the (tared) normal force has reached
 ``contact_threshold`` on N samples in a row. White noise of standard deviation sigma then latches falsely
 with probability ``p^N`` per window, ``p = Q(contact_threshold / sigma)``: at the default 0.5 N threshold,
 N = 10 keeps the chance of a false latch over a 10 s approach at 1 kHz at about 1e-3 for a sigma of
-0.6 N (p = 0.20), and far below for less, at the price of 10 samples' delay at the real contact (docs/contact.md).
+0.6 N (p = 0.20), and far below for less, at the price of 10 samples' delay at the real contact;
+``latch_samples = "auto"`` takes the fewest N for the scenario's sensor noise (:func:`latch_samples_for`;
+docs/contact.md).
 
 The set-point ``f_d`` is ``setpoint``, or a profile (:func:`force_setpoint`): with ``profile_amplitude``
 A > 0 it swings as ``setpoint + A sin(2 pi (tau - profile_start) / profile_period)`` once ``tau``, the time
@@ -49,7 +51,7 @@ body. The positions along the surface are tracked by the position controller.
 """
 
 from enum import IntEnum
-from typing import Annotated, Literal, NamedTuple
+from typing import Annotated, Literal, NamedTuple, Union
 
 import numpy as np
 from pydantic import Field, StrictBool, field_validator, model_validator
@@ -229,6 +231,13 @@ def balanced_into(params, state, f_m, J, out):
         out[j] = J[0, j] * fx + J[1, j] * fy + J[2, j] * fz
 
 
+#: The most samples a latch may wait for (10 s at 1 kHz).
+MAX_LATCH_SAMPLES = 10_000
+#: What ``latch_samples = "auto"`` holds a false latch to: the expected count over this many windows (a 10 s
+#: approach at 1 kHz) at most this.
+LATCH_WINDOWS, LATCH_CHANCE = 10_000, 1e-3
+
+
 class ForceControlConfig(_Strict):
     """The force task and its loop (``[force_control]``): ``kind`` 'none' (position control alone; the
     set-point and normal still define the task's metrics), 'hybrid' or 'admittance'.
@@ -256,8 +265,9 @@ class ForceControlConfig(_Strict):
     profile_period: PositiveReal = 2.0
     profile_start: NonNegativeReal = 1.0
     #: The samples in a row the (tared) normal force must reach ``contact_threshold`` on before the loop latches
-    #: (1: the first, as a noiseless sensor allows; see the module for the choice against a sensor's noise).
-    latch_samples: Annotated[Whole, Field(ge=1, le=10_000)] = 1
+    #: (1: the first, as a noiseless sensor allows), or "auto": the fewest that keep a false latch on the
+    #: scenario's sensor noise this unlikely (:func:`latch_samples_for`; see the module).
+    latch_samples: Union[Annotated[Whole, Field(ge=1, le=MAX_LATCH_SAMPLES)], Literal["auto"]] = 1
     #: Average the measured force before the latch (the sensor's zero in free flight) and subtract it after.
     tare: StrictBool = False
     tare_time: PositiveReal = 0.5           # s: the tare's running mean, then its average's time constant
@@ -281,8 +291,38 @@ class ForceControlConfig(_Strict):
         return unit_vector(self.normal)
 
 
+    def resolved(self, noise_force=0.0):
+        """This config with ``latch_samples = "auto"`` made a number for a force sensor whose noise has the
+        standard deviation ``noise_force`` (N, scalar or per F_W axis: its largest counts); itself otherwise."""
+        if self.latch_samples != "auto":
+            return self
+        sigma = float(np.max(np.broadcast_to(np.asarray(noise_force, dtype=float), (3,))))
+        return self.model_copy(update={"latch_samples": latch_samples_for(self.contact_threshold, sigma)})
+
+
+def latch_samples_for(threshold, sigma, windows=LATCH_WINDOWS, chance=LATCH_CHANCE):
+    """The fewest samples N in a row at ``threshold`` (N) that white noise of standard deviation ``sigma`` (N)
+    reaches falsely at most ``chance`` times over ``windows`` windows: ``windows * Q(threshold / sigma)^N <=
+    chance`` (1 for a noiseless sensor)."""
+    from scipy.stats import norm
+
+    if sigma <= 0.0:
+        return 1
+    p = float(norm.sf(threshold / sigma))
+    if p <= chance / windows:
+        return 1
+    if p >= 1.0:
+        return MAX_LATCH_SAMPLES
+    n = int(np.ceil(np.log(chance / windows) / np.log(p)))
+    return int(min(max(n, 1), MAX_LATCH_SAMPLES))
+
+
 def pack_force(config):
-    """The parameter array (:data:`PARAMS`) of a :class:`ForceControlConfig`."""
+    """The parameter array (:data:`PARAMS`) of a :class:`ForceControlConfig` (``latch_samples`` resolved:
+    :meth:`ForceControlConfig.resolved`)."""
+    if config.latch_samples == "auto":
+        raise ValueError("force_control.latch_samples: 'auto' must be resolved for the run's sensor first "
+                         "(ForceControlConfig.resolved)")
     return PARAMS.pack(mode=int(ForceMode[config.kind.upper()]), normal=config.unit_normal, setpoint=config.setpoint,
                        kp=config.kp, ki=config.ki, kv=config.kv, contact_threshold=config.contact_threshold,
                        integral_limit=config.integral_limit, mass=config.mass, damping=config.damping,
@@ -291,10 +331,11 @@ def pack_force(config):
                        tare=float(config.tare), tare_time=config.tare_time)
 
 
-def setpoint_series(config, t, f_meas):
+def setpoint_series(config, t, f_meas, noise_force=0.0):
     """The set-point (N) the loop of ``config`` (:class:`ForceControlConfig`) followed at each sample ``t`` (N,) s,
     from the measured force ``f_meas`` (N, 3) N it latched on (:func:`force_setpoint`'s profile, from the
-    sample :func:`latch_index` finds: the loop's own tare and latch); ``setpoint`` before it. For
+    sample :func:`latch_index` finds: the loop's own tare and latch, ``latch_samples = "auto"`` resolved for a
+    sensor noise of ``noise_force`` N, as the run's loop was); ``setpoint`` before it. For
     ``kind = "none"`` (no loop) it is the profile the task asks the position controller to press."""
     t = np.asarray(t, dtype=float)
     out = np.full(t.shape, float(config.setpoint))
@@ -302,7 +343,7 @@ def setpoint_series(config, t, f_meas):
         return out
     Ts = float(t[1] - t[0])
     f = contiguous(np.asarray(f_meas, dtype=float), (t.size, 3), "f_meas")
-    k0 = int(latch_index(pack_force(config), Ts, f))
+    k0 = int(latch_index(pack_force(config.resolved(noise_force)), Ts, f))
     if k0 < 0:
         return out
     tau = np.arange(t.size - k0) * Ts - config.profile_start
