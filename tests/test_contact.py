@@ -537,11 +537,17 @@ def test_the_tare_learns_the_sensors_zero_in_free_flight_and_holds_it_after_the_
     config = ForceControlConfig(kind="hybrid", tare=True, latch_samples=10, contact_threshold=0.5)
     fc = ForceControl(config)
     ref = (np.zeros(8), np.zeros(8), np.zeros(8))
+    fc.shape(0.001, np.zeros(8), np.zeros(8), bias + 5.0 * config.unit_normal, ref)
+    assert not fc.active  # the tare's 0.5 s do not latch (the tool starts free: this is the sensor's zero)
+    fc.reset()
     for _ in range(2000):  # 2 s free: the bias and 0.3 N of noise
         fc.shape(0.001, np.zeros(8), np.zeros(8), bias + 0.3 * rng.standard_normal(3), ref)
-    assert not fc.active  # 2000 samples of noise at 0.6 times the threshold: no latch
+    assert not fc.active  # 1500 samples of noise at 0.6 times the threshold after the tare: no latch
     learnt = fc.state[STATE.bias:STATE.bias + 3].copy()
-    assert np.allclose(learnt, bias, atol=0.05)  # 0.01 N of the average's noise, 0.03 N of the truncated tail (docs)
+    assert np.allclose(learnt, bias, atol=0.04)  # the mean of 500 samples: 0.3 N / sqrt(500) = 0.013 N, three of it
+    for _ in range(200):  # a light touch below the threshold: not the sensor's zero, the tare holds
+        fc.shape(0.001, np.zeros(8), np.zeros(8), bias + 0.3 * config.unit_normal, ref)
+    assert np.array_equal(fc.state[STATE.bias:STATE.bias + 3], learnt) and not fc.active
     wall = config.unit_normal * 3.0  # then the wall: 3 N on the tool along its outward normal
     for k in range(12):
         fc.shape(0.001, np.zeros(8), np.zeros(8), bias + wall, ref)

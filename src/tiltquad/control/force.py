@@ -7,10 +7,9 @@ the reference) and after it (:func:`force_action_into`, which adds to its F_QM).
 the first contact: until the measured normal force first reaches ``contact_threshold`` the
 position controller flies the reference alone (the approach).
 
-A sensor's bias and noise must not close the loop before the wall: with ``tare`` the loop averages the
-measured force before it latches (the sensor's zero in free flight: a running mean over the first
-``tare_time`` s, in which it does not latch, then an exponential average of that time constant over the
-samples below the threshold) and subtracts that average from every force it reads; with ``latch_samples``
+A sensor's bias and noise must not close the loop before the wall: with ``tare`` the loop takes the mean
+of the measured force over the run's first ``tare_time`` s, in which it does not latch (the sensor's zero,
+the tool free), and subtracts it from every force it reads after; with ``latch_samples``
 N > 1 it latches only when the (tared) normal force has reached
 ``contact_threshold`` on N samples in a row. White noise of standard deviation sigma then latches falsely
 with probability ``p^N`` per window, ``p = Q(contact_threshold / sigma)``: at the default 0.5 N threshold,
@@ -121,7 +120,7 @@ def force_setpoint(params, state):
 
 @kernel(inline=True)
 def _learn(state, f_m, weight):
-    """The tare's average moved toward the sample ``f_m`` by ``weight`` (and one more sample counted)."""
+    """The tare's mean moved toward the sample ``f_m`` by ``weight`` (and one more sample counted)."""
     for i in range(3):
         state[STATE.bias + i] += weight * (f_m[i] - state[STATE.bias + i])
     state[STATE.tared] += 1.0
@@ -129,18 +128,15 @@ def _learn(state, f_m, weight):
 
 @kernel(inline=True)
 def _approach(params, state, Ts, f_m):
-    """One sample before the latch: the tare's average (a running mean over the first ``tare_time`` s, which
-    do not latch: the tool starts free; then of the samples below the threshold only: a wall's first samples
-    are not the sensor's zero), the samples in a row at the threshold, and whether this sample latches (the
-    state's ``latched`` set; the time since is 0 at this sample)."""
-    tare = params[PARAMS.tare] != 0.0
-    if tare and state[STATE.tared] * Ts < params[PARAMS.tare_time]:
-        _learn(state, f_m, 1.0 / (state[STATE.tared] + 1.0))  # the first tare_time s: a running mean, no latch
+    """One sample before the latch: the tare (the mean of the first ``tare_time`` s, which do not latch: the
+    tool starts free; held after them, so that no light touch of a wall is taken for the sensor's zero), the
+    samples in a row at the threshold, and whether this sample latches (the state's ``latched`` set; the time
+    since is 0 at this sample)."""
+    if params[PARAMS.tare] != 0.0 and state[STATE.tared] * Ts < params[PARAMS.tare_time]:
+        _learn(state, f_m, 1.0 / (state[STATE.tared] + 1.0))  # the first tare_time s: the mean, no latch
         return False
     if _normal_force(params, state, f_m) < params[PARAMS.contact_threshold]:
         state[STATE.above] = 0.0
-        if tare:  # a free sample: the sensor's zero, an exponential average from here on
-            _learn(state, f_m, Ts / params[PARAMS.tare_time])
         return False
     state[STATE.above] += 1.0
     if state[STATE.above] < params[PARAMS.latch_samples]:
@@ -268,9 +264,10 @@ class ForceControlConfig(_Strict):
     #: (1: the first, as a noiseless sensor allows), or "auto": the fewest that keep a false latch on the
     #: scenario's sensor noise this unlikely (:func:`latch_samples_for`; see the module).
     latch_samples: Union[Annotated[Whole, Field(ge=1, le=MAX_LATCH_SAMPLES)], Literal["auto"]] = 1
-    #: Average the measured force before the latch (the sensor's zero in free flight) and subtract it after.
+    #: Take the measured force's mean over the first ``tare_time`` s (the sensor's zero, the tool free; no latch
+    #: then) and subtract it from every force the loop reads after.
     tare: StrictBool = False
-    tare_time: PositiveReal = 0.5           # s: the tare's running mean, then its average's time constant
+    tare_time: PositiveReal = 0.5           # s
 
     @model_validator(mode="after")
     def _presses(self):
