@@ -310,6 +310,27 @@ def test_promise_no_silent_mix_a_benchmark_resumed_after_its_law_s_helper_change
         _small_benchmark(out, [str(controller)], seeds=1, report=False)
 
 
+def test_promise_no_silent_mix_runs_that_other_tiltquad_code_made_are_not_resumed_as_this_codes(tmp_path, monkeypatch):
+    """Found at this stop: a benchmark folder resumed after an edit to tiltquad's own force loop kept every row
+    the old loop made (only a compiled law's files were hashed). Its code is part of the one hash now, for a
+    benchmark and a campaign alike; --force-new sets the old rows aside."""
+    from tiltquad.campaign import load_campaign, run_campaign
+    from tiltquad.config import files as config_files
+    from tiltquad.errors import ConfigError
+
+    bench, camp = tmp_path / "bench", tmp_path / "camp"
+    _small_benchmark(bench, seeds=1, report=False)
+    spec = load_campaign(_campaign(tmp_path, runs=1)[0])
+    run_campaign(spec, camp, jobs=1, progress=False)
+    monkeypatch.setattr(config_files, "_CODE_DIGEST", ["another tiltquad"])
+    with pytest.raises(ConfigError, match="tiltquad's own code\\) changed since"):
+        _small_benchmark(bench, seeds=1, report=False)
+    with pytest.raises(ConfigError, match="tiltquad's own code\\) changed since"):
+        run_campaign(spec, camp, jobs=1, progress=False)
+    _small_benchmark(bench, seeds=1, report=False, force_new=True)
+    assert list(bench.glob("rows.jsonl.old-*"))
+
+
 @pytest.fixture(scope="module")
 def hover_rows(tmp_path_factory):
     """A small benchmark's folder and its rows (two controllers, two seeds of the hover task)."""

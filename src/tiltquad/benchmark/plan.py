@@ -355,11 +355,14 @@ class BenchmarkPlan:
     def identity(self):
         """What a results folder records (it refuses to mix two benchmarks): the suite's text, the runs
         chosen and each controller's resolved sections; ``base_hash`` (the campaign's key for it) a hash of
-        the files the controllers read (:func:`_file_digest`), so that a resume after an edit to one is
-        refused as "changed since", as a campaign's is."""
+        the files the controllers read (:func:`_file_digest`) and of tiltquad's own code, so that a resume after
+        an edit to either is refused as "changed since", as a campaign's is."""
+        from ..config import files as config_files
+
         files = hashlib.sha256()
         for e in self.controllers:
             files.update(_file_digest(e).encode())
+        files.update(config_files.code_digest().encode())  # and the code that runs them
         return {"benchmark": self.suite.version,
                 "suite_sha256": hashlib.sha256(self.suite.text.encode()).hexdigest(),
                 "tasks": self.tasks, "tiers": self.tiers, "seeds": self.seeds, "seed_start": self.seed_start,

@@ -148,8 +148,9 @@ class CampaignPlan:
                     raise ConfigError(f"{where}: {exc}") from None
 
     def content_hash(self):
-        """A hash of everything the runs read: the resolved base scenario and any file it names (a CSV wind,
-        a compiled law's module). A campaign folder keeps it, so that resuming after an edit is refused."""
+        """A hash of everything the runs read: the resolved base scenario, any file it names (a CSV wind, a
+        compiled law's module) and tiltquad's own code (:func:`tiltquad.config.code_digest`). A campaign folder
+        keeps it, so that resuming after an edit is refused."""
         import hashlib
 
         digest = hashlib.sha256(json.dumps(self._base_dict, sort_keys=True).encode())
@@ -158,9 +159,10 @@ class CampaignPlan:
             for path in _files_named(thaw(self.scenario_of(i).model_dump(mode="json"))):
                 if path not in files:
                     files.append(path)
-        from ..config import files_digest
+        from ..config import files as config_files
 
-        files_digest(files, digest, "base")
+        config_files.files_digest(files, digest, "base")
+        digest.update(config_files.code_digest().encode())  # and the code that runs them
         return digest.hexdigest()
 
     @property

@@ -319,7 +319,7 @@ def _check_identity(out, ident, force_new):
             raise ConfigError(f"{ident_path}: not a campaign record ({exc}); use another folder") from None
         if held != ident:
             if not force_new:
-                what = ("its base scenario (or a file it reads) changed since"
+                what = ("its base scenario (or a file it reads, or tiltquad's own code) changed since"
                         if {k: v for k, v in held.items() if k != "base_hash"} == {k: v for k, v in ident.items() if k != "base_hash"}
                         else "it holds another campaign (different base, seed or vary)")
                 raise ConfigError(f"--out: {out}: {what}; resuming would mix two campaigns: give a new folder, "
