@@ -18,7 +18,7 @@ def test_promise_no_silent_mix_resuming_after_the_base_changed(tmp_path, capsys)
     data["reference"]["xi"][0] += 0.1  # the base edited between two sessions of the campaign
     base.write_text(tomli_w.dumps(data))
     line = refused(capsys, "campaign", camp, "--out", out, "--jobs", "1", "--runs", "6")
-    assert "base scenario (or a file it reads) changed" in line and "--force-new" in line
+    assert "base scenario (or a file it reads, or tiltquad's own code) changed" in line and "--force-new" in line
     assert len((out / "rows.jsonl").read_text().splitlines()) == 3  # nothing added to the old rows
     assert main(["campaign", str(camp), "--out", str(out), "--jobs", "1", "--force-new"]) == 0
     assert len((out / "rows.jsonl").read_text().splitlines()) == 3
