@@ -537,3 +537,57 @@ def test_write_judges_the_force_against_its_profile_not_its_mean():
     assert holds.score == pytest.approx(fc.profile_amplitude / np.sqrt(2), rel=0.1)
     push = judge_run(load_suite("v2").tasks["push"].config, scenario, flat, draws)
     assert push.score < 1e-9  # the same force is a perfect push
+
+
+def _v2_edited(tmp_path, old, new):
+    text = (ROOT / "src" / "tiltquad" / "benchmark" / "v2.toml").read_text()
+    assert old in text
+    path = tmp_path / "edited.toml"
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+@pytest.mark.parametrize("old, new, named", [
+    # found by a hostile reading: each loaded, then stopped the benchmark at the first seed whose draw broke a run
+    ("amplitude_fraction = { low = 0.2, high = 0.5 }", "amplitude_fraction = { low = 0.2, high = 1.5 }",
+     "write.amplitude_fraction"),
+    ("period = { low = 1.5, high = 4.0 }", "period = { low = 0.0, high = 4.0 }", "write.period"),
+    ("transient_s = 1.0\nrms_max_fraction = 0.10\nlosses_max = 0\ntangential_max_m = 0.02\namplitude_fraction",
+     "transient_s = 100.0\nrms_max_fraction = 0.10\nlosses_max = 0\ntangential_max_m = 0.02\namplitude_fraction",
+     "tasks.write.transient_s"),
+    ("setpoint = { low = 2.0, high = 8.0 }", "setpoint = { low = -0.1, high = 8.0 }",  # the first: push's
+     "tasks.push with every range at its low end"),
+])
+def test_a_suite_whose_draws_break_a_run_at_a_ranges_end_is_refused_when_read(tmp_path, capsys, old, new, named):
+    path = _v2_edited(tmp_path, old, new)
+    line = refused(capsys, "benchmark", "--suite", path, "--controller", "bc", "--out", tmp_path / "o")
+    assert "edited.toml" in line and named in line, line
+    assert not (tmp_path / "o").exists()
+
+
+def test_no_completed_run_scores_worse_than_a_flyaway():
+    """Found by a hostile reading: a push that pressed far too hard scored 129 N against the 10 N a run that flew
+    away gets; a completed run's score is held to the task's worst."""
+    config = load_suite("v2").tasks["hover"].config
+    t = np.arange(0.0, 8.0, 0.001)
+    e = np.zeros((t.size, 8))
+    e[:, 0] = 0.9  # 0.9 m off throughout: inside the 1 m bound, an RMS of 0.9 m
+    judged = judge_run(config.model_copy(update={"worst_score": 0.5}), None, _result(t, e), {})
+    assert judged.outcome is Outcome.FAIL and judged.score == 0.5
+
+
+def test_the_contact_tasks_hold_their_own_set_point_whatever_a_controller_files_loop_says(tmp_path):
+    """A controller file's force loop with a profile of its own: push and slide hold the task's constant set-point,
+    write its drawn profile; the summary's force loop shows the controller's settings, not a task's draws."""
+    ctrl = tmp_path / "swing.toml"
+    ctrl.write_text('name = "swing"\n[controller]\nkind = "bc"\n[force_control]\nkind = "hybrid"\n'
+                    'profile_amplitude = 1.5\nprofile_period = 2.0\n')
+    plan = BenchmarkPlan([str(ctrl)], suite="v2", tasks=["push", "write"], tiers=["ideal"], seeds=1)
+    push, write = plan.scenario_of(0), plan.scenario_of(1)
+    assert push.force_control.profile_amplitude == 0.0
+    draws = plan.draws("write", 0)
+    assert write.force_control.profile_amplitude == pytest.approx(draws["amplitude_fraction"] * draws["setpoint_n"])
+    from tiltquad.benchmark.runner import _resolved
+
+    loop = _resolved(plan, plan.controllers[0])["force_control"]
+    assert not {"setpoint", "profile_amplitude", "profile_period", "profile_start", "transient"} & set(loop)

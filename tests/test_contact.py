@@ -601,3 +601,13 @@ def test_auto_latch_is_the_fewest_samples_that_keep_a_false_latch_that_unlikely(
     assert auto.resolved().latch_samples == 1
     with pytest.raises(ValueError, match="auto"):
         pack_force(auto)
+
+
+def test_a_tare_that_covers_the_whole_run_is_refused():
+    from tiltquad.config import preflight
+
+    long_tare = _push(**{"duration": 4.0, "force_control.tare": True, "force_control.tare_time": 100.0})
+    with pytest.raises(ConfigError, match="force_control.tare_time: 100 s covers the whole"):
+        preflight(long_tare)
+    with pytest.raises(ConfigError, match="force_control.tare_time: 100 s covers the whole"):
+        run_scenario(long_tare)  # every run is checked before it starts

@@ -135,7 +135,9 @@ def divergence(config, result):
 
 def censored(config, judged):
     """``judged`` with the task's worst score where it has none of its own (a stopped, diverged or
-    unscored run; nothing changes where the task states no ``worst_score``)."""
-    if config.worst_score is not None and (judged.score is None or judged.outcome is Outcome.DIVERGED):
+    unscored run) and where its own is worse (a completed run never ranks below one that flew away);
+    nothing changes where the task states no ``worst_score``."""
+    if config.worst_score is not None and (judged.score is None or judged.outcome is Outcome.DIVERGED
+                                           or judged.score > config.worst_score):
         judged.score = float(config.worst_score)
     return judged

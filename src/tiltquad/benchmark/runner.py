@@ -149,7 +149,8 @@ def _resolved(plan, entry):
         sc = plan.scenario_of(plan.run_id(c, k, 0, 0))
         if sc.contact.surfaces:
             fc = sc.force_control.model_dump(mode="json")
-            for key in ("setpoint", "normal"):  # the task's, drawn per run
+            for key in ("setpoint", "normal", "transient", "profile_amplitude", "profile_period",
+                        "profile_start"):  # the task's, drawn per run
                 fc.pop(key, None)
             out["force_control"] = fc
             break

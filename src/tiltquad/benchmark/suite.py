@@ -237,15 +237,37 @@ def load_suite(name_or_path="v1"):
         except ValidationError as exc:
             raise ConfigError(format_validation_error(exc, f"{source}: tasks.{name}")) from None
         base = scenario_from_dict(scenario, f"{source}: tasks.{name}.scenario")
+        transient = getattr(config, "transient_s", None)
+        if transient is not None and transient >= base.duration:
+            raise ConfigError(f"{source}: tasks.{name}.transient_s: {transient:g} s after the first contact leaves none "
+                              f"of the task's {base.duration:g} s run to judge")
         tasks[name] = Task(name, config, base)
     suite = Suite(head.suite, head.description, head.seed, head.seeds, dict(head.tiers), tasks, text, source)
     rng = np.random.default_rng(0)
+    first = next(iter(suite.tiers))
     for tname, task in tasks.items():  # every tier applies to every task (draws of one seed)
         draws = task.kind.draw(task.config, rng)
         for tier_name, tier in suite.tiers.items():
             for factors in _extreme_factors(tier):  # the ranges' ends: a factor that breaks the robot is found now
                 scenario_from_dict(task.scenario_data(tier, draws, factors), f"{source}: tiers.{tier_name} on tasks.{tname}")
+        for end in ("low", "high"):  # and the task's own ranges at their ends: a draw no scenario takes, found now
+            scenario_from_dict(task.scenario_data(suite.tiers[first], task.kind.draw(task.config, _Ends(end))),
+                               f"{source}: tasks.{tname} with every range at its {end} end")
     return suite
+
+
+class _Ends:
+    """A generator for a task's ``draw`` that gives every range its low (or high) end, and the first (or last)
+    of every choice: the extreme draws a suite's ranges allow, validated when the suite is read."""
+
+    def __init__(self, end):
+        self.high = end == "high"
+
+    def uniform(self, low=0.0, high=1.0):
+        return float(high if self.high else low)
+
+    def choice(self, values):
+        return values[-1] if self.high else values[0]
 
 
 def _extreme_factors(tier):

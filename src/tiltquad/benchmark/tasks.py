@@ -16,7 +16,7 @@ import math
 from typing import Annotated, Literal, Optional
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from ..campaign.spec import Bounds
 from ..numbers import NonNegativeReal, PositiveReal
@@ -351,7 +351,9 @@ class _Contact:
         for s in surfaces:
             s.update(stiffness=draws["stiffness_n_m"], friction=draws["friction"])
         fc = dict(data.get("force_control") or {})
-        fc.update(setpoint=draws["setpoint_n"], normal=list(surfaces[0]["normal"]), transient=config.transient_s)
+        # the task's set-point is constant (a controller file's own profile is not the task's; write sets one)
+        fc.update(setpoint=draws["setpoint_n"], normal=list(surfaces[0]["normal"]), transient=config.transient_s,
+                  profile_amplitude=0.0)
         data["force_control"] = fc
         # the plant step the drawn wall needs (the scenario's own check, docs/contact.md); where no
         # count does, the scenario's check refuses the run naming the wall
@@ -512,6 +514,21 @@ class Write(Slide):
         amplitude_fraction: Range = Range(low=0.2, high=0.5)   # of the drawn set-point
         period: Range = Range(low=1.5, high=4.0)        # s
         rms_max_n: PositiveReal = 0.7                   # N
+
+        @field_validator("amplitude_fraction")
+        @classmethod
+        def _presses(cls, v):
+            if not (0.0 <= v.low and v.high < 1.0):
+                raise ValueError(f"the swing is a fraction of the set-point in [0, 1) (the tool keeps pressing), "
+                                 f"got {v.low:g}-{v.high:g}")
+            return v
+
+        @field_validator("period")
+        @classmethod
+        def _period(cls, v):
+            if not v.low > 0.0:
+                raise ValueError(f"a period is positive, got {v.low:g} s at the low end")
+            return v
 
     @classmethod
     def draw(cls, config, rng):

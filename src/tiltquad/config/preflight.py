@@ -24,11 +24,20 @@ from ..errors import ConfigError
 def preflight(scenario, source=""):
     """Check ``scenario`` (a :class:`~tiltquad.config.Scenario`) against physics and this machine;
     returns it, or raises :class:`~tiltquad.errors.ConfigError` (``source: field: reason``)."""
-    for check in (_contact_step, _lag_step, _fits_in_memory):
+    for check in (_force_windows, _contact_step, _lag_step, _fits_in_memory):
         problem = check(scenario)
         if problem:
             raise ConfigError(f"{source}: {problem}" if source else problem)
     return scenario
+
+
+def _force_windows(sc):
+    """A force loop's tare that covers the whole run would leave the loop nothing to do."""
+    fc = sc.force_control
+    if fc.kind != "none" and fc.tare and fc.tare_time >= sc.duration:
+        return (f"force_control.tare_time: {fc.tare_time:g} s covers the whole {sc.duration:g} s run (the loop does not "
+                "latch while it tares): shorten it")
+    return None
 
 
 def _contact_step(sc):
