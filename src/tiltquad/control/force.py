@@ -156,6 +156,20 @@ def latch_index(params, Ts, f_meas):
     return -1
 
 
+@kernel
+def setpoint_series_into(params, Ts, f_meas, out):
+    """The set-point (N) the loop of ``params`` follows at each sample of the measured forces ``f_meas`` (N, 3) N,
+    into ``out`` (N,): :func:`force_setpoint` at the time since the latch (:func:`latch_index`), ``(k - k0) Ts``
+    (the loop sums its steps: the two agree to rounding); returns the latch's sample (-1: never, ``setpoint``
+    throughout)."""
+    k0 = latch_index(params, Ts, f_meas)
+    state = np.zeros(_STATE_SIZE)
+    for k in range(f_meas.shape[0]):
+        state[STATE.since] = (k - k0) * Ts if 0 <= k0 <= k else 0.0
+        out[k] = force_setpoint(params, state)
+    return k0
+
+
 @kernel(inline=True)
 def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
     """Before the position law: update the loop's state from the measured force ``f_m`` (3,) N and shape
@@ -287,7 +301,6 @@ class ForceControlConfig(_Strict):
         """``normal`` normalised (3,) (:func:`tiltquad.numbers.unit_vector`: a huge one does not vanish)."""
         return unit_vector(self.normal)
 
-
     def resolved(self, noise_force=0.0):
         """This config with ``latch_samples = "auto"`` made a number for a force sensor whose noise has the
         standard deviation ``noise_force`` (N, scalar or per F_W axis: its largest counts); itself otherwise."""
@@ -332,20 +345,15 @@ def setpoint_series(config, t, f_meas, noise_force=0.0):
     """The set-point (N) the loop of ``config`` (:class:`ForceControlConfig`) followed at each sample ``t`` (N,) s,
     from the measured force ``f_meas`` (N, 3) N it latched on (:func:`force_setpoint`'s profile, from the
     sample :func:`latch_index` finds: the loop's own tare and latch, ``latch_samples = "auto"`` resolved for a
-    sensor noise of ``noise_force`` N, as the run's loop was); ``setpoint`` before it. For
+    sensor noise of ``noise_force`` N, as the run's loop was; :func:`setpoint_series_into`, the loop's own
+    kernels); ``setpoint`` before it. For
     ``kind = "none"`` (no loop) it is the profile the task asks the position controller to press."""
     t = np.asarray(t, dtype=float)
     out = np.full(t.shape, float(config.setpoint))
     if config.profile_amplitude == 0.0 or t.size < 2:
         return out
-    Ts = float(t[1] - t[0])
     f = contiguous(np.asarray(f_meas, dtype=float), (t.size, 3), "f_meas")
-    k0 = int(latch_index(pack_force(config.resolved(noise_force)), Ts, f))
-    if k0 < 0:
-        return out
-    tau = np.arange(t.size - k0) * Ts - config.profile_start
-    swing = np.where(tau > 0.0, config.profile_amplitude * np.sin(2.0 * np.pi * tau / config.profile_period), 0.0)
-    out[k0:] += swing
+    setpoint_series_into(pack_force(config.resolved(noise_force)), float(t[1] - t[0]), f, out)
     return out
 
 
