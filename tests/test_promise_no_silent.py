@@ -322,7 +322,7 @@ def test_promise_no_silent_mix_runs_that_other_tiltquad_code_made_are_not_resume
     _small_benchmark(bench, seeds=1, report=False)
     spec = load_campaign(_campaign(tmp_path, runs=1)[0])
     run_campaign(spec, camp, jobs=1, progress=False)
-    monkeypatch.setattr(config_files, "_CODE_DIGEST", ["another tiltquad"])
+    monkeypatch.setattr(config_files, "code_digest", lambda: "another tiltquad")
     with pytest.raises(ConfigError, match="tiltquad's own code\\) changed since"):
         _small_benchmark(bench, seeds=1, report=False)
     with pytest.raises(ConfigError, match="tiltquad's own code\\) changed since"):

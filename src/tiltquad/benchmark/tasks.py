@@ -507,10 +507,8 @@ class Write(Slide):
     tool's RMS error along the wall at most ``tangential_max_m``), and that RMS at most ``rms_max_n``.
     """
 
-    class Config(_ContactConfig):
+    class Config(Slide.Config):
         kind: Literal["write"] = "write"
-        description: str = ""
-        tangential_max_m: PositiveReal = 0.02           # m
         amplitude_fraction: Range = Range(low=0.2, high=0.5)   # of the drawn set-point
         period: Range = Range(low=1.5, high=4.0)        # s
         rms_max_n: PositiveReal = 0.7                   # N

@@ -1,6 +1,7 @@
 """Scenario files: read (a TOML file, checked before it is read), the fields that name other files
 (resolved beside the scenario file, checked by kind), load and save."""
 
+import functools
 from pathlib import Path
 
 from ..errors import ConfigError
@@ -116,22 +117,18 @@ def files_digest(paths, digest, where="base"):
     return digest
 
 
-_CODE_DIGEST = []
-
-
+@functools.cache
 def code_digest():
     """SHA-256 (hex) of tiltquad's own sources, every ``.py`` and ``.toml`` of the installed package (computed
     once a process): part of every campaign's and benchmark's hash, so that a folder of runs that other code
     made is not resumed as this code's (its rows would mix two simulators, as two laws)."""
-    if not _CODE_DIGEST:
-        import hashlib
+    import hashlib
 
-        root = Path(__file__).resolve().parents[1]
-        digest = hashlib.sha256()
-        for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".toml") and "__pycache__" not in p.parts):
-            digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
-        _CODE_DIGEST.append(digest.hexdigest())
-    return _CODE_DIGEST[0]
+    root = Path(__file__).resolve().parents[1]
+    digest = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.suffix in (".py", ".toml") and "__pycache__" not in p.parts):
+        digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
 
 
 def resolve_paths(data, base_dir):
