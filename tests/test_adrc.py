@@ -408,3 +408,81 @@ def test_the_default_joint_gains_fly_fast_rotors_with_slow_joint_servos():
     assert run_scenario(sc).ok
     overdamped = sc.with_changes(controller={"kind": "adrc", "kd": [16, 16, 16, 12, 12, 12, 50, 50]})
     assert not run_scenario(overdamped).ok
+
+
+def test_the_tilts_sideways_capacity_is_the_analytic_one_of_the_x_configuration():
+    # four rotors at 45 deg + k 90 deg, no torque from the tilted thrusts: along x_B all four lean equally
+    # (|t_i . x| = 1/sqrt 2), tan(0.7) / sqrt(2); along a diagonal the two rotors whose tangent it is carry
+    # the whole thrust, tan(0.7); a tilt range of [-0.3, 0.7] gives what its smaller side can balance
+    # (the yaw torque of the sideways forces is zero only with as much on each side)
+    from tiltquad.control.adrc import CAPACITY_DIRECTIONS, lateral_capacity
+    from tiltquad.robot import Rotors
+
+    n = CAPACITY_DIRECTIONS
+    cap = lateral_capacity(Rotors(), Actuators(alpha_min=-0.7, alpha_max=0.7))
+    np.testing.assert_allclose(cap[0], np.tan(0.7) / np.sqrt(2.0), rtol=1e-9)
+    np.testing.assert_allclose(cap[n // 8], np.tan(0.7), rtol=1e-9)
+    np.testing.assert_allclose(cap, np.roll(cap, n // 4), rtol=1e-9)  # the square's symmetry
+    assert np.all(cap >= cap[0] - 1e-9) and np.all(cap <= cap[n // 8] + 1e-9)
+    lop = lateral_capacity(Rotors(), Actuators(alpha_min=-0.3, alpha_max=0.7))
+    np.testing.assert_allclose(lop[0], np.tan(0.3) / np.sqrt(2.0), rtol=1e-9)
+    assert np.all(np.isinf(lateral_capacity(Rotors(), Actuators())))
+
+
+def test_leaning_the_body_with_the_shoulder_turned_back_keeps_the_tool_in_place():
+    # the law's lean pitches the body by d and turns q1 by the same d: the arm (in the body's x-z plane,
+    # its joints about -y_B, its base at the body's centre) keeps its direction, the tool its place
+    from tiltquad.kinematics import Kinematics
+    from tiltquad.robot import Robot
+
+    kin = Kinematics(Robot())
+    xi = np.array([0.1, 0.0, -8.0, 0.0, 0.0, 0.3, np.pi / 2, 0.2])
+    for d in (0.05, 0.2, -0.3):
+        leaned = xi + d * np.eye(8)[4] + d * np.eye(8)[6]
+        np.testing.assert_allclose(kin.tool_pose(leaned)[0], kin.tool_pose(xi)[0], atol=1e-12)
+
+
+def test_a_push_beyond_the_tilts_sideways_force_is_made_by_leaning_the_body():
+    # 11 N on the wall asks sideways 0.66 of the 16.3 N weight; the tilts give at most tan(0.7)/sqrt(2) =
+    # 0.59 along x_B (lateral_capacity). The law leans the body by about atan(0.66) - atan(0.75 * 0.59) =
+    # 10 deg, the shoulder turned back; without the lean the run is lost within a second of the contact
+    from tiltquad.metrics import contact_metrics
+
+    data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-push.toml").read_text())
+    data.update(duration=6.0, wind={"kind": "none"}, allocation={"method": "constrained"})
+    data["robot"] = {"actuators": FAST}
+    data["force_control"] = {**data["force_control"], "kind": "hybrid", "setpoint": 11.0, "kp": 0.0, "ki": 5.0,
+                             "kv": 30.0}
+    runs = {}
+    for margin in (0.0, 0.75):
+        data["controller"] = {"kind": "adrc", "lateral_margin": margin}
+        sc = scenario_from_dict(data, "test")
+        runs[margin] = (sc, run_scenario(sc))
+    sc, lean = runs[0.75]
+    assert lean.ok, lean.message
+    m = contact_metrics(sc, lean)
+    assert m["contact_losses"] == 0 and m["force_rms_error_n"] < 0.05 * 11.0, m
+    late = lean.t >= 4.0
+    pitch = -np.degrees(lean.xi[late, 4]).mean()
+    assert 6.0 < pitch < 14.0, pitch  # nose down, towards the wall (+x), by about the predicted lean
+    np.testing.assert_allclose(lean.xi[late, 6] - lean.xi[late, 4], np.pi / 2, atol=0.05)  # shoulder turned back
+    # two of the four rotors still touch their stops now and then (13 % of the tilt samples here)
+    assert np.mean(np.abs(lean.alpha[late]) > 0.7 - 1e-6) < 0.25
+    sc, stiff = runs[0.0]
+    assert not stiff.ok, stiff.message  # upright, the push pitches the body to the Euler singularity
+
+
+def test_the_observers_estimate_noise_is_the_analytic_one_of_its_double_pole():
+    # white rate noise sigma_n at T through sigma_hat = omega_o^2 s / (s + omega_o)^2 of the measured rate:
+    # variance sigma_n^2 T omega_o^3 / 4 (docs/adrc.md, "The joints' observer"); the robot at rest, nothing
+    # commanded reaches it (achieved stays zero)
+    Ts, wo, sn = 1e-3, 50.0, 0.03
+    law = ADRCController(_Model(), observer_bandwidth=wo, time_constant=0.0)
+    law.reset(Ts)
+    rng = np.random.default_rng(7)
+    sig = []
+    for k in range(40000):
+        law.compute(k * Ts, np.zeros(8), sn * rng.standard_normal(8), _hold(), achieved=np.zeros(8))
+        sig.append(law.disturbance.copy())
+    std = np.array(sig)[2000:].std(axis=0)
+    np.testing.assert_allclose(std, sn * np.sqrt(Ts * wo ** 3 / 4.0), rtol=0.1)

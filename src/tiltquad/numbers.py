@@ -80,6 +80,7 @@ def whole_argument(value, name, low=None, high=None):
 Whole = Annotated[int, BeforeValidator(_whole)]
 PositiveReal = Annotated[float, BeforeValidator(parse_number), Field(gt=0.0)]
 NonNegativeReal = Annotated[float, BeforeValidator(parse_number), Field(ge=0.0)]
+UnitFraction = Annotated[float, BeforeValidator(parse_number), Field(ge=0.0, le=1.0)]
 Vec3 = tuple[Real, Real, Real]
 PositiveVec3 = tuple[PositiveReal, PositiveReal, PositiveReal]
 

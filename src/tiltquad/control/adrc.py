@@ -45,16 +45,24 @@ from ..dynamics import inverse_dynamics_into
 from ..kernel import controller_law
 from ..layout import layout
 from ..linalg import cholesky_solve_into
-from ..numbers import Gain, NonNegativeReal, PositiveReal
+from ..numbers import Gain, NonNegativeReal, PositiveReal, UnitFraction
+from ..rotations import body_rate_inverse
 from .base import CompiledController, _Strict, per_coordinate
 
+#: Directions (evenly spaced in the body's x-y plane, the first along x_B) at which the rotors' lateral
+#: capacity is tabulated for the law (:func:`lateral_capacity`)
+CAPACITY_DIRECTIONS = 72
 #: The law's parameters per coordinate: kp (1/s^2), kd (1/s), the observer's bandwidth omega_o (rad/s), the
-#: actuators' one-sample lag factor beta = 1 - exp(-T/tau); then a_max (m/s^2) and v_max (m/s).
-PARAMS = layout("ADRCParams", kp=8, kd=8, observer_bandwidth=8, beta=8, a_max=1, v_max=1)
+#: actuators' one-sample lag factor beta = 1 - exp(-T/tau); then a_max (m/s^2) and v_max (m/s); the body tilt's
+#: one-sample filter factor T / (T + tau_tilt) (0: the body never tilts for force), its largest angle (rad), and
+#: the lateral force the tilts may give per unit of thrust, times the margin, at CAPACITY_DIRECTIONS directions.
+PARAMS = layout("ADRCParams", kp=8, kd=8, observer_bandwidth=8, beta=8, a_max=1, v_max=1,
+                tilt_gain=1, tilt_max=1, capacity=CAPACITY_DIRECTIONS)
 #: The law's state: the observer's v_hat (8) and sigma_hat (8), the delivered force F_d (8), samples seen
 #: (0, 1, 2 or more), the generalized force of the force loop's measured contact now (8, written by the
-#: loop: CompiledController.contact_at) and at the last sample (8).
-STATE = layout("ADRCState", v_hat=8, sigma_hat=8, f_delivered=8, seen=1, contact=8, contact_last=8)
+#: loop: CompiledController.contact_at) and at the last sample (8),
+#: and the body's tilt for force (2: the rotation vector's x_B and y_B components, rad).
+STATE = layout("ADRCState", v_hat=8, sigma_hat=8, f_delivered=8, seen=1, contact=8, contact_last=8, tilt=2)
 
 #: Default gains (1/s^2 and 1/s per coordinate x, y, z, phi, theta, psi, q1, q2): critically damped
 #: with omega_c 8 rad/s for the translation and 6 rad/s for the attitude; the joints' damping above the
@@ -64,6 +72,9 @@ DEFAULT_KP = (64.0, 64.0, 64.0, 36.0, 36.0, 36.0, 100.0, 100.0)
 DEFAULT_KD = (16.0, 16.0, 16.0, 12.0, 12.0, 12.0, 35.0, 35.0)
 DEFAULT_OBSERVER_BANDWIDTH = 10.0  # rad/s
 DEFAULT_A_MAX, DEFAULT_V_MAX = 5.5, 1.0  # m/s^2, m/s
+#: The share of the tilts' sideways force (lateral_capacity) the translation may ask for before the body
+#: tilts: the rest is left to the attitude's own torques and to what the force loop adds
+DEFAULT_LATERAL_MARGIN = 0.75
 #: omega_o T of the ideal actuators' observer: its discrete error map (predictor-corrector Euler) has the
 #: eigenvalues 0.75 and 0 there; past it one turns negative, and at omega_o T = 1 it leaves the unit circle
 OBSERVER_STEP = 0.5
@@ -123,6 +134,41 @@ def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_
         work[i] = (ddx1d[i] + params[PARAMS.kp + i] * (x1d[i] - xi[i]) + params[PARAMS.kd + i] * (dx1d[i] - dxi[i])
                    - state[STATE.sigma_hat + i])
     inverse_dynamics_into(M, h, work, f_qm)  # F_QM = M nu' + h, summed as every law sums it
+    gain = params[PARAMS.tilt_gain]
+    if gain > 0.0:
+        # the body tilts where the tilts cannot give the sideways force (docs/adrc.md, "Force the tilts cannot
+        # give"): the world force the rotors must make is the law's, plus the push against the contact the
+        # force loop balances (the loop replaces the law's own along the normal)
+        # measured from the world's vertical in the heading's axes: a turned attitude reference is the user's
+        # own demand, kept as given (the allocation arbitrates it, as without the lean)
+        cy, sy = np.cos(x1d[5]), np.sin(x1d[5])
+        fx, fy = f_qm[0] - state[STATE.contact], f_qm[1] - state[STATE.contact + 1]
+        fb = (cy * fx + sy * fy, -sy * fx + cy * fy, f_qm[2] - state[STATE.contact + 2])
+        up, lat = -fb[2], np.sqrt(fb[0] * fb[0] + fb[1] * fb[1])
+        tx, ty = 0.0, 0.0
+        if up > 0.0 and lat > 0.0:
+            n = CAPACITY_DIRECTIONS
+            u = (np.arctan2(fb[1], fb[0]) / (2.0 * np.pi)) % 1.0 * n
+            k = int(u) % n
+            w = u - np.floor(u)
+            ratio = (1.0 - w) * params[PARAMS.capacity + k] + w * params[PARAMS.capacity + (k + 1) % n]
+            lean = np.arctan2(lat, up) - np.arctan(ratio)
+            if lean > 0.0:
+                lean = min(lean, params[PARAMS.tilt_max])
+                # about (-z_B) x (the force's direction): the thrust axis turns towards the force
+                tx, ty = lean * fb[1] / lat, -lean * fb[0] / lat
+        state[STATE.tilt] += gain * (tx - state[STATE.tilt])
+        state[STATE.tilt + 1] += gain * (ty - state[STATE.tilt + 1])
+        # the small rotation (tilt_x, tilt_y, 0) in body axes as Euler angles (deta = T^-1 w_B); the shoulder
+        # turns with the pitch, so that the arm (in the body's x-z plane, its joints about -y_B) keeps its
+        # direction in the world and the tool its place
+        Ti = body_rate_inverse(x1d[3], x1d[4])
+        bx, by = state[STATE.tilt], state[STATE.tilt + 1]
+        if bx != 0.0 or by != 0.0:
+            for i in range(3):
+                work[3 + i] += params[PARAMS.kp + 3 + i] * (Ti[i][0] * bx + Ti[i][1] * by)
+            work[6] += params[PARAMS.kp + 6] * by
+            inverse_dynamics_into(M, h, work, f_qm)
     for i in range(8):
         s[i] = state[STATE.sigma_hat + i]
     return 0
@@ -162,6 +208,61 @@ def lag_time_constants(actuators):
     tj = float(getattr(actuators, "joint_time_constant", 0.0))
     tb = max(tm, ts)
     return np.array([tb, tb, tb, tb, tb, tb, tj, tj])
+
+
+def lateral_capacity(rotors, actuators, directions=CAPACITY_DIRECTIONS):
+    """The sideways force the tilts can give per unit of thrust, at ``directions`` angles in the body's x-y plane.
+
+    Rotor ``i`` at ``p_i`` tilted by ``alpha_i`` gives ``F_v,i`` up and ``lambda_i = F_v,i tan(alpha_i)`` along
+    its tangential axis ``t_i`` (docs/model.md, "Rotors"). The largest ``s`` with ``s u = sum_i lambda_i t_i``
+    for a unit thrust ``sum_i F_v,i = 1``, no roll or pitch torque (``sum_i F_v,i p_i = 0``), no yaw torque
+    from the sideways forces (``L sum_i lambda_i = 0``: the drag torques are left as the yaw's margin) and
+    ``F_v,i tan(alpha_min) <= lambda_i <= F_v,i tan(alpha_max)``, ``F_v,i >= 0``, is one linear program per
+    direction ``u``. The rotor speeds' range is not in it (a margin is: ``lateral_margin``).
+
+    Parameters
+    ----------
+    rotors : tiltquad.robot.Rotors
+    actuators : tiltquad.robot.Actuators
+        Its tilt range (rad); None (unlimited) gives ``inf`` everywhere.
+    directions : int
+
+    Returns
+    -------
+    numpy.ndarray (directions,)
+        The ratio of sideways to vertical force (1) along ``(cos b, sin b, 0)`` in body axes, ``b = 2 pi k /
+        directions``.
+    """
+    if actuators.alpha_min is None:
+        return np.full(directions, np.inf)
+    from scipy.optimize import linprog
+
+    gam = np.asarray(rotors.azimuth, dtype=float)
+    n = gam.size
+    t = np.stack([-np.sin(gam), np.cos(gam)])  # (2, n): the tangential axes in the body's x-y plane
+    p = np.stack([np.cos(gam), np.sin(gam)])   # (2, n): the rotors' directions (their distance L cancels)
+    limit = 1.4  # rad: tan is taken no further (a rotor tilted beyond it gives almost no vertical share)
+    lo = np.tan(max(float(actuators.alpha_min), -limit))
+    hi = np.tan(min(float(actuators.alpha_max), limit))
+    # variables x = (F_v (n), lambda (n), s); maximise s
+    c = np.zeros(2 * n + 1)
+    c[-1] = -1.0
+    a_ub = np.zeros((2 * n, 2 * n + 1))
+    a_ub[:n, :n], a_ub[:n, n:2 * n] = -hi * np.eye(n), np.eye(n)   # lambda_i <= hi F_v,i
+    a_ub[n:, :n], a_ub[n:, n:2 * n] = lo * np.eye(n), -np.eye(n)   # lo F_v,i <= lambda_i
+    bounds = [(0.0, None)] * n + [(None, None)] * n + [(0.0, None)]
+    out = np.empty(directions)
+    for k in range(directions):
+        b = 2.0 * np.pi * k / directions
+        a_eq = np.zeros((6, 2 * n + 1))
+        a_eq[0, :n] = 1.0                                   # unit thrust
+        a_eq[1:3, :n] = p                                   # no roll or pitch torque
+        a_eq[3:5, n:2 * n], a_eq[3:5, -1] = t, -np.array([np.cos(b), np.sin(b)])  # s u = sum lambda_i t_i
+        a_eq[5, n:2 * n] = 1.0                              # no yaw torque
+        res = linprog(c, A_ub=a_ub, b_ub=np.zeros(2 * n), A_eq=a_eq, b_eq=[1.0, 0, 0, 0, 0, 0], bounds=bounds,
+                      method="highs")
+        out[k] = res.x[-1] if res.status == 0 else 0.0
+    return out
 
 
 class ADRCController(CompiledController):
@@ -206,6 +307,9 @@ class ADRCController(CompiledController):
         time_constant: Union[Literal["auto"], NonNegativeReal, tuple[(NonNegativeReal,) * 8]] = "auto"
         a_max: Union[Literal["auto"], NonNegativeReal] = "auto"
         v_max: Union[Literal["auto"], NonNegativeReal] = "auto"
+        lateral_margin: Union[Literal["auto"], UnitFraction] = "auto"
+        tilt_time: Union[Literal["auto"], PositiveReal] = "auto"
+        tilt_max: NonNegativeReal = 0.35
 
     def __init__(self, model, **gains):
         c = self.configured(gains)
@@ -221,20 +325,39 @@ class ADRCController(CompiledController):
             tau = per_coordinate(c.time_constant)
         self.time_constant = tau
         self.a_max, self.v_max = float(a_max), float(v_max)
+        robot = getattr(model, "robot", None)
+        # (a model without rotors, as the tests' stand-ins, has no tilts to lean for)
+        limited = getattr(robot, "rotors", None) is not None and robot.actuators.alpha_min is not None
+        margin = (DEFAULT_LATERAL_MARGIN if limited else 0.0) if isinstance(c.lateral_margin, str) else c.lateral_margin
+        self.lateral_margin = float(margin)
+        self.capacity = (margin * lateral_capacity(robot.rotors, robot.actuators) if margin > 0.0 and limited
+                         else np.full(CAPACITY_DIRECTIONS, np.inf))
+        self._tilt_time = None if isinstance(c.tilt_time, str) else float(c.tilt_time)
+        self.tilt_max = float(c.tilt_max)
         super().__init__(model, params=self._params(1e-3), state=np.zeros(STATE.size))
 
     def _gains(self, sample_time):
         """kp, kd, omega_o (8,) each at the sample time (s): the given ones, "auto" resolved."""
-        auto = sample_limited(sample_time) if self.ideal else (
-            np.asarray(DEFAULT_KP), np.asarray(DEFAULT_KD), np.full(8, DEFAULT_OBSERVER_BANDWIDTH))
-        return tuple(a if given is None else given for a, given in zip(auto, self._given))
+        if self.ideal:
+            return tuple(a if given is None else given for a, given in zip(sample_limited(sample_time), self._given))
+        kp, kd, wo = (a if given is None else given for a, given in
+                      zip((np.asarray(DEFAULT_KP), np.asarray(DEFAULT_KD), None), self._given))
+        if wo is None:  # the body's tuned bandwidth; the joints' Gao's ratio over their own loop's omega_c
+            wo = np.full(8, DEFAULT_OBSERVER_BANDWIDTH)
+            wo[6:] = OBSERVER_RATIO * np.sqrt(kp[6:])
+        return kp, kd, wo
 
     def _params(self, sample_time):
         self.kp, self.kd, self.observer_bandwidth = self._gains(sample_time)
         tau = self.time_constant
         beta = np.where(tau > 0, -np.expm1(-sample_time / np.where(tau > 0, tau, 1.0)), 1.0)
+        # the body's tilt for force follows within the attitude loop's own time, 1 / omega_c = 1 / sqrt(kp)
+        self.tilt_time = (1.0 / np.sqrt(self.kp[4])) if self._tilt_time is None else self._tilt_time
+        on = self.lateral_margin > 0.0 and self.tilt_max > 0.0 and np.all(np.isfinite(self.capacity))
+        gain = sample_time / (sample_time + self.tilt_time) if on else 0.0
         return PARAMS.pack(kp=self.kp, kd=self.kd, observer_bandwidth=self.observer_bandwidth, beta=beta,
-                           a_max=self.a_max, v_max=self.v_max)
+                           a_max=self.a_max, v_max=self.v_max, tilt_gain=gain, tilt_max=self.tilt_max,
+                           capacity=np.where(np.isfinite(self.capacity), self.capacity, 0.0))
 
     def reset(self, sample_time):
         super().reset(sample_time)
