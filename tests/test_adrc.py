@@ -253,7 +253,9 @@ def test_both_paths_log_every_signal_alike_with_lags_noise_payload_contact_and_a
     data["robot"] = {"actuators": {**FAST, "joint_time_constant": 0.01}}
     data["allocation"] = {"method": "constrained"}
     data["sensing"] = {"noise_xi": 0.001, "noise_dxi": 0.01, "delay": 2, "noise_force": 0.1}
-    data["force_control"] = {**data.get("force_control", {}), "kind": "hybrid", "kp": 0.0, "ki": 5.0, "kv": 0.0}
+    # the reaction's lead on (a joint lag of 10 ms): both paths take the tool's Jacobian at x + lead dx
+    data["force_control"] = {**data.get("force_control", {}), "kind": "hybrid", "kp": 0.0, "ki": 5.0, "kv": 0.0,
+                             "reaction_lead": "auto"}
     data["payload"] = {"mass": 0.05, "t_attach": 3.5}
     data["seed"] = 7  # the turbulence and the noise: one draw for both paths
     sc = scenario_from_dict(data, "test")
@@ -414,19 +416,30 @@ def test_the_tilts_sideways_capacity_is_the_analytic_one_of_the_x_configuration(
     # four rotors at 45 deg + k 90 deg, no torque from the tilted thrusts: along x_B all four lean equally
     # (|t_i . x| = 1/sqrt 2), tan(0.7) / sqrt(2); along a diagonal the two rotors whose tangent it is carry
     # the whole thrust, tan(0.7); a tilt range of [-0.3, 0.7] gives what its smaller side can balance
-    # (the yaw torque of the sideways forces is zero only with as much on each side)
+    # (no yaw torque from the sideways forces only with as much on each side)
     from tiltquad.control.adrc import CAPACITY_DIRECTIONS, lateral_capacity
     from tiltquad.robot import Rotors
 
-    n = CAPACITY_DIRECTIONS
-    cap = lateral_capacity(Rotors(), Actuators(alpha_min=-0.7, alpha_max=0.7))
+    # A yaw torque y per unit of thrust takes its share of the same tangential forces: with y at the span
+    # (L tan(0.7), all of them turning one way) nothing is left sideways, and in between the capacity falls
+    # linearly for this symmetric geometry
+    from tiltquad.control.adrc import CAPACITY_YAWS
+
+    n, m = CAPACITY_DIRECTIONS, CAPACITY_YAWS
+    table, span = lateral_capacity(Rotors(), Actuators(alpha_min=-0.7, alpha_max=0.7))
+    assert table.shape == (m, n)
+    np.testing.assert_allclose(span, 0.25 * np.tan(0.7), rtol=1e-12)
+    cap = table[m // 2]  # no yaw torque
     np.testing.assert_allclose(cap[0], np.tan(0.7) / np.sqrt(2.0), rtol=1e-9)
     np.testing.assert_allclose(cap[n // 8], np.tan(0.7), rtol=1e-9)
     np.testing.assert_allclose(cap, np.roll(cap, n // 4), rtol=1e-9)  # the square's symmetry
     assert np.all(cap >= cap[0] - 1e-9) and np.all(cap <= cap[n // 8] + 1e-9)
-    lop = lateral_capacity(Rotors(), Actuators(alpha_min=-0.3, alpha_max=0.7))
-    np.testing.assert_allclose(lop[0], np.tan(0.3) / np.sqrt(2.0), rtol=1e-9)
-    assert np.all(np.isinf(lateral_capacity(Rotors(), Actuators())))
+    np.testing.assert_allclose(table[[0, -1]], 0.0, atol=1e-9)
+    np.testing.assert_allclose(table[m // 2 + 2], 0.5 * cap, rtol=1e-7)
+    np.testing.assert_allclose(table, table[::-1], rtol=1e-7, atol=1e-12)  # either way round
+    lop, _ = lateral_capacity(Rotors(), Actuators(alpha_min=-0.3, alpha_max=0.7))
+    np.testing.assert_allclose(lop[m // 2, 0], np.tan(0.3) / np.sqrt(2.0), rtol=1e-9)
+    assert np.all(np.isinf(lateral_capacity(Rotors(), Actuators())[0]))
 
 
 def test_leaning_the_body_with_the_shoulder_turned_back_keeps_the_tool_in_place():
@@ -443,9 +456,10 @@ def test_leaning_the_body_with_the_shoulder_turned_back_keeps_the_tool_in_place(
 
 
 def test_a_push_beyond_the_tilts_sideways_force_is_made_by_leaning_the_body():
-    # 11 N on the wall asks sideways 0.66 of the 16.3 N weight; the tilts give at most tan(0.7)/sqrt(2) =
-    # 0.59 along x_B (lateral_capacity). The law leans the body by about atan(0.66) - atan(0.75 * 0.59) =
-    # 10 deg, the shoulder turned back; without the lean the run is lost within a second of the contact
+    # 11 N on the wall asks sideways 0.67 of the 16.3 N weight; the tilts give at most tan(0.7)/sqrt(2) =
+    # 0.596 along x_B (lateral_capacity). The law leans the body by about atan(0.67) - atan(0.6 * 0.596) =
+    # 14 deg (more for what the attitude's torques and the push's transients add), the shoulder turned back; without
+    # the lean the run is lost within a second of the contact
     from tiltquad.metrics import contact_metrics
 
     data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-push.toml").read_text())
@@ -454,20 +468,20 @@ def test_a_push_beyond_the_tilts_sideways_force_is_made_by_leaning_the_body():
     data["force_control"] = {**data["force_control"], "kind": "hybrid", "setpoint": 11.0, "kp": 0.0, "ki": 5.0,
                              "kv": 30.0}
     runs = {}
-    for margin in (0.0, 0.75):
+    for margin in (0.0, "auto"):
         data["controller"] = {"kind": "adrc", "lateral_margin": margin}
         sc = scenario_from_dict(data, "test")
         runs[margin] = (sc, run_scenario(sc))
-    sc, lean = runs[0.75]
+    sc, lean = runs["auto"]
     assert lean.ok, lean.message
     m = contact_metrics(sc, lean)
     assert m["contact_losses"] == 0 and m["force_rms_error_n"] < 0.05 * 11.0, m
     late = lean.t >= 4.0
     pitch = -np.degrees(lean.xi[late, 4]).mean()
-    assert 6.0 < pitch < 14.0, pitch  # nose down, towards the wall (+x), by about the predicted lean
+    assert 10.0 < pitch < 20.0, pitch  # nose down, towards the wall (+x), by about the predicted lean (17 here)
     np.testing.assert_allclose(lean.xi[late, 6] - lean.xi[late, 4], np.pi / 2, atol=0.05)  # shoulder turned back
-    # two of the four rotors still touch their stops now and then (13 % of the tilt samples here)
-    assert np.mean(np.abs(lean.alpha[late]) > 0.7 - 1e-6) < 0.25
+    # the tilts off their stops but for a few samples (2 % of them here)
+    assert np.mean(np.abs(lean.alpha[late]) > 0.7 - 1e-6) < 0.05
     sc, stiff = runs[0.0]
     assert not stiff.ok, stiff.message  # upright, the push pitches the body to the Euler singularity
 
@@ -486,3 +500,65 @@ def test_the_observers_estimate_noise_is_the_analytic_one_of_its_double_pole():
         sig.append(law.disturbance.copy())
     std = np.array(sig)[2000:].std(axis=0)
     np.testing.assert_allclose(std, sn * np.sqrt(Ts * wo ** 3 / 4.0), rtol=0.1)
+
+
+def test_behind_slow_joint_servos_the_joints_damping_follows_the_lag():
+    # kd = JOINT_CROSSOVER^2 tau_j keeps the buckling bound's force at (JOINT_CROSSOVER^2 - kp) / lambda_max for
+    # any lag (the next test); behind 86 ms joint servos the hardware tier's fixed 35 sits twice as close to its
+    # bound: at 5.5 N (no lead) the elbow swings twice as far with it as with the rule's 62.6
+    from tiltquad.control.adrc import JOINT_CROSSOVER
+    from tiltquad.dynamics import Dynamics
+
+    elbow = {}
+    for kd in ("auto", [16, 16, 16, 12, 12, 12, 35, 35]):
+        sc, run = _push_hardware(5.5, 0.0, joint_time_constant=0.0859, kd=kd)
+        assert run.ok, run.message
+        elbow[str(kd)] = np.abs(run.xi[:, 7] - run.x1d[:, 7]).max()
+    law = ADRCController(Dynamics(sc.robot))
+    law.reset(1e-3)
+    np.testing.assert_allclose(law.kd[6:], JOINT_CROSSOVER ** 2 * 0.0859)
+    assert elbow["auto"] < 0.6 * elbow[str([16, 16, 16, 12, 12, 12, 35, 35])], elbow
+
+
+def _push_hardware(setpoint, lead, duration=8.0, joint_time_constant=0.048, kd="auto"):
+    data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-push.toml").read_text())
+    data.update(duration=duration, wind={"kind": "none"}, allocation={"method": "constrained"})
+    data["controller"] = {"kind": "adrc", "kd": kd}
+    data["robot"] = {"actuators": {**HARDWARE, "joint_time_constant": joint_time_constant}}
+    data["force_control"] = {**data["force_control"], "kind": "hybrid", "setpoint": setpoint, "kp": 0.0, "ki": 5.0,
+                             "kv": 30.0, "reaction_lead": lead}
+    sc = scenario_from_dict(data, "test")
+    return sc, run_scenario(sc)
+
+
+def test_the_whole_arm_buckles_past_its_stiffest_modes_bound_and_the_reaction_lead_holds_it():
+    # With the computed torque M nu each mode of M^-1 K_g (K_g = -f [[L1 + L2, L2], [L2, L2]], the straight arm's
+    # stiffness under a tip force f along it; M the joints' block less the body's share) is a double
+    # integrator of its own: kd > tau_j (kp + f lambda_max) (docs/adrc.md, "The whole arm"). lambda_max is
+    # about twice the elbow's L2 / I alone, so the 48 ms servos' default (100, 35) is sure to hold f < 7.2 N,
+    # not the elbow's 14.8 N; the arm in fact folds between 9 and 11 N (the bound is sufficient, not tight).
+    # The force loop's reaction taken a servo's lag ahead (reaction_lead) cancels the buckling in time: 11 N
+    # holds behind 48 ms servos, 9 N behind 86 ms ones (which fold without it from 7 N).
+    from tiltquad.control.adrc import DEFAULT_KD, DEFAULT_KP
+    from tiltquad.dynamics import Dynamics
+    from tiltquad.metrics import contact_metrics
+    from tiltquad.robot import Robot
+
+    robot = Robot()
+    M, _ = Dynamics(robot).mass_and_bias(np.array([0.11, 0, -8.0, 0, 0, 0, np.pi / 2, 0.0]), np.zeros(8))
+    L1, L2 = robot.arm.link1.length, robot.arm.link2.length
+    M_eff = M[6:, 6:] - M[:6, 6:].T @ np.linalg.solve(M[:6, :6], M[:6, 6:])
+    lam = np.linalg.eigvals(np.linalg.solve(M_eff, [[L1 + L2, L2], [L2, L2]])).real.max()
+    assert lam > 1.8 * L2 / M[7, 7]
+    bound = (DEFAULT_KD[7] / 0.048 - DEFAULT_KP[7]) / lam
+    assert 6.5 < bound < 8.0, bound
+    sc, below = _push_hardware(0.75 * bound, 0.0)
+    assert below.ok and contact_metrics(sc, below)["contact_losses"] == 0
+    sc, past = _push_hardware(11.0, 0.0)
+    assert not past.ok or contact_metrics(sc, past)["contact_losses"] > 0
+    for tau_j, f in ((0.048, 11.0), (0.0859, 9.0)):
+        sc, led = _push_hardware(f, "auto", joint_time_constant=tau_j)
+        assert led.ok, led.message
+        m = contact_metrics(sc, led)
+        assert m["contact_losses"] == 0 and m["force_rms_error_n"] < 0.05 * f, m
+        assert np.abs(led.xi[:, 7] - led.x1d[:, 7]).max() < 0.3  # the elbow holds

@@ -183,7 +183,8 @@ def simulation_arguments(scenario, *, reference=None, controller=None, rng=None)
     if scenario.force_control.kind != "none":
         from .control.force import ForceControl
 
-        force_control = ForceControl(scenario.force_control.resolved(scenario.sensing.noise_force))
+        force_control = ForceControl(scenario.force_control.resolved(
+            scenario.sensing.noise_force, scenario.robot.actuators.joint_time_constant))
         meta["force_control"] = scenario.force_control.kind
     return dict(plant=plant, controller=controller, reference=reference, allocator=allocator, sensor=sensor,
                 force_control=force_control,

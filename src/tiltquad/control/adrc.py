@@ -26,17 +26,25 @@ not balance). The law
   at most ``v_max``, the whole correction into an acceleration of at most ``a_max``, both as
   3-vectors so that the direction is kept), for the angles and joints ``nu = ddx1d + kp e1 + kd e2``.
   The bound keeps the demand inside what the tilts can give sideways (0.6 g at +-0.7 rad), so
-  that the allocation never trades the attitude for an infeasible translation.
+  that the allocation never trades the attitude for an infeasible translation;
+- leans the body where the force the rotors must make (its own, plus the push against the contact a
+  force loop balances) is further from the vertical than the tilts can give sideways
+  (:func:`lateral_capacity`, times ``lateral_margin``): position first, attitude second (Franchi et al.,
+  IEEE T-RO 34(2), 2018). The lean is added to the attitude reference through a filter of the attitude
+  loop's own time, and the shoulder turns with its pitch so that the tool keeps its place.
 
 Gains by bandwidth (Gao): ``kp = omega_c^2``, ``kd = 2 omega_c`` per channel, with the closed loop's
 ``omega_c`` below the actuators' corner (a double integrator behind a lag ``tau`` with a PD is stable
 only for ``kp tau < kd``). ``"auto"`` (the default of the gains, the observer's bandwidth and the
 bounds) reads the robot's actuators: lagged or limited ones get the gains tuned for 20-94 ms actuators;
-the paper's ideal ones (no lag, no limit) leave the sample time ``T`` as the only limit, and get the
+the joints' damping keeps their loop's crossover ``sqrt(kd / tau_j)`` (:data:`JOINT_CROSSOVER`) and their
+observer runs at Gao's ratio over their loop; the paper's ideal ones (no lag, no limit) leave the sample time
+``T`` as the only limit, and get the
 observer's best-damped discrete bandwidth ``omega_o = 0.5 / T``, ``omega_c = omega_o / 5`` on every
 coordinate and no bound on the demand (:func:`sample_limited`, docs/adrc.md).
 """
 
+import functools
 from typing import Literal, Union
 
 import numpy as np
@@ -52,12 +60,16 @@ from .base import CompiledController, _Strict, per_coordinate
 #: Directions (evenly spaced in the body's x-y plane, the first along x_B) at which the rotors' lateral
 #: capacity is tabulated for the law (:func:`lateral_capacity`)
 CAPACITY_DIRECTIONS = 72
+#: Yaw torques per unit of thrust (m, evenly spaced over what the tilts can give, the middle one zero) at which
+#: it is tabulated too: a yaw torque is made by the same tangential forces, and takes its share of them
+CAPACITY_YAWS = 9
 #: The law's parameters per coordinate: kp (1/s^2), kd (1/s), the observer's bandwidth omega_o (rad/s), the
 #: actuators' one-sample lag factor beta = 1 - exp(-T/tau); then a_max (m/s^2) and v_max (m/s); the body tilt's
 #: one-sample filter factor T / (T + tau_tilt) (0: the body never tilts for force), its largest angle (rad), and
-#: the lateral force the tilts may give per unit of thrust, times the margin, at CAPACITY_DIRECTIONS directions.
+#: the largest yaw torque per unit of thrust the table spans (m) and the lateral force the tilts may give per unit
+#: of thrust, times the margin, at CAPACITY_YAWS yaw torques (rows) by CAPACITY_DIRECTIONS directions.
 PARAMS = layout("ADRCParams", kp=8, kd=8, observer_bandwidth=8, beta=8, a_max=1, v_max=1,
-                tilt_gain=1, tilt_max=1, capacity=CAPACITY_DIRECTIONS)
+                tilt_gain=1, tilt_max=1, yaw_span=1, capacity=CAPACITY_YAWS * CAPACITY_DIRECTIONS)
 #: The law's state: the observer's v_hat (8) and sigma_hat (8), the delivered force F_d (8), samples seen
 #: (0, 1, 2 or more), the generalized force of the force loop's measured contact now (8, written by the
 #: loop: CompiledController.contact_at) and at the last sample (8),
@@ -71,10 +83,14 @@ STATE = layout("ADRCState", v_hat=8, sigma_hat=8, f_delivered=8, seen=1, contact
 DEFAULT_KP = (64.0, 64.0, 64.0, 36.0, 36.0, 36.0, 100.0, 100.0)
 DEFAULT_KD = (16.0, 16.0, 16.0, 12.0, 12.0, 12.0, 35.0, 35.0)
 DEFAULT_OBSERVER_BANDWIDTH = 10.0  # rad/s
+#: rad/s: the joints' loop crossover sqrt(kd / tau_j) behind a joint servo's lag tau_j, where the default
+#: damping 35 1/s puts it behind the hardware tier's 48 ms servos; slower servos get kd = JOINT_CROSSOVER^2 tau_j,
+#: which keeps the buckling bound's force f < I (JOINT_CROSSOVER^2 - kp) / L2 whatever the lag (docs/adrc.md)
+JOINT_CROSSOVER = float(np.sqrt(35.0 / 0.048))
 DEFAULT_A_MAX, DEFAULT_V_MAX = 5.5, 1.0  # m/s^2, m/s
 #: The share of the tilts' sideways force (lateral_capacity) the translation may ask for before the body
 #: tilts: the rest is left to the attitude's own torques and to what the force loop adds
-DEFAULT_LATERAL_MARGIN = 0.75
+DEFAULT_LATERAL_MARGIN = 0.6
 #: omega_o T of the ideal actuators' observer: its discrete error map (predictor-corrector Euler) has the
 #: eigenvalues 0.75 and 0 there; past it one turns negative, and at omega_o T = 1 it leaves the unit circle
 OBSERVER_STEP = 0.5
@@ -147,11 +163,19 @@ def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_
         up, lat = -fb[2], np.sqrt(fb[0] * fb[0] + fb[1] * fb[1])
         tx, ty = 0.0, 0.0
         if up > 0.0 and lat > 0.0:
-            n = CAPACITY_DIRECTIONS
+            n, m = CAPACITY_DIRECTIONS, CAPACITY_YAWS
             u = (np.arctan2(fb[1], fb[0]) / (2.0 * np.pi)) % 1.0 * n
             k = int(u) % n
             w = u - np.floor(u)
-            ratio = (1.0 - w) * params[PARAMS.capacity + k] + w * params[PARAMS.capacity + (k + 1) % n]
+            # the yaw torque the rotors must make with it, per unit of thrust (its row of the table)
+            span = params[PARAMS.yaw_span]
+            y = ((f_qm[5] - state[STATE.contact + 5]) / up / span + 1.0) * 0.5 * (m - 1)
+            y = min(max(y, 0.0), m - 1.0)
+            r = min(int(y), m - 2)
+            v = y - r
+            c0, c1 = PARAMS.capacity + r * n, PARAMS.capacity + (r + 1) * n
+            ratio = ((1.0 - v) * ((1.0 - w) * params[c0 + k] + w * params[c0 + (k + 1) % n])
+                     + v * ((1.0 - w) * params[c1 + k] + w * params[c1 + (k + 1) % n]))
             lean = np.arctan2(lat, up) - np.arctan(ratio)
             if lean > 0.0:
                 lean = min(lean, params[PARAMS.tilt_max])
@@ -210,40 +234,54 @@ def lag_time_constants(actuators):
     return np.array([tb, tb, tb, tb, tb, tb, tj, tj])
 
 
-def lateral_capacity(rotors, actuators, directions=CAPACITY_DIRECTIONS):
-    """The sideways force the tilts can give per unit of thrust, at ``directions`` angles in the body's x-y plane.
+def lateral_capacity(rotors, actuators, directions=CAPACITY_DIRECTIONS, yaws=CAPACITY_YAWS):
+    """The sideways force the tilts can give per unit of thrust, by direction in the body's x-y plane and yaw torque.
 
-    Rotor ``i`` at ``p_i`` tilted by ``alpha_i`` gives ``F_v,i`` up and ``lambda_i = F_v,i tan(alpha_i)`` along
-    its tangential axis ``t_i`` (docs/model.md, "Rotors"). The largest ``s`` with ``s u = sum_i lambda_i t_i``
-    for a unit thrust ``sum_i F_v,i = 1``, no roll or pitch torque (``sum_i F_v,i p_i = 0``), no yaw torque
-    from the sideways forces (``L sum_i lambda_i = 0``: the drag torques are left as the yaw's margin) and
-    ``F_v,i tan(alpha_min) <= lambda_i <= F_v,i tan(alpha_max)``, ``F_v,i >= 0``, is one linear program per
-    direction ``u``. The rotor speeds' range is not in it (a margin is: ``lateral_margin``).
+    Rotor ``i`` at ``p_i`` (``L`` from the centre) tilted by ``alpha_i`` gives ``F_v,i`` up and ``lambda_i = F_v,i
+    tan(alpha_i)`` along its tangential axis ``t_i`` (docs/model.md, "Rotors"). For a unit thrust ``sum_i F_v,i
+    = 1`` with no roll or pitch torque (``sum_i F_v,i p_i = 0``) and a yaw torque ``L sum_i lambda_i = y`` per unit
+    of thrust (m) from the sideways forces (the drag torques are left as the yaw's margin), the largest ``s``
+    with ``s u = sum_i lambda_i t_i`` and ``F_v,i tan(alpha_min) <= lambda_i <= F_v,i tan(alpha_max)``,
+    ``F_v,i >= 0``, is one linear program per direction ``u`` and yaw ``y``. The rotor speeds' range is not in
+    it (a margin is: ``lateral_margin``).
 
     Parameters
     ----------
     rotors : tiltquad.robot.Rotors
     actuators : tiltquad.robot.Actuators
         Its tilt range (rad); None (unlimited) gives ``inf`` everywhere.
-    directions : int
+    directions, yaws : int
+        The table's size; ``yaws`` odd (its middle row is no yaw torque).
 
     Returns
     -------
-    numpy.ndarray (directions,)
+    capacity : numpy.ndarray (yaws, directions)
         The ratio of sideways to vertical force (1) along ``(cos b, sin b, 0)`` in body axes, ``b = 2 pi k /
-        directions``.
+        directions``, at the yaw torque ``y_j = span (2 j / (yaws - 1) - 1)``; 0 where that yaw is out of reach.
+    span : float
+        The largest yaw torque per unit of thrust the tilts make (m): ``L`` times the larger of ``tan`` of the
+        tilt range's ends.
     """
     if actuators.alpha_min is None:
-        return np.full(directions, np.inf)
+        return np.full((yaws, directions), np.inf), np.inf
+    cap, span = _capacity_table(tuple(float(g) for g in rotors.azimuth), float(rotors.arm_length),
+                                float(actuators.alpha_min), float(actuators.alpha_max), int(directions), int(yaws))
+    return cap.copy(), span
+
+
+@functools.lru_cache(maxsize=16)
+def _capacity_table(azimuth, arm, alpha_min, alpha_max, directions, yaws):
+    """:func:`lateral_capacity`'s table, once per geometry and tilt range in a process (648 small programs)."""
     from scipy.optimize import linprog
 
-    gam = np.asarray(rotors.azimuth, dtype=float)
+    gam = np.asarray(azimuth, dtype=float)
     n = gam.size
     t = np.stack([-np.sin(gam), np.cos(gam)])  # (2, n): the tangential axes in the body's x-y plane
     p = np.stack([np.cos(gam), np.sin(gam)])   # (2, n): the rotors' directions (their distance L cancels)
     limit = 1.4  # rad: tan is taken no further (a rotor tilted beyond it gives almost no vertical share)
-    lo = np.tan(max(float(actuators.alpha_min), -limit))
-    hi = np.tan(min(float(actuators.alpha_max), limit))
+    lo = np.tan(max(alpha_min, -limit))
+    hi = np.tan(min(alpha_max, limit))
+    span = arm * max(abs(lo), abs(hi))
     # variables x = (F_v (n), lambda (n), s); maximise s
     c = np.zeros(2 * n + 1)
     c[-1] = -1.0
@@ -251,18 +289,20 @@ def lateral_capacity(rotors, actuators, directions=CAPACITY_DIRECTIONS):
     a_ub[:n, :n], a_ub[:n, n:2 * n] = -hi * np.eye(n), np.eye(n)   # lambda_i <= hi F_v,i
     a_ub[n:, :n], a_ub[n:, n:2 * n] = lo * np.eye(n), -np.eye(n)   # lo F_v,i <= lambda_i
     bounds = [(0.0, None)] * n + [(None, None)] * n + [(0.0, None)]
-    out = np.empty(directions)
-    for k in range(directions):
-        b = 2.0 * np.pi * k / directions
-        a_eq = np.zeros((6, 2 * n + 1))
-        a_eq[0, :n] = 1.0                                   # unit thrust
-        a_eq[1:3, :n] = p                                   # no roll or pitch torque
-        a_eq[3:5, n:2 * n], a_eq[3:5, -1] = t, -np.array([np.cos(b), np.sin(b)])  # s u = sum lambda_i t_i
-        a_eq[5, n:2 * n] = 1.0                              # no yaw torque
-        res = linprog(c, A_ub=a_ub, b_ub=np.zeros(2 * n), A_eq=a_eq, b_eq=[1.0, 0, 0, 0, 0, 0], bounds=bounds,
-                      method="highs")
-        out[k] = res.x[-1] if res.status == 0 else 0.0
-    return out
+    out = np.zeros((yaws, directions))
+    for j in range(yaws):
+        y = span * (2.0 * j / (yaws - 1) - 1.0)
+        for k in range(directions):
+            b = 2.0 * np.pi * k / directions
+            a_eq = np.zeros((6, 2 * n + 1))
+            a_eq[0, :n] = 1.0                                   # unit thrust
+            a_eq[1:3, :n] = p                                   # no roll or pitch torque
+            a_eq[3:5, n:2 * n], a_eq[3:5, -1] = t, -np.array([np.cos(b), np.sin(b)])  # s u = sum lambda_i t_i
+            a_eq[5, n:2 * n] = arm                              # the yaw torque
+            res = linprog(c, A_ub=a_ub, b_ub=np.zeros(2 * n), A_eq=a_eq, b_eq=[1.0, 0, 0, 0, 0, y], bounds=bounds,
+                          method="highs")
+            out[j, k] = res.x[-1] if res.status == 0 else 0.0
+    return out, span
 
 
 class ADRCController(CompiledController):
@@ -330,8 +370,11 @@ class ADRCController(CompiledController):
         limited = getattr(robot, "rotors", None) is not None and robot.actuators.alpha_min is not None
         margin = (DEFAULT_LATERAL_MARGIN if limited else 0.0) if isinstance(c.lateral_margin, str) else c.lateral_margin
         self.lateral_margin = float(margin)
-        self.capacity = (margin * lateral_capacity(robot.rotors, robot.actuators) if margin > 0.0 and limited
-                         else np.full(CAPACITY_DIRECTIONS, np.inf))
+        if margin > 0.0 and limited:
+            cap, self.yaw_span = lateral_capacity(robot.rotors, robot.actuators)
+            self.capacity = margin * cap
+        else:
+            self.capacity, self.yaw_span = np.full((CAPACITY_YAWS, CAPACITY_DIRECTIONS), np.inf), np.inf
         self._tilt_time = None if isinstance(c.tilt_time, str) else float(c.tilt_time)
         self.tilt_max = float(c.tilt_max)
         super().__init__(model, params=self._params(1e-3), state=np.zeros(STATE.size))
@@ -342,6 +385,9 @@ class ADRCController(CompiledController):
             return tuple(a if given is None else given for a, given in zip(sample_limited(sample_time), self._given))
         kp, kd, wo = (a if given is None else given for a, given in
                       zip((np.asarray(DEFAULT_KP), np.asarray(DEFAULT_KD), None), self._given))
+        if self._given[1] is None:  # the joints' damping keeps their loop's crossover sqrt(kd / tau_j) (docs/adrc.md)
+            kd = kd.copy()
+            kd[6:] = np.maximum(kd[6:], JOINT_CROSSOVER ** 2 * self.time_constant[6:])
         if wo is None:  # the body's tuned bandwidth; the joints' Gao's ratio over their own loop's omega_c
             wo = np.full(8, DEFAULT_OBSERVER_BANDWIDTH)
             wo[6:] = OBSERVER_RATIO * np.sqrt(kp[6:])
@@ -353,11 +399,12 @@ class ADRCController(CompiledController):
         beta = np.where(tau > 0, -np.expm1(-sample_time / np.where(tau > 0, tau, 1.0)), 1.0)
         # the body's tilt for force follows within the attitude loop's own time, 1 / omega_c = 1 / sqrt(kp)
         self.tilt_time = (1.0 / np.sqrt(self.kp[4])) if self._tilt_time is None else self._tilt_time
-        on = self.lateral_margin > 0.0 and self.tilt_max > 0.0 and np.all(np.isfinite(self.capacity))
+        on = self.lateral_margin > 0.0 and self.tilt_max > 0.0 and np.isfinite(self.yaw_span)
         gain = sample_time / (sample_time + self.tilt_time) if on else 0.0
         return PARAMS.pack(kp=self.kp, kd=self.kd, observer_bandwidth=self.observer_bandwidth, beta=beta,
                            a_max=self.a_max, v_max=self.v_max, tilt_gain=gain, tilt_max=self.tilt_max,
-                           capacity=np.where(np.isfinite(self.capacity), self.capacity, 0.0))
+                           yaw_span=self.yaw_span if on else 1.0,
+                           capacity=np.where(np.isfinite(self.capacity), self.capacity, 0.0).ravel())
 
     def reset(self, sample_time):
         super().reset(sample_time)

@@ -75,7 +75,7 @@ class ForceMode(IntEnum):
 #: (N), period (s) and start (s after the latch), the samples in a row that latch, tare (0 or 1) and its time (s).
 PARAMS = layout("ForceParams", mode=1, normal=3, setpoint=1, kp=1, ki=1, kv=1, contact_threshold=1,
                 integral_limit=1, mass=1, damping=1, amplitude=1, period=1, profile_start=1,
-                latch_samples=1, tare=1, tare_time=1)
+                latch_samples=1, tare=1, tare_time=1, lead=1)
 #: The loop's state: in contact (latched), the force error's integral (N s), the admittance offset (m)
 #: and its rate (m/s), the time since the latch (s: 0 at the sample that latched), the samples in a row
 #: at or above the threshold before it, the samples the tare has averaged and its average (3,) N.
@@ -207,15 +207,19 @@ def force_reference_into(params, state, Ts, xm, dxm, f_m, x1d, dx1d, ddx1d):
 
 
 @kernel(inline=True)
-def force_action_into(params, state, dxm, f_m, J, f_qm):
+def force_action_into(params, state, dxm, f_m, J, JL, f_qm):
     """After the position law, in contact: rows 3-7 of ``J^T (-f_m)`` added to ``f_qm`` (8,) N, N m (the
     attitude and the arm hold the measured force's reaction) and, hybrid, the push along ``-n`` to its
-    rows 0-2 (see the module). ``J`` (3, 8): the tool tip's Jacobian at the measured state (paper order)."""
+    rows 0-2 (see the module). ``J`` (3, 8): the tool tip's Jacobian at the measured state (paper order);
+    ``JL`` (3, 8) the same at the state ``reaction_lead`` s ahead (``xi + lead dxi``), which the joints'
+    rows take (``J`` itself without a lead)."""
     if state[STATE.latched] == 0.0:
         return
     fx, fy, fz = _tared(state, f_m)
-    for j in range(3, 8):
+    for j in range(3, 6):
         f_qm[j] -= J[0, j] * fx + J[1, j] * fy + J[2, j] * fz
+    for j in range(6, 8):
+        f_qm[j] -= JL[0, j] * fx + JL[1, j] * fy + JL[2, j] * fz
     if int(params[PARAMS.mode]) == _HYBRID:
         nx, ny, nz = params[PARAMS.normal], params[PARAMS.normal + 1], params[PARAMS.normal + 2]
         fd = force_setpoint(params, state)
@@ -282,6 +286,11 @@ class ForceControlConfig(_Strict):
     #: then) and subtract it from every force the loop reads after.
     tare: StrictBool = False
     tare_time: PositiveReal = 0.5           # s
+    #: s: the joints hold the reaction of the measured force at the state this far ahead, ``xi + lead dxi``: a
+    #: first-order lead against the joint servos' lag, which would otherwise leave the arm's buckling under
+    #: the force uncancelled for that long (docs/adrc.md, "The whole arm"); 0: at the measured state;
+    #: "auto": the robot's joint time constant.
+    reaction_lead: Union[NonNegativeReal, Literal["auto"]] = 0.0
 
     @model_validator(mode="after")
     def _presses(self):
@@ -301,13 +310,17 @@ class ForceControlConfig(_Strict):
         """``normal`` normalised (3,) (:func:`tiltquad.numbers.unit_vector`: a huge one does not vanish)."""
         return unit_vector(self.normal)
 
-    def resolved(self, noise_force=0.0):
+    def resolved(self, noise_force=0.0, joint_time_constant=0.0):
         """This config with ``latch_samples = "auto"`` made a number for a force sensor whose noise has the
-        standard deviation ``noise_force`` (N, scalar or per F_W axis: its largest counts); itself otherwise."""
-        if self.latch_samples != "auto":
-            return self
-        sigma = float(np.max(np.broadcast_to(np.asarray(noise_force, dtype=float), (3,))))
-        return self.model_copy(update={"latch_samples": latch_samples_for(self.contact_threshold, sigma)})
+        standard deviation ``noise_force`` (N, scalar or per F_W axis: its largest counts) and ``reaction_lead =
+        "auto"`` the joints' time constant (s); itself where neither is "auto"."""
+        update = {}
+        if self.latch_samples == "auto":
+            sigma = float(np.max(np.broadcast_to(np.asarray(noise_force, dtype=float), (3,))))
+            update["latch_samples"] = latch_samples_for(self.contact_threshold, sigma)
+        if self.reaction_lead == "auto":
+            update["reaction_lead"] = float(joint_time_constant)
+        return self.model_copy(update=update) if update else self
 
 
 def latch_samples_for(threshold, sigma, windows=LATCH_WINDOWS, chance=LATCH_CHANCE):
@@ -330,15 +343,16 @@ def latch_samples_for(threshold, sigma, windows=LATCH_WINDOWS, chance=LATCH_CHAN
 def pack_force(config):
     """The parameter array (:data:`PARAMS`) of a :class:`ForceControlConfig` (``latch_samples`` resolved:
     :meth:`ForceControlConfig.resolved`)."""
-    if config.latch_samples == "auto":
-        raise ValueError("force_control.latch_samples: 'auto' must be resolved for the run's sensor first "
-                         "(ForceControlConfig.resolved)")
+    for name in ("latch_samples", "reaction_lead"):
+        if getattr(config, name) == "auto":
+            raise ValueError(f"force_control.{name}: 'auto' must be resolved for the run's sensor and robot first "
+                             "(ForceControlConfig.resolved)")
     return PARAMS.pack(mode=int(ForceMode[config.kind.upper()]), normal=config.unit_normal, setpoint=config.setpoint,
                        kp=config.kp, ki=config.ki, kv=config.kv, contact_threshold=config.contact_threshold,
                        integral_limit=config.integral_limit, mass=config.mass, damping=config.damping,
                        amplitude=config.profile_amplitude, period=config.profile_period,
                        profile_start=config.profile_start, latch_samples=config.latch_samples,
-                       tare=float(config.tare), tare_time=config.tare_time)
+                       tare=float(config.tare), tare_time=config.tare_time, lead=config.reaction_lead)
 
 
 def setpoint_series(config, t, f_meas, noise_force=0.0):
@@ -397,10 +411,16 @@ class ForceControl:
         balanced_into(self.params, self.state, contiguous(f_m, (3,), "f_m"), contiguous(J, (3, 8), "J"), out)
         return out
 
-    def act(self, dxi_m, f_m, J, f_qm):
+    @property
+    def lead(self):
+        """``reaction_lead`` (s), resolved."""
+        return float(self.params[PARAMS.lead])
+
+    def act(self, dxi_m, f_m, J, f_qm, J_lead=None):
         """``f_qm`` (8,) with the loop's ``J^T f_E`` added (a new array); ``J`` (3, 8) the tool tip's Jacobian
-        at the measured state (paper order)."""
+        at the measured state (paper order), ``J_lead`` (3, 8) at the state :attr:`lead` s ahead (None: ``J``)."""
         out = np.array(f_qm, dtype=float)
+        J = contiguous(J, (3, 8), "J")
         force_action_into(self.params, self.state, contiguous(dxi_m, (8,), "dxi_m"), contiguous(f_m, (3,), "f_m"),
-                          contiguous(J, (3, 8), "J"), out)
+                          J, J if J_lead is None else contiguous(J_lead, (3, 8), "J_lead"), out)
         return out

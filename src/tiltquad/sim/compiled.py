@@ -29,7 +29,8 @@ from ..actuation.actuators import delivered_into, delivered_torque_into, lag_der
     saturation_into, start_states_into
 from ..actuation.rotors import rotor_wrench_into
 from ..contact import contact_force_into
-from ..control.force import STATE as FORCE_STATE, balanced_into, force_action_into, force_reference_into
+from ..control.force import PARAMS as FORCE_PARAMS, STATE as FORCE_STATE, balanced_into, force_action_into, \
+    force_reference_into
 from ..dynamics import body_wrench_into, generalized_force_into
 from ..chain.manipulator import (body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into,
                                tool_jacobian_into, tool_point_into)
@@ -139,7 +140,7 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
     M, hb, fr, K, cM, ch, cfr = work.M, work.hb, work.fr, work.K, work.cM, work.ch, work.cfr
     xi_p, dxi_p, wv, gen, F, acc, kbuf, tmp = (work.xi_p, work.dxi_p, work.wv, work.gen, work.F, work.acc, work.kbuf,
                                                work.tmp)
-    fring, f_c, f_m, pE, JE, vE, JP = work.fring, work.f_c, work.f_m, work.pE, work.JE, work.vE, work.JP
+    fring, f_c, f_m, pE, JE, vE, JP, JL = work.fring, work.f_c, work.f_m, work.pE, work.JE, work.vE, work.JP, work.JL
     n_surf = surfaces.shape[0]
     n_rot = A_c.shape[1] // 2
     ny = y.shape[0]
@@ -207,13 +208,23 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
             force_reference_into(force_params, force_state, Ts, xm, dxm, f_m, r_x, r_dx, r_ddx)
             latched = force_on and force_state[FORCE_STATE.latched] != 0.0
             if latched:  # the tool's Jacobian at the measured state, by the controller's model (force_action_into
-                # and the contact input use it from the first contact on)
+                # and the contact input use it from the first contact on), and at the loop's lead state
+                lead = force_params[FORCE_PARAMS.lead]
+                if lead > 0.0:
+                    for i in range(8):
+                        qm[P[i]] = xm[i] + lead * dxm[i]
+                    tool_jacobian_into(ctrl_par, qm, 0, pE, JE)
+                    for i in range(3):
+                        for j in range(8):
+                            JL[i, j] = JE[i, P[j]]
                 for i in range(8):
                     qm[P[i]] = xm[i]
                 tool_jacobian_into(ctrl_par, qm, 0, pE, JE)
                 for i in range(3):
                     for j in range(8):
                         JP[i, j] = JE[i, P[j]]
+                        if lead <= 0.0:
+                            JL[i, j] = JP[i, j]
             if contact_at >= 0:  # the contact the force loop balances (CompiledController.contact_at)
                 contact_in = ctrl_state[contact_at:contact_at + 8]
                 if latched:
@@ -228,7 +239,7 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
             if latched:
                 for i in range(8):
                     pushed[i] = f_qm[i]
-                force_action_into(force_params, force_state, dxm, f_m, JP, f_qm)
+                force_action_into(force_params, force_state, dxm, f_m, JP, JL, f_qm)
                 for i in range(8):
                     pushed[i] = f_qm[i] - pushed[i]
             if mode == RESIDUAL:

@@ -102,7 +102,9 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             pushed = None  # what the force loop adds to the law's F_QM
             if J_E is not None and f_qm.shape == (8,):
                 f_law = f_qm.copy()
-                f_qm = force_control.act(dxi_m, f_m, J_E, f_qm)
+                lead = force_control.lead
+                J_L = controller.model.tool_jacobian(xi_m + lead * dxi_m)[1] if lead > 0.0 else None
+                f_qm = force_control.act(dxi_m, f_m, J_E, f_qm, J_lead=J_L)
                 pushed = f_qm - f_law
             if getattr(controller, "code", 0) == LAW_RAISED:
                 status, message = stop_message(Stop.LAW_RAISED, t[k])

@@ -98,6 +98,7 @@ WORK_ARRAYS = (
     ("JE", (3, 8), "the tool tip's Jacobian, chain order"),
     ("vE", (3,), "the tool tip's velocity"),
     ("JP", (3, 8), "the tool tip's Jacobian, paper order"),
+    ("JL", (3, 8), "the tool tip's Jacobian at the force loop's lead state, paper order"),
 )
 
 _FIELDS = tuple(name for name, _, _ in WORK_ARRAYS)
