@@ -29,7 +29,9 @@ V1_DIGEST = "1936145feb225d8e7d24bbbd8a6e40abee615a928a480dc676f44b9760795471"
 ADDED_SINCE = {("sensing", "bias_force"): 0.0, ("force_control", "profile_amplitude"): 0.0,
                ("force_control", "profile_period"): 2.0, ("force_control", "profile_start"): 1.0,
                ("force_control", "latch_samples"): 1, ("force_control", "tare"): False,
-               ("force_control", "tare_time"): 0.5}
+               ("force_control", "tare_time"): 0.5, ("force_control", "reaction_lead"): 0.0,
+               ("controller", "lateral_margin"): "auto", ("controller", "tilt_time"): "auto",
+               ("controller", "tilt_max"): 0.35}
 
 
 def _digest(plan):
