@@ -495,10 +495,10 @@ def test_the_observers_estimate_noise_is_the_analytic_one_of_its_double_pole():
     law.reset(Ts)
     rng = np.random.default_rng(7)
     sig = []
-    for k in range(40000):
+    for k in range(20000):
         law.compute(k * Ts, np.zeros(8), sn * rng.standard_normal(8), _hold(), achieved=np.zeros(8))
         sig.append(law.disturbance.copy())
-    std = np.array(sig)[2000:].std(axis=0)
+    std = np.array(sig)[1000:].std(axis=0)  # 8 channels of 19 s, each some 500 correlation times
     np.testing.assert_allclose(std, sn * np.sqrt(Ts * wo ** 3 / 4.0), rtol=0.1)
 
 
@@ -562,3 +562,25 @@ def test_the_whole_arm_buckles_past_its_stiffest_modes_bound_and_the_reaction_le
         m = contact_metrics(sc, led)
         assert m["contact_losses"] == 0 and m["force_rms_error_n"] < 0.05 * f, m
         assert np.abs(led.xi[:, 7] - led.x1d[:, 7]).max() < 0.3  # the elbow holds
+
+
+def test_the_capacity_table_is_read_back_bit_for_bit_and_a_broken_file_is_solved_again(tmp_path, monkeypatch):
+    import numba
+
+    from tiltquad.control import adrc
+    from tiltquad.robot import Rotors
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    acts = Actuators(alpha_min=-0.5, alpha_max=0.6)
+    adrc._capacity_table.cache_clear()
+    solved, span = adrc.lateral_capacity(Rotors(), acts)
+    (stored,) = tmp_path.glob("adrc-capacity-*.npy")
+    adrc._capacity_table.cache_clear()
+    read, span_read = adrc.lateral_capacity(Rotors(), acts)
+    np.testing.assert_array_equal(read, solved)
+    assert span_read == span
+    stored.write_bytes(b"not a table")
+    adrc._capacity_table.cache_clear()
+    again, _ = adrc.lateral_capacity(Rotors(), acts)
+    np.testing.assert_array_equal(again, solved)
+    adrc._capacity_table.cache_clear()

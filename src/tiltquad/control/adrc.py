@@ -271,17 +271,51 @@ def lateral_capacity(rotors, actuators, directions=CAPACITY_DIRECTIONS, yaws=CAP
 
 @functools.lru_cache(maxsize=16)
 def _capacity_table(azimuth, arm, alpha_min, alpha_max, directions, yaws):
-    """:func:`lateral_capacity`'s table, once per geometry and tilt range in a process (648 small programs)."""
+    """:func:`lateral_capacity`'s table, once per geometry and tilt range: from this process's memory, else from
+    the compile cache's folder (the 648 small programs take 1-3 s; a benchmark's every worker needs them),
+    else solved and stored there (the same float64 values, read back bit for bit)."""
+    import hashlib
+    import os
+    from pathlib import Path
+
+    import numba
+
+    args = (azimuth, arm, alpha_min, alpha_max, directions, yaws)
+    key = hashlib.sha256(repr(("lateral_capacity 1", args)).encode()).hexdigest()[:24]
+    path = Path(numba.config.CACHE_DIR or ".") / f"adrc-capacity-{key}.npy"
+    try:
+        table = np.load(path)
+        if table.shape == (yaws, directions) and np.all(np.isfinite(table)):
+            return table, _tilt_tangents(alpha_min, alpha_max, arm)[2]
+    except (OSError, ValueError):
+        pass
+    table, span = _solve_capacity(*args)
+    try:
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+        with open(tmp, "wb") as f:
+            np.save(f, table)
+        os.replace(tmp, path)
+    except OSError:  # a cache that cannot be written costs the next process the solve, nothing more
+        pass
+    return table, span
+
+
+def _tilt_tangents(alpha_min, alpha_max, arm):
+    """``tan`` of the tilt range's ends (1) and the largest yaw torque per unit of thrust they make (m)."""
+    limit = 1.4  # rad: tan is taken no further (a rotor tilted beyond it gives almost no vertical share)
+    lo, hi = np.tan(max(alpha_min, -limit)), np.tan(min(alpha_max, limit))
+    return lo, hi, arm * max(abs(lo), abs(hi))
+
+
+def _solve_capacity(azimuth, arm, alpha_min, alpha_max, directions, yaws):
+    """The linear programs of :func:`lateral_capacity`: ``(table (yaws, directions), span m)``."""
     from scipy.optimize import linprog
 
     gam = np.asarray(azimuth, dtype=float)
     n = gam.size
     t = np.stack([-np.sin(gam), np.cos(gam)])  # (2, n): the tangential axes in the body's x-y plane
     p = np.stack([np.cos(gam), np.sin(gam)])   # (2, n): the rotors' directions (their distance L cancels)
-    limit = 1.4  # rad: tan is taken no further (a rotor tilted beyond it gives almost no vertical share)
-    lo = np.tan(max(alpha_min, -limit))
-    hi = np.tan(min(alpha_max, limit))
-    span = arm * max(abs(lo), abs(hi))
+    lo, hi, span = _tilt_tangents(alpha_min, alpha_max, arm)
     # variables x = (F_v (n), lambda (n), s); maximise s
     c = np.zeros(2 * n + 1)
     c[-1] = -1.0
