@@ -3,8 +3,8 @@
 `tools/test.sh` runs this before the tests: on a fresh machine the simulation loop, the IK and
 the environments' step each take a minute or more to compile, and the test workers would
 otherwise compile the same ones at the same time. With two cores, loop and IK in one process and
-the environments in the other take about as long as the longest of them. Each part prints
-its wall time.
+the environments in the other take about as long as the longest of them; the first then compiles
+every shipped law on a wall while the other still works. Each part prints its wall time.
 """
 
 import subprocess
@@ -16,7 +16,19 @@ PARTS = {
         "from tiltquad import scenarios\n"
         "from tiltquad.assemble import compile_loop, tabulate_reference\n"
         "compile_loop()\n"
-        "tabulate_reference(scenarios.load('paper-tracking').with_changes(duration=0.01, rms_windows=[]))\n"),
+        "tabulate_reference(scenarios.load('paper-tracking').with_changes(duration=0.01, rms_windows=[]))\n"
+        # then, while the other process still compiles the environments, every shipped law on a wall behind
+        # lagged actuators (each law's kernel, the force loop's, the ADRC's capacity table), which the tests
+        # would otherwise compile one by one
+        "from tiltquad.assemble import run_scenario\n"
+        "push = {'w_min': 100.0, 'w_max': 900.0, 'motor_time_constant': 0.0942, 'alpha_min': -0.7, 'alpha_max': 0.7,\n"
+        "        'tilt_rate_max': 10.9, 'servo_time_constant': 0.048, 'torque_max': [1.7, 1.7],\n"
+        "        'joint_time_constant': 0.048}\n"
+        "wall = scenarios.load('contact-push')\n"
+        "for law in ({'kind': 'bc'}, {'kind': 'bstsmc'}, {'kind': 'bstsmc', 'anti_windup': 'conditioned'},\n"
+        "            {'kind': 'smc'}, {'kind': 'adrc'}):\n"
+        "    run_scenario(wall.with_changes(duration=0.05, controller=law, robot={'actuators': push},\n"
+        "                                   force_control={'reaction_lead': 'auto', 'profile_amplitude': 1.0}))\n"),
     "environments' step": (
         "import gymnasium, numpy as np\n"
         "import tiltquad.envs\n"
