@@ -246,6 +246,12 @@ def _use_cache():
 _use_cache()
 
 
+def cache_folder():
+    """The folder of the on-disk compile cache (:func:`_use_cache`): a computed table keyed by its inputs may be
+    kept there beside the compiled code."""
+    return Path(numba.config.CACHE_DIR or ".")
+
+
 def compile_note(dispatcher, what):
     """A context for the first call of a compiled entry point: a progress note when that call
     will compile (not yet compiled in this process, and no cache entry on disk), else nothing."""

@@ -50,7 +50,7 @@ from typing import Literal, Union
 import numpy as np
 
 from ..dynamics import inverse_dynamics_into
-from ..kernel import controller_law
+from ..kernel import cache_folder, controller_law
 from ..layout import layout
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, NonNegativeReal, PositiveReal, UnitFraction
@@ -186,9 +186,9 @@ def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_
         # the small rotation (tilt_x, tilt_y, 0) in body axes as Euler angles (deta = T^-1 w_B); the shoulder
         # turns with the pitch, so that the arm (in the body's x-z plane, its joints about -y_B) keeps its
         # direction in the world and the tool its place
-        Ti = body_rate_inverse(x1d[3], x1d[4])
         bx, by = state[STATE.tilt], state[STATE.tilt + 1]
         if bx != 0.0 or by != 0.0:
+            Ti = body_rate_inverse(x1d[3], x1d[4])
             for i in range(3):
                 work[3 + i] += params[PARAMS.kp + 3 + i] * (Ti[i][0] * bx + Ti[i][1] * by)
             work[6] += params[PARAMS.kp + 6] * by
@@ -276,13 +276,10 @@ def _capacity_table(azimuth, arm, alpha_min, alpha_max, directions, yaws):
     else solved and stored there (the same float64 values, read back bit for bit)."""
     import hashlib
     import os
-    from pathlib import Path
-
-    import numba
 
     args = (azimuth, arm, alpha_min, alpha_max, directions, yaws)
     key = hashlib.sha256(repr(("lateral_capacity 1", args)).encode()).hexdigest()[:24]
-    path = Path(numba.config.CACHE_DIR or ".") / f"adrc-capacity-{key}.npy"
+    path = cache_folder() / f"adrc-capacity-{key}.npy"
     try:
         table = np.load(path)
         if table.shape == (yaws, directions) and np.all(np.isfinite(table)):
@@ -404,11 +401,11 @@ class ADRCController(CompiledController):
         limited = getattr(robot, "rotors", None) is not None and robot.actuators.alpha_min is not None
         margin = (DEFAULT_LATERAL_MARGIN if limited else 0.0) if isinstance(c.lateral_margin, str) else c.lateral_margin
         self.lateral_margin = float(margin)
-        if margin > 0.0 and limited:
+        if margin > 0.0 and limited:  # the tilts' sideways force the translation may ask, and the yaw's span (m)
             cap, self.yaw_span = lateral_capacity(robot.rotors, robot.actuators)
             self.capacity = margin * cap
-        else:
-            self.capacity, self.yaw_span = np.full((CAPACITY_YAWS, CAPACITY_DIRECTIONS), np.inf), np.inf
+        else:  # no lean
+            self.capacity, self.yaw_span = np.zeros((CAPACITY_YAWS, CAPACITY_DIRECTIONS)), None
         self._tilt_time = None if isinstance(c.tilt_time, str) else float(c.tilt_time)
         self.tilt_max = float(c.tilt_max)
         super().__init__(model, params=self._params(1e-3), state=np.zeros(STATE.size))
@@ -433,12 +430,11 @@ class ADRCController(CompiledController):
         beta = np.where(tau > 0, -np.expm1(-sample_time / np.where(tau > 0, tau, 1.0)), 1.0)
         # the body's tilt for force follows within the attitude loop's own time, 1 / omega_c = 1 / sqrt(kp)
         self.tilt_time = (1.0 / np.sqrt(self.kp[4])) if self._tilt_time is None else self._tilt_time
-        on = self.lateral_margin > 0.0 and self.tilt_max > 0.0 and np.isfinite(self.yaw_span)
+        on = self.yaw_span is not None and self.tilt_max > 0.0
         gain = sample_time / (sample_time + self.tilt_time) if on else 0.0
         return PARAMS.pack(kp=self.kp, kd=self.kd, observer_bandwidth=self.observer_bandwidth, beta=beta,
                            a_max=self.a_max, v_max=self.v_max, tilt_gain=gain, tilt_max=self.tilt_max,
-                           yaw_span=self.yaw_span if on else 1.0,
-                           capacity=np.where(np.isfinite(self.capacity), self.capacity, 0.0).ravel())
+                           yaw_span=self.yaw_span if on else 1.0, capacity=self.capacity.ravel())
 
     def reset(self, sample_time):
         super().reset(sample_time)

@@ -90,6 +90,18 @@ def _rhs(par, A_c, lim, wind_law, wind_params, wind_data, surfaces, t, y, held, 
         lag_derivative_into(lim, y, 16, w_cmd, a_cmd, tau, kbuf[st], 16)
 
 
+@kernel(inline=True)
+def _paper_jacobian_into(ctrl_par, P, xm, dxm, ahead, qm, pE, JE, out):
+    """The tool tip's Jacobian ``out`` (3, 8), paper order, by the controller's model at the measured state
+    ``xm`` moved ``ahead`` s along ``dxm`` (0: at it); ``qm``, ``pE``, ``JE`` its chain-order scratch."""
+    for i in range(8):
+        qm[P[i]] = xm[i] if ahead == 0.0 else xm[i] + ahead * dxm[i]
+    tool_jacobian_into(ctrl_par, qm, 0, pE, JE)
+    for i in range(3):
+        for j in range(8):
+            out[i, j] = JE[i, P[j]]
+
+
 @kernel(nogil=True)  # run off the main thread, whose handlers then see a signal (sim.loop._off_main)
 def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
     """Samples ``k_begin .. k_end`` of ``run`` (a :class:`~tiltquad.sim.records.Run`) whose
@@ -211,20 +223,10 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
                 # and the contact input use it from the first contact on), and at the loop's lead state
                 lead = force_params[FORCE_PARAMS.lead]
                 if lead > 0.0:
-                    for i in range(8):
-                        qm[P[i]] = xm[i] + lead * dxm[i]
-                    tool_jacobian_into(ctrl_par, qm, 0, pE, JE)
-                    for i in range(3):
-                        for j in range(8):
-                            JL[i, j] = JE[i, P[j]]
-                for i in range(8):
-                    qm[P[i]] = xm[i]
-                tool_jacobian_into(ctrl_par, qm, 0, pE, JE)
-                for i in range(3):
-                    for j in range(8):
-                        JP[i, j] = JE[i, P[j]]
-                        if lead <= 0.0:
-                            JL[i, j] = JP[i, j]
+                    _paper_jacobian_into(ctrl_par, P, xm, dxm, lead, qm, pE, JE, JL)
+                _paper_jacobian_into(ctrl_par, P, xm, dxm, 0.0, qm, pE, JE, JP)  # (last: qm is the measured state)
+                if lead <= 0.0:
+                    JL[:, :] = JP
             if contact_at >= 0:  # the contact the force loop balances (CompiledController.contact_at)
                 contact_in = ctrl_state[contact_at:contact_at + 8]
                 if latched:
