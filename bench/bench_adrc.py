@@ -13,13 +13,11 @@ import time
 
 
 def _best(fn, repeat):
-    fn()  # compile and warm
-    best = float("inf")
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - start)
-    return best
+    """bench_contact's best of ``repeat`` runs, after one that compiles and warms."""
+    from bench_contact import best_of  # (bench/ is the script's folder, first on the path)
+
+    fn()
+    return best_of(fn, repeat)
 
 
 def main():
