@@ -2,6 +2,7 @@
 and ``import tiltquad`` stays light."""
 
 import ast
+import json
 import os
 import subprocess
 import sys
@@ -121,9 +122,16 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     watched = ("sim/compiled.py", "envs/step.py", "chain/ik.py", "wind/dryden.py", "control/supertwisting.py",
                "actuation/constrained.py")
 
-    def stamps():
+    def stamps(memo=False):
+        """The stamps as a new process finds them: computed (the kept ones removed), or read back with ``memo``."""
         kernel._STAMPS.clear()
         kernel._PACKAGES.clear()
+        kernel._StampMemo._open.clear()
+        if not memo:
+            for kept in kernel.cache_folder().glob("source-stamps-*.json"):
+                if kept == kernel._StampMemo.of(root).file:
+                    kept.unlink()
+            kernel._StampMemo._open.clear()
         return {name: kernel.module_stamp(root / name, root) for name in watched}
 
     before = stamps()
@@ -132,12 +140,20 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     assert {"sim/compiled.py", "sim/records.py", "status.py", "chain/manipulator.py", "kernel.py"} <= loop
     assert not loop & {"cli/__init__.py", "report/document.py", "sim/loop.py", "sim/python.py", "config/schema.py", "wind/dryden.py"}
 
+    # the kept stamps (kernel._StampMemo) are the computed ones, and a broken file is computed again
+    assert stamps(memo=True) == before
+    memo = kernel._StampMemo.of(root)
+    assert memo.file.exists() and set(json.loads(memo.file.read_text())["stamps"]) == set(watched)
+    memo.file.write_text("{not json")
+    assert stamps(memo=True) == before
+
     def changed(name, edit="\n_AN_EDIT = 1\n"):
         path = root / name
         text = path.read_text()
         path.write_text(text + edit if isinstance(edit, str) else edit(text))
         try:
-            after = stamps()
+            after = stamps(memo=True)  # the kept file holds another content's stamps: not taken
+            assert after == stamps()
         finally:
             path.write_text(text)
         return {module for module in watched if after[module] != before[module]}

@@ -130,11 +130,16 @@ def module_sources(path, root=None):
     modules it takes names from at its top level, transitively (:func:`_imports` without the
     packages above). An edit to any other file cannot change what it compiles to. Sorted paths."""
     root = Path(__file__).resolve().parent if root is None else Path(root)
-    if str(root) not in _PACKAGES:  # read once per process: Numba asks once per compiled function
-        _PACKAGES[str(root)] = _read_package(root)
-    modules, texts = _PACKAGES[str(root)]
+    modules, texts = _package(root)
     name = next(n for n, p in modules.items() if p.resolve() == Path(path).resolve())
     return sorted(modules[n] for n in _closure([name], modules, texts, above=False))
+
+
+def _package(root):
+    """:func:`_read_package` of ``root``, read once per process: Numba asks once per compiled function."""
+    if str(root) not in _PACKAGES:
+        _PACKAGES[str(root)] = _read_package(root)
+    return _PACKAGES[str(root)]
 
 
 _CODE = {}  # sha256 of a source text -> its code (:func:`_code_of`), once per process
@@ -173,16 +178,73 @@ _PACKAGES = {}  # package root -> its modules and texts, once per process
 
 def module_stamp(path, root=None):
     """A hash of :func:`module_sources` (their paths within the package and contents) and Numba's
-    version: the source stamp of the on-disk cache of the compiled functions in ``path``."""
+    version: the source stamp of the on-disk cache of the compiled functions in ``path``.
+
+    A stamp is a function of the package's texts alone, so the stamps of one set of texts are kept
+    on disk (:class:`_StampMemo`): parsing them again cost every process about a second before it
+    ran anything (97 compiled functions, 32 modules parsed), a refused command's line included."""
     root = Path(__file__).resolve().parent if root is None else Path(root)
     key = (str(Path(path).resolve()), str(root))
     if key not in _STAMPS:
-        digest = hashlib.sha256(numba.__version__.encode())
-        for source in module_sources(path, root):
-            digest.update(source.relative_to(root).as_posix().encode())
-            digest.update(_code_of(source.read_text(encoding="utf-8", errors="replace")))
-        _STAMPS[key] = digest.hexdigest()
+        memo = _StampMemo.of(root)
+        name = Path(path).resolve().relative_to(root.resolve()).as_posix()
+        stamp = memo.get(name)
+        if stamp is None:
+            digest = hashlib.sha256(numba.__version__.encode())
+            for source in module_sources(path, root):
+                digest.update(source.relative_to(root).as_posix().encode())
+                digest.update(_code_of(source.read_text(encoding="utf-8", errors="replace")))
+            stamp = digest.hexdigest()
+            memo.put(name, stamp)
+        _STAMPS[key] = stamp
     return _STAMPS[key]
+
+
+class _StampMemo:
+    """The stamps (:func:`module_stamp`) of one package's sources as they are now, read from and written
+    to a small JSON file in the cache folder. Its key is a hash of every module's path and bytes and of
+    Numba's version: an edit anywhere in the package starts it afresh, so a stamp read back is the one
+    the texts would give (tests/test_layers.py holds the two equal)."""
+
+    _open = {}  # package root -> its memo, once per process
+
+    def __init__(self, root):
+        modules, texts = _package(root)
+        digest = hashlib.sha256(numba.__version__.encode())
+        for name in sorted(modules):
+            digest.update(modules[name].relative_to(root).as_posix().encode() + b"\0")
+            digest.update(texts[name].encode() + b"\0")
+        self.key = digest.hexdigest()
+        self.file = cache_folder() / f"source-stamps-{hashlib.sha256(str(root).encode()).hexdigest()[:12]}.json"
+        self.stamps = {}
+        try:
+            import json
+
+            kept = json.loads(self.file.read_text())
+            if kept.get("key") == self.key and isinstance(kept.get("stamps"), dict):
+                self.stamps = {str(k): str(v) for k, v in kept["stamps"].items()}
+        except (OSError, ValueError, AttributeError):  # none yet, unreadable or broken: computed again
+            pass
+
+    @classmethod
+    def of(cls, root):
+        if str(root) not in cls._open:
+            cls._open[str(root)] = cls(root)
+        return cls._open[str(root)]
+
+    def get(self, name):
+        return self.stamps.get(name)
+
+    def put(self, name, stamp):
+        import json
+
+        self.stamps[name] = stamp
+        try:  # another process may write it too: each writes a whole file and renames it over
+            tmp = self.file.with_name(f"{self.file.name}.{os.getpid()}.tmp")
+            tmp.write_text(json.dumps({"key": self.key, "stamps": self.stamps}, sort_keys=True))
+            os.replace(tmp, self.file)
+        except OSError:  # a cache folder that cannot be written: computed again next time
+            pass
 
 
 class _ModuleSourcesLocator(numba.core.caching.UserProvidedCacheLocator):
