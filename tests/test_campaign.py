@@ -162,20 +162,24 @@ def test_a_dask_worker_killed_mid_campaign_loses_nothing(long_file, long_serial)
     (lambda t: t.replace('distribution = "scale"\nspread = 0.2', 'distribution = "normal"\nmean = 1.0\nsigma = -0.1'), "sigma: must be greater than or equal to 0"),
     (lambda t: t.replace("values = [1.5]", "values = [-1.0]"), "duration: must be greater than 0"),
 ])
-def test_bad_campaigns_are_refused_before_any_run(tmp_path, edit, expected):
+def test_bad_campaigns_are_refused_before_any_run(tmp_path, edit, expected, capsys):
     path = tmp_path / "bad.toml"
     path.write_text(edit(CAMPAIGN))
     with pytest.raises(ConfigError) as info:
         load_campaign(path)
     assert expected in str(info.value), str(info.value)
-    out = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(path), "--out", str(tmp_path / "o")],
-                         capture_output=True, text=True)
-    assert out.returncode == 2 and expected in out.stderr and not (tmp_path / "o").exists()
+    # the command in this process (a new interpreter per case cost some 2 s of CI each);
+    # test_unreachable_scheduler_is_refused_before_any_run goes through `python -m tiltquad`
+    from promises import refused
+
+    assert expected in refused(capsys, "campaign", path, "--out", tmp_path / "o")
+    assert not (tmp_path / "o").exists()
 
 
 def test_unreachable_scheduler_is_refused_before_any_run(campaign_file, tmp_path):
     out = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(campaign_file), "--out", str(tmp_path / "o"),
-                          "--dask-scheduler", "tcp://127.0.0.1:9"], capture_output=True, text=True, timeout=120)
+                          "--dask-scheduler", "tcp://127.0.0.1:9", "--dask-wait", "2"],
+                         capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "cannot reach tcp://127.0.0.1:9" in out.stderr
     assert not (tmp_path / "o" / "rows.jsonl").exists()
 

@@ -51,11 +51,12 @@ def test_promise_no_hang_a_server_that_is_not_a_dask_scheduler_is_refused_in_sec
     port = _server(reply)
     start = time.perf_counter()
     out = subprocess.run([sys.executable, "-m", "tiltquad", "campaign", str(camp), "--out", str(tmp_path / "o"),
-                          "--dask-scheduler", f"tcp://127.0.0.1:{port}"], capture_output=True, text=True, timeout=90)
+                          "--dask-scheduler", f"tcp://127.0.0.1:{port}", "--dask-wait", "2"],
+                         capture_output=True, text=True, timeout=90)
     assert out.returncode == 2, out.stderr
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "--dask-scheduler" in lines[0] and f"127.0.0.1:{port}" in lines[0], out.stderr
-    assert time.perf_counter() - start < 60
+    assert time.perf_counter() - start < 40  # the 2 s asked, 2 s of grace, and the interpreter's start
     assert not (tmp_path / "o").exists()  # refused before --out is made
 
 
@@ -93,6 +94,17 @@ def test_promise_no_hang_a_local_dask_cluster_is_bounded_before_any_work(tmp_pat
     for command in (["campaign", "bc-vs-bstsmc-wind", "--runs", "1"], ["benchmark", "--controller", "bc"]):
         line = refused(capsys, *command, "--out", tmp_path / "o", "--dask-local", "100000")
         assert "--dask-local: must be in 1 .." in line and "got 100000" in line
+        assert not (tmp_path / "o").exists()
+
+
+def test_promise_no_hang_the_dask_wait_is_bounded_and_only_with_a_scheduler(tmp_path, capsys):
+    """--dask-wait: the seconds a scheduler has to answer; an endless or absurd wait is refused before any work."""
+    for command in (["campaign", "bc-vs-bstsmc-wind", "--runs", "1"], ["benchmark", "--controller", "bc"]):
+        for wait in ("0", "-1", "nan", "inf", "1e9"):
+            line = refused(capsys, *command, "--out", tmp_path / "o", "--dask-scheduler", "tcp://127.0.0.1:9",
+                           "--dask-wait", wait)
+            assert "--dask-wait: must be in (0, 600] s" in line, line
+        assert "only with --dask-scheduler" in refused(capsys, *command, "--out", tmp_path / "o", "--dask-wait", "5")
         assert not (tmp_path / "o").exists()
 
 

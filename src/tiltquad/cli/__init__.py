@@ -76,6 +76,9 @@ def build_parser():
     p.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
     p.add_argument("--dask-scheduler", type=_given("a scheduler's address (tcp://host:port)"), help="address of a running Dask scheduler (tcp://host:port)")
     p.add_argument("--dask-local", type=int, help="start a local Dask cluster of N workers")
+    p.add_argument("--dask-wait", type=float, metavar="SECONDS",
+                   help="seconds the --dask-scheduler has to answer before it is refused (default 10; a far "
+                        "cluster may need more)")
     p.add_argument("--run-id", type=int, help="re-run this one run alone, with its full time series, into --out "
                    "(DIR/run-N.parquet)")
     p.add_argument("--csv", action="store_true", help="with --run-id: also write DIR/run-N.csv (every signal, one "
@@ -101,6 +104,9 @@ def build_parser():
     p.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
     p.add_argument("--dask-scheduler", type=_given("a scheduler's address (tcp://host:port)"), help="address of a running Dask scheduler (tcp://host:port)")
     p.add_argument("--dask-local", type=int, help="start a local Dask cluster of N workers")
+    p.add_argument("--dask-wait", type=float, metavar="SECONDS",
+                   help="seconds the --dask-scheduler has to answer before it is refused (default 10; a far "
+                        "cluster may need more)")
     p.add_argument("--force-new", action="store_true",
                    help="start afresh in an --out folder that holds another benchmark (its files renamed *.old-TIME)")
     p.set_defaults(func=cmd_benchmark)

@@ -33,6 +33,21 @@ class _RunProgress:
             self.bar.close()
 
 
+#: The longest --dask-wait (s): past it a wrong address would look like a hang.
+DASK_WAIT_MAX_S = 600.0
+
+
+def _check_dask_wait(args):
+    """``--dask-wait SECONDS``: finite, in (0, DASK_WAIT_MAX_S], and only beside --dask-scheduler."""
+    wait = args.dask_wait
+    if wait is None:
+        return
+    if not 0 < wait <= DASK_WAIT_MAX_S:  # NaN fails both
+        raise UserError(f"--dask-wait: must be in (0, {DASK_WAIT_MAX_S:g}] s, got {wait}")
+    if not args.dask_scheduler:
+        raise UserError("--dask-wait: only with --dask-scheduler (the scheduler it waits for)")
+
+
 def _check_dask_local(workers):
     """``--dask-local N``: N worker processes on this machine, at most 4 per core (100,000 of them took
     the machine down before a run started; more than the cores only adds overhead)."""

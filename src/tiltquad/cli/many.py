@@ -4,7 +4,7 @@ import sys
 from pathlib import Path
 
 from ..errors import UserError
-from .common import _check_dask_local, _hold_further_interrupts, require
+from .common import _check_dask_local, _check_dask_wait, _hold_further_interrupts, require
 
 
 class _dask:
@@ -18,7 +18,7 @@ class _dask:
         if self.args.dask_scheduler or self.args.dask_local:
             from ..campaign.runner import dask_client
 
-            self.client = dask_client(self.args.dask_scheduler, self.args.dask_local)
+            self.client = dask_client(self.args.dask_scheduler, self.args.dask_local, self.args.dask_wait)
         return self.client
 
     def __exit__(self, *exc):
@@ -53,6 +53,7 @@ def cmd_campaign(args):
     if args.jobs is not None and args.jobs < 1:
         raise UserError(f"--jobs: must be >= 1, got {args.jobs}")
     _check_dask_local(args.dask_local)
+    _check_dask_wait(args)
     if args.dask_scheduler or args.dask_local:
         require("distributed", "campaign", "campaign --dask-*")
     from ..campaign import load_campaign, run_campaign
@@ -120,6 +121,7 @@ def cmd_benchmark(args):
     if args.dask_scheduler and args.dask_local:
         raise UserError("benchmark: give --dask-scheduler or --dask-local, not both")
     _check_dask_local(args.dask_local)
+    _check_dask_wait(args)
     if args.dask_scheduler or args.dask_local:
         require("distributed", "campaign", "benchmark --dask-*")
     from ..outputs import prepare_dir
