@@ -261,14 +261,24 @@ def test_a_users_compiled_law_is_scored_and_a_run_re_runs_alone(tmp_path):
     (["--controller", str(ROOT / "tests" / "data" / "broken-law.toml")], "controller.law: no such file"),
     (["--controller", "bc", "--rerun", "push:fast"], "--rerun"),
 ])
-def test_bad_input_is_refused_before_any_run(args, named, tmp_path):
+def test_bad_input_is_refused_before_any_run(args, named, tmp_path, capsys):
+    # in this process (main() is the command's whole body): a new interpreter per case cost some 2.5 s of CI
+    # each; test_a_refusal_through_the_real_entry_point runs one through `python -m tiltquad`
+    from promises import refused
+
     out = tmp_path / "out"
-    done = subprocess.run([sys.executable, "-m", "tiltquad", "benchmark", *args, "--out", str(out)],
+    assert named in refused(capsys, "benchmark", *args, "--out", out)
+    assert not out.exists()
+
+
+def test_a_refusal_through_the_real_entry_point(tmp_path):
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "tiltquad", "benchmark", "--controller", "bcc", "--out", str(out)],
                           capture_output=True, text=True)
     assert done.returncode == 2, done.stderr
     lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error: ") and named in lines[0], done.stderr
-    assert not (out / "rows.jsonl").exists()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "unknown controller 'bcc'" in lines[0], done.stderr
+    assert not out.exists()
 
 
 def computed_torque_pd(model):

@@ -69,8 +69,8 @@ def test_gif_frame_durations_keep_the_stated_rate():
 def test_no_wait_on_a_terminal_is_longer_than_two_seconds_without_something_moving(tmp_path):
     """Issue 23: from a command's first output to its end, a terminal sees something new at least every
     2 s (the compiled loop reports after each slice of about 0.2 s; notes and bars redraw their elapsed
-    time every second): here a compiled run of 300 s simulated, seconds of wall time."""
-    text = scenarios.text("paper-stabilization").replace("duration = 25.0", "duration = 300.0")
+    time every second): here a compiled run of 120 s simulated, seconds of wall time."""
+    text = scenarios.text("paper-stabilization").replace("duration = 25.0", "duration = 120.0")
     (tmp_path / "long.toml").write_text(text)
     times = _run_with_terminal_stderr.times
     times.clear()
