@@ -4,7 +4,7 @@
 the environments' step each take a minute or more to compile, and the test workers would
 otherwise compile the same ones at the same time. With two cores, loop and IK in one process and
 the environments in the other take about as long as the longest of them; the first then compiles
-every shipped law on a wall while the other still works. Each part prints its wall time.
+every shipped law on a wall while the other still works. What one test alone calls is left to it. Each part prints its wall time.
 """
 
 import subprocess
@@ -28,17 +28,31 @@ PARTS = {
         "for law in ({'kind': 'bc'}, {'kind': 'bstsmc'}, {'kind': 'bstsmc', 'anti_windup': 'conditioned'},\n"
         "            {'kind': 'smc'}, {'kind': 'adrc'}):\n"
         "    run_scenario(wall.with_changes(duration=0.05, controller=law, robot={'actuators': push},\n"
-        "                                   force_control={'reaction_lead': 'auto', 'profile_amplitude': 1.0}))\n"),
+        "                                   force_control={'reaction_lead': 'auto', 'profile_amplitude': 1.0}))\n"
+        # and the chain's kernels called from Python (tests/test_chain.py holds them to Pinocchio: 30 s there)
+        "import numpy as np\n"
+        "from tiltquad.chain import manipulator as mp, model as fm\n"
+        "from tiltquad.linalg import cholesky_solve_into\n"
+        "from tiltquad.robot import Robot\n"
+        "m = fm.pack(Robot())\n"
+        "par, q, qd = mp.pack_params(m), np.zeros(8), np.zeros(8)\n"
+        "M, h = mp.mass_and_bias(par, q, qd)\n"
+        "mp.forward_dynamics(par, q, qd, np.zeros(8))\n"
+        "fm.tool_jacobian(m.jtype, m.axis, m.R_pl, m.t_pl, m.R_tool, m.t_tool, q, qd, True)\n"
+        "mp.tool_coordinates(par, q)\n"
+        "cholesky_solve_into(M, np.ones(8), np.zeros((8, 8)), np.zeros(8), np.zeros(8))\n"),
     "environments' step": (
         "import gymnasium, numpy as np\n"
         "import tiltquad.envs\n"
         "env = gymnasium.make('tiltquad/Hover-v0', changes={'duration': 0.01})\n"
         "env.reset(seed=0)\n"
         "env.step(np.zeros(env.action_space.shape))\n"
+        # the vector env's reset; not its parallel step (from 8 copies), which one test alone calls: compiled
+        # there (46 s) beside the other worker's tests, not here on the path every test waits for
         "from tiltquad.envs import TiltquadVectorEnv\n"
-        "vec = TiltquadVectorEnv(8, scenario='paper-stabilization', changes={'duration': 0.01})  # the parallel step\n"
+        "vec = TiltquadVectorEnv(2, scenario='paper-stabilization', changes={'duration': 0.01})\n"
         "vec.reset(seed=0)\n"
-        "vec.step(np.zeros((8, 8), dtype=np.float32))\n"),
+        "vec.step(np.zeros((2, 8), dtype=np.float32))\n"),
 }
 
 
