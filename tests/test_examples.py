@@ -105,3 +105,11 @@ def test_force_control_example(tmp_path):
     assert abs(means["hybrid"] - 3.0) < 0.1 and abs(means["admittance"] - 3.0) < 0.2
     assert means["none"] < 1.0  # the position controller alone presses what its error gives
     assert (tmp_path / "force.png").exists()
+
+
+def test_mujoco_replay_example_flies_the_run_again_in_mujoco(tmp_path):
+    pytest.importorskip("mujoco")
+    out = _run(str(EXAMPLES / "mujoco_replay.py"), str(tmp_path), cwd=tmp_path)
+    assert (tmp_path / "robot.xml").exists()
+    strays = float(out.split("strays at most ")[1].split(" mm")[0])
+    assert strays < 1.0, out  # tests/test_mjcf.py: 0.33 mm measured, 3e-7 mm without the placeholder masses

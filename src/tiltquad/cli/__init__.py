@@ -21,7 +21,7 @@ from ..errors import UserError
 from ..parallel import MAX_JOBS
 from .common import require  # noqa: F401 (require: re-exported)
 from .many import cmd_benchmark, cmd_campaign, cmd_campaign_report
-from .runs import cmd_animate, cmd_export_mat, cmd_export_urdf, cmd_run, cmd_scenario
+from .runs import cmd_animate, cmd_export_mat, cmd_export_mjcf, cmd_export_urdf, cmd_run, cmd_scenario
 from .reproduce import cmd_reproduce, summary_table  # noqa: F401 (summary_table: re-exported)
 
 
@@ -127,6 +127,12 @@ def build_parser():
     p.add_argument("--scenario", help="scenario file or shipped name whose robot to export (default: Table I)")
     p.add_argument("--out", type=_given("a file or folder"), required=True, help="the .urdf file to write")
     p.set_defaults(func=cmd_export_urdf)
+    p = sub.add_parser("export-mjcf", help="write the robot (and a scenario's start, limits, lags and surfaces) as "
+                       "MuJoCo's MJCF")
+    p.add_argument("--scenario", help="scenario file or shipped name: its plant robot, actuators, initial pose, ground "
+                   "and contact surfaces (default: Table I hovering at the origin)")
+    p.add_argument("--out", type=_given("a file or folder"), required=True, help="the .xml file to write")
+    p.set_defaults(func=cmd_export_mjcf)
     p = sub.add_parser("export-mat", help="write results (.parquet) to one MATLAB .mat file, one struct per run")
     p.add_argument("results", nargs="+", help="result .parquet files (e.g. DIR/runs/*.parquet)")
     p.add_argument("--out", type=_given("a file or folder"), required=True, help="the .mat file to write")

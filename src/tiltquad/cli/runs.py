@@ -1,4 +1,4 @@
-"""The commands of one run and its files: ``run``, ``scenario``, ``animate``, ``export-urdf``, ``export-mat``."""
+"""The commands of one run and its files: ``run``, ``scenario``, ``animate``, ``export-urdf``, ``export-mjcf``, ``export-mat``."""
 
 import sys
 from pathlib import Path
@@ -123,6 +123,28 @@ def cmd_export_urdf(args):
     text = robot_to_urdf(_robot_of(args.scenario))
     save_files({out.name: lambda p: Path(p).write_text(text)}, out.parent)  # a failed write: a named fallback
     print(f"wrote {out}")
+    return 0
+
+
+def cmd_export_mjcf(args):
+    from ..export import robot_to_mjcf
+    from ..outputs import prepare_file, save_files
+
+    out = prepare_file(args.out, suffixes=(".xml", ".mjcf"))
+    if args.scenario is None:
+        from ..robot import Robot
+
+        text = robot_to_mjcf(Robot())
+    else:
+        from .. import scenarios
+
+        sc = scenarios.find(args.scenario)
+        robot = sc.plant_robot  # the vehicle flown, not the controller's model of it
+        text = robot_to_mjcf(robot, name=sc.name, xi=sc.initial.xi, surfaces=sc.contact.surfaces,
+                             ground=sc.ground.altitude if sc.ground.enabled else None,
+                             timestep=sc.sample_time / sc.integrator.substeps)
+    save_files({out.name: lambda p: Path(p).write_text(text)}, out.parent)
+    print(f"wrote {out} (mujoco.MjModel.from_xml_path; keyframe 0 is the start)")
     return 0
 
 
