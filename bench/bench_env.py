@@ -54,16 +54,17 @@ def main():
 
     rows = []
     for mode in ("residual", "wrench", "actuators"):
-        env = gymnasium.make("tiltquad/TrackHelix-v0", action=mode)
+        env = gymnasium.make("tiltquad/TrackHelix-v0", action=mode, action_repeat=1)
         env.reset(seed=0)
         zero = np.zeros(env.action_space.shape, np.float32)
         rows.append((f"single env, gymnasium.make, {mode}", rate(stepper(env, zero), args.seconds), 1))
-    bare = TiltquadEnv("paper-tracking")
+    bare = TiltquadEnv("paper-tracking", action_repeat=1)
     bare.reset(seed=0)
     zero = np.zeros(8, np.float32)
     rows.append(("single env, bare, residual", rate(stepper(bare, zero), args.seconds), 1))
     n = args.num_envs
-    venv = gymnasium.make_vec("tiltquad/TrackHelix-v0", num_envs=n, vectorization_mode="vector_entry_point")
+    venv = gymnasium.make_vec("tiltquad/TrackHelix-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                            action_repeat=1)
     start = time.perf_counter()
     venv.reset(seed=0)
     reset_s = (time.perf_counter() - start) / n
@@ -73,6 +74,16 @@ def main():
     for label, steps, copies in rows:
         print(f"{label:46s} {steps:12.0f} {steps * 1e-3:12.1f}")
     print(f"a reset costs {reset_s * 1e3:.1f} ms a copy (a new episode: wind, noise, controller state, packs)")
+    # the start's offset (start_spread) against none, resets alternated in this process (the machine is noisy)
+    kicked, still = TiltquadEnv("paper-tracking"), TiltquadEnv("paper-tracking", start_spread=(0.0,) * 8)
+    times = {"default start_spread": [], "start_spread zero": []}
+    for k in range(60):
+        for label, env in (("default start_spread", kicked), ("start_spread zero", still)):
+            start = time.perf_counter()
+            env.reset(seed=k)
+            times[label].append(time.perf_counter() - start)
+    for label, ts in times.items():
+        print(f"single env reset, {label:22s} median {np.median(ts) * 1e3:.2f} ms")
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ E2_BLOCKS = (("velocity_error_W", 3), ("attitude_rate_error", 3), ("joint_rate_e
 def indices(names, blocks):
     """Positions in the observation of the entries of ``blocks`` (names from observation_names)."""
     return np.array([names.index(f"{block}[{i}]") for block, size in blocks for i in range(size)])
-OPTIONS = dict(scenario="paper-tracking", action="residual", action_repeat=10, horizon=2,
+OPTIONS = dict(scenario="paper-tracking", action="residual", action_repeat=10, horizon=2, start_spread=(0.0,) * 8,
                changes={"controller": {"kind": "bc"}})
 
 

@@ -10,7 +10,7 @@ import tiltquad.envs  # noqa: E402,F401  (registers the environments)
 from tiltquad import scenarios  # noqa: E402
 from tiltquad.assemble import run_scenario  # noqa: E402
 from tiltquad.envs import ENVIRONMENTS, REWARD, TiltquadEnv, TiltquadVectorEnv  # noqa: E402
-from tiltquad.envs.spaces import RewardWeights  # noqa: E402
+from tiltquad.envs.spaces import ERROR_SCALES, EnvConfig, RewardWeights  # noqa: E402
 from tiltquad.errors import ConfigError  # noqa: E402
 
 MODES = ("residual", "wrench", "actuators")
@@ -94,7 +94,7 @@ def test_a_zero_residual_is_the_controllers_own_run_exactly(repeat):
     paper's BSTSMC meets under those limits, which terminates the episode at the same sample."""
     scenario = scenarios.load("realistic-tracking").with_changes(  # flown by the paper's plain law, not the
         duration=8.0, rms_windows=[], controller={"kind": "bstsmc", "anti_windup": "none"})  # file's ADRC: it crashes
-    env = TiltquadEnv(scenario, action_repeat=repeat, max_position_error=1e3)  # on to the crash
+    env = TiltquadEnv(scenario, action_repeat=repeat, max_position_error=1e3, start_spread=(0.0,) * 8)  # to the crash
     _, info = env.reset(seed=3)
     result = run_scenario(scenario, rng=np.random.default_rng(info["episode_seed"]))
     assert result.status == "crashed"
@@ -125,10 +125,78 @@ def test_reward_terms_add_up_and_follow_their_table():
     assert all(terms[name] <= 0 for name in ("position", "attitude", "joints", "limits", "termination"))
 
 
+def test_the_start_is_drawn_from_the_seed_and_added_to_the_plants():
+    """Each reset offsets the plant's start by a uniform draw within start_spread, from the seed: the
+    sample the episode starts at is the scenario's start plus info['start_offset']; the same seed the
+    same start, other seeds others; zeros give the scenario's start."""
+    from tiltquad import scenarios
+
+    sc = scenarios.load("paper-stabilization").with_changes({"duration": 0.5})
+    xi0 = np.array(sc.initial.xi)
+    spread = np.array(EnvConfig().start_spread)
+    env = TiltquadEnv(sc)
+    starts = []
+    for seed in (0, 1, 2, 0):
+        _, info = env.reset(seed=seed)
+        t, xi, dxi = env.state()
+        assert t == 0.0 and np.all(np.abs(info["start_offset"]) <= spread)
+        np.testing.assert_allclose(xi, xi0 + info["start_offset"], rtol=0, atol=1e-12)
+        starts.append(xi)
+    assert np.array_equal(starts[0], starts[3]) and not np.array_equal(starts[0], starts[1])
+    assert np.abs(np.array(starts) - xi0).max(axis=0).min() > 0  # every coordinate is drawn
+    still = TiltquadEnv(sc, start_spread=(0.0,) * 8)
+    _, info = still.reset(seed=5)
+    assert np.array_equal(still.state()[1], xi0) and not info["start_offset"].any()
+    with pytest.raises(ConfigError, match="start_spread"):
+        TiltquadEnv(sc, start_spread=(-0.1,) + (0.0,) * 7)
+    venv = TiltquadVectorEnv(2, scenario=sc)
+    _, vinfo = venv.reset(seed=0)
+    _, info0 = env.reset(seed=0)
+    assert vinfo["start_offset"].shape == (2, 8) and np.array_equal(vinfo["start_offset"][0], info0["start_offset"])
+
+
+def test_an_error_costs_its_tolerance_term():
+    """position = -w (1 - exp(-|e|^2 / s^2)) of the step's position error (no sensor model here: the
+    observation's error is the true one), quadratic near zero and the whole weight far off."""
+    env = TiltquadEnv("paper-stabilization", changes={"duration": 0.5}, reward={"position_scale": 0.5},
+                      start_spread=(0.0,) * 8)
+    env.reset(seed=0)
+    for _ in range(3):
+        obs, _, _, _, info = env.step(np.zeros(8, np.float32))
+        e2 = float(np.sum(obs[:3].astype(float) ** 2))
+        w = RewardWeights().position
+        assert info["reward_terms"]["position"] == pytest.approx(-w * (1 - np.exp(-e2 / 0.25)), rel=1e-5)
+    assert e2 > 0.5  # the paper's start is 1.3 m off: far into the term's flat part, not at zero
+
+
+def test_rewards_are_bounded_and_finite_on_every_step_and_ending_early_never_pays():
+    """Wrench mode, no controller, full random wrenches: the vehicle tumbles out of the box. Every step's
+    reward is finite and within its bounds (a running step earns 0 .. alive; the terminated one at least
+    -termination), float32 holds it, and alive below the penalties' sum is refused by name."""
+    weights = RewardWeights()
+    for seed in range(3):
+        env = TiltquadEnv("paper-stabilization", action="wrench", changes={"duration": 5.0})
+        env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        rewards, terminated = [], False
+        while True:
+            _, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 8).astype(np.float32))
+            rewards.append(reward)
+            assert np.isfinite(reward) and np.isfinite(np.float32(reward))
+            assert all(np.isfinite(v) for v in info["reward_terms"].values())
+            if terminated or truncated:
+                break
+            assert 0.0 <= reward <= weights.alive
+        assert terminated and -weights.termination <= rewards[-1] <= weights.alive - weights.termination
+    with pytest.raises(ConfigError, match="reward.alive: must be at least the sum"):
+        TiltquadEnv("paper-stabilization", reward={"alive": 0.5})
+    TiltquadEnv("paper-stabilization", reward={"alive": 0.6, "position": 0.1})  # 0.6 covers 0.1 + 0.25 + 0.1 + 0.01 + 0.1
+
+
 def test_a_residual_force_pushes_the_vehicle_its_way():
     """+z (down, in the z-down world) residual force: the vehicle ends lower than with no residual, by
     about what F = m a gives over a short time."""
-    env = TiltquadEnv("paper-stabilization", changes={"wind": {"kind": "none"}, "duration": 0.2})
+    env = TiltquadEnv("paper-stabilization", changes={"wind": {"kind": "none"}, "duration": 0.2}, action_repeat=1)
     push = np.zeros(8, np.float32)
     push[2] = 1.0  # 2 N down
     ends = []
@@ -142,8 +210,9 @@ def test_a_residual_force_pushes_the_vehicle_its_way():
 
 def test_wrench_mode_at_zero_holds_the_start_against_gravity():
     """a = 0 in the wrench mode is G(xi0) through the allocation: the robot at rest at its start stays
-    there (no wind), to rounding."""
-    env = TiltquadEnv("paper-stabilization", action="wrench", changes={"wind": {"kind": "none"}, "duration": 0.2})
+    there (no wind, no offset at the start), to rounding."""
+    env = TiltquadEnv("paper-stabilization", action="wrench", changes={"wind": {"kind": "none"}, "duration": 0.2},
+                      action_repeat=1, start_spread=(0.0,) * 8)
     env.reset(seed=0)
     start = env.state()[1]
     for _ in range(100):
@@ -155,7 +224,7 @@ def test_wrench_mode_at_zero_holds_the_start_against_gravity():
 def test_actuator_mode_maps_onto_the_scenarios_limits():
     scenario = scenarios.load("realistic-tracking")
     act = scenario.robot.actuators
-    env = TiltquadEnv(scenario, action="actuators", changes=SHORT)
+    env = TiltquadEnv(scenario, action="actuators", changes=SHORT, action_repeat=1)
     offset, scale = env.maker.action_map.offset, env.maker.action_map.scale
     assert np.allclose((offset - scale)[:4], act.w_min) and np.allclose((offset + scale)[:4], act.w_max)
     assert np.allclose((offset - scale)[4:8], act.alpha_min) and np.allclose((offset + scale)[4:8], act.alpha_max)
@@ -170,7 +239,7 @@ def test_actuator_mode_maps_onto_the_scenarios_limits():
 
 
 def test_vector_autoreset_is_next_step_and_continues_each_copys_generator():
-    options = dict(scenario="paper-stabilization", changes={"duration": 0.01})
+    options = dict(scenario="paper-stabilization", changes={"duration": 0.01}, action_repeat=1)
     venv = TiltquadVectorEnv(2, **options)
     venv.reset(seed=7)
     zero = np.zeros((2, 8), np.float32)
@@ -236,6 +305,8 @@ def test_the_docs_give_every_observation_block_and_reward_term_with_its_weight()
     weights = RewardWeights()
     for name in REWARD:
         assert f"| `{name}` | {getattr(weights, name)}" in text, name
+    for name, field in ERROR_SCALES.items():
+        assert f"`{field}` {getattr(weights, field)}" in text, name
 
 
 def test_an_episode_that_ends_at_reset_reports_it_on_its_first_step():

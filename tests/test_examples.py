@@ -85,10 +85,10 @@ def test_gym_residual_example_runs_and_draws_its_curve(tmp_path):
 
 @pytest.mark.slow
 def test_gym_residual_search_improves_on_the_bare_controller(tmp_path):
-    """A short search (the full one: 12 generations of 24, 218 s on 2 cores) still finds a residual
-    whose return beats the BC alone on the same seed (8 generations of 16, 12.5 s episodes: smaller
-    searches measured here found none, +0.000)."""
-    out = _run(str(EXAMPLES / "gym_residual.py"), "--generations", "8", "--population", "16", "--duration", "12.5",
+    """A short search (the full one: 12 generations of 24, 51 s on 2 cores) still finds a residual
+    whose return beats the BC alone on the same seed (8 generations of 24, 12.5 s episodes: +1.13
+    measured; 8 of 16 found none, +0.000, once the reward's terms were bounded)."""
+    out = _run(str(EXAMPLES / "gym_residual.py"), "--generations", "8", "--population", "24", "--duration", "12.5",
                "--out", str(tmp_path / "curve.png"), cwd=tmp_path)
     line = next(line for line in out.splitlines() if line.startswith("best residual PD"))
     gain = float(line.split("alone (")[1].split(")")[0])

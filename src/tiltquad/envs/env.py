@@ -101,8 +101,10 @@ class TiltquadEnv(gymnasium.Env):
         :class:`~tiltquad.envs.spaces.EnvConfig`'s fields (``action``, ``action_repeat`` ...).
 
     A step holds the action for ``action_repeat`` samples of the scenario's loop. ``info`` at reset:
-    ``episode_seed`` (the run's seed: ``run_scenario(scenario, rng=np.random.default_rng(seed))`` is
-    this episode under the scenario's own controller) and ``randomized`` (the drawn fields); at each
+    ``episode_seed`` (the run's seed: with ``start_spread`` zero, ``run_scenario(scenario,
+    rng=np.random.default_rng(seed))`` is this episode under the scenario's own controller),
+    ``randomized`` (the drawn fields) and ``start_offset`` (8,) (the offset added to the plant's start,
+    m and rad); at each
     step: ``t`` (s), ``outcome`` (:class:`~tiltquad.envs.step.Outcome` name) and ``reward_terms``.
     """
 
@@ -204,7 +206,8 @@ class TiltquadVectorEnv(VectorEnv):
         # and autoreset at the step after
         self._ended[:] = False
         self._pending[:] = self._batch.outcomes != int(Outcome.RUNNING)
-        info = {"episode_seed": np.array([i["episode_seed"] for i in infos], dtype=np.int64)}
+        info = {"episode_seed": np.array([i["episode_seed"] for i in infos], dtype=np.int64),
+                "start_offset": np.array([i["start_offset"] for i in infos])}
         return self._batch.obs.astype(np.float32), info
 
     def step(self, actions):

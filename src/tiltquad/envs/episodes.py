@@ -4,15 +4,15 @@ An episode is the scenario's run on the compiled path, built by the same functio
 ``tiltquad run`` (:func:`tiltquad.assemble.simulation_arguments`,
 :func:`tiltquad.sim.loop.prepare_compiled`): the robot, wind, actuators, payload, sensor and
 controller are the scenario's. Each reset draws two seeds from the environment's generator: one
-for the scenario's randomised fields, one for the run (its wind and sensor noise, as
-``run_scenario(scenario, rng=np.random.default_rng(seed))`` would use it).
+for the scenario's randomised fields and the start's offset (``start_spread``), one for the run (its
+wind and sensor noise, as ``run_scenario(scenario, rng=np.random.default_rng(seed))`` would use it).
 """
 
 import numpy as np
 
 from ..errors import ConfigError
 from .step import ActionMap, StepSpec
-from .spaces import ACTION_MODES, REWARD, observation_size
+from .spaces import ACTION_MODES, ERROR_SCALES, REWARD, observation_size
 
 
 def load_scenario(scenario):
@@ -68,8 +68,10 @@ class EpisodeMaker:
         columns = log_columns(self.n_rotors)[0]
         if not (columns["sat_w"].stop == columns["sat_alpha"].start and columns["sat_alpha"].stop == columns["sat_tau"].start):
             raise RuntimeError("the log table's saturation flags are not side by side")  # SIGNALS' order: a bug
+        scales = np.array([getattr(config.reward, field) for field in ERROR_SCALES.values()], dtype=float)
         self.spec = StepSpec(int(config.action_repeat), int(config.horizon), bool(config.previous_action),
-                             float(config.max_position_error), weights, columns["sat_w"].start, columns["sat_tau"].stop)
+                             float(config.max_position_error), weights, scales, columns["sat_w"].start,
+                             columns["sat_tau"].stop)
         self.make(np.random.default_rng(0))  # refuse a scenario the compiled loop cannot run, now
 
     def _action_range(self):
@@ -115,6 +117,9 @@ class EpisodeMaker:
 
         scenario_seed, run_seed = (int(s) for s in rng.integers(0, 2**63 - 1, size=2))
         scenario, drawn = self.scenario, {}
+        spread = np.array(self.config.start_spread, dtype=float)
+        # its own stream of the scenario seed: the randomised fields draw what they drew without it
+        offset = np.random.default_rng([scenario_seed, 1]).uniform(-1.0, 1.0, 8) * spread
         if self.config.randomize:
             draw = np.random.default_rng(scenario_seed)
             drawn = {path: float(draw.uniform(low, high)) for path, (low, high) in self.config.randomize.items()}
@@ -131,5 +136,11 @@ class EpisodeMaker:
             self._tools.clear()  # bounded as the references are (randomised robots make new keys)
         self._tools[tool_key] = packed.run.ref.xi_ed
         logs = new_log_table(self.spec.repeat, self.n_rotors, fill=np.nan)
-        return (packed.run, logs, new_work(packed.run), self.action_map, self.spec), {"episode_seed": run_seed,
-                                                                                     "randomized": drawn}
+        work = new_work(packed.run)
+        if spread.any():  # the plant's state (the integrator's, Pinocchio's order), before the first sample is sensed
+            from ..sim.records import P
+
+            for i in range(8):
+                work.y[P[i]] += offset[i]
+        return (packed.run, logs, work, self.action_map, self.spec), {"episode_seed": run_seed, "randomized": drawn,
+                                                                      "start_offset": offset}

@@ -44,28 +44,48 @@ OBSERVATION = {
 }
 
 #: The reward of a step, term by term (their sum; ``info["reward_terms"]`` gives each): errors of
-#: the true state at the step's end, the action and the actuators over the step.
+#: the true state at the step's end, the action and the actuators over the step. Every penalty is
+#: bounded by its weight (an error enters as ``1 - exp(-(e / scale)^2)``, quadratic near zero, 1 far off;
+#: a state that blew up counts 1), and ``alive`` is at least their sum (:class:`RewardWeights` refuses
+#: less): a running step earns between 0 and ``alive``, so ending an episode early never pays.
 REWARD = {
     "alive": Term(1, "1", "+alive every step"),
-    "position": Term(1, "1", "-position |p_d - p|^2 (m^2)"),
-    "attitude": Term(1, "1", "-attitude |attitude error|^2 (rad^2)"),
-    "joints": Term(1, "1", "-joints |q_d - q|^2 (rad^2)"),
-    "effort": Term(1, "1", "-effort mean(a^2) over the action's entries"),
+    "position": Term(1, "1", "-position (1 - exp(-|p_d - p|^2 / position_scale^2))"),
+    "attitude": Term(1, "1", "-attitude (1 - exp(-|attitude error|^2 / attitude_scale^2))"),
+    "joints": Term(1, "1", "-joints (1 - exp(-|q_d - q|^2 / joints_scale^2))"),
+    "effort": Term(1, "1", "-effort mean(a^2) over the action's entries (in [0, 1]: a is clipped)"),
     "limits": Term(1, "1", "-limits x the fraction of actuator commands at a limit over the step's samples"),
     "termination": Term(1, "1", "-termination on the step the episode is terminated (not truncated)"),
 }
 
+#: The error terms of :data:`REWARD` and the fields of their scales, in the kernel's order.
+ERROR_SCALES = {"position": "position_scale", "attitude": "attitude_scale", "joints": "joints_scale"}
+
 
 class RewardWeights(_Strict):
-    """Weights of :data:`REWARD` (all >= 0)."""
+    """Weights of :data:`REWARD` (all >= 0; ``alive`` at least the sum of the penalties but
+    ``termination``) and the scales of its error terms. Near zero an error costs ``weight / scale^2``
+    per unit of its square: the defaults give 10 per m^2, 1 per rad^2 and 0.1 per rad^2, the quadratic
+    weights these terms had before they were bounded."""
 
-    alive: float = Field(1.0, ge=0, description="per step")
-    position: float = Field(10.0, ge=0, description="1/m^2")
-    attitude: float = Field(1.0, ge=0, description="1/rad^2")
-    joints: float = Field(0.1, ge=0, description="1/rad^2")
-    effort: float = Field(0.01, ge=0, description="per mean squared action")
-    limits: float = Field(0.1, ge=0, description="per fraction of commands at a limit")
-    termination: float = Field(100.0, ge=0, description="once, when terminated")
+    alive: float = Field(1.0, ge=0, le=1e6, description="per step")
+    position: float = Field(0.4, ge=0, le=1e6, description="per step, at the most (an error far beyond position_scale)")
+    attitude: float = Field(0.25, ge=0, le=1e6, description="per step, at the most")
+    joints: float = Field(0.1, ge=0, le=1e6, description="per step, at the most")
+    effort: float = Field(0.01, ge=0, le=1e6, description="per step at |a| = 1 in every entry")
+    limits: float = Field(0.1, ge=0, le=1e6, description="per step with every command at a limit")
+    termination: float = Field(100.0, ge=0, le=1e9, description="once, when terminated")
+    position_scale: float = Field(0.2, gt=0, le=1e3, description="m: the position error that costs 63 % of `position`")
+    attitude_scale: float = Field(0.5, gt=0, le=1e3, description="rad: the attitude error that costs 63 % of `attitude`")
+    joints_scale: float = Field(1.0, gt=0, le=1e3, description="rad: the joint error that costs 63 % of `joints`")
+
+    def check_early_end(self):
+        """ConfigError unless ``alive`` covers every penalty but termination (so that no running step pays less than 0)."""
+        most = sum(getattr(self, name) for name in ("position", "attitude", "joints", "effort", "limits"))
+        if self.alive < most:
+            raise ConfigError(f"reward.alive: must be at least the sum of the penalties' weights (position, attitude, "
+                              f"joints, effort, limits: {most:g}), so that ending an episode early never pays; "
+                              f"got {self.alive:g}")
 
 
 Vec8 = tuple[float, float, float, float, float, float, float, float]
@@ -81,7 +101,8 @@ class EnvConfig(_Strict):
       controller's own run, exactly.
     - ``"wrench"``: F_QM = G(xi0) + a * wrench_scale, through the scenario's allocation (no
       controller); ``G(xi0)`` is the controller model's gravity force at the initial pose, so
-      ``a = 0`` holds that pose against gravity.
+      ``a = 0`` answers gravity at that pose (it holds the pose only with no wind, no kick at the
+      start, ``start_spread`` zero, and no mismatch: the vehicle is open-loop unstable).
     - ``"actuators"``: the rotor speeds (rad/s), tilts (rad) and joint torques (N m) themselves
       (``2 n + 2`` entries), each range mapped onto [-1, 1]: the actuators' limits where the
       scenario sets them, else speeds [0, 2 x hover], tilts [-pi/2, pi/2], torques
@@ -90,7 +111,9 @@ class EnvConfig(_Strict):
 
     action: Literal["residual", "wrench", "actuators"] = Field(
         "residual", description="what an action drives: 'residual', 'wrench' or 'actuators'")
-    action_repeat: int = Field(1, ge=1, le=10000, description="samples of the scenario's sample time per step")
+    action_repeat: int = Field(10, ge=1, le=10000, description="samples of the scenario's sample time per step "
+                               "(10: a 10 ms control period at the shipped 1 ms, 100 Hz, the rate tilt-rotor NMPC "
+                               "flies at; 1 made 25,000-step episodes that a discount of 0.99 saw 0.1 s of)")
     horizon: int = Field(2, ge=0, le=100, description="reference samples ahead in the observation")
     previous_action: StrictBool = Field(False, description="append the last action to the observation")
     residual_scale: Vec8 = Field((2.0, 2.0, 2.0, 0.2, 0.2, 0.2, 0.1, 0.1),
@@ -103,11 +126,18 @@ class EnvConfig(_Strict):
     changes: dict[str, object] = Field(default_factory=dict, description="scenario fields changed once, by dotted "
                                        "path (Scenario.with_changes): {'duration': 5.0} (the scenario's rms_windows past a new duration "
                                        "are dropped: the environments do not use them)")
+    start_spread: Vec8 = Field((0.3, 0.3, 0.3, 0.1, 0.1, 0.3, 0.1, 0.1), description=(
+        "m (x, y, z), rad (phi, theta, psi, q1, q2): half-widths of a uniform offset drawn from the seed at every "
+        "reset and added to the plant's start (the controller and the actuators start as the scenario's, as "
+        "after a kick); zeros: the scenario's start, and run_scenario with the episode's seed is the episode"))
     randomize: dict[str, tuple[float, float]] = Field(
         default_factory=dict, description="scenario fields drawn uniformly from [low, high] at every reset, by "
         "dotted path: {'payload.mass': (0.02, 0.3), 'plant.body.mass': (1.1, 1.3)}")
 
     def scales_positive(self):
+        self.reward.check_early_end()
+        if min(self.start_spread) < 0 or not all(v < float("inf") for v in self.start_spread):
+            raise ConfigError(f"start_spread: every entry must be finite and >= 0, got {self.start_spread}")
         for name in ("residual_scale", "wrench_scale"):
             if min(getattr(self, name)) <= 0:
                 raise ConfigError(f"{name}: every entry must be > 0, got {getattr(self, name)}")

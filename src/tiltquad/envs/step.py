@@ -49,7 +49,8 @@ class ActionMap(NamedTuple):
 
 class StepSpec(NamedTuple):
     """A step's samples (``repeat``), the observation's options, the reward's weights (7,), in
-    :data:`~tiltquad.envs.spaces.REWARD` order, and the log table's columns of the saturation flags
+    :data:`~tiltquad.envs.spaces.REWARD` order, the scales (3,) of its error terms (m, rad, rad:
+    :data:`~tiltquad.envs.spaces.ERROR_SCALES`) and the log table's columns of the saturation flags
     (``sat_from .. sat_to``: sat_w, sat_alpha, sat_tau side by side; :func:`~tiltquad.sim.result.log_columns`)."""
 
     repeat: int
@@ -57,8 +58,17 @@ class StepSpec(NamedTuple):
     previous_action: bool
     max_position_error: float
     weights: np.ndarray
+    scales: np.ndarray
     sat_from: int
     sat_to: int
+
+
+@kernel(inline=True)
+def _tolerance_cost(e2, scale):
+    """``1 - exp(-e2 / scale^2)`` of a squared error ``e2``: in [0, 1], 1 for an error that is not finite."""
+    if not e2 < np.inf:  # inf and NaN: a state that blew up costs the most, never a NaN or an overflow
+        return 1.0
+    return 1.0 - np.exp(-e2 / (scale * scale))
 
 
 #: ``Episode.clock`` by name: the current sample, the episode's outcome, the loop's stop code
@@ -223,18 +233,14 @@ def step_episode(ep, action, obs, terms):
     e_q = (x1d[kr, 6] - xi[6]) ** 2 + (x1d[kr, 7] - xi[7]) ** 2
     if outcome == _RUNNING and (not np.isfinite(e_pos) or e_pos > spec.max_position_error ** 2):
         outcome = _LEFT_BOX
-    wt = spec.weights
+    wt, sc = spec.weights, spec.scales
     terms[0] = wt[0]
-    terms[1] = -wt[1] * e_pos
-    terms[2] = -wt[2] * e_att
-    terms[3] = -wt[3] * e_q
+    terms[1] = -wt[1] * _tolerance_cost(e_pos, sc[0])
+    terms[2] = -wt[2] * _tolerance_cost(e_att, sc[1])
+    terms[3] = -wt[3] * _tolerance_cost(e_q, sc[2])
     terms[4] = -wt[4] * effort / max(1, d)
-    terms[5] = -wt[5] * limit_fraction
+    terms[5] = -wt[5] * min(1.0, limit_fraction)
     terms[6] = -wt[6] if (outcome == _STOPPED or outcome == _LEFT_BOX) else 0.0
-    if outcome == _STOPPED or outcome == _LEFT_BOX:  # the errors of a state that blew up carry no information
-        for i in range(1, 4):
-            if not np.isfinite(terms[i]):
-                terms[i] = 0.0
     clock[CLOCK_OUTCOME] = outcome
     return outcome
 
