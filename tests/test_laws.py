@@ -196,3 +196,30 @@ def test_a_python_subclass_overriding_compute_keeps_the_python_path():
     res = simulate(Plant(robot), Tweaked(Dynamics(robot)), Setpoint(XID_STAB), xi0=XI0_STAB, duration=0.02,
                    sample_time=1e-3)
     assert res.ok and res.meta["backend"] == "python" and issubclass(Tweaked, Controller)
+
+
+def test_shipped_laws_compile_at_their_first_use_not_on_import_and_then_are_eager_ones():
+    """Importing the loop compiles no law (a refused command's process compiled all 12: 27 s cold); the
+    first use makes the law with its one signature, which refuses another argument type as an eager
+    law does, pickles by name, and is what first_class hands the loop."""
+    import pickle
+    import subprocess
+    import sys
+
+    from tiltquad.control.backstepping import bc_law
+    from tiltquad.kernel import ShippedLaw
+
+    probe = ("import tiltquad.sim, tiltquad.benchmark, tiltquad.envs\n"
+             "from tiltquad.kernel import ShippedLaw\n"
+             "print(len(ShippedLaw._made), sum(law._dispatcher is not None for law in ShippedLaw._made))\n")
+    made, compiled = map(int, subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                                             check=True).stdout.split())
+    assert made >= 12 and compiled == 0
+    assert isinstance(bc_law, ShippedLaw) and bc_law.__name__ == "bc_law" and bc_law.py_func.__module__.startswith("tiltquad.")
+    assert list(bc_law.signatures) == [CONTROLLER_SIGNATURE.args]
+    ints = (np.zeros(8, dtype=np.int64),) * 5  # integer arrays: no overload, and none is compiled for them
+    with pytest.raises(TypeError):
+        bc_law(0.0, 1e-3, *ints, np.eye(8), *(np.zeros(8),) * 6)
+    assert list(bc_law.signatures) == [CONTROLLER_SIGNATURE.args]
+    assert pickle.loads(pickle.dumps(bc_law)) is bc_law
+    assert _same_kernel(first_class(bc_law, CONTROLLER_SIGNATURE), bc_law, CONTROLLER_SIGNATURE)

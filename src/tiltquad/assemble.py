@@ -110,9 +110,11 @@ def compile_loop():
     through the same function type.
     """
     from . import scenarios
+    from .kernel import compile_shipped_laws
 
     tiny = scenarios.load("paper-stabilization").with_changes(duration=1e-3, sample_time=1e-3)
     run_scenario(tiny, backend="compiled")
+    compile_shipped_laws()  # the laws are compiled at their first use: here, not in every worker at once
 
 
 def run_scenario(scenario, *, reference=None, controller=None, rng=None, progress=None, backend="auto"):

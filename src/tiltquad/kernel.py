@@ -376,6 +376,69 @@ wind_law = _law(WIND_SIGNATURE)
 allocation_law = _law(ALLOCATION_SIGNATURE)
 
 
+def _import_law(module, qualname):
+    import importlib
+
+    return getattr(importlib.import_module(module), qualname)
+
+
+class ShippedLaw:
+    """A law of tiltquad's own, compiled (or loaded from the cache) with its signature at its first use
+    rather than when its module is imported: every process imports all of them (a refused command
+    included), and compiling them there cost a cold process some 27 s (the constrained allocation's
+    18.5 s) and a warm one about a second of cache loads. Once made it is the eager law a
+    :func:`controller_law` (or wind or allocation) decorator makes: the same cached function, its one
+    signature, calls of another type refused. Every attribute but ``py_func`` and the names is the
+    compiled dispatcher's."""
+
+    _made = []  # every one defined, for compile_shipped_laws
+
+    def __init__(self, fn, signature):
+        import functools
+        import threading
+
+        functools.update_wrapper(self, fn)
+        self.py_func, self.law_signature = fn, signature
+        self._dispatcher, self._lock = None, threading.Lock()
+        ShippedLaw._made.append(self)
+
+    @property
+    def dispatcher(self):
+        if self._dispatcher is None:
+            with self._lock:
+                if self._dispatcher is None:
+                    self._dispatcher = njit(self.law_signature, cache=True, error_model="numpy")(self.py_func)
+        return self._dispatcher
+
+    def __call__(self, *args):
+        return self.dispatcher(*args)
+
+    def __getattr__(self, name):  # only for what this object lacks: the dispatcher's own attributes
+        if name.startswith("__") or name in ("_dispatcher", "_lock", "py_func", "law_signature"):
+            raise AttributeError(name)
+        return getattr(self.dispatcher, name)
+
+    def __reduce__(self):  # pickled by name, as a module-level function is
+        return _import_law, (self.__module__, self.__qualname__)
+
+
+def _shipped(signature):
+    return lambda fn: ShippedLaw(fn, signature)
+
+
+#: The decorators of tiltquad's own laws (:class:`ShippedLaw`); a user's law takes the eager ones above.
+shipped_controller_law = _shipped(CONTROLLER_SIGNATURE)
+shipped_wind_law = _shipped(WIND_SIGNATURE)
+shipped_allocation_law = _shipped(ALLOCATION_SIGNATURE)
+
+
+def compile_shipped_laws():
+    """Compile (or load) every shipped law defined so far, in this process: before worker processes are
+    handed runs, which would otherwise each compile the laws they meet at once."""
+    for law in ShippedLaw._made:
+        law.dispatcher
+
+
 def first_class(law, signature):
     """A compiled law as a first-class function the compiled loop can hold in a record.
 

@@ -12,7 +12,7 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from ..kernel import ALLOCATION_SIGNATURE, allocation_law, contiguous, first_class, kernel
+from ..kernel import ALLOCATION_SIGNATURE, contiguous, first_class, kernel, shipped_allocation_law
 from ..numbers import Strict as _Strict
 
 
@@ -85,7 +85,7 @@ def speed_and_tilt(s, c):
     return np.sqrt(np.hypot(s, c)), np.arctan2(s, c)
 
 
-@allocation_law
+@shipped_allocation_law
 def pinv_law(wrench, w_now, alpha_now, params, data, w, alpha):
     """Pseudo-inverse allocation (Eqs. 34-36): ``F_w = pinv(A_c) F_Q``, ``data = pinv(A_c)^T`` (6, 2n).
 

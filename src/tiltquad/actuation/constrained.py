@@ -34,7 +34,7 @@ from typing import Literal, Optional
 
 import numpy as np
 
-from ..kernel import allocation_law, kernel
+from ..kernel import kernel, shipped_allocation_law
 from ..layout import layout
 from ..linalg import solve_qp_into
 from ..numbers import NonNegativeReal, PositiveReal
@@ -94,7 +94,7 @@ def _within(params, s, c, lo, hi, full, alpha_p):
     return True
 
 
-@allocation_law
+@shipped_allocation_law
 def constrained_law(wrench, w_now, alpha_now, params, data, w, alpha):
     """The constrained allocation (see the module); returns 0, or 1 when the QP failed and each rotor's
     pseudo-inverse command was cut into its own polygon instead (feasible, not optimal).

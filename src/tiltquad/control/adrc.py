@@ -50,7 +50,7 @@ from typing import Literal, Union
 import numpy as np
 
 from ..dynamics import inverse_dynamics_into
-from ..kernel import cache_folder, controller_law
+from ..kernel import cache_folder, shipped_controller_law
 from ..layout import layout
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, NonNegativeReal, PositiveReal, UnitFraction
@@ -98,7 +98,7 @@ OBSERVER_STEP = 0.5
 OBSERVER_RATIO = 5.0
 
 
-@controller_law
+@shipped_controller_law
 def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
     """The ADRC law (see the module); ``params`` in :data:`PARAMS`, ``state`` in :data:`STATE`."""
     seen = state[STATE.seen]

@@ -5,7 +5,7 @@ from typing import Literal
 import numpy as np
 
 from ..dynamics import inverse_dynamics_into
-from ..kernel import controller_law
+from ..kernel import shipped_controller_law
 from ..layout import layout
 from ..numbers import Gain
 from .base import CompiledController, _Strict, per_coordinate
@@ -14,7 +14,7 @@ from .base import CompiledController, _Strict, per_coordinate
 PARAMS = layout("BacksteppingParams", k1=8, k2=8)
 
 
-@controller_law
+@shipped_controller_law
 def bc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
     """``F_QM = M (e1 + K1 e2 + K2 S + ddx1d) + h``; ``params`` in :data:`PARAMS`; no state."""
     v = np.empty(8)

@@ -5,7 +5,7 @@ from typing import Literal
 import numpy as np
 
 from ..dynamics import inverse_dynamics_into
-from ..kernel import controller_law
+from ..kernel import shipped_controller_law
 from ..layout import layout
 from ..numbers import Gain, NonNegativeReal
 from .base import CompiledController, _Strict, per_coordinate
@@ -14,7 +14,7 @@ from .base import CompiledController, _Strict, per_coordinate
 PARAMS = layout("SlidingModeParams", k1=8, k=8, boundary_layer=1)
 
 
-@controller_law
+@shipped_controller_law
 def smc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
     """``F_QM = M (K1 e2 + ddx1d + K sat(S/phi)) + h``; ``params`` in :data:`PARAMS`; no state."""
     phi = params[PARAMS.boundary_layer]

@@ -33,7 +33,7 @@ from typing import Literal
 import numpy as np
 
 from ..dynamics import inverse_dynamics_into
-from ..kernel import controller_law, kernel
+from ..kernel import kernel, shipped_controller_law
 from ..layout import layout
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, PositiveReal
@@ -89,7 +89,7 @@ def _windup_correction(params, state, achieved, Ts):
             state[STATE.z + i] -= state[STATE.dz + i]  # that step pushed the demand further from what was achieved
 
 
-@controller_law
+@shipped_controller_law
 def bstsmc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
     """The BSTSMC in the variant its parameters name (see the module).
 

@@ -11,7 +11,7 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from ..kernel import WIND_SIGNATURE, contiguous, first_class, wind_law
+from ..kernel import WIND_SIGNATURE, contiguous, first_class, shipped_wind_law
 from ..numbers import Strict
 
 
@@ -84,7 +84,7 @@ class CompiledWind(WindModel):
         return out
 
 
-@wind_law
+@shipped_wind_law
 def no_wind_law(t, xi, dxi, params, data, force):
     """No wind: zero force."""
     force[0] = force[1] = force[2] = 0.0

@@ -4,12 +4,12 @@ from typing import Literal, Optional
 
 import numpy as np
 
-from ..kernel import wind_law
+from ..kernel import shipped_wind_law
 from ..numbers import Real, Vec3
 from .base import CompiledWind, _Strict
 
 
-@wind_law
+@shipped_wind_law
 def constant_law(t, xi, dxi, params, data, force):
     """``params = [F_x, F_y, F_z (N), t_on, t_off (s)]``."""
     if params[3] <= t < params[4]:

@@ -6,7 +6,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BeforeValidator, Field
 
-from ..kernel import wind_law
+from ..kernel import shipped_wind_law
 from ..numbers import NonNegativeReal, PositiveReal, parse_number
 from .base import CompiledWind, _Strict
 from .turbulence import BLOCK
@@ -18,7 +18,7 @@ AirSpeed = Annotated[float, BeforeValidator(parse_number), Field(ge=-MAX_AIR_SPE
 AirVelocity = tuple[AirSpeed, AirSpeed, AirSpeed]
 
 
-@wind_law
+@shipped_wind_law
 def dryden_law(t, xi, dxi, params, data, force):
     """Quadratic drag of the air moving at ``mean + gust(t)`` relative to the body's velocity.
 

@@ -4,12 +4,12 @@ from typing import Literal
 
 import numpy as np
 
-from ..kernel import wind_law
+from ..kernel import shipped_wind_law
 from ..numbers import PositiveReal, Real, Vec3
 from .base import CompiledWind, _Strict
 
 
-@wind_law
+@shipped_wind_law
 def gust_law(t, xi, dxi, params, data, force):
     """``params = [A_x, A_y, A_z (N), t0, T (s)]``: ``A (1 - cos(2 pi (t - t0) / T)) / 2`` on ``[t0, t0 + T)``."""
     if params[3] <= t < params[3] + params[4]:

@@ -6,12 +6,12 @@ from typing import Literal
 import numpy as np
 from pydantic import model_validator
 
-from ..kernel import wind_law
+from ..kernel import shipped_wind_law
 from ..numbers import PositiveReal, Real, Vec3
 from .base import CompiledWind, _Strict
 
 
-@wind_law
+@shipped_wind_law
 def sinusoid_law(t, xi, dxi, params, data, force):
     """``params = [a_x, a_y, a_z (N), w (rad/s), t_on, t_off (s)]``."""
     if params[4] <= t < params[5]:

@@ -5,11 +5,11 @@ from typing import Literal
 
 import numpy as np
 
-from ..kernel import wind_law
+from ..kernel import shipped_wind_law
 from .base import CompiledWind, _Strict
 
 
-@wind_law
+@shipped_wind_law
 def tabulated_law(t, xi, dxi, params, data, force):
     """``data = [t (s), F_x, F_y, F_z (N)]`` rows (N, 4), times strictly increasing: linear in between."""
     n = data.shape[0]
