@@ -35,8 +35,13 @@ def rollout(env, actions, seed):
 def test_the_gymnasium_checker_passes(env_id, mode):
     from gymnasium.utils.env_checker import check_env
 
+    import warnings
+
     env = gymnasium.make(env_id, action=mode, changes=SHORT)
-    check_env(env.unwrapped, skip_render_check=True)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped, skip_render_check=True)
+    assert not [w for w in seen if "infinity" in str(w.message)]  # a bounded observation space
     assert env.unwrapped.action_space.shape == ((8,) if mode != "actuators" else (10,))
 
 
@@ -171,7 +176,7 @@ def test_an_error_costs_its_tolerance_term():
 
 def test_rewards_are_bounded_and_finite_on_every_step_and_ending_early_never_pays():
     """Wrench mode, no controller, full random wrenches: the vehicle tumbles out of the box. Every step's
-    reward is finite and within its bounds (a running step earns 0 .. alive; the terminated one at least
+    observation is inside its space, its reward finite and within its bounds (a running step earns 0 .. alive; the terminated one at least
     -termination), float32 holds it, and alive below the penalties' sum is refused by name."""
     weights = RewardWeights()
     for seed in range(3):
@@ -180,7 +185,8 @@ def test_rewards_are_bounded_and_finite_on_every_step_and_ending_early_never_pay
         rng = np.random.default_rng(seed)
         rewards, terminated = [], False
         while True:
-            _, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 8).astype(np.float32))
+            obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 8).astype(np.float32))
+            assert env.observation_space.contains(obs)  # finite and inside its bounds, the last one included
             rewards.append(reward)
             assert np.isfinite(reward) and np.isfinite(np.float32(reward))
             assert all(np.isfinite(v) for v in info["reward_terms"].values())
@@ -300,8 +306,10 @@ def test_the_docs_give_every_observation_block_and_reward_term_with_its_weight()
     from tiltquad.envs import OBSERVATION
 
     text = (Path(__file__).resolve().parents[1] / "docs" / "envs.md").read_text()
-    for name in OBSERVATION:
-        assert f"| `{name}` |" in text, name
+    for name, term in OBSERVATION.items():
+        row = next(line for line in text.splitlines() if line.startswith(f"| `{name}` |"))
+        bound = "2 x max_position_error" if term.bound == "box" else f"{term.bound:g}"
+        assert f"| {bound} |" in row, name
     weights = RewardWeights()
     for name in REWARD:
         assert f"| `{name}` | {getattr(weights, name)}" in text, name
@@ -343,3 +351,25 @@ def test_a_vector_env_reports_an_episode_that_ends_at_reset_as_the_single_env_do
         assert np.all(rewards == 0.0) and not truncated.any()
         ended.append(terminated.tolist())
     assert t1 and r1 == 0.0 and ended == [[True, True], [False, False], [True, True], [False, False]]
+
+
+@pytest.mark.parametrize("env_id", sorted(ENVIRONMENTS))
+def test_a_flight_of_the_shipped_tasks_stays_well_inside_the_observation_bounds(env_id):
+    """Under the scenario's own controller (a zero residual), from a drawn start, a whole episode's
+    observations stay under half of their bounds (measured: 0.27 at most, Hover-v0's altitude error at
+    the start): the clipping is for states that blow up, not for flights. gravity_B is a unit vector:
+    its z entry is 1, its bound, when level."""
+    from tiltquad.envs.spaces import observation_names
+
+    env = gymnasium.make(env_id)
+    obs, _ = env.reset(seed=1)
+    bound = env.observation_space.high
+    keep = np.array([not n.startswith("gravity_B") for n in observation_names(env.unwrapped.config, 8)])
+    worst = np.abs(obs) / bound
+    while True:
+        obs, _, terminated, truncated, _ = env.step(np.zeros(8, np.float32))
+        worst = np.maximum(worst, np.abs(obs) / bound)
+        if terminated or truncated:
+            break
+    assert truncated and not terminated
+    assert worst[keep].max() < 0.5, worst[keep].max()

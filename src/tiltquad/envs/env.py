@@ -22,7 +22,8 @@ _TRUNCATED = (int(Outcome.TIME_UP), int(Outcome.REFERENCE_ENDS))
 
 def _spaces(maker):
     action = spaces.Box(-1.0, 1.0, (maker.action_size,), np.float32)
-    observation = spaces.Box(-np.inf, np.inf, (maker.observation_size,), np.float32)
+    bound = maker.spec.obs_bound.astype(np.float32)
+    observation = spaces.Box(-bound, bound, (maker.observation_size,), np.float32)
     return action, observation
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from .step import ActionMap, StepSpec
-from .spaces import ACTION_MODES, ERROR_SCALES, REWARD, observation_size
+from .spaces import ACTION_MODES, ERROR_SCALES, REWARD, observation_bounds, observation_size
 
 
 def load_scenario(scenario):
@@ -71,7 +71,7 @@ class EpisodeMaker:
         scales = np.array([getattr(config.reward, field) for field in ERROR_SCALES.values()], dtype=float)
         self.spec = StepSpec(int(config.action_repeat), int(config.horizon), bool(config.previous_action),
                              float(config.max_position_error), weights, scales, columns["sat_w"].start,
-                             columns["sat_tau"].stop)
+                             columns["sat_tau"].stop, observation_bounds(config, self.action_size))
         self.make(np.random.default_rng(0))  # refuse a scenario the compiled loop cannot run, now
 
     def _action_range(self):

@@ -8,6 +8,7 @@ environments' ``info`` names: change them there and nowhere else.
 
 from typing import Literal, NamedTuple
 
+import numpy as np
 from pydantic import Field, StrictBool, ValidationError
 
 from ..errors import ConfigError
@@ -19,28 +20,30 @@ ACTION_MODES = {"residual": 1, "wrench": 2, "actuators": 3}
 
 class Term(NamedTuple):
     """One block of the observation or one term of the reward: its size (``"horizon"``: 8 per
-    reference sample ahead; ``"action"``: the action's size), unit and meaning."""
+    reference sample ahead; ``"action"``: the action's size), unit and meaning, and (observation) the
+    bound of its entries' magnitude, in its unit (``"box"``: twice ``max_position_error``)."""
 
     size: object
     unit: str
     meaning: str
+    bound: object = None
 
 
 #: The observation, in order (float32). Errors are reference minus measured state (what the
 #: sensor gives: noise and delay included); ``R_WB`` is the measured attitude.
 OBSERVATION = {
-    "position_error_W": Term(3, "m", "p_d - p in the world frame (the frame of F_QM's force: the residual's)"),
-    "velocity_error_W": Term(3, "m/s", "v_d - v in the world frame"),
-    "position_error_B": Term(3, "m", "R_WB^T (p_d - p): the position error in the body frame"),
-    "velocity_error_B": Term(3, "m/s", "R_WB^T (v_d - v): the velocity error in the body frame"),
-    "attitude_error": Term(3, "rad", "phi_d - phi, theta_d - theta, psi_d - psi (wrapped to [-pi, pi))"),
-    "attitude_rate_error": Term(3, "rad/s", "the Euler-rate errors"),
-    "gravity_B": Term(3, "1", "R_WB^T e_z: the direction of gravity in the body frame (z down)"),
-    "joint_error": Term(2, "rad", "q1_d - q1, q2_d - q2"),
-    "joint_rate_error": Term(2, "rad/s", "the joint-rate errors"),
+    "position_error_W": Term(3, "m", "p_d - p in the world frame (the frame of F_QM's force: the residual's)", "box"),
+    "velocity_error_W": Term(3, "m/s", "v_d - v in the world frame", 20.0),
+    "position_error_B": Term(3, "m", "R_WB^T (p_d - p): the position error in the body frame", "box"),
+    "velocity_error_B": Term(3, "m/s", "R_WB^T (v_d - v): the velocity error in the body frame", 20.0),
+    "attitude_error": Term(3, "rad", "phi_d - phi, theta_d - theta, psi_d - psi (wrapped to [-pi, pi))", 3.5),
+    "attitude_rate_error": Term(3, "rad/s", "the Euler-rate errors", 50.0),
+    "gravity_B": Term(3, "1", "R_WB^T e_z: the direction of gravity in the body frame (z down)", 1.0),
+    "joint_error": Term(2, "rad", "q1_d - q1, q2_d - q2", 7.0),
+    "joint_rate_error": Term(2, "rad/s", "the joint-rate errors", 50.0),
     "reference_ahead": Term("horizon", "m, rad", "for j = 1 .. horizon: x1d(t + j T) - x1d(t), T the control "
-                            "period, its position part in the body frame (the reference's last row past its end)"),
-    "previous_action": Term("action", "1", "the last action (zeros after a reset); only with previous_action"),
+                            "period, its position part in the body frame (the reference's last row past its end)", 10.0),
+    "previous_action": Term("action", "1", "the last action (zeros after a reset); only with previous_action", 1.0),
 }
 
 #: The reward of a step, term by term (their sum; ``info["reward_terms"]`` gives each): errors of
@@ -171,6 +174,18 @@ def observation_size(config, n_action):
     """Entries of the observation of ``config`` with actions of ``n_action`` entries."""
     return sum(term_size(term, config.horizon, n_action) for name, term in OBSERVATION.items()
                if name != "previous_action" or config.previous_action)
+
+
+def observation_bounds(config, n_action):
+    """The bound (n,) of each observation entry's magnitude (:data:`OBSERVATION`'s ``bound``): the
+    observation space is ``[-bound, bound]``, and the step clips every entry there (a NaN of a state
+    that blew up becomes 0), so that every observation is finite and inside its space."""
+    out = []
+    for name, term in OBSERVATION.items():
+        if name != "previous_action" or config.previous_action:
+            bound = 2.0 * config.max_position_error if term.bound == "box" else float(term.bound)
+            out += [bound] * term_size(term, config.horizon, n_action)
+    return np.array(out, dtype=float)
 
 
 def observation_names(config, n_action):

@@ -50,8 +50,9 @@ class ActionMap(NamedTuple):
 class StepSpec(NamedTuple):
     """A step's samples (``repeat``), the observation's options, the reward's weights (7,), in
     :data:`~tiltquad.envs.spaces.REWARD` order, the scales (3,) of its error terms (m, rad, rad:
-    :data:`~tiltquad.envs.spaces.ERROR_SCALES`) and the log table's columns of the saturation flags
-    (``sat_from .. sat_to``: sat_w, sat_alpha, sat_tau side by side; :func:`~tiltquad.sim.result.log_columns`)."""
+    :data:`~tiltquad.envs.spaces.ERROR_SCALES`), the log table's columns of the saturation flags
+    (``sat_from .. sat_to``: sat_w, sat_alpha, sat_tau side by side; :func:`~tiltquad.sim.result.log_columns`)
+    and the bound (n,) of each observation entry (:func:`~tiltquad.envs.spaces.observation_bounds`)."""
 
     repeat: int
     horizon: int
@@ -61,6 +62,7 @@ class StepSpec(NamedTuple):
     scales: np.ndarray
     sat_from: int
     sat_to: int
+    obs_bound: np.ndarray
 
 
 @kernel(inline=True)
@@ -151,6 +153,10 @@ def observe_into(ep, obs):
         for i in range(ep.action.shape[0]):
             obs[n] = ep.action[i]
             n += 1
+    bound = spec.obs_bound
+    for i in range(n):  # inside the space, and finite: a NaN of a state that blew up is 0
+        v = obs[i]
+        obs[i] = 0.0 if v != v else min(max(v, -bound[i]), bound[i])
 
 
 @kernel(inline=True)
