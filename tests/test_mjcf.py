@@ -173,3 +173,37 @@ def test_export_mjcf_is_refused_in_one_line(tmp_path, capsys):
     assert "no such scenario file" in refused(capsys, "export-mjcf", "--scenario", "nope", "--out", tmp_path / "r.xml")
     assert ".xml" in refused(capsys, "export-mjcf", "--out", tmp_path / "r.urdf")
     assert not list(tmp_path.iterdir())
+
+
+def test_lagged_limited_actuators_are_mujocos_filters_servos_and_ranges(tmp_path):
+    """realistic-tracking's actuators: the thrust (and a lagged joint's torque) lags by MuJoCo's first-order
+    filter of the motor's (the joint's) time constant; the tilt servo answers as a lag of the servo's time
+    constant (kv / kp); the ranges are the limits; held at hover thrust from its start it flies (no
+    blow-up of the stiff servo) for 0.5 s."""
+    from tiltquad import scenarios
+    from tiltquad.cli import main
+
+    assert main(["export-mjcf", "--scenario", "realistic-tracking", "--out", str(tmp_path / "r.xml")]) == 0
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "r.xml"))
+    act = scenarios.load("realistic-tracking").plant_robot.actuators
+    kf = scenarios.load("realistic-tracking").plant_robot.rotors.kf
+    filt = int(mujoco.mjtDyn.mjDYN_FILTER)
+    assert act.motor_time_constant > 0 and list(model.actuator_dyntype[:4]) == [filt] * 4
+    np.testing.assert_allclose(model.actuator_dynprm[:4, 0], act.motor_time_constant)
+    joints = filt if act.joint_time_constant > 0 else int(mujoco.mjtDyn.mjDYN_NONE)  # no lag: a plain motor
+    assert list(model.actuator_dyntype[8:]) == [joints] * 2
+    from tiltquad.robot import Actuators
+
+    lagged = mujoco.MjModel.from_xml_string(robot_to_mjcf(Robot(), actuators=Actuators(joint_time_constant=0.048)))
+    assert list(lagged.actuator_dyntype[8:]) == [filt] * 2 and np.allclose(lagged.actuator_dynprm[8:, 0], 0.048)
+    kp, kv = model.actuator_gainprm[4, 0], -model.actuator_biasprm[4, 2]
+    assert kv / kp == pytest.approx(max(act.servo_time_constant, 0.01))
+    np.testing.assert_allclose(model.actuator_ctrlrange[0], [kf * act.w_min ** 2, kf * act.w_max ** 2])
+    np.testing.assert_allclose(model.actuator_ctrlrange[4], [act.alpha_min, act.alpha_max])
+    np.testing.assert_allclose(model.actuator_ctrlrange[8], [-act.torque_max[0], act.torque_max[0]])
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    data.act[:] = data.ctrl[np.flatnonzero(model.actuator_dyntype == filt)]  # the filters start at hover
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+    assert np.all(np.isfinite(data.qpos)) and np.abs(data.qpos[7:11]).max() < 0.1

@@ -261,21 +261,24 @@ def robot_to_mjcf(robot, name="tiltquad", *, actuators=None, xi=None, surfaces=(
     lines.append(f'<geom name="tool_tip" type="sphere" size="0.005" rgba="{MATERIALS["tool"]}"/>')
     lines += ['</body>', '</body>', '</body>', '</body>', '</worldbody>', '<actuator>']
 
-    def lag(tau):
-        return f' dyntype="filter" dynprm="{_num(tau)}"' if tau > 0 else ""
+    def motor(attrs, tau):
+        """A force actuator, lagged by MuJoCo's first-order filter (a ``general`` one) when ``tau`` > 0."""
+        if tau > 0:
+            return f'<general {attrs} dyntype="filter" dynprm="{_num(tau)}" gaintype="fixed" gainprm="1" biastype="none"/>'
+        return f'<motor {attrs}/>'
 
     w_hi = act.w_max
     for i, s in enumerate(rotors.spin, start=1):
         span = f' ctrlrange="{_num(rotors.kf * act.w_min ** 2)} {_num(rotors.kf * w_hi ** 2)}"' if w_hi is not None else \
             f' ctrllimited="true" ctrlrange="{_num(rotors.kf * act.w_min ** 2)} 1e9"'
-        lines.append(f'<motor name="thrust_{i}" site="rotor_{i}" gear="0 0 -1 0 0 {_num(-s * rotors.kd / rotors.kf)}"'
-                     f'{span}{lag(act.motor_time_constant)}/>')
+        lines.append(motor(f'name="thrust_{i}" site="rotor_{i}" gear="0 0 -1 0 0 {_num(-s * rotors.kd / rotors.kf)}"{span}',
+                           act.motor_time_constant))
     for i in range(1, rotors.count + 1):
         span = (f' ctrlrange="{_num(act.alpha_min)} {_num(act.alpha_max)}"' if act.alpha_min is not None else "")
         lines.append(f'<position name="tilt_{i}" joint="tilt_{i}" kp="{_num(kp)}" kv="{_num(kv)}"{span}/>')
     for i in (1, 2):
         span = f' ctrlrange="{_num(-act.torque_max[i - 1])} {_num(act.torque_max[i - 1])}"' if act.torque_max else ""
-        lines.append(f'<motor name="tau_{i}" joint="q{i}"{span}{lag(act.joint_time_constant)}/>')
+        lines.append(motor(f'name="tau_{i}" joint="q{i}"{span}', act.joint_time_constant))
     lines.append('</actuator>')
     # the start: MuJoCo's qpos0 has every hinge at 0 (the arm straight up); mj_resetDataKeyframe(m, d, 0)
     hover = np.array([robot.total_mass * robot.gravity / rotors.count] * rotors.count)
