@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from tiltquad import scenarios
-from tiltquad.actuation import Actuation, ActuatorModel, ConstrainedAllocator
+from tiltquad.actuation import Actuation, ActuatorModel, ExactAllocation
 from tiltquad.assemble import run_scenario
 from tiltquad.config import scenario_from_dict
 from tiltquad.errors import ConfigError
@@ -94,7 +94,7 @@ def test_a_run_with_limits_and_lags_keeps_every_delivered_input_within_them(meth
 def test_constrained_allocation_against_clipping_on_random_demands():
     acts = Actuators(w_max=600.0, alpha_min=-0.6, alpha_max=0.6)
     act = Actuation(Robot().rotors)
-    alloc = ConstrainedAllocator(act, acts)
+    alloc = ExactAllocation(act, acts)
     model = ActuatorModel(acts, 4)
     rng = np.random.default_rng(0)
     for _ in range(300):

@@ -17,7 +17,6 @@ from pydantic import Field, model_validator
 from .kernel import contiguous
 from .kinematics import min_norm_acceleration, min_norm_velocity
 from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
-from .rotations import wrap_angle
 from .status import SINGULARITY_COS, IKStop, ik_message
 from .trajectories import HoverHelix, ToolTrajectory, helix_into  # noqa: F401 (re-exported: part of this API)
 from .numbers import Strict as _Strict
@@ -216,7 +215,7 @@ class InverseKinematicsReference(JointReference):
         t = np.asarray(t, dtype=float)
         if backend not in ("auto", "compiled", "python"):
             raise ValueError(f"backend: must be 'auto', 'compiled' or 'python', got {backend!r}")
-        can_compile = type(self.trajectory) is HoverHelix and _numba_available()
+        can_compile = type(self.trajectory) is HoverHelix  # Numba is a dependency: always there
         if backend == "compiled" and not can_compile:
             raise ValueError("backend: the compiled IK handles HoverHelix trajectories only")
         if backend != "python" and can_compile:
@@ -268,21 +267,6 @@ class InverseKinematicsReference(JointReference):
             if progress is not None and k % 500 == 0:
                 progress(k, n)
         return ReferenceTable(t, x1d, dx1d, ddx1d, valid=n, iterations=iterations)
-
-
-def _numba_available():
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def tool_error(kinematics, xi, target):
-    """``target - xi_e(xi)`` (6,), angles wrapped; a helper for checks and reports."""
-    eps = np.asarray(target, dtype=float) - kinematics.tool_coordinates(xi)
-    eps[3:6] = wrap_angle(eps[3:6])
-    return eps
 
 
 # --- the scenario's [reference] section: one config per kind (tiltquad.assemble builds them) ------

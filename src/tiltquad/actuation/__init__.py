@@ -10,9 +10,6 @@ from .constrained import ConstrainedAllocation
 from .exact import ExactAllocation
 from .rotors import Actuation, allocation_matrix, rotor_wrench_into
 
-#: The name of the Clarabel allocation in earlier releases (now ``method = "exact"``).
-ConstrainedAllocator = ExactAllocation
-
 #: The allocation methods a scenario can name: one entry each.
 ALLOCATIONS = Registry("allocation", field="method")
 ALLOCATIONS.add(PseudoInverse)
@@ -20,4 +17,4 @@ ALLOCATIONS.add(ConstrainedAllocation)
 ALLOCATIONS.add(ExactAllocation)
 
 __all__ = ["ALLOCATIONS", "AllocationPack", "ConstrainedAllocation", "Actuation", "ActuatorLimits", "ActuatorModel", "Allocator", "CompiledAllocation",
-           "ConstrainedAllocator", "ExactAllocation", "PseudoInverse", "allocation_matrix", "rotor_wrench_into"]
+           "ExactAllocation", "PseudoInverse", "allocation_matrix", "rotor_wrench_into"]
