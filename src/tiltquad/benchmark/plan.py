@@ -408,6 +408,10 @@ class BenchmarkPlan:
                    "score": lambda v: v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)
                                                     and np.isfinite(v))}
 
+    #: RunsPlan's None: a benchmark does not check its runs one by one before the first, as a campaign does
+    #: (its controllers and their files are checked when the plan is made).
+    checked = None
+
     @staticmethod
     def not_ok(row):
         return row["outcome"] != str(Outcome.PASS)

@@ -81,7 +81,8 @@ class RunPlan:
 
 
 class CampaignPlan:
-    """A validated campaign: the base scenario and every run's parameters.
+    """A validated campaign: the base scenario and every run's parameters (a
+    :class:`~tiltquad.campaign.runner.RunsPlan`).
 
     Parameters
     ----------
@@ -89,6 +90,15 @@ class CampaignPlan:
     source : str, optional
         The file it came from (for messages and relative base paths).
     """
+
+    #: A campaign writes the campaign's files only (a benchmark adds its own).
+    output_files = ()
+    output_folders = ()
+
+    @staticmethod
+    def not_ok(row):
+        """A row that counts as failed in the progress and the summary: any status but ok."""
+        return row["status"] != "ok"
 
     def __init__(self, spec, source=None, check=True):
         self.spec = spec

@@ -6,6 +6,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Optional, Protocol
 
 import numpy as np
 
@@ -184,12 +185,34 @@ def _check_layout(out, plan):
     outputs (``plan.output_files`` and ``output_folders``: a benchmark's summary and report) too."""
     from ..outputs import check_places
 
-    owner = "benchmark" if getattr(plan, "output_files", ()) else "campaign"
+    owner = "benchmark" if plan.output_files else "campaign"
     try:
-        check_places(out, FILES + tuple(getattr(plan, "output_files", ())),
-                     ("series",) * bool(plan.keep_series) + tuple(getattr(plan, "output_folders", ())), owner)
+        check_places(out, FILES + tuple(plan.output_files),
+                     ("series",) * bool(plan.keep_series) + tuple(plan.output_folders), owner)
     except UserError as exc:
         raise ConfigError(str(exc)) from None
+
+
+class RunsPlan(Protocol):
+    """What :func:`run_campaign` reads of a plan: a campaign's (:class:`~tiltquad.campaign.plan.CampaignPlan`)
+    or a benchmark's (:class:`~tiltquad.benchmark.plan.BenchmarkPlan`). Each declares every member;
+    none is probed for."""
+
+    name: str
+    origin: object  #: where it came from, recorded in source.json (None: nothing to record)
+    n_runs: int
+    keep_series: object  #: the run ids whose series are kept (``in`` and truth tested)
+    checked: Optional[int]  #: runs checked so far (:meth:`check_runs`); None: a plan whose runs need no check
+    output_files: tuple  #: its own files in the folder beside the campaign's (a benchmark's summary, report)
+    output_folders: tuple
+
+    def identity(self): ...
+
+    def check_runs(self, start): ...
+
+    def task(self, i, series_dir): ...
+
+    def not_ok(self, row) -> bool: ...
 
 
 class FolderLock:
@@ -468,11 +491,11 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
     _check_layout(out, plan)
     ident = plan.identity()
     with FolderLock(out):
-        if getattr(plan, "checked", plan.n_runs) < plan.n_runs:  # before the folder records anything
+        if plan.checked is not None and plan.checked < plan.n_runs:  # before the folder records anything
             plan.check_runs(runs_checked(out, plan))
         try:  # the folder's records before any run: a full disk is said here, naming the folder
             _check_identity(out, ident, force_new)
-            if hasattr(plan, "checked"):  # a resume of this campaign need not check these runs again
+            if plan.checked is not None:  # a resume of this campaign need not check these runs again
                 (out / CHECKED).write_text(json.dumps({"key": _checked_key(ident), "runs": plan.checked}))
             if plan.origin:
                 (out / "source.json").write_text(json.dumps({"campaign": plan.origin}))
@@ -497,7 +520,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         total = len(todo)
         shown = bar(total, plan.name, unit="run", enabled=progress)
         current = lambda: {k: v for k, v in rows.items() if k < plan.n_runs}  # noqa: E731
-        not_ok = getattr(plan, "not_ok", lambda row: row["status"] != "ok")
+        not_ok = plan.not_ok
         # SIGTERM ends the campaign as Ctrl-C does: the rows so far are kept and the table written
         if todo and client is None and (jobs is None or jobs > 1):  # once here, not in every worker at once
             from ..assemble import compile_loop
