@@ -160,6 +160,37 @@ def test_the_start_is_drawn_from_the_seed_and_added_to_the_plants():
     assert vinfo["start_offset"].shape == (2, 8) and np.array_equal(vinfo["start_offset"][0], info0["start_offset"])
 
 
+def test_reset_options_set_the_start_and_anything_else_is_refused_by_name():
+    """options={"start_offset": (8,)} starts that episode at the scenario's start plus the offset (zeros:
+    the scenario's start), in place of the draw; a vector env takes one row for every copy or one each;
+    an unknown key, a wrong shape or a NaN is refused before any episode starts."""
+    from tiltquad import scenarios
+
+    sc = scenarios.load("paper-stabilization").with_changes({"duration": 0.5})
+    xi0 = np.array(sc.initial.xi)
+    env = TiltquadEnv(sc)
+    offset = np.array([0.1, -0.2, 0.05, 0.02, -0.03, 0.4, 0.0, 0.1])
+    _, info = env.reset(seed=3, options={"start_offset": offset})
+    np.testing.assert_allclose(env.state()[1], xi0 + offset, rtol=0, atol=1e-12)
+    assert np.array_equal(info["start_offset"], offset)
+    env.reset(seed=3, options={"start_offset": np.zeros(8)})
+    assert np.array_equal(env.state()[1], xi0)
+    env.reset(seed=3)  # no options: drawn again
+    assert not np.array_equal(env.state()[1], xi0)
+    for bad, named in (({"start": offset}, "unknown key 'start'"), ({"start_offset": offset[:7]}, "start_offset"),
+                       ({"start_offset": np.full(8, np.nan)}, "start_offset"), ([1], "options: need a dict")):
+        with pytest.raises(ValueError, match=named):
+            env.reset(seed=3, options=bad)
+    venv = TiltquadVectorEnv(2, scenario=sc)
+    _, vinfo = venv.reset(seed=0, options={"start_offset": offset})
+    assert np.array_equal(vinfo["start_offset"], [offset, offset])
+    rows = np.array([offset, -offset])
+    _, vinfo = venv.reset(seed=0, options={"start_offset": rows})
+    assert np.array_equal(vinfo["start_offset"], rows)
+    with pytest.raises(ValueError, match="start_offset"):
+        venv.reset(seed=0, options={"start_offset": np.zeros((3, 8))})
+
+
 def test_an_error_costs_its_tolerance_term():
     """position = -w (1 - exp(-|e|^2 / s^2)) of the step's position error (no sensor model here: the
     observation's error is the true one), quadratic near zero and the whole weight far off."""

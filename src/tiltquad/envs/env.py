@@ -10,7 +10,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from ..errors import ConfigError
-from .episodes import EpisodeMaker
+from .episodes import EpisodeMaker, reset_options
 from .step import N_REWARD_TERMS, Outcome, first_episode, start_episode, step_all, step_all_parallel
 from .spaces import REWARD, env_config
 
@@ -48,11 +48,12 @@ class _Batch:
         self.list = None
         self._stepped = False
 
-    def start(self, i, rng):
-        """A new episode in slot ``i`` (seeds from ``rng``); its first observation in ``obs[i]``; its info."""
+    def start(self, i, rng, start_offset=None):
+        """A new episode in slot ``i`` (seeds from ``rng``; its start's offset ``start_offset`` (8,) where
+        given); its first observation in ``obs[i]``; its info."""
         from ..kernel import compile_note
 
-        records, info = self.maker.make(rng)
+        records, info = self.maker.make(rng, start_offset)
         if self.list is None:
             with compile_note(first_episode, "the environment's start"):
                 self.list, self.outcomes[i] = first_episode(*records, self.obs[i])
@@ -122,8 +123,11 @@ class TiltquadEnv(gymnasium.Env):
         self._ended_at_reset = None
 
     def reset(self, *, seed=None, options=None):
+        """Gymnasium's reset; ``options={"start_offset": (8,)}`` starts this episode at the scenario's start
+        plus that offset (m, rad) in place of a draw within ``start_spread`` (:func:`reset_options`)."""
+        offset = reset_options(options)
         super().reset(seed=seed)
-        info = self._batch.start(0, self.np_random)
+        info = self._batch.start(0, self.np_random, offset)
         outcome = int(self._batch.outcomes[0])
         # an episode that ends at its first sample (a drawn start below the ground, say) is still an
         # episode: its first step reports how it ended, as the vector env's autoreset does
@@ -162,7 +166,8 @@ class TiltquadVectorEnv(VectorEnv):
     """``num_envs`` episodes of one scenario stepped in one compiled call (Gymnasium's vector API).
 
     Autoreset is Gymnasium's ``NEXT_STEP``: the step after an episode ends resets it (that copy's
-    action is ignored, its reward is 0). ``reset(seed=s)`` seeds copy ``i`` with ``s + i``, as
+    action is ignored, its reward is 0), drawing its start; ``reset(options={"start_offset": ...})``
+    sets the starts of that reset only ((8,) for every copy, or (N, 8)). ``reset(seed=s)`` seeds copy ``i`` with ``s + i``, as
     Gymnasium's own vector environments do, so copy ``i`` runs the episodes of a
     :class:`TiltquadEnv` reset with seed ``s + i``. Randomised fields (``randomize``) are drawn
     per copy and per episode. ``infos``: ``t`` (N,) s, ``outcome`` (N,) and ``reward_terms`` (N, 7).
@@ -200,9 +205,11 @@ class TiltquadVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed: need {self.num_envs} seeds, got {len(seeds)}")
+        offsets = reset_options(options, self.num_envs)  # checked before any copy starts
         if self._rngs is None or seed is not None:
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        infos = [self._batch.start(i, self._rngs[i]) for i in range(self.num_envs)]
+        infos = [self._batch.start(i, self._rngs[i], None if offsets is None else offsets[i])
+                 for i in range(self.num_envs)]
         # an episode that ends at its first sample is reported by the first step (as TiltquadEnv does),
         # and autoreset at the step after
         self._ended[:] = False

@@ -15,6 +15,35 @@ from .step import ActionMap, StepSpec
 from .spaces import ACTION_MODES, ERROR_SCALES, REWARD, observation_bounds, observation_size
 
 
+#: The keys ``reset(options=...)`` takes.
+RESET_OPTIONS = ("start_offset",)
+
+
+def reset_options(options, n_envs=None):
+    """The start offsets ``options`` asks for: None, or (8,) (a single env) / (N, 8) (a vector env; one
+    row for all copies or one each). ``options``: None or a dict of :data:`RESET_OPTIONS` keys:
+    ``start_offset`` (m, rad), added to the plant's start in place of the draw within ``start_spread``.
+    ValueError (naming the key) for anything else, before any episode starts."""
+    if options is None:
+        return None
+    if not isinstance(options, dict):
+        raise ValueError(f"options: need a dict (keys {', '.join(RESET_OPTIONS)}), got {type(options).__name__}")
+    unknown = sorted(set(options) - set(RESET_OPTIONS))
+    if unknown:
+        raise ValueError(f"options: unknown key {unknown[0]!r}; the keys are {', '.join(RESET_OPTIONS)}")
+    if "start_offset" not in options:
+        return None
+    try:
+        value = np.array(options["start_offset"], dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"options.start_offset: need 8 numbers (m, rad), got {options['start_offset']!r}") from None
+    shapes = [(8,)] if n_envs is None else [(8,), (n_envs, 8)]
+    if value.shape not in shapes or not np.all(np.isfinite(value)):
+        raise ValueError(f"options.start_offset: need finite numbers of shape {' or '.join(map(str, shapes))}, got "
+                         f"shape {value.shape}")
+    return value if n_envs is None else np.broadcast_to(value, (n_envs, 8))
+
+
 def load_scenario(scenario):
     """A :class:`~tiltquad.config.Scenario`, the name of a shipped one, or a TOML file's path."""
     from pathlib import Path
@@ -107,9 +136,10 @@ class EpisodeMaker:
         except ConfigError as exc:
             raise ConfigError(f"randomize: {exc}") from None
 
-    def make(self, rng):
+    def make(self, rng, start_offset=None):
         """The records of a new episode (what :func:`~tiltquad.envs.step.start_episode` takes after
-        the list and slot, but the observation) and its reset info; seeds drawn from ``rng``."""
+        the list and slot, but the observation) and its reset info; seeds drawn from ``rng``, the start's
+        offset too unless ``start_offset`` (8,) (m, rad) is given (checked by :func:`reset_options`)."""
         from ..assemble import reference_key, simulation_arguments
         from ..sim.loop import prepare_compiled
         from ..sim.result import new_log_table
@@ -120,6 +150,8 @@ class EpisodeMaker:
         spread = np.array(self.config.start_spread, dtype=float)
         # its own stream of the scenario seed: the randomised fields draw what they drew without it
         offset = np.random.default_rng([scenario_seed, 1]).uniform(-1.0, 1.0, 8) * spread
+        if start_offset is not None:
+            offset, spread = np.array(start_offset, dtype=float), np.ones(8)  # spread: apply it, zeros included
         if self.config.randomize:
             draw = np.random.default_rng(scenario_seed)
             drawn = {path: float(draw.uniform(low, high)) for path, (low, high) in self.config.randomize.items()}
