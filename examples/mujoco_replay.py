@@ -15,7 +15,8 @@ import numpy as np
 try:
     import mujoco
 except ImportError:
-    sys.exit("mujoco_replay.py needs MuJoCo: pip install -e '.[mujoco]' (or the test extra)")
+    print("error: mujoco_replay.py needs MuJoCo: pip install -e '.[mujoco]' (or the test extra)", file=sys.stderr)
+    sys.exit(2)
 from tiltquad import scenarios
 from tiltquad.assemble import run_scenario
 from tiltquad.cli import main as tiltquad
