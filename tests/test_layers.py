@@ -128,9 +128,7 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
         kernel._PACKAGES.clear()
         kernel._StampMemo._open.clear()
         if not memo:
-            for kept in kernel.cache_folder().glob("source-stamps-*.json"):
-                if kept == kernel._StampMemo.of(root).file:
-                    kept.unlink()
+            kernel._StampMemo.of(root).file.unlink(missing_ok=True)
             kernel._StampMemo._open.clear()
         return {name: kernel.module_stamp(root / name, root) for name in watched}
 

@@ -252,8 +252,7 @@ def robot_to_mjcf(robot, name="tiltquad", *, actuators=None, xi=None, surfaces=(
             lines.append(f'<body name="link2" pos="{_nums((arm.link1.length, 0, 0))}">')
         lines.append(f'<joint name="q{i}" type="hinge" axis="0 0 1" limited="false"/>')
         lines.append(_mj_inertial(link.mass, (link.com_fraction * link.length, 0.0, 0.0), link.inertia))
-        lines.append(f'<geom type="capsule" fromto="0 0 0 {_num(link.length)} 0 0" size="0.012" '
-                     f'rgba="{MATERIALS["link"]}" contype="0" conaffinity="0" group="1"/>')
+        lines.append(_visual_geom("capsule", (0.012,), MATERIALS["link"], fromto=f"0 0 0 {_num(link.length)} 0 0"))
     R_2e = rot_z(-arm.tool_angle) @ np.asarray(arm.R_B0).T
     lines.append(f'<body name="tool" pos="{_nums((arm.link2.length, 0, 0))}" quat="{_nums(_quat(R_2e))}">')
     lines.append('<site name="tool" size="0.015" rgba="0.84 0.15 0.16 1"/>')

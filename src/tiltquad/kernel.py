@@ -238,11 +238,12 @@ class _StampMemo:
     def put(self, name, stamp):
         import json
 
+        from .outputs import write_atomic
+
         self.stamps[name] = stamp
+        text = json.dumps({"key": self.key, "stamps": self.stamps}, sort_keys=True)
         try:  # another process may write it too: each writes a whole file and renames it over
-            tmp = self.file.with_name(f"{self.file.name}.{os.getpid()}.tmp")
-            tmp.write_text(json.dumps({"key": self.key, "stamps": self.stamps}, sort_keys=True))
-            os.replace(tmp, self.file)
+            write_atomic(self.file, lambda tmp: tmp.write_text(text))
         except OSError:  # a cache folder that cannot be written: computed again next time
             pass
 

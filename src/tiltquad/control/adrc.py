@@ -275,7 +275,8 @@ def _capacity_table(azimuth, arm, alpha_min, alpha_max, directions, yaws):
     the compile cache's folder (the 648 small programs take 1-3 s; a benchmark's every worker needs them),
     else solved and stored there (the same float64 values, read back bit for bit)."""
     import hashlib
-    import os
+
+    from ..outputs import write_atomic
 
     args = (azimuth, arm, alpha_min, alpha_max, directions, yaws)
     key = hashlib.sha256(repr(("lateral_capacity 1", args)).encode()).hexdigest()[:24]
@@ -288,10 +289,7 @@ def _capacity_table(azimuth, arm, alpha_min, alpha_max, directions, yaws):
         pass
     table, span = _solve_capacity(*args)
     try:
-        tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-        with open(tmp, "wb") as f:
-            np.save(f, table)
-        os.replace(tmp, path)
+        write_atomic(path, lambda tmp: np.save(tmp, table))
     except OSError:  # a cache that cannot be written costs the next process the solve, nothing more
         pass
     return table, span

@@ -116,8 +116,7 @@ class EpisodeMaker:
         from ..actuation import ActuatorModel
 
         lim = ActuatorModel(robot.actuators, self.n_rotors).limits  # infinite where unlimited
-        weight = robot.gravity * (robot.body.mass + robot.arm.link1.mass + robot.arm.link2.mass)
-        w_hover = np.sqrt(weight / (self.n_rotors * robot.rotors.kf))
+        w_hover = robot.hover_rotor_speed
 
         def bounded(value, default):
             return value if np.isfinite(value) else default
@@ -147,11 +146,11 @@ class EpisodeMaker:
 
         scenario_seed, run_seed = (int(s) for s in rng.integers(0, 2**63 - 1, size=2))
         scenario, drawn = self.scenario, {}
-        spread = np.array(self.config.start_spread, dtype=float)
-        # its own stream of the scenario seed: the randomised fields draw what they drew without it
-        offset = np.random.default_rng([scenario_seed, 1]).uniform(-1.0, 1.0, 8) * spread
         if start_offset is not None:
-            offset, spread = np.array(start_offset, dtype=float), np.ones(8)  # spread: apply it, zeros included
+            offset, kicked = np.array(start_offset, dtype=float), True  # asked for: applied, zeros included
+        else:  # its own stream of the scenario seed: the randomised fields draw what they drew without it
+            spread = np.array(self.config.start_spread, dtype=float)
+            offset, kicked = np.random.default_rng([scenario_seed, 1]).uniform(-1.0, 1.0, 8) * spread, spread.any()
         if self.config.randomize:
             draw = np.random.default_rng(scenario_seed)
             drawn = {path: float(draw.uniform(low, high)) for path, (low, high) in self.config.randomize.items()}
@@ -169,7 +168,7 @@ class EpisodeMaker:
         self._tools[tool_key] = packed.run.ref.xi_ed
         logs = new_log_table(self.spec.repeat, self.n_rotors, fill=np.nan)
         work = new_work(packed.run)
-        if spread.any():  # the plant's state (the integrator's, Pinocchio's order), before the first sample is sensed
+        if kicked:  # the plant's state (the integrator's, Pinocchio's order), before the first sample is sensed
             from ..sim.records import P
 
             for i in range(8):
