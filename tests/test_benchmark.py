@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from tiltquad.benchmark import BenchmarkPlan, Outcome, load_suite, run
-from tiltquad.benchmark.tasks import TASKS, settle_time
+from tiltquad.benchmark.tasks import TASKS, censored_settling
 from tiltquad.status import Status
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -73,12 +73,23 @@ def test_a_step_that_settles_late_fails_and_one_in_time_passes(suite):
     assert j.outcome is Outcome.STOPPED and j.score is None
 
 
-def test_settle_time_is_the_first_time_after_the_last_sample_outside():
+def test_settling_is_the_first_time_after_the_last_sample_outside_one_rule_for_all_three():
+    from tiltquad.metrics import settling_after, settling_time
+
     t = np.arange(5) * 1.0
-    assert settle_time(t, [3, 2, 0.1, 0.1, 0.1], 0.5) == 2.0
-    assert settle_time(t, [0, 0, 0, 0, 0], 0.5) == 0.0
-    assert settle_time(t, [0, 0, 0, 0, 1], 0.5) == 4.0  # outside at the end: censored at the run's end
-    assert settle_time(t, [3, 3, 0, 0, 0], 0.5, t0=1.0) == 1.0
+    assert censored_settling(t, [3, 2, 0.1, 0.1, 0.1], 0.5) == 2.0
+    assert censored_settling(t, [0, 0, 0, 0, 0], 0.5) == 0.0
+    assert censored_settling(t, [0, 0, 0, 0, 1], 0.5) == 4.0  # outside at the end: censored at the run's end
+    assert censored_settling(t, [3, 3, 0, 0, 0], 0.5, t0=1.0) == 1.0
+    assert censored_settling(t, [3, 3, 0, 0, 0], 0.5, t0=9.0) is None  # the run ended before t0
+    # "never settled" is inf and "not applicable" NaN in metrics, for a norm's band as for a relative one
+    col = lambda v: np.asarray(v, dtype=float)[:, None]  # noqa: E731
+    assert settling_after(t, col([3, 2, 0.1, 0.1, 0.1]), 0.0, 0.5) == 2.0
+    assert settling_after(t, col([0, 0, 0, 0, 1]), 0.0, 0.5) == np.inf
+    assert np.isnan(settling_after(t, col([3, 3, 0, 0, 0]), 9.0, 0.5))
+    assert settling_time(t, col([3, 2, 0.01, 0.01, 0.01]))[0] == 2.0
+    assert settling_time(t, col([3, 2, 0.01, 0.01, 1]))[0] == np.inf
+    assert np.isnan(settling_time(t, col([0, 2, 0.01, 0.01, 0.01]))[0])
 
 
 def test_a_force_inside_its_band_passes_and_one_outside_or_lost_fails(suite):

@@ -155,7 +155,7 @@ def test_the_conditioned_bstsmc_flies_the_realistic_scenarios_and_settles_after_
     for (name, wind), (sc, res) in realistic_conditioned.items():
         assert res.ok and res.meta["backend"] == "compiled", (name, wind, res.message)
         after = settling_after(res.t, res.e1[:, :3], sc.payload.t_attach, 0.02)
-        assert after is not None and after < 5.0, (name, wind, after)
+        assert after < 5.0, (name, wind, after)  # inf: never settled
         assert np.abs(res.e1[-1, :3]).max() < 5e-3
 
 

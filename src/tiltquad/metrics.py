@@ -41,17 +41,24 @@ def settling_time(t, error, band=0.02):
     limit = band * np.abs(error[0])
     out = np.empty(error.shape[1])
     for i in range(error.shape[1]):
-        if abs(error[0, i]) <= ON_REFERENCE:
-            out[i] = np.nan
-            continue
-        outside = np.flatnonzero(np.abs(error[:, i]) > limit[i])
-        if outside.size == 0:
-            out[i] = 0.0
-        elif outside[-1] == len(t) - 1:
-            out[i] = np.inf
-        else:
-            out[i] = t[outside[-1] + 1] - t[0]
+        on_reference = abs(error[0, i]) <= ON_REFERENCE
+        out[i] = np.nan if on_reference else _settled_from(t, np.abs(error[:, i]) > limit[i], t[0])
     return out
+
+
+def _settled_from(t, outside, t0):
+    """Seconds from ``t0`` until the samples flagged ``outside`` (from ``t0`` on) are over for good: 0 if none
+    is, ``inf`` if the last sample is (never settled), NaN if the run ends before ``t0`` (not applicable). The
+    one rule of :func:`settling_time` and :func:`settling_after`."""
+    after = t >= t0 - 1e-12
+    if not after.any():
+        return np.nan
+    last = np.flatnonzero(after & outside)
+    if last.size == 0:
+        return 0.0
+    if last[-1] == len(t) - 1:
+        return np.inf
+    return float(t[last[-1] + 1] - t0)
 
 
 def window_mask(t, start, end):
@@ -207,19 +214,12 @@ def shortfall(demand, achieved, threshold=0.01):
 
 
 def settling_after(t, error, t0, band):
-    """Seconds after ``t0`` until the error's norm (rows of ``error`` (N, m)) is within ``band`` for good;
-    None if it is outside at the end (or the run ends before ``t0``)."""
-    t = np.asarray(t)
+    """Seconds after ``t0`` (s) until the error's norm (rows of ``error`` (N, m)) is within ``band`` (its unit)
+    for good; as :func:`settling_time` answers: ``inf`` if it is outside at the end (never settled), NaN if the
+    run ends before ``t0`` (not applicable)."""
+    t = np.asarray(t, dtype=float)
     norm = np.linalg.norm(np.asarray(error, dtype=float), axis=1)
-    after = t >= t0 - 1e-12
-    if not after.any():
-        return None
-    outside = np.flatnonzero(after & (norm > band))
-    if outside.size == 0:
-        return 0.0
-    if outside[-1] == len(t) - 1:
-        return None
-    return float(t[outside[-1] + 1] - t0)
+    return _settled_from(t, norm > band, t0)
 
 
 #: Band of the position error (m) within which a run counts as settled after the payload pick-up.
@@ -427,7 +427,8 @@ def measure_run(scenario, result, full=False):
     out["limits"] = dataclasses.asdict(actuators)
     out["saturated_s"] = saturation_time(t, result.w, result.alpha, result.tau, actuators)
     if scenario.payload is not None and scenario.payload.t_attach < t[-1]:
-        out["settling_after_payload_s"] = settling_after(t, result.e1[:, :3], scenario.payload.t_attach, PAYLOAD_BAND_M)
+        after = settling_after(t, result.e1[:, :3], scenario.payload.t_attach, PAYLOAD_BAND_M)
+        out["settling_after_payload_s"] = float(after) if np.isfinite(after) else None  # never settled: None
         out["payload_band_m"] = PAYLOAD_BAND_M
     hover = scenario.robot.hover_rotor_speed
     out["limit_cycle"] = {

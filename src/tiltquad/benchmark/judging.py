@@ -48,15 +48,17 @@ def _verdict(result, score, measures, checks):
     return Judgement(Outcome.FAIL if reasons else Outcome.PASS, float(score), measures, reasons)
 
 
-def settle_time(t, error_norm, band, t0=0.0):
-    """Seconds from ``t0`` until ``error_norm`` (N,) stays within ``band`` for good: 0 if it never
-    leaves it after ``t0``, ``t[-1] - t0`` (censored at the run's end) if it is outside at the end
-    (:func:`tiltquad.metrics.settling_after`, censored)."""
+def censored_settling(t, error_norm, band, t0=0.0):
+    """A task's settling score (s): :func:`tiltquad.metrics.settling_after` of ``error_norm`` (N,) from ``t0``,
+    censored at the run's end (a run never settled scores the time it had, ``t[-1] - t0``, so that a longer
+    wait always scores worse); None for a run that ends before ``t0``."""
     from ..metrics import settling_after
 
     t = np.asarray(t)
+    if t[-1] < t0:
+        return None
     settled = settling_after(t, np.asarray(error_norm, dtype=float)[:, None], t0, band)
-    return float(t[-1] - t0) if settled is None else settled
+    return float(min(settled, t[-1] - t0))
 
 
 def _tilt_deviation_deg(result, held=(3, 4)):

@@ -22,7 +22,7 @@ from ..campaign.spec import Bounds
 from ..numbers import NonNegativeReal, PositiveReal
 from ..registry import Registry
 from .judging import (JudgeConfig, Judgement, Outcome, _stop_time, _tilt_deviation_deg, _verdict,
-                      arm_measures, censored, divergence, settle_time)
+                      arm_measures, censored, divergence, censored_settling)
 
 
 class Range(Bounds):
@@ -136,7 +136,7 @@ class Step:
     @staticmethod
     def judge(config, scenario, result, draws):
         pos = np.linalg.norm(result.e1[:, :3], axis=1)
-        settle = settle_time(result.t, pos, config.band_m)
+        settle = censored_settling(result.t, pos, config.band_m)
         yaw = float(np.degrees(np.max(np.abs(result.e1[:, 5]))))
         m = {"settling_s": settle, "tilt_max_deg": _tilt_deviation_deg(result), "yaw_max_deg": yaw,
              "overshoot_m": _overshoot(result, config.distance_m), "final_error_m": float(pos[-1]),
@@ -202,7 +202,7 @@ class Turn:
         att = np.degrees(np.linalg.norm(result.e1[:, 3:6], axis=1))
         held = t >= config.position_from_s
         pos = float(np.max(np.linalg.norm(result.e1[held, :3], axis=1))) if held.any() else 0.0
-        settle = settle_time(t, att, config.band_deg)
+        settle = censored_settling(t, att, config.band_deg)
         m = {"settling_s": settle, "position_max_m": pos, "final_error_deg": float(att[-1]),
              "stopped_at_s": _stop_time(result)}
         return _verdict(result, settle, m, [
@@ -312,7 +312,7 @@ class Payload:
             pos = tool_error(result.xi_e, result.xi_ed)[0]
         else:
             pos = np.linalg.norm(result.e1[:, :3], axis=1)
-        rec = settle_time(t, pos, config.band_m, t0) if t[-1] > t0 else None
+        rec = censored_settling(t, pos, config.band_m, t0) if t[-1] > t0 else None
         last = t >= t[-1] - config.final_window_s
         joint = float(np.max(np.abs(result.e1[last, 6:8])))
         after = t >= t0
