@@ -157,14 +157,18 @@ def _resolved(plan, entry):
     return out
 
 
+def score_level(value, resolution):
+    """A median score at its task's stated ``resolution`` (None: as it is): below one step, scores are equal,
+    so a ratio of two never divides by a rounding error."""
+    return value if resolution is None or value is None else resolution * max(1.0, round(value / resolution))
+
+
 def ranking(plan, cells):
     """Controllers best first: by the share of all their runs that passed, ties by the mean over cells of
     the median score over the best median of that cell (1: the best everywhere), medians taken at their
     task's ``score_resolution`` where it states one (below it, scores are equal)."""
-    def level(cell):  # a median at the task's stated resolution (none stated: as it is)
-        res = plan.suite.tasks[cell["task"]].config.score_resolution
-        v = cell["score_median"]
-        return v if res is None or v is None else res * max(1.0, round(v / res))
+    def level(cell):
+        return score_level(cell["score_median"], plan.suite.tasks[cell["task"]].config.score_resolution)
 
     best = {}
     for cell in cells:

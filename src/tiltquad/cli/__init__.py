@@ -20,7 +20,7 @@ from pathlib import Path
 from ..errors import UserError
 from ..parallel import MAX_JOBS
 from .common import require  # noqa: F401 (require: re-exported)
-from .many import cmd_benchmark, cmd_campaign, cmd_campaign_report
+from .many import cmd_benchmark, cmd_campaign, cmd_campaign_report, cmd_tune
 from .runs import cmd_animate, cmd_export_mat, cmd_export_mjcf, cmd_export_urdf, cmd_run, cmd_scenario
 from .reproduce import cmd_reproduce, summary_table  # noqa: F401 (summary_table: re-exported)
 
@@ -110,6 +110,29 @@ def build_parser():
     p.add_argument("--force-new", action="store_true",
                    help="start afresh in an --out folder that holds another benchmark (its files renamed *.old-TIME)")
     p.set_defaults(func=cmd_benchmark)
+    p = sub.add_parser("tune", help="search a controller's gains with Optuna on tuning seeds, then score the tuned "
+                       "controller beside the untuned one on seeds the search never ran (needs the 'tune' extra)")
+    p.add_argument("study", nargs="?", metavar="STUDY", help="a tuning study file (TOML: controller, [params], suite, "
+                   "tasks, seeds...; docs/tune.md); the options below set or add to its fields")
+    p.add_argument("--out", type=_given("a folder"), help="results folder (resumable: the same study into it "
+                   "runs the trials missing; more --trials continues it)")
+    p.add_argument("--controller", help="the controller to tune: a kind with options or a controller .toml file")
+    p.add_argument("--param", action="append", metavar="SECTION.KEY=LOW:HIGH[:log][:int]",
+                   help="a field to search and its range (repeat for more), e.g. force_control.kv=5:80")
+    p.add_argument("--suite", help="a shipped suite's name or a suite .toml file (default v1)")
+    p.add_argument("--task", action="append", help="tune on this task (repeat for more; default: all)")
+    p.add_argument("--tier", action="append", help="tune on this tier (repeat for more; default: all)")
+    p.add_argument("--trials", type=int, help="trials in all (default 40)")
+    p.add_argument("--seed", type=int, help="the sampler's seed (default 0)")
+    p.add_argument("--seed-start", type=int, help="first tuning seed index (default 1000)")
+    p.add_argument("--seeds", type=int, help="tuning seeds per task and tier (default 10)")
+    p.add_argument("--score-seed-start", type=int, help="first scored seed index (default 0)")
+    p.add_argument("--score-seeds", type=int, help="scored seeds per task and tier (default: the suite's, 20)")
+    p.add_argument("--steps", type=int, help="pruning reports per trial (default 4; 1: no pruning)")
+    p.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
+    p.add_argument("--force-new", action="store_true",
+                   help="start afresh in an --out folder that holds another study (its files renamed *.old-TIME)")
+    p.set_defaults(func=cmd_tune)
     p = sub.add_parser("campaign-report", help="plots and tables of a campaign's results folder")
     p.add_argument("dir", help="the campaign's --out folder (holding runs.parquet)")
     p.set_defaults(func=cmd_campaign_report)

@@ -1,4 +1,4 @@
-"""The commands of many runs: ``campaign``, ``campaign-report`` and ``benchmark`` (local workers or Dask)."""
+"""The commands of many runs: ``campaign``, ``campaign-report``, ``benchmark`` (local workers or Dask) and ``tune``."""
 
 import sys
 from pathlib import Path
@@ -180,6 +180,48 @@ def cmd_benchmark(args):
     for r in summary["ranking"]:
         print(f"{r['rank']:2d}. {r['controller']:{width}s}  {r['passed']}/{r['runs']} runs passed")
     print(f"report: {Path(args.out) / 'benchmark.html'}  (also benchmark.md, summary.json, runs.parquet)")
+    return 0
+
+
+#: ``tiltquad tune``'s options that set a study's field of the same name.
+TUNE_FIELDS = ("controller", "suite", "trials", "seed", "seed_start", "seeds", "score_seed_start", "score_seeds",
+               "steps")
+
+
+def cmd_tune(args):
+    if not args.out:
+        raise UserError("tune: --out DIR is required")
+    if args.study is None and not args.controller:
+        raise UserError("tune: give a study file, or --controller and at least one --param (see docs/tune.md)")
+    require("optuna", "tune", "tune")
+    from ..tune import parse_param, read_spec, tune
+    from ..outputs import prepare_dir
+
+    overrides = {k: getattr(args, k) for k in TUNE_FIELDS if getattr(args, k) is not None}
+    if args.task:
+        overrides["tasks"] = args.task
+    if args.tier:
+        overrides["tiers"] = args.tier
+    if args.param:
+        params = {}
+        for text in args.param:
+            path, rng = parse_param(text)
+            if path in params:
+                raise UserError(f"--param: {path} is given twice")
+            params[path] = rng
+        overrides["params"] = params
+    from ..tune import Tuning
+
+    tuning = Tuning(read_spec(args.study, overrides))  # every field checked before the folder is made
+    prepare_dir(args.out)
+    result = tune(tuning, args.out, jobs=args.jobs, force_new=args.force_new)
+    from ..tune.report import score_sentence
+
+    values = ", ".join(f"{k} = {v:.6g}" for k, v in result["best_params"].items())
+    print(f"best: trial {result['best_trial']} of {result['trials']} ({values})")
+    print(score_sentence(tuning, result["score"]))
+    print(f"report: {Path(args.out) / 'tune.html'}  (also tune.md, best.toml, trials.parquet, study.sqlite3, "
+          "score/benchmark.html)")
     return 0
 
 
