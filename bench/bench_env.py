@@ -1,5 +1,6 @@
 """Environment steps per second: one TiltquadEnv (through gymnasium.make's wrappers, and bare) and a
-vector of N copies in one compiled call, the paper's helix at 1 kHz (action_repeat 1), side by side.
+vector of N copies in one compiled call, the paper's helix at 1 kHz (action_repeat 1), side by side; then
+the shipped reward against a task of one's own, in Python and compiled (examples/env_task.py).
 
 Run: python bench/bench_env.py [--num-envs 256] [--seconds 3]
 """
@@ -84,6 +85,41 @@ def main():
             times[label].append(time.perf_counter() - start)
     for label, ts in times.items():
         print(f"single env reset, {label:22s} median {np.median(ts) * 1e3:.2f} ms")
+    tasks(args)
+
+
+def tasks(args):
+    """The shipped reward against a task of one's own (examples/env_task.py's level hover, in Python and
+    compiled): single env and vector env, rounds alternated in this process (the machine is noisy)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    from env_task import LevelHover, compiled_level_hover
+
+    from tiltquad.envs import TiltquadEnv, TiltquadVectorEnv
+
+    made = {"shipped reward": None, "Python task": LevelHover(), "compiled task": compiled_level_hover()}
+    n = args.num_envs
+    rounds = {}
+    for label, task in made.items():
+        env = TiltquadEnv("paper-stabilization", action="wrench", task=task, start_spread=(0.0,) * 8)
+        env.reset(seed=0)
+        venv = TiltquadVectorEnv(n, "paper-stabilization", action="wrench", task=task, start_spread=(0.0,) * 8)
+        venv.reset(seed=0)
+        zeros = np.zeros((n, 8))
+        rounds[label] = (stepper(env, np.zeros(8)), lambda venv=venv, zeros=zeros: venv.step(zeros))
+    rates = {label: ([], []) for label in made}
+    for _ in range(3):
+        for label, (single, vector) in rounds.items():
+            rates[label][0].append(rate(single, args.seconds / 3))
+            rates[label][1].append(rate(vector, args.seconds / 3) * n)
+    base = [max(r) for r in rates["shipped reward"]]
+    print(f"\n{'task (paper stabilisation, wrench mode, zero action)':52s} {'single env steps/s':>18s} {'ratio':>6s} "
+          f"{f'vector ({n}) steps/s':>20s} {'ratio':>6s}")
+    for label, (single, vector) in rates.items():
+        s1, v1 = max(single), max(vector)
+        print(f"{label:52s} {s1:18.0f} {s1 / base[0]:6.2f} {v1:20.0f} {v1 / base[1]:6.2f}")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,8 @@ id                         scenario (default)      task
 ``gymnasium.make("tiltquad/TrackHelix-v0", scenario="my.toml", action="residual")`` makes one
 (any scenario: robot, wind, actuators, payload, noise are the file's); ``gymnasium.make_vec(id,
 num_envs=256, vectorization_mode="vector_entry_point")`` steps 256 in one compiled call. Options,
-observation and reward: :mod:`tiltquad.envs.spaces`; docs/envs.md.
+observation and reward: :mod:`tiltquad.envs.spaces`; a reward and ends of your own (``task=``):
+:mod:`tiltquad.envs.tasks`; docs/envs.md.
 """
 
 try:
@@ -20,7 +21,8 @@ except ImportError:  # pragma: no cover - the message is the point
 
 from .env import TiltquadEnv, TiltquadVectorEnv
 from .step import Outcome
-from .spaces import OBSERVATION, REWARD, EnvConfig
+from .spaces import OBSERVATION, REWARD, STEP_SIGNALS, EnvConfig
+from .tasks import CompiledTask, ShippedTask, StepData, Task
 
 #: The registered environments: id -> default scenario.
 ENVIRONMENTS = {"tiltquad/Hover-v0": "paper-stabilization", "tiltquad/TrackHelix-v0": "paper-tracking"}
@@ -31,4 +33,5 @@ for _id, _scenario in ENVIRONMENTS.items():
                            vector_entry_point="tiltquad.envs.env:TiltquadVectorEnv",
                            kwargs={"scenario": _scenario}, disable_env_checker=False)
 
-__all__ = ["ENVIRONMENTS", "EnvConfig", "OBSERVATION", "Outcome", "REWARD", "TiltquadEnv", "TiltquadVectorEnv"]
+__all__ = ["CompiledTask", "ENVIRONMENTS", "EnvConfig", "OBSERVATION", "Outcome", "REWARD", "STEP_SIGNALS", "ShippedTask",
+           "StepData", "Task", "TiltquadEnv", "TiltquadVectorEnv"]

@@ -12,12 +12,14 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from ..errors import ConfigError
 from .episodes import EpisodeMaker, reset_options
 from .step import N_REWARD_TERMS, Outcome, first_episode, start_episode, step_all, step_all_parallel
-from .spaces import REWARD, env_config
+from .spaces import N_STEP_SIGNALS, env_config
+from .tasks import after_task, before_task, check_task, step_data
 
 #: The most copies of a vector environment.
 MAX_ENVS = 8192
-_TERMINATED = (int(Outcome.STOPPED), int(Outcome.LEFT_BOX))
+_TERMINATED = (int(Outcome.STOPPED), int(Outcome.LEFT_BOX), int(Outcome.ENDED_BY_TASK))
 _TRUNCATED = (int(Outcome.TIME_UP), int(Outcome.REFERENCE_ENDS))
+_RUNNING, _ENDED_BY_TASK = int(Outcome.RUNNING), int(Outcome.ENDED_BY_TASK)
 
 
 def _spaces(maker):
@@ -33,7 +35,7 @@ class _Batch:
     #: From this many episodes on, a step spreads them over the cores.
     PARALLEL_FROM = 8
 
-    def __init__(self, maker, n):
+    def __init__(self, maker, n, task=None):
         self.maker, self.n = maker, n
         self._kernel = step_all_parallel if n >= self.PARALLEL_FROM else step_all
         d, m = maker.action_size, maker.observation_size
@@ -41,9 +43,17 @@ class _Batch:
         self.active = np.ones(n, dtype=np.bool_)
         self.obs = np.zeros((n, m))
         self.rewards = np.zeros(n)
-        self.terms = np.zeros((n, N_REWARD_TERMS))
+        self.shipped_terms = np.zeros((n, N_REWARD_TERMS))
         self.outcomes = np.zeros(n, dtype=np.int64)
         self.samples = np.zeros(n, dtype=np.int64)
+        self.signals = np.zeros((n, N_STEP_SIGNALS))
+        self.task = check_task(task)
+        # the terms the environment reports: the kernel's own, or the task's (its reward's sum is the reward)
+        self.terms = self.shipped_terms if self.task.shipped else np.zeros((n, len(self.task.terms)))
+        self.t = np.zeros(n)
+        self._none_ended = np.zeros(n, dtype=np.bool_)
+        self._ended = np.zeros(n, dtype=np.bool_)  # a compiled task's ends, written by its fused step
+        self.data = step_data(self.t, self.signals, self.actions, self.obs, self.outcomes, self.shipped_terms)
         self.works = [None] * n
         self.list = None
         self._stepped = False
@@ -82,12 +92,38 @@ class _Batch:
             self._step()
 
     def _step(self):
-        self._kernel(self.list, self.actions, self.active, self.obs, self.rewards, self.terms, self.outcomes,
-                     self.samples)
+        self._kernel(self.list, self.actions, self.active, self.obs, self.rewards, self.shipped_terms, self.outcomes,
+                     self.samples, self.signals)
+        if self.task.shipped:
+            return
+        task = self.task
+        fused = getattr(task, "fused", None)
+        if fused is not None:  # a CompiledTask: its whole step in one compiled call
+            bad = fused(self.samples, self.maker.sample_time, self.t, self.actions, self.signals, self.outcomes,
+                        self.terms, self.active, self.rewards, self._ended, _ENDED_BY_TASK, _RUNNING)
+            self._check_finite(bad)
+            return
+        before_task(self.samples, self.maker.sample_time, self.t, self.actions)
+        task.reward(self.data, self.terms)
+        ended = task.terminated(self.data)
+        if ended is None:
+            ended = self._none_ended
+        elif not (isinstance(ended, np.ndarray) and ended.shape == (self.n,) and ended.dtype == np.bool_):
+            ended = np.asarray(ended)
+            raise ValueError(f"task: terminated() must return a bool array of shape ({self.n},), got "
+                             f"{ended.dtype} {ended.shape}")
+        self._check_finite(after_task(self.terms, self.active, self.rewards, ended, self.outcomes, _ENDED_BY_TASK,
+                                      _RUNNING))
 
+    def _check_finite(self, bad):
+        """Raise for the term :func:`~tiltquad.envs.tasks.after_task` found not finite (``bad`` >= 0)."""
+        if bad >= 0:
+            i, j = divmod(bad, self.terms.shape[1])
+            raise ValueError(f"task: its reward's term {self.task.terms[j]!r} is {self.terms[i, j]} for episode {i}; "
+                             "a reward must be finite (a learner stores it as float32 and its loss turns NaN)")
 
-def _reward_terms(terms):
-    return dict(zip(REWARD, terms.tolist()))
+    def term_names(self):
+        return self.task.terms
 
 
 class TiltquadEnv(gymnasium.Env):
@@ -107,18 +143,21 @@ class TiltquadEnv(gymnasium.Env):
     rng=np.random.default_rng(seed))`` is this episode under the scenario's own controller),
     ``randomized`` (the drawn fields) and ``start_offset`` (8,) (the offset added to the plant's start,
     m and rad); at each
-    step: ``t`` (s), ``outcome`` (:class:`~tiltquad.envs.step.Outcome` name) and ``reward_terms``.
+    step: ``t`` (s), ``outcome`` (:class:`~tiltquad.envs.step.Outcome` name) and ``reward_terms`` (the task's
+    terms by name). ``task``: what the environment pays and when it ends an episode
+    (:class:`~tiltquad.envs.tasks.Task`; default :class:`~tiltquad.envs.tasks.ShippedTask`).
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scenario="paper-tracking", render_mode=None, **options):
+    def __init__(self, scenario="paper-tracking", render_mode=None, task=None, **options):
         if render_mode is not None:
             raise ConfigError(f"render_mode: these environments do not render, got {render_mode!r}")
         self.config = env_config(**options)
         self.maker = EpisodeMaker(scenario, self.config)
         self.action_space, self.observation_space = _spaces(self.maker)
-        self._batch = _Batch(self.maker, 1)
+        self._batch = _Batch(self.maker, 1, task)
+        self.task = self._batch.task
         self._done = True
         self._ended_at_reset = None
 
@@ -146,12 +185,13 @@ class TiltquadEnv(gymnasium.Env):
         if self._ended_at_reset is not None:
             outcome, self._ended_at_reset, self._done = self._ended_at_reset, None, True
             info = {"t": float(batch.samples[0]) * self.maker.sample_time, "outcome": Outcome(outcome).name.lower(),
-                    "reward_terms": _reward_terms(np.zeros_like(batch.terms[0]))}
+                    "reward_terms": dict.fromkeys(batch.term_names(), 0.0)}
             return batch.obs[0].astype(np.float32), 0.0, outcome in _TERMINATED, outcome in _TRUNCATED, info
         batch.step(a[None], "action")
         outcome = int(batch.outcomes[0])
         self._done = outcome != int(Outcome.RUNNING)
-        info = {"t": float(batch.samples[0]) * self.maker.sample_time, "outcome": Outcome(outcome).name.lower(), "reward_terms": _reward_terms(batch.terms[0])}
+        info = {"t": float(batch.samples[0]) * self.maker.sample_time, "outcome": Outcome(outcome).name.lower(),
+                "reward_terms": dict(zip(batch.term_names(), batch.terms[0].tolist()))}
         return (batch.obs[0].astype(np.float32), float(batch.rewards[0]), outcome in _TERMINATED,
                 outcome in _TRUNCATED, info)
 
@@ -170,12 +210,13 @@ class TiltquadVectorEnv(VectorEnv):
     sets the starts of that reset only ((8,) for every copy, or (N, 8)). ``reset(seed=s)`` seeds copy ``i`` with ``s + i``, as
     Gymnasium's own vector environments do, so copy ``i`` runs the episodes of a
     :class:`TiltquadEnv` reset with seed ``s + i``. Randomised fields (``randomize``) are drawn
-    per copy and per episode. ``infos``: ``t`` (N,) s, ``outcome`` (N,) and ``reward_terms`` (N, 7).
+    per copy and per episode. ``infos``: ``t`` (N,) s, ``outcome`` (N,) and ``reward_terms`` (the task's terms by
+    name, (N,) each). ``task`` as :class:`TiltquadEnv`'s: called once per step for every copy at once.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs=16, scenario="paper-tracking", render_mode=None, **options):
+    def __init__(self, num_envs=16, scenario="paper-tracking", render_mode=None, task=None, **options):
         if render_mode is not None:
             raise ConfigError(f"render_mode: these environments do not render, got {render_mode!r}")
         if int(num_envs) != num_envs or num_envs < 1:
@@ -189,7 +230,8 @@ class TiltquadVectorEnv(VectorEnv):
         self.single_action_space, self.single_observation_space = _spaces(self.maker)
         self.action_space = gymnasium.vector.utils.batch_space(self.single_action_space, self.num_envs)
         self.observation_space = gymnasium.vector.utils.batch_space(self.single_observation_space, self.num_envs)
-        self._batch = _Batch(self.maker, self.num_envs)
+        self._batch = _Batch(self.maker, self.num_envs, task)
+        self.task = self._batch.task
         self._rngs = None
         self._ended = np.zeros(self.num_envs, dtype=np.bool_)
         self._pending = np.zeros(self.num_envs, dtype=np.bool_)
@@ -234,12 +276,11 @@ class TiltquadVectorEnv(VectorEnv):
             batch.rewards[i] = 0.0
             batch.terms[i] = 0.0
         outcomes = batch.outcomes
-        terminated = (outcomes == _TERMINATED[0]) | (outcomes == _TERMINATED[1])
-        truncated = (outcomes == _TRUNCATED[0]) | (outcomes == _TRUNCATED[1])
+        terminated, truncated = np.isin(outcomes, _TERMINATED), np.isin(outcomes, _TRUNCATED)
         terminated[restart] = truncated[restart] = False
         self._pending[:] = False
         self._pending[restart] = outcomes[restart] != int(Outcome.RUNNING)  # restarted into an end: next step
         self._ended[:] = terminated | truncated
         infos = {"t": batch.samples * self.maker.sample_time, "outcome": outcomes.copy(),
-                 "reward_terms": batch.terms.copy()}
+                 "reward_terms": {name: batch.terms[:, j].copy() for j, name in enumerate(batch.term_names())}}
         return batch.obs.astype(np.float32), batch.rewards.copy(), terminated, truncated, infos

@@ -61,6 +61,17 @@ REWARD = {
     "termination": Term(1, "1", "-termination on the step the episode is terminated (not truncated)"),
 }
 
+#: What a step tells a task (:class:`~tiltquad.envs.tasks.StepData`'s ``signals``, side by side in this order):
+#: the true state at the step's end and the reference at that sample. The compiled step writes them so.
+STEP_SIGNALS = {
+    "xi": Term(8, "m, rad", "the true generalised coordinates (x, y, z, phi, theta, psi, q1, q2)"),
+    "dxi": Term(8, "m/s, rad/s", "their rates"),
+    "x1d": Term(8, "m, rad", "the reference at that sample (its last row past its end)"),
+    "dx1d": Term(8, "m/s, rad/s", "the reference's rates"),
+}
+#: Columns of :data:`STEP_SIGNALS` in all.
+N_STEP_SIGNALS = sum(term.size for term in STEP_SIGNALS.values())
+
 #: The error terms of :data:`REWARD` and the fields of their scales, in the kernel's order.
 ERROR_SCALES = {"position": "position_scale", "attitude": "attitude_scale", "joints": "joints_scale"}
 

@@ -30,6 +30,7 @@ class Outcome(IntEnum):
     STOPPED = 2       # the loop stopped (crash, divergence, singularity, failed control): terminated
     LEFT_BOX = 3      # the position error passed max_position_error: terminated
     REFERENCE_ENDS = 4  # the reference ends early: truncated
+    ENDED_BY_TASK = 5  # the task's terminated() ended it: terminated (set by the environment, not the kernel)
 
 
 _RUNNING, _TIME_UP, _STOPPED = int(Outcome.RUNNING), int(Outcome.TIME_UP), int(Outcome.STOPPED)
@@ -195,9 +196,10 @@ def start_episode(episodes, i, run, logs, work, actions, spec, obs):
 
 
 @kernel
-def step_episode(ep, action, obs, terms):
+def step_episode(ep, action, obs, terms, signals):
     """One environment step of ``ep``: the action (d,) mapped and held over ``spec.repeat`` samples of
-    the loop, then the observation (n,) and the reward's terms (7,). Returns the :class:`Outcome`."""
+    the loop, then the observation (n,), the reward's terms (7,) and the signals a task reads (32,:
+    :data:`~tiltquad.envs.spaces.STEP_SIGNALS`). Returns the :class:`Outcome`."""
     amap, spec, work, clock = ep.actions, ep.spec, ep.work, ep.clock
     d = action.shape[0]
     command = np.empty(d)
@@ -232,6 +234,12 @@ def step_episode(ep, action, obs, terms):
     observe_into(ep, obs)
     # the reward's errors: the true state (work.xi, dxi of the last sample sensed) against the reference
     xi, x1d, kr = work.xi, ep.run.ref.x1d, min(clock[CLOCK_SAMPLE], ep.run.ref.valid - 1)
+    dx1d = ep.run.ref.dx1d
+    for i in range(8):  # STEP_SIGNALS' order: xi, dxi, x1d, dx1d
+        signals[i] = xi[i]
+        signals[8 + i] = work.dxi[i]
+        signals[16 + i] = x1d[kr, i]
+        signals[24 + i] = dx1d[kr, i]
     e_pos = 0.0
     for i in range(3):
         e_pos += (x1d[kr, i] - xi[i]) ** 2
@@ -252,9 +260,9 @@ def step_episode(ep, action, obs, terms):
 
 
 @kernel(inline=True)
-def _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples):
+def _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples, signals):
     ep = episodes[i]
-    outcomes[i] = step_episode(ep, actions[i], obs[i], terms[i])
+    outcomes[i] = step_episode(ep, actions[i], obs[i], terms[i], signals[i])
     total = 0.0
     for j in range(terms.shape[1]):
         total += terms[i, j]
@@ -263,18 +271,19 @@ def _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples):
 
 
 @kernel
-def step_all(episodes, actions, active, obs, rewards, terms, outcomes, samples):
+def step_all(episodes, actions, active, obs, rewards, terms, outcomes, samples, signals):
     """:func:`step_episode` for every episode ``i`` with ``active[i]``: actions (N, d), observations
-    (N, n), rewards (N,), reward terms (N, 7), outcomes (N,) and current samples (N,) int64."""
+    (N, n), rewards (N,), reward terms (N, 7), outcomes (N,), current samples (N,) int64 and the signals
+    a task reads (N, 32)."""
     for i in range(len(episodes)):
         if active[i]:
-            _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples)
+            _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples, signals)
 
 
 @kernel(parallel=True)
-def step_all_parallel(episodes, actions, active, obs, rewards, terms, outcomes, samples):
+def step_all_parallel(episodes, actions, active, obs, rewards, terms, outcomes, samples, signals):
     """:func:`step_all` with the episodes spread over the cores (each is independent: same results)."""
     for j in prange(len(episodes)):
         i = np.int64(j)
         if active[i]:
-            _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples)
+            _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples, signals)
