@@ -21,7 +21,7 @@ LAYERS = {
     "tiltquad.control": 3,
     "tiltquad.sim": 4,
     "tiltquad.metrics": 5, "tiltquad.parallel": 5,
-    "tiltquad.config": 6, "tiltquad.assemble": 6, "tiltquad.scenarios": 6,
+    "tiltquad.config": 6, "tiltquad.assemble": 6, "tiltquad.measures": 6, "tiltquad.scenarios": 6,
     "tiltquad.batch": 7, "tiltquad.campaign": 7, "tiltquad.export": 7, "tiltquad.envs": 7,
     "tiltquad.report": 8, "tiltquad.benchmark": 8, "tiltquad.tune": 8,
     "tiltquad.study": 9, "tiltquad.cli": 9,

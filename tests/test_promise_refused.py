@@ -375,7 +375,7 @@ def test_promise_refused_not_internal_api_arguments_of_the_wrong_type_are_named(
     from tiltquad.assemble import run_scenario
     from tiltquad.control import BacksteppingController
     from tiltquad.dynamics import Dynamics
-    from tiltquad.metrics import measure_run
+    from tiltquad.measures import measure_run
     from tiltquad.reference import Setpoint
     from tiltquad.robot import Robot
     from tiltquad.sim import Plant, simulate

@@ -22,7 +22,7 @@ class BatchItem:
     status, message : str
         As in :class:`~tiltquad.sim.SimResult`; 'error' if the run raised.
     metrics : dict
-        :func:`tiltquad.metrics.measure_run` of the run, with ``wall_s``.
+        :func:`tiltquad.measures.measure_run` of the run, with ``wall_s``.
     result : SimResult or None
         The whole run, when ``keep_results`` was set.
     """
@@ -38,7 +38,7 @@ def _one(index, scenario, reference, keep):
     import time
 
     from .assemble import run_scenario
-    from .metrics import measure_run
+    from .measures import measure_run
 
     start = time.perf_counter()
     try:

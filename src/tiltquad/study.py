@@ -100,9 +100,9 @@ def run_conditions(scenario):
 
 def run_metrics(spec, scenario, result):
     """The measures of one run, as a JSON-ready dict in the shape of ``results.json``
-    (:func:`tiltquad.metrics.measure_run` with the run's identity; settling times for the
+    (:func:`tiltquad.measures.measure_run` with the run's identity; settling times for the
     stabilization runs, the gain conditions for the BSTSMC)."""
-    from .metrics import measure_run
+    from .measures import measure_run
 
     entry = {"scenario": spec.scenario, "controller": spec.controller, "wind": spec.wind, "id": spec.run_id,
              "label": label(spec.controller), "kind": scenario.controller.kind,

@@ -23,7 +23,7 @@ TABLE_EVERY_S = 5.0
 def run_row(task):
     """Simulate one run and return its row (a flat dict of JSON values). Never raises for a run's failure."""
     from ..assemble import run_scenario
-    from ..metrics import measure_run
+    from ..measures import measure_run
 
     global _REFERENCES
     if _REFERENCES is None:
