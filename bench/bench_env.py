@@ -83,6 +83,15 @@ def main():
             start = time.perf_counter()
             env.reset(seed=k)
             times[label].append(time.perf_counter() - start)
+    # the registered environments draw the wind at every reset (tiltquad.envs.WIND_DRAWS): against no draw
+    drawn = gymnasium.make("tiltquad/Hover-v0").unwrapped
+    fixed = gymnasium.make("tiltquad/Hover-v0", randomize={}).unwrapped
+    times.update({"Hover-v0, wind drawn": [], "Hover-v0, randomize={}": []})
+    for k in range(60):
+        for label, env in (("Hover-v0, wind drawn", drawn), ("Hover-v0, randomize={}", fixed)):
+            start = time.perf_counter()
+            env.reset(seed=k)
+            times[label].append(time.perf_counter() - start)
     for label, ts in times.items():
         print(f"single env reset, {label:22s} median {np.median(ts) * 1e3:.2f} ms")
     tasks(args)

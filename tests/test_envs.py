@@ -293,6 +293,20 @@ def test_vector_autoreset_is_next_step_and_continues_each_copys_generator():
     assert np.array_equal(obs[1], second)
 
 
+def test_the_registered_environments_draw_the_wind_from_the_seed():
+    from tiltquad.envs import WIND_DRAWS
+
+    env = gymnasium.make("tiltquad/Hover-v0", changes=SHORT).unwrapped
+    draws = [env.reset(seed=s)[1]["randomized"] for s in (1, 2, 1)]
+    assert draws[0] == draws[2] != draws[1]
+    for d in draws:
+        assert set(d) == set(WIND_DRAWS)
+        assert all(WIND_DRAWS[k][0] <= v <= WIND_DRAWS[k][1] for k, v in d.items())
+    amplitude = env.maker._draw(env.maker.scenario, draws[0]).wind.amplitude
+    assert tuple(amplitude) == tuple(draws[0][f"wind.amplitude.{i}"] for i in range(3))
+    assert gymnasium.make("tiltquad/Hover-v0", changes=SHORT, randomize={}).unwrapped.reset(seed=1)[1]["randomized"] == {}
+
+
 def test_randomized_fields_are_drawn_per_reset_within_their_ranges_and_by_seed():
     options = dict(scenario="realistic-tracking", changes=SHORT, randomize={"payload.mass": (0.05, 0.3)})
     env = TiltquadEnv(**options)

@@ -3,8 +3,8 @@
 =========================  ======================  ==================================================
 id                         scenario (default)      task
 =========================  ======================  ==================================================
-``tiltquad/Hover-v0``      ``paper-stabilization``  reach and hold a pose, the paper's wind on
-``tiltquad/TrackHelix-v0`` ``paper-tracking``       the paper's tool helix, its wind on
+``tiltquad/Hover-v0``      ``paper-stabilization``  reach and hold a pose in the paper's wind, drawn
+``tiltquad/TrackHelix-v0`` ``paper-tracking``       the paper's tool helix in its wind, drawn
 =========================  ======================  ==================================================
 
 ``gymnasium.make("tiltquad/TrackHelix-v0", scenario="my.toml", action="residual")`` makes one
@@ -27,11 +27,17 @@ from .tasks import CompiledTask, ShippedTask, StepData, Task
 #: The registered environments: id -> default scenario.
 ENVIRONMENTS = {"tiltquad/Hover-v0": "paper-stabilization", "tiltquad/TrackHelix-v0": "paper-tracking"}
 
+#: What the registered environments draw at every reset besides the start (``randomize``; pass
+#: ``randomize={}`` for the paper's wind itself): the paper's sinusoidal wind with each axis's amplitude
+#: drawn in [0, 2] times the paper's (1.5, 0.8, 0.5 N), so that different seeds meet different winds. A
+#: reset with it took 11 ms against 10 ms without (``python bench/bench_env.py``).
+WIND_DRAWS = {f"wind.amplitude.{i}": (0.0, 2.0 * a) for i, a in enumerate((1.5, 0.8, 0.5))}
+
 for _id, _scenario in ENVIRONMENTS.items():
     if _id not in gymnasium.registry:
         gymnasium.register(id=_id, entry_point="tiltquad.envs.env:TiltquadEnv",
                            vector_entry_point="tiltquad.envs.env:TiltquadVectorEnv",
-                           kwargs={"scenario": _scenario}, disable_env_checker=False)
+                           kwargs={"scenario": _scenario, "randomize": WIND_DRAWS}, disable_env_checker=False)
 
-__all__ = ["CompiledTask", "ENVIRONMENTS", "EnvConfig", "OBSERVATION", "Outcome", "REWARD", "STEP_SIGNALS", "ShippedTask",
+__all__ = ["CompiledTask", "ENVIRONMENTS", "WIND_DRAWS", "EnvConfig", "OBSERVATION", "Outcome", "REWARD", "STEP_SIGNALS", "ShippedTask",
            "StepData", "Task", "TiltquadEnv", "TiltquadVectorEnv"]
