@@ -3,7 +3,6 @@ and ``import tiltquad`` stays light."""
 
 import ast
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -13,7 +12,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "tiltquad"
 #: Each module's layer, by the longest matching prefix; a module imports only from layers <= its own.
 LAYERS = {
     "tiltquad": 0, "tiltquad.__main__": 9,
-    "tiltquad.numbers": 0, "tiltquad.status": 0, "tiltquad.errors": 0, "tiltquad.kernel": 0, "tiltquad.linalg": 0,
+    "tiltquad.numbers": 0, "tiltquad.status": 0, "tiltquad.errors": 0, "tiltquad.kernel": 0, "tiltquad.compile_cache": 0, "tiltquad.linalg": 0,
     "tiltquad.registry": 0, "tiltquad.layout": 0, "tiltquad.validation": 0, "tiltquad.rotations": 0, "tiltquad.system": 0, "tiltquad.outputs": 0, "tiltquad.progress": 0, "tiltquad.variants": 0, "tiltquad.paper": 0, "tiltquad.shipped": 0, "tiltquad.robot": 0,
     "tiltquad.multibody": 1, "tiltquad.dynamics": 1, "tiltquad.contact": 1, "tiltquad.chain": 1, "tiltquad.chain.manipulator": 1,
     "tiltquad.chain.model": 2, "tiltquad.kinematics": 2, "tiltquad.trajectories": 2, "tiltquad.chain.ik": 2,
@@ -115,7 +114,7 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     and those alone."""
     import shutil
 
-    from tiltquad import kernel
+    from tiltquad import compile_cache as cache
 
     root = tmp_path / "tiltquad"
     shutil.copytree(SRC, root, ignore=shutil.ignore_patterns("__pycache__"))
@@ -124,23 +123,23 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
 
     def stamps(memo=False):
         """The stamps as a new process finds them: computed (the kept ones removed), or read back with ``memo``."""
-        kernel._STAMPS.clear()
-        kernel._PACKAGES.clear()
-        kernel._StampMemo._open.clear()
+        cache._STAMPS.clear()
+        cache._PACKAGES.clear()
+        cache._StampMemo._open.clear()
         if not memo:
-            kernel._StampMemo.of(root).file.unlink(missing_ok=True)
-            kernel._StampMemo._open.clear()
-        return {name: kernel.module_stamp(root / name, root) for name in watched}
+            cache._StampMemo.of(root).file.unlink(missing_ok=True)
+            cache._StampMemo._open.clear()
+        return {name: cache.module_stamp(root / name, root) for name in watched}
 
     before = stamps()
-    assert before == {name: kernel.module_stamp(SRC / name, SRC) for name in watched}  # where the package lies
-    loop = {p.relative_to(root).as_posix() for p in kernel.module_sources(root / "sim/compiled.py", root)}
+    assert before == {name: cache.module_stamp(SRC / name, SRC) for name in watched}  # where the package lies
+    loop = {p.relative_to(root).as_posix() for p in cache.module_sources(root / "sim/compiled.py", root)}
     assert {"sim/compiled.py", "sim/records.py", "status.py", "chain/manipulator.py", "kernel.py"} <= loop
     assert not loop & {"cli/__init__.py", "report/document.py", "sim/loop.py", "sim/python.py", "config/schema.py", "wind/dryden.py"}
 
-    # the kept stamps (kernel._StampMemo) are the computed ones, and a broken file is computed again
+    # the kept stamps (cache._StampMemo) are the computed ones, and a broken file is computed again
     assert stamps(memo=True) == before
-    memo = kernel._StampMemo.of(root)
+    memo = cache._StampMemo.of(root)
     assert memo.file.exists() and set(json.loads(memo.file.read_text())["stamps"]) == set(watched)
     memo.file.write_text("{not json")
     assert stamps(memo=True) == before
@@ -164,6 +163,7 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     assert changed("status.py") >= {"sim/compiled.py", "envs/step.py", "chain/ik.py"}
     assert changed("sim/records.py") == {"sim/compiled.py", "envs/step.py"}
     assert changed("kernel.py") == set(watched)
+    assert changed("compile_cache.py") == set()  # how the cache is kept: nothing compiled reads it
     # what compiled code cannot read: a comment, a docstring (a module's or a function's), reformatting
     assert changed("sim/compiled.py", "\n# a comment\n") == set()
     assert changed("sim/compiled.py", lambda t: t.replace('"""', '"""An edited docstring. ', 1)) == set()
@@ -176,15 +176,15 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
 def test_numba_stamps_tiltquad_s_cache_entries_with_their_module_s_sources_and_a_user_s_with_numba_s_own():
     from numba.core.caching import UserProvidedCacheLocator
 
-    from tiltquad import kernel
+    from tiltquad import compile_cache as cache
     from tiltquad.sim import compiled
 
     locator = compiled.run_samples._cache._impl.locator
-    assert isinstance(locator, kernel._ModuleSourcesLocator)
-    assert locator.get_source_stamp() == kernel.module_stamp(compiled.__file__)
-    assert kernel._ModuleSourcesLocator.from_function(test_import_tiltquad_is_light, __file__) is None
-    assert kernel._ModuleSourcesLocator in __import__("numba").core.caching.CacheImpl._locator_classes
-    assert issubclass(kernel._ModuleSourcesLocator, UserProvidedCacheLocator)
+    assert isinstance(locator, cache._ModuleSourcesLocator)
+    assert locator.get_source_stamp() == cache.module_stamp(compiled.__file__)
+    assert cache._ModuleSourcesLocator.from_function(test_import_tiltquad_is_light, __file__) is None
+    assert cache._ModuleSourcesLocator in __import__("numba").core.caching.CacheImpl._locator_classes
+    assert issubclass(cache._ModuleSourcesLocator, UserProvidedCacheLocator)
 
 
 def test_a_compile_is_announced_exactly_when_it_will_happen(tmp_path):
@@ -193,7 +193,7 @@ def test_a_compile_is_announced_exactly_when_it_will_happen(tmp_path):
     stale entry counted as fresh). Run in a fresh process with a cache folder of its own."""
     code = (
         "import contextlib, sys\n"
-        "from tiltquad.kernel import compile_note, kernel\n"
+        "from tiltquad.compile_cache import compile_note\nfrom tiltquad.kernel import kernel\n"
         "sys.path.insert(0, sys.argv[1])\n"
         "import lawmod\n"
         "def said(f):\n"

@@ -306,7 +306,7 @@ def _checked_key(ident):
     """What a check of a campaign's runs depends on: the campaign (with its files' hash) and tiltquad's sources."""
     import hashlib
 
-    from ..kernel import _source_stamp
+    from ..compile_cache import _source_stamp
 
     return hashlib.sha256((json.dumps(ident, sort_keys=True) + _source_stamp()).encode()).hexdigest()
 

@@ -96,7 +96,7 @@ def tabulate(robot, helix, t, xi0, damping, tol, max_iterations):
     n = len(t)
     x1d, dx1d, ddx1d = (np.full((n, 8), np.nan) for _ in range(3))
     iters = np.zeros(n, dtype=np.int64)
-    from ..kernel import compile_note
+    from ..compile_cache import compile_note
 
     with compile_note(tabulate_helix, "the inverse kinematics"):
         valid, code, residual = tabulate_helix(chain_tuple(pack(robot)), helix.params, np.asarray(t, float),

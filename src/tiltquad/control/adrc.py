@@ -50,7 +50,8 @@ from typing import Literal, Union
 import numpy as np
 
 from ..dynamics import inverse_dynamics_into
-from ..kernel import cache_folder, shipped_controller_law
+from ..compile_cache import cache_folder
+from ..kernel import shipped_controller_law
 from ..layout import layout
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, NonNegativeReal, PositiveReal, UnitFraction

@@ -359,7 +359,7 @@ def _compiled(plant, packed, log_table, progress=None):
     """
     from time import perf_counter
 
-    from ..kernel import compile_note
+    from ..compile_cache import compile_note
     from . import compiled as loop
     from .workspace import new_work
 
