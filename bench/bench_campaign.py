@@ -28,7 +28,7 @@ def main():
     parser.add_argument("--runs", type=int, default=40)
     args = parser.parse_args()
     from tiltquad.campaign import load_campaign, run_campaign
-    from tiltquad.campaign.runner import dask_client
+    from tiltquad.campaign.cluster import dask_client
 
     tmp = Path(tempfile.mkdtemp())
     try:

@@ -178,7 +178,7 @@ def test_the_same_seeds_give_the_same_rows_on_the_pool_and_on_dask(small_plan, s
     assert len(rows) == 8 and {r["backend"] for r in rows} == {"compiled"}
     run(small_plan(), tmp_path / "pool", jobs=2, progress=False, report=False)
     assert pq.read_table(tmp_path / "pool" / "runs.parquet").to_pylist() == rows
-    from tiltquad.campaign.runner import dask_client
+    from tiltquad.campaign.cluster import dask_client
 
     client = dask_client(local_workers=2)
     try:

@@ -92,7 +92,7 @@ def test_a_failing_run_is_recorded_and_the_campaign_goes_on(serial_table):
 def test_process_pool_and_dask_give_identical_tables(campaign_file, serial_table, tmp_path):
     pooled = run_campaign(load_campaign(campaign_file), tmp_path / "pool", jobs=2, progress=False).to_pylist()
     assert pooled == serial_table
-    from tiltquad.campaign.runner import dask_client
+    from tiltquad.campaign.cluster import dask_client
 
     client = dask_client(local_workers=2)
     try:
@@ -131,7 +131,8 @@ def test_a_killed_campaign_resumes_with_every_run_exactly_once(long_file, long_s
 def test_a_dask_worker_killed_mid_campaign_loses_nothing(long_file, long_serial):
     from dask.distributed import wait
 
-    from tiltquad.campaign.runner import dask_client, run_row
+    from tiltquad.campaign.cluster import dask_client
+    from tiltquad.campaign.runner import run_row
 
     client = dask_client(local_workers=2)
     try:

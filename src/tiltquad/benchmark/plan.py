@@ -391,7 +391,7 @@ class BenchmarkPlan:
 
     def expected_row(self, run_id):
         """What a logged row of run ``run_id`` holds if this benchmark wrote it (the runner's one check,
-        :func:`tiltquad.campaign.runner.accepts_row`): its controller, task, tier, seed index and seed and
+        :func:`tiltquad.campaign.rows.accepts_row`): its controller, task, tier, seed index and seed and
         the task's draws; None for a run id this benchmark does not have."""
         if not isinstance(run_id, int) or not 0 <= run_id < self.n_runs:
             return None

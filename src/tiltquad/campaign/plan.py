@@ -227,10 +227,10 @@ class CampaignPlan:
 
     def expected_row(self, run_id):
         """What a logged row of run ``run_id`` must hold to be this campaign's (the runner's one check,
-        :func:`tiltquad.campaign.runner.accepts_row`): the seed that run id gets and its varied fields
+        :func:`tiltquad.campaign.rows.accepts_row`): the seed that run id gets and its varied fields
         (``param:<field>``) with their values; None for a run id that is not the campaign file's (0 up
         to its runs: one past ``--runs`` is kept in the file, not in the table). A status or measure
-        edited by hand is told by the row's seal (:data:`tiltquad.campaign.runner.SEAL`)."""
+        edited by hand is told by the row's seal (:data:`tiltquad.campaign.rows.SEAL`)."""
         from .spec import MAX_RUNS
 
         if not 0 <= run_id < max(self.spec.runs, self.declared_runs) or run_id >= MAX_RUNS:

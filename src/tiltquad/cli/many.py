@@ -16,7 +16,7 @@ class _dask:
 
     def __enter__(self):
         if self.args.dask_scheduler or self.args.dask_local:
-            from ..campaign.runner import dask_client
+            from ..campaign.cluster import dask_client
 
             self.client = dask_client(self.args.dask_scheduler, self.args.dask_local, self.args.dask_wait)
         return self.client
