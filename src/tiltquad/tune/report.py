@@ -86,12 +86,15 @@ def _figures(study, tuning, folder):
         plt.close(fig)
         made.append((name, caption))
 
-    save("history.png", "Each trial's objective (dots) and the best so far (line), by trial number",
+    save("history.png", f"The objective of each of the {len(complete)} completed trials (dots) and the best so far "
+         "(line), by trial number; pruned trials are not drawn (their values after each block are below)",
          lambda: ov.plot_optimization_history(study))
     if len(tuning.params) > 1 and len(complete) >= 3:
         # PED-ANOVA: how much each field's values in the best tenth of the trials differ from all of them (Optuna's
         # own estimator; fANOVA would need scikit-learn, and a seed for its forest)
-        save("importance.png", "Each field's importance to the objective (PED-ANOVA over the finished trials)",
+        rough = ": so few that it is a rough guide" if len(complete) < 10 else ""
+        save("importance.png", f"Each field's importance to the objective (PED-ANOVA over the {len(complete)} "
+             f"completed trials{rough})",
              lambda: ov.plot_param_importances(study, evaluator=PedAnovaImportanceEvaluator()))
     if tuning.spec.steps > 1:
         save("intermediate.png", "The objective after each block of tuning seeds, one line per trial (pruned trials "
