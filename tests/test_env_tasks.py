@@ -119,3 +119,51 @@ def test_the_shipped_task_is_the_default_and_a_bad_task_is_refused():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="must be finite"):
         env.step(np.zeros(8))
+
+
+def test_a_task_that_goes_wrong_says_what_in_one_line():
+    def typo(signals, action, outcome, out):
+        for i in range(signals.shape[0]):
+            out[i, 0] = sigals[i, 0]  # noqa: F821
+
+    with pytest.raises(ConfigError, match="NameError: name 'sigals' is not defined"):
+        CompiledTask(typo)
+
+    def returns(signals, action, outcome, out):
+        return 1.0
+
+    with pytest.raises(ConfigError, match="it returns a value"):
+        CompiledTask(returns)
+    with pytest.raises(ConfigError, match="a tuple of names"):
+        CompiledTask(position_reward, terms="position")
+
+    def past(signals, action, outcome, out):
+        for i in range(signals.shape[0]):
+            out[i, 1] = signals[i, 40]  # one term, 32 signals: both past their arrays
+
+    env = TiltquadEnv("paper-stabilization", changes=SHORT, task=CompiledTask(past))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="indexed past an array"):
+        env.step(np.zeros(8))
+
+    class NoReward(Task):
+        terms = ("a",)
+
+    with pytest.raises(ConfigError, match="defines no reward"):
+        TiltquadEnv("paper-stabilization", changes=SHORT, task=NoReward())
+
+    class Returns(Task):
+        terms = ("a",)
+
+        def reward(self, step, out):
+            return -np.sum(step.xi, axis=1)
+
+    class ListEnds(EndsAt):
+        def terminated(self, step):
+            return [False]
+
+    for task, words in ((Returns(), "returns None; it returned ndarray"), (ListEnds(1.0), "got a list")):
+        env = TiltquadEnv("paper-stabilization", changes=SHORT, task=task)
+        env.reset(seed=0)
+        with pytest.raises(ValueError, match=words):
+            env.step(np.zeros(8))

@@ -64,9 +64,15 @@ def test_one_more_pass_outweighs_any_score():
     ({"name": "bc"}, "untuned controller's name"),
     ({"trials": 0}, "trials"),
     ({"color": 1}, "unknown key"),
+    ({"trials": True}, "boolean"),
+    ({"params": {"controller.k1": {"low": 4.0, "high": 12.0, "log": "yes"}}}, "valid boolean"),
+    ({"score_seed_start": 10**9, "score_seeds": 2}, "score_seed_start: .* runs past the last seed index"),
+    ({"score_seed_start": 10**9 - 5, "score_seeds": None}, "score_seed_start: .* runs past the last seed index"),
+    ({"tasks": ["hovr"]}, "tasks: unknown task 'hovr'"),
 ])
 def test_a_bad_study_is_refused_naming_the_field(change, words):
-    with pytest.raises(ConfigError, match=words.replace("[", r"\[").replace("(", r"\(")):
+    pattern = words if ".*" in words else words.replace("[", r"\[").replace("(", r"\(")
+    with pytest.raises(ConfigError, match=pattern):
         Tuning(read_spec(None, {**SMALL, **change}))
 
 
@@ -81,6 +87,9 @@ def test_refusals_from_the_command_line_are_one_line_and_exit_2(tmp_path, capsys
         ([str(tmp_path / "missing.toml"), "--out", str(tmp_path / "a")], "missing.toml"),
         ([str(study)], "--out DIR is required"),
     ]
+    excluding = tmp_path / "excluding.toml"
+    excluding.write_text(study.read_text().replace("low = 4, high = 12", "low = 9, high = 12"))
+    cases.append(([str(excluding), "--out", str(tmp_path / "a")], f"{excluding}: params.controller.k1: the untuned"))
     for argv, words in cases:
         assert main(["tune", *argv]) == 2, argv
         err = capsys.readouterr().err.strip().splitlines()
@@ -125,24 +134,30 @@ def test_a_study_end_to_end_and_resumed_after_a_stop(tmp_path, monkeypatch):
 
     assert pq.read_table(whole / search.TRIALS_FILE).num_rows == 3
 
-    # the same study stopped in its third trial (as Ctrl-C or a kill leaves it), then resumed
-    cut = tmp_path / "cut"
+    # the same study stopped in its first trial (the untuned one) and in its third (as Ctrl-C or a kill leaves
+    # it), then resumed: the trials of the study that ran through
     real = search._run_trial
+    for stop in (0, 2):
+        cut = tmp_path / f"cut{stop}"
 
-    def stop_at_third(study, tuning, runner, trial):
-        if trial.number == 2:
-            raise KeyboardInterrupt
-        return real(study, tuning, runner, trial)
+        def stop_there(study, tuning, runner, trial, stop=stop):
+            if trial.number == stop:
+                raise KeyboardInterrupt
+            return real(study, tuning, runner, trial)
 
-    monkeypatch.setattr(search, "_run_trial", stop_at_third)
-    with pytest.raises(KeyboardInterrupt):
+        monkeypatch.setattr(search, "_run_trial", stop_there)
+        with pytest.raises(KeyboardInterrupt):
+            tune(spec, cut, jobs=1, progress=False)
+        table = pq.read_table(cut / search.TRIALS_FILE).to_pylist()
+        assert len(table) == stop + 1 and table[-1]["state"] == "stopped"  # the trials so far are written
+        monkeypatch.setattr(search, "_run_trial", real)
         tune(spec, cut, jobs=1, progress=False)
-    assert pq.read_table(cut / search.TRIALS_FILE).num_rows == 3  # the trials so far are written
-    monkeypatch.setattr(search, "_run_trial", real)
-    tune(spec, cut, jobs=1, progress=False)
-    resumed = _finished(cut)
-    assert [(s, p, v) for _, s, p, v in resumed] == [(s, p, v) for _, s, p, v in trials]
-    assert (cut / search.BEST_FILE).read_text() == (whole / search.BEST_FILE).read_text()
+        resumed = _finished(cut)
+        assert [(s, p, v) for _, s, p, v in resumed] == [(s, p, v) for _, s, p, v in trials], stop
+        # the same tuned controller (its description names the trial, which a retry numbers one on)
+        got, want = (tomllib.loads((d / search.BEST_FILE).read_text()) for d in (cut, whole))
+        assert {k: v for k, v in got.items() if k != "description"} == {k: v for k, v in want.items()
+                                                                           if k != "description"}
 
     # more trials continue it; another study into the same folder is refused
     more = read_spec(None, {**SMALL, "trials": 4})
@@ -151,6 +166,28 @@ def test_a_study_end_to_end_and_resumed_after_a_stop(tmp_path, monkeypatch):
     other = read_spec(None, {**SMALL, "seed": 7})
     with pytest.raises(ConfigError, match="another study"):
         tune(other, cut, jobs=1, progress=False)
+    # a study and a benchmark do not share a folder, either way round
+    from tiltquad.benchmark import run as run_benchmark
+
+    with pytest.raises(ConfigError, match="holds a tuning study"):
+        run_benchmark(["bc"], cut, tasks=["hover"], tiers=["ideal"], seeds=1, progress=False, report=False)
+    with pytest.raises(ConfigError, match="a campaign's or a benchmark's files"):
+        tune(spec, whole / search.SCORE_DIR, jobs=1, progress=False)
+    # a study file is not a database: refused in one line, --force-new sets it aside
+    (cut / search.STUDY_FILE).write_bytes(b"garbage")
+    with pytest.raises(ConfigError, match="not a tuning study's database"):
+        tune(more, cut, jobs=1, progress=False)
+
+
+def test_an_edited_controller_file_is_a_changed_study(tmp_path):
+    controller = tmp_path / "ctl.toml"
+    controller.write_text('[controller]\nkind = "bc"\nk1 = 9.0\n')
+    study = {**SMALL, "controller": str(controller), "trials": 1}
+    out = tmp_path / "study"
+    tune(read_spec(None, study), out, jobs=1, progress=False)
+    controller.write_text('[controller]\nkind = "bc"\nk1 = 10.0\n')
+    with pytest.raises(ConfigError, match="changed since"):
+        tune(read_spec(None, {**study, "trials": 2}), out, jobs=1, progress=False)
 
 
 def test_a_trial_is_pruned_only_when_it_cannot_win():

@@ -107,9 +107,10 @@ class FolderLock:
     ``.lock`` (the holder's pid), removed when the campaign ends, however it ends but SIGKILL (a lock
     file left then holds no lock: the next campaign takes it)."""
 
-    def __init__(self, folder):
+    def __init__(self, folder, owner="campaign"):
         self.path = Path(folder) / ".lock"
         self._fh = None
+        self.owner = owner  # what the refusal says runs there now
 
     def __enter__(self):
         import fcntl
@@ -122,7 +123,7 @@ class FolderLock:
                 self._fh.seek(0)
                 holder = self._fh.read().strip() or "another process"
                 self._fh.close()
-                raise ConfigError(f"--out: {self.path.parent} is in use by a campaign running now ({holder}); "
+                raise ConfigError(f"--out: {self.path.parent} is in use by a {self.owner} running now ({holder}); "
                                   "wait for it, or give another folder") from None
             try:  # the holder before may have removed the file as we opened it: lock the file that is there
                 if os.stat(self.path).st_ino == os.fstat(self._fh.fileno()).st_ino:
@@ -213,6 +214,8 @@ def runs_checked(out_dir, plan):
 def _check_identity(out, ident, force_new):
     """The folder's record of what it holds; refuse to mix campaigns, or (``force_new``) set the old rows aside."""
     ident_path = out / "campaign.json"
+    if (out / "tune.json").exists():  # a tuning study's folder (its benchmark is its score/ folder, not this one)
+        raise ConfigError(f"--out: {out} holds a tuning study (tune.json); give the runs a folder of their own")
     foreign = [name for name in ("rows.jsonl", "runs.parquet", "runs.csv", CHECKED) if (out / name).exists()]
     if not ident_path.exists() and foreign:  # files of a campaign's names that no campaign record vouches for
         if not force_new:

@@ -212,7 +212,7 @@ def cmd_tune(args):
         overrides["params"] = params
     from ..tune import Tuning
 
-    tuning = Tuning(read_spec(args.study, overrides))  # every field checked before the folder is made
+    tuning = Tuning(read_spec(args.study, overrides), where=args.study)  # every field checked before the folder
     prepare_dir(args.out)
     result = tune(tuning, args.out, jobs=args.jobs, force_new=args.force_new)
     from ..tune.report import score_sentence

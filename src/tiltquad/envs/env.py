@@ -99,19 +99,27 @@ class _Batch:
         task = self.task
         fused = getattr(task, "fused", None)
         if fused is not None:  # a CompiledTask: its whole step in one compiled call
-            bad = fused(self.samples, self.maker.sample_time, self.t, self.actions, self.signals, self.outcomes,
-                        self.terms, self.active, self.rewards, self._ended, _ENDED_BY_TASK, _RUNNING)
+            try:
+                bad = fused(self.samples, self.maker.sample_time, self.t, self.actions, self.signals, self.outcomes,
+                            self.terms, self.active, self.rewards, self._ended, _ENDED_BY_TASK, _RUNNING)
+            except IndexError as exc:  # its bounds checks: an index past signals (N, 32), action, out (N, terms)
+                raise ValueError(f"task: its compiled reward or terminated indexed past an array ({exc}); signals has "
+                                 f"{self.signals.shape[1]} columns, out {self.terms.shape[1]} (its terms)") from None
             self._check_finite(bad)
             return
         before_task(self.samples, self.maker.sample_time, self.t, self.actions)
-        task.reward(self.data, self.terms)
+        returned = task.reward(self.data, self.terms)
+        if returned is not None:  # a reward returned instead of written: it would pay 0 without a word
+            raise ValueError(f"task: {type(task).__name__}.reward(step, out) writes its terms into out and returns "
+                             f"None; it returned {type(returned).__name__}")
         ended = task.terminated(self.data)
         if ended is None:
             ended = self._none_ended
         elif not (isinstance(ended, np.ndarray) and ended.shape == (self.n,) and ended.dtype == np.bool_):
-            ended = np.asarray(ended)
-            raise ValueError(f"task: terminated() must return a bool array of shape ({self.n},), got "
-                             f"{ended.dtype} {ended.shape}")
+            what = (f"{ended.dtype} array of shape {ended.shape}" if isinstance(ended, np.ndarray)
+                    else type(ended).__name__)
+            raise ValueError(f"task: {type(task).__name__}.terminated(step) must return a numpy bool array of shape "
+                             f"({self.n},) (or None), got a {what}")
         self._check_finite(after_task(self.terms, self.active, self.rewards, ended, self.outcomes, _ENDED_BY_TASK,
                                       _RUNNING))
 

@@ -137,31 +137,31 @@ class CompiledTask(Task):
     ----------
     reward : callable
         ``reward(signals, action, outcome, out)``, written as Numba's ``nopython`` mode takes it (loops over
-        rows, numpy's functions), or already a Numba function.
+        rows, numpy's functions), or already a Numba function. It writes ``out`` and returns nothing.
     terms : tuple of str
         Its terms' names (``out``'s columns).
     terminated : callable, optional
         ``terminated(signals, action, outcome, ended)``.
+    checked : bool
+        Bounds checks (default): an index past an array raises, and the step says so, where unchecked code
+        would read or write the memory beside it. They cost nothing measurable here (``bench/bench_env.py``).
     """
 
-    def __init__(self, reward, terms=("reward",), terminated=None):
+    def __init__(self, reward, terms=("reward",), terminated=None, checked=True):
         import numba
 
         if not callable(reward) or (terminated is not None and not callable(terminated)):
             raise ConfigError("task: CompiledTask needs functions for reward (and terminated)")
-        terms = tuple(terms)
-        if not terms or not all(isinstance(t, str) and t for t in terms) or len(set(terms)) != len(terms):
-            raise ConfigError(f"task: terms must be distinct non-empty names, got {terms!r}")
-        self.terms = terms
+        self.terms = check_terms(terms)
+        self.checked = bool(checked)
 
         def compiled(fn, signature, what):
             py = getattr(fn, "py_func", fn)  # a Numba function: compiled again for the declared signature
-            try:
-                return numba.njit(signature, cache=False)(py)
-            except Exception as exc:  # Numba's typing errors: the user's function, named
-                first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            try:  # bounds checked (an index past an array raises, as a compiled controller's does), 1/0 is inf
+                return numba.njit(signature, cache=False, boundscheck=self.checked, error_model="numpy")(py)
+            except Exception as exc:  # Numba's typing errors: the user's function, named, with Numba's reason
                 raise ConfigError(f"task: {what} ({getattr(py, '__name__', py)!r}) does not compile for "
-                                  f"{signature}: {first}") from None
+                                  f"{signature}: {_numba_reason(exc)}") from None
 
         self._reward = compiled(reward, REWARD_SIGNATURE, "reward")
         self._terminated = None if terminated is None else compiled(terminated, TERMINATED_SIGNATURE, "terminated")
@@ -185,7 +185,7 @@ def _fuse(reward, terminated):
     """One compiled call for a compiled task's whole step (:func:`before_task`, its functions, :func:`after_task`):
     the environment's step then dispatches once, not four times (a single environment's step rate with a
     compiled task, over the shipped reward's: 0.74 with numpy around the calls, 0.90 with four compiled calls,
-    0.99-1.00 fused; ``bench/bench_env.py``)."""
+    0.99-1.02 fused, bounds checks included; ``bench/bench_env.py``)."""
     import numba
 
     ends = terminated is not None
@@ -203,6 +203,27 @@ def _fuse(reward, terminated):
     return fused
 
 
+def _numba_reason(exc):
+    """The line of a Numba compile error that says what is wrong (``NameError: name 'sigals' is not defined``,
+    ``Unknown attribute 'foo' ...``): the one after its pipeline's banner."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip() and not line.startswith("Failed in")]
+    reason = lines[0][:200] if lines else type(exc).__name__
+    if "to none" in reason:  # a value returned from a function of a void signature
+        reason += " (it returns a value: it must write into its last argument and return nothing)"
+    return reason
+
+
+def check_terms(terms):
+    """A task's terms: a tuple or list of distinct non-empty names (a string alone is refused: ``"alive"`` would be
+    five terms named a, l, i, v, e)."""
+    if isinstance(terms, str) or not isinstance(terms, (tuple, list)):
+        raise ConfigError(f"task: terms must be a tuple of names, e.g. ('alive',), got {terms!r}")
+    terms = tuple(terms)
+    if not terms or not all(isinstance(t, str) and t for t in terms) or len(set(terms)) != len(terms):
+        raise ConfigError(f"task: terms must be distinct non-empty names, got {terms!r}")
+    return terms
+
+
 def check_task(task):
     """The task of an environment's ``task`` option (None: :class:`ShippedTask`); ConfigError otherwise."""
     if task is None:
@@ -210,7 +231,8 @@ def check_task(task):
     if not isinstance(task, Task):
         raise ConfigError(f"task: a tiltquad.envs.Task (a subclass with reward(step, out), or a CompiledTask), got "
                           f"{type(task).__name__}")
-    terms = tuple(task.terms)
-    if not terms or not all(isinstance(t, str) and t for t in terms) or len(set(terms)) != len(terms):
-        raise ConfigError(f"task: terms must be distinct non-empty names, got {terms!r}")
+    if type(task).reward is Task.reward:
+        raise ConfigError(f"task: {type(task).__name__} defines no reward(self, step, out), the method a task writes "
+                          "its terms with")
+    check_terms(task.terms)
     return task

@@ -28,7 +28,10 @@ def trial_rows(study, tuning):
     for t in study.get_trials(deepcopy=False):
         a = t.user_attrs
         value = t.value if t.value is not None and math.isfinite(t.value) else None
-        out.append({"trial": t.number, "state": t.state.name.lower(), "value": value,
+        # a trial still running when the table is written is one a stop cut short (the search runs one at a time,
+        # and writes the table after its loop): a resume marks it failed and asks its parameters again
+        state = "stopped" if t.state.name == "RUNNING" else t.state.name.lower()
+        out.append({"trial": t.number, "state": state, "value": value,
                     "passed": a.get("passed"), "runs": a.get("runs"), "ratio": a.get("ratio"),
                     "seconds": a.get("seconds"), "untuned": bool(a.get("untuned", False)),
                     **{q.path: t.params.get(q.path) for q in tuning.params}})

@@ -21,6 +21,10 @@ def _g(v):
     return "n/a" if v is None else f"{v:.4g}"
 
 
+def _count(n, word):
+    return f"{n} {word}" + ("" if n == 1 else "s")
+
+
 def score_rows(summary):
     """``controller -> (passed, runs)`` on the scored seeds."""
     return {r["controller"]: (r["passed"], r["runs"]) for r in summary["ranking"]}
@@ -115,18 +119,21 @@ def write_tune_report(out, tuning, study, best, summary):
     states = {}
     for r in rows:
         states[r["state"]] = states.get(r["state"], 0) + 1
-    untuned = next(r for r in rows if r["untuned"] and r["state"] == "complete")
+    untuned = next((r for r in rows if r["untuned"] and r["state"] == "complete"), None)
+    if untuned is None:  # (the search always finishes trial 0 first; a report without it would say nothing true)
+        raise RuntimeError("the study has no completed untuned trial to compare with")
     fields = ", ".join(f"{q.path} in [{q.low:g}, {q.high:g}]" + (" (log)" if q.log else "") for q in tuning.params)
     intro = Section("What was searched", paragraphs=[
         f"{tuning.base.name} on suite {tuning.suite.version}, tasks {', '.join(tuning.tasks)}, tiers "
         f"{', '.join(tuning.tiers)}: {fields}. The search ran tuning seeds {spec.seed_start}-"
         f"{spec.seed_start + spec.seeds - 1} only ({untuned['runs']} runs a trial); "
-        f"{len(rows)} trials: " + ", ".join(f"{n} {s}" for s, n in sorted(states.items())) + ".",
+        f"{_count(len(rows), 'trial')}: " + ", ".join(f"{n} {s}" for s, n in sorted(states.items())) + ".",
         "A trial's objective is the benchmark's ranking rule made one number: its share of tuning runs passed, "
         "ties broken by r, the mean over cells of its median score over the untuned controller's (trial 0's): one "
-        "more run passed outweighs any score. A trial was pruned after a block of "
-        "seeds once it could not win: even passing every run it had left, it would have fallen below the best trial "
-        "so far.",
+        "more run passed outweighs any score. "
+        + ("A trial was pruned after a block of seeds once it could not win: even passing every run it had left, it "
+           "would have fallen below the best trial so far." if spec.steps > 1 else
+           "Every trial ran all its tuning runs (steps = 1: no pruning)."),
         f"The best trial, {best.number}, passed {_pct(best.user_attrs['passed'], best.user_attrs['runs'])} of the "
         f"tuning runs against the untuned controller's {_pct(untuned['passed'], untuned['runs'])}."
         + (" No trial did better than the untuned controller on them, so the tuned controller is the untuned one."
@@ -141,7 +148,7 @@ def write_tune_report(out, tuning, study, best, summary):
     folder.mkdir(exist_ok=True)
     figs = Section("The study", figures=_figures(study, tuning, folder))
     top = sorted((r for r in rows if r["state"] == "complete"), key=lambda r: (-r["value"], r["trial"]))[:10]
-    table = Table("The ten best finished trials", ["trial", "objective", "passed", "r (scores / untuned)"]
+    table = Table("The ten best completed trials (pruned ones ran only part of the seeds)", ["trial", "objective", "passed", "r (scores / untuned)"]
                   + [q.path for q in tuning.params],
                   [[str(r["trial"]), f"{r['value']:.4f}", _pct(r["passed"], r["runs"]), _g(r["ratio"])]
                    + [_g(r[q.path]) for q in tuning.params] for r in top])

@@ -35,6 +35,11 @@ from .records import BEST_FILE, FILES, FOLDERS, RECORD_FILE, SCORE_DIR, STUDY_FI
 SCORE_WEIGHT = 0.49
 
 
+#: The benchmark's flags, as a study file calls them (its errors are in the study's words).
+_FLAG_FIELDS = {"--controller": "controller", "--task": "tasks", "--tier": "tiers", "--suite": "suite",
+                "--seeds": "seeds", "--seed-start": "seed_start"}
+
+
 @dataclass(frozen=True)
 class Searched:
     """One searched field: its ``section`` and ``key``, range and the untuned controller's value."""
@@ -60,7 +65,17 @@ class Tuning:
     """A study made ready: its spec, the untuned controller, the searched fields and the two seed sets, all
     checked before any run (:class:`ConfigError` naming the field otherwise)."""
 
-    def __init__(self, spec):
+    def __init__(self, spec, where=None):
+        try:
+            self._prepare(spec)
+        except ConfigError as exc:  # in the study's words (its fields), naming its file
+            text = str(exc).splitlines()[0]
+            for flag, field in _FLAG_FIELDS.items():
+                if text.startswith(flag):
+                    text = field + text[len(flag):]
+            raise ConfigError(f"{where}: {text}" if where else text) from None
+
+    def _prepare(self, spec):
         from ..benchmark import BenchmarkPlan
         from ..benchmark.plan import check_name, parse_controller
         from ..benchmark.runner import _resolved
@@ -70,6 +85,8 @@ class Tuning:
         self.suite = load_suite(spec.suite)
         base = parse_controller(spec.controller)
         self.base = base
+        if base.factory is not None:
+            raise ConfigError("controller: a Python controller's factory cannot be tuned here; give a kind or a file")
         self.name = check_name(spec.name or f"{base.name}-tuned", "name")
         if self.name == base.name:
             raise ConfigError(f"name: {self.name!r} is the untuned controller's name too; the score's tables show both")
@@ -78,6 +95,11 @@ class Tuning:
         self.tasks, self.tiers = plan.tasks, plan.tiers
         self.resolution = {t: self.suite.tasks[t].config.score_resolution for t in self.tasks}
         self.score_seeds = spec.score_seeds or self.suite.seeds
+        from ..benchmark.suite import MAX_SEED_INDEX
+
+        if spec.score_seed_start + self.score_seeds - 1 > MAX_SEED_INDEX:
+            raise ConfigError(f"score_seed_start: {spec.score_seed_start} with {self.score_seeds} seeds runs past the "
+                              f"last seed index, {MAX_SEED_INDEX}")
         tune_end, score_end = spec.seed_start + spec.seeds - 1, spec.score_seed_start + self.score_seeds - 1
         if spec.seed_start <= score_end and spec.score_seed_start <= tune_end:
             raise ConfigError(f"seed_start: the tuning seeds {spec.seed_start}-{tune_end} overlap the scored seeds "
@@ -94,7 +116,7 @@ class Tuning:
                                   "the field would change nothing")
             held = resolved.get(section) or {}
             if key not in held:
-                raise ConfigError(f"params.{path}: the controller's {section} has no field {key!r}; it has "
+                raise ConfigError(f"params.{path}: the controller's [{section}] section has no field {key!r}; it has "
                                   f"{', '.join(sorted(held))}")
             value = held[key]
             if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -133,7 +155,9 @@ class Tuning:
         spec = self.spec.model_dump(mode="json")
         spec.pop("trials")
         return {"tune": spec, "base_hash": self.identity_hash,
-                "suite_sha256": __import__("hashlib").sha256(self.suite.text.encode()).hexdigest()}
+                "suite_sha256": __import__("hashlib").sha256(self.suite.text.encode()).hexdigest(),
+                # the controller as its file says now: an edit to the file is a change, as one to the study is
+                "controller": {"controller": self.base.controller, "force_control": self.base.force_control}}
 
     def blocks(self):
         """The tuning seeds as ``(start, count)`` blocks, one per pruning report."""
@@ -193,6 +217,10 @@ def _open_study(tuning, out, force_new):
 
     record = tuning.record()
     held_path = out / RECORD_FILE
+    foreign = [name for name in ("campaign.json", "rows.jsonl", "runs.parquet") if (out / name).exists()]
+    if foreign:  # a campaign's or a benchmark's folder: their files would stand beside the study's
+        raise ConfigError(f"--out: {out} holds a campaign's or a benchmark's files ({', '.join(foreign)}); give the study "
+                          "a folder of its own")
     if held_path.exists() or (out / STUDY_FILE).exists():
         try:
             held = json.loads(held_path.read_text())
@@ -210,15 +238,27 @@ def _open_study(tuning, out, force_new):
                     (out / name).rename(out / f"{name}.old-{stamp}")
     from ..outputs import write_atomic
 
+    try:
+        storage = optuna.storages.RDBStorage(f"sqlite:///{(out / STUDY_FILE).resolve()}")
+        study = optuna.create_study(study_name="tune", storage=storage, direction="maximize", load_if_exists=True,
+                                    pruner=optuna.pruners.NopPruner())  # the rule is hopeless(), asked by the trial
+        trials = study.get_trials(deepcopy=False)
+    except Exception as exc:  # a file that is not Optuna's SQLite database (SQLAlchemy's errors, Optuna's own)
+        from ..errors import interrupted
+
+        if interrupted(exc):
+            raise
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ConfigError(f"--out: {out / STUDY_FILE}: not a tuning study's database ({first[:160]}); --force-new "
+                          "sets it aside") from None
     write_atomic(held_path, lambda p: Path(p).write_text(json.dumps(record, indent=1)))
-    storage = optuna.storages.RDBStorage(f"sqlite:///{(out / STUDY_FILE).resolve()}")
-    study = optuna.create_study(study_name="tune", storage=storage, direction="maximize", load_if_exists=True,
-                                pruner=optuna.pruners.NopPruner())  # the rule is hopeless(), asked by the trial
-    trials = study.get_trials(deepcopy=False)
     for t in trials:
         if t.state == TrialState.RUNNING:  # we hold the folder: no other process runs it
             storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
-            study.enqueue_trial(t.params, user_attrs={"retry_of": t.number})
+            again = {"retry_of": t.number}
+            if t.user_attrs.get("untuned"):  # trial 0 cut short: its retry is the untuned reference still
+                again["untuned"] = True
+            study.enqueue_trial(t.params, user_attrs=again)
     if not trials:
         study.enqueue_trial({q.path: q.untuned for q in tuning.params}, user_attrs={"untuned": True})
     return study
@@ -289,7 +329,7 @@ def tune(spec, out, jobs=None, progress=True, force_new=False):
     spec = tuning.spec
     out = prepare_dir(out)
     check_places(out, FILES, FOLDERS, owner="study")
-    with FolderLock(out):
+    with FolderLock(out, owner="tuning study"):
         study = _open_study(tuning, out, force_new)
         done = len(_finished(study))
         shown = bar(spec.trials, "tune", unit="trial", enabled=progress)

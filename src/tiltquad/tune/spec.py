@@ -19,10 +19,11 @@ Every command-line flag of ``tiltquad tune`` sets the field of the same name (``
 from pathlib import Path
 from typing import Optional
 
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import Field, StrictBool, ValidationError, field_validator, model_validator
 
+from ..benchmark.suite import MAX_SEED_INDEX
 from ..errors import ConfigError
-from ..numbers import Strict
+from ..numbers import Real, Strict, Whole
 
 #: The sections of a controller entry a parameter may name (``force_control.kv``, ``controller.omega_c``).
 SECTIONS = ("controller", "force_control")
@@ -34,10 +35,10 @@ class Param(Strict):
     """One searched field: a number in ``[low, high]`` (its unit the field's own), drawn on a log scale with
     ``log`` (then low > 0), a whole number with ``integer``."""
 
-    low: float
-    high: float
-    log: bool = False
-    integer: bool = False
+    low: Real
+    high: Real
+    log: StrictBool = False
+    integer: StrictBool = False
 
     @model_validator(mode="after")
     def _range(self):
@@ -63,19 +64,19 @@ class TuneSpec(Strict):
     tasks: tuple[str, ...] = ()
     tiers: tuple[str, ...] = ()
     #: Trials of the study in all (a resumed study runs the ones missing).
-    trials: int = Field(40, ge=1, le=MAX_TRIALS)
+    trials: Whole = Field(40, ge=1, le=MAX_TRIALS)
     #: The sampler's seed: one seed, one sequence of trials (and the same after a resume).
-    seed: int = Field(0, ge=0, le=2**31 - 1)
+    seed: Whole = Field(0, ge=0, le=2**31 - 1)
     #: The tuning seeds: seed indices ``seed_start`` .. ``seed_start + seeds - 1`` of every task and tier.
-    seed_start: int = Field(1000, ge=0)
-    seeds: int = Field(10, ge=1, le=10_000)
+    seed_start: Whole = Field(1000, ge=0, le=MAX_SEED_INDEX)
+    seeds: Whole = Field(10, ge=1, le=10_000)
     #: The scored seeds (default: the suite's own, from 0), never a tuning seed.
-    score_seed_start: int = Field(0, ge=0)
-    score_seeds: Optional[int] = Field(None, ge=1, le=100_000)
+    score_seed_start: Whole = Field(0, ge=0, le=MAX_SEED_INDEX)
+    score_seeds: Optional[Whole] = Field(None, ge=1, le=100_000)
     #: Trials drawn at random before the TPE sampler models the results.
-    startup_trials: int = Field(10, ge=1, le=MAX_TRIALS)
+    startup_trials: Whole = Field(10, ge=1, le=MAX_TRIALS)
     #: Reports per trial for pruning (the tuning seeds split into this many blocks); 1: no pruning.
-    steps: int = Field(4, ge=1, le=100)
+    steps: Whole = Field(4, ge=1, le=100)
     #: The searched fields, ``"section.key"`` -> range (``section`` one of :data:`SECTIONS`).
     params: dict[str, Param] = Field(default_factory=dict, validate_default=True)
 
@@ -95,6 +96,10 @@ class TuneSpec(Strict):
     def _steps(self):
         if self.steps > self.seeds:
             raise ValueError(f"steps: {self.steps} reports need at least as many tuning seeds, got seeds = {self.seeds}")
+        for start, count, name in ((self.seed_start, self.seeds, "seed_start"),
+                                   (self.score_seed_start, self.score_seeds or 1, "score_seed_start")):
+            if start + count - 1 > MAX_SEED_INDEX:
+                raise ValueError(f"{name}: {start} with {count} seeds runs past the last seed index, {MAX_SEED_INDEX}")
         return self
 
 
@@ -117,9 +122,10 @@ def read_spec(path=None, overrides=None):
 
         data = dict(read_toml(path, "tuning study"))
         where = str(path)
-        given = data.get("controller")
-        if isinstance(given, str) and given.strip().endswith(".toml") and not Path(given).is_absolute():
-            data["controller"] = str((Path(path).resolve().parent / given.strip()))
+        for key in ("controller", "suite"):  # files the study names are read beside it
+            given = data.get(key)
+            if isinstance(given, str) and given.strip().endswith(".toml") and not Path(given.strip()).is_absolute():
+                data[key] = str(Path(path).resolve().parent / given.strip())
     for key, value in (overrides or {}).items():
         data[key] = {**(data.get("params") or {}), **value} if key == "params" else value
     return load_spec(data, where)
