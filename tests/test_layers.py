@@ -12,7 +12,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "tiltquad"
 #: Each module's layer, by the longest matching prefix; a module imports only from layers <= its own.
 LAYERS = {
     "tiltquad": 0, "tiltquad.__main__": 9,
-    "tiltquad.numbers": 0, "tiltquad.status": 0, "tiltquad.errors": 0, "tiltquad.kernel": 0, "tiltquad.compile_cache": 0, "tiltquad.linalg": 0,
+    "tiltquad.numbers": 0, "tiltquad.status": 0, "tiltquad.errors": 0, "tiltquad.interrupts": 0, "tiltquad.kernel": 0, "tiltquad.compile_cache": 0, "tiltquad.linalg": 0,
     "tiltquad.registry": 0, "tiltquad.layout": 0, "tiltquad.validation": 0, "tiltquad.rotations": 0, "tiltquad.system": 0, "tiltquad.outputs": 0, "tiltquad.progress": 0, "tiltquad.variants": 0, "tiltquad.paper": 0, "tiltquad.shipped": 0, "tiltquad.robot": 0,
     "tiltquad.multibody": 1, "tiltquad.dynamics": 1, "tiltquad.contact": 1, "tiltquad.chain": 1, "tiltquad.chain.manipulator": 1,
     "tiltquad.chain.model": 2, "tiltquad.kinematics": 2, "tiltquad.trajectories": 2, "tiltquad.chain.ik": 2,

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, RunInterrupted, deferred_interrupts, redeliver
+from ..errors import ConfigError, RunInterrupted
+from ..interrupts import deferred_interrupts, redeliver
 from .plan import BenchmarkPlan
 from .judging import Outcome
 

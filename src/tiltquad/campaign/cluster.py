@@ -36,7 +36,7 @@ def dask_client(address=None, local_workers=None, wait_s=None):
     except ImportError:
         raise ConfigError("dask: install the 'campaign' extra (dask[distributed]) to use a Dask cluster") from None
     if address is not None:
-        from ..errors import Background
+        from ..interrupts import Background
 
         address = check_dask_address(address)
         wait = DASK_CONNECT_S if wait_s is None else float(wait_s)

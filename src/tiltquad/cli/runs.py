@@ -12,7 +12,8 @@ from .common import _hold_further_interrupts, _RunProgress, require
 def cmd_run(args):
     from .. import scenarios
     from ..assemble import run_scenario
-    from ..errors import RunInterrupted, deferred_interrupts
+    from ..errors import RunInterrupted
+    from ..interrupts import deferred_interrupts
     from ..outputs import prepare_dir
 
     scenario = scenarios.find(args.file)

@@ -20,7 +20,8 @@ import numpy as np
 from ..actuation import Actuation, CompiledAllocation
 from ..control import CompiledController
 from ..dynamics import Dynamics
-from ..errors import Background, RunInterrupted, deferred_interrupts, redeliver
+from ..errors import RunInterrupted
+from ..interrupts import Background, deferred_interrupts, redeliver
 from ..reference import ReferenceTable
 from ..sensing import Sensor
 from ..status import Status, Stop, stop_message
@@ -323,7 +324,7 @@ ABANDONED = []
 
 def _off_main(call, came):
     """``call()`` (a slice of compiled samples) on a thread of its own while the main thread waits, so
-    that a signal reaches its handler (:func:`~tiltquad.errors.deferred_interrupts` notes it in
+    that a signal reaches its handler (:func:`~tiltquad.interrupts.deferred_interrupts` notes it in
     ``came``) even while compiled code runs; ``(True, value)``, or ``(False, None)`` when a signal
     came and ``call`` had not returned :data:`SLICE_GRACE` s later (it runs on: :data:`ABANDONED`).
 
