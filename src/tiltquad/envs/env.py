@@ -137,23 +137,24 @@ class _Batch:
 class TiltquadEnv(gymnasium.Env):
     """The tilt-rotor aerial manipulator of a scenario as a Gymnasium environment.
 
+    A step holds the action for ``action_repeat`` samples of the scenario's loop. ``info`` at reset:
+    ``episode_seed`` (the run's seed: with ``start_spread`` zero, ``run_scenario(scenario,
+    rng=np.random.default_rng(seed))`` is this episode under the scenario's own controller),
+    ``randomized`` (the drawn fields) and ``start_offset`` (8,) (the offset added to the plant's start,
+    m and rad); at each step: ``t`` (s), ``outcome`` (:class:`~tiltquad.envs.step.Outcome` name) and
+    ``reward_terms`` (the task's terms by name).
+
     Parameters
     ----------
     scenario : str, path or tiltquad.config.Scenario
         A shipped scenario's name, a TOML file, or a scenario.
     render_mode : None
         No rendering (the episode's states are in :meth:`state`).
+    task : tiltquad.envs.tasks.Task, optional
+        What the environment pays and when it ends an episode (default
+        :class:`~tiltquad.envs.tasks.ShippedTask`).
     **options
         :class:`~tiltquad.envs.spaces.EnvConfig`'s fields (``action``, ``action_repeat`` ...).
-
-    A step holds the action for ``action_repeat`` samples of the scenario's loop. ``info`` at reset:
-    ``episode_seed`` (the run's seed: with ``start_spread`` zero, ``run_scenario(scenario,
-    rng=np.random.default_rng(seed))`` is this episode under the scenario's own controller),
-    ``randomized`` (the drawn fields) and ``start_offset`` (8,) (the offset added to the plant's start,
-    m and rad); at each
-    step: ``t`` (s), ``outcome`` (:class:`~tiltquad.envs.step.Outcome` name) and ``reward_terms`` (the task's
-    terms by name). ``task``: what the environment pays and when it ends an episode
-    (:class:`~tiltquad.envs.tasks.Task`; default :class:`~tiltquad.envs.tasks.ShippedTask`).
     """
 
     metadata = {"render_modes": []}
