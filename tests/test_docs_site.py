@@ -20,5 +20,16 @@ def test_the_documentation_site_builds_with_warnings_as_errors(tmp_path):
     assert "Quick start" in (site / "index.html").read_text()  # the README, as the home page
     api = (site / "api" / "envs" / "index.html").read_text()
     assert "CompiledTask" in api and "REWARD_SIGNATURE" in api  # rendered from the docstrings
-    envs = (site / "envs" / "index.html").read_text()
-    assert "Output of" in envs and "compiled task  wrench mode" in envs  # examples/env_task.py, run as it built
+    # examples/env_task.py, run as the site built: its Python and compiled tasks pay alike, and end on tilt
+    import html
+    import re
+
+    envs = html.unescape((site / "envs" / "index.html").read_text())
+    assert "Output of" in envs
+    lines = {(kind, policy): rest for kind, policy, rest in
+             re.findall(r"(Python|compiled) task\s+wrench mode, (zero|random) action\s*: ([^\n]*)", envs)}
+    assert len(lines) == 4, lines
+    for policy in ("zero", "random"):
+        assert lines[("Python", policy)] == lines[("compiled", policy)], lines
+    assert "(ended_by_task)" in lines[("Python", "random")]
+    assert "'tilt'" in envs

@@ -113,14 +113,3 @@ def test_mujoco_replay_example_flies_the_run_again_in_mujoco(tmp_path):
     assert (tmp_path / "robot.xml").exists()
     strays = float(out.split("strays at most ")[1].split(" mm")[0])
     assert strays < 1.0, out  # tests/test_mjcf.py: 0.33 mm measured, 3e-7 mm without the placeholder masses
-
-
-def test_env_task_example_pays_alike_in_python_and_compiled_and_ends_on_tilt(tmp_path):
-    pytest.importorskip("gymnasium")
-    out = _run(str(EXAMPLES / "env_task.py"), cwd=tmp_path)
-    lines = {line.split(":")[0]: line.split(":", 1)[1] for line in out.splitlines() if " mode, " in line}
-    for policy in ("zero action", "random action"):
-        py, compiled = (lines[f"{name:14s} wrench mode, {policy:13s}"] for name in ("Python task", "compiled task"))
-        assert py == compiled, out  # one task, two implementations: the same returns
-    assert "(ended_by_task)" in lines[f"{'Python task':14s} wrench mode, {'random action':13s}"], out
-    assert "'tilt'" in out

@@ -147,11 +147,11 @@ def test_a_study_end_to_end_and_resumed_after_a_stop(tmp_path, monkeypatch):
 
         monkeypatch.setattr(search, "_run_trial", stop_there)
         with pytest.raises(KeyboardInterrupt):
-            tune(spec, cut, jobs=1, progress=False)
+            tune(spec, cut, jobs=1, progress=False, report=False)
         table = pq.read_table(cut / search.TRIALS_FILE).to_pylist()
         assert len(table) == stop + 1 and table[-1]["state"] == "stopped"  # the trials so far are written
         monkeypatch.setattr(search, "_run_trial", real)
-        tune(spec, cut, jobs=1, progress=False)
+        tune(spec, cut, jobs=1, progress=False, report=False)
         resumed = _finished(cut)
         assert [(s, p, v) for _, s, p, v in resumed] == [(s, p, v) for _, s, p, v in trials], stop
         # the same tuned controller (its description names the trial, which a retry numbers one on)
@@ -161,7 +161,7 @@ def test_a_study_end_to_end_and_resumed_after_a_stop(tmp_path, monkeypatch):
 
     # more trials continue it; another study into the same folder is refused
     more = read_spec(None, {**SMALL, "trials": 4})
-    tune(more, cut, jobs=1, progress=False)
+    tune(more, cut, jobs=1, progress=False, report=False)
     assert len(_finished(cut)) == 4
     other = read_spec(None, {**SMALL, "seed": 7})
     with pytest.raises(ConfigError, match="another study"):
@@ -184,7 +184,7 @@ def test_an_edited_controller_file_is_a_changed_study(tmp_path):
     controller.write_text('[controller]\nkind = "bc"\nk1 = 9.0\n')
     study = {**SMALL, "controller": str(controller), "trials": 1}
     out = tmp_path / "study"
-    tune(read_spec(None, study), out, jobs=1, progress=False)
+    tune(read_spec(None, study), out, jobs=1, progress=False, report=False)
     controller.write_text('[controller]\nkind = "bc"\nk1 = 10.0\n')
     with pytest.raises(ConfigError, match="changed since"):
         tune(read_spec(None, {**study, "trials": 2}), out, jobs=1, progress=False)

@@ -316,9 +316,10 @@ def _run_trial(study, tuning, runner, trial):
     study.tell(trial, value)
 
 
-def tune(spec, out, jobs=None, progress=True, force_new=False):
+def tune(spec, out, jobs=None, progress=True, force_new=False, report=True):
     """Run (or resume) the study of ``spec`` into ``out`` and score its best trial; returns the summary
-    (``tune.json``'s record, the best trial, the score's rows' counts). See the module for the objective."""
+    (the best trial, its values and objective, the trials done, the score's summary). See the module for the
+    objective. ``report`` False leaves out ``tune.html``/``.md`` and their figures (the score's report too)."""
     from ..campaign.runner import FolderLock
     from ..outputs import check_places, prepare_dir
     from ..parallel import TaskRunner
@@ -356,10 +357,11 @@ def tune(spec, out, jobs=None, progress=True, force_new=False):
             _write_trials(study, tuning, out)  # what was done, however it ended
         best = _best(study)
         _write_best(tuning, best, out)
-        summary = score(tuning, best, out, jobs=jobs, progress=progress)
-        from .report import write_tune_report
+        summary = score(tuning, best, out, jobs=jobs, progress=progress, report=report)
+        if report:
+            from .report import write_tune_report
 
-        write_tune_report(out, tuning, study, best, summary)
+            write_tune_report(out, tuning, study, best, summary)
     return {"best_trial": best.number, "best_params": dict(best.params), "best_value": best.value,
             "trials": done, "score": summary}
 
@@ -394,7 +396,7 @@ def _write_best(tuning, best, out):
     write_atomic(out / BEST_FILE, lambda p: Path(p).write_text(tomli_w.dumps(data)))
 
 
-def score(tuning, best, out, jobs=None, progress=True):
+def score(tuning, best, out, jobs=None, progress=True, report=True):
     """The untuned and the tuned controller on the scored seeds: a benchmark into ``out/score`` (resumable);
     returns its summary. A study continued with more trials may find another best: the score of the one before
     is set aside there (``*.old-TIME``), not mixed with the new one's."""
@@ -403,7 +405,7 @@ def score(tuning, best, out, jobs=None, progress=True):
     tuned = tuning.entry(best_values(tuning, best), tuning.name)
     return run_benchmark([tuning.base, tuned], out / SCORE_DIR, suite=tuning.suite, tasks=tuning.tasks,
                          tiers=tuning.tiers, seeds=tuning.score_seeds, seed_start=tuning.spec.score_seed_start,
-                         jobs=jobs, progress=progress, force_new=True)
+                         jobs=jobs, progress=progress, force_new=True, report=report)
 
 
 def _write_trials(study, tuning, out):
