@@ -34,14 +34,15 @@ def score_sentence(tuning, summary):
     """The one sentence the study is for: the tuned controller against the untuned one on the scored seeds."""
     got = score_rows(summary)
     (tp, tn), (up, un) = got[tuning.name], got[tuning.base.name]
-    seeds = f"{summary['seed_start']}-{summary['seed_start'] + summary['seeds'] - 1}"
+    first, n = summary["seed_start"], summary["seeds"]
+    seeds = f"seed {first}" if n == 1 else f"seeds {first}-{first + n - 1}"
     if tp > up:
         verdict = "passed more runs than"
     elif tp < up:
         verdict = "passed fewer runs than"
     else:
         verdict = "passed as many runs as"
-    return (f"On the scored seeds {seeds}, which the search never ran, the tuned controller {tuning.name} passed "
+    return (f"On the scored {seeds}, which the search never ran, the tuned controller {tuning.name} passed "
             f"{_pct(tp, tn)} of its runs and {verdict} the untuned {tuning.base.name}, which passed {_pct(up, un)}.")
 
 
