@@ -130,9 +130,6 @@ class _Batch:
             raise ValueError(f"task: its reward's term {self.task.terms[j]!r} is {self.terms[i, j]} for episode {i}; "
                              "a reward must be finite (a learner stores it as float32 and its loss turns NaN)")
 
-    def term_names(self):
-        return self.task.terms
-
 
 class TiltquadEnv(gymnasium.Env):
     """The tilt-rotor aerial manipulator of a scenario as a Gymnasium environment.
@@ -194,13 +191,13 @@ class TiltquadEnv(gymnasium.Env):
         if self._ended_at_reset is not None:
             outcome, self._ended_at_reset, self._done = self._ended_at_reset, None, True
             info = {"t": float(batch.samples[0]) * self.maker.sample_time, "outcome": Outcome(outcome).name.lower(),
-                    "reward_terms": dict.fromkeys(batch.term_names(), 0.0)}
+                    "reward_terms": dict.fromkeys(batch.task.terms, 0.0)}
             return batch.obs[0].astype(np.float32), 0.0, outcome in _TERMINATED, outcome in _TRUNCATED, info
         batch.step(a[None], "action")
         outcome = int(batch.outcomes[0])
         self._done = outcome != int(Outcome.RUNNING)
         info = {"t": float(batch.samples[0]) * self.maker.sample_time, "outcome": Outcome(outcome).name.lower(),
-                "reward_terms": dict(zip(batch.term_names(), batch.terms[0].tolist()))}
+                "reward_terms": dict(zip(batch.task.terms, batch.terms[0].tolist()))}
         return (batch.obs[0].astype(np.float32), float(batch.rewards[0]), outcome in _TERMINATED,
                 outcome in _TRUNCATED, info)
 
@@ -291,5 +288,5 @@ class TiltquadVectorEnv(VectorEnv):
         self._pending[restart] = outcomes[restart] != int(Outcome.RUNNING)  # restarted into an end: next step
         self._ended[:] = terminated | truncated
         infos = {"t": batch.samples * self.maker.sample_time, "outcome": outcomes.copy(),
-                 "reward_terms": {name: batch.terms[:, j].copy() for j, name in enumerate(batch.term_names())}}
+                 "reward_terms": {name: batch.terms[:, j].copy() for j, name in enumerate(batch.task.terms)}}
         return batch.obs.astype(np.float32), batch.rewards.copy(), terminated, truncated, infos

@@ -105,9 +105,10 @@ class Tuning:
             raise ConfigError(f"seed_start: the tuning seeds {spec.seed_start}-{tune_end} overlap the scored seeds "
                               f"{spec.score_seed_start}-{score_end}; a score on seeds tuned on says nothing about "
                               f"others: tune on other seeds (e.g. seed_start = {max(1000, score_end + 1)})")
-        self.identity_hash = plan.identity()["base_hash"]
+        identity = plan.identity()
+        self.identity_hash, self.suite_sha256 = identity["base_hash"], identity["suite_sha256"]
         resolved = _resolved(plan, base)
-        contact = any(plan.scenario_of(plan.run_id(0, k, 0, 0)).contact.surfaces for k in range(len(self.tasks)))
+        contact = "force_control" in resolved  # _resolved gives it where a task has a wall, and only there
         self.params = []
         for path, p in spec.params.items():
             section, _, key = path.partition(".")
@@ -155,7 +156,7 @@ class Tuning:
         spec = self.spec.model_dump(mode="json")
         spec.pop("trials")
         return {"tune": spec, "base_hash": self.identity_hash,
-                "suite_sha256": __import__("hashlib").sha256(self.suite.text.encode()).hexdigest(),
+                "suite_sha256": self.suite_sha256,
                 # the controller as its file says now: an edit to the file is a change, as one to the study is
                 "controller": {"controller": self.base.controller, "force_control": self.base.force_control}}
 

@@ -96,10 +96,6 @@ class TuneSpec(Strict):
     def _steps(self):
         if self.steps > self.seeds:
             raise ValueError(f"steps: {self.steps} reports need at least as many tuning seeds, got seeds = {self.seeds}")
-        for start, count, name in ((self.seed_start, self.seeds, "seed_start"),
-                                   (self.score_seed_start, self.score_seeds or 1, "score_seed_start")):
-            if start + count - 1 > MAX_SEED_INDEX:
-                raise ValueError(f"{name}: {start} with {count} seeds runs past the last seed index, {MAX_SEED_INDEX}")
         return self
 
 
