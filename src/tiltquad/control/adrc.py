@@ -37,8 +37,10 @@ Gains by bandwidth (Gao): ``kp = omega_c^2``, ``kd = 2 omega_c`` per channel, wi
 ``omega_c`` below the actuators' corner (a double integrator behind a lag ``tau`` with a PD is stable
 only for ``kp tau < kd``). ``"auto"`` (the default of the gains, the observer's bandwidth and the
 bounds) reads the robot's actuators: lagged or limited ones get the gains tuned for 20-94 ms actuators;
-the joints' damping keeps their loop's crossover ``sqrt(kd / tau_j)`` (:data:`JOINT_CROSSOVER`) and their
-observer runs at Gao's ratio over their loop; the paper's ideal ones (no lag, no limit) leave the sample time
+the joints' damping keeps their loop's crossover ``sqrt(kd / tau_j)`` (:data:`JOINT_CROSSOVER`); every
+coordinate's observer runs at Gao's ratio over its own loop in free flight, and the body's at
+:data:`DEFAULT_CONTACT_BANDWIDTH` while a force loop hands the law a contact (its rate noise would be pushed into
+the wall); the paper's ideal ones (no lag, no limit) leave the sample time
 ``T`` as the only limit, and get the
 observer's best-damped discrete bandwidth ``omega_o = 0.5 / T``, ``omega_c = omega_o / 5`` on every
 coordinate and no bound on the demand (:func:`sample_limited`, docs/adrc.md).
@@ -64,12 +66,12 @@ CAPACITY_DIRECTIONS = 72
 #: Yaw torques per unit of thrust (m, evenly spaced over what the tilts can give, the middle one zero) at which
 #: it is tabulated too: a yaw torque is made by the same tangential forces, and takes its share of them
 CAPACITY_YAWS = 9
-#: The law's parameters per coordinate: kp (1/s^2), kd (1/s), the observer's bandwidth omega_o (rad/s), the
-#: actuators' one-sample lag factor beta = 1 - exp(-T/tau); then a_max (m/s^2) and v_max (m/s); the body tilt's
+#: The law's parameters per coordinate: kp (1/s^2), kd (1/s), the observer's bandwidth omega_o (rad/s) in free
+#: flight and while a force loop hands it a contact, the actuators' one-sample lag factor beta = 1 - exp(-T/tau); then a_max (m/s^2) and v_max (m/s); the body tilt's
 #: one-sample filter factor T / (T + tau_tilt) (0: the body never tilts for force), its largest angle (rad), and
 #: the largest yaw torque per unit of thrust the table spans (m) and the lateral force the tilts may give per unit
 #: of thrust, times the margin, at CAPACITY_YAWS yaw torques (rows) by CAPACITY_DIRECTIONS directions.
-PARAMS = layout("ADRCParams", kp=8, kd=8, observer_bandwidth=8, beta=8, a_max=1, v_max=1,
+PARAMS = layout("ADRCParams", kp=8, kd=8, observer_bandwidth=8, contact_bandwidth=8, beta=8, a_max=1, v_max=1,
                 tilt_gain=1, tilt_max=1, yaw_span=1, capacity=CAPACITY_YAWS * CAPACITY_DIRECTIONS)
 #: The law's state: the observer's v_hat (8) and sigma_hat (8), the delivered force F_d (8), samples seen
 #: (0, 1, 2 or more), the generalized force of the force loop's measured contact now (8, written by the
@@ -83,7 +85,10 @@ STATE = layout("ADRCState", v_hat=8, sigma_hat=8, f_delivered=8, seen=1, contact
 #: what a 48 ms joint servo's loop has phase for (docs/adrc.md).
 DEFAULT_KP = (64.0, 64.0, 64.0, 36.0, 36.0, 36.0, 100.0, 100.0)
 DEFAULT_KD = (16.0, 16.0, 16.0, 12.0, 12.0, 12.0, 35.0, 35.0)
-DEFAULT_OBSERVER_BANDWIDTH = 10.0  # rad/s
+#: rad/s: the body's observer while a force loop hands the law a contact (docs/adrc.md, "The observer in contact"):
+#: there the observer's rate noise, sigma_n sqrt(T omega_o^3 / 4), is pushed into the wall; in free flight the body's
+#: observer runs at Gao's ratio over its own loop, OBSERVER_RATIO sqrt(kp), as the joints' does everywhere
+DEFAULT_CONTACT_BANDWIDTH = 10.0
 #: rad/s: the joints' loop crossover sqrt(kd / tau_j) behind a joint servo's lag tau_j, where the default
 #: damping 35 1/s puts it behind the hardware tier's 48 ms servos; slower servos get kd = JOINT_CROSSOVER^2 tau_j,
 #: which keeps the buckling bound's force f < I (JOINT_CROSSOVER^2 - kp) / L2 whatever the lag (docs/adrc.md)
@@ -120,8 +125,13 @@ def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_
             # force loop pushes against it; an observer that took it for a disturbance would cancel the push)
             work[i] = state[STATE.f_delivered + i] + state[STATE.contact_last + i] - h[i]
         cholesky_solve_into(M, work, np.empty((8, 8)), np.empty(8), a_m)
+        # in contact (the force loop hands the law one: nonzero) the observer runs at its contact bandwidth
+        touching = False
         for i in range(8):
-            wo = params[PARAMS.observer_bandwidth + i]
+            touching = touching or state[STATE.contact_last + i] != 0.0
+        band = PARAMS.contact_bandwidth if touching else PARAMS.observer_bandwidth
+        for i in range(8):
+            wo = params[band + i]
             v_pred = state[STATE.v_hat + i] + Ts * (a_m[i] + state[STATE.sigma_hat + i])
             e = dxi[i] - v_pred
             state[STATE.v_hat + i] = v_pred + 2.0 * wo * Ts * e
@@ -350,7 +360,13 @@ class ADRCController(CompiledController):
     kd : float or array_like (8,) or "auto"
         Derivative gains (1/s), > 0; ``"auto"`` as ``kp``.
     observer_bandwidth : float or array_like (8,) or "auto"
-        omega_o (rad/s), > 0: the observer's double pole; ``"auto"``: 10 rad/s, or as ``kp``.
+        omega_o (rad/s), > 0: the observer's double pole in free flight; ``"auto"``: Gao's ratio over each
+        coordinate's own loop, ``OBSERVER_RATIO sqrt(kp)`` (40, 30 and 50 rad/s for the translation, the
+        attitude and the joints with the default gains), or as ``kp``.
+    contact_observer_bandwidth : float or array_like (8,) or "auto"
+        omega_o (rad/s), > 0, while a force loop hands the law a contact; ``"auto"``: the body's
+        :data:`DEFAULT_CONTACT_BANDWIDTH` and the joints' free-flight one, or ``observer_bandwidth`` itself
+        where that is given (and for ideal actuators).
     time_constant : float or array_like (8,) or "auto"
         The actuators' lag per coordinate (s), >= 0, as the observer models it; ``"auto"`` takes the
         model's robot actuators (:func:`lag_time_constants`).
@@ -374,6 +390,7 @@ class ADRCController(CompiledController):
         kp: Union[Literal["auto"], Gain] = "auto"
         kd: Union[Literal["auto"], Gain] = "auto"
         observer_bandwidth: Union[Literal["auto"], Gain] = "auto"
+        contact_observer_bandwidth: Union[Literal["auto"], Gain] = "auto"
         time_constant: Union[Literal["auto"], NonNegativeReal, tuple[(NonNegativeReal,) * 8]] = "auto"
         a_max: Union[Literal["auto"], NonNegativeReal] = "auto"
         v_max: Union[Literal["auto"], NonNegativeReal] = "auto"
@@ -386,7 +403,7 @@ class ADRCController(CompiledController):
         self.ideal = ideal_actuators(model)  # what "auto" reads
         # the gains given (None: "auto", resolved at every reset: the ideal ones read T)
         self._given = tuple(None if isinstance(value, str) else per_coordinate(value)
-                            for value in (c.kp, c.kd, c.observer_bandwidth))
+                            for value in (c.kp, c.kd, c.observer_bandwidth, c.contact_observer_bandwidth))
         a_max = (0.0 if self.ideal else DEFAULT_A_MAX) if isinstance(c.a_max, str) else c.a_max
         v_max = (0.0 if self.ideal else DEFAULT_V_MAX) if isinstance(c.v_max, str) else c.v_max
         if isinstance(c.time_constant, str):
@@ -410,28 +427,38 @@ class ADRCController(CompiledController):
         super().__init__(model, params=self._params(1e-3), state=np.zeros(STATE.size))
 
     def _gains(self, sample_time):
-        """kp, kd, omega_o (8,) each at the sample time (s): the given ones, "auto" resolved."""
+        """kp, kd, omega_o in free flight and in contact (8,) each at the sample time (s): the given ones, "auto"
+        resolved."""
+        given_contact = self._given[3]
         if self.ideal:
-            return tuple(a if given is None else given for a, given in zip(sample_limited(sample_time), self._given))
+            kp, kd, wo = (a if given is None else given for a, given in zip(sample_limited(sample_time), self._given))
+            return kp, kd, wo, (wo if given_contact is None else given_contact)
         kp, kd, wo = (a if given is None else given for a, given in
                       zip((np.asarray(DEFAULT_KP), np.asarray(DEFAULT_KD), None), self._given))
         if self._given[1] is None:  # the joints' damping keeps their loop's crossover sqrt(kd / tau_j) (docs/adrc.md)
             kd = kd.copy()
             kd[6:] = np.maximum(kd[6:], JOINT_CROSSOVER ** 2 * self.time_constant[6:])
-        if wo is None:  # the body's tuned bandwidth; the joints' Gao's ratio over their own loop's omega_c
-            wo = np.full(8, DEFAULT_OBSERVER_BANDWIDTH)
-            wo[6:] = OBSERVER_RATIO * np.sqrt(kp[6:])
-        return kp, kd, wo
+        if given_contact is not None:
+            wc = given_contact
+        elif wo is not None:  # a bandwidth given is the user's for contact too
+            wc = wo
+        else:
+            wc = OBSERVER_RATIO * np.sqrt(kp)
+            wc[:6] = DEFAULT_CONTACT_BANDWIDTH
+        if wo is None:  # Gao's ratio over each coordinate's own loop's omega_c = sqrt(kp)
+            wo = OBSERVER_RATIO * np.sqrt(kp)
+        return kp, kd, wo, wc
 
     def _params(self, sample_time):
-        self.kp, self.kd, self.observer_bandwidth = self._gains(sample_time)
+        self.kp, self.kd, self.observer_bandwidth, self.contact_observer_bandwidth = self._gains(sample_time)
         tau = self.time_constant
         beta = np.where(tau > 0, -np.expm1(-sample_time / np.where(tau > 0, tau, 1.0)), 1.0)
         # the body's tilt for force follows within the attitude loop's own time, 1 / omega_c = 1 / sqrt(kp)
         self.tilt_time = (1.0 / np.sqrt(self.kp[4])) if self._tilt_time is None else self._tilt_time
         on = self.yaw_span is not None and self.tilt_max > 0.0
         gain = sample_time / (sample_time + self.tilt_time) if on else 0.0
-        return PARAMS.pack(kp=self.kp, kd=self.kd, observer_bandwidth=self.observer_bandwidth, beta=beta,
+        return PARAMS.pack(kp=self.kp, kd=self.kd, observer_bandwidth=self.observer_bandwidth,
+                           contact_bandwidth=self.contact_observer_bandwidth, beta=beta,
                            a_max=self.a_max, v_max=self.v_max, tilt_gain=gain, tilt_max=self.tilt_max,
                            yaw_span=self.yaw_span if on else 1.0, capacity=self.capacity.ravel())
 
