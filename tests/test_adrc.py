@@ -288,7 +288,7 @@ def test_a_push_beyond_the_tilts_sideways_force_is_made_by_leaning_the_body():
                              "kv": 30.0}
     runs = {}
     for margin in (0.0, "auto"):
-        data["controller"] = {"kind": "adrc", "lateral_margin": margin}
+        data["controller"] = {"kind": "adrc", "lateral_margin": margin, "attitude_margin": margin}
         sc = scenario_from_dict(data, "test")
         runs[margin] = (sc, run_scenario(sc))
     sc, lean = runs["auto"]
@@ -413,3 +413,22 @@ def test_a_turn_at_the_tilts_edge_behind_slow_actuators_needs_the_observer_at_ga
         runs[name] = (att[r.t >= 3.0].max(), np.abs(r.xi[r.t >= 3.0, :3] - r.x1d[r.t >= 3.0, :3]).max())
     assert runs["auto"][0] < 0.5 and runs["auto"][1] < 0.01, runs
     assert runs["slow observer"][0] > 5.0, runs
+
+
+def test_a_roll_beyond_what_the_tilts_can_hold_is_flown_as_far_as_they_can_with_the_position_kept():
+    # a 32 deg roll held in place asks the rotors for tan(32 deg) = 0.63 of their thrust along y_B, beyond the
+    # tilts' 0.596 (atan: 30.8 deg): no controller can fly it. Position first: the law turns the body less, as far
+    # as the tilts hold the position, and keeps it within centimetres; flying the reference as given, the lateral
+    # force runs out, the position error grows and asks for more of it, and the body flies away rolled further
+    xi = [0.0, 0.0, -8.0, np.radians(32.0), 0.0, 0.0, 3 * np.pi / 4, np.pi / 2]
+    runs = {}
+    for margin in ("auto", 0.0):
+        sc = _hover({"kind": "adrc", "attitude_margin": margin}, duration=6.0, wind={"kind": "none"},
+                    reference={"kind": "setpoint", "xi": xi}).with_changes(
+            allocation={"method": "constrained", "weights": [1.0, 1.0, 1.0, 10.0, 10.0, 10.0]})
+        r = run_scenario(sc)
+        assert r.ok, (margin, r.message)
+        late = r.t >= 3.0
+        runs[margin] = (np.abs(r.xi[:, :3] - r.x1d[:, :3]).max(), np.degrees(np.abs(r.xi[late, 3])).max())
+    assert runs["auto"][0] < 0.05 and runs["auto"][1] < 31.8, runs
+    assert runs[0.0][0] > 1.0, runs

@@ -31,7 +31,9 @@ not balance). The law
   force loop balances) is further from the vertical than the tilts can give sideways
   (:func:`lateral_capacity`, times ``lateral_margin``): position first, attitude second (Franchi et al.,
   IEEE T-RO 34(2), 2018). The lean is added to the attitude reference through a filter of the attitude
-  loop's own time, and the shoulder turns with its pitch so that the tool keeps its place.
+  loop's own time, and the shoulder turns with its pitch so that the tool keeps its place. The same demand
+  measured in the reference attitude's axes turns a reference the tilts cannot hold at all back towards the
+  force (``attitude_margin``), so that the position is kept rather than the reference's attitude.
 
 Gains by bandwidth (Gao): ``kp = omega_c^2``, ``kd = 2 omega_c`` per channel, with the closed loop's
 ``omega_c`` below the actuators' corner (a double integrator behind a lag ``tau`` with a PD is stable
@@ -53,11 +55,11 @@ import numpy as np
 
 from ..dynamics import inverse_dynamics_into
 from ..compile_cache import cache_folder
-from ..kernel import shipped_controller_law
+from ..kernel import kernel, shipped_controller_law
 from ..layout import layout
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, NonNegativeReal, PositiveReal, UnitFraction
-from ..rotations import body_rate_inverse
+from ..rotations import body_rate_inverse, euler_matrix
 from .base import CompiledController, _Strict, per_coordinate
 
 #: Directions (evenly spaced in the body's x-y plane, the first along x_B) at which the rotors' lateral
@@ -69,10 +71,13 @@ CAPACITY_YAWS = 9
 #: The law's parameters per coordinate: kp (1/s^2), kd (1/s), the observer's bandwidth omega_o (rad/s) in free
 #: flight and while a force loop hands it a contact, the actuators' one-sample lag factor beta = 1 - exp(-T/tau); then a_max (m/s^2) and v_max (m/s); the body tilt's
 #: one-sample filter factor T / (T + tau_tilt) (0: the body never tilts for force), its largest angle (rad), and
-#: the largest yaw torque per unit of thrust the table spans (m) and the lateral force the tilts may give per unit
-#: of thrust, times the margin, at CAPACITY_YAWS yaw torques (rows) by CAPACITY_DIRECTIONS directions.
+#: the largest yaw torque per unit of thrust the table spans (m), the shares of the capacity the force measured from
+#: the world's vertical (lateral_margin) and from the reference attitude (attitude_margin) may take before the body
+#: leans (0: that lean off), and the lateral force the tilts can give per unit of thrust at CAPACITY_YAWS yaw torques
+#: (rows) by CAPACITY_DIRECTIONS directions.
 PARAMS = layout("ADRCParams", kp=8, kd=8, observer_bandwidth=8, contact_bandwidth=8, beta=8, a_max=1, v_max=1,
-                tilt_gain=1, tilt_max=1, yaw_span=1, capacity=CAPACITY_YAWS * CAPACITY_DIRECTIONS)
+                tilt_gain=1, tilt_max=1, yaw_span=1, lateral_margin=1, attitude_margin=1,
+                capacity=CAPACITY_YAWS * CAPACITY_DIRECTIONS)
 #: The law's state: the observer's v_hat (8) and sigma_hat (8), the delivered force F_d (8), samples seen
 #: (0, 1, 2 or more), the generalized force of the force loop's measured contact now (8, written by the
 #: loop: CompiledController.contact_at) and at the last sample (8),
@@ -97,11 +102,42 @@ DEFAULT_A_MAX, DEFAULT_V_MAX = 5.5, 1.0  # m/s^2, m/s
 #: The share of the tilts' sideways force (lateral_capacity) the translation may ask for before the body
 #: tilts: the rest is left to the attitude's own torques and to what the force loop adds
 DEFAULT_LATERAL_MARGIN = 0.6
+#: The share of the tilts' sideways force a turned attitude reference may ask for, held in place, before the body
+#: is turned less than asked (position first: docs/adrc.md, "An attitude the tilts cannot hold")
+DEFAULT_ATTITUDE_MARGIN = 1.0
 #: omega_o T of the ideal actuators' observer: its discrete error map (predictor-corrector Euler) has the
 #: eigenvalues 0.75 and 0 there; past it one turns negative, and at omega_o T = 1 it leaves the unit circle
 OBSERVER_STEP = 0.5
 #: omega_o / omega_c of the ideal actuators' gains (Gao's rule of thumb: the observer 3-10 times faster)
 OBSERVER_RATIO = 5.0
+
+
+@kernel(inline=True)
+def _lean(params, f0, f1, f2, yaw, margin):
+    """The lean (rad, about the frame's x and y axes) that brings the force ``(f0, f1, f2)`` (N, in a frame whose
+    z is the body's axis, down) within ``margin`` times the tilts' sideways capacity for its direction and the yaw
+    torque ``yaw`` (N m), at most ``tilt_max``; (0, 0) within it (docs/adrc.md, "Force the tilts cannot give")."""
+    up, lat = -f2, np.sqrt(f0 * f0 + f1 * f1)
+    if margin <= 0.0 or up <= 0.0 or lat <= 0.0:
+        return 0.0, 0.0
+    n, m = CAPACITY_DIRECTIONS, CAPACITY_YAWS
+    u = (np.arctan2(f1, f0) / (2.0 * np.pi)) % 1.0 * n
+    k = int(u) % n
+    w = u - np.floor(u)
+    # the yaw torque the rotors must make with it, per unit of thrust (its row of the table)
+    y = (yaw / up / params[PARAMS.yaw_span] + 1.0) * 0.5 * (m - 1)
+    y = min(max(y, 0.0), m - 1.0)
+    r = min(int(y), m - 2)
+    v = y - r
+    c0, c1 = PARAMS.capacity + r * n, PARAMS.capacity + (r + 1) * n
+    ratio = margin * ((1.0 - v) * ((1.0 - w) * params[c0 + k] + w * params[c0 + (k + 1) % n])
+                      + v * ((1.0 - w) * params[c1 + k] + w * params[c1 + (k + 1) % n]))
+    lean = np.arctan2(lat, up) - np.arctan(ratio)
+    if lean <= 0.0:
+        return 0.0, 0.0
+    lean = min(lean, params[PARAMS.tilt_max])
+    # about (-z) x (the force's direction): the thrust axis turns towards the force
+    return lean * f1 / lat, -lean * f0 / lat
 
 
 @shipped_controller_law
@@ -168,30 +204,17 @@ def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_
         # force loop balances (the loop replaces the law's own along the normal)
         # measured from the world's vertical in the heading's axes: a turned attitude reference is the user's
         # own demand, kept as given (the allocation arbitrates it, as without the lean)
+        fx, fy, fz = f_qm[0] - state[STATE.contact], f_qm[1] - state[STATE.contact + 1], f_qm[2] - state[STATE.contact + 2]
+        yaw = f_qm[5] - state[STATE.contact + 5]
         cy, sy = np.cos(x1d[5]), np.sin(x1d[5])
-        fx, fy = f_qm[0] - state[STATE.contact], f_qm[1] - state[STATE.contact + 1]
-        fb = (cy * fx + sy * fy, -sy * fx + cy * fy, f_qm[2] - state[STATE.contact + 2])
-        up, lat = -fb[2], np.sqrt(fb[0] * fb[0] + fb[1] * fb[1])
-        tx, ty = 0.0, 0.0
-        if up > 0.0 and lat > 0.0:
-            n, m = CAPACITY_DIRECTIONS, CAPACITY_YAWS
-            u = (np.arctan2(fb[1], fb[0]) / (2.0 * np.pi)) % 1.0 * n
-            k = int(u) % n
-            w = u - np.floor(u)
-            # the yaw torque the rotors must make with it, per unit of thrust (its row of the table)
-            span = params[PARAMS.yaw_span]
-            y = ((f_qm[5] - state[STATE.contact + 5]) / up / span + 1.0) * 0.5 * (m - 1)
-            y = min(max(y, 0.0), m - 1.0)
-            r = min(int(y), m - 2)
-            v = y - r
-            c0, c1 = PARAMS.capacity + r * n, PARAMS.capacity + (r + 1) * n
-            ratio = ((1.0 - v) * ((1.0 - w) * params[c0 + k] + w * params[c0 + (k + 1) % n])
-                     + v * ((1.0 - w) * params[c1 + k] + w * params[c1 + (k + 1) % n]))
-            lean = np.arctan2(lat, up) - np.arctan(ratio)
-            if lean > 0.0:
-                lean = min(lean, params[PARAMS.tilt_max])
-                # about (-z_B) x (the force's direction): the thrust axis turns towards the force
-                tx, ty = lean * fb[1] / lat, -lean * fb[0] / lat
+        tx, ty = _lean(params, cy * fx + sy * fy, -sy * fx + cy * fy, fz, yaw, params[PARAMS.lateral_margin])
+        # and from the reference attitude: a turned reference whose force the tilts cannot give, held in place, is
+        # turned less (position first); only near the capacity, so that a feasible turn is flown as asked
+        R = euler_matrix(x1d[3], x1d[4], x1d[5])
+        ax, ay = _lean(params, R[0][0] * fx + R[1][0] * fy + R[2][0] * fz, R[0][1] * fx + R[1][1] * fy + R[2][1] * fz,
+                       R[0][2] * fx + R[1][2] * fy + R[2][2] * fz, yaw, params[PARAMS.attitude_margin])
+        if ax * ax + ay * ay > tx * tx + ty * ty:
+            tx, ty = ax, ay
         state[STATE.tilt] += gain * (tx - state[STATE.tilt])
         state[STATE.tilt + 1] += gain * (ty - state[STATE.tilt + 1])
         # the small rotation (tilt_x, tilt_y, 0) in body axes as Euler angles (deta = T^-1 w_B); the shoulder
@@ -395,6 +418,7 @@ class ADRCController(CompiledController):
         a_max: Union[Literal["auto"], NonNegativeReal] = "auto"
         v_max: Union[Literal["auto"], NonNegativeReal] = "auto"
         lateral_margin: Union[Literal["auto"], UnitFraction] = "auto"
+        attitude_margin: Union[Literal["auto"], UnitFraction] = "auto"
         tilt_time: Union[Literal["auto"], PositiveReal] = "auto"
         tilt_max: NonNegativeReal = 0.35
 
@@ -416,10 +440,11 @@ class ADRCController(CompiledController):
         # (a model without rotors, as the tests' stand-ins, has no tilts to lean for)
         limited = getattr(robot, "rotors", None) is not None and robot.actuators.alpha_min is not None
         margin = (DEFAULT_LATERAL_MARGIN if limited else 0.0) if isinstance(c.lateral_margin, str) else c.lateral_margin
-        self.lateral_margin = float(margin)
-        if margin > 0.0 and limited:  # the tilts' sideways force the translation may ask, and the yaw's span (m)
-            cap, self.yaw_span = lateral_capacity(robot.rotors, robot.actuators)
-            self.capacity = margin * cap
+        turned = ((DEFAULT_ATTITUDE_MARGIN if limited else 0.0) if isinstance(c.attitude_margin, str)
+                  else c.attitude_margin)
+        self.lateral_margin, self.attitude_margin = float(margin), float(turned)
+        if (margin > 0.0 or turned > 0.0) and limited:  # the tilts' sideways force per unit of thrust, the yaw's span (m)
+            self.capacity, self.yaw_span = lateral_capacity(robot.rotors, robot.actuators)
         else:  # no lean
             self.capacity, self.yaw_span = np.zeros((CAPACITY_YAWS, CAPACITY_DIRECTIONS)), None
         self._tilt_time = None if isinstance(c.tilt_time, str) else float(c.tilt_time)
@@ -460,7 +485,8 @@ class ADRCController(CompiledController):
         return PARAMS.pack(kp=self.kp, kd=self.kd, observer_bandwidth=self.observer_bandwidth,
                            contact_bandwidth=self.contact_observer_bandwidth, beta=beta,
                            a_max=self.a_max, v_max=self.v_max, tilt_gain=gain, tilt_max=self.tilt_max,
-                           yaw_span=self.yaw_span if on else 1.0, capacity=self.capacity.ravel())
+                           yaw_span=self.yaw_span if on else 1.0, lateral_margin=self.lateral_margin,
+                           attitude_margin=self.attitude_margin, capacity=self.capacity.ravel())
 
     def reset(self, sample_time):
         super().reset(sample_time)
