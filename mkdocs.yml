@@ -5,6 +5,8 @@ site_dir: site
 strict: true
 nav:
   - Home: index.md
+  - Command line: cli.md
+  - Scenarios and Python: scenarios.md
   - The model: model.md
   - Architecture: architecture.md
   - Benchmark: benchmark.md
@@ -14,6 +16,7 @@ nav:
   - Contact: contact.md
   - Learning environments: envs.md
   - MuJoCo: mujoco.md
+  - Tests and benchmarks: testing.md
   - API reference:
       - Simulation: api/simulation.md
       - Control: api/control.md

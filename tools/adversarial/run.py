@@ -5,7 +5,7 @@
 
 Each case runs in a fresh temporary folder (its ``files`` written there, its ``setup`` commands run
 first), then its ``cmd`` with bash, ``tiltquad`` on PATH from the venv of the Python running this
-script. A case *held* when the command kept the promise (README's exit codes, one-line refusals,
+script. A case *held* when the command kept the promise (the exit codes of docs/cli.md, one-line refusals,
 no traceback, no hang, no leftover process, the case's own expectations and checks); it *broke*
 when it did not; it is *harness* when its setup failed (or it is marked ``skip``): the case could
 not be asked, which says nothing of tiltquad. Writes DIR/results.md and DIR/results.json (and each
@@ -29,7 +29,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent.parent
-#: Exit codes the promise allows (README: Command line).
+#: Exit codes the promise allows (docs/cli.md, "Commands").
 CODES = {0, 1, 2, 3, 130, 141}
 #: Keys a case may hold.
 CASE_KEYS = {"id", "class", "why", "use", "files", "setup", "cmd", "timeout", "setup_timeout", "signal",

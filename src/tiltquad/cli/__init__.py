@@ -252,7 +252,7 @@ def end_now(code):
     os._exit(code)
 
 
-#: Seconds an interrupted command's process has to end once its files are written (README: 130).
+#: Seconds an interrupted command's process has to end once its files are written (docs/cli.md: 130).
 EXIT_GRACE_S = 10.0
 
 
