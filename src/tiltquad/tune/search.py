@@ -229,8 +229,14 @@ def _open_study(tuning, out, force_new):
             held = None
         if held != record:
             if not force_new:
-                what = ("tiltquad's code, the suite or a file the controller reads changed since"
-                        if held and held.get("tune") == record["tune"] else "it holds another study")
+                if not held_path.exists():
+                    what = f"its {STUDY_FILE} has no {RECORD_FILE} beside it (tiltquad tune writes both): not this study's"
+                elif held is None:
+                    what = f"its {RECORD_FILE} cannot be read as the record tiltquad tune writes"
+                elif held.get("tune") == record["tune"]:
+                    what = "tiltquad's code, the suite or a file the controller reads changed since"
+                else:
+                    what = "it holds another study"
                 raise ConfigError(f"--out: {out}: {what}; resuming would mix two studies: give a new folder, or "
                                   "--force-new to set the old one aside")
             stamp = time.strftime("%Y%m%d-%H%M%S")
