@@ -29,9 +29,12 @@ def _hold(n=8):
     return ReferenceSample(np.zeros(n), np.zeros(n), np.zeros(n))
 
 
-def _fly(law, d, seconds, Ts=1e-3, tau=0.0, ref=None):
+def _fly(law, d, seconds, Ts=1e-3, tau=0.0, ref=None, contact=None):
     """Close ``law`` on ``M dv/dt = F_delivered + d`` (exact for piecewise-constant F), the delivered force a
-    first-order lag ``tau`` of the command; returns the times and the observer's estimates (k, 8)."""
+    first-order lag ``tau`` of the command, ``contact`` (8,) written into the law's contact input before every
+    sample (as a force loop writes it; None: never); returns the times and the observer's estimates (k, 8)."""
+    from tiltquad.control.adrc import STATE
+
     law.reset(Ts)
     xi, v = np.zeros(8), np.zeros(8)
     Minv = np.linalg.inv(MASS)
@@ -39,6 +42,8 @@ def _fly(law, d, seconds, Ts=1e-3, tau=0.0, ref=None):
     sig = []
     beta = 1.0 if tau == 0 else -np.expm1(-Ts / tau)
     for k in range(int(round(seconds / Ts))):
+        if contact is not None:
+            law.state[STATE.slice("contact")] = contact
         out = law.compute(k * Ts, xi, v, ref or _hold(), achieved=achieved)
         f_del = out.f_qm.copy() if f_del is None else f_del + beta * (out.f_qm - f_del)
         a = Minv @ (f_del + d)
@@ -235,24 +240,11 @@ def test_auto_runs_each_observer_at_gaos_ratio_over_its_loop_and_the_body_slower
 def test_while_a_contact_is_handed_to_it_the_observer_runs_at_its_contact_bandwidth():
     # the double pole's step response (first test) at the free-flight bandwidth, and at the contact one on
     # the samples where the force loop writes a contact into the law's state (here a negligible 1e-12 N along x)
-    from tiltquad.control.adrc import STATE
-
     d = np.array([3.0, -2.0, 1.0, 0.05, -0.05, 0.02, 0.01, -0.01])  # N, N m
     truth = np.linalg.solve(MASS, d)
-    for contact, wo in ((None, 40.0), (1e-12, 8.0)):
+    for contact, wo in ((None, 40.0), ([1e-12] + [0.0] * 7, 8.0)):
         law = ADRCController(_Model(), observer_bandwidth=40.0, contact_observer_bandwidth=8.0, time_constant=0.0)
-        law.reset(1e-3)
-        xi, v, achieved, sig = np.zeros(8), np.zeros(8), None, []
-        Minv = np.linalg.inv(MASS)
-        for k in range(600):
-            if contact is not None:
-                law.state[STATE.slice("contact")] = [contact] + [0.0] * 7
-            out = law.compute(k * 1e-3, xi, v, _hold(), achieved=achieved)
-            a = Minv @ (out.f_qm + d)
-            xi, v = xi + 1e-3 * v + 0.5e-6 * a, v + 1e-3 * a
-            achieved = out.f_qm
-            sig.append(law.disturbance.copy())
-        sig = np.array(sig)
+        _, sig = _fly(law, d, 0.6, contact=contact)
         for tt in (0.05, 0.1, 0.3):
             k = int(round(tt * 1000)) - 1
             np.testing.assert_allclose(1.0 - sig[k] / truth, (1.0 + wo * tt) * np.exp(-wo * tt), atol=0.02)

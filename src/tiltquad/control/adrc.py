@@ -69,8 +69,8 @@ CAPACITY_DIRECTIONS = 72
 #: it is tabulated too: a yaw torque is made by the same tangential forces, and takes its share of them
 CAPACITY_YAWS = 9
 #: The law's parameters per coordinate: kp (1/s^2), kd (1/s), the observer's bandwidth omega_o (rad/s) in free
-#: flight and while a force loop hands it a contact, the actuators' one-sample lag factor beta = 1 - exp(-T/tau); then a_max (m/s^2) and v_max (m/s); the body tilt's
-#: one-sample filter factor T / (T + tau_tilt) (0: the body never tilts for force), its largest angle (rad), and
+#: flight and while a force loop hands it a contact, the actuators' one-sample lag factor beta = 1 - exp(-T/tau);
+#: then a_max (m/s^2) and v_max (m/s); the body tilt's one-sample filter factor T / (T + tau_tilt) (0: the body never tilts for force), its largest angle (rad), and
 #: the largest yaw torque per unit of thrust the table spans (m), the shares of the capacity the force measured from
 #: the world's vertical (lateral_margin) and from the reference attitude (attitude_margin) may take before the body
 #: leans (0: that lean off), and the lateral force the tilts can give per unit of thrust at CAPACITY_YAWS yaw torques
@@ -90,7 +90,7 @@ STATE = layout("ADRCState", v_hat=8, sigma_hat=8, f_delivered=8, seen=1, contact
 #: what a 48 ms joint servo's loop has phase for (docs/adrc.md).
 DEFAULT_KP = (64.0, 64.0, 64.0, 36.0, 36.0, 36.0, 100.0, 100.0)
 DEFAULT_KD = (16.0, 16.0, 16.0, 12.0, 12.0, 12.0, 35.0, 35.0)
-#: rad/s: the body's observer while a force loop hands the law a contact (docs/adrc.md, "The observer in contact"):
+#: rad/s: the body's observer while a force loop hands the law a contact (docs/adrc.md, "The observer's bandwidth"):
 #: there the observer's rate noise, sigma_n sqrt(T omega_o^3 / 4), is pushed into the wall; in free flight the body's
 #: observer runs at Gao's ratio over its own loop, OBSERVER_RATIO sqrt(kp), as the joints' does everywhere
 DEFAULT_CONTACT_BANDWIDTH = 10.0
@@ -463,16 +463,13 @@ class ADRCController(CompiledController):
         if self._given[1] is None:  # the joints' damping keeps their loop's crossover sqrt(kd / tau_j) (docs/adrc.md)
             kd = kd.copy()
             kd[6:] = np.maximum(kd[6:], JOINT_CROSSOVER ** 2 * self.time_constant[6:])
-        if given_contact is not None:
-            wc = given_contact
-        elif wo is not None:  # a bandwidth given is the user's for contact too
+        if wo is not None:  # a bandwidth given is the user's for contact too
             wc = wo
-        else:
-            wc = OBSERVER_RATIO * np.sqrt(kp)
-            wc[:6] = DEFAULT_CONTACT_BANDWIDTH
-        if wo is None:  # Gao's ratio over each coordinate's own loop's omega_c = sqrt(kp)
+        else:  # Gao's ratio over each coordinate's own loop's omega_c = sqrt(kp); the body slower in contact
             wo = OBSERVER_RATIO * np.sqrt(kp)
-        return kp, kd, wo, wc
+            wc = wo.copy()
+            wc[:6] = DEFAULT_CONTACT_BANDWIDTH
+        return kp, kd, wo, (wc if given_contact is None else given_contact)
 
     def _params(self, sample_time):
         self.kp, self.kd, self.observer_bandwidth, self.contact_observer_bandwidth = self._gains(sample_time)
