@@ -1,6 +1,7 @@
 """Add your own controller: subclass Controller, implement compute(), pass it to run_scenario.
 
-Here: computed-torque PD, F_QM = M (ddx1d + Kd e2 + Kp e1) + h, against the paper's BSTSMC.
+Here: computed-torque PD, F_QM = M (ddx1d + Kd e2 + Kp e1) + h, against the paper's BSTSMC. The law
+runs in Python on the compiled plant (the "stepped" path), called between the compiled loop's samples.
 Run: python examples/custom_controller.py
 """
 
@@ -31,4 +32,4 @@ mine = run_scenario(scenario, controller=ComputedTorquePD(Dynamics(scenario.robo
 paper = run_scenario(scenario)
 for name, res in (("computed-torque PD", mine), ("BSTSMC", paper)):
     st = settling_time(res.t, res.e1)
-    print(f"{name:20s} {res.status}: position settles in {max(st[:3]):.3f} s, final |e1| {np.abs(res.e1[-1]).max():.2e}")
+    print(f"{name:20s} {res.status} ({res.meta['backend']} path): position settles in {max(st[:3]):.3f} s, final |e1| {np.abs(res.e1[-1]).max():.2e}")

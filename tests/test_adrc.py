@@ -117,6 +117,8 @@ def test_a_law_without_a_contact_input_is_given_its_own_share_of_what_was_achiev
     seen = []
 
     class Recorder(Controller):
+        reads = ("achieved",)
+
         def __init__(self, model):
             super().__init__(model)
             self.inner = ADRCController(model)

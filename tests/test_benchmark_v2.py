@@ -32,7 +32,7 @@ ADDED_SINCE = {("sensing", "bias_force"): 0.0, ("force_control", "profile_amplit
                ("force_control", "tare_time"): 0.5, ("force_control", "reaction_lead"): 0.0,
                ("controller", "lateral_margin"): "auto", ("controller", "tilt_time"): "auto",
                ("controller", "tilt_max"): 0.35, ("controller", "contact_observer_bandwidth"): "auto",
-               ("controller", "attitude_margin"): "auto"}
+               ("controller", "attitude_margin"): "auto", ("controller", "period"): None}
 
 
 def _digest(plan):

@@ -153,7 +153,7 @@ def test_compiled_ik_stops_like_python_ik():
         assert fast.valid == slow.valid < 100 and fast.message == slow.message
 
 
-def test_user_code_runs_on_the_python_path():
+def test_user_code_runs_on_the_stepped_path():
     from tiltquad.control import ControlOutput, Controller
 
     class Hold(Controller):
@@ -163,7 +163,7 @@ def test_user_code_runs_on_the_python_path():
 
     robot = Robot()
     res = simulate(Plant(robot), Hold(Dynamics(robot)), Setpoint(XI0_STAB), xi0=XI0_STAB, duration=0.1, sample_time=1e-3)
-    assert res.ok and res.meta["backend"] == "python"
+    assert res.ok and res.meta["backend"] == "stepped"  # a Python law on the compiled plant
     with pytest.raises(ValueError, match="backend"):
         simulate(Plant(robot), Hold(Dynamics(robot)), Setpoint(XI0_STAB), xi0=XI0_STAB, duration=0.1, sample_time=1e-3,
                  backend="compiled")

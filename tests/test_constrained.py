@@ -128,6 +128,8 @@ def _bc_recording(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, stat
 
 
 class _Recording(Controller):
+    reads = ("achieved",)
+
     def __init__(self, model):
         super().__init__(model)
         self.seen = []
@@ -162,13 +164,15 @@ def test_the_controller_gets_what_was_achieved_at_the_previous_sample(limited):
 
         s = shortfall(res.f_qm, res.f_qm_achieved)
         assert 0 < s["fraction"] <= 1 and s["force_N"] > 0.5
-    # a Python controller that asks for it gets the same, None at the first sample
-    rec = _Recording(Dynamics(robot))
-    res = simulate(Plant(robot), rec, Setpoint(XID_STAB), xi0=XI0_STAB, duration=0.05, sample_time=1e-3,
-                   allocator=ConstrainedAllocation(Actuation(robot.rotors), robot.actuators))
-    assert res.meta["backend"] == "python" and rec.seen[0] is None
-    for k in range(1, len(rec.seen)):
-        assert np.array_equal(rec.seen[k], res.f_qm_achieved[k - 1])
+    # a Python controller that asks for it gets the same, None at the first sample, on both of its paths
+    for backend in ("stepped", "python"):
+        rec = _Recording(Dynamics(robot))
+        res = simulate(Plant(robot), rec, Setpoint(XID_STAB), xi0=XI0_STAB, duration=0.05, sample_time=1e-3,
+                       allocator=ConstrainedAllocation(Actuation(robot.rotors), robot.actuators),
+                       backend="auto" if backend == "stepped" else backend)
+        assert res.meta["backend"] == backend and rec.seen[0] is None
+        for k in range(1, len(rec.seen)):
+            assert np.array_equal(rec.seen[k], res.f_qm_achieved[k - 1])
 
 
 # --- the ground ------------------------------------------------------------------------------------

@@ -29,7 +29,15 @@ def test_quickstart(tmp_path):
 
 def test_custom_controller(tmp_path):
     out = _run(str(EXAMPLES / "custom_controller.py"), cwd=tmp_path)
-    assert "computed-torque PD   ok" in out and "BSTSMC               ok" in out
+    assert "computed-torque PD   ok (stepped path)" in out and "BSTSMC               ok (compiled path)" in out
+
+
+def test_a_controller_at_its_own_period_commanding_the_actuators(tmp_path):
+    lines = _run(str(EXAMPLES / "actuator_controller.py"), cwd=tmp_path).strip().splitlines()
+    assert len(lines) == 2 and all("ok on the stepped path" in line for line in lines)
+    assert "401 updates in 4001 samples" in lines[0] and "4001 updates in 4001 samples" in lines[1]
+    errors = [float(line.rsplit("error ", 1)[1].split()[0]) for line in lines]
+    assert max(errors) < 0.02  # both fly to the set-point (the wind leaves a PD a few mm off)
 
 
 def test_custom_wind_is_seeded(tmp_path):

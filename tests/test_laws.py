@@ -187,15 +187,17 @@ def test_a_law_without_the_signature_is_refused_at_once():
         first_class(lambda: 0, CONTROLLER_SIGNATURE)
 
 
-def test_a_python_subclass_overriding_compute_keeps_the_python_path():
+def test_a_python_subclass_overriding_compute_runs_its_python_compute_on_the_stepped_path():
     class Tweaked(type(CONTROLLERS.build(CONTROLLERS["bc"].Config(), model=Dynamics(Robot())))):
+        reads = ()  # (its compute takes no achieved)
+
         def compute(self, t, xi, dxi, ref):
             return super().compute(t, xi, dxi, ref)
 
     robot = Robot()
     res = simulate(Plant(robot), Tweaked(Dynamics(robot)), Setpoint(XID_STAB), xi0=XI0_STAB, duration=0.02,
                    sample_time=1e-3)
-    assert res.ok and res.meta["backend"] == "python" and issubclass(Tweaked, Controller)
+    assert res.ok and res.meta["backend"] == "stepped" and issubclass(Tweaked, Controller)
 
 
 def test_shipped_laws_compile_at_their_first_use_not_on_import_and_then_are_eager_ones():

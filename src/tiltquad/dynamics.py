@@ -25,13 +25,14 @@ class Dynamics:
         self._pin = self.multibody.pin
         self._model = self.multibody.model
         self._data = self.multibody.data
+        self._reorder = np.ix_(PIN_ORDER, PIN_ORDER)
+        self._lower = np.tril_indices(len(PIN_ORDER), -1)
 
     def mass_matrix(self, xi):
         """Inertia matrix M(xi), shape (8, 8), symmetric positive definite (kg, kg m, kg m^2)."""
-        p = PIN_ORDER
-        M = self._pin.crba(self._model, self._data, xi[p])
-        M = np.triu(M) + np.triu(M, 1).T
-        return M[np.ix_(p, p)]
+        M = self._pin.crba(self._model, self._data, xi[PIN_ORDER])  # its upper triangle; the lower copied from it
+        M[self._lower] = M.T[self._lower]
+        return M[self._reorder]
 
     def bias(self, xi, dxi):
         """``h = V(xi, dxi) dxi + G(xi)``, shape (8,) (N, N m)."""

@@ -188,6 +188,11 @@ class Scenario(_Strict):
             # the run would end at the nearest whole sample: say so rather than run another length
             raise ValueError(f"duration: {self.duration:g} s is not a whole number of samples of {self.sample_time:g} s "
                              f"({steps:.6g}); the run would last {round(steps) * self.sample_time:g} s")
+        period = getattr(self.controller, "period", None)
+        if period is not None:
+            from ..control.base import samples_per_update
+
+            samples_per_update(period, self.sample_time)  # ValueError naming controller.period
         if self.sensing.delay > round(steps):  # its ring of old measurements would outgrow the run itself
             raise ValueError(f"sensing.delay: {self.sensing.delay} samples is longer than the run ({round(steps)} "
                              "samples): the controller would never see a measurement")

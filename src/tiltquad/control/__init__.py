@@ -9,7 +9,7 @@ is one entry of ``CONTROLLERS`` (``[controller] kind = ...`` in a scenario). A u
 from ..registry import Registry
 from .adrc import ADRCController
 from .backstepping import BacksteppingController
-from .base import CompiledController, ControlOutput, Controller, ControllerPack
+from .base import ActuatorCommand, CompiledController, ControlInput, ControlOutput, Controller, ControllerPack, Output
 from .slidingmode import SlidingModeController
 from .supertwisting import SuperTwistingController
 from .userlaw import UserLawController
@@ -19,5 +19,5 @@ CONTROLLERS = Registry("controller")
 for _cls in (BacksteppingController, SuperTwistingController, SlidingModeController, ADRCController, UserLawController):
     CONTROLLERS.add(_cls)
 
-__all__ = ["ADRCController", "BacksteppingController", "CONTROLLERS", "CompiledController", "ControlOutput", "Controller",
-           "ControllerPack", "SlidingModeController", "SuperTwistingController", "UserLawController"]
+__all__ = ["ADRCController", "ActuatorCommand", "BacksteppingController", "CONTROLLERS", "CompiledController",
+           "ControlInput", "ControlOutput", "Controller", "ControllerPack", "Output", "SlidingModeController", "SuperTwistingController", "UserLawController"]

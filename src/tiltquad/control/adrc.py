@@ -60,7 +60,7 @@ from ..layout import layout
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, NonNegativeReal, PositiveReal, UnitFraction
 from ..rotations import body_rate_inverse, euler_matrix
-from .base import CompiledController, _Strict, per_coordinate
+from .base import CompiledController, LawConfig, per_coordinate
 
 #: Directions (evenly spaced in the body's x-y plane, the first along x_B) at which the rotors' lateral
 #: capacity is tabulated for the law (:func:`lateral_capacity`)
@@ -404,7 +404,7 @@ class ADRCController(CompiledController):
     law = adrc_law
     contact_at = STATE.contact
 
-    class Config(_Strict):
+    class Config(LawConfig):
         """Active disturbance rejection: PD gains kp (1/s^2), kd (1/s), observer bandwidth (rad/s), the
         actuators' time constants (s), translational bounds a_max (m/s^2) and v_max (m/s); each "auto"
         by default: read from the robot's actuators (docs/adrc.md)."""

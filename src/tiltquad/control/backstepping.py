@@ -8,7 +8,7 @@ from ..dynamics import inverse_dynamics_into
 from ..kernel import shipped_controller_law
 from ..layout import layout
 from ..numbers import Gain
-from .base import CompiledController, _Strict, per_coordinate
+from .base import CompiledController, LawConfig, per_coordinate
 
 #: The law's parameters: K1, K2 (1/s) per coordinate.
 PARAMS = layout("BacksteppingParams", k1=8, k2=8)
@@ -43,7 +43,7 @@ class BacksteppingController(CompiledController):
 
     law = bc_law
 
-    class Config(_Strict):
+    class Config(LawConfig):
         """Backstepping controller (Eq. 38): gains K1, K2 (1/s), scalars or 8 values."""
 
         kind: Literal["bc"] = "bc"

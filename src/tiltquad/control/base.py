@@ -10,17 +10,29 @@ Two ways to write a controller:
 """
 
 import inspect
-from abc import ABC, abstractmethod
-from typing import NamedTuple
+from abc import ABC
+from enum import Enum
+from typing import Annotated, NamedTuple, Optional
 
 import numpy as np
+from pydantic import Field
 
 from ..kernel import CONTROLLER_INPUTS, CONTROLLER_SIGNATURE, LAW_RAISED, contiguous, first_class, guarded
 from ..numbers import Strict as _Strict
 
 
+class Output(str, Enum):
+    """What a controller's law commands: a generalized force through the allocation, or the actuators."""
+
+    #: F_QM (8,) (N, N m): mapped to the body wrench and joint torques, allocated to rotor speeds and tilts.
+    FORCE = "force"
+    #: The actuators' commands directly (an MPC's kind): rotor speeds (n,) rad/s, tilts (n,) rad, joint
+    #: torques (2,) N m, limited by the actuators' ranges; no F_QM, no allocation.
+    ACTUATORS = "actuators"
+
+
 class ControlOutput(NamedTuple):
-    """What a controller returns at one sample.
+    """What a controller of :attr:`Output.FORCE` returns at one update.
 
     Attributes
     ----------
@@ -34,24 +46,77 @@ class ControlOutput(NamedTuple):
     s: np.ndarray = None
 
 
+class ActuatorCommand(NamedTuple):
+    """What a controller of :attr:`Output.ACTUATORS` returns at one update.
+
+    Attributes
+    ----------
+    w : ndarray, shape (n,)
+        Rotor speeds (rad/s), one per rotor.
+    alpha : ndarray, shape (n,)
+        Tilt angles (rad).
+    tau : ndarray, shape (2,)
+        Joint torques (N m).
+    s : ndarray, shape (8,) or None
+        A signal of the law's own to log (NaN: none).
+    """
+
+    w: np.ndarray
+    alpha: np.ndarray
+    tau: np.ndarray
+    s: np.ndarray = None
+
+
+class ControlInput(NamedTuple):
+    """Everything a loop hands a controller at an update, declared once: a law names in
+    :attr:`Controller.reads` which of the optional fields it reads (the others are None).
+
+    Attributes
+    ----------
+    t : float
+        The sample's time (s).
+    xi, dxi : ndarray, shape (8,)
+        The coordinates and rates as the controller measures them (m, rad; m/s, rad/s), its own copies.
+    ref : tiltquad.reference.ReferenceSample
+        The reference at ``t`` (a force loop's shaping included).
+    achieved : ndarray, shape (8,) or None
+        Optional (``"achieved"``): the generalized force (N, N m) the actuators could achieve at the
+        previous sample (the commands after the limits, by the controller's rotor model at the attitude
+        it measured), less what a force loop added; None at the first sample.
+    f_contact : ndarray, shape (3,) or None
+        Optional (``"f_contact"``): the contact force at the tool as the force sensor reads it (N, F_W).
+    """
+
+    t: float
+    xi: np.ndarray
+    dxi: np.ndarray
+    ref: object
+    achieved: np.ndarray = None
+    f_contact: np.ndarray = None
+
+
+#: The fields of :class:`ControlInput` a law may declare in :attr:`Controller.reads`.
+OPTIONAL_INPUTS = ("achieved", "f_contact")
+
+
 class Controller(ABC):
     """Base class of all controllers.
 
     Rules:
 
-    - The simulator calls :meth:`reset` once before a run, then
-      :meth:`compute` once per sample, in time order, at ``t_k = k T_s``.
-    - ``compute`` may update the controller's own state (an integral, a
-      filter); it must not keep references to the arrays it is given.
-    - ``compute`` may take a keyword argument ``achieved``: the generalized force
-      (8,) the actuators could achieve at the previous sample (the allocation's
-      commands after the actuator limits, mapped back with the attitude the
-      controller measured), less what a force loop added to the law's output at that
-      sample (the law is given its own share); None at the first sample. A ``compute``
-      without that argument is called without it: an anti-windup scheme or a
-      disturbance observer needs it, other laws not.
-    - The output is held (zero-order hold) until the next sample; the
-      simulator allocates it to rotor speeds, tilts and joint torques.
+    - The simulator calls :meth:`reset` once before a run, then :meth:`update` at every ``period``:
+      at ``t_k = k T_s`` for ``k = 0, m, 2m, ...`` with ``m = period / T_s`` (every sample when
+      ``period`` is None), in time order. Between updates the last output is held (zero-order hold)
+      and the log's ``control_updated`` is 0.
+    - :meth:`update` takes one :class:`ControlInput`; the class declares the optional inputs it
+      reads in :attr:`reads` (the loop fills only those). The default :meth:`update` calls
+      ``compute(t, xi, dxi, ref)``, with ``achieved=`` when ``"achieved"`` is declared: a law
+      written as ``compute`` need not know the record.
+    - :attr:`output` says what the law returns: :attr:`Output.FORCE`, a :class:`ControlOutput` whose
+      F_QM the simulator maps to the body wrench and allocates to rotor speeds and tilts; or
+      :attr:`Output.ACTUATORS`, an :class:`ActuatorCommand` the actuators take directly.
+    - ``update`` may change the controller's own state (an integral, a filter); it must not keep
+      references to the arrays it is given.
     - A controller reads the robot only through the model it was given
       (usually a :class:`tiltquad.dynamics.Dynamics`), never the plant.
 
@@ -61,24 +126,54 @@ class Controller(ABC):
         The controller's model of the robot: ``mass_and_bias(xi, dxi)``.
     """
 
-    #: Whether ``compute`` takes the ``achieved`` keyword (set for each subclass).
-    takes_achieved = False
+    #: The optional :class:`ControlInput` fields the law reads (:data:`OPTIONAL_INPUTS`).
+    reads = ()
+    #: The law's period (s): a whole multiple of the run's sample time, or None (every sample).
+    period = None
+    #: What the law commands (:class:`Output`).
+    output = Output.FORCE
+    #: The law's return code at the last update (0: it succeeded; a compiled law's own code).
+    code = 0
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
-        cls.takes_achieved = "achieved" in inspect.signature(cls.compute).parameters
+        unknown = [name for name in cls.reads if name not in OPTIONAL_INPUTS]
+        if unknown:
+            raise TypeError(f"{cls.__qualname__}.reads: unknown input {unknown[0]!r}; a law may read "
+                            f"{', '.join(OPTIONAL_INPUTS)}")
+        # A compute written for the keyword (the contract before ``reads``) would now be called without
+        # it and see None for ever: said at the class statement, not found in a run's numbers.
+        if cls.update is Controller.update:
+            takes = "achieved" in inspect.signature(cls.compute).parameters
+            if takes and "achieved" not in cls.reads:
+                raise TypeError(f"{cls.__qualname__}.compute takes 'achieved': declare reads = ('achieved',) so that "
+                                f"the loop hands it over")
+            if "achieved" in cls.reads and not takes:
+                raise TypeError(f"{cls.__qualname__}.compute takes no 'achieved', which the class reads (reads = "
+                                f"{cls.reads!r}): add the keyword, or declare reads without it")
 
     def __init__(self, model):
         self.model = model
         self.sample_time = None
+        #: Samples per update (``period / sample_time``), set by :meth:`reset`.
+        self.every = 1
 
     def reset(self, sample_time):
-        """Clear internal state before a run sampled every ``sample_time`` s."""
+        """Clear internal state before a run sampled every ``sample_time`` s (ValueError naming
+        ``controller.period`` when the period is not a whole multiple of it)."""
         self.sample_time = float(sample_time)
+        self.every = samples_per_update(self.period, self.sample_time)
 
-    @abstractmethod
+    def update(self, u):
+        """The law at one update: ``u`` a :class:`ControlInput`; returns a :class:`ControlOutput`
+        (:attr:`Output.FORCE`) or an :class:`ActuatorCommand` (:attr:`Output.ACTUATORS`)."""
+        if "achieved" in self.reads:
+            return self.compute(u.t, u.xi, u.dxi, u.ref, achieved=u.achieved)
+        return self.compute(u.t, u.xi, u.dxi, u.ref)
+
     def compute(self, t, xi, dxi, ref):
-        """Control at time ``t`` (s) for state ``xi, dxi`` (8,) and reference ``ref``.
+        """Control at time ``t`` (s) for state ``xi, dxi`` (8,) and reference ``ref`` (what
+        :meth:`update` calls; a law that overrides ``update`` may leave it raising).
 
         Parameters
         ----------
@@ -88,18 +183,42 @@ class Controller(ABC):
 
         Returns
         -------
-        ControlOutput
+        ControlOutput or ActuatorCommand
         """
+        raise NotImplementedError(f"{type(self).__qualname__}: implement compute() or update()")
+
+
+def samples_per_update(period, sample_time):
+    """``period / sample_time`` as a whole number >= 1 (1 for a period of None); ValueError naming
+    ``controller.period`` otherwise."""
+    if period is None:
+        return 1
+    period = float(period)
+    m = int(round(period / sample_time)) if np.isfinite(period) and period > 0 else 0
+    if m < 1 or abs(m * sample_time - period) > 1e-9 * period:
+        raise ValueError(f"controller.period: {period:g} s is not a whole multiple (>= 1) of the sample time "
+                         f"{sample_time:g} s")
+    return m
+
+
+class LawConfig(_Strict):
+    """The fields of every built-in law's ``[controller]`` section, beside its own gains."""
+
+    period: Optional[Annotated[float, Field(gt=0)]] = Field(
+        None, description="the law's period (s): a whole multiple of the sample time, its output held between "
+                          "updates; none: every sample")
 
 
 class ControllerPack(NamedTuple):
     """A compiled controller as the compiled loop holds it: its law, parameters and state arrays, and
-    ``contact_at`` (:attr:`CompiledController.contact_at`, -1: none)."""
+    ``contact_at`` (:attr:`CompiledController.contact_at`, -1: none) and ``every``: the samples per
+    update of the law (:attr:`Controller.period` over the sample time; its output held between)."""
 
     law: object
     params: np.ndarray
     state: np.ndarray
     contact_at: int
+    every: int
 
 
 class CompiledController(Controller):
@@ -135,6 +254,8 @@ class CompiledController(Controller):
     """
 
     law = None
+    #: A compiled law is always given ``achieved`` (zeros at the first sample).
+    reads = ("achieved",)
     #: Where the law takes the contact force a force loop balances: -1 (the default), it does not, and
     #: ``achieved`` is the law's own share (the generalized force its commands achieve, less what a force
     #: loop added: what an anti-windup law conditions on). An offset ``k`` into ``state``: before every
@@ -149,18 +270,20 @@ class CompiledController(Controller):
     #: (friction) is left to the law (the ADRC, docs/adrc.md). The loop writes there and nowhere else.
     contact_at = -1
 
-    @classmethod
-    def configured(cls, values):
-        """``cls.Config`` of these keyword values, the section's defaults for the rest: the one list of a
-        built-in law's gains, their units and their checks. ValueError naming ``controller.<field>``."""
+    def configured(self, values):
+        """``Config`` of these keyword values, the section's defaults for the rest: the one list of a
+        built-in law's gains, their units and their checks; it sets the law's :attr:`period` (a field
+        of every section, :class:`LawConfig`). ValueError naming ``controller.<field>``."""
         from pydantic import ValidationError
 
         from ..validation import format_validation_error
 
         try:
-            return cls.Config(**values)
+            config = type(self).Config(**values)
         except ValidationError as exc:  # (a TypeError for a keyword the section lacks would say less)
             raise ValueError("controller." + format_validation_error(exc).splitlines()[0]) from None
+        self.period = config.period
+        return config
 
     @classmethod
     def from_config(cls, config, model, base_dir=None):
@@ -169,8 +292,10 @@ class CompiledController(Controller):
         names files)."""
         return cls(model, **{name: getattr(config, name) for name in type(config).model_fields if name != "kind"})
 
-    def __init__(self, model, law=None, params=(), state=(), checked=True):
+    def __init__(self, model, law=None, params=(), state=(), checked=True, period=None):
         super().__init__(model)
+        if period is not None:
+            self.period = period
         law = law if law is not None else type(self).law
         ours = (getattr(getattr(law, "py_func", None), "__module__", "") or "").startswith("tiltquad.")
         self.law = law if ours else guarded(law, CONTROLLER_SIGNATURE, boundscheck=bool(checked), inputs=CONTROLLER_INPUTS)
@@ -189,7 +314,7 @@ class CompiledController(Controller):
 
     def pack(self):
         """The :class:`ControllerPack` the compiled loop runs (its state is this controller's, in place)."""
-        return ControllerPack(self.function, self.params, self.state, int(self.contact_at))
+        return ControllerPack(self.function, self.params, self.state, int(self.contact_at), int(self.every))
 
     def compute(self, t, xi, dxi, ref, achieved=None):
         xi = contiguous(xi, (8,), "xi")

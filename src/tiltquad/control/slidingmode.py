@@ -8,7 +8,7 @@ from ..dynamics import inverse_dynamics_into
 from ..kernel import shipped_controller_law
 from ..layout import layout
 from ..numbers import Gain, NonNegativeReal
-from .base import CompiledController, _Strict, per_coordinate
+from .base import CompiledController, LawConfig, per_coordinate
 
 #: The law's parameters: K1 (1/s) and K (m/s^2, rad/s^2) per coordinate, the boundary layer phi.
 PARAMS = layout("SlidingModeParams", k1=8, k=8, boundary_layer=1)
@@ -52,7 +52,7 @@ class SlidingModeController(CompiledController):
 
     law = smc_law
 
-    class Config(_Strict):
+    class Config(LawConfig):
         """First-order sliding mode controller: K1 (1/s), switching gain K (m/s^2, rad/s^2), boundary
         layer phi (m/s, rad/s; 0: the sign law)."""
 

@@ -37,7 +37,7 @@ from ..kernel import kernel, shipped_controller_law
 from ..layout import layout
 from ..linalg import cholesky_solve_into
 from ..numbers import Gain, PositiveReal
-from .base import CompiledController, _Strict, per_coordinate
+from .base import CompiledController, LawConfig, per_coordinate
 
 #: Codes of the variants in the law's parameters.
 DISCRETIZATIONS = {"explicit": 0, "implicit": 1}
@@ -159,7 +159,7 @@ class SuperTwistingController(CompiledController):
 
     law = bstsmc_law
 
-    class Config(_Strict):
+    class Config(LawConfig):
         """Super-twisting controller (Eqs. 21-26): K1 (1/s), rho1 (m^(1/2)/s^(3/2), rad^(1/2)/s^(3/2)),
         rho2 (m/s^2, rad/s^2); the discretization ('explicit': the paper's; 'implicit') and the
         anti-windup ('none': the paper's; 'conditioned'; 'clamp') (docs/supertwisting.md)."""

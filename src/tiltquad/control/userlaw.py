@@ -14,7 +14,7 @@ from typing import Literal
 from pydantic import StrictBool
 
 from ..numbers import Real
-from .base import CompiledController, _Strict
+from .base import CompiledController, LawConfig
 
 
 def _first_line(exc):
@@ -90,7 +90,7 @@ def load_law(spec, base_dir=None):
 class UserLawController(CompiledController):
     """A :class:`CompiledController` whose law, parameters and initial state come from a scenario file."""
 
-    class Config(_Strict):
+    class Config(LawConfig):
         """A compiled law of your own: ``law`` ("module:function" or "file.py:function"), its
         ``params`` and its initial ``state`` (numbers, in the law's own units)."""
 
@@ -106,6 +106,7 @@ class UserLawController(CompiledController):
     def from_config(cls, config, model, base_dir=None):
         law = load_law(config.law, base_dir)
         try:
-            return cls(model, law=law, params=config.params, state=config.state, checked=config.checked)
+            return cls(model, law=law, params=config.params, state=config.state, checked=config.checked,
+                       period=config.period)
         except TypeError as exc:
             raise ValueError(f"controller.law: {exc}") from None

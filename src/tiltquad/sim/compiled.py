@@ -130,7 +130,7 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
     surfaces = plant.surfaces
     force_params, force_state = force.params, force.state
     force_on = force_params[0] != 0.0
-    ctrl_law, ctrl_params, ctrl_state, contact_at = ctrl.law, ctrl.params, ctrl.state, ctrl.contact_at
+    ctrl_law, ctrl_params, ctrl_state, contact_at, every = ctrl.law, ctrl.params, ctrl.state, ctrl.contact_at, ctrl.every
     wind_law, wind_params, wind_data = wind.law, wind.params, wind.data
     alloc_law, alloc_params, alloc_data = alloc.law, alloc.params, alloc.data
     x1d, dx1d, ddx1d, xi_ed, valid = ref.x1d, ref.dx1d, ref.ddx1d, ref.xi_ed, ref.valid
@@ -140,6 +140,7 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
     f_range, e1, r_tool, total, alloc_log, range_log = (work.f_range, work.e1, work.r_tool, work.total, work.alloc_log,
                                                         work.range_log)
     pushed, law_code, log_row, logged = work.pushed, work.law_code, work.log_row, work.logged
+    f_law, s_law, updated = work.f_law, work.s_law, work.updated
     width = log_row.shape[0]
     y, par, flags, ring, achieved = work.y, work.par, work.flags, work.ring, work.achieved
     w_cmd, a_cmd, tau_cmd, held, tau_del = work.w_cmd, work.a_cmd, work.tau_cmd, work.held, work.tau_del
@@ -214,6 +215,8 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
             r_x[i], r_dx[i], r_ddx[i] = x1d[k, i], dx1d[k, i], ddx1d[k, i]
             s_log[i] = np.nan
         failed = 0
+        # a command from outside is new at the call's first sample and held at the others
+        updated[0] = 1.0 if k == k_begin else 0.0
         for i in range(8):
             pushed[i] = 0.0
         if mode == CONTROLLER or mode == RESIDUAL:
@@ -233,11 +236,17 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
                     balanced_into(force_params, force_state, f_m, JP, contact_in)
                 else:
                     contact_in[:] = 0.0
-            failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_qm,
-                              s_log)
-            law_code[0] = failed  # (the stop's message names it)
-            if failed == LAW_RAISED:
-                return _LAW_RAISED, done
+            updated[0] = 1.0 if k % every == 0 else 0.0  # the law runs at its own period, its output held between
+            if updated[0] != 0.0:
+                for i in range(8):
+                    s_law[i] = np.nan
+                failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_law,
+                                  s_law)
+                law_code[0] = failed  # (the stop's message names it)
+                if failed == LAW_RAISED:
+                    return _LAW_RAISED, done
+            for i in range(8):
+                f_qm[i], s_log[i] = f_law[i], s_law[i]
             if latched:
                 for i in range(8):
                     pushed[i] = f_qm[i]
@@ -247,9 +256,11 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
             if mode == RESIDUAL:
                 for i in range(8):
                     f_qm[i] += command[i]
-        elif mode == WRENCH:
+        elif mode == WRENCH:  # F_QM given (8,), then, where the command is longer, the law's own signal (8,)
             for i in range(8):
                 f_qm[i] = command[i]
+                if command.shape[0] >= 16:
+                    s_log[i] = command[8 + i]
         if mode != ACTUATORS:
             for i in range(8):
                 if not np.isfinite(f_qm[i]):
@@ -265,11 +276,14 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
             delivered_into(lim, y, 16, w_cmd, a_cmd, w_now, a_now)
         if mode != ACTUATORS:
             alloc_code = alloc_law(wrench, w_now, a_now, alloc_params, alloc_data, w, alpha)
-        else:  # the commands given: no F_QM, no allocation
+        else:  # the commands given: no F_QM, no allocation (after them, where given, the law's own signal)
             alloc_code = 0
             for i in range(n_rot):
                 w[i], alpha[i] = command[i], command[n_rot + i]
             tau[0], tau[1] = command[2 * n_rot], command[2 * n_rot + 1]
+            if command.shape[0] >= 2 * n_rot + 10:
+                for i in range(8):
+                    s_log[i] = command[2 * n_rot + 2 + i]
             for i in range(8):
                 f_qm[i] = np.nan
             for i in range(6):

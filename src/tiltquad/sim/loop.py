@@ -32,7 +32,11 @@ from .plant import Plant
 from .python import python_loop
 from .result import SIGNALS, SimResult, check_fits, logs_of, new_log_table
 
-BACKENDS = ("auto", "compiled", "python")
+#: The paths a run can take: 'compiled' (every piece compiled: the whole loop in Numba), 'stepped' (a
+#: controller in Python, the rest compiled: the compiled loop with the law called between its samples,
+#: :mod:`tiltquad.sim.stepped`), 'python' (anything: the loop step by step with Pinocchio), and 'auto',
+#: the first of them the run's pieces allow.
+BACKENDS = ("auto", "compiled", "stepped", "python")
 
 
 #: What the compiled loop's logs hold before it writes them. It writes every row it keeps (rows past a
@@ -93,16 +97,23 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     _check_types(plant, controller, reference, rng)
     setup = _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integrator, substeps, rng,
                    backend, allocator, sensor, force_control)
-    table, xi, dxi, n_steps, tableau, substeps, allocation, compiled = setup
+    table, xi, dxi, n_steps, tableau, substeps, allocation, path = setup
     n = n_steps + 1
     t = np.arange(n) * sample_time
     n_rotors = plant.actuation.rotors.count
-    log_table = new_log_table(n, n_rotors, fill=COMPILED_LOG_FILL if compiled else np.nan)
+    log_table = new_log_table(n, n_rotors, fill=COMPILED_LOG_FILL if path != "python" else np.nan)
     logs = logs_of(log_table, n_rotors)
     came = []  # signals the compiled loop held back, raised again once its result is built
-    if compiled:
+    if path == "compiled":
         status, message, done, came = _compiled(plant, compiled_inputs(plant, controller, setup, sample_time, sensor,
                                                                  force_control=force_control), log_table, progress)
+        log = logs._asdict()
+    elif path == "stepped":
+        from .stepped import held_pack
+
+        packed = compiled_inputs(plant, controller, setup, sample_time, sensor,
+                                 controller_pack=held_pack(controller.every))
+        status, message, done = _stepped(plant, controller, packed, table, log_table, progress)
         log = logs._asdict()
     else:
         log = logs._asdict()
@@ -113,8 +124,7 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     log["t"] = t
     signals = {name: log[name][:done] for name in SIGNALS}
     meta = dict(meta or {})
-    meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration,
-                backend="compiled" if compiled else "python")
+    meta.update(integrator=integrator, substeps=substeps, sample_time=sample_time, duration=duration, backend=path)
     result = SimResult(status, message, signals, meta)
     try:  # a signal the compiled loop held goes to the handler that was there (a campaign's notes it)
         redeliver(came)
@@ -143,8 +153,8 @@ def _check_types(plant, controller, reference, rng):
 
 class Setup(NamedTuple):
     """A run checked and ready: the reference table on its grid, the initial state (8,) + (8,), the
-    samples after the first, the tableau, the substeps, the controller side's allocation and whether
-    it takes the compiled path."""
+    samples after the first, the tableau, the substeps, the controller side's allocation and the path
+    it takes (one of :data:`BACKENDS` but 'auto')."""
 
     table: ReferenceTable
     xi: np.ndarray
@@ -153,7 +163,7 @@ class Setup(NamedTuple):
     tableau: tuple
     substeps: int
     allocation: object
-    compiled: bool
+    path: str
 
 
 def _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integrator, substeps, rng, backend,
@@ -167,7 +177,12 @@ def _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integ
     if int(substeps) != substeps or int(substeps) < 1:
         raise ValueError(f"integrator.substeps: must be a whole number >= 1, got {substeps}")
     if backend not in BACKENDS:
-        raise ValueError(f"backend: must be 'auto', 'compiled' or 'python', got {backend!r}")
+        raise ValueError(f"backend: must be one of {', '.join(map(repr, BACKENDS))}, got {backend!r}")
+    from ..control.base import Output
+
+    if controller.output == Output.ACTUATORS and force_control is not None:
+        raise ValueError("force_control: a controller that commands the actuators directly (output 'actuators') "
+                         "leaves no F_QM for a force loop to add its push to; run it without one")
     tableau = get_tableau(integrator)
     substeps = int(substeps)
     n_steps = int(round(duration / sample_time))
@@ -193,12 +208,20 @@ def _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integ
         force_control.reset()
     allocation = _allocation_of(plant, controller) if allocator is None else allocator
     can_compile = compiled_path_available(plant, controller, allocation, sensor)
-    compiled = can_compile if backend == "auto" else backend == "compiled"
-    if compiled and not can_compile:
+    can_step = stepped_path_available(plant, controller, allocation, sensor, force_control)
+    if backend == "auto":
+        path = "compiled" if can_compile else "stepped" if can_step else "python"
+    else:
+        path = backend
+    if path == "compiled" and not can_compile:
         raise ValueError("backend: the compiled path runs compiled controllers, winds and allocations "
                          "(the built-in ones, or CompiledController, CompiledWind and CompiledAllocation "
-                         "of your own) with the built-in plant and sensor; use backend='python'")
-    return Setup(table, xi, dxi, n_steps, tableau, substeps, allocation, compiled)
+                         "of your own) with the built-in plant and sensor; use backend='stepped' or 'python'")
+    if path == "stepped" and not can_step:
+        raise ValueError("backend: the stepped path runs a controller in Python on the compiled plant: compiled "
+                         "winds and allocations, the built-in plant and sensor, the controller's model a "
+                         "tiltquad.dynamics.Dynamics, no force loop; use backend='python'")
+    return Setup(table, xi, dxi, n_steps, tableau, substeps, allocation, path)
 
 
 def prepare_compiled(plant, controller, reference, *, xi0, dxi0=None, duration, sample_time, integrator="rk4",
@@ -249,6 +272,22 @@ def compiled_path_available(plant, controller, allocation=None, sensor=None):
     return True
 
 
+def stepped_path_available(plant, controller, allocation=None, sensor=None, force_control=None):
+    """Whether this run can take the stepped path: the controller in Python (any
+    :class:`~tiltquad.control.Controller` on a :class:`~tiltquad.dynamics.Dynamics` model), every other
+    piece as :func:`compiled_path_available` asks, and no force loop (whose reference shaping and push
+    run inside the compiled law's sample: the Python loop runs a Python law inside one)."""
+    if force_control is not None or type(plant) is not Plant or type(getattr(controller, "model", None)) is not Dynamics:
+        return False
+    wind = plant.wind
+    if not isinstance(wind, CompiledWind) or type(wind).force is not CompiledWind.force:
+        return False
+    if allocation is not None and (not isinstance(allocation, CompiledAllocation)
+                                   or type(allocation).allocate is not CompiledAllocation.allocate):
+        return False
+    return sensor is None or type(sensor) is Sensor
+
+
 def _controller_actuation(plant, controller):
     """The rotor model the controller side knows: its own robot's, else the plant's.
 
@@ -271,8 +310,10 @@ def _allocation_of(plant, controller):
     return PseudoInverse(_controller_actuation(plant, controller))
 
 
-def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_reference=None, force_control=None):
-    """Pack a run's pieces for the compiled loop (arrays checked): a :class:`~tiltquad.sim.compiled.CompiledRun`."""
+def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_reference=None, force_control=None,
+                    controller_pack=None):
+    """Pack a run's pieces for the compiled loop (arrays checked): a :class:`~tiltquad.sim.compiled.CompiledRun`;
+    ``controller_pack``: the controller's pack (default ``controller.pack()``; a stepped run's law is called outside)."""
     from ..control.force import ForceControl
     from ..chain.manipulator import pack_params
     from ..chain.model import pack
@@ -305,7 +346,8 @@ def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_referenc
         sense = loop.SensorPack(True, int(sensor.delay), noise_xi, noise_dxi, sensor.force_noise(n))
     step = loop.StepPack(xi, dxi, int(n_steps), float(sample_time), int(substeps), tableau)
     force = (ForceControl() if force_control is None else force_control).pack()
-    return loop.CompiledRun(loop.Run(plant_pack, controller.pack(), plant.wind.pack(n_steps * sample_time),
+    return loop.CompiledRun(loop.Run(plant_pack, controller.pack() if controller_pack is None else controller_pack,
+                                     plant.wind.pack(n_steps * sample_time),
                                      allocation.pack(), ref, sense, step, force), table.message)
 
 
@@ -365,7 +407,7 @@ def _compiled(plant, packed, log_table, progress=None):
     from .workspace import new_work
 
     run = packed.run
-    sample_time, n_steps = run.step.Ts, run.step.n_steps
+    n_steps = run.step.n_steps
     no_command = np.zeros(1)
     work = new_work(run)
     code, done, first, size, stuck = 0, 0, 0, 64, False
@@ -396,6 +438,30 @@ def _compiled(plant, packed, log_table, progress=None):
             else:
                 size = 1024
             first = last + 1
+    status, message = _ending(plant, packed, work, code, done, stuck=stuck)
+    return status, message, done, came
+
+
+def _stepped(plant, controller, packed, table, log_table, progress=None):
+    """Run a stepped run (:func:`tiltquad.sim.stepped.stepped_samples`) and say how it ended:
+    ``(status, message, samples done)``; a Ctrl-C keeps every sample logged before it."""
+    from .stepped import stepped_samples
+    from .workspace import new_work
+
+    work = new_work(packed.run)
+    try:
+        code, done, refused = stepped_samples(controller, packed.run, log_table, work, table, progress)
+    except KeyboardInterrupt:
+        code, done, refused = int(Stop.INTERRUPTED), int(work.logged[0]), ""
+    status, message = _ending(plant, packed, work, code, done, refused=refused)
+    return status, message, done
+
+
+def _ending(plant, packed, work, code, done, stuck=False, refused=""):
+    """``(status, message)`` of a compiled or stepped run that returned the stop ``code`` after ``done``
+    samples (``stuck``: its slice runs on; ``refused``: why a Python law's output was refused), and the
+    plant left as the Python loop leaves it."""
+    sample_time, n_steps = packed.run.step.Ts, packed.run.step.n_steps
     y = work.y
     # Leave the plant as the Python loop would: carrying, if a sample at or past t_attach got as far
     # as the pick-up (the last such sample is the one that failed its control, or the last one logged).
@@ -403,13 +469,15 @@ def _compiled(plant, packed, log_table, progress=None):
     if plant.payload is not None and last >= 0 and carrying_at(last * sample_time, float(plant.payload.t_attach)):
         plant.attach_payload()
     if code == Stop.NONE:
-        return Status.OK, f"completed {n_steps * sample_time:g} s ({done} samples)", done, came
+        return Status.OK, f"completed {n_steps * sample_time:g} s ({done} samples)"
     t_stop = done * sample_time
     detail = ""
     if code == Stop.CRASHED:
         from ..multibody import PIN_ORDER
 
         detail = plant.contact_message(y[:8][PIN_ORDER], y[8:16][PIN_ORDER])
+    elif refused:
+        detail = refused
     elif code == Stop.CONTROL_FAILED:
         from .python import control_failure
 
@@ -417,6 +485,4 @@ def _compiled(plant, packed, log_table, progress=None):
     elif stuck:
         detail = (f", and the compiled loop had not returned {SLICE_GRACE:g} s later (a compiled law that never "
                   f"returns?): it runs on, on one core, until the process ends")
-    status, message = stop_message(code, t_stop, theta=float(y[4]), reference=packed.reference_message,
-                                   detail=detail)
-    return status, message, done, came
+    return stop_message(code, t_stop, theta=float(y[4]), reference=packed.reference_message, detail=detail)

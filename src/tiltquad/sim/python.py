@@ -7,6 +7,7 @@ two paths is only who composes the kernels and whose rigid-body dynamics (Pinocc
 
 import numpy as np
 
+from ..control.base import ActuatorCommand, ControlInput, ControlOutput, Output
 from ..dynamics import body_wrench, generalized_force
 from ..errors import interrupted
 from ..kernel import LAW_RAISED
@@ -22,6 +23,23 @@ def control_failure(law_code, f_qm):
     if law_code != 0:
         return f"its law returned code {law_code} (a law returns 0 when it succeeds)"
     return f"its F_QM is not finite ({np.array2string(np.asarray(f_qm), precision=4)})"
+
+
+def output_problem(out, direct, n_rot):
+    """Why a controller's output cannot be used, in words ('' when it can): the record of its
+    :class:`~tiltquad.control.base.Output` kind, with entries of the right shapes, all finite."""
+    want = ActuatorCommand if direct else ControlOutput
+    if not isinstance(out, want):
+        return f"it returned {type(out).__name__}, where a law of output {'actuators' if direct else 'force'} " \
+               f"returns {want.__name__}"
+    fields = (("w", (n_rot,)), ("alpha", (n_rot,)), ("tau", (2,))) if direct else (("f_qm", (8,)),)
+    for name, shape in fields:
+        value = np.asarray(getattr(out, name))
+        if value.shape != shape:
+            return f"its {'F_QM' if name == 'f_qm' else name} has shape {value.shape}, not {shape}"
+        if value.dtype.kind not in "biuf" or not np.all(np.isfinite(value)):
+            return f"its {'F_QM' if name == 'f_qm' else name} is not finite ({np.array2string(value, precision=4)})"
+    return ""
 
 
 def _rhs(plant, w_cmd, alpha_cmd, held, tau):
@@ -55,8 +73,10 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
     y = np.concatenate([xi, dxi])
     acts = plant.actuators
     lagged = acts.n_states > 0
-    takes_achieved = getattr(controller, "takes_achieved", False)
     contact_at = int(getattr(controller, "contact_at", -1))
+    every, reads = controller.every, controller.reads
+    direct = controller.output == Output.ACTUATORS
+    n_rot = plant.actuation.rotors.count
     ctrl_actuation = plant.actuation if ctrl_actuation is None else ctrl_actuation
     w_l = alpha_l = achieved = None
     touchable = len(plant.surfaces) > 0
@@ -94,35 +114,43 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             J_E = controller.model.tool_jacobian(xi_m)[1] if acting else None
             if contact_at >= 0:  # the contact the force loop balances (CompiledController.contact_at)
                 controller.state[contact_at:contact_at + 8] = 0.0 if J_E is None else force_control.balanced(f_m, J_E)
-            if takes_achieved:
-                out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref, achieved=achieved)
-            else:
-                out = controller.compute(t[k], xi_m.copy(), dxi_m.copy(), ref)
-            f_qm = np.asarray(out.f_qm, dtype=float)
+            updated = k % every == 0  # the law at its own period, its output held between
+            if updated:
+                out = controller.update(ControlInput(t[k], xi_m.copy(), dxi_m.copy(), ref,
+                                                     achieved=achieved if "achieved" in reads else None,
+                                                     f_contact=f_m.copy() if "f_contact" in reads else None))
+                if controller.code == LAW_RAISED:
+                    status, message = stop_message(Stop.LAW_RAISED, t[k])
+                    break
+                problem = (control_failure(controller.code, None) if controller.code != 0
+                           else output_problem(out, direct, n_rot))
+                if problem:
+                    status, message = stop_message(Stop.CONTROL_FAILED, t[k], detail=problem)
+                    break
+            log_row["control_updated"] = float(updated)
             pushed = None  # what the force loop adds to the law's F_QM
-            if J_E is not None and f_qm.shape == (8,):
+            if direct:
+                if k == 0:
+                    w_now = alpha_now = None
+                else:
+                    w_now, alpha_now = acts.outputs(y[16:], w_l, alpha_l)
+                f_qm, wrench = np.full(8, np.nan), np.full(6, np.nan)
+                w, alpha, tau = (np.asarray(v, dtype=float) for v in (out.w, out.alpha, out.tau))
+            else:
+                f_qm = np.asarray(out.f_qm, dtype=float)
+            if J_E is not None and not direct:
                 f_law = f_qm.copy()
                 lead = force_control.lead
                 J_L = controller.model.tool_jacobian(xi_m + lead * dxi_m)[1] if lead > 0.0 else None
                 f_qm = force_control.act(dxi_m, f_m, J_E, f_qm, J_lead=J_L)
                 pushed = f_qm - f_law
-            if getattr(controller, "code", 0) == LAW_RAISED:
-                status, message = stop_message(Stop.LAW_RAISED, t[k])
-                break
-            if f_qm.shape != (8,):
-                status, message = stop_message(Stop.CONTROL_FAILED, t[k], detail=f"its F_QM has shape {f_qm.shape}, "
-                                                                                   "not (8,)")
-                break
-            if not np.all(np.isfinite(f_qm)):
-                status, message = stop_message(Stop.CONTROL_FAILED, t[k],
-                                               detail=control_failure(int(getattr(controller, "code", 0)), f_qm))
-                break
-            wrench, tau = body_wrench(xi_m, f_qm)  # the controller maps F_QM with the attitude it measures
-            if k == 0:
-                w_now = alpha_now = None
-            else:
-                w_now, alpha_now = acts.outputs(y[16:], w_l, alpha_l)
-            w, alpha = allocation.allocate(wrench, w_now, alpha_now)
+            if not direct:
+                wrench, tau = body_wrench(xi_m, f_qm)  # the controller maps F_QM with the attitude it measures
+                if k == 0:
+                    w_now = alpha_now = None
+                else:
+                    w_now, alpha_now = acts.outputs(y[16:], w_l, alpha_l)
+                w, alpha = allocation.allocate(wrench, w_now, alpha_now)
             w_l, alpha_l, tau_l = acts.limit(w, alpha, tau)
             sat = acts.saturated(w_l, alpha_l, tau, alpha_now)
             if lagged and k == 0:
@@ -137,7 +165,7 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             achieved = total if (pushed is None or contact_at >= 0) else total - pushed
             delivered = generalized_force(xi, plant.actuation.wrench(w_d, alpha_d), tau_d)
             log_row.update(f_qm_achieved=total, f_qm_delivered=delivered, sat_w=sat[0], sat_alpha=sat[1], sat_tau=sat[2],
-                           alloc_status=getattr(allocation, "status", 0))
+                           alloc_status=0 if direct else getattr(allocation, "status", 0))
             log_row.update(w_act=w_d, alpha_act=alpha_d, tau_act=tau_d, xi=xi, dxi=dxi, x1d=ref.x1d, dx1d=ref.dx1d,
                            ddx1d=ref.ddx1d, e1=ref.x1d - xi, f_qm=f_qm, f_q=wrench, tau=tau, w=w, alpha=alpha,
                            wind=plant.wind.force(t[k], xi, dxi), xi_e=plant.kinematics.tool_coordinates(xi),

@@ -65,6 +65,9 @@ SIGNALS = {
     "sat_alpha": _signal("sat_a", None, "1", "1 where a tilt command is at its range's end or moves its servo at the rate "
                          "limit", ROTORS),
     "sat_tau": _signal("sat_t", JOINTS, "1", "1 where a joint torque command is at its limit"),
+    "control_updated": _signal("updated", ("flag",), "1", "1 where the controller's law updated its output at this "
+                               "sample, 0 where the output of an earlier update was held (a law with a period); in the "
+                               "environments' wrench and actuator modes, 1 where a new command came"),
     "alloc_status": _signal("alloc_log", ("code",), "1", "the allocation's return code (0: exact; 1: a fallback was used)"),
     "xi_meas": _signal("xm", COORDS, "m, rad", "coordinates as the controller measured them"),
     "dxi_meas": _signal("dxm", COORDS, "m/s, rad/s", "rates as the controller measured them"),

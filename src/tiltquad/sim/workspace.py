@@ -36,6 +36,8 @@ WORK_ARRAYS = (
     ("fring", ("d", 3), "the force sensor's delay line (N)"),
     ("f_range", (2,), "least and largest contact force magnitude at the steps since the last sample (N)"),
     ("logged", (1,), "int64: the samples logged so far (what a slice left running had done: sim.loop._off_main)"),
+    ("f_law", (8,), "the law's last F_QM (N, N m), held between its updates"),
+    ("s_law", (8,), "the law's last own signal, held with it"),
     # --- a sample's values, valid after its measurement and control (most are logged: SIGNALS' source) ---
     ("xi", (8,), "the true coordinates (m, rad)"),
     ("dxi", (8,), "the true rates (m/s, rad/s)"),
@@ -69,6 +71,7 @@ WORK_ARRAYS = (
     ("f_c", (3,), "the true contact force (N)"),
     ("f_m", (3,), "the measured contact force (N)"),
     ("range_log", (2,), "f_range as logged"),
+    ("updated", (1,), "1 where the law ran at the sample (or a command came from outside), 0 where it was held"),
     ("law_code", (1,), "the law's return code at the sample (0: it succeeded; what a control_failed stop names)"),
     # --- scratch ---
     ("qm", (8,), "measured coordinates, chain order"),

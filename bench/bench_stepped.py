@@ -1,0 +1,74 @@
+"""A controller written in Python: the Python loop against the stepped path (the compiled plant), side by side.
+
+Run: python bench/bench_stepped.py [--duration S] [--repeat R]
+
+Prints one table: per scenario (the paper's stabilization; the realistic one, with lagged actuators,
+Dryden wind and a payload) and per law (a computed-torque PD that calls the controller's Pinocchio model
+at every sample, and a PD with gravity feed-forward that does not), the time per sample on each path
+(best of R, after a warm-up run that compiles) and their ratio. The built-in BC on the compiled loop is the
+floor: the loop alone.
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+
+def _laws():
+    from tiltquad.control import ControlOutput, Controller
+
+    class ComputedTorquePD(Controller):
+        def compute(self, t, xi, dxi, ref):
+            M, h = self.model.mass_and_bias(xi, dxi)
+            return ControlOutput(M @ (ref.ddx1d + 8.0 * (ref.dx1d - dxi) + 16.0 * (ref.x1d - xi)) + h)
+
+    class GravityPD(Controller):
+        def reset(self, sample_time):
+            super().reset(sample_time)
+            # hover's generalized gravity and the inertia's diagonal, once
+            self.g, self.m = self.model.gravity(np.zeros(8)), np.diag(self.model.mass_matrix(np.zeros(8)))
+
+        def compute(self, t, xi, dxi, ref):
+            return ControlOutput(self.g + self.m * (16.0 * (ref.x1d - xi) + 8.0 * (ref.dx1d - dxi)))
+
+    return {"computed-torque PD (model per sample)": ComputedTorquePD, "PD + gravity (model once)": GravityPD}
+
+
+def _time(scenario, make, backend, repeat):
+    from tiltquad.assemble import run_scenario
+    from tiltquad.dynamics import Dynamics
+
+    best, res = np.inf, None
+    for _ in range(repeat + 1):  # the first compiles or loads the loop
+        ctrl = None if make is None else make(Dynamics(scenario.robot))
+        began = time.perf_counter()
+        res = run_scenario(scenario, controller=ctrl, backend=backend)
+        best = min(best, time.perf_counter() - began)
+    assert res.ok and res.meta["backend"] == backend, (res.status, res.message, res.meta["backend"])
+    return best / len(res.t)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run")
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    from tiltquad import scenarios
+
+    rows = []
+    for name in ("paper-stabilization", "realistic-stabilization"):
+        sc = scenarios.load(name).with_changes(duration=args.duration, controller={"kind": "bc"})
+        floor = _time(sc, None, "compiled", args.repeat)
+        for label, make in _laws().items():
+            py = _time(sc, make, "python", args.repeat)
+            st = _time(sc, make, "stepped", args.repeat)
+            rows.append((name, label, py, st, floor))
+    print(f"{'scenario':24s} {'law (Python)':38s} {'python us':>10s} {'stepped us':>11s} {'ratio':>6s} "
+          f"{'compiled BC us':>15s}")
+    for name, label, py, st, floor in rows:
+        print(f"{name:24s} {label:38s} {py * 1e6:10.1f} {st * 1e6:11.1f} {py / st:6.1f} {floor * 1e6:15.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,139 @@
+"""A controller written in Python on the compiled plant: the compiled loop's own samples, the law called between them.
+
+The compiled loop (:func:`~tiltquad.sim.compiled.run_samples`) runs a slice of samples with a command
+given from outside and stops after the measurement of the next sample; here the command is the
+Python law's output at that measurement, and the slice is the law's period. Everything else (the
+sensor, the allocation, the actuators, the wind, the payload, the logs, the checks) is the compiled
+loop's: nothing of it is written here again, as the learning environments (:mod:`tiltquad.envs`) do.
+
+A call into compiled code unboxes its arguments: the run's records and its
+:class:`~tiltquad.sim.workspace.Work`, some hundred arrays, about 0.5 ms through Numba's dispatcher.
+They are put once into a typed list of one (:func:`hold`), which passes as a single pointer.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from numba.typed import List
+
+from ..control.base import ActuatorCommand, ControlInput, ControlOutput, Output
+from ..kernel import CONTROLLER_SIGNATURE, LAW_RAISED, controller_law, first_class, kernel
+from .compiled import ACTUATORS, WRENCH, run_samples
+from .python import control_failure, output_problem
+
+
+@controller_law
+def held_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    """The law in a stepped run's records: never called (the command comes from outside), there
+    because the records always hold one."""
+    for i in range(8):
+        f_qm[i] = np.nan
+    return 0
+
+
+def held_pack(every=1):
+    """The controller pack of a stepped run (:class:`~tiltquad.control.base.ControllerPack`)."""
+    from ..control.base import ControllerPack
+
+    return ControllerPack(first_class(held_law, CONTROLLER_SIGNATURE), np.zeros(1), np.zeros(1), -1, int(every))
+
+
+class Held(NamedTuple):
+    """A run's records, log table and work, as one item of a typed list."""
+
+    run: tuple
+    log: np.ndarray
+    work: tuple
+
+
+@kernel
+def hold(run, log, work):
+    """A typed list holding ``Held(run, log, work)`` (made in compiled code: its methods compile once, cached)."""
+    held = List()
+    held.append(Held(run, log, work))
+    return held
+
+
+@kernel
+def advance(held, k_begin, k_end, sense_last, mode, command):
+    """:func:`~tiltquad.sim.compiled.run_samples` on the run ``held[0]``."""
+    h = held[0]
+    return run_samples(h.run, h.log, h.work, k_begin, k_end, sense_last, mode, command)
+
+
+def _fill(command, out, direct, n_rot, width):
+    """Write a law's output into ``command`` (its entries, then its own signal); False where an entry
+    has the wrong shape, or an actuator command is not finite (:func:`~tiltquad.sim.python.output_problem`
+    says which). An F_QM that is not finite the compiled loop refuses itself, as a compiled law's."""
+    try:
+        if direct:
+            if np.shape(out.w) != (n_rot,) or np.shape(out.alpha) != (n_rot,) or np.shape(out.tau) != (2,):
+                return False  # (a scalar would broadcast into place)
+            command[:n_rot], command[n_rot:2 * n_rot], command[2 * n_rot:width] = out.w, out.alpha, out.tau
+            if not np.isfinite(command[:width]).all():
+                return False
+        else:
+            if np.shape(out.f_qm) != (8,):
+                return False
+            command[:8] = out.f_qm
+        command[width:] = np.nan if out.s is None else out.s
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+class Stepped(NamedTuple):
+    """How a stepped run ended: the loop's stop code (:class:`~tiltquad.status.Stop`; 0: none), the
+    samples logged, and the reason a law's output was refused ('' when none was)."""
+
+    code: int
+    done: int
+    refused: str
+
+
+def stepped_samples(controller, run, log_table, work, table, progress=None):
+    """Run every sample of ``run`` (its records: :class:`~tiltquad.sim.records.Run`; its ``work``
+    fresh) with ``controller`` called in Python at each of its updates; returns :class:`Stepped`.
+
+    Per update at sample ``k``: the law on what the compiled loop measured at ``k``
+    (:class:`~tiltquad.control.base.ControlInput`), then the loop over samples ``k .. k + m - 1``
+    with its output held (``m`` the law's samples per update) and the measurement of ``k + m``.
+    A law's F_QM goes through the loop's allocation (mode :data:`~tiltquad.sim.records.WRENCH`), an
+    actuator command to the actuators (:data:`~tiltquad.sim.records.ACTUATORS`); the law's own signal
+    rides after the command, to be logged. A KeyboardInterrupt propagates with every sample before it
+    logged (``work.logged``).
+    """
+    from ..status import Stop
+
+    step = run.step
+    n_steps, Ts = int(step.n_steps), float(step.Ts)
+    n_rot = run.plant.A_c.shape[1] // 2
+    every, reads = int(controller.every), controller.reads
+    direct = controller.output == Output.ACTUATORS
+    mode = np.int64(ACTUATORS if direct else WRENCH)
+    width = 2 * n_rot + 2 if direct else 8
+    command = np.zeros(width + 8)
+    kind = ActuatorCommand if direct else ControlOutput
+    held = hold(run, log_table, work)
+    code, done = advance(held, np.int64(0), np.int64(0), np.bool_(True), mode, command)
+    k, reported = 0, 0
+    while code == 0:
+        out = controller.update(ControlInput(
+            k * Ts, work.xm.copy(), work.dxm.copy(), table.sample(k),
+            achieved=(work.achieved.copy() if k > 0 else None) if "achieved" in reads else None,
+            f_contact=work.f_m.copy() if "f_contact" in reads else None))
+        if controller.code != 0 or type(out) is not kind or not _fill(command, out, direct, n_rot, width):
+            refused = control_failure(controller.code, None) if controller.code != 0 else \
+                output_problem(out, direct, n_rot)
+            return Stepped(int(Stop.LAW_RAISED if controller.code == LAW_RAISED else Stop.CONTROL_FAILED), k,
+                           refused or "its output is not one the loop can take")
+        last = k + every
+        if last > n_steps:  # the last update: through the last sample, which is logged and not integrated past
+            code, done = advance(held, np.int64(k), np.int64(n_steps), np.bool_(False), mode, command)
+            break
+        code, done = advance(held, np.int64(k), np.int64(last), np.bool_(True), mode, command)
+        k = last
+        if progress is not None and k - reported >= 1000:
+            progress(k, n_steps + 1)
+            reported = k
+    return Stepped(int(code), int(done), "")
