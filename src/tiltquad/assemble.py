@@ -4,8 +4,9 @@ This is the one place that knows both the file schema and the library's
 classes; the simulator, controllers and models know nothing of files.
 """
 
-import numpy as np
+from dataclasses import dataclass
 
+import numpy as np
 
 
 def make_controller(config, model, base_dir=None):
@@ -83,9 +84,10 @@ class ReferenceCache:
         return self._tables[key]
 
 
-def as_scenario(scenario):
+def as_scenario(scenario, checked=True):
     """``scenario`` as a :class:`~tiltquad.config.Scenario`: one already, a scenario file or a shipped
-    scenario's name (read and validated); a TypeError for anything else, naming what it got."""
+    scenario's name (read and validated; ``checked``: a file's preflight too, which :func:`build` runs
+    itself); a TypeError for anything else, naming what it got."""
     import os
 
     from .config import Scenario
@@ -95,14 +97,15 @@ def as_scenario(scenario):
     if isinstance(scenario, (str, os.PathLike)):
         from . import scenarios
 
-        return scenarios.find(scenario)
+        return scenarios.find(scenario, checked=checked)
     raise TypeError(f"scenario: need a tiltquad.config.Scenario, a scenario file or a shipped scenario's name, "
                     f"got {type(scenario).__name__}")
 
 
 def compile_loop():
     """Compile the simulation loop in this process, or load it from the on-disk cache (a run of
-    one sample, announced when it compiles).
+    one sample, announced when it compiles), and the stepped path's kernels (a Python law on the
+    compiled plant).
 
     Call it before handing runs to worker processes: they then load the loop from the cache,
     where each would otherwise compile it at once (on 2 cores, twice the work, and beside the
@@ -112,13 +115,21 @@ def compile_loop():
     from . import scenarios
     from .kernel import compile_shipped_laws
 
+    from .control import ControlOutput, Controller
+    from .dynamics import Dynamics
+
+    class _Hold(Controller):  # a Python law: the stepped path's kernels
+        def compute(self, t, xi, dxi, ref):
+            return ControlOutput(np.zeros(8))
+
     tiny = scenarios.load("paper-stabilization").with_changes(duration=1e-3, sample_time=1e-3)
     run_scenario(tiny, backend="compiled")
+    run_scenario(tiny, controller=_Hold(Dynamics(tiny.robot)), backend="stepped")
     compile_shipped_laws()  # the laws are compiled at their first use: here, not in every worker at once
 
 
 def run_scenario(scenario, *, reference=None, controller=None, rng=None, progress=None, backend="auto"):
-    """Simulate a scenario and return its :class:`~tiltquad.sim.SimResult`.
+    """Simulate a scenario and return its :class:`~tiltquad.sim.SimResult`: ``build(...).simulate(...)``.
 
     Parameters
     ----------
@@ -130,53 +141,127 @@ def run_scenario(scenario, *, reference=None, controller=None, rng=None, progres
     rng : numpy.random.Generator, optional
     progress : callable, optional
         ``progress(k, n)`` during the run.
-    backend : {'auto', 'compiled', 'python'}
+    backend : {'auto', 'compiled', 'stepped', 'python'}
         As in :func:`tiltquad.sim.simulate`.
     """
-    from .sim import simulate
-
-    scenario = as_scenario(scenario)
-    from .control import Controller
-    from .reference import ReferenceTable
-
-    for name, value, kinds, want in (("reference", reference, ReferenceTable, "a ReferenceTable"),
-                                     ("controller", controller, Controller, "a tiltquad.control.Controller"),
-                                     ("rng", rng, np.random.Generator, "a numpy.random.Generator")):
-        if value is not None and not isinstance(value, kinds):  # a name such as 'bc' goes in the scenario
-            raise TypeError(f"{name}: need {want} or None, got {type(value).__name__}")
-    return simulate(**simulation_arguments(scenario, reference=reference, controller=controller, rng=rng),
-                    progress=progress, backend=backend)
+    return build(scenario, reference=reference, controller=controller).simulate(rng=rng, progress=progress,
+                                                                               backend=backend)
 
 
-def simulation_arguments(scenario, *, reference=None, controller=None, rng=None):
-    """The arguments of :func:`tiltquad.sim.simulate` for a scenario (a dict; the parameters are
-    :func:`run_scenario`'s): its plant, controller, reference, allocation and sensor built, the
-    generator seeded from the scenario's seed when none is given. The scenario is checked against
-    physics and this machine first (:func:`~tiltquad.config.preflight`): every run passes here."""
+@dataclass(frozen=True)
+class Parts:
+    """A scenario taken apart: every piece a run is made of, each one replaceable with
+    ``dataclasses.replace(parts, wind=MyWind())`` before :meth:`simulate` (:func:`build` makes them).
+
+    Attributes
+    ----------
+    robot : tiltquad.robot.Robot
+        The plant's robot (its true parameters; the controller's model is the controller's own).
+    wind : tiltquad.wind.WindModel
+        The wind on the plant (a Python one of your own runs the Python loop).
+    payload : tiltquad.config.PayloadConfig or None
+        The payload picked up during the run (mass kg, inertia kg m^2, pick-up time s).
+    ground : float or None
+        The ground's altitude (m, above the origin; None: no ground).
+    surfaces : tuple of tiltquad.contact.Surface
+        The contact surfaces the tool can touch.
+    controller : tiltquad.control.Controller
+    reference : tiltquad.reference.ReferenceTable
+        The reference tabulated on the run's sample grid (rows (N, 8); a shorter run uses its first rows).
+    allocator : tiltquad.actuation.Allocator
+        The controller side's allocation.
+    sensor : tiltquad.sensing.Sensor or None
+        What the controller measures (None: the true state, at once).
+    force_control : tiltquad.control.force.ForceControl or None
+        A force loop around the controller.
+    xi0, dxi0 : ndarray, shape (8,)
+        The initial coordinates (m, rad) and rates (m/s, rad/s).
+    duration, sample_time : float
+        The run's length and the loop's sample time (s).
+    integrator : str
+        'rk4', 'rk2' or 'euler'.
+    substeps : int
+        Plant steps per sample.
+    seed : int or None
+        The random numbers' seed (None: fresh entropy each run).
+    meta : dict
+        Stored in the result.
+    """
+
+    robot: object
+    wind: object
+    payload: object
+    ground: object
+    surfaces: tuple
+    controller: object
+    reference: object
+    allocator: object
+    sensor: object
+    force_control: object
+    xi0: np.ndarray
+    dxi0: np.ndarray
+    duration: float
+    sample_time: float
+    integrator: str
+    substeps: int
+    seed: object
+    meta: dict
+
+    def plant(self):
+        """A fresh :class:`~tiltquad.sim.Plant` of :attr:`robot`, :attr:`wind`, the payload, ground and
+        surfaces."""
+        from .sim import Plant
+
+        return Plant(self.robot, self.wind, payload=self.payload, ground=self.ground, surfaces=list(self.surfaces))
+
+    def arguments(self, rng=None):
+        """The keyword arguments of :func:`tiltquad.sim.simulate` for these parts (``rng``: default one
+        seeded from :attr:`seed`)."""
+        if rng is None and self.seed is not None:
+            rng = np.random.default_rng(self.seed)
+        return dict(plant=self.plant(), controller=self.controller, reference=self.reference,
+                    allocator=self.allocator, sensor=self.sensor, force_control=self.force_control, xi0=self.xi0,
+                    dxi0=self.dxi0, duration=self.duration, sample_time=self.sample_time,
+                    integrator=self.integrator, substeps=self.substeps, rng=rng, meta=dict(self.meta))
+
+    def simulate(self, *, rng=None, progress=None, backend="auto"):
+        """Run them: :func:`tiltquad.sim.simulate` (the path chosen as ``backend`` says)."""
+        from .sim import simulate
+
+        return simulate(**self.arguments(rng), progress=progress, backend=backend)
+
+
+def build(scenario, *, reference=None, controller=None):
+    """The :class:`Parts` of a scenario (a :class:`~tiltquad.config.Scenario`, a scenario file or a
+    shipped scenario's name), checked against physics and this machine once
+    (:func:`~tiltquad.config.preflight`: every run passes here). ``reference``: a table already
+    tabulated for it; ``controller``: one in place of its ``[controller]`` section."""
     import dataclasses
 
     from .config import preflight
+    from .control import Controller
     from .dynamics import Dynamics
-
-    preflight(scenario, scenario.name)
+    from .reference import ReferenceTable
     from .sensing import Sensor
-    from .sim import Plant
 
+    for name, value, kinds, want in (("reference", reference, ReferenceTable, "a ReferenceTable"),
+                                     ("controller", controller, Controller, "a tiltquad.control.Controller")):
+        if value is not None and not isinstance(value, kinds):  # a name such as 'bc' goes in the scenario
+            raise TypeError(f"{name}: need {want} or None, got {type(value).__name__}")
+    import os
+
+    source = str(scenario) if isinstance(scenario, (str, os.PathLike)) else None
+    scenario = as_scenario(scenario, checked=False)
+    preflight(scenario, source or scenario.name)  # once a run
     robot = scenario.robot
-    ground = scenario.ground.altitude if scenario.ground.enabled else None
-    plant = Plant(scenario.plant_robot, make_wind(scenario.wind), payload=scenario.payload, ground=ground,
-                  surfaces=scenario.contact.records())
     if controller is None:
         controller = make_controller(scenario.controller, Dynamics(robot))
     if reference is None:
         reference = tabulate_reference(scenario)
-    if rng is None and scenario.seed is not None:
-        rng = np.random.default_rng(scenario.seed)
+    allocator = make_allocation(scenario.allocation_config, robot, scenario.sample_time)
     meta = {"scenario": scenario.name, "controller": getattr(scenario.controller, "kind", "custom"),
             "wind": scenario.wind.kind, "robot": dataclasses.asdict(scenario.plant_robot),
-            "controller_robot": dataclasses.asdict(robot)}
-    allocator = make_allocation(scenario.allocation_config, robot, scenario.sample_time)
-    meta["allocation"] = allocator.__class__.__name__
+            "controller_robot": dataclasses.asdict(robot), "allocation": allocator.__class__.__name__}
     sensor = None
     if not scenario.sensing.ideal:
         sensor = Sensor(scenario.sensing.noise_xi, scenario.sensing.noise_dxi, scenario.sensing.delay,
@@ -188,8 +273,16 @@ def simulation_arguments(scenario, *, reference=None, controller=None, rng=None)
         force_control = ForceControl(scenario.force_control.resolved(
             scenario.sensing.noise_force, scenario.robot.actuators.joint_time_constant))
         meta["force_control"] = scenario.force_control.kind
-    return dict(plant=plant, controller=controller, reference=reference, allocator=allocator, sensor=sensor,
-                force_control=force_control,
-                xi0=scenario.initial.xi, dxi0=scenario.initial.dxi, duration=scenario.duration,
-                sample_time=scenario.sample_time, integrator=scenario.integrator.method,
-                substeps=scenario.integrator.substeps, rng=rng, meta=meta)
+    return Parts(robot=scenario.plant_robot, wind=make_wind(scenario.wind), payload=scenario.payload,
+                 ground=scenario.ground.altitude if scenario.ground.enabled else None,
+                 surfaces=tuple(scenario.contact.records()), controller=controller, reference=reference,
+                 allocator=allocator, sensor=sensor, force_control=force_control,
+                 xi0=np.array(scenario.initial.xi, dtype=float), dxi0=np.array(scenario.initial.dxi, dtype=float),
+                 duration=scenario.duration, sample_time=scenario.sample_time, integrator=scenario.integrator.method,
+                 substeps=scenario.integrator.substeps, seed=scenario.seed, meta=meta)
+
+
+def simulation_arguments(scenario, *, reference=None, controller=None, rng=None):
+    """The arguments of :func:`tiltquad.sim.simulate` for a scenario (a dict; the parameters are
+    :func:`run_scenario`'s): ``build(...).arguments(rng)``."""
+    return build(scenario, reference=reference, controller=controller).arguments(rng)

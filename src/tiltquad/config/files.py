@@ -149,14 +149,15 @@ def resolve_paths(data, base_dir):
     return data
 
 
-def load_scenario(path):
+def load_scenario(path, checked=True):
     """Read and validate a TOML scenario file (files it names are read from its folder: :func:`resolve_paths`),
-    and check it against physics and this machine (:func:`~tiltquad.config.preflight.preflight`)."""
+    and check it against physics and this machine (:func:`~tiltquad.config.preflight.preflight`; not with
+    ``checked=False``, for a caller that runs it itself: :func:`tiltquad.assemble.build`)."""
     from pathlib import Path
 
     scenario = scenario_from_dict(resolve_paths(read_toml(path), Path(path).resolve().parent), str(path))
     check_files(scenario, str(path))
-    return preflight(scenario, str(path))
+    return preflight(scenario, str(path)) if checked else scenario
 
 
 def check_files(scenario, source=""):

@@ -22,9 +22,10 @@ def load(name):
     return scenario_from_dict(tomllib.loads(text(name)), f"{name}.toml")
 
 
-def find(name_or_file):
+def find(name_or_file, checked=True):
     """The scenario a command names: a TOML file that exists, else a shipped scenario's name, else the
-    file's error (:class:`~tiltquad.errors.ConfigError` naming it and the shipped names)."""
+    file's error (:class:`~tiltquad.errors.ConfigError` naming it and the shipped names). ``checked``: a
+    file's preflight too (:func:`~tiltquad.config.load_scenario`)."""
     from pathlib import Path
 
     from ..config import load_scenario
@@ -34,7 +35,7 @@ def find(name_or_file):
     if not text.strip():
         raise ConfigError(f"no scenario named: give a scenario file or a shipped scenario ({', '.join(names())})")
     if Path(text).exists():
-        return load_scenario(text)
+        return load_scenario(text, checked=checked)
     if text in names():
         return load(text)
     raise ConfigError(f"{text}: no such scenario file, nor a shipped scenario ({', '.join(names())})")

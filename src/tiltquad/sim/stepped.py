@@ -114,8 +114,11 @@ def stepped_samples(controller, run, log_table, work, table, progress=None):
     width = 2 * n_rot + 2 if direct else 8
     command = np.zeros(width + 8)
     kind = ActuatorCommand if direct else ControlOutput
-    held = hold(run, log_table, work)
-    code, done = advance(held, np.int64(0), np.int64(0), np.bool_(True), mode, command)
+    from ..compile_cache import compile_note
+
+    with compile_note(advance, "the stepped loop (a Python controller on the compiled plant)"):
+        held = hold(run, log_table, work)
+        code, done = advance(held, np.int64(0), np.int64(0), np.bool_(True), mode, command)
     k, reported = 0, 0
     while code == 0:
         out = controller.update(ControlInput(
