@@ -1,5 +1,7 @@
 """The Pinocchio dynamics against an independent Lagrangian, analytic cases and invariants."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -188,3 +190,18 @@ def test_rk4_error_shrinks_at_fourth_order():
     err = [np.max(np.abs(f - finals[-1])) for f in finals[:3]]
     ratios = [err[0] / err[1], err[1] / err[2]]
     assert all(10 < r < 22 for r in ratios), ratios
+
+
+def test_the_dynamics_and_the_kinematics_of_one_robot_share_one_pinocchio_model():
+    from tiltquad.kinematics import Kinematics
+
+    robot = Robot()
+    dyn, kin, other = Dynamics(robot), Kinematics(robot), Dynamics(Robot())
+    assert dyn.multibody.model is kin.multibody.model is other.multibody.model  # equal robots, one model
+    assert dyn.multibody.data is not kin.multibody.data  # each its own workspace (Pinocchio's Model and Data)
+    heavier = Dynamics(dataclasses.replace(robot, body=dataclasses.replace(robot.body, mass=robot.body.mass + 1.0)))
+    assert heavier.multibody.model is not dyn.multibody.model
+    xi = np.array([0.1, -0.2, -1.0, 0.1, -0.2, 0.3, 0.5, -0.4])
+    assert heavier.mass_matrix(xi)[0, 0] == pytest.approx(dyn.mass_matrix(xi)[0, 0] + 1.0)
+    kin.tool_pose(xi)  # a kinematics call between two dynamics calls leaves them as they were
+    np.testing.assert_array_equal(dyn.mass_matrix(xi), Dynamics(robot).mass_matrix(xi))

@@ -99,7 +99,7 @@ class Kinematics:
 
     def __init__(self, robot):
         self.robot = robot
-        mb = MultibodyModel(robot)
+        self.multibody = mb = MultibodyModel(robot)  # the robot's one Pinocchio model (its own Data)
         self._pin, self._model, self._data, self._frame = mb.pin, mb.model, mb.data, mb.tool_frame
         self._lwa = mb.pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
