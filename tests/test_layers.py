@@ -1,7 +1,6 @@
 """The package's layout is its architecture (docs/architecture.md): imports point one way, no cycles,
 and ``import tiltquad`` stays light."""
 
-import ast
 import json
 import subprocess
 import sys
@@ -47,24 +46,18 @@ def _modules():
 
 
 def _imports(module, path, is_package):
-    """Modules of the package this file imports, at any depth (function-level imports included)."""
-    package = module if is_package else module.rsplit(".", 1)[0]
+    """Modules of the package this file imports, at any depth (function-level imports included), read by
+    the compile cache's own reader (:func:`tiltquad.compile_cache.package_imports`)."""
+    from tiltquad.compile_cache import package_imports
+
+    package = (module if is_package else module.rsplit(".", 1)[0]).split(".")[1:]
     out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")
-                base = base[: len(base) - (node.level - 1)]
-                target = ".".join(base + ([node.module] if node.module else []))
-            else:
-                target = node.module or ""
-            if target.startswith("tiltquad"):
-                out.add(target)
-                for alias in node.names:  # "from . import x" names a module
-                    if (SRC.parent / Path(*f"{target}.{alias.name}".split("."))).with_suffix(".py").exists():
-                        out.add(f"{target}.{alias.name}")
-        elif isinstance(node, ast.Import):
-            out |= {a.name for a in node.names if a.name.startswith("tiltquad")}
+    for base, names in package_imports(path.read_text(), package, top_level=False):
+        target = ".".join(["tiltquad", *base])
+        out.add(target)
+        for name in names:  # "from . import x" names a module
+            if (SRC.parent / Path(*f"{target}.{name}".split("."))).with_suffix(".py").exists():
+                out.add(f"{target}.{name}")
     out.discard(module)
     return out
 

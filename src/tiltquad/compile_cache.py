@@ -10,7 +10,6 @@ Numba's cache at ``~/.cache/tiltquad/compiled`` and installs the locator (:func:
 
 import hashlib
 import os
-import re
 from pathlib import Path
 
 import numba
@@ -32,14 +31,33 @@ def _module_files(root):
     return out
 
 
-#: A module's top-level import of the package (``from .x import a, b``, ``from .. import y``, ``import tiltquad.z``);
-#: an import indented inside a function is not one compiled code reads.
-_IMPORT = re.compile(r"^(?:from\s+(\.+[\w.]*|tiltquad[\w.]*)\s+import\s+(\([^)]*\)|[^\n]*)|import\s+(tiltquad[\w.]*))",
-                     re.MULTILINE)
+def package_imports(text, package, top_level=True):
+    """The package's imports in a module's source ``text``: ``[(module parts, names taken)]``, one per
+    ``from P import a, b`` (``P``'s dotted parts below ``tiltquad``, ``names`` ``["a", "b"]``) or
+    ``import tiltquad.P`` (names ``[]``), with relative imports resolved against ``package`` (the
+    module's package, parts below ``tiltquad``). ``top_level``: the module's own statements only (what
+    runs at import, and what compiled code can read); else every import, in functions too (the layer
+    test's). The one reader of imports: the compile cache's stamps and ``tests/test_layers.py``."""
+    import ast
+
+    tree = ast.parse(text)
+    out = []
+    for node in (tree.body if top_level else ast.walk(tree)):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package[:len(package) - (node.level - 1)] + (node.module.split(".") if node.module else [])
+            elif (node.module or "").split(".")[0] == "tiltquad":
+                base = node.module.split(".")[1:]
+            else:
+                continue
+            out.append((base, [alias.name for alias in node.names]))
+        elif isinstance(node, ast.Import):
+            out += [(alias.name.split(".")[1:], []) for alias in node.names if alias.name.split(".")[0] == "tiltquad"]
+    return out
 
 
 def _imports(name, path, text, modules, above=True):
-    """The package's modules that ``name``'s top-level statements import.
+    """The package's modules that ``name``'s top-level statements import (:func:`package_imports`).
 
     With ``above`` the packages above each one too (they run on import). Without, only the modules
     whose names the statements take: the module named, and for ``from P import n`` the submodule
@@ -48,20 +66,13 @@ def _imports(name, path, text, modules, above=True):
     package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
     package = [p for p in package if p]
     targets = []
-    for source, names, plain in _IMPORT.findall(text):
-        if plain:
-            targets.append(plain.split(".")[1:])
+    for base, words in package_imports(text, package):
+        if not words:
+            targets.append(base)
             continue
-        level = len(source) - len(source.lstrip("."))
-        rest = source.lstrip(".")
-        if level == 0:
-            base = rest.split(".")[1:]
-        else:
-            base = package[:len(package) - (level - 1)] + (rest.split(".") if rest else [])
-        words = [alias.split(" as ")[0].strip() for alias in re.sub(r"#[^\n]*", "", names).strip("()").split(",")]
-        submodules = [base + [w] for w in words if w.isidentifier() and ".".join(base + [w]) in modules]
+        submodules = [base + [w] for w in words if ".".join(base + [w]) in modules]
         targets += submodules
-        if above or len(submodules) < sum(w.isidentifier() for w in words):
+        if above or len(submodules) < len(words):
             targets.append(base)
     found = set()
     for parts in targets:
