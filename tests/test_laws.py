@@ -24,7 +24,8 @@ from tiltquad.wind import WINDS, CompiledWind
 
 from conftest import XI0_STAB, XID_STAB, random_states
 
-BUILT_IN_CONTROLLERS = [name for name in CONTROLLERS.names() if name != "compiled"]
+BUILT_IN_CONTROLLERS = [name for name in CONTROLLERS.names() if name != "compiled"
+                        and issubclass(CONTROLLERS[name], CompiledController)]  # (the NMPC is a Python law)
 
 
 def _same_kernel(wap, law, signature):

@@ -9,6 +9,7 @@ is one entry of ``CONTROLLERS`` (``[controller] kind = ...`` in a scenario). A u
 from ..registry import Registry
 from .adrc import ADRCController
 from .backstepping import BacksteppingController
+from .nmpc import NMPCController
 from .base import ActuatorCommand, CompiledController, ControlInput, ControlOutput, Controller, ControllerPack, Output
 from .slidingmode import SlidingModeController
 from .supertwisting import SuperTwistingController
@@ -16,8 +17,9 @@ from .userlaw import UserLawController
 
 #: The controllers a scenario can name: one entry each.
 CONTROLLERS = Registry("controller")
-for _cls in (BacksteppingController, SuperTwistingController, SlidingModeController, ADRCController, UserLawController):
+for _cls in (BacksteppingController, SuperTwistingController, SlidingModeController, ADRCController, UserLawController,
+             NMPCController):
     CONTROLLERS.add(_cls)
 
 __all__ = ["ADRCController", "ActuatorCommand", "BacksteppingController", "CONTROLLERS", "CompiledController",
-           "ControlInput", "ControlOutput", "Controller", "ControllerPack", "Output", "SlidingModeController", "SuperTwistingController", "UserLawController"]
+           "ControlInput", "ControlOutput", "Controller", "ControllerPack", "NMPCController", "Output", "SlidingModeController", "SuperTwistingController", "UserLawController"]

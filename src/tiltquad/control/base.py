@@ -85,6 +85,9 @@ class ControlInput(NamedTuple):
         it measured), less what a force loop added; None at the first sample.
     f_contact : ndarray, shape (3,) or None
         Optional (``"f_contact"``): the contact force at the tool as the force sensor reads it (N, F_W).
+    preview : tiltquad.reference.ReferenceTable or None
+        Optional (``"preview"``): the run's whole reference on its sample grid (rows ``k = t / T_s``
+        on; a force loop's shaping is not in it), for a law that plans ahead (an MPC).
     """
 
     t: float
@@ -93,10 +96,11 @@ class ControlInput(NamedTuple):
     ref: object
     achieved: np.ndarray = None
     f_contact: np.ndarray = None
+    preview: object = None
 
 
 #: The fields of :class:`ControlInput` a law may declare in :attr:`Controller.reads`.
-OPTIONAL_INPUTS = ("achieved", "f_contact")
+OPTIONAL_INPUTS = ("achieved", "f_contact", "preview")
 
 
 class Controller(ABC):

@@ -118,7 +118,8 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             if updated:
                 out = controller.update(ControlInput(t[k], xi_m.copy(), dxi_m.copy(), ref,
                                                      achieved=achieved if "achieved" in reads else None,
-                                                     f_contact=f_m.copy() if "f_contact" in reads else None))
+                                                     f_contact=f_m.copy() if "f_contact" in reads else None,
+                                                     preview=table if "preview" in reads else None))
                 if controller.code == LAW_RAISED:
                     status, message = stop_message(Stop.LAW_RAISED, t[k])
                     break

@@ -124,7 +124,8 @@ def stepped_samples(controller, run, log_table, work, table, progress=None):
         out = controller.update(ControlInput(
             k * Ts, work.xm.copy(), work.dxm.copy(), table.sample(k),
             achieved=(work.achieved.copy() if k > 0 else None) if "achieved" in reads else None,
-            f_contact=work.f_m.copy() if "f_contact" in reads else None))
+            f_contact=work.f_m.copy() if "f_contact" in reads else None,
+            preview=table if "preview" in reads else None))
         if controller.code != 0 or type(out) is not kind or not _fill(command, out, direct, n_rot, width):
             refused = control_failure(controller.code, None) if controller.code != 0 else \
                 output_problem(out, direct, n_rot)
