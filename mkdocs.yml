@@ -12,6 +12,7 @@ nav:
   - Benchmark: benchmark.md
   - Tuning: tune.md
   - ADRC: adrc.md
+  - NMPC: nmpc.md
   - Super-twisting: supertwisting.md
   - Contact: contact.md
   - Learning environments: envs.md

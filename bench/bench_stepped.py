@@ -54,6 +54,8 @@ def main():
     parser.add_argument("--duration", type=float, default=3.0, help="simulated seconds per run")
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
+    if not (args.duration > 0 and args.duration < 1e4) or args.repeat < 1:
+        parser.error("--duration must be in (0, 1e4) s and --repeat at least 1")
     from tiltquad import scenarios
 
     rows = []

@@ -2,7 +2,7 @@
 
 ``build`` gives the scenario's parts (plant robot, wind, payload, ground, contact surfaces, controller,
 reference, allocation, sensor, force loop, timing); ``dataclasses.replace`` swaps one and keeps the
-rest: here the wind, while the wall, the force loop and the noisy force sensor stay the scenario's.
+rest: here the wind, while the wall, the force loop and the force sensor stay the scenario's.
 A Python wind runs the loop in Python (the compiled one cannot call it), so the run is shortened.
 Run: python examples/swap_wind.py
 """

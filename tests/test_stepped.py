@@ -198,3 +198,116 @@ def test_a_law_that_commands_the_actuators_cannot_run_inside_a_force_loop():
     args = simulation_arguments(sc)
     with pytest.raises(ValueError, match="force_control: a controller that commands the actuators directly"):
         simulate(**{**args, "controller": DirectPD(Dynamics(sc.robot), args["plant"].actuation)})
+
+
+def test_a_built_in_law_with_python_of_its_own_leaves_the_compiled_loop():
+    from tiltquad.control import BacksteppingController
+
+    calls = []
+
+    class Tweak(BacksteppingController):
+        def update(self, u):
+            calls.append(u.t)
+            out = super().update(u)
+            return ControlOutput(0.5 * out.f_qm, out.s)
+
+    sc = _scenario("paper-stabilization", duration=0.05)
+    res = run_scenario(sc, controller=Tweak(Dynamics(sc.robot)))
+    assert res.meta["backend"] == "stepped" and len(calls) == len(res.t)
+    plain = run_scenario(sc.with_changes(controller={"kind": "bc"}))
+    np.testing.assert_allclose(res.f_qm[0], 0.5 * plain.f_qm[0], rtol=1e-9)  # (then the runs part)
+
+
+@pytest.mark.parametrize("backend", ["stepped", "python"])
+@pytest.mark.parametrize("bad, says", [
+    (lambda f: ControlOutput(f.astype(complex)), r"F_QM is not real numbers \(dtype complex128\)"),
+    (lambda f: ControlOutput(np.array(["1"] * 8)), r"F_QM is not real numbers"),
+    (lambda f: ControlOutput(f, s=np.zeros(3)), r"its s has shape \(3,\), not \(8,\)"),
+])
+def test_an_output_of_the_wrong_kind_of_numbers_is_refused_alike_on_both_paths(backend, bad, says):
+    class Odd(PD):
+        def compute(self, t, xi, dxi, ref):
+            out = super().compute(t, xi, dxi, ref)
+            return bad(out.f_qm) if t >= 0.01 else out
+
+    sc = _scenario("paper-stabilization", duration=0.05)
+    res = run_scenario(sc, controller=Odd(Dynamics(sc.robot)), backend=backend)
+    assert str(res.status) == "control_failed" and len(res.t) == 10
+    assert __import__("re").search(says, res.message), res.message
+
+
+@pytest.mark.parametrize("backend", ["stepped", "python"])
+def test_a_law_that_raises_stops_the_run_with_its_samples_and_the_exception_named(backend):
+    class Raises(PD):
+        def compute(self, t, xi, dxi, ref):
+            if t >= 0.02:
+                return 1 / 0
+            return super().compute(t, xi, dxi, ref)
+
+    sc = _scenario("paper-stabilization", duration=0.05)
+    res = run_scenario(sc, controller=Raises(Dynamics(sc.robot)), backend=backend)
+    assert str(res.status) == "control_failed" and len(res.t) == 20
+    assert "its law raised ZeroDivisionError: division by zero at " in res.message and "test_stepped.py" in res.message
+
+
+def test_what_a_class_declares_is_checked_at_its_class_statement():
+    with pytest.raises(TypeError, match=r"reads: a tuple of input names"):
+        type("Bare", (PD,), {"reads": "f_contact"})
+    with pytest.raises(TypeError, match=r"output: 'banana' is not one of 'force', 'actuators'"):
+        type("Banana", (PD,), {"output": "banana"})
+    with pytest.raises(TypeError, match=r"'f_contact' is handed to update\(u\) as u.f_contact, not to compute"):
+        type("Kw", (PD,), {"reads": ("f_contact",)})
+    assert type("Star", (Controller,), {"reads": ("achieved",), "compute": lambda self, t, xi, dxi, ref, **kw: None})
+    assert type("Named", (PD,), {"output": "actuators"}).output is Output.ACTUATORS
+
+
+def test_odd_periods_are_refused_in_one_line_and_a_float32_one_is_taken():
+    from tiltquad.control.base import samples_per_update
+    from tiltquad.errors import ConfigError
+
+    for bad, says in ((True, "got the boolean true|need a number"), (1e308, "more than 2\\^40 samples"),
+                      (1e20, "more than 2\\^40 samples")):
+        with pytest.raises((ConfigError, ValueError), match=says):
+            _scenario("paper-stabilization").with_changes(controller={"kind": "bc", "period": bad})
+    assert samples_per_update(np.float32(0.003), 1e-3) == 3
+    assert _scenario("paper-stabilization").with_changes(controller={"kind": "bc", "period": "3/1000"}) \
+        .controller.period == pytest.approx(0.003)
+    assert samples_per_update(0.0100000001, 1e-3) == 10  # (1e-8 off: rounding, not another period)
+    with pytest.raises(ValueError, match=r"0\.01001 s is not a whole multiple"):  # the digits as given
+        samples_per_update(0.01001, 1e-3)
+
+
+def test_a_compiled_law_at_a_period_is_given_that_period_as_its_sample_time():
+    # the BSTSMC integrates its own state: at a 5 ms period on a 1 ms loop it must fly as at a 5 ms loop
+    fine = run_scenario(_scenario("paper-stabilization", duration=2.0, wind={"kind": "none"},
+                                  controller={"kind": "bstsmc", "period": 0.005}))
+    coarse = run_scenario(_scenario("paper-stabilization", duration=2.0, wind={"kind": "none"}, sample_time=0.005,
+                                    integrator={"method": "rk4", "substeps": 5}, controller={"kind": "bstsmc"}))
+    assert fine.ok and coarse.ok
+    np.testing.assert_allclose(fine.xi[::5, :3], coarse.xi[:, :3], rtol=0, atol=0.01)
+
+
+def test_parts_of_the_wrong_kind_are_refused_and_the_result_names_what_flew():
+    from tiltquad.assemble import build
+
+    parts = build(scenarios.load("contact-push").with_changes(duration=0.05))
+    for name, value in (("allocator", "pinv"), ("sensor", 1), ("force_control", 1), ("surfaces", None),
+                        ("meta", None), ("duration", "0.3"), ("ground", "x")):
+        with pytest.raises(TypeError, match=f"parts.{name}: need"):
+            dataclasses_replace(parts, **{name: value})
+
+    class Calm(__import__("tiltquad.wind", fromlist=["WindModel"]).WindModel):
+        def force(self, t, xi, dxi):
+            return np.zeros(3)
+
+    res = dataclasses_replace(parts, wind=Calm(), force_control=None).simulate()
+    assert res.meta["wind"] == "custom:Calm" and "force_control" not in res.meta
+    assert parts.simulate().meta["wind"] == "sinusoid" and parts.simulate().meta["force_control"] == "hybrid"
+    sc = _scenario("paper-stabilization", duration=0.01)
+    assert run_scenario(sc, controller=PD(Dynamics(sc.robot))).meta["controller"] == "custom:PD"
+
+
+def dataclasses_replace(obj, **changes):
+    import dataclasses
+
+    return dataclasses.replace(obj, **changes)

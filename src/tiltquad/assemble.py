@@ -4,7 +4,7 @@ This is the one place that knows both the file schema and the library's
 classes; the simulator, controllers and models know nothing of files.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -206,6 +206,49 @@ class Parts:
     substeps: int
     seed: object
     meta: dict
+    #: The parts as :func:`build` made them (what ``meta`` describes): a part replaced since is named by its class.
+    built: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self):
+        """A TypeError naming the part and what it got (a wrong part failed deep inside the loop)."""
+        from .actuation import Allocator
+        from .control import Controller
+        from .control.force import ForceControl
+        from .reference import ReferenceTable
+        from .robot import Robot
+        from .sensing import Sensor
+        from .wind import WindModel
+
+        for name, kinds, want in (
+                ("robot", Robot, "a tiltquad.robot.Robot"), ("wind", WindModel, "a tiltquad.wind.WindModel"),
+                ("controller", Controller, "a tiltquad.control.Controller"),
+                ("reference", ReferenceTable, "a tiltquad.reference.ReferenceTable"),
+                ("allocator", Allocator, "a tiltquad.actuation.Allocator"),
+                ("sensor", (Sensor, type(None)), "a tiltquad.sensing.Sensor or None"),
+                ("force_control", (ForceControl, type(None)), "a tiltquad.control.force.ForceControl or None"),
+                ("surfaces", tuple, "a tuple of tiltquad.contact.Surface"), ("meta", dict, "a dict"),
+                ("integrator", str, "'rk4', 'rk2' or 'euler'")):
+            if not isinstance(getattr(self, name), kinds):
+                raise TypeError(f"parts.{name}: need {want}, got {type(getattr(self, name)).__name__}")
+        for name in ("duration", "sample_time", "ground"):
+            value = getattr(self, name)
+            if not (value is None and name == "ground") and (isinstance(value, bool) or
+                                                             not isinstance(value, (int, float, np.number))):
+                raise TypeError(f"parts.{name}: need a number of {'m' if name == 'ground' else 's'}, got "
+                                f"{type(value).__name__}")
+
+    def described(self):
+        """``meta`` as these parts make it true: a part replaced since :func:`build` named by its class
+        (``custom:<class>``), a force loop removed dropped."""
+        meta = dict(self.meta)
+        for name in ("wind", "controller"):
+            if name in self.built and getattr(self, name) is not self.built[name]:
+                meta[name] = f"custom:{type(getattr(self, name)).__name__}"
+        if self.force_control is None:
+            meta.pop("force_control", None)
+        elif "force_control" in self.built and self.force_control is not self.built["force_control"]:
+            meta["force_control"] = f"custom:{type(self.force_control).__name__}"
+        return meta
 
     def plant(self):
         """A fresh :class:`~tiltquad.sim.Plant` of :attr:`robot`, :attr:`wind`, the payload, ground and
@@ -222,7 +265,7 @@ class Parts:
         return dict(plant=self.plant(), controller=self.controller, reference=self.reference,
                     allocator=self.allocator, sensor=self.sensor, force_control=self.force_control, xi0=self.xi0,
                     dxi0=self.dxi0, duration=self.duration, sample_time=self.sample_time,
-                    integrator=self.integrator, substeps=self.substeps, rng=rng, meta=dict(self.meta))
+                    integrator=self.integrator, substeps=self.substeps, rng=rng, meta=self.described())
 
     def simulate(self, *, rng=None, progress=None, backend="auto"):
         """Run them: :func:`tiltquad.sim.simulate` (the path chosen as ``backend`` says)."""
@@ -254,12 +297,15 @@ def build(scenario, *, reference=None, controller=None):
     scenario = as_scenario(scenario, checked=False)
     preflight(scenario, source or scenario.name)  # once a run
     robot = scenario.robot
+    given = controller is not None
     if controller is None:
         controller = make_controller(scenario.controller, Dynamics(robot))
     if reference is None:
         reference = tabulate_reference(scenario)
     allocator = make_allocation(scenario.allocation_config, robot, scenario.sample_time)
-    meta = {"scenario": scenario.name, "controller": getattr(scenario.controller, "kind", "custom"),
+    meta = {"scenario": scenario.name,
+            "controller": f"custom:{type(controller).__name__}" if given else getattr(scenario.controller, "kind",
+                                                                                    "custom"),
             "wind": scenario.wind.kind, "robot": dataclasses.asdict(scenario.plant_robot),
             "controller_robot": dataclasses.asdict(robot), "allocation": allocator.__class__.__name__}
     sensor = None
@@ -273,13 +319,15 @@ def build(scenario, *, reference=None, controller=None):
         force_control = ForceControl(scenario.force_control.resolved(
             scenario.sensing.noise_force, scenario.robot.actuators.joint_time_constant))
         meta["force_control"] = scenario.force_control.kind
-    return Parts(robot=scenario.plant_robot, wind=make_wind(scenario.wind), payload=scenario.payload,
+    wind = make_wind(scenario.wind)
+    return Parts(robot=scenario.plant_robot, wind=wind, payload=scenario.payload,
                  ground=scenario.ground.altitude if scenario.ground.enabled else None,
                  surfaces=tuple(scenario.contact.records()), controller=controller, reference=reference,
                  allocator=allocator, sensor=sensor, force_control=force_control,
                  xi0=np.array(scenario.initial.xi, dtype=float), dxi0=np.array(scenario.initial.dxi, dtype=float),
                  duration=scenario.duration, sample_time=scenario.sample_time, integrator=scenario.integrator.method,
-                 substeps=scenario.integrator.substeps, seed=scenario.seed, meta=meta)
+                 substeps=scenario.integrator.substeps, seed=scenario.seed, meta=meta,
+                 built={"wind": wind, "controller": controller, "force_control": force_control})
 
 
 def simulation_arguments(scenario, *, reference=None, controller=None, rng=None):

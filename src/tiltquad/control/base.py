@@ -12,13 +12,13 @@ Two ways to write a controller:
 import inspect
 from abc import ABC
 from enum import Enum
-from typing import Annotated, NamedTuple, Optional
+from typing import NamedTuple, Optional
 
 import numpy as np
 from pydantic import Field
 
 from ..kernel import CONTROLLER_INPUTS, CONTROLLER_SIGNATURE, LAW_RAISED, contiguous, first_class, guarded
-from ..numbers import Strict as _Strict
+from ..numbers import PositiveReal, Strict as _Strict
 
 
 class Output(str, Enum):
@@ -141,20 +141,34 @@ class Controller(ABC):
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
-        unknown = [name for name in cls.reads if name not in OPTIONAL_INPUTS]
+        name = cls.__qualname__
+        if isinstance(cls.reads, str) or not all(isinstance(r, str) for r in cls.reads):
+            raise TypeError(f"{name}.reads: a tuple of input names such as ('achieved',), got {cls.reads!r}")
+        unknown = [r for r in cls.reads if r not in OPTIONAL_INPUTS]
         if unknown:
-            raise TypeError(f"{cls.__qualname__}.reads: unknown input {unknown[0]!r}; a law may read "
-                            f"{', '.join(OPTIONAL_INPUTS)}")
-        # A compute written for the keyword (the contract before ``reads``) would now be called without
-        # it and see None for ever: said at the class statement, not found in a run's numbers.
-        if cls.update is Controller.update:
-            takes = "achieved" in inspect.signature(cls.compute).parameters
-            if takes and "achieved" not in cls.reads:
-                raise TypeError(f"{cls.__qualname__}.compute takes 'achieved': declare reads = ('achieved',) so that "
-                                f"the loop hands it over")
-            if "achieved" in cls.reads and not takes:
-                raise TypeError(f"{cls.__qualname__}.compute takes no 'achieved', which the class reads (reads = "
-                                f"{cls.reads!r}): add the keyword, or declare reads without it")
+            raise TypeError(f"{name}.reads: unknown input {unknown[0]!r}; a law may read {', '.join(OPTIONAL_INPUTS)}")
+        try:
+            cls.output = Output(cls.output)
+        except ValueError:
+            raise TypeError(f"{name}.output: {cls.output!r} is not one of {', '.join(repr(o.value) for o in Output)} "
+                            f"(tiltquad.control.Output)") from None
+        if cls.update is not Controller.update:
+            return
+        # The default update hands compute the achieved force alone: a law that reads more reads the record
+        # (update), and a compute written for the keyword without declaring it would see None for ever.
+        # Both are said at the class statement, not found in a run's numbers.
+        record_only = [r for r in cls.reads if r != "achieved"]
+        if record_only:
+            raise TypeError(f"{name}.reads: {record_only[0]!r} is handed to update(u) as u.{record_only[0]}, not to "
+                            f"compute: override update")
+        params = inspect.signature(cls.compute).parameters
+        takes = "achieved" in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
+        if "achieved" in params and "achieved" not in cls.reads:
+            raise TypeError(f"{name}.compute takes 'achieved': declare reads = ('achieved',) so that the loop hands "
+                            f"it over")
+        if "achieved" in cls.reads and not takes:
+            raise TypeError(f"{name}.compute takes no 'achieved', which the class reads (reads = {cls.reads!r}): add "
+                            f"the keyword, or declare reads without it")
 
     def __init__(self, model):
         self.model = model
@@ -197,18 +211,24 @@ def samples_per_update(period, sample_time):
     ``controller.period`` otherwise."""
     if period is None:
         return 1
+    if isinstance(period, (bool, np.bool_)) or not isinstance(period, (int, float, np.integer, np.floating)):
+        raise ValueError(f"controller.period: need a number of seconds or None, got {period!r}")
     period = float(period)
-    m = int(round(period / sample_time)) if np.isfinite(period) and period > 0 else 0
-    if m < 1 or abs(m * sample_time - period) > 1e-9 * period:
-        raise ValueError(f"controller.period: {period:g} s is not a whole multiple (>= 1) of the sample time "
-                         f"{sample_time:g} s")
+    ratio = period / sample_time if np.isfinite(period) and period > 0 else 0.0
+    if not ratio < 2.0 ** 40:  # (a count of samples the loop holds as an integer)
+        raise ValueError(f"controller.period: {period!r} s is more than 2^40 samples of {sample_time!r} s")
+    m = int(round(ratio))
+    # relative to the period, at float32's precision: a period given as float32 is still its multiple
+    if m < 1 or abs(m * sample_time - period) > 1e-6 * period:
+        raise ValueError(f"controller.period: {period!r} s is not a whole multiple (>= 1) of the sample time "
+                         f"{sample_time!r} s")
     return m
 
 
 class LawConfig(_Strict):
     """The fields of every built-in law's ``[controller]`` section, beside its own gains."""
 
-    period: Optional[Annotated[float, Field(gt=0)]] = Field(
+    period: Optional[PositiveReal] = Field(
         None, description="the law's period (s): a whole multiple of the sample time, its output held between "
                           "updates; none: every sample")
 
@@ -326,7 +346,7 @@ class CompiledController(Controller):
         M, h = self.model.mass_and_bias(xi, dxi)
         f_qm, s = np.empty(8), np.full(8, np.nan)
         ach = np.zeros(8) if achieved is None else contiguous(achieved, (8,), "achieved", finite=False)
-        code = self.law(float(t), self.sample_time, xi, dxi, contiguous(ref.x1d, (8,), "x1d"),
+        code = self.law(float(t), self.sample_time * self.every, xi, dxi, contiguous(ref.x1d, (8,), "x1d"),
                         contiguous(ref.dx1d, (8,), "dx1d"), contiguous(ref.ddx1d, (8,), "ddx1d"),
                         np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(h, dtype=float), ach, self.params,
                         self.state, f_qm, s)

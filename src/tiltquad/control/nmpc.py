@@ -42,6 +42,7 @@ from pydantic import Field, model_validator
 
 from ..actuation import Actuation, PseudoInverse
 from ..dynamics import body_wrench
+from ..numbers import PositiveReal
 from .base import ActuatorCommand, Controller, LawConfig, Output
 
 #: The index of each entry of the logged signal ``s``.
@@ -98,17 +99,19 @@ class NMPCController(Controller):
         """Nonlinear MPC (Li et al. 2024, adapted): horizon, weights (1/m, 1/rad, ...), QP solver."""
 
         kind: Literal["nmpc"] = "nmpc"
-        period: Optional[float] = Field(0.01, gt=0, description="s between solves (the command held between)")
+        period: Optional[PositiveReal] = Field(0.01, description="s between solves (the command held between)")
         horizon: int = Field(20, ge=2, le=200, description="steps of the plan")
         step: float = Field(0.05, gt=0, description="s per step of the plan (horizon x step: its length)")
-        w_position: float = Field(30.0, gt=0, description="cost weight of the position error (1/m)")
+        w_position: float = Field(5.0, gt=0, description="cost weight of the position error (1/m)")
         w_attitude: float = Field(20.0, gt=0, description="of the attitude error (1/rad)")
         w_joints: float = Field(20.0, gt=0, description="of the joints' error (1/rad)")
         w_velocity: float = Field(4.0, gt=0, description="of the velocity and rates' errors (s/m, s/rad)")
-        w_speed: float = Field(1.0, gt=0, description="of w^2's distance from hover, in units of hover's w^2")
-        w_tilt: float = Field(1.0, gt=0, description="of the tilts' distance from hover (1/rad)")
+        w_speed: float = Field(2.0, gt=0, description="of w^2's distance from hover, in units of hover's w^2")
+        w_tilt: float = Field(3.0, gt=0, description="of the tilts' distance from hover (1/rad)")
         w_torque: float = Field(1.0, gt=0, description="of the joint torques' distance from hover (1/(N m))")
         terminal: float = Field(3.0, gt=0, description="the last step's state weights, times this")
+        disturbance_gain: float = Field(0.2, ge=0, le=1, description="the disturbance estimate's gain per update "
+                                                                       "(0: none; docs/nmpc.md)")
         deadline: Literal["off", "period"] = Field("off", description="'period': a solve slower than the period is "
                                                                         "not used (the run then depends on the machine)")
         qp_solver: Literal["osqp", "qrqp"] = "osqp"
@@ -171,20 +174,25 @@ class NMPCController(Controller):
         def f(t, q, v):
             return v, accel(q, v, lagged(s0, s_cmd, tau_m, t), lagged(a0, a_cmd, tau_s, t), tau)
 
-        k1q, k1v = f(0.0, xi0, dxi0)
-        k2q, k2v = f(dt / 2, xi0 + dt / 2 * k1q, dxi0 + dt / 2 * k1v)
-        k3q, k3v = f(dt / 2, xi0 + dt / 2 * k2q, dxi0 + dt / 2 * k2v)
-        k4q, k4v = f(dt, xi0 + dt * k3q, dxi0 + dt * k3v)
-        x_next = ca.vertcat(xi0 + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
-                            dxi0 + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
-                            lagged(a0, a_cmd, tau_s, dt), lagged(s0, s_cmd, tau_m, dt))
-        F = ca.Function("F", [x, u, Minv, h0], [x_next]).expand()
+        def step_over(h):  # RK4 over h s, the lags exact
+            k1q, k1v = f(0.0, xi0, dxi0)
+            k2q, k2v = f(h / 2, xi0 + h / 2 * k1q, dxi0 + h / 2 * k1v)
+            k3q, k3v = f(h / 2, xi0 + h / 2 * k2q, dxi0 + h / 2 * k2v)
+            k4q, k4v = f(h, xi0 + h * k3q, dxi0 + h * k3v)
+            return ca.vertcat(xi0 + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
+                              dxi0 + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
+                              lagged(a0, a_cmd, tau_s, h), lagged(s0, s_cmd, tau_m, h))
+
+        F = ca.Function("F", [x, u, Minv, h0], [step_over(dt)]).expand()
+        hold = self.period if self.period is not None else self.sample_time
+        # the model over one period: what it predicts the next update measures (the disturbance estimate's error)
+        F_hold = ca.Function("F_hold", [x, u, Minv, h0], [step_over(hold)]).expand()
 
         # the horizon: z = [x_0, u_0, x_1, u_1, ..., x_N]; parameters: x_hat, Minv, h0, references, u_ref
         X = [ca.SX.sym(f"x{k}", nx) for k in range(N + 1)]
         U = [ca.SX.sym(f"u{k}", nu) for k in range(N)]
         z = ca.vertcat(*[v for k in range(N) for v in (X[k], U[k])], X[N])
-        x_hat, u_ref = ca.SX.sym("x_hat", nx), ca.SX.sym("u_ref", nu)
+        x_hat, u_ref = ca.SX.sym("x_hat", nx), ca.SX.sym("u_ref", nu, N)  # u_ref: each step's feed-forward
         ref = ca.SX.sym("ref", 16, N + 1)  # [x1d; dx1d] per step
         Mi, hh = ca.SX.sym("Mi", 8, 8), ca.SX.sym("hh", 8)
         w_state = np.concatenate([[c.w_position] * 3, [c.w_attitude] * 3, [c.w_joints] * 2, [c.w_velocity] * 8])
@@ -193,12 +201,12 @@ class NMPCController(Controller):
         for k in range(N):
             g.append(F(X[k], U[k], Mi, hh) - X[k + 1])
             r.append(w_state * (X[k][:16] - ref[:, k]))
-            r.append(w_input * (U[k] - u_ref))
+            r.append(w_input * (U[k] - u_ref[:, k]))
             if tau_s > 0.0 and lim.tilt_rate_max is not None:  # the servo's rate at the step's start
                 lin.append(U[k][n:2 * n] - X[k][16:16 + n])
         r.append(c.terminal * w_state * (X[N][:16] - ref[:, N]))
         g, r = ca.vertcat(*g), ca.vertcat(*r)
-        p = ca.vertcat(x_hat, ca.vec(Mi), hh, ca.vec(ref), u_ref)
+        p = ca.vertcat(x_hat, ca.vec(Mi), hh, ca.vec(ref), ca.vec(u_ref))
         lin = ca.vertcat(*lin) if lin else ca.SX(0, 1)
         terms = ca.Function("terms", [z, p], [g, ca.jacobian(g, z), r, ca.jacobian(r, z), lin, ca.jacobian(lin, z)])
         Jg, Jr, Jl = (terms.sparsity_out(i) for i in (1, 3, 5))
@@ -228,6 +236,7 @@ class NMPCController(Controller):
         # a limit the commands must never pass)
         rate = 0.0 if lim.tilt_rate_max is None else tau_s * float(lim.tilt_rate_max) * (1.0 - 1e-4)
         self._problem = dict(terms=terms, qp=qp, N=N, nx=nx, nu=nu, z_lo=z_lo, z_hi=z_hi, rate=rate, s_unit=s_unit,
+                             F_hold=F_hold, hold=hold,
                              n_lin=int(lin.shape[0]), n_g=int(g.shape[0]))
 
     def _hover_speed(self):
@@ -243,6 +252,8 @@ class NMPCController(Controller):
         self.plan = None
         self.last = None
         self.command = None
+        self.disturbance = np.zeros(8)  # the generalized force (N, N m) the model misses, estimated
+        self.previous = None  # (x_hat, command, Minv, h) of the last update, for the estimate
 
     def _ahead(self, u):
         """The reference at the plan's steps (16, N + 1): ``[x1d; dx1d]`` from the run's table where the
@@ -260,6 +271,15 @@ class NMPCController(Controller):
             x[:, 0], v[:, 0] = u.ref.x1d, u.ref.dx1d
         return np.vstack([x, v])
 
+    def _accelerations(self, u):
+        """The reference's acceleration (8,) at each of the plan's first N steps (the table's where handed)."""
+        N, dt = self.config.horizon, self.config.step
+        table = u.preview
+        if table is None:
+            return [u.ref.ddx1d] * N
+        rows = np.minimum(np.rint((u.t + dt * np.arange(N)) / self.sample_time).astype(int), int(table.valid) - 1)
+        return list(table.ddx1d[rows])
+
     def _trim(self, xi, h):
         """The inputs that hold ``F_QM = h`` at the attitude ``xi`` (the pseudo-inverse's): ``u`` (nu,)."""
         wrench, tau = body_wrench(xi, h)
@@ -271,16 +291,30 @@ class NMPCController(Controller):
         N, nx, nu, n = P["N"], P["nx"], P["nu"], self.n
         began = time.perf_counter()
         M, h = self.model.mass_and_bias(u.xi, u.dxi)
+        ref = self._ahead(u)
         u_ref = self._trim(u.xi, h)
         if self.last is None:  # delivered tilts and speeds: not measured; the model's own, from the last plan
             a_now, s_now = u_ref[n:2 * n], u_ref[:n]
         else:
             a_now, s_now = self.last
         x_hat = np.concatenate([u.xi, u.dxi, a_now, s_now])
-        ref = self._ahead(u)
-        p = np.concatenate([x_hat, np.linalg.inv(M).ravel(order="F"), h, ref.ravel(order="F"), u_ref])
+        # offset-free: the rates measured against what the model predicted from the last update, as a force
+        # (M dv / T), folded into a running estimate; it enters the plan as part of h
+        beta = self.config.disturbance_gain
+        if beta > 0.0 and self.previous is not None:
+            x_prev, cmd_prev, Minv_prev, h_prev = self.previous
+            predicted = np.asarray(P["F_hold"](x_prev, cmd_prev, Minv_prev, h_prev - self.disturbance)).ravel()
+            self.disturbance = self.disturbance + beta * (M @ (u.dxi - predicted[8:16])) / P["hold"]
+        h_plan = h - self.disturbance
+        # each step's feed-forward: the inputs that give the reference's acceleration there, F_QM = M ddx1d + h
+        # (the estimate included), at the reference's attitude (hover's for a set-point): the cost asks the
+        # inputs to stay near what the reference itself needs, not near hover
+        u_ff = np.stack([self._trim(ref[:8, k], M @ acc + h_plan) for k, acc in enumerate(self._accelerations(u))],
+                        axis=1)
+        Minv = np.linalg.inv(M)
+        p = np.concatenate([x_hat, Minv.ravel(order="F"), h_plan, ref.ravel(order="F"), u_ff.ravel(order="F")])
         if self.plan is None:
-            self.plan = np.concatenate([np.concatenate([x_hat, u_ref]) for _ in range(N)] + [x_hat])
+            self.plan = np.concatenate([np.concatenate([x_hat, u_ff[:, k]]) for k in range(N)] + [x_hat])
         z = self.plan.copy()
         z[:nx] = x_hat
         ca = _casadi()
@@ -308,6 +342,7 @@ class NMPCController(Controller):
             cmd = self.plan[nx:nx + nu].copy()
         cmd = np.clip(cmd, lo, hi)
         self.command = cmd
+        self.previous = (x_hat, cmd, Minv, h)
         r = np.asarray(r).ravel()
         # what the actuators will deliver by the next update, by the model's own lags (carried: not measured)
         hold = self.period if self.period is not None else self.sample_time
@@ -321,7 +356,7 @@ class NMPCController(Controller):
         end = self.plan[-nx:][:3] - ref[:3, -1]
         cost = float(0.5 * r @ r)
         signal = np.array([took, float(solved), float(fallback), float(late), cost, float(np.linalg.norm(end)),
-                           0.0, 0.0])
+                           float(np.linalg.norm(self.disturbance[:3])), float(np.linalg.norm(self.disturbance[3:]))])
         w = np.sqrt(np.maximum(s_cmd, 0.0) * P["s_unit"])
         return ActuatorCommand(w, a_cmd.copy(), cmd[2 * n:].copy(), s=signal)
 

@@ -240,8 +240,9 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
             if updated[0] != 0.0:
                 for i in range(8):
                     s_law[i] = np.nan
-                failed = ctrl_law(tk, Ts, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state, f_law,
-                                  s_law)
+                # (its Ts: the time between its updates, for its integrators and filters)
+                failed = ctrl_law(tk, Ts * every, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state,
+                                  f_law, s_law)
                 law_code[0] = failed  # (the stop's message names it)
                 if failed == LAW_RAISED:
                     return _LAW_RAISED, done

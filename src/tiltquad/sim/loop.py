@@ -261,6 +261,11 @@ def compiled_path_available(plant, controller, allocation=None, sensor=None):
         return False
     if not isinstance(controller, CompiledController) or type(controller).compute is not CompiledController.compute:
         return False
+    from ..control import Controller
+    from ..control.base import Output
+
+    if type(controller).update is not Controller.update or controller.output != Output.FORCE:
+        return False  # (Python code of its own, or an output the compiled law cannot give: the stepped path)
     wind = plant.wind
     if not isinstance(wind, CompiledWind) or type(wind).force is not CompiledWind.force:
         return False

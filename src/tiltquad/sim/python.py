@@ -33,13 +33,25 @@ def output_problem(out, direct, n_rot):
         return f"it returned {type(out).__name__}, where a law of output {'actuators' if direct else 'force'} " \
                f"returns {want.__name__}"
     fields = (("w", (n_rot,)), ("alpha", (n_rot,)), ("tau", (2,))) if direct else (("f_qm", (8,)),)
-    for name, shape in fields:
+    for name, shape in fields + ((("s", (8,)),) if out.s is not None else ()):
+        label = "F_QM" if name == "f_qm" else name
         value = np.asarray(getattr(out, name))
         if value.shape != shape:
-            return f"its {'F_QM' if name == 'f_qm' else name} has shape {value.shape}, not {shape}"
-        if value.dtype.kind not in "biuf" or not np.all(np.isfinite(value)):
-            return f"its {'F_QM' if name == 'f_qm' else name} is not finite ({np.array2string(value, precision=4)})"
+            return f"its {label} has shape {value.shape}, not {shape}"
+        if value.dtype.kind not in "biuf":
+            return f"its {label} is not real numbers (dtype {value.dtype})"
+        if name != "s" and not np.all(np.isfinite(value)):
+            return f"its {label} is not finite ({np.array2string(value, precision=4)})"
     return ""
+
+
+def law_raised(exc):
+    """Why a Python law failed, in words: the exception it raised and where (its innermost frame)."""
+    import traceback
+
+    where = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ is not None else None
+    at = f" at {where.filename}:{where.lineno}" if where is not None else ""
+    return f"its law raised {type(exc).__name__}: {exc}{at}"
 
 
 def _rhs(plant, w_cmd, alpha_cmd, held, tau):
@@ -116,10 +128,14 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
                 controller.state[contact_at:contact_at + 8] = 0.0 if J_E is None else force_control.balanced(f_m, J_E)
             updated = k % every == 0  # the law at its own period, its output held between
             if updated:
-                out = controller.update(ControlInput(t[k], xi_m.copy(), dxi_m.copy(), ref,
-                                                     achieved=achieved if "achieved" in reads else None,
-                                                     f_contact=f_m.copy() if "f_contact" in reads else None,
-                                                     preview=table if "preview" in reads else None))
+                try:
+                    out = controller.update(ControlInput(t[k], xi_m.copy(), dxi_m.copy(), ref,
+                                                         achieved=achieved if "achieved" in reads else None,
+                                                         f_contact=f_m.copy() if "f_contact" in reads else None,
+                                                         preview=table if "preview" in reads else None))
+                except Exception as exc:  # noqa: BLE001 - the run stops, its samples kept, the reason named
+                    status, message = stop_message(Stop.CONTROL_FAILED, t[k], detail=law_raised(exc))
+                    break
                 if controller.code == LAW_RAISED:
                     status, message = stop_message(Stop.LAW_RAISED, t[k])
                     break

@@ -19,7 +19,7 @@ from numba.typed import List
 from ..control.base import ActuatorCommand, ControlInput, ControlOutput, Output
 from ..kernel import CONTROLLER_SIGNATURE, LAW_RAISED, controller_law, first_class, kernel
 from .compiled import ACTUATORS, WRENCH, run_samples
-from .python import control_failure, output_problem
+from .python import control_failure, law_raised, output_problem
 
 
 @controller_law
@@ -65,20 +65,19 @@ def _fill(command, out, direct, n_rot, width):
     """Write a law's output into ``command`` (its entries, then its own signal); False where an entry
     has the wrong shape, or an actuator command is not finite (:func:`~tiltquad.sim.python.output_problem`
     says which). An F_QM that is not finite the compiled loop refuses itself, as a compiled law's."""
-    try:
-        if direct:
-            if np.shape(out.w) != (n_rot,) or np.shape(out.alpha) != (n_rot,) or np.shape(out.tau) != (2,):
-                return False  # (a scalar would broadcast into place)
-            command[:n_rot], command[n_rot:2 * n_rot], command[2 * n_rot:width] = out.w, out.alpha, out.tau
-            if not np.isfinite(command[:width]).all():
-                return False
-        else:
-            if np.shape(out.f_qm) != (8,):
-                return False
-            command[:8] = out.f_qm
-        command[width:] = np.nan if out.s is None else out.s
-    except (TypeError, ValueError):
-        return False
+    entries = (out.w, out.alpha, out.tau) if direct else (out.f_qm,)
+    shapes = ((n_rot,), (n_rot,), (2,)) if direct else ((8,),)
+    for value, shape in zip(entries + ((out.s,) if out.s is not None else ()), shapes + ((8,),)):
+        # (a scalar would broadcast into place, a complex or a string be cast: each refused, as the Python loop does)
+        if np.shape(value) != shape or np.asarray(value).dtype.kind not in "biuf":
+            return False
+    if direct:
+        command[:n_rot], command[n_rot:2 * n_rot], command[2 * n_rot:width] = out.w, out.alpha, out.tau
+        if not np.isfinite(command[:width]).all():
+            return False
+    else:
+        command[:8] = out.f_qm
+    command[width:] = np.nan if out.s is None else out.s
     return True
 
 
@@ -121,12 +120,15 @@ def stepped_samples(controller, run, log_table, work, table, progress=None):
         code, done = advance(held, np.int64(0), np.int64(0), np.bool_(True), mode, command)
     k, reported = 0, 0
     while code == 0:
-        out = controller.update(ControlInput(
-            k * Ts, work.xm.copy(), work.dxm.copy(), table.sample(k),
-            achieved=(work.achieved.copy() if k > 0 else None) if "achieved" in reads else None,
-            f_contact=work.f_m.copy() if "f_contact" in reads else None,
-            preview=table if "preview" in reads else None))
-        if controller.code != 0 or type(out) is not kind or not _fill(command, out, direct, n_rot, width):
+        try:
+            out = controller.update(ControlInput(
+                k * Ts, work.xm.copy(), work.dxm.copy(), table.sample(k),
+                achieved=(work.achieved.copy() if k > 0 else None) if "achieved" in reads else None,
+                f_contact=work.f_m.copy() if "f_contact" in reads else None,
+                preview=table if "preview" in reads else None))
+        except Exception as exc:  # noqa: BLE001 - the run stops, its samples kept, the reason named
+            return Stepped(int(Stop.CONTROL_FAILED), k, law_raised(exc))
+        if controller.code != 0 or not isinstance(out, kind) or not _fill(command, out, direct, n_rot, width):
             refused = control_failure(controller.code, None) if controller.code != 0 else \
                 output_problem(out, direct, n_rot)
             return Stepped(int(Stop.LAW_RAISED if controller.code == LAW_RAISED else Stop.CONTROL_FAILED), k,
