@@ -21,8 +21,11 @@ Gauss-Newton SQP step (a real-time iteration) warm-started from the last. What d
   ``|alpha_cmd - alpha| <= tau_s rate_max`` at each step's start. The motor lag acts on ``w`` in the
   plant and on ``w^2`` here: to first order the same.
 - **One QP a period.** The Gauss-Newton QP of the horizon (a least-squares cost on the position,
-  attitude, joints, velocities and on the inputs' distance from hover) is solved by OSQP (CasADi's
-  ``conic``), with the sparsity fixed once. Its solve time is measured every update and logged.
+  attitude, joints, velocities and on the inputs' distance from each step's feed-forward, the inputs the
+  reference's own acceleration needs) is solved by OSQP (CasADi's ``conic``), with the sparsity fixed
+  once. Its solve time is measured every update and logged.
+- **Offset-free.** A generalized-force disturbance is estimated from the measured rates against the
+  model's one-period prediction and enters the plan as part of ``h`` (``disturbance_gain``).
 
 Deterministic by default: the law's output depends on its inputs alone, not on the wall time. With
 ``deadline = "period"`` a solve that takes longer than the period is not used (the plan's next input
@@ -30,8 +33,8 @@ is held instead, as a solve that fails); that run then depends on the machine, a
 logged flags.
 
 Logged as the law's own signal ``s`` (8,): ``[solve time (s), QP status (1 solved, 0 not), fallback
-(1: the plan's next input was used), late (1: past the period), cost, position error in the plan's
-last step (m), 0, 0]``.
+(1: the last command was held), late (1: past the period), cost, position error in the plan's last step
+(m), the disturbance estimate's size on the position (N) and on the rest (N m)]``.
 """
 
 import time
@@ -46,7 +49,7 @@ from ..numbers import PositiveReal
 from .base import ActuatorCommand, Controller, LawConfig, Output
 
 #: The index of each entry of the logged signal ``s``.
-SIGNAL = ("solve_s", "solved", "fallback", "late", "cost", "end_error_m")
+SIGNAL = ("solve_s", "solved", "fallback", "late", "cost", "end_error_m", "disturbance_N", "disturbance_Nm")
 
 
 def _casadi():

@@ -266,15 +266,7 @@ def compiled_path_available(plant, controller, allocation=None, sensor=None):
 
     if type(controller).update is not Controller.update or controller.output != Output.FORCE:
         return False  # (Python code of its own, or an output the compiled law cannot give: the stepped path)
-    wind = plant.wind
-    if not isinstance(wind, CompiledWind) or type(wind).force is not CompiledWind.force:
-        return False
-    if allocation is not None and (not isinstance(allocation, CompiledAllocation)
-                                   or type(allocation).allocate is not CompiledAllocation.allocate):
-        return False
-    if sensor is not None and type(sensor) is not Sensor:
-        return False
-    return True
+    return _compiled_plant(plant, allocation, sensor)
 
 
 def stepped_path_available(plant, controller, allocation=None, sensor=None, force_control=None):
@@ -284,6 +276,12 @@ def stepped_path_available(plant, controller, allocation=None, sensor=None, forc
     run inside the compiled law's sample: the Python loop runs a Python law inside one)."""
     if force_control is not None or type(plant) is not Plant or type(getattr(controller, "model", None)) is not Dynamics:
         return False
+    return _compiled_plant(plant, allocation, sensor)
+
+
+def _compiled_plant(plant, allocation, sensor):
+    """Whether the wind, the allocation and the sensor are compiled and used as compiled (none of the Python
+    methods the compiled loop replaces overridden)."""
     wind = plant.wind
     if not isinstance(wind, CompiledWind) or type(wind).force is not CompiledWind.force:
         return False
