@@ -6,9 +6,9 @@ lags are states of the model, the law commands the actuators themselves, and eac
 Gauss-Newton SQP step (a real-time iteration) warm-started from the last. What differs here, and why
 (``docs/nmpc.md``):
 
-- **The arm is in the model.** The state is ``[xi (8), dxi (8), alpha (n), s (n)]``: the paper's
-  coordinates and rates, the tilts the servos deliver and the squared rotor speeds ``s = w^2`` the
-  motors deliver; the inputs ``[s_cmd (n), alpha_cmd (n), tau (2)]``. The arm's joints move the
+- **The arm is in the model.** The state is ``[xi (8), dxi (8), alpha (n), s (n), tau (2)]``: the
+  paper's coordinates and rates, the tilts the servos deliver, the squared rotor speeds ``s = w^2`` the
+  motors deliver and the torques the joints deliver; the inputs ``[s_cmd (n), alpha_cmd (n), tau (2)]``. The arm's joints move the
   body's centre of mass and load it with their reactions; a vehicle-only model would see those as
   disturbance. Its dynamics ``M ddxi + h = F_QM`` use the controller's model's ``M`` and ``h`` at the
   measured state, frozen over the horizon (one solve's linearisation point, as the RTI linearises
@@ -155,9 +155,10 @@ class NMPCController(Controller):
         ca = _casadi()
         c, n, lim = self.config, self.n, self.limits
         N, dt = c.horizon, c.step
-        nx, nu = 16 + 2 * n, 2 * n + 2
+        nx, nu = 18 + 2 * n, 2 * n + 2
         A_c = self.actuation.A_c
-        tau_s, tau_m = float(lim.servo_time_constant), float(lim.motor_time_constant)
+        tau_s, tau_m, tau_j = (float(lim.servo_time_constant), float(lim.motor_time_constant),
+                               float(lim.joint_time_constant))
 
         # w^2 in units of hover's (about 1): the QP's variables of one size (w^2 itself is some 1e5 rad^2/s^2)
         s_unit = self._hover_speed() ** 2
@@ -171,11 +172,11 @@ class NMPCController(Controller):
             return ca.mtimes(Minv, generalized_force_expr(A_c, s_unit, xi, s, alpha, tau) - h0)
 
         # one step of the plan: RK4 on (xi, dxi) with the lags' exact solutions inside it
-        xi0, dxi0, a0, s0 = x[:8], x[8:16], x[16:16 + n], x[16 + n:]
+        xi0, dxi0, a0, s0, t0 = x[:8], x[8:16], x[16:16 + n], x[16 + n:16 + 2 * n], x[16 + 2 * n:]
         s_cmd, a_cmd, tau = u[:n], u[n:2 * n], u[2 * n:]
 
         def f(t, q, v):
-            return v, accel(q, v, lagged(s0, s_cmd, tau_m, t), lagged(a0, a_cmd, tau_s, t), tau)
+            return v, accel(q, v, lagged(s0, s_cmd, tau_m, t), lagged(a0, a_cmd, tau_s, t), lagged(t0, tau, tau_j, t))
 
         def step_over(h):  # RK4 over h s, the lags exact
             k1q, k1v = f(0.0, xi0, dxi0)
@@ -184,7 +185,7 @@ class NMPCController(Controller):
             k4q, k4v = f(h, xi0 + h * k3q, dxi0 + h * k3v)
             return ca.vertcat(xi0 + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
                               dxi0 + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
-                              lagged(a0, a_cmd, tau_s, h), lagged(s0, s_cmd, tau_m, h))
+                              lagged(a0, a_cmd, tau_s, h), lagged(s0, s_cmd, tau_m, h), lagged(t0, tau, tau_j, h))
 
         F = ca.Function("F", [x, u, Minv, h0], [step_over(dt)]).expand()
         hold = self.period if self.period is not None else self.sample_time
@@ -229,8 +230,8 @@ class NMPCController(Controller):
         a_lo = lim.alpha_min if lim.alpha_min is not None else -np.pi / 2
         a_hi = lim.alpha_max if lim.alpha_max is not None else np.pi / 2
         t_hi = np.asarray(lim.torque_max if lim.torque_max is not None else (20.0, 20.0), dtype=float)
-        x_lo = np.concatenate([np.full(16, -np.inf), np.full(n, a_lo), np.full(n, w_lo)])
-        x_hi = np.concatenate([np.full(16, np.inf), np.full(n, a_hi), np.full(n, w_hi)])
+        x_lo = np.concatenate([np.full(16, -np.inf), np.full(n, a_lo), np.full(n, w_lo), -t_hi])
+        x_hi = np.concatenate([np.full(16, np.inf), np.full(n, a_hi), np.full(n, w_hi), t_hi])
         u_lo = np.concatenate([np.full(n, w_lo), np.full(n, a_lo), -t_hi])
         u_hi = np.concatenate([np.full(n, w_hi), np.full(n, a_hi), t_hi])
         z_lo = np.concatenate([np.concatenate([x_lo, u_lo]) for _ in range(N)] + [x_lo])
@@ -297,10 +298,10 @@ class NMPCController(Controller):
         ref = self._ahead(u)
         u_ref = self._trim(u.xi, h)
         if self.last is None:  # delivered tilts and speeds: not measured; the model's own, from the last plan
-            a_now, s_now = u_ref[n:2 * n], u_ref[:n]
+            a_now, s_now, t_now = u_ref[n:2 * n], u_ref[:n], u_ref[2 * n:]
         else:
-            a_now, s_now = self.last
-        x_hat = np.concatenate([u.xi, u.dxi, a_now, s_now])
+            a_now, s_now, t_now = self.last
+        x_hat = np.concatenate([u.xi, u.dxi, a_now, s_now, t_now])
         # offset-free: the rates measured against what the model predicted from the last update, as a force
         # (M dv / T), folded into a running estimate; it enters the plan as part of h
         beta = self.config.disturbance_gain
@@ -352,10 +353,11 @@ class NMPCController(Controller):
         lim = self.limits
         e_s = np.exp(-hold / lim.servo_time_constant) if lim.servo_time_constant > 0 else 0.0
         e_m = np.exp(-hold / lim.motor_time_constant) if lim.motor_time_constant > 0 else 0.0
-        a_cmd, s_cmd = cmd[n:2 * n], cmd[:n]
+        e_j = np.exp(-hold / lim.joint_time_constant) if lim.joint_time_constant > 0 else 0.0
+        a_cmd, s_cmd, t_cmd = cmd[n:2 * n], cmd[:n], cmd[2 * n:]
         if self.last is None:  # the loop starts the lag states at the first commands: nothing to lag from
-            a_now, s_now = a_cmd, s_cmd
-        self.last = (a_cmd + (a_now - a_cmd) * e_s, s_cmd + (s_now - s_cmd) * e_m)
+            a_now, s_now, t_now = a_cmd, s_cmd, t_cmd
+        self.last = (a_cmd + (a_now - a_cmd) * e_s, s_cmd + (s_now - s_cmd) * e_m, t_cmd + (t_now - t_cmd) * e_j)
         end = self.plan[-nx:][:3] - ref[:3, -1]
         cost = float(0.5 * r @ r)
         signal = np.array([took, float(solved), float(fallback), float(late), cost, float(np.linalg.norm(end)),
