@@ -287,6 +287,16 @@ def test_a_compiled_law_at_a_period_is_given_that_period_as_its_sample_time():
     np.testing.assert_allclose(fine.xi[::5, :3], coarse.xi[:, :3], rtol=0, atol=0.01)
 
 
+def test_a_law_that_discretises_itself_at_reset_does_so_at_its_period():
+    # the ADRC computes its observer's discrete gains at reset: at a 5 ms period they are the 5 ms loop's
+    base = _scenario("paper-stabilization", duration=3.0, wind={"kind": "none"})
+    held = run_scenario(base.with_changes(controller={"kind": "adrc", "period": 0.005}))
+    coarse = run_scenario(base.with_changes(sample_time=0.005, integrator={"method": "rk4", "substeps": 5},
+                                            controller={"kind": "adrc"}))
+    assert held.ok and coarse.ok
+    np.testing.assert_allclose(held.xi[::5, :3], coarse.xi[:, :3], rtol=0, atol=0.01)
+
+
 def test_parts_of_the_wrong_kind_are_refused_and_the_result_names_what_flew():
     from tiltquad.assemble import build
 

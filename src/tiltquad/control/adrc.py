@@ -487,7 +487,7 @@ class ADRCController(CompiledController):
 
     def reset(self, sample_time):
         super().reset(sample_time)
-        self.params[:] = self._params(self.sample_time)
+        self.params[:] = self._params(self.update_time)  # (its discretisation: the time between its updates)
 
     @property
     def disturbance(self):

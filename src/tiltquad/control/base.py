@@ -182,6 +182,11 @@ class Controller(ABC):
         self.sample_time = float(sample_time)
         self.every = samples_per_update(self.period, self.sample_time)
 
+    @property
+    def update_time(self):
+        """The time between the law's updates (s): its period, or the sample time (set by :meth:`reset`)."""
+        return self.sample_time * self.every
+
     def update(self, u):
         """The law at one update: ``u`` a :class:`ControlInput`; returns a :class:`ControlOutput`
         (:attr:`Output.FORCE`) or an :class:`ActuatorCommand` (:attr:`Output.ACTUATORS`)."""
@@ -346,7 +351,7 @@ class CompiledController(Controller):
         M, h = self.model.mass_and_bias(xi, dxi)
         f_qm, s = np.empty(8), np.full(8, np.nan)
         ach = np.zeros(8) if achieved is None else contiguous(achieved, (8,), "achieved", finite=False)
-        code = self.law(float(t), self.sample_time * self.every, xi, dxi, contiguous(ref.x1d, (8,), "x1d"),
+        code = self.law(float(t), self.update_time, xi, dxi, contiguous(ref.x1d, (8,), "x1d"),
                         contiguous(ref.dx1d, (8,), "dx1d"), contiguous(ref.ddx1d, (8,), "ddx1d"),
                         np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(h, dtype=float), ach, self.params,
                         self.state, f_qm, s)

@@ -188,7 +188,7 @@ class NMPCController(Controller):
                               lagged(a0, a_cmd, tau_s, h), lagged(s0, s_cmd, tau_m, h), lagged(t0, tau, tau_j, h))
 
         F = ca.Function("F", [x, u, Minv, h0], [step_over(dt)]).expand()
-        hold = self.period if self.period is not None else self.sample_time
+        hold = self.update_time
         # the model over one period: what it predicts the next update measures (the disturbance estimate's error)
         F_hold = ca.Function("F_hold", [x, u, Minv, h0], [step_over(hold)]).expand()
 
@@ -349,7 +349,7 @@ class NMPCController(Controller):
         self.previous = (x_hat, cmd, Minv, h)
         r = np.asarray(r).ravel()
         # what the actuators will deliver by the next update, by the model's own lags (carried: not measured)
-        hold = self.period if self.period is not None else self.sample_time
+        hold = self.update_time
         lim = self.limits
         e_s = np.exp(-hold / lim.servo_time_constant) if lim.servo_time_constant > 0 else 0.0
         e_m = np.exp(-hold / lim.motor_time_constant) if lim.motor_time_constant > 0 else 0.0
