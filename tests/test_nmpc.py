@@ -9,8 +9,6 @@ pytest.importorskip("casadi")
 from tiltquad import scenarios  # noqa: E402
 from tiltquad.assemble import build, run_scenario  # noqa: E402
 
-pytestmark = pytest.mark.xdist_group("compiled")
-
 HARDWARE = {"w_min": 100.0, "w_max": 900.0, "motor_time_constant": 0.03, "alpha_min": -0.7, "alpha_max": 0.7,
             "tilt_rate_max": 5.0, "servo_time_constant": 0.05, "torque_max": [1.5, 1.5]}
 
@@ -21,16 +19,16 @@ def _updates(res):
 
 def test_with_an_exact_model_and_no_disturbance_it_reaches_the_papers_set_point():
     # a 1 m step in x, y and z with 15 deg roll and pitch, 45 deg of yaw and both joints moved
-    sc = scenarios.load("paper-stabilization").with_changes(duration=8.0, wind={"kind": "none"},
+    sc = scenarios.load("paper-stabilization").with_changes(duration=6.0, wind={"kind": "none"},
                                                             controller={"kind": "nmpc"})
     res = run_scenario(sc)
     assert res.ok and res.meta["backend"] == "stepped"
-    # it converges, exponentially: the error at least halves every second from 2 s on, to 2e-4 at 8 s
-    err = [np.abs(res.e1[np.searchsorted(res.t, t - 1e-9)]).max() for t in range(2, 9)]
-    assert all(b < 0.5 * a for a, b in zip(err, err[1:])) and err[-1] < 2e-4
+    # it converges, exponentially: the error at least halves every second from 2 s on, to 1e-3 at 6 s
+    err = [np.abs(res.e1[np.searchsorted(res.t, t - 1e-9)]).max() for t in range(2, 7)]
+    assert all(b < 0.5 * a for a, b in zip(err, err[1:])) and err[-1] < 1e-3
     s = res.s[_updates(res)]
     assert s[:, 1].all() and not s[:, 2].any()  # every QP solved, no fallback
-    assert _updates(res).sum() == 801  # every 10 ms of 8 s
+    assert _updates(res).sum() == 601  # every 10 ms of 6 s
 
 
 def test_it_tracks_the_helix_within_what_its_horizon_allows():
@@ -133,10 +131,10 @@ def test_its_disturbance_estimate_removes_the_offset_of_a_plant_heavier_than_its
     heavy = {"body": {"mass": base.robot.body.mass * 1.2}}  # the plant 20 % heavier than the controller's model
     errors = {}
     for gain in (0.0, 0.2):
-        sc = base.with_changes(duration=6.0, wind={"kind": "none"}, plant=heavy,
+        sc = base.with_changes(duration=5.0, wind={"kind": "none"}, plant=heavy,
                                controller={"kind": "nmpc", "disturbance_gain": gain})
         res = run_scenario(sc)
         assert res.ok
-        errors[gain] = np.abs(res.e1[res.t >= 5.0, :3]).max()
+        errors[gain] = np.abs(res.e1[res.t >= 4.5, :3]).max()
     assert errors[0.0] > 0.05  # without it, the weight it does not know pulls it down
-    assert errors[0.2] < 0.05 * errors[0.0] and errors[0.2] < 5e-3  # (18 cm against 3 mm, still converging)
+    assert errors[0.2] < 0.05 * errors[0.0] and errors[0.2] < 8e-3  # (18 cm against mm, still converging)

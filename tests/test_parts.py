@@ -9,9 +9,6 @@ from tiltquad import scenarios
 from tiltquad.assemble import Parts, build, run_scenario
 from tiltquad.wind import WindModel
 
-pytestmark = pytest.mark.xdist_group("compiled")
-
-
 class Breeze(WindModel):
     def force(self, t, xi, dxi):
         return np.array([1.0 + 0.5 * np.sin(np.pi * t), 0.0, 0.0])

@@ -14,9 +14,6 @@ from tiltquad.control import ActuatorCommand, ControlOutput, Controller, Output
 from tiltquad.dynamics import Dynamics, body_wrench
 from tiltquad.sim import simulate
 
-pytestmark = pytest.mark.xdist_group("compiled")
-
-
 class PD(Controller):
     """Computed-torque PD (natural frequency 4 rad/s, critically damped) on the controller's model."""
 
