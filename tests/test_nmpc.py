@@ -130,11 +130,11 @@ def test_its_disturbance_estimate_removes_the_offset_of_a_plant_heavier_than_its
     base = scenarios.load("paper-stabilization")
     heavy = {"body": {"mass": base.robot.body.mass * 1.2}}  # the plant 20 % heavier than the controller's model
     errors = {}
-    for gain in (0.0, 0.2):
+    for gain in (0.0, 0.1):
         sc = base.with_changes(duration=5.0, wind={"kind": "none"}, plant=heavy,
                                controller={"kind": "nmpc", "disturbance_gain": gain})
         res = run_scenario(sc)
         assert res.ok
         errors[gain] = np.abs(res.e1[res.t >= 4.5, :3]).max()
     assert errors[0.0] > 0.05  # without it, the weight it does not know pulls it down
-    assert errors[0.2] < 0.05 * errors[0.0] and errors[0.2] < 8e-3  # (18 cm against mm, still converging)
+    assert errors[0.1] < 0.05 * errors[0.0] and errors[0.1] < 8e-3  # (18 cm against mm, still converging)

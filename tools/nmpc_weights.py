@@ -20,6 +20,10 @@ CANDIDATES = {
     "bryson inputs, position 10, attitude 100": {"w_tilt": 3.0, "w_speed": 2.0, "w_position": 10.0,
                                                  "w_attitude": 100.0},
     "bryson inputs, position 5": {"w_tilt": 3.0, "w_speed": 2.0, "w_position": 5.0},
+    # the disturbance estimate's gain per 10 ms update: its bandwidth beta / T, 20 rad/s at 0.2, against
+    # the noise it differentiates (the noisy tier)
+    "disturbance gain 0.1": {"disturbance_gain": 0.1},
+    "disturbance gain 0.05": {"disturbance_gain": 0.05},
 }
 
 

@@ -64,6 +64,12 @@ def _casadi():
     return casadi
 
 
+def _moved(x, v, a, t):
+    """``(x + v t + a t^2 / 2, v + a t)`` (8, len(t)): a reference sample moved along its rate and acceleration."""
+    t = np.asarray(t, dtype=float)[None, :]
+    return x[:, None] + v[:, None] * t + 0.5 * a[:, None] * t**2, v[:, None] + a[:, None] * t
+
+
 def generalized_force_expr(A_c, s_unit, xi, s, alpha, tau):
     """F_QM (8,) of rotor speeds squared ``s`` (n,) (in units of ``s_unit``, rad^2/s^2), tilts ``alpha`` (n,)
     (rad) and joint torques ``tau`` (2,) (N m) at the coordinates ``xi`` (8,), as CasADi symbols: the body
@@ -113,7 +119,7 @@ class NMPCController(Controller):
         w_tilt: float = Field(3.0, gt=0, description="of the tilts' distance from hover (1/rad)")
         w_torque: float = Field(1.0, gt=0, description="of the joint torques' distance from hover (1/(N m))")
         terminal: float = Field(3.0, gt=0, description="the last step's state weights, times this")
-        disturbance_gain: float = Field(0.2, ge=0, le=1, description="the disturbance estimate's gain per update "
+        disturbance_gain: float = Field(0.1, ge=0, le=1, description="the disturbance estimate's gain per update "
                                                                        "(0: none; docs/nmpc.md)")
         deadline: Literal["off", "period"] = Field("off", description="'period': a solve slower than the period is "
                                                                         "not used (the run then depends on the machine)")
@@ -261,18 +267,24 @@ class NMPCController(Controller):
 
     def _ahead(self, u):
         """The reference at the plan's steps (16, N + 1): ``[x1d; dx1d]`` from the run's table where the
-        loop hands it (``preview``; its last row held past its end), else the sample's moved along its
-        rate and acceleration. The sample itself (a force loop's shaping included) at step 0."""
+        loop hands it (``preview``), else the sample's moved along its rate and acceleration. Past the
+        table's end (the run's), its last row moved so: the reference does not stop because the run
+        does (a plan that saw it stop braked in the run's last horizon). The sample itself (a force
+        loop's shaping included) at step 0."""
         N, dt = self.config.horizon, self.config.step
         t = dt * np.arange(N + 1)
         table = u.preview
         if table is None:
-            x = u.ref.x1d[:, None] + u.ref.dx1d[:, None] * t + 0.5 * u.ref.ddx1d[:, None] * t**2
-            v = u.ref.dx1d[:, None] + u.ref.ddx1d[:, None] * t
-        else:
-            rows = np.minimum(np.rint((u.t + t) / self.sample_time).astype(int), int(table.valid) - 1)
-            x, v = table.x1d[rows].T.copy(), table.dx1d[rows].T.copy()
-            x[:, 0], v[:, 0] = u.ref.x1d, u.ref.dx1d
+            return np.vstack(_moved(u.ref.x1d, u.ref.dx1d, u.ref.ddx1d, t))
+        last = int(table.valid) - 1
+        wanted = np.rint((u.t + t) / self.sample_time).astype(int)
+        rows = np.minimum(wanted, last)
+        x, v = table.x1d[rows].T.copy(), table.dx1d[rows].T.copy()
+        past = wanted > last
+        if past.any():
+            ahead = (wanted[past] - last) * self.sample_time
+            x[:, past], v[:, past] = _moved(table.x1d[last], table.dx1d[last], table.ddx1d[last], ahead)
+        x[:, 0], v[:, 0] = u.ref.x1d, u.ref.dx1d
         return np.vstack([x, v])
 
     def _accelerations(self, u):
@@ -282,7 +294,7 @@ class NMPCController(Controller):
         if table is None:
             return [u.ref.ddx1d] * N
         rows = np.minimum(np.rint((u.t + dt * np.arange(N)) / self.sample_time).astype(int), int(table.valid) - 1)
-        return list(table.ddx1d[rows])
+        return list(table.ddx1d[rows])  # (past the end: the last row's, as _ahead moves it)
 
     def _trim(self, xi, h):
         """The inputs that hold ``F_QM = h`` at the attitude ``xi`` (the pseudo-inverse's): ``u`` (nu,)."""
