@@ -40,9 +40,28 @@ def output_problem(out, direct, n_rot):
             return f"its {label} has shape {value.shape}, not {shape}"
         if value.dtype.kind not in "biuf":
             return f"its {label} is not real numbers (dtype {value.dtype})"
-        if name != "s" and not np.all(np.isfinite(value)):
+        if name != "s" and not np.isfinite(value).all():
             return f"its {label} is not finite ({np.array2string(value, precision=4)})"
     return ""
+
+
+def call_law(controller, t, xi, dxi, ref, achieved, f_contact, table, direct, n_rot):
+    """The controller's update at one sample, vetted, for both loops that call a Python law: ``(out,
+    stop, detail)``, ``stop`` None where ``out`` is usable, else the :class:`~tiltquad.status.Stop` and
+    the reason in words. The law is handed copies of what it declares it reads (``controller.reads``)."""
+    reads = controller.reads
+    try:
+        out = controller.update(ControlInput(
+            t, xi.copy(), dxi.copy(), ref,
+            achieved=None if achieved is None or "achieved" not in reads else achieved.copy(),
+            f_contact=f_contact.copy() if "f_contact" in reads else None,
+            preview=table if "preview" in reads else None))
+    except Exception as exc:  # noqa: BLE001 - the run stops, its samples kept, the reason named
+        return None, Stop.CONTROL_FAILED, law_raised(exc)
+    if controller.code == LAW_RAISED:
+        return None, Stop.LAW_RAISED, ""
+    problem = control_failure(controller.code, None) if controller.code != 0 else output_problem(out, direct, n_rot)
+    return out, (Stop.CONTROL_FAILED if problem else None), problem
 
 
 def law_raised(exc):
@@ -86,7 +105,7 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
     acts = plant.actuators
     lagged = acts.n_states > 0
     contact_at = int(getattr(controller, "contact_at", -1))
-    every, reads = controller.every, controller.reads
+    every = controller.every
     direct = controller.output == Output.ACTUATORS
     n_rot = plant.actuation.rotors.count
     ctrl_actuation = plant.actuation if ctrl_actuation is None else ctrl_actuation
@@ -128,29 +147,17 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
                 controller.state[contact_at:contact_at + 8] = 0.0 if J_E is None else force_control.balanced(f_m, J_E)
             updated = k % every == 0  # the law at its own period, its output held between
             if updated:
-                try:
-                    out = controller.update(ControlInput(t[k], xi_m.copy(), dxi_m.copy(), ref,
-                                                         achieved=achieved if "achieved" in reads else None,
-                                                         f_contact=f_m.copy() if "f_contact" in reads else None,
-                                                         preview=table if "preview" in reads else None))
-                except Exception as exc:  # noqa: BLE001 - the run stops, its samples kept, the reason named
-                    status, message = stop_message(Stop.CONTROL_FAILED, t[k], detail=law_raised(exc))
-                    break
-                if controller.code == LAW_RAISED:
-                    status, message = stop_message(Stop.LAW_RAISED, t[k])
-                    break
-                problem = (control_failure(controller.code, None) if controller.code != 0
-                           else output_problem(out, direct, n_rot))
-                if problem:
-                    status, message = stop_message(Stop.CONTROL_FAILED, t[k], detail=problem)
+                out, stop, detail = call_law(controller, t[k], xi_m, dxi_m, ref, achieved, f_m, table, direct, n_rot)
+                if stop is not None:
+                    status, message = stop_message(stop, t[k], detail=detail)
                     break
             log_row["control_updated"] = float(updated)
             pushed = None  # what the force loop adds to the law's F_QM
+            if k == 0:
+                w_now = alpha_now = None
+            else:
+                w_now, alpha_now = acts.outputs(y[16:], w_l, alpha_l)
             if direct:
-                if k == 0:
-                    w_now = alpha_now = None
-                else:
-                    w_now, alpha_now = acts.outputs(y[16:], w_l, alpha_l)
                 f_qm, wrench = np.full(8, np.nan), np.full(6, np.nan)
                 w, alpha, tau = (np.asarray(v, dtype=float) for v in (out.w, out.alpha, out.tau))
             else:
@@ -163,10 +170,6 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
                 pushed = f_qm - f_law
             if not direct:
                 wrench, tau = body_wrench(xi_m, f_qm)  # the controller maps F_QM with the attitude it measures
-                if k == 0:
-                    w_now = alpha_now = None
-                else:
-                    w_now, alpha_now = acts.outputs(y[16:], w_l, alpha_l)
                 w, alpha = allocation.allocate(wrench, w_now, alpha_now)
             w_l, alpha_l, tau_l = acts.limit(w, alpha, tau)
             sat = acts.saturated(w_l, alpha_l, tau, alpha_now)

@@ -16,10 +16,10 @@ from typing import NamedTuple
 import numpy as np
 from numba.typed import List
 
-from ..control.base import ActuatorCommand, ControlInput, ControlOutput, Output
-from ..kernel import CONTROLLER_SIGNATURE, LAW_RAISED, controller_law, first_class, kernel
+from ..control.base import Output
+from ..kernel import CONTROLLER_SIGNATURE, controller_law, first_class, kernel
 from .compiled import ACTUATORS, WRENCH, run_samples
-from .python import control_failure, law_raised, output_problem
+from .python import call_law
 
 
 @controller_law
@@ -62,23 +62,13 @@ def advance(held, k_begin, k_end, sense_last, mode, command):
 
 
 def _fill(command, out, direct, n_rot, width):
-    """Write a law's output into ``command`` (its entries, then its own signal); False where an entry
-    has the wrong shape, or an actuator command is not finite (:func:`~tiltquad.sim.python.output_problem`
-    says which). An F_QM that is not finite the compiled loop refuses itself, as a compiled law's."""
-    entries = (out.w, out.alpha, out.tau) if direct else (out.f_qm,)
-    shapes = ((n_rot,), (n_rot,), (2,)) if direct else ((8,),)
-    for value, shape in zip(entries + ((out.s,) if out.s is not None else ()), shapes + ((8,),)):
-        # (a scalar would broadcast into place, a complex or a string be cast: each refused, as the Python loop does)
-        if np.shape(value) != shape or np.asarray(value).dtype.kind not in "biuf":
-            return False
+    """Write a law's output, vetted (:func:`~tiltquad.sim.python.call_law`), into ``command``: its entries,
+    then its own signal (NaN: none)."""
     if direct:
         command[:n_rot], command[n_rot:2 * n_rot], command[2 * n_rot:width] = out.w, out.alpha, out.tau
-        if not np.isfinite(command[:width]).all():
-            return False
     else:
         command[:8] = out.f_qm
     command[width:] = np.nan if out.s is None else out.s
-    return True
 
 
 class Stepped(NamedTuple):
@@ -102,17 +92,14 @@ def stepped_samples(controller, run, log_table, work, table, progress=None):
     rides after the command, to be logged. A KeyboardInterrupt propagates with every sample before it
     logged (``work.logged``).
     """
-    from ..status import Stop
-
     step = run.step
     n_steps, Ts = int(step.n_steps), float(step.Ts)
     n_rot = run.plant.A_c.shape[1] // 2
-    every, reads = int(controller.every), controller.reads
+    every = int(controller.every)
     direct = controller.output == Output.ACTUATORS
     mode = np.int64(ACTUATORS if direct else WRENCH)
     width = 2 * n_rot + 2 if direct else 8
     command = np.zeros(width + 8)
-    kind = ActuatorCommand if direct else ControlOutput
     from ..compile_cache import compile_note
 
     with compile_note(advance, "the stepped loop (a Python controller on the compiled plant)"):
@@ -120,19 +107,11 @@ def stepped_samples(controller, run, log_table, work, table, progress=None):
         code, done = advance(held, np.int64(0), np.int64(0), np.bool_(True), mode, command)
     k, reported = 0, 0
     while code == 0:
-        try:
-            out = controller.update(ControlInput(
-                k * Ts, work.xm.copy(), work.dxm.copy(), table.sample(k),
-                achieved=(work.achieved.copy() if k > 0 else None) if "achieved" in reads else None,
-                f_contact=work.f_m.copy() if "f_contact" in reads else None,
-                preview=table if "preview" in reads else None))
-        except Exception as exc:  # noqa: BLE001 - the run stops, its samples kept, the reason named
-            return Stepped(int(Stop.CONTROL_FAILED), k, law_raised(exc))
-        if controller.code != 0 or not isinstance(out, kind) or not _fill(command, out, direct, n_rot, width):
-            refused = control_failure(controller.code, None) if controller.code != 0 else \
-                output_problem(out, direct, n_rot)
-            return Stepped(int(Stop.LAW_RAISED if controller.code == LAW_RAISED else Stop.CONTROL_FAILED), k,
-                           refused or "its output is not one the loop can take")
+        out, stop, detail = call_law(controller, k * Ts, work.xm, work.dxm, table.sample(k),
+                                     work.achieved if k > 0 else None, work.f_m, table, direct, n_rot)
+        if stop is not None:
+            return Stepped(int(stop), k, detail)
+        _fill(command, out, direct, n_rot, width)
         last = k + every
         if last > n_steps:  # the last update: through the last sample, which is logged and not integrated past
             code, done = advance(held, np.int64(k), np.int64(n_steps), np.bool_(False), mode, command)
