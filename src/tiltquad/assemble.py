@@ -241,13 +241,13 @@ class Parts:
         """``meta`` as these parts make it true: a part replaced since :func:`build` named by its class
         (``custom:<class>``), a force loop removed dropped."""
         meta = dict(self.meta)
-        for name in ("wind", "controller"):
-            if name in self.built and getattr(self, name) is not self.built[name]:
-                meta[name] = f"custom:{type(getattr(self, name)).__name__}"
-        if self.force_control is None:
-            meta.pop("force_control", None)
-        elif "force_control" in self.built and self.force_control is not self.built["force_control"]:
-            meta["force_control"] = f"custom:{type(self.force_control).__name__}"
+        for name in ("wind", "controller", "force_control"):
+            part = getattr(self, name)
+            if name in self.built and part is not self.built[name]:
+                if part is None:
+                    meta.pop(name, None)
+                else:
+                    meta[name] = f"custom:{type(part).__name__}"
         return meta
 
     def plant(self):

@@ -266,35 +266,26 @@ class NMPCController(Controller):
         self.previous = None  # (x_hat, command, Minv, h) of the last update, for the estimate
 
     def _ahead(self, u):
-        """The reference at the plan's steps (16, N + 1): ``[x1d; dx1d]`` from the run's table where the
-        loop hands it (``preview``), else the sample's moved along its rate and acceleration. Past the
-        table's end (the run's), its last row moved so: the reference does not stop because the run
-        does (a plan that saw it stop braked in the run's last horizon). The sample itself (a force
-        loop's shaping included) at step 0."""
+        """The reference at the plan's steps: ``[x1d; dx1d]`` (16, N + 1) and ``ddx1d`` (8, N + 1), from the
+        run's table where the loop hands it (``preview``), else the sample's moved along its rate and
+        acceleration. Past the table's end (the run's), its last row moved so: the reference does not stop
+        because the run does (a plan that saw it stop braked in the run's last horizon). The sample itself
+        (a force loop's shaping included) at step 0."""
         N, dt = self.config.horizon, self.config.step
         t = dt * np.arange(N + 1)
         table = u.preview
         if table is None:
-            return np.vstack(_moved(u.ref.x1d, u.ref.dx1d, u.ref.ddx1d, t))
+            return np.vstack(_moved(u.ref.x1d, u.ref.dx1d, u.ref.ddx1d, t)), np.tile(u.ref.ddx1d[:, None], N + 1)
         last = int(table.valid) - 1
         wanted = np.rint((u.t + t) / self.sample_time).astype(int)
         rows = np.minimum(wanted, last)
-        x, v = table.x1d[rows].T.copy(), table.dx1d[rows].T.copy()
+        x, v, a = table.x1d[rows].T.copy(), table.dx1d[rows].T.copy(), table.ddx1d[rows].T  # (a: the last row's past it)
         past = wanted > last
         if past.any():
             ahead = (wanted[past] - last) * self.sample_time
             x[:, past], v[:, past] = _moved(table.x1d[last], table.dx1d[last], table.ddx1d[last], ahead)
         x[:, 0], v[:, 0] = u.ref.x1d, u.ref.dx1d
-        return np.vstack([x, v])
-
-    def _accelerations(self, u):
-        """The reference's acceleration (8,) at each of the plan's first N steps (the table's where handed)."""
-        N, dt = self.config.horizon, self.config.step
-        table = u.preview
-        if table is None:
-            return [u.ref.ddx1d] * N
-        rows = np.minimum(np.rint((u.t + dt * np.arange(N)) / self.sample_time).astype(int), int(table.valid) - 1)
-        return list(table.ddx1d[rows])  # (past the end: the last row's, as _ahead moves it)
+        return np.vstack([x, v]), a
 
     def _trim(self, xi, h):
         """The inputs that hold ``F_QM = h`` at the attitude ``xi`` (the pseudo-inverse's): ``u`` (nu,)."""
@@ -307,7 +298,7 @@ class NMPCController(Controller):
         N, nx, nu, n = P["N"], P["nx"], P["nu"], self.n
         began = time.perf_counter()
         M, h = self.model.mass_and_bias(u.xi, u.dxi)
-        ref = self._ahead(u)
+        ref, acc = self._ahead(u)
         u_ref = self._trim(u.xi, h)
         if self.last is None:  # delivered tilts and speeds: not measured; the model's own, from the last plan
             a_now, s_now, t_now = u_ref[n:2 * n], u_ref[:n], u_ref[2 * n:]
@@ -325,8 +316,7 @@ class NMPCController(Controller):
         # each step's feed-forward: the inputs that give the reference's acceleration there, F_QM = M ddx1d + h
         # (the estimate included), at the reference's attitude (hover's for a set-point): the cost asks the
         # inputs to stay near what the reference itself needs, not near hover
-        u_ff = np.stack([self._trim(ref[:8, k], M @ acc + h_plan) for k, acc in enumerate(self._accelerations(u))],
-                        axis=1)
+        u_ff = np.stack([self._trim(ref[:8, k], M @ acc[:, k] + h_plan) for k in range(N)], axis=1)
         Minv = np.linalg.inv(M)
         p = np.concatenate([x_hat, Minv.ravel(order="F"), h_plan, ref.ravel(order="F"), u_ff.ravel(order="F")])
         if self.plan is None:
