@@ -182,6 +182,28 @@ class Controller(ABC):
         self.sample_time = float(sample_time)
         self.every = samples_per_update(self.period, self.sample_time)
 
+    def configured(self, values):
+        """``Config`` of these keyword values, the section's defaults for the rest: the one list of a
+        law's gains, their units and their checks; it sets the law's :attr:`period` (a field
+        of every section, :class:`LawConfig`); for a class with a ``Config``. ValueError naming ``controller.<field>``."""
+        from pydantic import ValidationError
+
+        from ..validation import format_validation_error
+
+        try:
+            config = type(self).Config(**values)
+        except ValidationError as exc:  # (a TypeError for a keyword the section lacks would say less)
+            raise ValueError("controller." + format_validation_error(exc).splitlines()[0]) from None
+        self.period = config.period
+        return config
+
+    @classmethod
+    def from_config(cls, config, model, base_dir=None):
+        """The controller of a scenario's ``[controller]`` section (``cls.Config``, checked): a built-in
+        law's keyword arguments are its ``Config``'s fields, by name (``base_dir``: for a section that
+        names files)."""
+        return cls(model, **{name: getattr(config, name) for name in type(config).model_fields if name != "kind"})
+
     @property
     def update_time(self):
         """The time between the law's updates (s): its period, or the sample time (set by :meth:`reset`)."""
@@ -298,28 +320,6 @@ class CompiledController(Controller):
     #: and what it balances are known, not disturbances to cancel; the force along the surface
     #: (friction) is left to the law (the ADRC, docs/adrc.md). The loop writes there and nowhere else.
     contact_at = -1
-
-    def configured(self, values):
-        """``Config`` of these keyword values, the section's defaults for the rest: the one list of a
-        built-in law's gains, their units and their checks; it sets the law's :attr:`period` (a field
-        of every section, :class:`LawConfig`). ValueError naming ``controller.<field>``."""
-        from pydantic import ValidationError
-
-        from ..validation import format_validation_error
-
-        try:
-            config = type(self).Config(**values)
-        except ValidationError as exc:  # (a TypeError for a keyword the section lacks would say less)
-            raise ValueError("controller." + format_validation_error(exc).splitlines()[0]) from None
-        self.period = config.period
-        return config
-
-    @classmethod
-    def from_config(cls, config, model, base_dir=None):
-        """The controller of a scenario's ``[controller]`` section (``cls.Config``, checked): a built-in
-        law's keyword arguments are its ``Config``'s fields, by name (``base_dir``: for a section that
-        names files)."""
-        return cls(model, **{name: getattr(config, name) for name in type(config).model_fields if name != "kind"})
 
     def __init__(self, model, law=None, params=(), state=(), checked=True, period=None):
         super().__init__(model)

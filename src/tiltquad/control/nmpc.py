@@ -64,6 +64,12 @@ def _casadi():
     return casadi
 
 
+def _lagged(x0, cmd, tc, t):
+    """A first-order lag of time constant ``tc`` (s; 0: none) from ``x0`` toward ``cmd`` after ``t`` s, exactly
+    (numbers or CasADi symbols)."""
+    return cmd if tc <= 0.0 else cmd + (x0 - cmd) * np.exp(-t / tc)
+
+
 def _moved(x, v, a, t):
     """``(x + v t + a t^2 / 2, v + a t)`` (8, len(t)): a reference sample moved along its rate and acceleration."""
     t = np.asarray(t, dtype=float)[None, :]
@@ -133,21 +139,9 @@ class NMPCController(Controller):
                 raise ValueError("kind: 'nmpc' needs CasADi, which is not installed: pip install 'tiltquad[nmpc]'")
             return self
 
-    @classmethod
-    def from_config(cls, config, model, base_dir=None):
-        return cls(model, **{name: getattr(config, name) for name in type(config).model_fields if name != "kind"})
-
     def __init__(self, model, **fields):
         super().__init__(model)
-        from pydantic import ValidationError
-
-        from ..validation import format_validation_error
-
-        try:
-            self.config = c = type(self).Config(**fields)
-        except ValidationError as exc:
-            raise ValueError("controller." + format_validation_error(exc).splitlines()[0]) from None
-        self.period = c.period
+        self.config = self.configured(fields)  # (its period set too)
         robot = model.robot
         self.actuation = Actuation(robot.rotors)
         self.allocation = PseudoInverse(self.actuation)
@@ -171,9 +165,6 @@ class NMPCController(Controller):
         x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
         Minv, h0 = ca.SX.sym("Minv", 8, 8), ca.SX.sym("h0", 8)
 
-        def lagged(x0, cmd, tc, t):
-            return cmd if tc <= 0.0 else cmd + (x0 - cmd) * np.exp(-t / tc)
-
         def accel(xi, dxi, s, alpha, tau):
             return ca.mtimes(Minv, generalized_force_expr(A_c, s_unit, xi, s, alpha, tau) - h0)
 
@@ -182,7 +173,8 @@ class NMPCController(Controller):
         s_cmd, a_cmd, tau = u[:n], u[n:2 * n], u[2 * n:]
 
         def f(t, q, v):
-            return v, accel(q, v, lagged(s0, s_cmd, tau_m, t), lagged(a0, a_cmd, tau_s, t), lagged(t0, tau, tau_j, t))
+            return v, accel(q, v, _lagged(s0, s_cmd, tau_m, t), _lagged(a0, a_cmd, tau_s, t),
+                            _lagged(t0, tau, tau_j, t))
 
         def step_over(h):  # RK4 over h s, the lags exact
             k1q, k1v = f(0.0, xi0, dxi0)
@@ -191,7 +183,7 @@ class NMPCController(Controller):
             k4q, k4v = f(h, xi0 + h * k3q, dxi0 + h * k3v)
             return ca.vertcat(xi0 + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
                               dxi0 + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
-                              lagged(a0, a_cmd, tau_s, h), lagged(s0, s_cmd, tau_m, h), lagged(t0, tau, tau_j, h))
+                              _lagged(a0, a_cmd, tau_s, h), _lagged(s0, s_cmd, tau_m, h), _lagged(t0, tau, tau_j, h))
 
         F = ca.Function("F", [x, u, Minv, h0], [step_over(dt)]).expand()
         hold = self.update_time
@@ -351,15 +343,13 @@ class NMPCController(Controller):
         self.previous = (x_hat, cmd, Minv, h)
         r = np.asarray(r).ravel()
         # what the actuators will deliver by the next update, by the model's own lags (carried: not measured)
-        hold = self.update_time
-        lim = self.limits
-        e_s = np.exp(-hold / lim.servo_time_constant) if lim.servo_time_constant > 0 else 0.0
-        e_m = np.exp(-hold / lim.motor_time_constant) if lim.motor_time_constant > 0 else 0.0
-        e_j = np.exp(-hold / lim.joint_time_constant) if lim.joint_time_constant > 0 else 0.0
+        hold, lim = self.update_time, self.limits
         a_cmd, s_cmd, t_cmd = cmd[n:2 * n], cmd[:n], cmd[2 * n:]
         if self.last is None:  # the loop starts the lag states at the first commands: nothing to lag from
             a_now, s_now, t_now = a_cmd, s_cmd, t_cmd
-        self.last = (a_cmd + (a_now - a_cmd) * e_s, s_cmd + (s_now - s_cmd) * e_m, t_cmd + (t_now - t_cmd) * e_j)
+        self.last = (_lagged(a_now, a_cmd, float(lim.servo_time_constant), hold),
+                     _lagged(s_now, s_cmd, float(lim.motor_time_constant), hold),
+                     _lagged(t_now, t_cmd, float(lim.joint_time_constant), hold))
         end = self.plan[-nx:][:3] - ref[:3, -1]
         cost = float(0.5 * r @ r)
         signal = np.array([took, float(solved), float(fallback), float(late), cost, float(np.linalg.norm(end)),
