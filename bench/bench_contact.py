@@ -26,7 +26,7 @@ def main():
     from tiltquad import scenarios
     from tiltquad.assemble import run_scenario
 
-    push = scenarios.find("contact-push")
+    push = scenarios.load("contact-push")
     free = push.with_changes(contact={"surfaces": []}, force_control={"kind": "none"})
     short = push.with_changes({"duration": args.python_seconds})
     short_free = free.with_changes({"duration": args.python_seconds})

@@ -9,7 +9,7 @@ from tiltquad.kernel import controller_law
 
 
 @controller_law
-def pd_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def pd_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     """``params = [Kp (1/s^2), Kd (1/s)]``; no state. Logs ``s = Kd e1 + e2`` (m/s, rad/s)."""
     kp, kd = params[0], params[1]
     v = np.empty(8)

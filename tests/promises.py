@@ -180,7 +180,7 @@ from tiltquad.kernel import controller_law
 
 
 @controller_law
-def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     for i in range(8):
         f_qm[i] = h[i]
     if params[0] == 1.0 and t >= 0.02:
@@ -195,7 +195,7 @@ _WRITING_LAW = '''from tiltquad.kernel import controller_law
 
 
 @controller_law
-def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     for i in range(8):  # a computed-torque PD, then (params[0] = 1) a write to every input it reads
         f_qm[i] = h[i]
         for j in range(8):
@@ -215,7 +215,7 @@ from tiltquad.kernel import controller_law
 
 
 @controller_law
-def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     for i in range(8):
         f_qm[i] = h[i]
     return 0.5
@@ -226,7 +226,7 @@ _STUCK_LAW = '''from tiltquad.kernel import controller_law
 
 
 @controller_law
-def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     for i in range(8):
         f_qm[i] = h[i]
     if params[0] <= t < params[0] + Ts:  # at one sample: stuck for params[1] additions
@@ -248,7 +248,7 @@ from helper import GAIN
 
 
 @controller_law
-def pd(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def pd(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     for i in range(8):
         f_qm[i] = h[i]
         for j in range(8):
@@ -263,7 +263,7 @@ from tiltquad.kernel import controller_law
 
 
 @controller_law
-def fails(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def fails(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     for i in range(8):
         f_qm[i] = h[i]
         s[i] = 0.0

@@ -153,20 +153,19 @@ def test_a_law_without_a_contact_input_is_given_its_own_share_of_what_was_achiev
 
 
 def test_the_loop_writes_the_normal_force_and_the_contacts_moments_where_the_law_takes_them():
-    # CompiledController.contact_at: rows x, y, z get n (n . f_m), the angles and joints (J_E^T f_m)[3:8],
+    # ControlInput.contact: rows x, y, z get n (n . f_m), the angles and joints (J_E^T f_m)[3:8],
     # at the measured state by the controller's model; zeros before the first contact. On the Python path,
     # against the logged measurements; the parity test holds the compiled path to it.
     from tiltquad.assemble import simulation_arguments
-    from tiltquad.control.adrc import STATE
     from tiltquad.dynamics import Dynamics
     from tiltquad.sim import simulate
 
     seen = []
 
     class Recording(ADRCController):
-        def compute(self, t, xi, dxi, ref, achieved=None):
-            seen.append(self.state[STATE.slice("contact")].copy())
-            return super().compute(t, xi, dxi, ref, achieved=achieved)
+        def update(self, u):
+            seen.append(u.contact.copy())
+            return super().update(u)
 
     data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-slide.toml").read_text())
     data.update(duration=6.0, controller={"kind": "adrc"})

@@ -31,10 +31,8 @@ def _hold(n=8):
 
 def _fly(law, d, seconds, Ts=1e-3, tau=0.0, ref=None, contact=None):
     """Close ``law`` on ``M dv/dt = F_delivered + d`` (exact for piecewise-constant F), the delivered force a
-    first-order lag ``tau`` of the command, ``contact`` (8,) written into the law's contact input before every
-    sample (as a force loop writes it; None: never); returns the times and the observer's estimates (k, 8)."""
-    from tiltquad.control.adrc import STATE
-
+    first-order lag ``tau`` of the command, ``contact`` (8,) the law's contact input at every sample (as a
+    force loop hands it; None: never); returns the times and the observer's estimates (k, 8)."""
     law.reset(Ts)
     xi, v = np.zeros(8), np.zeros(8)
     Minv = np.linalg.inv(MASS)
@@ -42,9 +40,7 @@ def _fly(law, d, seconds, Ts=1e-3, tau=0.0, ref=None, contact=None):
     sig = []
     beta = 1.0 if tau == 0 else -np.expm1(-Ts / tau)
     for k in range(int(round(seconds / Ts))):
-        if contact is not None:
-            law.state[STATE.slice("contact")] = contact
-        out = law.compute(k * Ts, xi, v, ref or _hold(), achieved=achieved)
+        out = law.compute(k * Ts, xi, v, ref or _hold(), achieved=achieved, contact=contact)
         f_del = out.f_qm.copy() if f_del is None else f_del + beta * (out.f_qm - f_del)
         a = Minv @ (f_del + d)
         xi, v = xi + Ts * v + 0.5 * Ts * Ts * a, v + Ts * a
@@ -179,18 +175,15 @@ def test_bad_parameters_are_refused_naming_the_field():
         ADRCController(_Model(), time_constant=0.0, kp=[1.0] * 7)
 def test_the_observer_takes_the_known_normal_force_as_known_and_a_blind_one_as_a_disturbance():
     # a force loop pushes with 5 N along x against a contact of 5 N: the body is at rest. The loop tells
-    # the law of both (the push in achieved, the contact in state[contact_at:]): nothing to estimate.
+    # the law of both (the push in achieved, the contact as its input contact): nothing to estimate.
     # Hidden from it, the observer takes the push for a disturbance of -5 N / m, which the law would cancel
-    from tiltquad.control.adrc import STATE
-
     Ts, push = 1e-3, np.array([5.0, 0, 0, 0, 0, 0, 0, 0])
     for told, expected in ((True, 0.0), (False, -5.0 / MASS[0, 0])):
         law = ADRCController(_Model(), time_constant=0.0)
         law.reset(Ts)
         for k in range(3000):
-            if told:
-                law.state[STATE.slice("contact")] = -push  # the contact's generalized force, as the loop writes it
-            law.compute(k * Ts, np.zeros(8), np.zeros(8), _hold(), achieved=push)
+            contact = -push if told else None  # the contact's generalized force, as the loop gives it
+            law.compute(k * Ts, np.zeros(8), np.zeros(8), _hold(), achieved=push, contact=contact)
         np.testing.assert_allclose(law.disturbance[0], expected, atol=1e-3 * 5.0 / MASS[0, 0])
 
 
@@ -239,7 +232,7 @@ def test_auto_runs_each_observer_at_gaos_ratio_over_its_loop_and_the_body_slower
 
 def test_while_a_contact_is_handed_to_it_the_observer_runs_at_its_contact_bandwidth():
     # the double pole's step response (first test) at the free-flight bandwidth, and at the contact one on
-    # the samples where the force loop writes a contact into the law's state (here a negligible 1e-12 N along x)
+    # the samples where the force loop hands the law a contact (here a negligible 1e-12 N along x)
     d = np.array([3.0, -2.0, 1.0, 0.05, -0.05, 0.02, 0.01, -0.01])  # N, N m
     truth = np.linalg.solve(MASS, d)
     for contact, wo in ((None, 40.0), ([1e-12] + [0.0] * 7, 8.0)):

@@ -23,7 +23,7 @@ from tiltquad.kernel import controller_law
 
 
 @controller_law
-def gravity_only(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def gravity_only(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     """F_QM = h(xi, dxi): gravity (and Coriolis) compensation, no feedback of the error."""
     for i in range(8):
         f_qm[i] = h[i]

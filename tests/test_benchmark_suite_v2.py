@@ -44,7 +44,7 @@ from tiltquad.kernel import controller_law
 
 
 @controller_law
-def limp(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def limp(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     """Computed torque on the body's six coordinates; no torque at the joints: the arm hangs and swings."""
     for i in range(6):
         f_qm[i] = h[i]
@@ -89,7 +89,7 @@ from tiltquad.kernel import controller_law
 
 
 @controller_law
-def slam(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def slam(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     """Computed torque on all eight coordinates, and a shove of 5 m/s^2 toward the wall (+x) from 1 s while
     the body is less than 9 cm on (the tool 1 cm short of the wall): the approach is fast, the hold the law's."""
     shove = 5.0 if (1.0 <= t < 1.6 and xi[0] < 0.09) else 0.0

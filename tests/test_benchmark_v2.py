@@ -227,7 +227,7 @@ from tiltquad.kernel import controller_law
 
 
 @controller_law
-def body_only(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def body_only(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     """Computed torque on the body's six coordinates; the joints get their gravity and Coriolis terms only."""
     for i in range(8):
         f_qm[i] = h[i]

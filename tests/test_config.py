@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from tiltquad import scenarios
-from tiltquad.config import load_scenario, save_scenario, scenario_from_dict
+from tiltquad.config import save_scenario, scenario_from_dict
+from tiltquad.scenarios import load as load_scenario
 from tiltquad.errors import ConfigError
 from tiltquad.robot import Robot
 
@@ -85,7 +86,7 @@ def test_expressions_of_pi_are_read():
 
 
 def test_missing_file_and_bad_toml(tmp_path):
-    with pytest.raises(ConfigError, match="cannot read"):
+    with pytest.raises(ConfigError, match="nope.toml: no such scenario file, nor a shipped scenario"):
         load_scenario(tmp_path / "nope.toml")
     (tmp_path / "bad.toml").write_text("duration = = 3")
     with pytest.raises(ConfigError, match="not valid TOML"):
@@ -171,7 +172,7 @@ def test_a_scenario_file_that_is_no_regular_file_or_nests_too_deeply_is_refused_
     were an internal error (RecursionError)."""
     import os
 
-    from tiltquad.config import load_scenario
+    from tiltquad.scenarios import load as load_scenario
     from tiltquad.errors import ConfigError
 
     fifo = tmp_path / "s.toml"
@@ -196,3 +197,28 @@ def test_a_field_a_union_takes_reads_as_one_line():
     assert len(lines) == 1 and "controller.kp: must be 'auto'; or cannot read 'x' as a number" in lines[0], lines
     with pytest.raises(ValueError, match=r"^controller\.kp: must be 'auto'; or cannot read 'x'"):
         ADRCController(Dynamics(Robot()), kp="x")
+
+
+def test_one_way_gets_a_scenario_from_a_file_a_shipped_name_or_a_scenario(tmp_path, monkeypatch):
+    """`scenarios.load` (also `tiltquad.load_scenario`) is the one loader: a Scenario as it is, a file, a
+    shipped name; an output folder named like a shipped scenario does not hide it; anything else is refused."""
+    import tiltquad
+    from tiltquad import scenarios
+    from tiltquad.errors import ConfigError
+
+    assert tiltquad.load_scenario is scenarios.load
+    shipped = scenarios.load("paper-stabilization")
+    assert scenarios.load(shipped) is shipped
+    (tmp_path / "mine.toml").write_text(scenarios.text("paper-stabilization").replace("duration = 25.0",
+                                                                                     "duration = 2.0"))
+    assert scenarios.load(tmp_path / "mine.toml") == shipped.with_changes(duration=2.0)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "paper-stabilization").mkdir()  # `tiltquad run paper-stabilization --out paper-stabilization`
+    assert scenarios.load("paper-stabilization") == shipped
+    (tmp_path / "out").mkdir()
+    with pytest.raises(ConfigError, match="out: a folder, not a scenario file"):
+        scenarios.load("out")
+    with pytest.raises(ConfigError, match="nope.toml: no such scenario file, nor a shipped scenario"):
+        scenarios.load("nope.toml")
+    with pytest.raises(TypeError, match="got dict"):
+        scenarios.load({"duration": 1.0})

@@ -113,7 +113,7 @@ def test_bad_allocation_settings_are_refused():
 # --- achieved and delivered, fed back ------------------------------------------------------------
 
 @controller_law
-def _bc_recording(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def _bc_recording(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     """A stiff PD law that keeps the ``achieved`` force it was given in its state."""
     v = np.empty(8)
     for i in range(8):
@@ -178,7 +178,7 @@ def test_the_controller_gets_what_was_achieved_at_the_previous_sample(limited):
 # --- the ground ------------------------------------------------------------------------------------
 
 @controller_law
-def _no_thrust(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def _no_thrust(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     for i in range(8):  # rotors off, joints free: the whole vehicle falls freely, without turning
         f_qm[i] = 0.0
     return 0

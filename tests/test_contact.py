@@ -198,7 +198,7 @@ def test_the_effective_mass_is_between_the_tip_link_and_the_vehicle():
 # --- the vehicle ---------------------------------------------------------------------------------
 
 def _push(**changes):
-    return scenarios.find("contact-push").with_changes(changes)
+    return scenarios.load("contact-push").with_changes(changes)
 
 
 @pytest.fixture(scope="module")
@@ -253,7 +253,7 @@ def _dropped(backend="auto", **changes):
     from tiltquad.control import CompiledController
     from tiltquad.sim import simulate
 
-    sc = scenarios.find("paper-stabilization").with_changes(
+    sc = scenarios.load("paper-stabilization").with_changes(
         {"duration": 0.4, "sample_time": 1e-4, "wind": {"kind": "none"},
          "contact": {"surfaces": [{"point": [0, 0, -7.5], "normal": [0.3, 0, -1], "stiffness": 3e3,
                                    "dissipation": 1.5, "friction": 0.3}], "slip_speed": 0.05},
@@ -269,7 +269,7 @@ def _zero_law():
     from tiltquad.kernel import controller_law
 
     @controller_law
-    def zero(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    def zero(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
         for i in range(8):
             f_qm[i] = 0.0
         return 0
@@ -343,7 +343,7 @@ def test_a_biased_force_sensor_reads_its_bias_in_free_flight_and_on_the_wall(bac
 
 
 def test_a_surface_never_touched_changes_nothing():
-    base = scenarios.find("paper-stabilization").with_changes({"duration": 2.0})
+    base = scenarios.load("paper-stabilization").with_changes({"duration": 2.0})
     far = base.with_changes({"contact": {"surfaces": [{"point": [50, 0, 0], "normal": [-1, 0, 0],
                                                        "stiffness": 1e3}]}})
     for backend in ("compiled", "python"):

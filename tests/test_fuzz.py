@@ -225,7 +225,7 @@ LAW_SOURCES = {
     "past its array": _LAW.replace("    return 0", "    f_qm[int(t * 1e4)] = 0.0\n    return 0"),
     "exits on import": "import sys\nsys.exit(3)\n" + _LAW,
     "undecorated": _LAW.replace("@controller_law\n", ""),
-    "wrong signature": _LAW.replace("achieved, params", "params"),
+    "wrong signature": _LAW.replace("achieved, contact, params", "params"),
     "not python": _LAW.replace("def pd_law", "def pd_law pd_law"),
     "returns a code": _LAW.replace("    return 0", "    return 7 if t > 0.1 else 0"),
     "returns a fraction": _LAW.replace("    return 0", "    return 0.5"),

@@ -48,7 +48,7 @@ def test_each_built_in_controller_is_its_kernel(kind):
         M, h = model.mass_and_bias(xi, dxi)
         f, s = np.empty(8), np.full(8, np.nan)
         assert type(ctrl).law(0.1, 1e-3, xi, dxi, ref.x1d, ref.dx1d, ref.ddx1d, np.ascontiguousarray(M), h,
-                              np.zeros(8), ctrl.params, state, f, s) == 0
+                              np.zeros(8), np.zeros(8), ctrl.params, state, f, s) == 0
         assert np.array_equal(out.f_qm, f) and np.array_equal(out.s, s, equal_nan=True)
         assert np.array_equal(ctrl.state, state)  # the class's state moved exactly as the kernel's
 
@@ -158,7 +158,7 @@ def test_registries_refuse_unknown_kinds_and_build_the_schema():
 
 
 @controller_law
-def _fails_after_a_while(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def _fails_after_a_while(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     for i in range(8):
         f_qm[i] = h[i]
     state[0] += 1.0
@@ -179,7 +179,7 @@ def test_a_law_without_the_signature_is_refused_at_once():
     from numba import njit
 
     @njit
-    def untyped(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    def untyped(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
         return 0
 
     with pytest.raises(TypeError, match="controller_law"):
@@ -222,7 +222,7 @@ def test_shipped_laws_compile_at_their_first_use_not_on_import_and_then_are_eage
     assert list(bc_law.signatures) == [CONTROLLER_SIGNATURE.args]
     ints = (np.zeros(8, dtype=np.int64),) * 5  # integer arrays: no overload, and none is compiled for them
     with pytest.raises(TypeError):
-        bc_law(0.0, 1e-3, *ints, np.eye(8), *(np.zeros(8),) * 6)
+        bc_law(0.0, 1e-3, *ints, np.eye(8), *(np.zeros(8),) * 7)
     assert list(bc_law.signatures) == [CONTROLLER_SIGNATURE.args]
     assert pickle.loads(pickle.dumps(bc_law)) is bc_law
     assert _same_kernel(first_class(bc_law, CONTROLLER_SIGNATURE), bc_law, CONTROLLER_SIGNATURE)

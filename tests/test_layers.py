@@ -211,7 +211,7 @@ def test_the_root_gives_the_main_entry_points_lazily():
     code = ("import sys, tiltquad\n"
             "assert 'tiltquad.assemble' not in sys.modules and 'tiltquad.config' not in sys.modules\n"
             "from tiltquad.assemble import run_scenario\n"
-            "from tiltquad.config import load_scenario\n"
+            "from tiltquad.scenarios import load as load_scenario\n"
             "from tiltquad.sim import load_result, simulate\n"
             "assert (tiltquad.run_scenario, tiltquad.load_scenario, tiltquad.simulate, tiltquad.load_result) == "
             "(run_scenario, load_scenario, simulate, load_result)\n"

@@ -172,7 +172,7 @@ def test_promise_no_silent_mix_files_a_grid_names_are_read_from_its_folder_hashe
 @pytest.mark.parametrize("backend", ["compiled", "python"])
 def test_promise_no_silent_wrong_number_a_user_law_that_raises_or_writes_out_of_bounds_stops(tmp_path, backend):
     from tiltquad.assemble import make_controller, run_scenario
-    from tiltquad.config import load_scenario
+    from tiltquad.scenarios import load as load_scenario
     from tiltquad.dynamics import Dynamics
     from tiltquad.robot import Robot
 
@@ -222,7 +222,7 @@ def test_promise_no_silent_wrong_number_a_law_that_returns_a_fraction_is_refused
 
 def test_promise_no_silent_wrong_number_files_are_read_beside_the_scenario_not_in_the_working_folder(
         tmp_path, monkeypatch):
-    from tiltquad.config import load_scenario
+    from tiltquad.scenarios import load as load_scenario
 
     (tmp_path / "here").mkdir()
     (tmp_path / "there").mkdir()
@@ -248,7 +248,7 @@ def test_promise_no_silent_wrong_number_a_law_that_writes_to_its_inputs_changes_
     """The adversarial rerun: a law that wrote to xi or x1d after computing f_qm changed the logged run
     (the loop's own arrays); a user's law now gets copies of what it reads."""
     from tiltquad.assemble import run_scenario
-    from tiltquad.config import load_scenario
+    from tiltquad.scenarios import load as load_scenario
 
     module = f"writing_{backend}"
     (tmp_path / f"{module}.py").write_text(_WRITING_LAW)

@@ -178,7 +178,7 @@ def test_promise_one_line_a_law_module_that_exits_or_is_mistyped(tmp_path, capsy
     (tmp_path / "exits_hard.py").write_text("import os\nos._exit(0)\n")  # would end the process: exit 0, no word
     (tmp_path / "mistyped.py").write_text(
         "from tiltquad.kernel import controller_law\n\n@controller_law\ndef law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, "
-        "achieved, params, state, f_qm, s):\n    f_qm[0] = xi  # an array into a float\n    return 0\n")
+        "achieved, contact, params, state, f_qm, s):\n    f_qm[0] = xi  # an array into a float\n    return 0\n")
     for module, named in (("exits.py", "sys.exit(0) on import"), ("exits_hard.py", "os._exit(0) on import"),
                           ("mistyped.py", "TypingError")):
         path = _scenario(tmp_path, f"{module}.toml", controller={"kind": "compiled", "law": f"{module}:law"})

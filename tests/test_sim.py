@@ -177,7 +177,7 @@ def test_a_failed_control_names_the_law_s_code_or_the_non_finite_force_on_both_p
     from tiltquad.kernel import controller_law
 
     @controller_law
-    def failing(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+    def failing(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
         for i in range(8):
             f_qm[i] = h[i]
         if t > 0.0095 and params[0] == 0.0:

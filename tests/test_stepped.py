@@ -140,8 +140,12 @@ def test_a_period_that_is_not_a_whole_number_of_samples_is_refused_before_the_ru
 def test_what_a_law_reads_is_declared_and_handed_over():
     with pytest.raises(TypeError, match="reads: unknown input 'wrench'"):
         type("Bad", (PD,), {"reads": ("wrench",)})
-    with pytest.raises(TypeError, match=r"declare reads = \('achieved',\)"):
+    with pytest.raises(TypeError, match=r"declare it in reads \(reads = \('achieved',\)\)"):
         type("Old", (Controller,), {"compute": lambda self, t, xi, dxi, ref, achieved=None: None})
+    with pytest.raises(TypeError, match=r"compute takes 'contact': declare it in reads"):
+        type("Blind", (Controller,), {"compute": lambda self, t, xi, dxi, ref, contact=None: None})
+    with pytest.raises(TypeError, match=r"compute takes no 'contact', which the class reads"):
+        type("Deaf", (Controller,), {"reads": ("contact",), "compute": lambda self, t, xi, dxi, ref: None})
 
     seen = []
 

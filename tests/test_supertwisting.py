@@ -26,7 +26,7 @@ def _scalar(disc, aw, x0, w, n, U=np.inf, sub=40):
         dxi = np.zeros(8)
         dxi[0] = -x  # S_0 = K1 (0 - 0) + (0 - dxi_0) = x
         f, s = np.empty(8), np.empty(8)
-        assert bstsmc_law(k * T, T, zeros, dxi, zeros, zeros, zeros, eye, zeros, achieved, params, state, f, s) == 0
+        assert bstsmc_law(k * T, T, zeros, dxi, zeros, zeros, zeros, eye, zeros, achieved, zeros, params, state, f, s) == 0
         assert s[0] == x
         p = K1 * x  # K1 e2 + ddx1d of channel 0
         u = float(np.clip(-(f[0] - p), -U, U))  # the plant input, limited

@@ -6,7 +6,7 @@ load their modules on first use::
     import tiltquad
 
     result = tiltquad.run_scenario("paper-tracking")       # tiltquad.assemble.run_scenario
-    scenario = tiltquad.load_scenario("my-scenario.toml")  # tiltquad.config.load_scenario
+    scenario = tiltquad.load_scenario("my-scenario.toml")  # tiltquad.scenarios.load
     result = tiltquad.load_result("out/result.parquet")    # tiltquad.sim.load_result
 """
 
@@ -14,13 +14,13 @@ import importlib
 
 __version__ = "0.1.0"
 
-#: The names the root gives, each from the module that defines it (imported when first asked for).
+#: The names the root gives: each the module that defines it and its name there (imported when first asked for).
 _LAZY = {
-    "run_scenario": "tiltquad.assemble",
-    "load_scenario": "tiltquad.config",
-    "simulate": "tiltquad.sim",
-    "load_result": "tiltquad.sim",
-    "scenarios": "tiltquad.scenarios",
+    "run_scenario": ("tiltquad.assemble", "run_scenario"),
+    "load_scenario": ("tiltquad.scenarios", "load"),
+    "simulate": ("tiltquad.sim", "simulate"),
+    "load_result": ("tiltquad.sim", "load_result"),
+    "scenarios": ("tiltquad.scenarios", None),
 }
 
 __all__ = ["__version__", *_LAZY]
@@ -28,8 +28,9 @@ __all__ = ["__version__", *_LAZY]
 
 def __getattr__(name):
     if name in _LAZY:
-        module = importlib.import_module(_LAZY[name])
-        return module if module.__name__.endswith("." + name) else getattr(module, name)
+        module_name, attribute = _LAZY[name]
+        module = importlib.import_module(module_name)
+        return module if attribute is None else getattr(module, attribute)
     raise AttributeError(f"module 'tiltquad' has no attribute {name!r}")
 
 

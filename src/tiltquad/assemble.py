@@ -84,24 +84,6 @@ class ReferenceCache:
         return self._tables[key]
 
 
-def as_scenario(scenario, checked=True):
-    """``scenario`` as a :class:`~tiltquad.config.Scenario`: one already, a scenario file or a shipped
-    scenario's name (read and validated; ``checked``: a file's preflight too, which :func:`build` runs
-    itself); a TypeError for anything else, naming what it got."""
-    import os
-
-    from .config import Scenario
-
-    if isinstance(scenario, Scenario):
-        return scenario
-    if isinstance(scenario, (str, os.PathLike)):
-        from . import scenarios
-
-        return scenarios.find(scenario, checked=checked)
-    raise TypeError(f"scenario: need a tiltquad.config.Scenario, a scenario file or a shipped scenario's name, "
-                    f"got {type(scenario).__name__}")
-
-
 def compile_loop():
     """Compile the simulation loop in this process, or load it from the on-disk cache (a run of
     one sample, announced when it compiles), and the stepped path's kernels (a Python law on the
@@ -293,8 +275,10 @@ def build(scenario, *, reference=None, controller=None):
             raise TypeError(f"{name}: need {want} or None, got {type(value).__name__}")
     import os
 
+    from . import scenarios
+
     source = str(scenario) if isinstance(scenario, (str, os.PathLike)) else None
-    scenario = as_scenario(scenario, checked=False)
+    scenario = scenarios.load(scenario, checked=False)
     preflight(scenario, source or scenario.name)  # once a run
     robot = scenario.robot
     given = controller is not None

@@ -67,15 +67,15 @@ def run_batch(scenarios, jobs=None, reference=None, keep_results=False):
     keep_results : bool
         Also return each run's full signals (memory: about 15 MB per 25 s run).
     """
-    from .assemble import as_scenario
     from .parallel import run_all
 
     if isinstance(scenarios, (str, bytes)) or not hasattr(scenarios, "__iter__"):
         raise TypeError(f"scenarios: need a list of scenarios (or of files or names), got "
                         f"{type(scenarios).__name__} {scenarios!r:.60}; wrap one in a list")
+    from . import scenarios as shipped
     from .config import preflight
 
-    scenarios = [preflight(as_scenario(sc)) for sc in scenarios]  # every one refused or read before any run
+    scenarios = [preflight(shipped.load(sc, checked=False)) for sc in scenarios]  # every one refused or read before any run
     if jobs is not None and int(jobs) < 1:
         raise ValueError(f"jobs: must be >= 1, got {jobs}")
     return run_all(_one, [(i, sc, reference, keep_results) for i, sc in enumerate(scenarios)], jobs=jobs)

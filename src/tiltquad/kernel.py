@@ -13,7 +13,7 @@ a user's included:
 ================  =====================================================================================
 kind              signature (arrays: C-contiguous float64; shapes in the ``*_SIGNATURE``'s docs)
 ================  =====================================================================================
-controller law    ``law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s) -> int``
+controller law    ``law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s) -> int``
 wind law          ``law(t, xi, dxi, params, data, force) -> int``
 allocation law    ``law(wrench, w_now, alpha_now, params, data, w, alpha) -> int``
 ================  =====================================================================================
@@ -52,7 +52,7 @@ _A2 = types.float64[:, ::1]
 _F8 = types.float64
 
 #: The signatures of the pluggable laws (see the module docs).
-CONTROLLER_SIGNATURE = types.int64(_F8, _F8, _A1, _A1, _A1, _A1, _A1, _A2, _A1, _A1, _A1, _A1, _A1, _A1)
+CONTROLLER_SIGNATURE = types.int64(_F8, _F8, _A1, _A1, _A1, _A1, _A1, _A2, _A1, _A1, _A1, _A1, _A1, _A1, _A1)
 WIND_SIGNATURE = types.int64(_F8, _A1, _A1, _A1, _A2, _A1)
 ALLOCATION_SIGNATURE = types.int64(_A1, _A1, _A1, _A1, _A2, _A1, _A1)
 
@@ -183,7 +183,7 @@ _GUARD = """def guard({args}):
 
 #: The arguments of a controller law it reads and must not write (``xi`` .. ``params``): a user's law
 #: gets copies of them, so that a write to one changes nothing of the run (it changed the logged state).
-CONTROLLER_INPUTS = tuple(range(2, 11))
+CONTROLLER_INPUTS = tuple(range(2, 12))
 
 
 def guarded(law, signature, *, boundscheck=True, inputs=()):

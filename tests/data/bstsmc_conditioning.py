@@ -9,7 +9,7 @@ from tiltquad.kernel import controller_law
 # state: z (8), has, F_dem (8), M (64), h (8), u (8), p (8)
 
 @controller_law
-def bstsmc_conditioning(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def bstsmc_conditioning(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     rho1, rho2, mode = params[8], params[9], params[10]
     if state[8] > 0.0 and mode != 0.0:
         if mode == 1.0:

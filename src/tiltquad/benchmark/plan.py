@@ -126,10 +126,10 @@ def parse_controller(text):
         unknown = sorted(set(data) - set(CONTROLLER_FILE_KEYS))
         if unknown:
             # a whole scenario file: valid as one, its [controller] and [force_control] are what is scored
-            from ..config import load_scenario
+            from .. import scenarios
 
             try:
-                load_scenario(path)
+                scenarios.load(path)
             except ConfigError as exc:
                 raise ConfigError(f"{text}: neither a controller file ({unknown[0]}: unknown key; it holds "
                                   f"{', '.join(CONTROLLER_FILE_KEYS)}) nor a valid scenario file "

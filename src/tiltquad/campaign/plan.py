@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from ..config import format_validation_error, get_field, load_scenario, parse_path, read_toml, resolve_paths, \
+from ..config import format_validation_error, get_field, parse_path, read_toml, resolve_paths, \
     scenario_from_dict, set_field, thaw
 from ..errors import ConfigError
 from ..status import ROW_STATUSES
@@ -23,8 +23,8 @@ def _load_base(base, relative_to):
     path = Path(base)
     if not path.is_absolute() and relative_to is not None:
         path = Path(relative_to).parent / path
-    if path.suffix == ".toml" and path.exists():
-        return load_scenario(path)
+    if path.suffix == ".toml" and path.is_file():
+        return scenarios.load(path)
     if base in scenarios.names():
         return scenarios.load(base)
     raise ConfigError(f"base: {base!r} is neither a scenario file nor a shipped scenario "

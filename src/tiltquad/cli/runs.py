@@ -16,7 +16,7 @@ def cmd_run(args):
     from ..interrupts import deferred_interrupts
     from ..outputs import prepare_dir
 
-    scenario = scenarios.find(args.file)
+    scenario = scenarios.load(args.file)
     out = prepare_dir(args.out or f"out/{scenario.name}")
     progress = _RunProgress(scenario.name)
     stopped = None  # a Ctrl-C or SIGTERM: the samples before it are saved, then exit 130
@@ -113,7 +113,7 @@ def _robot_of(arg):
         return Robot()
     from .. import scenarios
 
-    return scenarios.find(arg).robot
+    return scenarios.load(arg).robot
 
 
 def cmd_export_urdf(args):
@@ -139,7 +139,7 @@ def cmd_export_mjcf(args):
     else:
         from .. import scenarios
 
-        sc = scenarios.find(args.scenario)
+        sc = scenarios.load(args.scenario)
         robot = sc.plant_robot  # the vehicle flown, not the controller's model of it
         text = robot_to_mjcf(robot, name=sc.name, xi=sc.initial.xi, surfaces=sc.contact.surfaces,
                              ground=sc.ground.altitude if sc.ground.enabled else None,

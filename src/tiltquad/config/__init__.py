@@ -23,6 +23,6 @@ from .schema import (  # noqa: F401
 )
 from .preflight import preflight  # noqa: F401
 from .files import (  # noqa: F401
-    check_files, code_digest, FILE_FIELDS, files_digest, files_named, load_scenario, module_sources, MAX_TOML_BYTES, read_toml, resolve_paths, save_scenario,
+    check_files, code_digest, FILE_FIELDS, files_digest, files_named, read_scenario_file, module_sources, MAX_TOML_BYTES, read_toml, resolve_paths, save_scenario,
     scenario_to_toml
 )

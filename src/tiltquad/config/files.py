@@ -149,10 +149,11 @@ def resolve_paths(data, base_dir):
     return data
 
 
-def load_scenario(path, checked=True):
+def read_scenario_file(path, checked=True):
     """Read and validate a TOML scenario file (files it names are read from its folder: :func:`resolve_paths`),
     and check it against physics and this machine (:func:`~tiltquad.config.preflight.preflight`; not with
-    ``checked=False``, for a caller that runs it itself: :func:`tiltquad.assemble.build`)."""
+    ``checked=False``, for a caller that runs it itself: :func:`tiltquad.assemble.build`). What
+    :func:`tiltquad.scenarios.load`, the one way to get a scenario, does with a file."""
     from pathlib import Path
 
     scenario = scenario_from_dict(resolve_paths(read_toml(path), Path(path).resolve().parent), str(path))
@@ -200,7 +201,7 @@ def scenario_to_toml(scenario):
 
 
 def save_scenario(scenario, path):
-    """Write the scenario to a TOML file that :func:`load_scenario` reads back equal."""
+    """Write the scenario to a TOML file that :func:`tiltquad.scenarios.load` reads back equal."""
     from pathlib import Path
 
     Path(path).write_text(scenario_to_toml(scenario))

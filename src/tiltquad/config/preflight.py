@@ -8,8 +8,7 @@ reset, every run a campaign derives) and should only check what the file says.
 - memory: the logs of a complete run must fit in this machine's memory.
 
 :func:`preflight` raises :class:`~tiltquad.errors.ConfigError` naming the file (``source``) and the
-field. It runs where a scenario comes from a file or a name (:func:`~tiltquad.config.load_scenario`,
-``tiltquad.scenarios``), where a run is assembled (:func:`tiltquad.assemble.simulation_arguments`),
+field. It runs where a scenario comes from a file or a name (:func:`tiltquad.scenarios.load`), where a run is assembled (:func:`tiltquad.assemble.simulation_arguments`),
 and on every run a campaign or the benchmark checks before its first run. The contact check is kept
 per robot, pose, integrator and surfaces: a randomised reset of one robot pays it once.
 """

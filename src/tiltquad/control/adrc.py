@@ -16,8 +16,8 @@ not balance). The law
   applied. With ``F_d`` exact and ``M`` exact, ``sigma_hat`` is the incremental correction of
   incremental nonlinear dynamic inversion (Smeur, Chu, de Croon, JGCD 39(3), 2016), reached by an
   observer instead of a differentiated, filtered acceleration;
-- knows the contact a force loop balances: the loop writes it into the state
-  (:attr:`~tiltquad.control.base.CompiledController.contact_at`): the measured normal force in the rows of
+- knows the contact a force loop balances: it reads the input ``contact``
+  (:class:`~tiltquad.control.base.ControlInput`): the measured normal force in the rows of
   x, y, z and the measured force's moments in the others, added unlagged to ``F_d``; and ``achieved``
   includes the loop's push. Hidden from it, the observer would take the push less the contact for a
   disturbance and cancel it, leaving the loop nothing to act with; friction is left to it to cancel;
@@ -79,10 +79,10 @@ PARAMS = layout("ADRCParams", kp=8, kd=8, observer_bandwidth=8, contact_bandwidt
                 tilt_gain=1, tilt_max=1, yaw_span=1, lateral_margin=1, attitude_margin=1,
                 capacity=CAPACITY_YAWS * CAPACITY_DIRECTIONS)
 #: The law's state: the observer's v_hat (8) and sigma_hat (8), the delivered force F_d (8), samples seen
-#: (0, 1, 2 or more), the generalized force of the force loop's measured contact now (8, written by the
-#: loop: CompiledController.contact_at) and at the last sample (8),
+#: (0, 1, 2 or more), the generalized force of the force loop's measured contact at the last sample (8:
+#: the input contact, ControlInput.contact),
 #: and the body's tilt for force (2: the rotation vector's x_B and y_B components, rad).
-STATE = layout("ADRCState", v_hat=8, sigma_hat=8, f_delivered=8, seen=1, contact=8, contact_last=8, tilt=2)
+STATE = layout("ADRCState", v_hat=8, sigma_hat=8, f_delivered=8, seen=1, contact_last=8, tilt=2)
 
 #: Default gains (1/s^2 and 1/s per coordinate x, y, z, phi, theta, psi, q1, q2): critically damped
 #: with omega_c 8 rad/s for the translation and 6 rad/s for the attitude; the joints' damping above the
@@ -141,7 +141,7 @@ def _lean(params, f0, f1, f2, yaw, margin):
 
 
 @shipped_controller_law
-def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     """The ADRC law (see the module); ``params`` in :data:`PARAMS`, ``state`` in :data:`STATE`."""
     seen = state[STATE.seen]
     work = np.empty(8)
@@ -174,7 +174,7 @@ def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_
             state[STATE.sigma_hat + i] += wo * wo * Ts * e
     state[STATE.seen] = min(seen + 1.0, 2.0)
     for i in range(8):
-        state[STATE.contact_last + i] = state[STATE.contact + i]
+        state[STATE.contact_last + i] = contact[i]
     # the demand: bounded for the translation, linear for the angles and joints
     a_max, v_max = params[PARAMS.a_max], params[PARAMS.v_max]
     w = np.empty(3)
@@ -204,8 +204,8 @@ def adrc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_
         # force loop balances (the loop replaces the law's own along the normal)
         # measured from the world's vertical in the heading's axes: a turned attitude reference is the user's
         # own demand, kept as given (the allocation arbitrates it, as without the lean)
-        fx, fy, fz = f_qm[0] - state[STATE.contact], f_qm[1] - state[STATE.contact + 1], f_qm[2] - state[STATE.contact + 2]
-        yaw = f_qm[5] - state[STATE.contact + 5]
+        fx, fy, fz = f_qm[0] - contact[0], f_qm[1] - contact[1], f_qm[2] - contact[2]
+        yaw = f_qm[5] - contact[5]
         cy, sy = np.cos(x1d[5]), np.sin(x1d[5])
         tx, ty = _lean(params, cy * fx + sy * fy, -sy * fx + cy * fy, fz, yaw, params[PARAMS.lateral_margin])
         # and from the reference attitude: a turned reference whose force the tilts cannot give, held in place, is
@@ -402,7 +402,7 @@ class ADRCController(CompiledController):
     """
 
     law = adrc_law
-    contact_at = STATE.contact
+    reads = ("achieved", "contact")
 
     class Config(LawConfig):
         """Active disturbance rejection: PD gains kp (1/s^2), kd (1/s), observer bandwidth (rad/s), the

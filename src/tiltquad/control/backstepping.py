@@ -15,7 +15,7 @@ PARAMS = layout("BacksteppingParams", k1=8, k2=8)
 
 
 @shipped_controller_law
-def bc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def bc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     """``F_QM = M (e1 + K1 e2 + K2 S + ddx1d) + h``; ``params`` in :data:`PARAMS`; no state."""
     v = np.empty(8)
     for i in range(8):

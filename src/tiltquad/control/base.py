@@ -17,7 +17,7 @@ from typing import NamedTuple, Optional
 import numpy as np
 from pydantic import Field
 
-from ..kernel import CONTROLLER_INPUTS, CONTROLLER_SIGNATURE, LAW_RAISED, contiguous, first_class, guarded
+from ..kernel import CONTROLLER_INPUTS, CONTROLLER_SIGNATURE, contiguous, first_class, guarded
 from ..numbers import PositiveReal, Strict as _Strict
 
 
@@ -82,9 +82,20 @@ class ControlInput(NamedTuple):
     achieved : ndarray, shape (8,) or None
         Optional (``"achieved"``): the generalized force (N, N m) the actuators could achieve at the
         previous sample (the commands after the limits, by the controller's rotor model at the attitude
-        it measured), less what a force loop added; None at the first sample.
+        it measured), less what a force loop added (all of it for a law that reads ``contact``); None at
+        the first sample.
     f_contact : ndarray, shape (3,) or None
         Optional (``"f_contact"``): the contact force at the tool as the force sensor reads it (N, F_W).
+    contact : ndarray, shape (8,) or None
+        Optional (``"contact"``): the generalized force of the contact a force loop balances (N, N m):
+        the measured normal force ``n (n . f_m)`` in the rows of x, y, z (the loop's push balances it)
+        and the measured force's moments ``(J_E^T f_m)[3:8]`` in the rows of the angles and joints (the
+        loop's reaction term cancels them), with ``J_E`` (3, 8) the tool's Jacobian at the measured
+        state by the controller's model and ``n`` the loop's normal; zeros without a force loop or
+        before its first contact. A law that reads it is given the whole of what was achieved as
+        ``achieved``, the loop's push included: a disturbance observer needs both to leave the force
+        loop its axis (the push and what it balances are known, not disturbances to cancel; the force
+        along the surface, friction, is left to the law: the ADRC, docs/adrc.md).
     preview : tiltquad.reference.ReferenceTable or None
         Optional (``"preview"``): the run's whole reference on its sample grid (rows ``k = t / T_s``
         on; a force loop's shaping is not in it), for a law that plans ahead (an MPC).
@@ -97,10 +108,13 @@ class ControlInput(NamedTuple):
     achieved: np.ndarray = None
     f_contact: np.ndarray = None
     preview: object = None
+    contact: np.ndarray = None
 
 
 #: The fields of :class:`ControlInput` a law may declare in :attr:`Controller.reads`.
-OPTIONAL_INPUTS = ("achieved", "f_contact", "preview")
+OPTIONAL_INPUTS = ("achieved", "f_contact", "preview", "contact")
+#: Those the default :meth:`Controller.update` hands ``compute`` as keywords (the others: override ``update``).
+COMPUTE_INPUTS = ("achieved", "contact")
 
 
 class Controller(ABC):
@@ -114,8 +128,8 @@ class Controller(ABC):
       and the log's ``control_updated`` is 0.
     - :meth:`update` takes one :class:`ControlInput`; the class declares the optional inputs it
       reads in :attr:`reads` (the loop fills only those). The default :meth:`update` calls
-      ``compute(t, xi, dxi, ref)``, with ``achieved=`` when ``"achieved"`` is declared: a law
-      written as ``compute`` need not know the record.
+      ``compute(t, xi, dxi, ref)``, with ``achieved=`` and ``contact=`` when they are declared
+      (:data:`COMPUTE_INPUTS`): a law written as ``compute`` need not know the record.
     - :attr:`output` says what the law returns: :attr:`Output.FORCE`, a :class:`ControlOutput` whose
       F_QM the simulator maps to the body wrench and allocates to rotor speeds and tilts; or
       :attr:`Output.ACTUATORS`, an :class:`ActuatorCommand` the actuators take directly.
@@ -138,6 +152,9 @@ class Controller(ABC):
     output = Output.FORCE
     #: The law's return code at the last update (0: it succeeded; a compiled law's own code).
     code = 0
+    #: Keywords of :attr:`COMPUTE_INPUTS` the class's ``compute`` takes by design without reading them
+    #: (given zeros then: :class:`CompiledController`'s ``contact``).
+    _compute_optional = ()
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
@@ -154,21 +171,22 @@ class Controller(ABC):
                             f"(tiltquad.control.Output)") from None
         if cls.update is not Controller.update:
             return
-        # The default update hands compute the achieved force alone: a law that reads more reads the record
-        # (update), and a compute written for the keyword without declaring it would see None for ever.
+        # The default update hands compute the inputs it takes as keywords: a law that reads more reads the
+        # record (update), and a compute written for a keyword without declaring it would see None for ever.
         # Both are said at the class statement, not found in a run's numbers.
-        record_only = [r for r in cls.reads if r != "achieved"]
+        record_only = [r for r in cls.reads if r not in COMPUTE_INPUTS]
         if record_only:
             raise TypeError(f"{name}.reads: {record_only[0]!r} is handed to update(u) as u.{record_only[0]}, not to "
                             f"compute: override update")
         params = inspect.signature(cls.compute).parameters
-        takes = "achieved" in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
-        if "achieved" in params and "achieved" not in cls.reads:
-            raise TypeError(f"{name}.compute takes 'achieved': declare reads = ('achieved',) so that the loop hands "
-                            f"it over")
-        if "achieved" in cls.reads and not takes:
-            raise TypeError(f"{name}.compute takes no 'achieved', which the class reads (reads = {cls.reads!r}): add "
-                            f"the keyword, or declare reads without it")
+        anything = any(p.kind is p.VAR_KEYWORD for p in params.values())
+        for field in COMPUTE_INPUTS:
+            if field in params and field not in cls.reads and field not in cls._compute_optional:
+                raise TypeError(f"{name}.compute takes {field!r}: declare it in reads (reads = ({field!r},)) so that "
+                                f"the loop hands it over")
+            if field in cls.reads and field not in params and not anything:
+                raise TypeError(f"{name}.compute takes no {field!r}, which the class reads (reads = {cls.reads!r}): "
+                                f"add the keyword, or declare reads without it")
 
     def __init__(self, model):
         self.model = model
@@ -212,9 +230,7 @@ class Controller(ABC):
     def update(self, u):
         """The law at one update: ``u`` a :class:`ControlInput`; returns a :class:`ControlOutput`
         (:attr:`Output.FORCE`) or an :class:`ActuatorCommand` (:attr:`Output.ACTUATORS`)."""
-        if "achieved" in self.reads:
-            return self.compute(u.t, u.xi, u.dxi, u.ref, achieved=u.achieved)
-        return self.compute(u.t, u.xi, u.dxi, u.ref)
+        return self.compute(u.t, u.xi, u.dxi, u.ref, **{r: getattr(u, r) for r in self.reads if r in COMPUTE_INPUTS})
 
     def compute(self, t, xi, dxi, ref):
         """Control at time ``t`` (s) for state ``xi, dxi`` (8,) and reference ``ref`` (what
@@ -261,14 +277,15 @@ class LawConfig(_Strict):
 
 
 class ControllerPack(NamedTuple):
-    """A compiled controller as the compiled loop holds it: its law, parameters and state arrays, and
-    ``contact_at`` (:attr:`CompiledController.contact_at`, -1: none) and ``every``: the samples per
-    update of the law (:attr:`Controller.period` over the sample time; its output held between)."""
+    """A compiled controller as the compiled loop holds it: its law, parameters and state arrays,
+    ``reads_contact`` (1: the law reads the input ``contact``, :class:`ControlInput`; 0: it is given
+    zeros) and ``every``: the samples per update of the law (:attr:`Controller.period` over the sample
+    time; its output held between)."""
 
     law: object
     params: np.ndarray
     state: np.ndarray
-    contact_at: int
+    reads_contact: int
     every: int
 
 
@@ -277,14 +294,16 @@ class CompiledController(Controller):
 
     The law (write it with :func:`tiltquad.kernel.controller_law`) is::
 
-        law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s) -> int
+        law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s) -> int
 
-    with ``t`` the sample time and ``Ts`` the sample period (s); ``xi, dxi`` (8,) what the
-    controller measures (m, rad; m/s, rad/s); ``x1d, dx1d, ddx1d`` (8,) the reference;
-    ``M`` (8, 8) and ``h = V dxi + G`` (8,) of the controller's model at the measured state
-    (kg, kg m, kg m^2; N, N m); ``achieved`` (8,) the generalized force the actuators could
-    achieve at the previous sample, less a force loop's push (all of it for a law with
-    :attr:`contact_at`; zeros at the first); ``params`` (p,) the law's constants;
+    with ``t`` the sample time and ``Ts`` the time between the law's updates (s: its period, or the
+    sample time); ``xi, dxi`` (8,) what the controller measures (m, rad; m/s, rad/s);
+    ``x1d, dx1d, ddx1d`` (8,) the reference; ``M`` (8, 8) and ``h = V dxi + G`` (8,) of the
+    controller's model at the measured state (kg, kg m, kg m^2; N, N m); ``achieved`` (8,) the
+    generalized force the actuators could achieve at the previous sample, less a force loop's push
+    (all of it for a law that reads ``contact``; zeros at the first); ``contact`` (8,) the contact a
+    force loop balances (:class:`ControlInput`'s ``contact``; zeros unless the class declares
+    ``reads = ("achieved", "contact")``); ``params`` (p,) the law's constants;
     ``state`` (m,) its own state, updated in place; outputs ``f_qm`` (8,) F_QM (N, N m) and ``s``
     (8,) a signal to log (the sliding variable, or NaN). It returns 0, or non-zero to stop the
     run as failed. Everything is in the paper's coordinate order; it must not raise.
@@ -305,21 +324,10 @@ class CompiledController(Controller):
     """
 
     law = None
-    #: A compiled law is always given ``achieved`` (zeros at the first sample).
+    #: A compiled law is always given ``achieved`` (zeros at the first sample); one that also declares
+    #: ``"contact"`` is given the contact a force loop balances (:class:`ControlInput`), zeros otherwise.
     reads = ("achieved",)
-    #: Where the law takes the contact force a force loop balances: -1 (the default), it does not, and
-    #: ``achieved`` is the law's own share (the generalized force its commands achieve, less what a force
-    #: loop added: what an anti-windup law conditions on). An offset ``k`` into ``state``: before every
-    #: call the loop writes there (8,) (N, N m) what the force loop's action answers: the measured normal
-    #: force ``n (n . f_m)`` in the rows of x, y, z (the push balances it) and the measured force's
-    #: moments ``(J_E^T f_m)[3:8]`` in the rows of the angles and joints (the loop's reaction term
-    #: cancels them); ``J_E`` (3, 8) the tool tip's Jacobian at the measured state by the controller's
-    #: model, ``f_m`` (3,) the force sensor's reading, ``n`` the loop's normal; zeros without a force
-    #: loop or before its first contact. And ``achieved`` is the whole of what the commands achieve, the
-    #: loop's push included. A disturbance observer needs both to leave the force loop its axis: the push
-    #: and what it balances are known, not disturbances to cancel; the force along the surface
-    #: (friction) is left to the law (the ADRC, docs/adrc.md). The loop writes there and nowhere else.
-    contact_at = -1
+    _compute_optional = ("contact",)
 
     def __init__(self, model, law=None, params=(), state=(), checked=True, period=None):
         super().__init__(model)
@@ -343,18 +351,19 @@ class CompiledController(Controller):
 
     def pack(self):
         """The :class:`ControllerPack` the compiled loop runs (its state is this controller's, in place)."""
-        return ControllerPack(self.function, self.params, self.state, int(self.contact_at), int(self.every))
+        return ControllerPack(self.function, self.params, self.state, int("contact" in self.reads), int(self.every))
 
-    def compute(self, t, xi, dxi, ref, achieved=None):
+    def compute(self, t, xi, dxi, ref, achieved=None, contact=None):
         xi = contiguous(xi, (8,), "xi")
         dxi = contiguous(dxi, (8,), "dxi")
         M, h = self.model.mass_and_bias(xi, dxi)
         f_qm, s = np.empty(8), np.full(8, np.nan)
         ach = np.zeros(8) if achieved is None else contiguous(achieved, (8,), "achieved", finite=False)
+        balanced = np.zeros(8) if contact is None else contiguous(contact, (8,), "contact")
         code = self.law(float(t), self.update_time, xi, dxi, contiguous(ref.x1d, (8,), "x1d"),
                         contiguous(ref.dx1d, (8,), "dx1d"), contiguous(ref.ddx1d, (8,), "ddx1d"),
-                        np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(h, dtype=float), ach, self.params,
-                        self.state, f_qm, s)
+                        np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(h, dtype=float), ach, balanced,
+                        self.params, self.state, f_qm, s)
         self.code = int(code)
         if code != 0:
             f_qm[:] = np.nan

@@ -236,7 +236,7 @@ def balanced_into(params, state, f_m, J, out):
     """What :func:`force_action_into` answers of the measured force ``f_m`` (3,) N (tared as it is there), as a generalized force
     ``out`` (8,) N, N m: the normal force ``n (n . f_m)`` in rows 0-2 (the push balances it) and the
     moments ``(J^T f_m)[3:8]`` (the reaction cancels them). ``J`` (3, 8) paper order, as there. It is
-    what a law with ``CompiledController.contact_at`` is told (docs/adrc.md)."""
+    what a law that reads ``contact`` is told (:class:`~tiltquad.control.base.ControlInput`, docs/adrc.md)."""
     f_n = _normal_force(params, state, f_m)
     fx, fy, fz = _tared(state, f_m)
     for j in range(3):

@@ -15,7 +15,7 @@ PARAMS = layout("SlidingModeParams", k1=8, k=8, boundary_layer=1)
 
 
 @shipped_controller_law
-def smc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def smc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     """``F_QM = M (K1 e2 + ddx1d + K sat(S/phi)) + h``; ``params`` in :data:`PARAMS`; no state."""
     phi = params[PARAMS.boundary_layer]
     v = np.empty(8)

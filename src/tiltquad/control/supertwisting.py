@@ -90,7 +90,7 @@ def _windup_correction(params, state, achieved, Ts):
 
 
 @shipped_controller_law
-def bstsmc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def bstsmc_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     """The BSTSMC in the variant its parameters name (see the module).
 
     ``params`` in :data:`PARAMS`, ``state`` in :data:`STATE`.

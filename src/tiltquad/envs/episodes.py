@@ -44,19 +44,14 @@ def reset_options(options, n_envs=None):
     return value if n_envs is None else np.broadcast_to(value, (n_envs, 8))
 
 
-def load_scenario(scenario):
-    """A :class:`~tiltquad.config.Scenario`, the name of a shipped one, or a TOML file's path."""
-    from pathlib import Path
-
+def _scenario(scenario):
+    """:func:`tiltquad.scenarios.load` of an environment's ``scenario``, its refusal a ConfigError naming the field."""
     from .. import scenarios
-    from ..config import Scenario
 
-    if isinstance(scenario, Scenario):
-        return scenario
-    if not isinstance(scenario, (str, Path)):
-        raise ConfigError(f"scenario: need a Scenario, a shipped scenario's name or a TOML file, got {scenario!r}")
     try:
-        return scenarios.find(scenario)
+        return scenarios.load(scenario)
+    except TypeError:
+        raise ConfigError(f"scenario: need a Scenario, a shipped scenario's name or a TOML file, got {scenario!r}") from None
     except ConfigError as exc:
         raise ConfigError(f"scenario: {exc}") from None
 
@@ -74,7 +69,7 @@ class EpisodeMaker:
     """
 
     def __init__(self, scenario, config):
-        scenario = load_scenario(scenario)
+        scenario = _scenario(scenario)
         self.config = config
         changes = dict(config.changes)
         if "duration" in changes and "rms_windows" not in changes:  # the reports' windows: not used here

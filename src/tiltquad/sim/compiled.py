@@ -130,7 +130,8 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
     surfaces = plant.surfaces
     force_params, force_state = force.params, force.state
     force_on = force_params[0] != 0.0
-    ctrl_law, ctrl_params, ctrl_state, contact_at, every = ctrl.law, ctrl.params, ctrl.state, ctrl.contact_at, ctrl.every
+    ctrl_law, ctrl_params, ctrl_state, reads_contact, every = (ctrl.law, ctrl.params, ctrl.state, ctrl.reads_contact,
+                                                               ctrl.every)
     wind_law, wind_params, wind_data = wind.law, wind.params, wind.data
     alloc_law, alloc_params, alloc_data = alloc.law, alloc.params, alloc.data
     x1d, dx1d, ddx1d, xi_ed, valid = ref.x1d, ref.dx1d, ref.ddx1d, ref.xi_ed, ref.valid
@@ -140,7 +141,7 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
     f_range, e1, r_tool, total, alloc_log, range_log = (work.f_range, work.e1, work.r_tool, work.total, work.alloc_log,
                                                         work.range_log)
     pushed, law_code, log_row, logged = work.pushed, work.law_code, work.log_row, work.logged
-    f_law, s_law, updated = work.f_law, work.s_law, work.updated
+    f_law, s_law, updated, contact_in = work.f_law, work.s_law, work.updated, work.contact_in
     width = log_row.shape[0]
     y, par, flags, ring, achieved = work.y, work.par, work.flags, work.ring, work.achieved
     w_cmd, a_cmd, tau_cmd, held, tau_del = work.w_cmd, work.a_cmd, work.tau_cmd, work.held, work.tau_del
@@ -230,8 +231,7 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
                 _paper_jacobian_into(ctrl_par, P, xm, dxm, 0.0, qm, pE, JE, JP)  # (last: qm is the measured state)
                 if lead <= 0.0:
                     JL[:, :] = JP
-            if contact_at >= 0:  # the contact the force loop balances (CompiledController.contact_at)
-                contact_in = ctrl_state[contact_at:contact_at + 8]
+            if reads_contact != 0:  # the contact the force loop balances (ControlInput.contact)
                 if latched:
                     balanced_into(force_params, force_state, f_m, JP, contact_in)
                 else:
@@ -241,8 +241,8 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
                 for i in range(8):
                     s_law[i] = np.nan
                 # (its Ts: the time between its updates, for its integrators and filters)
-                failed = ctrl_law(tk, Ts * every, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, ctrl_params, ctrl_state,
-                                  f_law, s_law)
+                failed = ctrl_law(tk, Ts * every, xm, dxm, r_x, r_dx, r_ddx, Mp, hp, achieved, contact_in, ctrl_params,
+                                  ctrl_state, f_law, s_law)
                 law_code[0] = failed  # (the stop's message names it)
                 if failed == LAW_RAISED:
                     return _LAW_RAISED, done
@@ -300,8 +300,8 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
         rotor_wrench_into(ctrl_A_c, w_cmd, a_cmd, fw, wrench_ach)
         generalized_force_into(euler_matrix(xm[3], xm[4], xm[5]), (-np.sin(xm[5]), np.cos(xm[5]), 0.0), wrench_ach,
                                tau_cmd, total)
-        for i in range(8):  # a law that takes the contact force is given the whole (CompiledController.contact_at)
-            achieved[i] = total[i] if contact_at >= 0 else total[i] - pushed[i]
+        for i in range(8):  # a law that reads the contact is given the whole (ControlInput.contact)
+            achieved[i] = total[i] if reads_contact != 0 else total[i] - pushed[i]
         rotor_wrench_into(A_c, w_del, a_del, fw, wrench_del)
         generalized_force_into(body_rotation(fr), theta_axis(fr), wrench_del, tau_del, f_del)
         # --- log: the sample's values not yet in Work, then the row every signal's source is a view of ---

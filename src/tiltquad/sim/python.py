@@ -45,7 +45,7 @@ def output_problem(out, direct, n_rot):
     return ""
 
 
-def call_law(controller, t, xi, dxi, ref, achieved, f_contact, table, direct, n_rot):
+def call_law(controller, t, xi, dxi, ref, achieved, f_contact, table, direct, n_rot, contact=None):
     """The controller's update at one sample, vetted, for both loops that call a Python law: ``(out,
     stop, detail)``, ``stop`` None where ``out`` is usable, else the :class:`~tiltquad.status.Stop` and
     the reason in words. The law is handed copies of what it declares it reads (``controller.reads``)."""
@@ -55,7 +55,8 @@ def call_law(controller, t, xi, dxi, ref, achieved, f_contact, table, direct, n_
             t, xi.copy(), dxi.copy(), ref,
             achieved=None if achieved is None or "achieved" not in reads else achieved.copy(),
             f_contact=f_contact.copy() if "f_contact" in reads else None,
-            preview=table if "preview" in reads else None))
+            preview=table if "preview" in reads else None,
+            contact=contact.copy() if contact is not None and "contact" in reads else None))
     except Exception as exc:  # noqa: BLE001 - the run stops, its samples kept, the reason named
         return None, Stop.CONTROL_FAILED, law_raised(exc)
     if controller.code == LAW_RAISED:
@@ -104,7 +105,7 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
     y = np.concatenate([xi, dxi])
     acts = plant.actuators
     lagged = acts.n_states > 0
-    contact_at = int(getattr(controller, "contact_at", -1))
+    reads_contact = "contact" in controller.reads
     every = controller.every
     direct = controller.output == Output.ACTUATORS
     n_rot = plant.actuation.rotors.count
@@ -143,11 +144,13 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             # the tool's Jacobian at the measured state (controller's model), once the force loop acts
             acting = force_control is not None and force_control.active
             J_E = controller.model.tool_jacobian(xi_m)[1] if acting else None
-            if contact_at >= 0:  # the contact the force loop balances (CompiledController.contact_at)
-                controller.state[contact_at:contact_at + 8] = 0.0 if J_E is None else force_control.balanced(f_m, J_E)
+            contact = None
+            if reads_contact:  # the contact the force loop balances (ControlInput.contact)
+                contact = np.zeros(8) if J_E is None else force_control.balanced(f_m, J_E)
             updated = k % every == 0  # the law at its own period, its output held between
             if updated:
-                out, stop, detail = call_law(controller, t[k], xi_m, dxi_m, ref, achieved, f_m, table, direct, n_rot)
+                out, stop, detail = call_law(controller, t[k], xi_m, dxi_m, ref, achieved, f_m, table, direct, n_rot,
+                                             contact=contact)
                 if stop is not None:
                     status, message = stop_message(stop, t[k], detail=detail)
                     break
@@ -182,7 +185,7 @@ def python_loop(plant, controller, allocation, table, xi, dxi, n_steps, sample_t
             total = generalized_force(xi_m, ctrl_actuation.wrench(w_l, alpha_l), tau_l)
             # the law is given its own share: a force loop's push is not the law's to condition (a law that
             # takes the contact force is given the whole: its observer accounts for every known force)
-            achieved = total if (pushed is None or contact_at >= 0) else total - pushed
+            achieved = total if (pushed is None or reads_contact) else total - pushed
             delivered = generalized_force(xi, plant.actuation.wrench(w_d, alpha_d), tau_d)
             log_row.update(f_qm_achieved=total, f_qm_delivered=delivered, sat_w=sat[0], sat_alpha=sat[1], sat_tau=sat[2],
                            alloc_status=0 if direct else getattr(allocation, "status", 0))

@@ -23,7 +23,7 @@ from .python import call_law
 
 
 @controller_law
-def held_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, params, state, f_qm, s):
+def held_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
     """The law in a stepped run's records: never called (the command comes from outside), there
     because the records always hold one."""
     for i in range(8):
@@ -35,7 +35,7 @@ def held_pack(every=1):
     """The controller pack of a stepped run (:class:`~tiltquad.control.base.ControllerPack`)."""
     from ..control.base import ControllerPack
 
-    return ControllerPack(first_class(held_law, CONTROLLER_SIGNATURE), np.zeros(1), np.zeros(1), -1, int(every))
+    return ControllerPack(first_class(held_law, CONTROLLER_SIGNATURE), np.zeros(1), np.zeros(1), 0, int(every))
 
 
 class Held(NamedTuple):
@@ -108,7 +108,8 @@ def stepped_samples(controller, run, log_table, work, table, progress=None):
     k, reported = 0, 0
     while code == 0:
         out, stop, detail = call_law(controller, k * Ts, work.xm, work.dxm, table.sample(k),
-                                     work.achieved if k > 0 else None, work.f_m, table, direct, n_rot)
+                                     work.achieved if k > 0 else None, work.f_m, table, direct, n_rot,
+                                     contact=work.contact_in)  # (no force loop on this path: zeros)
         if stop is not None:
             return Stepped(int(stop), k, detail)
         _fill(command, out, direct, n_rot, width)

@@ -38,6 +38,7 @@ WORK_ARRAYS = (
     ("logged", (1,), "int64: the samples logged so far (what a slice left running had done: sim.loop._off_main)"),
     ("f_law", (8,), "the law's last F_QM (N, N m), held between its updates"),
     ("s_law", (8,), "the law's last own signal, held with it"),
+    ("contact_in", (8,), "the contact the force loop balances (N, N m): the law's input when it reads it (zeros else)"),
     # --- a sample's values, valid after its measurement and control (most are logged: SIGNALS' source) ---
     ("xi", (8,), "the true coordinates (m, rad)"),
     ("dxi", (8,), "the true rates (m/s, rad/s)"),
