@@ -25,10 +25,10 @@ def main():
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
     from tiltquad import scenarios
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
     from tiltquad.benchmark import BenchmarkPlan
     from tiltquad.control.adrc import _capacity_table, lateral_capacity
-    from tiltquad.robot import Actuators, Rotors
+    from tiltquad.model.robot import Actuators, Rotors
 
     rows = []
     tracking = scenarios.load("realistic-tracking")

@@ -24,7 +24,7 @@ def main():
     args = parser.parse_args()
 
     from tiltquad import scenarios
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
 
     push = scenarios.load("contact-push")
     free = push.with_changes(contact={"surfaces": []}, force_control={"kind": "none"})

@@ -24,7 +24,7 @@ import numpy as np
 
 
 def _tracking(duration=None):
-    from tiltquad.study import RunSpec, scenario_for
+    from tiltquad.studies.study import RunSpec, scenario_for
 
     sc = scenario_for(RunSpec("tracking", "bstsmc", True))
     return sc if duration is None else sc.model_copy(update={"duration": duration})
@@ -37,8 +37,8 @@ def solve_ivp_run(scenario, table, numpy_model=False):
     """
     from scipy.integrate import solve_ivp
 
-    from tiltquad.assemble import make_controller, make_wind
-    from tiltquad.dynamics import Dynamics, body_wrench
+    from tiltquad.scenarios.assemble import make_controller, make_wind
+    from tiltquad.model.dynamics import Dynamics, body_wrench
     from tiltquad.sim import Plant
 
     robot = scenario.robot
@@ -75,7 +75,7 @@ def batch_only(n_runs):
     import json
 
     from tiltquad import scenarios
-    from tiltquad.batch import run_batch
+    from tiltquad.scenarios.batch import run_batch
     from tiltquad.config import SinusoidWindConfig
 
     base = scenarios.load("paper-stabilization")
@@ -119,8 +119,8 @@ def main():
     if args.batch_only:
         return batch_only(args.batch_only)
 
-    from tiltquad.assemble import make_reference, run_scenario, sample_times
-    from tiltquad.reference import InverseKinematicsReference
+    from tiltquad.scenarios.assemble import make_reference, run_scenario, sample_times
+    from tiltquad.model.reference import InverseKinematicsReference
 
     full = _tracking()
     # IK reference: compiled (and warm-up), then Python
@@ -147,8 +147,8 @@ def main():
     short = _tracking(args.baseline_seconds)
     n_short = int(round(short.duration / short.sample_time)) + 1
     t0 = time.perf_counter()
-    from tiltquad.assemble import make_controller, make_wind
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.scenarios.assemble import make_controller, make_wind
+    from tiltquad.model.dynamics import Dynamics
     from tiltquad.sim import Plant, simulate
 
     t0 = time.perf_counter()
@@ -170,7 +170,7 @@ def main():
     # allocation, interleaved; the pseudo-inverse run also on the Python path
     from tiltquad import scenarios
     from tiltquad.actuation import ALLOCATIONS
-    from tiltquad.assemble import tabulate_reference
+    from tiltquad.scenarios.assemble import tabulate_reference
     from tiltquad.config import BCConfig
 
     base = scenarios.load("realistic-tracking").model_copy(update={"controller": BCConfig()})

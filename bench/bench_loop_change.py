@@ -15,8 +15,8 @@ def main():
     parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
     import tiltquad
-    from tiltquad.assemble import run_scenario, tabulate_reference
-    from tiltquad.study import RunSpec, scenario_for
+    from tiltquad.scenarios.assemble import run_scenario, tabulate_reference
+    from tiltquad.studies.study import RunSpec, scenario_for
 
     sc = scenario_for(RunSpec("tracking", "bstsmc", True))
     table = tabulate_reference(sc)

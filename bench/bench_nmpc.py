@@ -18,7 +18,7 @@ def main():
     parser.add_argument("--duration", type=float, default=3.0)
     args = parser.parse_args()
     from tiltquad import scenarios
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
 
     hardware = {"w_min": 100.0, "w_max": 900.0, "motor_time_constant": 0.03, "alpha_min": -0.7, "alpha_max": 0.7,
                 "tilt_rate_max": 5.0, "servo_time_constant": 0.05, "torque_max": [1.5, 1.5]}

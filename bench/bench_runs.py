@@ -8,8 +8,8 @@ and the inverse-kinematics time of the tracking reference.
 import argparse
 import time
 
-from tiltquad.assemble import run_scenario, tabulate_reference
-from tiltquad.study import scenario_for, study_specs
+from tiltquad.scenarios.assemble import run_scenario, tabulate_reference
+from tiltquad.studies.study import scenario_for, study_specs
 
 
 def main():

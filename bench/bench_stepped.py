@@ -36,8 +36,8 @@ def _laws():
 
 
 def _time(scenario, make, backend, repeat):
-    from tiltquad.assemble import run_scenario
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.scenarios.assemble import run_scenario
+    from tiltquad.model.dynamics import Dynamics
 
     best, res = np.inf, None
     for _ in range(repeat + 1):  # the first compiles or loads the loop

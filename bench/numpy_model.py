@@ -11,7 +11,7 @@ against Pinocchio.
 
 import numpy as np
 
-from tiltquad.rotations import euler_to_matrix, rot_z
+from tiltquad.core.rotations import euler_to_matrix, rot_z
 
 
 def _rz(q):
@@ -24,7 +24,7 @@ def _cross(a, b):
 
 
 class NumpyDynamics:
-    """M, h and forward dynamics of a :class:`~tiltquad.robot.Robot` in plain numpy (paper order)."""
+    """M, h and forward dynamics of a :class:`~tiltquad.model.robot.Robot` in plain numpy (paper order)."""
 
     def __init__(self, robot):
         arm = robot.arm

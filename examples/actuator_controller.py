@@ -13,9 +13,9 @@ import numpy as np
 
 from tiltquad import scenarios
 from tiltquad.actuation import Actuation, PseudoInverse
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.control import ActuatorCommand, Controller, Output
-from tiltquad.dynamics import Dynamics, body_wrench
+from tiltquad.model.dynamics import Dynamics, body_wrench
 
 
 class DirectPD(Controller):

@@ -1,6 +1,6 @@
 """A compiled controller of your own: it runs inside the compiled loop, as fast as the built-in laws.
 
-The law (``pd_law.py``) is a Numba function of the controller signature (tiltquad.kernel);
+The law (``pd_law.py``) is a Numba function of the controller signature (tiltquad.core.kernel);
 wrap it in a CompiledController with its parameters, or name it in a scenario file
 (``compiled-controller.toml``). Here: computed-torque PD on the paper's tracking scenario.
 Run: python examples/compiled_controller.py
@@ -17,10 +17,10 @@ sys.path.insert(0, str(Path(__file__).parent))  # for pd_law.py beside this file
 from pd_law import pd_law  # noqa: E402
 
 from tiltquad import scenarios  # noqa: E402
-from tiltquad.assemble import run_scenario, tabulate_reference  # noqa: E402
+from tiltquad.scenarios.assemble import run_scenario, tabulate_reference  # noqa: E402
 from tiltquad.control import CompiledController  # noqa: E402
-from tiltquad.dynamics import Dynamics  # noqa: E402
-from tiltquad.metrics import rms  # noqa: E402
+from tiltquad.model.dynamics import Dynamics  # noqa: E402
+from tiltquad.analysis.metrics import rms  # noqa: E402
 
 
 class ComputedTorquePD(CompiledController):

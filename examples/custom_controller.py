@@ -8,10 +8,10 @@ Run: python examples/custom_controller.py
 import numpy as np
 
 from tiltquad import scenarios
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.control import ControlOutput, Controller
-from tiltquad.dynamics import Dynamics
-from tiltquad.metrics import settling_time
+from tiltquad.model.dynamics import Dynamics
+from tiltquad.analysis.metrics import settling_time
 
 
 class ComputedTorquePD(Controller):

@@ -8,8 +8,8 @@ import numpy as np
 
 from tiltquad import scenarios
 from tiltquad.control import SuperTwistingController
-from tiltquad.dynamics import Dynamics
-from tiltquad.reference import Setpoint
+from tiltquad.model.dynamics import Dynamics
+from tiltquad.model.reference import Setpoint
 from tiltquad.sim import Plant, simulate
 from tiltquad.wind import WindModel
 

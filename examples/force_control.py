@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from tiltquad import scenarios
-from tiltquad.assemble import run_scenario
-from tiltquad.metrics import contact_metrics
+from tiltquad.scenarios.assemble import run_scenario
+from tiltquad.analysis.metrics import contact_metrics
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/force_control")
 out.mkdir(parents=True, exist_ok=True)

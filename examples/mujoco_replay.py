@@ -18,10 +18,10 @@ except ImportError:
     print("error: mujoco_replay.py needs MuJoCo: pip install -e '.[mujoco]' (or the test extra)", file=sys.stderr)
     sys.exit(2)
 from tiltquad import scenarios
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.cli import main as tiltquad
 from tiltquad.config import save_scenario
-from tiltquad.export import mjcf_state, xi_of_mjcf
+from tiltquad.model.export import mjcf_state, xi_of_mjcf
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else ".")
 out.mkdir(parents=True, exist_ok=True)

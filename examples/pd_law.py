@@ -5,7 +5,7 @@ Used by ``compiled_controller.py`` and by ``compiled-controller.toml`` (``kind =
 
 import numpy as np
 
-from tiltquad.kernel import controller_law
+from tiltquad.core.kernel import controller_law
 
 
 @controller_law

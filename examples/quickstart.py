@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 
 from tiltquad import scenarios
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.config import BCConfig
-from tiltquad.metrics import settling_time
-from tiltquad.robot import Robot
+from tiltquad.analysis.metrics import settling_time
+from tiltquad.model.robot import Robot
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "out/quickstart")
 out.mkdir(parents=True, exist_ok=True)

@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 
-from tiltquad.assemble import build
+from tiltquad.scenarios.assemble import build
 from tiltquad.wind import WindModel
 
 

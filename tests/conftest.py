@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from tiltquad.robot import Robot
+from tiltquad.model.robot import Robot
 
 XI0_STAB = np.array([0, 0, -8, 0, 0, 0, 3 * np.pi / 4, np.pi / 2])
 XID_STAB = np.array([0.6, 0.6, -9, np.pi / 12, np.pi / 12, np.pi / 4, 3 * np.pi / 5, 2 * np.pi / 3])
@@ -14,14 +14,14 @@ def robot():
 
 @pytest.fixture(scope="session")
 def dynamics(robot):
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.model.dynamics import Dynamics
 
     return Dynamics(robot)
 
 
 @pytest.fixture(scope="session")
 def kinematics(robot):
-    from tiltquad.kinematics import Kinematics
+    from tiltquad.model.kinematics import Kinematics
 
     return Kinematics(robot)
 
@@ -41,7 +41,7 @@ def random_states(rng, n, spread=1.0):
 @pytest.fixture(scope="session")
 def study(tmp_path_factory):
     """The full paper study, run once for every test that reads it (about a minute on 2 cores)."""
-    from tiltquad.study import reproduce
+    from tiltquad.studies.study import reproduce
 
     out = tmp_path_factory.mktemp("reproduce")
     st = reproduce(out, jobs=2, say=lambda msg: None)

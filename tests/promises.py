@@ -176,7 +176,7 @@ def _parser_with(cli, func):
 
 
 _RAISING_LAW = '''import numpy as np
-from tiltquad.kernel import controller_law
+from tiltquad.core.kernel import controller_law
 
 
 @controller_law
@@ -191,7 +191,7 @@ def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state
 '''
 
 
-_WRITING_LAW = '''from tiltquad.kernel import controller_law
+_WRITING_LAW = '''from tiltquad.core.kernel import controller_law
 
 
 @controller_law
@@ -211,7 +211,7 @@ def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state
 
 
 _FRACTION_LAW = '''import numpy as np
-from tiltquad.kernel import controller_law
+from tiltquad.core.kernel import controller_law
 
 
 @controller_law
@@ -222,7 +222,7 @@ def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state
 '''
 
 
-_STUCK_LAW = '''from tiltquad.kernel import controller_law
+_STUCK_LAW = '''from tiltquad.core.kernel import controller_law
 
 
 @controller_law
@@ -242,7 +242,7 @@ def law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state
 
 #: A compiled law that imports a helper module of its folder (its gain): the benchmark's hash must see both.
 HELPED_LAW = '''
-from tiltquad.kernel import controller_law
+from tiltquad.core.kernel import controller_law
 
 from helper import GAIN
 
@@ -259,7 +259,7 @@ def pd(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state,
 
 #: A compiled law that fails at every call (returns 7): a controller no run of which is scored.
 FAILING_LAW = '''
-from tiltquad.kernel import controller_law
+from tiltquad.core.kernel import controller_law
 
 
 @controller_law

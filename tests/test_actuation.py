@@ -1,8 +1,8 @@
 import numpy as np
 
 from tiltquad.actuation import Actuation, allocation_matrix
-from tiltquad.dynamics import body_wrench, generalized_force
-from tiltquad.robot import Robot, Rotors
+from tiltquad.model.dynamics import body_wrench, generalized_force
+from tiltquad.model.robot import Robot, Rotors
 
 from conftest import XI0_STAB
 

@@ -3,11 +3,11 @@ import pytest
 
 from tiltquad import scenarios
 from tiltquad.actuation import Actuation, ActuatorModel, ExactAllocation
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.config import scenario_from_dict
-from tiltquad.errors import ConfigError
-from tiltquad.metrics import saturation_time
-from tiltquad.robot import Actuators, Robot
+from tiltquad.core.errors import ConfigError
+from tiltquad.analysis.metrics import saturation_time
+from tiltquad.model.robot import Actuators, Robot
 from tiltquad.sim.integrators import rk4_step
 
 
@@ -24,8 +24,8 @@ def _scenario(actuators=None, allocation=None, **extra):
 
 
 def test_wide_limits_and_no_lags_equal_the_ideal_run():
-    from tiltquad.assemble import make_controller, make_wind, tabulate_reference
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.scenarios.assemble import make_controller, make_wind, tabulate_reference
+    from tiltquad.model.dynamics import Dynamics
     from tiltquad.sim import Plant, simulate
 
     ideal = _scenario()

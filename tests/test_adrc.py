@@ -8,10 +8,10 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from tiltquad.assemble import run_scenario, tabulate_reference
+from tiltquad.scenarios.assemble import run_scenario, tabulate_reference
 from tiltquad.config import scenario_from_dict
 from tiltquad.control import ADRCController
-from tiltquad.robot import Actuators
+from tiltquad.model.robot import Actuators
 
 # --- in closed loop on the robot -------------------------------------------------------------------------
 
@@ -36,7 +36,7 @@ def _hover(controller, duration=6.0, **sections):
 def test_an_unknown_constant_force_is_cancelled_within_a_few_actuator_time_constants():
     # a constant 2 N push along x from the start, on the hardware tier's actuators (94 ms rotors, 48 ms
     # servos): the BC holds a steady offset, the ADRC's observer takes the force out
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.model.dynamics import Dynamics
 
     wind = {"kind": "constant", "force": [2.0, 0.0, 0.0]}
     sc = _hover({"kind": "adrc"}, wind=wind)
@@ -134,8 +134,8 @@ def test_a_law_without_a_contact_input_is_given_its_own_share_of_what_was_achiev
     data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-push.toml").read_text())
     data.update(duration=3.5, controller={"kind": "adrc"})
     sc = scenario_from_dict(data, "test")
-    from tiltquad.assemble import simulation_arguments
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.scenarios.assemble import simulation_arguments
+    from tiltquad.model.dynamics import Dynamics
     from tiltquad.sim import simulate
 
     kwargs = simulation_arguments(sc, controller=Recorder(Dynamics(sc.robot)))
@@ -156,8 +156,8 @@ def test_the_loop_writes_the_normal_force_and_the_contacts_moments_where_the_law
     # ControlInput.contact: rows x, y, z get n (n . f_m), the angles and joints (J_E^T f_m)[3:8],
     # at the measured state by the controller's model; zeros before the first contact. On the Python path,
     # against the logged measurements; the parity test holds the compiled path to it.
-    from tiltquad.assemble import simulation_arguments
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.scenarios.assemble import simulation_arguments
+    from tiltquad.model.dynamics import Dynamics
     from tiltquad.sim import simulate
 
     seen = []
@@ -204,7 +204,7 @@ def test_a_tool_pressing_on_a_wall_behind_lagged_joint_servos_needs_the_joint_da
     # (kd I - f_n L2 tau_j) s + kp I is stable only for kd > tau_j (kp + f_n L2 / I) (docs/adrc.md):
     # at 8 N, about 19 1/s for the attitude-like gains (64, 16), which are below it, against 21 for the
     # default (100, 35), a margin of 1.7
-    from tiltquad.metrics import contact_metrics
+    from tiltquad.analysis.metrics import contact_metrics
 
     sc, stiff = _push_on_hardware(100.0, 35.0, 8.0)
     _, soft = _push_on_hardware(64.0, 16.0, 8.0)
@@ -238,7 +238,7 @@ def test_the_tilts_sideways_capacity_is_the_analytic_one_of_the_x_configuration(
     # the whole thrust, tan(0.7); a tilt range of [-0.3, 0.7] gives what its smaller side can balance
     # (no yaw torque from the sideways forces only with as much on each side)
     from tiltquad.control.adrc import CAPACITY_DIRECTIONS, lateral_capacity
-    from tiltquad.robot import Rotors
+    from tiltquad.model.robot import Rotors
 
     # A yaw torque y per unit of thrust takes its share of the same tangential forces: with y at the span
     # (L tan(0.7), all of them turning one way) nothing is left sideways, and in between the capacity falls
@@ -265,8 +265,8 @@ def test_the_tilts_sideways_capacity_is_the_analytic_one_of_the_x_configuration(
 def test_leaning_the_body_with_the_shoulder_turned_back_keeps_the_tool_in_place():
     # the law's lean pitches the body by d and turns q1 by the same d: the arm (in the body's x-z plane,
     # its joints about -y_B, its base at the body's centre) keeps its direction, the tool its place
-    from tiltquad.kinematics import Kinematics
-    from tiltquad.robot import Robot
+    from tiltquad.model.kinematics import Kinematics
+    from tiltquad.model.robot import Robot
 
     kin = Kinematics(Robot())
     xi = np.array([0.1, 0.0, -8.0, 0.0, 0.0, 0.3, np.pi / 2, 0.2])
@@ -280,7 +280,7 @@ def test_a_push_beyond_the_tilts_sideways_force_is_made_by_leaning_the_body():
     # 0.596 along x_B (lateral_capacity). The law leans the body by about atan(0.67) - atan(0.6 * 0.596) =
     # 14 deg (more for what the attitude's torques and the push's transients add), the shoulder turned back; without
     # the lean the run is lost within a second of the contact
-    from tiltquad.metrics import contact_metrics
+    from tiltquad.analysis.metrics import contact_metrics
 
     data = tomllib.loads(resources.files("tiltquad.scenarios").joinpath("contact-push.toml").read_text())
     data.update(duration=6.0, wind={"kind": "none"}, allocation={"method": "constrained"})
@@ -311,7 +311,7 @@ def test_behind_slow_joint_servos_the_joints_damping_follows_the_lag():
     # any lag (the next test); behind 86 ms joint servos the hardware tier's fixed 35 sits twice as close to its
     # bound: at 5.5 N (no lead) the elbow swings twice as far with it as with the rule's 62.6
     from tiltquad.control.adrc import JOINT_CROSSOVER
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.model.dynamics import Dynamics
 
     elbow = {}
     for kd in ("auto", [16, 16, 16, 12, 12, 12, 35, 35]):
@@ -344,9 +344,9 @@ def test_the_whole_arm_buckles_past_its_stiffest_modes_bound_and_the_reaction_le
     # The force loop's reaction taken a servo's lag ahead (reaction_lead) cancels the buckling in time: 11 N
     # holds behind 48 ms servos, 9 N behind 86 ms ones (which fold without it from 7 N).
     from tiltquad.control.adrc import DEFAULT_KD, DEFAULT_KP
-    from tiltquad.dynamics import Dynamics
-    from tiltquad.metrics import contact_metrics
-    from tiltquad.robot import Robot
+    from tiltquad.model.dynamics import Dynamics
+    from tiltquad.analysis.metrics import contact_metrics
+    from tiltquad.model.robot import Robot
 
     robot = Robot()
     M, _ = Dynamics(robot).mass_and_bias(np.array([0.11, 0, -8.0, 0, 0, 0, np.pi / 2, 0.0]), np.zeros(8))
@@ -372,7 +372,7 @@ def test_the_capacity_table_is_read_back_bit_for_bit_and_a_broken_file_is_solved
     import numba
 
     from tiltquad.control import adrc
-    from tiltquad.robot import Rotors
+    from tiltquad.model.robot import Rotors
 
     monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
     acts = Actuators(alpha_min=-0.5, alpha_max=0.6)

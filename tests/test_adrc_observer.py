@@ -10,8 +10,8 @@ import pytest
 
 from tiltquad.control import ADRCController
 from tiltquad.control.adrc import lag_time_constants
-from tiltquad.reference import ReferenceSample
-from tiltquad.robot import Actuators
+from tiltquad.model.reference import ReferenceSample
+from tiltquad.model.robot import Actuators
 
 MASS = np.diag([2.0, 2.0, 2.0, 0.03, 0.03, 0.05, 0.01, 0.004])  # kg, kg m^2: a diagonal stand-in for M
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from tiltquad import scenarios
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.report.animation import Animator, animate, robot_of, vehicle_geometry
 
 

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from tiltquad import scenarios
-from tiltquad.batch import run_batch
+from tiltquad.scenarios.batch import run_batch
 from tiltquad.config import BCConfig, SetpointConfig, SinusoidWindConfig
 
 
@@ -53,7 +53,7 @@ def test_a_batch_of_the_wrong_kind_or_with_a_bad_entry_is_refused_before_any_run
     """Issue 22: run_batch('paper-stabilization') ran each character as a scenario (19 error items)."""
     import pytest
 
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     with pytest.raises(TypeError, match="scenarios: need a list"):
         run_batch("paper-stabilization")

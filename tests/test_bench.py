@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tiltquad.dynamics import Dynamics
-from tiltquad.robot import Robot
+from tiltquad.model.dynamics import Dynamics
+from tiltquad.model.robot import Robot
 
 from conftest import random_states
 from test_chain import OTHER

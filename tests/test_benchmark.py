@@ -14,12 +14,12 @@ import pytest
 
 from tiltquad.benchmark import BenchmarkPlan, Outcome, load_suite, run
 from tiltquad.benchmark.tasks import TASKS, censored_settling
-from tiltquad.status import Status
+from tiltquad.core.status import Status
 
 ROOT = Path(__file__).resolve().parents[1]
 
 GRAVITY_LAW = '''
-from tiltquad.kernel import controller_law
+from tiltquad.core.kernel import controller_law
 
 
 @controller_law
@@ -74,7 +74,7 @@ def test_a_step_that_settles_late_fails_and_one_in_time_passes(suite):
 
 
 def test_settling_is_the_first_time_after_the_last_sample_outside_one_rule_for_all_three():
-    from tiltquad.metrics import settling_after, settling_time
+    from tiltquad.analysis.metrics import settling_after, settling_time
 
     t = np.arange(5) * 1.0
     assert censored_settling(t, [3, 2, 0.1, 0.1, 0.1], 0.5) == 2.0

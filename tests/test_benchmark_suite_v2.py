@@ -40,7 +40,7 @@ def test_v2_ships_seven_tiers_with_sources_and_every_task_judges_the_arm_the_fly
 
 
 LIMP = '''
-from tiltquad.kernel import controller_law
+from tiltquad.core.kernel import controller_law
 
 
 @controller_law
@@ -85,7 +85,7 @@ def test_a_law_that_lets_the_joints_go_fails_every_v2_task_and_passes_v1s_hover(
 
 
 SLAMMER = '''
-from tiltquad.kernel import controller_law
+from tiltquad.core.kernel import controller_law
 
 
 @controller_law

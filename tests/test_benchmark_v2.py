@@ -12,7 +12,7 @@ import pytest
 from tiltquad.benchmark import BenchmarkPlan, Outcome, load_suite
 from tiltquad.benchmark.runner import ranking
 from tiltquad.benchmark.tasks import TASKS, judge_run
-from tiltquad.errors import ConfigError
+from tiltquad.core.errors import ConfigError
 
 from test_benchmark import _result
 from promises import refused
@@ -117,7 +117,7 @@ def suite_file(tmp_path):
 
 
 def test_a_tier_draws_a_plant_unlike_the_model_per_seed(suite_file):
-    from tiltquad.robot import Robot
+    from tiltquad.model.robot import Robot
 
     plan = BenchmarkPlan(["bc", "adrc"], suite=suite_file, tiers=["ideal", "mismatch"])
     model = Robot()
@@ -223,7 +223,7 @@ def test_a_bad_tier_is_refused_naming_the_file_and_field(tmp_path, capsys, extra
 
 
 HOLD_BODY_ONLY = '''
-from tiltquad.kernel import controller_law
+from tiltquad.core.kernel import controller_law
 
 
 @controller_law

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tiltquad.campaign import load_campaign, run_campaign
-from tiltquad.errors import ConfigError
+from tiltquad.core.errors import ConfigError
 
 CAMPAIGN = """
 name = "small"
@@ -255,7 +255,7 @@ def test_a_campaign_on_a_full_disk_keeps_its_rows_writes_its_table_elsewhere_and
                                                                                           capsys):
     import errno
 
-    import tiltquad.outputs as outputs
+    import tiltquad.core.folders as outputs
     from tiltquad.cli import main
     from tiltquad.campaign import runner
 

@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 
 from tiltquad.control import BacksteppingController, SlidingModeController, SuperTwistingController
-from tiltquad.dynamics import Dynamics
-from tiltquad.chain import manipulator as mp
-from tiltquad.chain import model as fm
-from tiltquad.kinematics import Kinematics, LevenbergMarquardtIK
-from tiltquad.linalg import cholesky_solve_into
-from tiltquad.multibody import PIN_ORDER as P
-from tiltquad.reference import HoverHelix, InverseKinematicsReference, Setpoint
-from tiltquad.robot import Robot
+from tiltquad.model.dynamics import Dynamics
+from tiltquad.model.chain import manipulator as mp
+from tiltquad.model.chain import model as fm
+from tiltquad.model.kinematics import Kinematics, LevenbergMarquardtIK
+from tiltquad.core.linalg import cholesky_solve_into
+from tiltquad.model.multibody import PIN_ORDER as P
+from tiltquad.model.reference import HoverHelix, InverseKinematicsReference, Setpoint
+from tiltquad.model.robot import Robot
 from tiltquad.sim import Plant, simulate
 from tiltquad.wind import NoWind, SinusoidalWind
 

@@ -102,13 +102,13 @@ def test_import_tiltquad_stays_light():
 
 
 def test_reproduce_exits_0_when_the_study_was_made_whatever_its_runs_did(monkeypatch, tmp_path, capsys):
-    import tiltquad.study
+    import tiltquad.studies.study
     from tiltquad.cli import main
 
     doc = {"runs": [{"id": "stabilization-bstsmc-wind", "scenario": "stabilization", "controller": "bstsmc", "wind": True,
                      "status": "crashed: stopped at t = 4.0 s: ...", "samples": 4000,
                      "message": "stopped at t = 4.0 s", "wall_s": 0.1}]}
-    monkeypatch.setattr(tiltquad.study, "reproduce", lambda *a, **k: type("S", (), {"doc": doc})())
+    monkeypatch.setattr(tiltquad.studies.study, "reproduce", lambda *a, **k: type("S", (), {"doc": doc})())
     assert main(["reproduce", "--out", str(tmp_path), "--set", "realistic"]) == 0
     assert "crashed" in capsys.readouterr().out
 

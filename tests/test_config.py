@@ -6,8 +6,8 @@ import pytest
 from tiltquad import scenarios
 from tiltquad.config import save_scenario, scenario_from_dict
 from tiltquad.scenarios import load as load_scenario
-from tiltquad.errors import ConfigError
-from tiltquad.robot import Robot
+from tiltquad.core.errors import ConfigError
+from tiltquad.model.robot import Robot
 
 
 def _base():
@@ -101,7 +101,7 @@ def test_round_trip_of_a_realistic_scenario(tmp_path):
 
 
 def test_with_changes_validates_what_model_copy_would_keep():
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     base = scenarios.load("paper-stabilization")
     sc = base.with_changes(duration=5.0, robot={"body": {"mass": 1.5}})
@@ -120,7 +120,7 @@ def test_shipped_files_name_every_kind_where_they_choose_one():
 
     from tiltquad.actuation import ALLOCATIONS
     from tiltquad.control import CONTROLLERS
-    from tiltquad.reference import REFERENCES
+    from tiltquad.model.reference import REFERENCES
     from tiltquad.wind import WINDS
 
     kinds = {"controller": CONTROLLERS.names(), "wind": WINDS.names(), "allocation": ALLOCATIONS.names(),
@@ -141,7 +141,7 @@ def test_principal_moments_of_real_bodies_pass_and_the_others_are_refused():
     a thin rod (0, I, I), a flat plate (I_a + I_b = I_c) and a point mass (0, 0, 0) are its edge cases."""
     from pydantic import ValidationError
 
-    from tiltquad.robot import Link
+    from tiltquad.model.robot import Link
 
     rng = np.random.default_rng(0)
     for _ in range(200):  # random point clouds: their principal moments always pass
@@ -173,7 +173,7 @@ def test_a_scenario_file_that_is_no_regular_file_or_nests_too_deeply_is_refused_
     import os
 
     from tiltquad.scenarios import load as load_scenario
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     fifo = tmp_path / "s.toml"
     os.mkfifo(fifo)
@@ -189,7 +189,7 @@ def test_a_field_a_union_takes_reads_as_one_line():
     """A gain that may be "auto" or numbers gave two lines, the first naming pydantic's member
     (controller.kp.literal['auto']: must be 'auto'); one line a field, in a file as in the constructor."""
     from tiltquad.control import ADRCController
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.model.dynamics import Dynamics
 
     with pytest.raises(ConfigError) as err:
         scenarios.load("paper-stabilization").with_changes(controller={"kind": "adrc", "kp": "x"})
@@ -204,7 +204,7 @@ def test_one_way_gets_a_scenario_from_a_file_a_shipped_name_or_a_scenario(tmp_pa
     shipped name; an output folder named like a shipped scenario does not hide it; anything else is refused."""
     import tiltquad
     from tiltquad import scenarios
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     assert tiltquad.load_scenario is scenarios.load
     shipped = scenarios.load("paper-stabilization")

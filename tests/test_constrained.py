@@ -7,10 +7,10 @@ from numba import njit
 
 from tiltquad.actuation import Actuation, ConstrainedAllocation, ExactAllocation
 from tiltquad.control import CompiledController, ControlOutput, Controller
-from tiltquad.dynamics import Dynamics
-from tiltquad.kernel import controller_law
-from tiltquad.reference import Setpoint
-from tiltquad.robot import Actuators, Robot
+from tiltquad.model.dynamics import Dynamics
+from tiltquad.core.kernel import controller_law
+from tiltquad.model.reference import Setpoint
+from tiltquad.model.robot import Actuators, Robot
 from tiltquad.sim import Plant, simulate
 
 from conftest import XI0_STAB, XID_STAB
@@ -160,7 +160,7 @@ def test_the_controller_gets_what_was_achieved_at_the_previous_sample(limited):
         res = runs["compiled"]
         short = np.linalg.norm(res.f_qm_achieved - res.f_qm, axis=1)
         assert short.max() > 1.0 and res.sat_w.any() and res.sat_alpha.any()
-        from tiltquad.metrics import shortfall
+        from tiltquad.analysis.metrics import shortfall
 
         s = shortfall(res.f_qm, res.f_qm_achieved)
         assert 0 < s["fraction"] <= 1 and s["force_N"] > 0.5

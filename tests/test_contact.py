@@ -17,9 +17,9 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from tiltquad import scenarios
-from tiltquad.assemble import run_scenario, simulation_arguments
+from tiltquad.scenarios.assemble import run_scenario, simulation_arguments
 from tiltquad.config import ConfigError
-from tiltquad.contact import (S_MU, Surface, contact_force, effective_mass, pack_surfaces, stability_polynomial,
+from tiltquad.model.contact import (S_MU, Surface, contact_force, effective_mass, pack_surfaces, stability_polynomial,
                               substeps_needed)
 from tiltquad.sim.integrators import get_tableau, rk_step
 
@@ -166,11 +166,11 @@ def test_pack_surfaces_refuses_bad_values_naming_the_field():
 # --- the tool Jacobian -------------------------------------------------------------------------
 
 def test_the_compiled_tool_jacobian_is_pinocchio_s_and_the_position_s_derivative():
-    from tiltquad.dynamics import Dynamics
-    from tiltquad.chain.manipulator import pack_params, tool_jacobian_into
-    from tiltquad.chain.model import pack
-    from tiltquad.multibody import PIN_ORDER
-    from tiltquad.robot import Robot
+    from tiltquad.model.dynamics import Dynamics
+    from tiltquad.model.chain.manipulator import pack_params, tool_jacobian_into
+    from tiltquad.model.chain.model import pack
+    from tiltquad.model.multibody import PIN_ORDER
+    from tiltquad.model.robot import Robot
 
     robot = Robot()
     dyn, par = Dynamics(robot), pack_params(pack(robot))
@@ -188,7 +188,7 @@ def test_the_compiled_tool_jacobian_is_pinocchio_s_and_the_position_s_derivative
 
 
 def test_the_effective_mass_is_between_the_tip_link_and_the_vehicle():
-    from tiltquad.robot import Robot
+    from tiltquad.model.robot import Robot
 
     robot = Robot()
     m = effective_mass(robot, [0, 0, -8, 0, 0, 0, math.pi / 2, 0])
@@ -212,7 +212,7 @@ def _normal(scenario, result):
 
 
 def test_the_hybrid_loop_holds_the_force_within_ten_percent_in_the_wind_and_never_loses_contact(push_runs):
-    from tiltquad.metrics import contact_metrics
+    from tiltquad.analysis.metrics import contact_metrics
 
     sc = _push()
     m = contact_metrics(sc, push_runs["hybrid"])
@@ -224,7 +224,7 @@ def test_the_hybrid_loop_holds_the_force_within_ten_percent_in_the_wind_and_neve
 
 
 def test_the_position_controller_alone_pushes_with_what_its_error_gives(push_runs):
-    from tiltquad.metrics import contact_metrics
+    from tiltquad.analysis.metrics import contact_metrics
 
     sc = _push(**{"force_control.kind": "none"})
     m = contact_metrics(sc, push_runs["none"])
@@ -234,7 +234,7 @@ def test_the_position_controller_alone_pushes_with_what_its_error_gives(push_run
 
 
 def test_the_vehicle_at_rest_on_the_wall_balances_the_contact_force():
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.model.dynamics import Dynamics
 
     sc = _push(duration=12.0).with_changes(wind={"kind": "none"})
     r = run_scenario(sc)
@@ -266,7 +266,7 @@ def _dropped(backend="auto", **changes):
 @functools.cache
 def _zero_law():
     """A compiled law of F_QM = 0 (compiled once, on first use)."""
-    from tiltquad.kernel import controller_law
+    from tiltquad.core.kernel import controller_law
 
     @controller_law
     def zero(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
@@ -278,7 +278,7 @@ def _zero_law():
 
 
 def test_a_dropped_tool_loses_exactly_the_energy_the_contact_dissipates():
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.model.dynamics import Dynamics
 
     sc, r = _dropped()
     dyn = Dynamics(sc.plant_robot)
@@ -392,7 +392,7 @@ def test_bad_contact_fields_are_refused_naming_them(change, field):
 
 
 def test_waypoints_are_minimum_jerk_segments_at_rest_at_their_ends():
-    from tiltquad.reference import Waypoints
+    from tiltquad.model.reference import Waypoints
 
     xi = np.zeros((3, 8))
     xi[1, 0], xi[2, 0], xi[2, 1] = 1.0, 1.0, 0.5
@@ -436,7 +436,7 @@ def _pushed_alone(stiffness, substeps, duration, **surface):
 def test_an_impact_between_two_samples_is_seen_by_the_range_and_the_measures():
     # a 2e7 N/m wall, no dissipation: the vehicle's first impact lasts under a millisecond and falls
     # between two samples; the samples never see a force, the integrator's steps do (f_contact_range)
-    from tiltquad.metrics import contact_metrics
+    from tiltquad.analysis.metrics import contact_metrics
 
     sc = _pushed_alone(2e7, 20, 3.3, dissipation=0.0, friction=0.0)
     r = run_scenario(sc)
@@ -451,7 +451,7 @@ def test_an_impact_between_two_samples_is_seen_by_the_range_and_the_measures():
 
 
 def test_the_contact_range_brackets_the_sampled_force_and_is_the_same_on_both_paths():
-    from tiltquad.assemble import tabulate_reference
+    from tiltquad.scenarios.assemble import tabulate_reference
 
     sc = _pushed_alone(2e5, 8, 3.4)
     table = tabulate_reference(sc)

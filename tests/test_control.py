@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from tiltquad.control import BacksteppingController, SuperTwistingController
-from tiltquad.reference import ReferenceSample
+from tiltquad.model.reference import ReferenceSample
 
 from conftest import XI0_STAB, XID_STAB
 

@@ -4,9 +4,9 @@ limited tilts make the body tilt to translate; the report says both in numbers."
 import numpy as np
 import pytest
 
-from tiltquad.metrics import held_deviation
+from tiltquad.analysis.metrics import held_deviation
 from tiltquad.report.decoupling import decoupling_section
-from tiltquad.study import DECOUPLING, decoupling
+from tiltquad.studies.study import DECOUPLING, decoupling
 
 
 def test_held_deviation_is_the_largest_and_rms_error_of_the_held_coordinates():

@@ -5,9 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from tiltquad.dynamics import Dynamics, body_wrench, generalized_force
-from tiltquad.multibody import PIN_ORDER
-from tiltquad.robot import Robot
+from tiltquad.model.dynamics import Dynamics, body_wrench, generalized_force
+from tiltquad.model.multibody import PIN_ORDER
+from tiltquad.model.robot import Robot
 from tiltquad.sim.integrators import rk4_step
 
 from conftest import random_states
@@ -193,7 +193,7 @@ def test_rk4_error_shrinks_at_fourth_order():
 
 
 def test_the_dynamics_and_the_kinematics_of_one_robot_share_one_pinocchio_model():
-    from tiltquad.kinematics import Kinematics
+    from tiltquad.model.kinematics import Kinematics
 
     robot = Robot()
     dyn, kin, other = Dynamics(robot), Kinematics(robot), Dynamics(Robot())

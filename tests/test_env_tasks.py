@@ -9,7 +9,7 @@ gymnasium = pytest.importorskip("gymnasium")
 
 from tiltquad.envs import STEP_SIGNALS, CompiledTask, ShippedTask, Task, TiltquadEnv, TiltquadVectorEnv  # noqa: E402
 from tiltquad.envs.spaces import RewardWeights  # noqa: E402
-from tiltquad.errors import ConfigError  # noqa: E402
+from tiltquad.core.errors import ConfigError  # noqa: E402
 
 SHORT = {"duration": 1.0}
 W = RewardWeights()

@@ -8,10 +8,10 @@ gymnasium = pytest.importorskip("gymnasium")
 
 import tiltquad.envs  # noqa: E402,F401  (registers the environments)
 from tiltquad import scenarios  # noqa: E402
-from tiltquad.assemble import run_scenario  # noqa: E402
+from tiltquad.scenarios.assemble import run_scenario  # noqa: E402
 from tiltquad.envs import ENVIRONMENTS, REWARD, TiltquadEnv, TiltquadVectorEnv  # noqa: E402
 from tiltquad.envs.spaces import ERROR_SCALES, EnvConfig, RewardWeights  # noqa: E402
-from tiltquad.errors import ConfigError  # noqa: E402
+from tiltquad.core.errors import ConfigError  # noqa: E402
 
 MODES = ("residual", "wrench", "actuators")
 SHORT = {"duration": 1.0}

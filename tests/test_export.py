@@ -4,10 +4,10 @@ import sys
 import numpy as np
 import pytest
 
-from tiltquad.dynamics import Dynamics
-from tiltquad.export import ROTOR_PLACEHOLDER_MASS, results_to_mat, robot_to_urdf
-from tiltquad.kinematics import Kinematics
-from tiltquad.robot import Robot
+from tiltquad.model.dynamics import Dynamics
+from tiltquad.model.export import ROTOR_PLACEHOLDER_MASS, results_to_mat, robot_to_urdf
+from tiltquad.model.kinematics import Kinematics
+from tiltquad.model.robot import Robot
 
 from test_chain import OTHER
 
@@ -63,7 +63,7 @@ def test_mat_round_trip(tmp_path):
     from scipy.io import loadmat
 
     from tiltquad import scenarios
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
 
     res = run_scenario(scenarios.load("paper-stabilization").model_copy(update={"duration": 0.2}))
     names = results_to_mat({"stabilization-bc-wind": res}, tmp_path / "r.mat")
@@ -89,7 +89,7 @@ def test_urdf_has_visual_shapes_and_short_numbers(robot):
 
     import pinocchio as pin
 
-    from tiltquad.export import robot_to_urdf
+    from tiltquad.model.export import robot_to_urdf
 
     text = robot_to_urdf(robot)
     model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())

@@ -7,7 +7,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from tiltquad.assemble import run_scenario, tabulate_reference
+from tiltquad.scenarios.assemble import run_scenario, tabulate_reference
 from tiltquad.config import scenario_from_dict
 
 ACTUATORS = {"w_min": 100.0, "w_max": 640.0, "motor_time_constant": 0.02, "alpha_min": -0.6, "alpha_max": 0.6,

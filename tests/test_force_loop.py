@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.config import ConfigError
 
 from test_contact import _normal, _push

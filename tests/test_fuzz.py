@@ -334,7 +334,7 @@ def test_fuzzed_benchmark_controller_specs_plan_or_are_refused(spec):
     """A --controller string either gives a plan whose every scenario validated, or a ConfigError of one line
     per problem naming --controller (never another exception: the plan is made before any run)."""
     from tiltquad.benchmark import BenchmarkPlan
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     try:
         plan = BenchmarkPlan([spec], tasks=["hover"], tiers=["fast"], seeds=1)
@@ -373,7 +373,7 @@ SUITES = _suite_base()
 def test_fuzzed_suite_files_load_or_are_refused(tmp_path_factory, case, data):
     """A suite file edited anyhow loads (every task valid under every tier) or is refused naming the file."""
     from tiltquad.benchmark import load_suite
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     _, tree = case
     path = tmp_path_factory.mktemp("fuzz-suite") / "suite.toml"
@@ -443,7 +443,7 @@ def test_fuzzed_benchmark_rows_edited_on_resume_are_never_kept(benchmark_folder,
 
 @pytest.fixture(scope="module")
 def result_path(tmp_path_factory):
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
 
     path = tmp_path_factory.mktemp("fuzz-result") / "r.parquet"
     run_scenario(scenarios.load("paper-stabilization").with_changes(duration=0.02)).save_parquet(path)

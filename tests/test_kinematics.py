@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from tiltquad.kinematics import LevenbergMarquardtIK
-from tiltquad.reference import HoverHelix, InverseKinematicsReference
-from tiltquad.rotations import euler_to_matrix, matrix_to_euler, rot_z
+from tiltquad.model.kinematics import LevenbergMarquardtIK
+from tiltquad.model.reference import HoverHelix, InverseKinematicsReference
+from tiltquad.core.rotations import euler_to_matrix, matrix_to_euler, rot_z
 
 from conftest import XI0_STAB, random_states
 

@@ -11,13 +11,13 @@ import pytest
 from tiltquad.actuation import ALLOCATIONS, Actuation, ActuatorModel, CompiledAllocation
 from tiltquad.actuation.actuators import delivered_into, delivered_torque_into, lag_derivative_into, limit_into
 from tiltquad.control import CONTROLLERS, CompiledController, Controller
-from tiltquad.dynamics import Dynamics, body_wrench, body_wrench_into, generalized_force, generalized_force_into
-from tiltquad.errors import ConfigError
-from tiltquad.kernel import CONTROLLER_SIGNATURE, WIND_SIGNATURE, controller_law, first_class
-from tiltquad.reference import ReferenceSample, Setpoint
-from tiltquad.robot import Actuators, Robot
-from tiltquad.rotations import body_rate_inverse, euler_matrix
-from tiltquad.sensing import Sensor, measure_into
+from tiltquad.model.dynamics import Dynamics, body_wrench, body_wrench_into, generalized_force, generalized_force_into
+from tiltquad.core.errors import ConfigError
+from tiltquad.core.kernel import CONTROLLER_SIGNATURE, WIND_SIGNATURE, controller_law, first_class
+from tiltquad.model.reference import ReferenceSample, Setpoint
+from tiltquad.model.robot import Actuators, Robot
+from tiltquad.core.rotations import body_rate_inverse, euler_matrix
+from tiltquad.model.sensing import Sensor, measure_into
 from tiltquad.sim import Plant, simulate
 from tiltquad.sim.integrators import TABLEAUS, combine_into, rk_step, stage_input_into, stage_time
 from tiltquad.wind import WINDS, CompiledWind
@@ -210,10 +210,10 @@ def test_shipped_laws_compile_at_their_first_use_not_on_import_and_then_are_eage
     import sys
 
     from tiltquad.control.backstepping import bc_law
-    from tiltquad.kernel import ShippedLaw
+    from tiltquad.core.kernel import ShippedLaw
 
     probe = ("import tiltquad.sim, tiltquad.benchmark, tiltquad.envs\n"
-             "from tiltquad.kernel import ShippedLaw\n"
+             "from tiltquad.core.kernel import ShippedLaw\n"
              "print(len(ShippedLaw._made), sum(law._dispatcher is not None for law in ShippedLaw._made))\n")
     made, compiled = map(int, subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                                              check=True).stdout.split())

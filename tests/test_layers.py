@@ -8,31 +8,37 @@ from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "tiltquad"
 
-#: Each module's layer, by the longest matching prefix; a module imports only from layers <= its own.
-LAYERS = {
-    "tiltquad": 0, "tiltquad.__main__": 9,
-    "tiltquad.numbers": 0, "tiltquad.status": 0, "tiltquad.errors": 0, "tiltquad.interrupts": 0, "tiltquad.kernel": 0, "tiltquad.compile_cache": 0, "tiltquad.linalg": 0,
-    "tiltquad.registry": 0, "tiltquad.layout": 0, "tiltquad.validation": 0, "tiltquad.rotations": 0, "tiltquad.system": 0, "tiltquad.outputs": 0, "tiltquad.progress": 0, "tiltquad.variants": 0, "tiltquad.paper": 0, "tiltquad.shipped": 0, "tiltquad.robot": 0,
-    "tiltquad.multibody": 1, "tiltquad.dynamics": 1, "tiltquad.contact": 1, "tiltquad.chain": 1, "tiltquad.chain.manipulator": 1,
-    "tiltquad.chain.model": 2, "tiltquad.kinematics": 2, "tiltquad.trajectories": 2, "tiltquad.chain.ik": 2,
-    "tiltquad.reference": 2, "tiltquad.actuation": 2, "tiltquad.wind": 2, "tiltquad.sensing": 2,
-    "tiltquad.control": 3,
-    "tiltquad.sim": 4,
-    "tiltquad.metrics": 5, "tiltquad.parallel": 5,
-    "tiltquad.config": 6, "tiltquad.assemble": 6, "tiltquad.measures": 6, "tiltquad.scenarios": 6,
-    "tiltquad.batch": 7, "tiltquad.campaign": 7, "tiltquad.export": 7, "tiltquad.envs": 7,
-    "tiltquad.report": 8, "tiltquad.benchmark": 8, "tiltquad.tune": 8,
-    "tiltquad.study": 9, "tiltquad.cli": 9,
+#: The layers, one per folder of the package (docs/architecture.md): a module's layer is its top folder's,
+#: and a module imports only from layers <= its own. The root holds only the package's entry points.
+FOLDER_LAYERS = {
+    "core": 0,  # numbers, statuses and errors, the kernels' decorators and cache, records, registries, resources
+    "model": 1,  # the robot: description, dynamics (Pinocchio, the compiled chain), contact, kinematics, references
+    "actuation": 2, "wind": 2,  # what drives the robot and what disturbs it
+    "control": 3,
+    "sim": 4,
+    "analysis": 5,  # what a run's signals say
+    "config": 6, "scenarios": 6,  # a scenario: its schema, its files, its parts assembled into a run
+    "campaign": 7, "envs": 7,  # many runs; learning environments
+    "report": 8, "benchmark": 8, "tune": 8,
+    "studies": 9, "cli": 9,
 }
+ROOT_MODULES = {"tiltquad": 0, "tiltquad.__main__": 9}
 
 
 def _layer(module):
-    parts = module.split(".")
-    for n in range(len(parts), 0, -1):
-        key = ".".join(parts[:n])
-        if key in LAYERS:
-            return LAYERS[key]
-    raise AssertionError(f"{module}: no layer assigned in tests/test_layers.py")
+    if module in ROOT_MODULES:
+        return ROOT_MODULES[module]
+    folder = module.split(".")[1]
+    if folder not in FOLDER_LAYERS:
+        raise AssertionError(f"{module}: not in a folder with a layer (tests/test_layers.py FOLDER_LAYERS)")
+    return FOLDER_LAYERS[folder]
+
+
+def test_every_module_lives_in_a_layers_folder():
+    loose = sorted(p.name for p in SRC.glob("*.py"))
+    assert loose == ["__init__.py", "__main__.py"], loose
+    folders = {p.name for p in SRC.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    assert folders == set(FOLDER_LAYERS), folders ^ set(FOLDER_LAYERS)
 
 
 def _modules():
@@ -47,8 +53,8 @@ def _modules():
 
 def _imports(module, path, is_package):
     """Modules of the package this file imports, at any depth (function-level imports included), read by
-    the compile cache's own reader (:func:`tiltquad.compile_cache.package_imports`)."""
-    from tiltquad.compile_cache import package_imports
+    the compile cache's own reader (:func:`tiltquad.core.compile_cache.package_imports`)."""
+    from tiltquad.core.compile_cache import package_imports
 
     package = (module if is_package else module.rsplit(".", 1)[0]).split(".")[1:]
     out = set()
@@ -107,11 +113,11 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     and those alone."""
     import shutil
 
-    from tiltquad import compile_cache as cache
+    from tiltquad.core import compile_cache as cache
 
     root = tmp_path / "tiltquad"
     shutil.copytree(SRC, root, ignore=shutil.ignore_patterns("__pycache__"))
-    watched = ("sim/compiled.py", "envs/step.py", "chain/ik.py", "wind/dryden.py", "control/supertwisting.py",
+    watched = ("sim/compiled.py", "envs/step.py", "model/chain/ik.py", "wind/dryden.py", "control/supertwisting.py",
                "actuation/constrained.py")
 
     def stamps(memo=False):
@@ -127,7 +133,7 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     before = stamps()
     assert before == {name: cache.module_stamp(SRC / name, SRC) for name in watched}  # where the package lies
     loop = {p.relative_to(root).as_posix() for p in cache.module_sources(root / "sim/compiled.py", root)}
-    assert {"sim/compiled.py", "sim/records.py", "status.py", "chain/manipulator.py", "kernel.py"} <= loop
+    assert {"sim/compiled.py", "sim/records.py", "core/status.py", "model/chain/manipulator.py", "core/kernel.py"} <= loop
     assert not loop & {"cli/__init__.py", "report/document.py", "sim/loop.py", "sim/python.py", "config/schema.py", "wind/dryden.py"}
 
     # the kept stamps (cache._StampMemo) are the computed ones, and a broken file is computed again
@@ -148,15 +154,15 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
             path.write_text(text)
         return {module for module in watched if after[module] != before[module]}
 
-    for name in ("report/document.py", "cli/runs.py", "campaign/runner.py", "study.py", "metrics.py", "sim/loop.py",
-                 "sim/python.py", "sim/result.py", "config/files.py", "robot.py"):
+    for name in ("report/document.py", "cli/runs.py", "campaign/runner.py", "studies/study.py", "analysis/metrics.py", "sim/loop.py",
+                 "sim/python.py", "sim/result.py", "config/files.py", "model/robot.py"):
         assert changed(name) == set(), name
-    assert changed("chain/manipulator.py") == {"sim/compiled.py", "envs/step.py"}
+    assert changed("model/chain/manipulator.py") == {"sim/compiled.py", "envs/step.py"}
     assert changed("wind/dryden.py") == {"wind/dryden.py"}
-    assert changed("status.py") >= {"sim/compiled.py", "envs/step.py", "chain/ik.py"}
+    assert changed("core/status.py") >= {"sim/compiled.py", "envs/step.py", "model/chain/ik.py"}
     assert changed("sim/records.py") == {"sim/compiled.py", "envs/step.py"}
-    assert changed("kernel.py") == set(watched)
-    assert changed("compile_cache.py") == set()  # how the cache is kept: nothing compiled reads it
+    assert changed("core/kernel.py") == set(watched)
+    assert changed("core/compile_cache.py") == set()  # how the cache is kept: nothing compiled reads it
     # what compiled code cannot read: a comment, a docstring (a module's or a function's), reformatting
     assert changed("sim/compiled.py", "\n# a comment\n") == set()
     assert changed("sim/compiled.py", lambda t: t.replace('"""', '"""An edited docstring. ', 1)) == set()
@@ -169,7 +175,7 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
 def test_numba_stamps_tiltquad_s_cache_entries_with_their_module_s_sources_and_a_user_s_with_numba_s_own():
     from numba.core.caching import UserProvidedCacheLocator
 
-    from tiltquad import compile_cache as cache
+    from tiltquad.core import compile_cache as cache
     from tiltquad.sim import compiled
 
     locator = compiled.run_samples._cache._impl.locator
@@ -186,7 +192,7 @@ def test_a_compile_is_announced_exactly_when_it_will_happen(tmp_path):
     stale entry counted as fresh). Run in a fresh process with a cache folder of its own."""
     code = (
         "import contextlib, sys\n"
-        "from tiltquad.compile_cache import compile_note\nfrom tiltquad.kernel import kernel\n"
+        "from tiltquad.core.compile_cache import compile_note\nfrom tiltquad.core.kernel import kernel\n"
         "sys.path.insert(0, sys.argv[1])\n"
         "import lawmod\n"
         "def said(f):\n"
@@ -194,13 +200,13 @@ def test_a_compile_is_announced_exactly_when_it_will_happen(tmp_path):
         "print(said(lawmod.double), end=' ')\n"
         "lawmod.double(2.0)\n"
         "print(said(lawmod.double))\n")
-    (tmp_path / "lawmod.py").write_text("from tiltquad.kernel import kernel\n\n@kernel\ndef double(x):\n    return 2 * x\n")
+    (tmp_path / "lawmod.py").write_text("from tiltquad.core.kernel import kernel\n\n@kernel\ndef double(x):\n    return 2 * x\n")
     # (tiltquad's own cache folder: the module's entries are kept under its own path, a fresh one per test)
     first = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True)
     again = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True)
     assert first.stdout.split() == ["True", "False"], first.stderr  # to compile; compiled
     assert again.stdout.split() == ["False", "False"], again.stderr  # the cache entry is fresh: no note
-    (tmp_path / "lawmod.py").write_text("from tiltquad.kernel import kernel\n\n@kernel\ndef double(x):\n    return 3 * x\n")
+    (tmp_path / "lawmod.py").write_text("from tiltquad.core.kernel import kernel\n\n@kernel\ndef double(x):\n    return 3 * x\n")
     stale = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True)
     assert stale.stdout.split() == ["True", "False"], stale.stderr  # edited: the entry is stale, it compiles
 
@@ -209,8 +215,8 @@ def test_the_root_gives_the_main_entry_points_lazily():
     """`tiltquad.run_scenario` and the others (issue 22: a newcomer's first guess) load their module on
     first use; `import tiltquad` alone imports none of them."""
     code = ("import sys, tiltquad\n"
-            "assert 'tiltquad.assemble' not in sys.modules and 'tiltquad.config' not in sys.modules\n"
-            "from tiltquad.assemble import run_scenario\n"
+            "assert 'tiltquad.scenarios.assemble' not in sys.modules and 'tiltquad.config' not in sys.modules\n"
+            "from tiltquad.scenarios.assemble import run_scenario\n"
             "from tiltquad.scenarios import load as load_scenario\n"
             "from tiltquad.sim import load_result, simulate\n"
             "assert (tiltquad.run_scenario, tiltquad.load_scenario, tiltquad.simulate, tiltquad.load_result) == "

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from tiltquad import scenarios
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.config import scenario_from_dict
-from tiltquad.dynamics import Dynamics
-from tiltquad.errors import ConfigError
+from tiltquad.model.dynamics import Dynamics
+from tiltquad.core.errors import ConfigError
 
 
 def _scenario(kind, plant):
@@ -45,12 +45,12 @@ def test_bc_sags_by_the_predicted_offset_and_bstsmc_rejects_it():
 
 def test_allocation_uses_the_nominal_rotor_model_and_both_paths_agree():
     from tiltquad.actuation import Actuation
-    from tiltquad.assemble import make_controller, make_wind
+    from tiltquad.scenarios.assemble import make_controller, make_wind
     from tiltquad.sim import Plant, simulate
 
     sc = _scenario("bstsmc", {"rotors": {"kf": 2.0e-5}})
     nominal = Actuation(sc.robot.rotors)
-    from tiltquad.reference import Setpoint
+    from tiltquad.model.reference import Setpoint
 
     runs = {}
     for backend in ("compiled", "python"):

@@ -5,9 +5,9 @@ replayed in MuJoCo fly the run again."""
 import numpy as np
 import pytest
 
-from tiltquad.export import R_MW, ROTOR_PLACEHOLDER_MASS, mjcf_state, robot_to_mjcf, xi_of_mjcf
-from tiltquad.robot import Robot
-from tiltquad.rotations import body_rate_matrix
+from tiltquad.model.export import R_MW, ROTOR_PLACEHOLDER_MASS, mjcf_state, robot_to_mjcf, xi_of_mjcf
+from tiltquad.model.robot import Robot
+from tiltquad.core.rotations import body_rate_matrix
 
 from conftest import random_states
 from test_chain import OTHER
@@ -76,7 +76,7 @@ def test_mass_matrix_and_bias_are_ours_at_random_states(robot):
     """J^T M_mj J = M and J^T (c_mj + M_mj dJ dxi) = h (Lagrange's equations in our coordinates): to the
     rotors' placeholder masses with the exported file (4e-6 kg of 1.665: measured 2.4e-6 of the largest
     entry), to 1e-10 with those masses taken to 1e-12 kg."""
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.model.dynamics import Dynamics
 
     dyn = Dynamics(robot)
     exported, _ = _load(robot)
@@ -123,7 +123,7 @@ def test_a_recorded_runs_delivered_commands_replayed_in_mujoco_fly_the_run_again
     same at a 4x finer step), to 1e-8 with those masses taken to 1e-12 kg (measured 3e-10: the two
     engines integrate the same equations)."""
     from tiltquad import scenarios
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
 
     sc = scenarios.load("paper-stabilization").with_changes({"duration": 2.0, "wind": {"kind": "none"},
                                                             "rms_windows": []})
@@ -144,7 +144,7 @@ def test_a_scenarios_start_ground_and_surfaces_are_where_tiltquads_are(tmp_path)
     and a point on them) in MuJoCo's z-up world; the tool's sphere touches the wall, nothing else collides."""
     from tiltquad import scenarios
     from tiltquad.cli import main
-    from tiltquad.kinematics import Kinematics
+    from tiltquad.model.kinematics import Kinematics
 
     assert main(["export-mjcf", "--scenario", "contact-push", "--out", str(tmp_path / "push.xml")]) == 0
     model = mujoco.MjModel.from_xml_path(str(tmp_path / "push.xml"))
@@ -192,7 +192,7 @@ def test_lagged_limited_actuators_are_mujocos_filters_servos_and_ranges(tmp_path
     np.testing.assert_allclose(model.actuator_dynprm[:4, 0], act.motor_time_constant)
     joints = filt if act.joint_time_constant > 0 else int(mujoco.mjtDyn.mjDYN_NONE)  # no lag: a plain motor
     assert list(model.actuator_dyntype[8:]) == [joints] * 2
-    from tiltquad.robot import Actuators
+    from tiltquad.model.robot import Actuators
 
     lagged = mujoco.MjModel.from_xml_string(robot_to_mjcf(Robot(), actuators=Actuators(joint_time_constant=0.048)))
     assert list(lagged.actuator_dyntype[8:]) == [filt] * 2 and np.allclose(lagged.actuator_dynprm[8:, 0], 0.048)

@@ -7,7 +7,7 @@ import pytest
 pytest.importorskip("casadi")
 
 from tiltquad import scenarios  # noqa: E402
-from tiltquad.assemble import build, run_scenario  # noqa: E402
+from tiltquad.scenarios.assemble import build, run_scenario  # noqa: E402
 
 HARDWARE = {"w_min": 100.0, "w_max": 900.0, "motor_time_constant": 0.03, "alpha_min": -0.7, "alpha_max": 0.7,
             "tilt_rate_max": 5.0, "servo_time_constant": 0.05, "torque_max": [1.5, 1.5]}
@@ -97,7 +97,7 @@ def test_a_solve_that_fails_holds_the_last_command_and_says_so(monkeypatch):
 def test_without_casadi_the_kind_is_refused_naming_the_extra(monkeypatch):
     import importlib.util
 
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "casadi" else real(name, *a))
@@ -111,8 +111,8 @@ def test_its_model_of_the_generalized_force_is_the_loops():
 
     from tiltquad.actuation import Actuation
     from tiltquad.control.nmpc import generalized_force_expr
-    from tiltquad.dynamics import generalized_force
-    from tiltquad.robot import Robot
+    from tiltquad.model.dynamics import generalized_force
+    from tiltquad.model.robot import Robot
 
     rng = np.random.default_rng(0)
     n, unit = 4, 3.0e5

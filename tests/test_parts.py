@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tiltquad import scenarios
-from tiltquad.assemble import Parts, build, run_scenario
+from tiltquad.scenarios.assemble import Parts, build, run_scenario
 from tiltquad.wind import WindModel
 
 class Breeze(WindModel):
@@ -38,7 +38,7 @@ def test_run_scenario_is_build_then_simulate():
 
 
 def test_the_preflight_runs_once_a_run(monkeypatch, tmp_path):
-    import tiltquad.assemble as assemble
+    import tiltquad.scenarios.assemble as assemble
     from tiltquad.config import preflight as real
 
     calls = []

@@ -41,7 +41,7 @@ _run_with_terminal_stderr.times = []  # when each chunk reached the terminal (s,
 def test_progress_shows_on_a_terminal_only_and_quiet_silences_it(tmp_path):
     text = scenarios.text("paper-stabilization").replace("duration = 25.0", "duration = 2.0")
     (tmp_path / "s.toml").write_text(text)
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
     from tiltquad.scenarios import load as load_scenario
 
     result = run_scenario(load_scenario(tmp_path / "s.toml"))

@@ -61,7 +61,7 @@ def test_promise_no_hang_a_server_that_is_not_a_dask_scheduler_is_refused_in_sec
 
 
 def test_promise_no_hang_animate_bounds_its_frames_before_any_work(tmp_path, capsys):
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
 
     sc = scenarios.load("paper-stabilization").with_changes(duration=1.0)
     path = tmp_path / "r.parquet"

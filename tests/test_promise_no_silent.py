@@ -61,7 +61,7 @@ def test_promise_no_silent_wrong_number_contact_is_measured_on_the_surface_touch
     the push on the wall touched, not report that the tool never touched."""
     from types import SimpleNamespace
 
-    from tiltquad.metrics import contact_metrics
+    from tiltquad.analysis.metrics import contact_metrics
 
     sc = scenarios.load("contact-push").with_changes({"force_control.kind": "none",
                                                       "contact.surfaces.0.normal": [0.0, 1.0, 0.0]})
@@ -97,9 +97,9 @@ def test_promise_no_silent_wrong_number_a_run_without_a_force_loop_says_whose_se
 
 @pytest.mark.parametrize("normal", [[-1e200, 0.0, 0.0], [-1e-300, 0.0, 0.0], [-3e307, 0.0, 3e307]])
 def test_promise_no_silent_wrong_number_a_huge_or_tiny_normal_keeps_its_direction(normal):
-    from tiltquad.contact import SurfaceConfig, pack_surfaces
+    from tiltquad.model.contact import SurfaceConfig, pack_surfaces
     from tiltquad.control.force import ForceControlConfig
-    from tiltquad.numbers import unit_vector
+    from tiltquad.core.numbers import unit_vector
 
     expected = np.array(normal) / np.max(np.abs(normal))
     expected /= np.linalg.norm(expected)
@@ -112,7 +112,7 @@ def test_promise_no_silent_wrong_number_a_huge_or_tiny_normal_keeps_its_directio
 
 
 def test_promise_no_silent_wrong_number_rms_of_a_window_not_inside_the_run_is_refused():
-    from tiltquad.metrics import rms
+    from tiltquad.analysis.metrics import rms
 
     t = np.arange(0.0, 10.0 + 1e-9, 0.01)
     e = np.column_stack([np.sin(t), np.ones_like(t)])
@@ -171,10 +171,10 @@ def test_promise_no_silent_mix_files_a_grid_names_are_read_from_its_folder_hashe
 
 @pytest.mark.parametrize("backend", ["compiled", "python"])
 def test_promise_no_silent_wrong_number_a_user_law_that_raises_or_writes_out_of_bounds_stops(tmp_path, backend):
-    from tiltquad.assemble import make_controller, run_scenario
+    from tiltquad.scenarios.assemble import make_controller, run_scenario
     from tiltquad.scenarios import load as load_scenario
-    from tiltquad.dynamics import Dynamics
-    from tiltquad.robot import Robot
+    from tiltquad.model.dynamics import Dynamics
+    from tiltquad.model.robot import Robot
 
     module = f"raising_{backend}"  # one module name per test: a name is imported once per process
     (tmp_path / f"{module}.py").write_text(_RAISING_LAW)
@@ -247,7 +247,7 @@ def test_promise_no_silent_wrong_number_a_campaign_kind_grid_keeps_the_values_va
 def test_promise_no_silent_wrong_number_a_law_that_writes_to_its_inputs_changes_nothing(tmp_path, backend):
     """The adversarial rerun: a law that wrote to xi or x1d after computing f_qm changed the logged run
     (the loop's own arrays); a user's law now gets copies of what it reads."""
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
     from tiltquad.scenarios import load as load_scenario
 
     module = f"writing_{backend}"
@@ -268,11 +268,11 @@ def test_promise_no_silent_wrong_number_the_api_refuses_what_the_files_refuse():
     simulate ran 0.6 s for a duration of 0.55 s at 0.1 s samples; changing a section's kind by its dotted
     path failed on the old kind's keys; changes that are not a mapping were a TypeError deep inside."""
     from tiltquad.control import BacksteppingController
-    from tiltquad.dynamics import Dynamics
-    from tiltquad.errors import ConfigError
-    from tiltquad.metrics import settling_time
-    from tiltquad.reference import Setpoint
-    from tiltquad.robot import Robot
+    from tiltquad.model.dynamics import Dynamics
+    from tiltquad.core.errors import ConfigError
+    from tiltquad.analysis.metrics import settling_time
+    from tiltquad.model.reference import Setpoint
+    from tiltquad.model.robot import Robot
     from tiltquad.sim import Plant, simulate
 
     t = np.linspace(0.0, 1.0, 11)
@@ -300,7 +300,7 @@ def test_promise_no_silent_wrong_number_the_api_refuses_what_the_files_refuse():
 def test_promise_no_silent_mix_a_benchmark_resumed_after_its_law_s_helper_changed_is_refused(tmp_path):
     """Issue 37: a benchmark resumed after an edit to a module its compiled law imports kept the old law's
     rows (its hash covered the law's file only); it is the campaign's one hash now."""
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     controller = _law_controller(tmp_path, HELPED_LAW, helper="GAIN = 1.0\n")
     out = tmp_path / "out"
@@ -316,7 +316,7 @@ def test_promise_no_silent_mix_runs_that_other_tiltquad_code_made_are_not_resume
     benchmark and a campaign alike; --force-new sets the old rows aside."""
     from tiltquad.campaign import load_campaign, run_campaign
     from tiltquad.config import files as config_files
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     bench, camp = tmp_path / "bench", tmp_path / "camp"
     _small_benchmark(bench, seeds=1, report=False)
@@ -382,7 +382,7 @@ def test_promise_no_silent_mix_a_benchmark_keeps_no_row_that_no_run_of_it_wrote(
 def test_promise_no_silent_wrong_number_a_controller_option_given_twice_is_refused(option, named):
     """Issue 37: 'bc:k1=6,k1=7' ran with k1 = 7 without a word (a campaign refuses a field given twice)."""
     from tiltquad.benchmark import parse_controller
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     with pytest.raises(ConfigError, match=named):
         parse_controller(option)
@@ -403,7 +403,7 @@ def test_promise_no_silent_wrong_number_benchmark_api_arguments_are_taken_as_giv
     """Issue 37: seeds=1.7, seeds=True and seed_start=2.9 became 1, 1 and 2 without a word; arguments of
     the wrong type failed from inside, naming nothing."""
     from tiltquad.benchmark import BenchmarkPlan
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     import re
 

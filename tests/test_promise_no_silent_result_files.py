@@ -9,7 +9,7 @@ from promises import *  # noqa: F401,F403
 @pytest.fixture(scope="module")
 def result_file(tmp_path_factory):
     """A short run's result file (every signal; the measured state stored once, as ``same_as`` xi)."""
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
 
     path = tmp_path_factory.mktemp("result") / "r.parquet"
     run_scenario(scenarios.load("paper-stabilization").with_changes(duration=0.05)).save_parquet(path)

@@ -21,7 +21,7 @@ def test_promise_nothing_lost_export_mat_keeps_runs_whose_files_share_a_name(tmp
 
 
 def test_promise_nothing_lost_matlab_names_never_collide():
-    from tiltquad.export import _matlab_name
+    from tiltquad.model.export import _matlab_name
 
     taken = {}
     for name in ("a-b", "a_b", "a b", "1x", "x" * 80, "x" * 81):
@@ -45,7 +45,7 @@ def test_promise_nothing_lost_a_result_that_cannot_be_written_is_saved_elsewhere
 def test_promise_nothing_lost_on_a_full_disk(tmp_path, monkeypatch):
     import errno
 
-    from tiltquad.outputs import OutputError, save_files
+    from tiltquad.core.folders import OutputError, save_files
 
     def full(path):
         raise OSError(errno.ENOSPC, "No space left on device")
@@ -171,10 +171,10 @@ def test_promise_nothing_lost_a_corrupt_row_mid_log_is_set_aside_and_the_rest_ke
 
 def test_promise_nothing_lost_an_interrupted_run_keeps_its_samples_on_both_paths(monkeypatch):
     from tiltquad.control import BacksteppingController, Controller
-    from tiltquad.dynamics import Dynamics
-    from tiltquad.errors import RunInterrupted
-    from tiltquad.reference import Setpoint
-    from tiltquad.robot import Robot
+    from tiltquad.model.dynamics import Dynamics
+    from tiltquad.core.errors import RunInterrupted
+    from tiltquad.model.reference import Setpoint
+    from tiltquad.model.robot import Robot
     from tiltquad.sim import Plant, compiled, simulate
 
     r = Robot()
@@ -219,7 +219,7 @@ def test_promise_nothing_lost_an_interrupted_run_keeps_its_samples_on_both_paths
 def test_promise_same_seed_same_result_the_compiled_loop_s_slices_do_not_change_a_run(monkeypatch):
     """Where the compiled loop's slices fall (sized by wall time, so by the machine's load) changes
     no bit of a run: contact, lags, sensing noise and delay, a payload, a force loop and Dryden wind."""
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
     from tiltquad.sim import loop
 
     real = scenarios.load("realistic-tracking")
@@ -238,9 +238,9 @@ def test_promise_same_seed_same_result_the_compiled_loop_s_slices_do_not_change_
 
 
 def test_promise_nothing_lost_run_saves_an_interrupted_run_and_sigterm_is_an_interrupt(tmp_path, monkeypatch, capsys):
-    import tiltquad.assemble as assemble
+    import tiltquad.scenarios.assemble as assemble
     import tiltquad.cli as cli
-    from tiltquad.errors import RunInterrupted
+    from tiltquad.core.errors import RunInterrupted
 
     real = assemble.run_scenario
 
@@ -258,8 +258,8 @@ def test_promise_nothing_lost_run_saves_an_interrupted_run_and_sigterm_is_an_int
     # a second Ctrl-C while it saves (an impatient user) still ends in 130 with the run saved
     script = tmp_path / "twice.py"
     script.write_text("import os, signal, sys\n"
-                      "import tiltquad.assemble as a, tiltquad.cli as cli\n"
-                      "from tiltquad.errors import RunInterrupted\n"
+                      "import tiltquad.scenarios.assemble as a, tiltquad.cli as cli\n"
+                      "from tiltquad.core.errors import RunInterrupted\n"
                       "real = a.run_scenario\n"
                       "def run(scenario, **kw):\n"
                       "    result = real(scenario, **kw); result.status = 'interrupted'\n"

@@ -9,9 +9,9 @@ from promises import *  # noqa: F401,F403
 
 def test_promise_refused_before_work_api_arrays_that_would_reach_compiled_code():
     from tiltquad.control import BacksteppingController
-    from tiltquad.dynamics import Dynamics
-    from tiltquad.reference import Setpoint
-    from tiltquad.robot import Robot
+    from tiltquad.model.dynamics import Dynamics
+    from tiltquad.model.reference import Setpoint
+    from tiltquad.model.robot import Robot
     from tiltquad.sim import Plant, simulate
 
     r = Robot()
@@ -177,7 +177,7 @@ def test_promise_one_line_a_law_module_that_exits_or_is_mistyped(tmp_path, capsy
     (tmp_path / "exits.py").write_text("import sys\nsys.exit(0)\n")
     (tmp_path / "exits_hard.py").write_text("import os\nos._exit(0)\n")  # would end the process: exit 0, no word
     (tmp_path / "mistyped.py").write_text(
-        "from tiltquad.kernel import controller_law\n\n@controller_law\ndef law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, "
+        "from tiltquad.core.kernel import controller_law\n\n@controller_law\ndef law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, "
         "achieved, contact, params, state, f_qm, s):\n    f_qm[0] = xi  # an array into a float\n    return 0\n")
     for module, named in (("exits.py", "sys.exit(0) on import"), ("exits_hard.py", "os._exit(0) on import"),
                           ("mistyped.py", "TypingError")):
@@ -204,8 +204,8 @@ def test_promise_refused_not_internal_a_utf8_bom_and_absurd_contact_numbers(tmp_
 
 
 def test_promise_refused_not_internal_run_scenario_takes_a_name_and_names_what_it_cannot_take():
-    from tiltquad.assemble import run_scenario
-    from tiltquad.errors import ConfigError
+    from tiltquad.scenarios.assemble import run_scenario
+    from tiltquad.core.errors import ConfigError
 
     with pytest.raises(TypeError, match="need a tiltquad.config.Scenario.*got NoneType"):
         run_scenario(None)
@@ -292,7 +292,7 @@ def test_promise_refused_not_internal_absurd_jobs_long_paths_and_folders_where_f
 
 
 def test_promise_refused_not_internal_results_animate_cannot_draw(tmp_path, capsys):
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
     from tiltquad.sim import SimResult, load_result
     from tiltquad.sim.store import save
 
@@ -372,12 +372,12 @@ def test_promise_refused_before_work_a_campaign_report_into_a_folder_it_cannot_w
 def test_promise_refused_not_internal_api_arguments_of_the_wrong_type_are_named():
     """The adversarial rerun's A006-A008, A052, A053, A063-A065: an AttributeError from deep inside
     named neither the argument nor what it needs."""
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
     from tiltquad.control import BacksteppingController
-    from tiltquad.dynamics import Dynamics
-    from tiltquad.measures import measure_run
-    from tiltquad.reference import Setpoint
-    from tiltquad.robot import Robot
+    from tiltquad.model.dynamics import Dynamics
+    from tiltquad.scenarios.measures import measure_run
+    from tiltquad.model.reference import Setpoint
+    from tiltquad.model.robot import Robot
     from tiltquad.sim import Plant, simulate
 
     sc = scenarios.load("paper-stabilization").with_changes(duration=0.01)
@@ -396,7 +396,7 @@ def test_promise_refused_not_internal_api_arguments_of_the_wrong_type_are_named(
     args = {"xi0": xi0, "duration": 0.01, "sample_time": 1e-3}
     with pytest.raises(TypeError, match="controller: need a tiltquad.control.Controller"):
         simulate(Plant(r), "bc", Setpoint(xi0), **args)
-    with pytest.raises(TypeError, match="reference: need a tiltquad.reference.JointReference"):
+    with pytest.raises(TypeError, match="reference: need a tiltquad.model.reference.JointReference"):
         simulate(Plant(r), BacksteppingController(Dynamics(r)), None, **args)
     with pytest.raises(TypeError, match="wind: need a tiltquad.wind.WindModel"):
         Plant(r, wind="sinusoid")

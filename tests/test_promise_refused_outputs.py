@@ -104,7 +104,7 @@ def test_promise_refused_not_misreported_the_last_seed_index_is_one_bound(tmp_pa
     past the last one. The last seed index is one bound for both."""
     from tiltquad.benchmark import BenchmarkPlan
     from tiltquad.benchmark.suite import MAX_SEED_INDEX
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     with pytest.raises(ConfigError, match=f"runs past the last seed index, {MAX_SEED_INDEX}"):
         BenchmarkPlan(["bc"], tasks=["hover"], tiers=["ideal"], seeds=2, seed_start=MAX_SEED_INDEX)
@@ -119,7 +119,7 @@ def test_promise_refused_not_misreported_a_lambda_factory_runs_with_one_job(tmp_
     """Issue 37: a lambda factory with jobs=1 was refused with a message that said "or run with jobs=1"."""
     from tiltquad.benchmark import ControllerEntry, run
     from tiltquad.control import BacksteppingController
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     entry = ControllerEntry.python("lam", lambda model: BacksteppingController(model))
     summary = run([entry], tmp_path / "one", tasks=["hover"], tiers=["ideal"], seeds=1, jobs=1, progress=False,

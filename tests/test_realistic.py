@@ -9,7 +9,7 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def realistic(tmp_path_factory):
-    from tiltquad.study import reproduce
+    from tiltquad.studies.study import reproduce
 
     out = tmp_path_factory.mktemp("realistic")
     st = reproduce(out, jobs=2, say=lambda m: None, set_name="realistic")

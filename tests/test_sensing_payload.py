@@ -2,11 +2,11 @@ import numpy as np
 import pytest
 
 from tiltquad import scenarios
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.config import scenario_from_dict
-from tiltquad.dynamics import Dynamics
-from tiltquad.errors import ConfigError
-from tiltquad.robot import Robot, with_payload
+from tiltquad.model.dynamics import Dynamics
+from tiltquad.core.errors import ConfigError
+from tiltquad.model.robot import Robot, with_payload
 from tiltquad.sim import Sensor
 
 
@@ -27,7 +27,7 @@ def test_payload_changes_the_plant_at_its_time_and_not_the_controller():
     l2, l2h = robot.arm.link2, heavy.arm.link2
     assert l2h.mass * l2h.com_fraction * l2h.length == pytest.approx(l2.mass * 0.1 + 0.3 * 0.2)
     sc = _scenario(controller={"kind": "bc"}, payload={"mass": 0.3, "t_attach": 1.5})
-    from tiltquad.assemble import make_controller, make_wind, tabulate_reference
+    from tiltquad.scenarios.assemble import make_controller, make_wind, tabulate_reference
     from tiltquad.sim import Plant, simulate
 
     free = run_scenario(_scenario(controller={"kind": "bc"}))

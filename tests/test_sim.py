@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from tiltquad.control import BacksteppingController, ControlOutput, Controller, SuperTwistingController
-from tiltquad.dynamics import Dynamics
-from tiltquad.reference import Setpoint
+from tiltquad.model.dynamics import Dynamics
+from tiltquad.model.reference import Setpoint
 from tiltquad.sim import Plant, load_result, simulate
 from tiltquad.wind import NoWind, SinusoidalWind
 
@@ -43,7 +43,7 @@ def test_actuator_loop_is_closed_plant_sees_rotor_wrench(robot):
     """The logged rotor commands rebuild the demanded F_QM exactly at each sample."""
     plant = Plant(robot)
     res = simulate(plant, SuperTwistingController(Dynamics(robot)), Setpoint(XID_STAB), xi0=XI0_STAB, duration=0.05, sample_time=1e-3)
-    from tiltquad.dynamics import generalized_force
+    from tiltquad.model.dynamics import generalized_force
 
     for k in range(0, res.samples, 7):
         rebuilt = generalized_force(res.xi[k], plant.actuation.wrench(res.w[k], res.alpha[k]), res.tau[k])
@@ -120,7 +120,7 @@ def test_a_wind_that_stops_at_a_sample_time_is_integrated_consistently(robot):
 
 
 def test_settling_time_of_a_decaying_error_one_that_never_settles_and_one_on_its_reference():
-    from tiltquad.metrics import settling_time
+    from tiltquad.analysis.metrics import settling_time
 
     t = np.linspace(0, 10, 10001)
     error = np.column_stack([np.exp(-t), np.ones_like(t), np.zeros_like(t), 1e-3 * np.sin(t)])
@@ -135,7 +135,7 @@ def test_the_steady_window_opens_after_the_last_switch_of_the_wind_or_the_payloa
     """Issue 23: the limit cycle was measured from 12.5 s, the sample the paper's wind steps off, so its
     peak-to-peak was the step's transient."""
     from tiltquad import scenarios
-    from tiltquad.metrics import steady_start
+    from tiltquad.analysis.metrics import steady_start
 
     assert steady_start(scenarios.load("paper-tracking")) == 13.5  # 22.5 s, wind off at 12.5 s
     assert steady_start(scenarios.load("paper-stabilization")) == 15.0  # 25 s: its last 10 s start later
@@ -149,7 +149,7 @@ def test_every_logged_signal_is_copied_from_a_work_array_of_its_width():
     loop logs a sample (issue 24: declared once); the workspace's factory makes each such array a view
     of the sample's log row at the signal's columns, so the loop logs a sample with one copy."""
     from tiltquad import scenarios
-    from tiltquad.assemble import simulation_arguments
+    from tiltquad.scenarios.assemble import simulation_arguments
     from tiltquad.sim.loop import prepare_compiled
     from tiltquad.sim.result import LOG_NAMES, log_columns, signal_width
     from tiltquad.sim.signals import SIGNALS
@@ -174,7 +174,7 @@ def test_every_logged_signal_is_copied_from_a_work_array_of_its_width():
 def test_a_failed_control_names_the_law_s_code_or_the_non_finite_force_on_both_paths(robot):
     """Issue 22: a law's return code 7 was reported as "a non-zero code or a non-finite F_QM"."""
     from tiltquad.control import CompiledController
-    from tiltquad.kernel import controller_law
+    from tiltquad.core.kernel import controller_law
 
     @controller_law
     def failing(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):

@@ -2,11 +2,11 @@ import numpy as np
 import pytest
 
 from tiltquad import scenarios
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.config import BSTSMCConfig, SMCConfig
 from tiltquad.control import SuperTwistingController
-from tiltquad.dynamics import Dynamics
-from tiltquad.metrics import input_metrics
+from tiltquad.model.dynamics import Dynamics
+from tiltquad.analysis.metrics import input_metrics
 
 
 @pytest.fixture(scope="module")

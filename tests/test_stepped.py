@@ -9,9 +9,9 @@ import pytest
 
 from tiltquad import scenarios
 from tiltquad.actuation import PseudoInverse
-from tiltquad.assemble import run_scenario, simulation_arguments
+from tiltquad.scenarios.assemble import run_scenario, simulation_arguments
 from tiltquad.control import ActuatorCommand, ControlOutput, Controller, Output
-from tiltquad.dynamics import Dynamics, body_wrench
+from tiltquad.model.dynamics import Dynamics, body_wrench
 from tiltquad.sim import simulate
 
 class PD(Controller):
@@ -124,7 +124,7 @@ def test_a_compiled_law_with_a_period_runs_every_m_samples_on_both_loops(backend
 
 
 def test_a_period_that_is_not_a_whole_number_of_samples_is_refused_before_the_run():
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     with pytest.raises(ConfigError, match=r"controller\.period: 0\.0025 s is not a whole multiple"):
         _scenario("paper-stabilization").with_changes(controller={"kind": "bc", "period": 0.0025})
@@ -264,7 +264,7 @@ def test_what_a_class_declares_is_checked_at_its_class_statement():
 
 def test_odd_periods_are_refused_in_one_line_and_a_float32_one_is_taken():
     from tiltquad.control.base import samples_per_update
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     for bad, says in ((True, "got the boolean true|need a number"), (1e308, "more than 2\\^40 samples"),
                       (1e20, "more than 2\\^40 samples")):
@@ -299,7 +299,7 @@ def test_a_law_that_discretises_itself_at_reset_does_so_at_its_period():
 
 
 def test_parts_of_the_wrong_kind_are_refused_and_the_result_names_what_flew():
-    from tiltquad.assemble import build
+    from tiltquad.scenarios.assemble import build
 
     parts = build(scenarios.load("contact-push").with_changes(duration=0.05))
     for name, value in (("allocator", "pinv"), ("sensor", 1), ("force_control", 1), ("surfaces", None),

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tiltquad import scenarios
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.sim import SIGNALS, SimResult, load_result
 
 

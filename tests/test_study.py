@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tiltquad.sim import load_result
-from tiltquad.study import RunSpec, run_study
+from tiltquad.studies.study import RunSpec, run_study
 
 pytestmark = pytest.mark.xdist_group("study")  # one worker builds the study fixture
 

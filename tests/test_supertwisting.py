@@ -105,7 +105,7 @@ def test_under_a_limit_the_conditioned_law_recovers_and_the_plain_one_winds_up(d
 @pytest.fixture(scope="module")
 def tracking():
     from tiltquad import scenarios
-    from tiltquad.assemble import tabulate_reference
+    from tiltquad.scenarios.assemble import tabulate_reference
 
     sc = scenarios.load("paper-tracking")
     return sc, tabulate_reference(sc)
@@ -113,9 +113,9 @@ def tracking():
 
 @pytest.mark.parametrize("wind", [False, True])
 def test_on_the_paper_tracking_the_implicit_law_removes_the_limit_cycle_and_keeps_table_iii(tracking, wind):
-    from tiltquad.assemble import run_scenario
+    from tiltquad.scenarios.assemble import run_scenario
     from tiltquad.config import BSTSMCConfig, NoWindConfig
-    from tiltquad.metrics import rms, sample_jitter
+    from tiltquad.analysis.metrics import rms, sample_jitter
 
     sc, table = tracking
     if not wind:
@@ -135,7 +135,7 @@ def test_on_the_paper_tracking_the_implicit_law_removes_the_limit_cycle_and_keep
 @pytest.fixture(scope="module")
 def realistic_conditioned():
     from tiltquad import scenarios
-    from tiltquad.assemble import run_scenario, tabulate_reference
+    from tiltquad.scenarios.assemble import run_scenario, tabulate_reference
     from tiltquad.config import BSTSMCConfig, NoWindConfig
 
     out = {}
@@ -150,7 +150,7 @@ def realistic_conditioned():
 
 
 def test_the_conditioned_bstsmc_flies_the_realistic_scenarios_and_settles_after_the_pick_up(realistic_conditioned):
-    from tiltquad.metrics import settling_after
+    from tiltquad.analysis.metrics import settling_after
 
     for (name, wind), (sc, res) in realistic_conditioned.items():
         assert res.ok and res.meta["backend"] == "compiled", (name, wind, res.message)
@@ -161,7 +161,7 @@ def test_the_conditioned_bstsmc_flies_the_realistic_scenarios_and_settles_after_
 
 def test_the_variants_agree_on_both_paths():
     from tiltquad import scenarios
-    from tiltquad.assemble import run_scenario, tabulate_reference
+    from tiltquad.scenarios.assemble import run_scenario, tabulate_reference
     from tiltquad.config import BSTSMCConfig
 
     base = scenarios.load("realistic-stabilization").model_copy(update={"duration": 0.6})
@@ -182,9 +182,9 @@ def test_the_full_map_conditioning_puts_the_x_shortfall_into_the_pitch_integral_
     # the law does both (mode 1: the shipped map, which it reproduces; mode 2: per channel).
     from pathlib import Path
 
-    from tiltquad import study
-    from tiltquad.assemble import make_controller, run_scenario
-    from tiltquad.dynamics import Dynamics
+    from tiltquad.studies import study
+    from tiltquad.scenarios.assemble import make_controller, run_scenario
+    from tiltquad.model.dynamics import Dynamics
 
     law = str(Path(__file__).parent / "data" / "bstsmc_conditioning.py") + ":bstsmc_conditioning"
     base = study._decoupling_scenario("realistic", "translate", "bstsmc-conditioned")

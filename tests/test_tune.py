@@ -9,7 +9,7 @@ import pytest
 pytest.importorskip("optuna")
 
 from tiltquad.cli import main  # noqa: E402
-from tiltquad.errors import ConfigError  # noqa: E402
+from tiltquad.core.errors import ConfigError  # noqa: E402
 from tiltquad.tune import Tuning, objective, read_spec, tune  # noqa: E402
 from tiltquad.tune import search  # noqa: E402
 

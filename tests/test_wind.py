@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from tiltquad import scenarios
-from tiltquad.assemble import run_scenario
+from tiltquad.scenarios.assemble import run_scenario
 from tiltquad.config import scenario_from_dict
-from tiltquad.errors import ConfigError
+from tiltquad.core.errors import ConfigError
 from tiltquad.wind.turbulence import DrydenComponent, low_altitude_parameters, psd
 from tiltquad.wind import ConstantWind, DrydenWind, OneMinusCosineGust, TabulatedWind
 

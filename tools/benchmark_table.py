@@ -48,7 +48,7 @@ def main():
                         help="start afresh in --out when it holds other runs (a controller file changed)")
     args = parser.parse_args()
     from tiltquad.benchmark import BenchmarkPlan, run
-    from tiltquad.errors import ConfigError
+    from tiltquad.core.errors import ConfigError
 
     import os
 

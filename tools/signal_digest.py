@@ -19,8 +19,8 @@ import numpy as np
 
 def _runs(quick):
     """(name, thunk returning a SimResult or a dict of arrays) of every run the digest covers."""
-    from tiltquad import study
-    from tiltquad.assemble import run_scenario
+    from tiltquad.studies import study
+    from tiltquad.scenarios.assemble import run_scenario
 
     out = []
     for set_name in ("paper", "realistic"):

@@ -14,13 +14,13 @@ import time
 PARTS = {
     "simulation loop and IK": (
         "from tiltquad import scenarios\n"
-        "from tiltquad.assemble import compile_loop, tabulate_reference\n"
+        "from tiltquad.scenarios.assemble import compile_loop, tabulate_reference\n"
         "compile_loop()\n"
         "tabulate_reference(scenarios.load('paper-tracking').with_changes(duration=0.01, rms_windows=[]))\n"
         # then, while the other process still compiles the environments, every shipped law on a wall behind
         # lagged actuators (each law's kernel, the force loop's, the ADRC's capacity table), which the tests
         # would otherwise compile one by one
-        "from tiltquad.assemble import run_scenario\n"
+        "from tiltquad.scenarios.assemble import run_scenario\n"
         "push = {'w_min': 100.0, 'w_max': 900.0, 'motor_time_constant': 0.0942, 'alpha_min': -0.7, 'alpha_max': 0.7,\n"
         "        'tilt_rate_max': 10.9, 'servo_time_constant': 0.048, 'torque_max': [1.7, 1.7],\n"
         "        'joint_time_constant': 0.048}\n"
@@ -31,9 +31,9 @@ PARTS = {
         "                                   force_control={'reaction_lead': 'auto', 'profile_amplitude': 1.0}))\n"
         # and the chain's kernels called from Python (tests/test_chain.py holds them to Pinocchio: 30 s there)
         "import numpy as np\n"
-        "from tiltquad.chain import manipulator as mp, model as fm\n"
-        "from tiltquad.linalg import cholesky_solve_into\n"
-        "from tiltquad.robot import Robot\n"
+        "from tiltquad.model.chain import manipulator as mp, model as fm\n"
+        "from tiltquad.core.linalg import cholesky_solve_into\n"
+        "from tiltquad.model.robot import Robot\n"
         "m = fm.pack(Robot())\n"
         "par, q, qd = mp.pack_params(m), np.zeros(8), np.zeros(8)\n"
         "M, h = mp.mass_and_bias(par, q, qd)\n"

@@ -5,7 +5,7 @@ load their modules on first use::
 
     import tiltquad
 
-    result = tiltquad.run_scenario("paper-tracking")       # tiltquad.assemble.run_scenario
+    result = tiltquad.run_scenario("paper-tracking")       # tiltquad.scenarios.assemble.run_scenario
     scenario = tiltquad.load_scenario("my-scenario.toml")  # tiltquad.scenarios.load
     result = tiltquad.load_result("out/result.parquet")    # tiltquad.sim.load_result
 """
@@ -16,7 +16,7 @@ __version__ = "0.1.0"
 
 #: The names the root gives: each the module that defines it and its name there (imported when first asked for).
 _LAZY = {
-    "run_scenario": ("tiltquad.assemble", "run_scenario"),
+    "run_scenario": ("tiltquad.scenarios.assemble", "run_scenario"),
     "load_scenario": ("tiltquad.scenarios", "load"),
     "simulate": ("tiltquad.sim", "simulate"),
     "load_result": ("tiltquad.sim", "load_result"),

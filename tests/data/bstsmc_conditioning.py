@@ -3,7 +3,7 @@ shipped one (the achieved force through the full M^-1), 2 per channel in force s
 
 The experiment behind docs/supertwisting.md's account of the conditioned law's pitch-up on the 1 m step."""
 import numpy as np
-from tiltquad.kernel import controller_law
+from tiltquad.core.kernel import controller_law
 
 # params: K1 (8), rho1, rho2, mode (0 none, 1 full M^-1 conditioning as shipped, 2 per-channel force space)
 # state: z (8), has, F_dem (8), M (64), h (8), u (8), p (8)

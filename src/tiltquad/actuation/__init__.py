@@ -3,7 +3,7 @@
 ``ALLOCATIONS`` is the registry of allocation methods (``[allocation] method`` in a scenario).
 """
 
-from ..registry import Registry
+from ..core.registry import Registry
 from .actuators import ActuatorLimits, ActuatorModel
 from .allocation import AllocationPack, Allocator, CompiledAllocation, PseudoInverse
 from .constrained import ConstrainedAllocation

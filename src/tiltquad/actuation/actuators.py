@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..kernel import kernel
+from ..core.kernel import kernel
 
 
 class ActuatorLimits(NamedTuple):
@@ -150,11 +150,11 @@ def saturation_into(lim, w, alpha, tau_raw, alpha_now, sat_w, sat_a, sat_t):
 
 
 class ActuatorModel:
-    """The actuators of a :class:`~tiltquad.robot.Actuators` description, calling the kernels above.
+    """The actuators of a :class:`~tiltquad.model.robot.Actuators` description, calling the kernels above.
 
     Parameters
     ----------
-    actuators : tiltquad.robot.Actuators
+    actuators : tiltquad.model.robot.Actuators
     n_rotors : int
     """
 

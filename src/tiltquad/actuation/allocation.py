@@ -3,7 +3,7 @@
 The contract (:class:`Allocator`): ``allocate(wrench_B, w_now, alpha_now) -> (w, alpha)``,
 with ``w_now``/``alpha_now`` the speeds and tilts the actuators deliver at this sample (what a
 rate-limited allocation can move from; NaN, or None, where unknown: at the first sample). A compiled allocation
-(:class:`CompiledAllocation`) is a kernel of :data:`tiltquad.kernel.ALLOCATION_SIGNATURE` with
+(:class:`CompiledAllocation`) is a kernel of :data:`tiltquad.core.kernel.ALLOCATION_SIGNATURE` with
 its parameter and data arrays: both simulation paths call it. Each method is one registered
 class (``[allocation] method = ...`` in a scenario).
 """
@@ -12,8 +12,8 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from ..kernel import ALLOCATION_SIGNATURE, contiguous, first_class, kernel, shipped_allocation_law
-from ..numbers import Strict as _Strict
+from ..core.kernel import ALLOCATION_SIGNATURE, contiguous, first_class, kernel, shipped_allocation_law
+from ..core.numbers import Strict as _Strict
 
 
 class Allocator:
@@ -37,7 +37,7 @@ class CompiledAllocation(Allocator):
 
     Parameters
     ----------
-    law : compiled function of :data:`~tiltquad.kernel.ALLOCATION_SIGNATURE`
+    law : compiled function of :data:`~tiltquad.core.kernel.ALLOCATION_SIGNATURE`
     n_rotors : int
     params : array_like (p,)
     data : array_like (r, c)

@@ -17,7 +17,7 @@ may take the ``v_i`` with
   implies ``|v_i| >= w_min^2``.
 
 The program ``min |W (A_c F_w - F_Q)|^2 + eps |F_w - pinv(A_c) F_Q|^2`` over that polygon product
-is a QP of 2n unknowns, solved by :func:`tiltquad.linalg.solve_qp_into` (the small ``eps`` term
+is a QP of 2n unknowns, solved by :func:`tiltquad.core.linalg.solve_qp_into` (the small ``eps`` term
 makes it strictly convex and puts its unconstrained minimum at the pseudo-inverse solution); when
 the pseudo-inverse solution already meets the limits (true disk, true minimum speed, the arc) it
 is returned unchanged.
@@ -34,10 +34,10 @@ from typing import Literal, Optional
 
 import numpy as np
 
-from ..kernel import kernel, shipped_allocation_law
-from ..layout import layout
-from ..linalg import solve_qp_into
-from ..numbers import NonNegativeReal, PositiveReal
+from ..core.kernel import kernel, shipped_allocation_law
+from ..core.layout import layout
+from ..core.linalg import solve_qp_into
+from ..core.numbers import NonNegativeReal, PositiveReal
 from .actuators import ActuatorModel
 from .allocation import CompiledAllocation, _Strict, pinv_pair, speed_and_tilt
 
@@ -176,7 +176,7 @@ class ConstrainedAllocation(CompiledAllocation):
     ----------
     actuation : tiltquad.actuation.Actuation
         The controller side's rotor model.
-    actuators : tiltquad.robot.Actuators
+    actuators : tiltquad.model.robot.Actuators
         The limits it allocates within.
     weights : array_like (6,)
         Weight of each wrench component ``[fx, fy, fz, mx, my, mz]`` (1/N, 1/(N m)): the program

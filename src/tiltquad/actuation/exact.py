@@ -10,7 +10,7 @@ from typing import Literal, Optional
 
 import numpy as np
 
-from ..numbers import NonNegativeReal, PositiveReal
+from ..core.numbers import NonNegativeReal, PositiveReal
 from .allocation import Allocator, PseudoInverse, _Strict, pinv_pair
 from .constrained import PARAMS, ConstrainedAllocation, _within, rotor_arc
 

@@ -8,7 +8,7 @@ with ``t_i = [-sin g_i, cos g_i, 0]``. The body wrench is ``F_Q = A_c F_w`` with
 
 import numpy as np
 
-from ..kernel import kernel
+from ..core.kernel import kernel
 
 
 def allocation_matrix(rotors):
@@ -16,7 +16,7 @@ def allocation_matrix(rotors):
 
     Parameters
     ----------
-    rotors : tiltquad.robot.Rotors
+    rotors : tiltquad.model.robot.Rotors
 
     Returns
     -------
@@ -59,7 +59,7 @@ class Actuation:
 
     Parameters
     ----------
-    rotors : tiltquad.robot.Rotors
+    rotors : tiltquad.model.robot.Rotors
     """
 
     def __init__(self, rotors):

@@ -11,7 +11,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..numbers import NonNegativeReal, PositiveReal, Strict as _Strict
+from ..core.numbers import NonNegativeReal, PositiveReal, Strict as _Strict
 
 
 class Outcome(enum.Enum):
@@ -49,10 +49,10 @@ def _verdict(result, score, measures, checks):
 
 
 def censored_settling(t, error_norm, band, t0=0.0):
-    """A task's settling score (s): :func:`tiltquad.metrics.settling_after` of ``error_norm`` (N,) from ``t0``,
+    """A task's settling score (s): :func:`tiltquad.analysis.metrics.settling_after` of ``error_norm`` (N,) from ``t0``,
     censored at the run's end (a run never settled scores the time it had, ``t[-1] - t0``, so that a longer
     wait always scores worse); None for a run that ends before ``t0``."""
-    from ..metrics import settling_after
+    from ..analysis.metrics import settling_after
 
     t = np.asarray(t)
     if t[-1] < t0:
@@ -95,7 +95,7 @@ class JudgeConfig(_Strict):
 def arm_measures(config, result):
     """The arm's measures a task's config asks for (none for v1's tasks): the joints' and the tool's
     largest errors from ``arm_from_s`` on, and the checks of their bounds."""
-    from ..metrics import tool_error
+    from ..analysis.metrics import tool_error
 
     m, checks = {}, []
     window = result.t >= config.arm_from_s

@@ -14,8 +14,8 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..config import files_named, resolve_paths, scenario_from_dict, thaw
-from ..errors import ConfigError
-from ..status import ROW_STATUSES
+from ..core.errors import ConfigError
+from ..core.status import ROW_STATUSES
 from .suite import MAX_SEED_INDEX, MAX_SEEDS, load_suite
 from .judging import Outcome
 from .tasks import judge_run
@@ -40,7 +40,7 @@ class ControllerEntry:
     @classmethod
     def python(cls, name, factory, force_control=None):
         """A Python controller (any :class:`tiltquad.control.Controller`): ``factory(model)`` builds it for a
-        run's robot model (:class:`tiltquad.dynamics.Dynamics`). Runs on the Python path (about 70x slower)
+        run's robot model (:class:`tiltquad.model.dynamics.Dynamics`). Runs on the Python path (about 70x slower)
         unless the controller is compiled."""
         return cls(name=name, controller={"kind": "bc"}, force_control=force_control, source=f"python:{name}",
                    factory=factory)
@@ -102,7 +102,7 @@ def parse_controller(text):
     ``[force_control]``) tables: a controller file, or a whole scenario file whose other sections the
     benchmark does not use. :class:`ConfigError` names it and the reason."""
     from ..control import CONTROLLERS
-    from ..variants import VARIANTS, section
+    from ..core.variants import VARIANTS, section
 
     if isinstance(text, ControllerEntry):
         check_name(text.name, f"controller {text.name!r}")
@@ -225,7 +225,7 @@ class BenchmarkPlan:
     """
 
     def __init__(self, controllers, suite="v1", tasks=None, tiers=None, seeds=None, seed_start=0):
-        from ..numbers import whole_argument
+        from ..core.numbers import whole_argument
         from .suite import Suite
 
         if not isinstance(suite, (Suite, str, Path)):
@@ -438,8 +438,8 @@ def benchmark_row(task):
 
 def run_and_judge(task):
     """``(row, result)`` of one benchmark run (:func:`benchmark_row`; ``result`` None where it could not run)."""
-    from ..assemble import ReferenceCache, run_scenario
-    from ..errors import interrupted
+    from ..scenarios.assemble import ReferenceCache, run_scenario
+    from ..core.errors import interrupted
 
     global _REFERENCES
     if _REFERENCES is None:
@@ -449,7 +449,7 @@ def run_and_judge(task):
     try:
         controller = None
         if factory is not None:
-            from ..dynamics import Dynamics
+            from ..model.dynamics import Dynamics
 
             controller = factory(Dynamics(scenario.robot))
         result = run_scenario(scenario, reference=_REFERENCES.get(scenario), controller=controller)

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, RunInterrupted
-from ..interrupts import deferred_interrupts, redeliver
+from ..core.errors import ConfigError, RunInterrupted
+from ..core.interrupts import deferred_interrupts, redeliver
 from .plan import BenchmarkPlan
 from .judging import Outcome
 
@@ -38,8 +38,8 @@ def run(controllers, out, suite="v1", tasks=None, tiers=None, seeds=None, seed_s
     plan = controllers if isinstance(controllers, BenchmarkPlan) else BenchmarkPlan(
         controllers, suite=suite, tasks=tasks, tiers=tiers, seeds=seeds, seed_start=seed_start)
     from ..campaign import run_campaign
-    from ..numbers import whole_argument
-    from ..parallel import MAX_JOBS
+    from ..core.numbers import whole_argument
+    from ..core.parallel import MAX_JOBS
 
     if jobs is not None:
         jobs = whole_argument(jobs, "jobs", 1, MAX_JOBS)
@@ -50,7 +50,7 @@ def run(controllers, out, suite="v1", tasks=None, tiers=None, seeds=None, seed_s
 
     rows = run_campaign(plan, out, jobs=jobs, client=client, progress=progress, force_new=force_new).to_pylist()
     summary = summarize(plan, rows)
-    from ..outputs import write_atomic
+    from ..core.folders import write_atomic
 
     write_atomic(Path(out) / "summary.json", lambda p: Path(p).write_text(json.dumps(summary, indent=1)))
     if report:
@@ -64,7 +64,7 @@ def rerun(plan, run_id, out):
     """Re-run one run of a plan alone: ``out/scenario.toml`` (``tiltquad run`` re-runs it exactly),
     ``out/result.parquet`` (every signal) and ``out/row.json``; returns the row."""
     from ..config import save_scenario
-    from ..outputs import check_places, drop_stale, prepare_dir, save_files
+    from ..core.folders import check_places, drop_stale, prepare_dir, save_files
     from .plan import run_and_judge
 
     out = prepare_dir(out)

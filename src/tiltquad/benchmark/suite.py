@@ -16,8 +16,8 @@ from pydantic import Field, TypeAdapter, ValidationError, field_validator
 
 from ..config import format_validation_error, scenario_from_dict, thaw
 from ..config.schema import MAX_SEED
-from ..errors import ConfigError
-from ..numbers import PositiveReal, Strict as _Strict
+from ..core.errors import ConfigError
+from ..core.numbers import PositiveReal, Strict as _Strict
 from .tasks import TASKS, Range, TaskConfig
 
 
@@ -88,7 +88,7 @@ class TierConfig(_Strict):
     def _paths(cls, v):
         import dataclasses
 
-        from ..robot import Robot
+        from ..model.robot import Robot
 
         robot = dataclasses.asdict(Robot())
         for path in v:

@@ -1,7 +1,7 @@
 """The Dask client of ``--dask-scheduler`` and ``--dask-local``: an address checked before it is dialled, a
 scheduler that must answer in time, a local cluster started on request."""
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 
 
 #: Seconds a Dask scheduler has to answer before ``--dask-scheduler`` is refused.
@@ -36,7 +36,7 @@ def dask_client(address=None, local_workers=None, wait_s=None):
     except ImportError:
         raise ConfigError("dask: install the 'campaign' extra (dask[distributed]) to use a Dask cluster") from None
     if address is not None:
-        from ..interrupts import Background
+        from ..core.interrupts import Background
 
         address = check_dask_address(address)
         wait = DASK_CONNECT_S if wait_s is None else float(wait_s)

@@ -12,8 +12,8 @@ from pydantic import ValidationError
 
 from ..config import format_validation_error, get_field, parse_path, read_toml, resolve_paths, \
     scenario_from_dict, set_field, thaw
-from ..errors import ConfigError
-from ..status import ROW_STATUSES
+from ..core.errors import ConfigError
+from ..core.status import ROW_STATUSES
 from .spec import GridVary, NormalVary, ScaleVary, UniformVary, CampaignSpec
 
 

@@ -6,7 +6,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 
 
 #: The key of a logged row's seal: a hash of the row as written, so that a row edited by hand in any
@@ -78,7 +78,7 @@ def read_rows(path, accept=None, quiet=False):
         rows.setdefault(row["run_id"], row)
         good.append(line)
     if bad:
-        from ..outputs import write_atomic
+        from ..core.folders import write_atomic
 
         aside = path.with_name(f"{path.name}.bad-{time.strftime('%Y%m%d-%H%M%S')}")
         aside.write_bytes(b"".join(line if line.endswith(b"\n") else line + b"\n" for _, line in bad))
@@ -127,14 +127,14 @@ def write_table(rows, out_dir, fallback=True):
     """Write ``runs.parquet`` and ``runs.csv`` (one row per run, sorted by run id), each whole or absent.
 
     A file that cannot be written there (a full disk) goes to a fallback folder and
-    :class:`~tiltquad.outputs.OutputError` names it (``fallback=False``: the OSError is raised).
+    :class:`~tiltquad.core.folders.OutputError` names it (``fallback=False``: the OSError is raised).
     """
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError:
         raise ConfigError("campaign: install the 'campaign' extra (pyarrow) to write the results table") from None
-    from ..outputs import save_files, write_atomic
+    from ..core.folders import save_files, write_atomic
 
     ordered = [rows[k] for k in sorted(rows)]
     columns = []

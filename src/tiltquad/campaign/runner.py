@@ -10,12 +10,12 @@ from typing import Optional, Protocol
 
 import numpy as np
 
-from ..errors import ConfigError, UserError, interrupted
-from ..parallel import TaskRunner
+from ..core.errors import ConfigError, UserError, interrupted
+from ..core.parallel import TaskRunner
 from ..sim.result import COORDS
 from .rows import accepts_row, read_rows, sealed_line, write_table
 
-#: This process's tabulated references (a :class:`~tiltquad.assemble.ReferenceCache`, made at the first run).
+#: This process's tabulated references (a :class:`~tiltquad.scenarios.assemble.ReferenceCache`, made at the first run).
 _REFERENCES = None
 #: Seconds between rewrites of runs.parquet / runs.csv while a campaign runs (rows.jsonl gets every row at once).
 TABLE_EVERY_S = 5.0
@@ -23,12 +23,12 @@ TABLE_EVERY_S = 5.0
 
 def run_row(task):
     """Simulate one run and return its row (a flat dict of JSON values). Never raises for a run's failure."""
-    from ..assemble import run_scenario
-    from ..measures import measure_run
+    from ..scenarios.assemble import run_scenario
+    from ..scenarios.measures import measure_run
 
     global _REFERENCES
     if _REFERENCES is None:
-        from ..assemble import ReferenceCache
+        from ..scenarios.assemble import ReferenceCache
 
         _REFERENCES = ReferenceCache()  # per process: the workers' own
     run_id, seed, params, scenario, series_dir = task
@@ -70,7 +70,7 @@ def _check_layout(out, plan):
     """Refuse (ConfigError naming --out) a campaign folder whose files are folders, or whose ``series``
     is a file: found before any run, where writing them would fail after the work. A plan's own
     outputs (``plan.output_files`` and ``output_folders``: a benchmark's summary and report) too."""
-    from ..outputs import check_places
+    from ..core.folders import check_places
 
     owner = "benchmark" if plan.output_files else "campaign"
     try:
@@ -194,7 +194,7 @@ def _checked_key(ident):
     """What a check of a campaign's runs depends on: the campaign (with its files' hash) and tiltquad's sources."""
     import hashlib
 
-    from ..compile_cache import _source_stamp
+    from ..core.compile_cache import _source_stamp
 
     return hashlib.sha256((json.dumps(ident, sort_keys=True) + _source_stamp()).encode()).hexdigest()
 
@@ -268,7 +268,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
     force_new : bool
         Start afresh in a folder that holds another campaign (its files are renamed ``*.old-<time>``).
     """
-    from ..outputs import OutputError, prepare_dir
+    from ..core.folders import OutputError, prepare_dir
 
     out = prepare_dir(out_dir)
     _check_layout(out, plan)
@@ -296,7 +296,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         rows = read_rows(rows_path, accept)
         todo = [i for i in range(plan.n_runs) if i not in rows]
         tasks = (plan.task(i, series_dir if i in plan.keep_series else None) for i in todo)
-        from ..progress import bar
+        from ..core.progress import bar
 
         last_table = time.perf_counter()
         failed = 0
@@ -306,7 +306,7 @@ def run_campaign(plan, out_dir, jobs=None, client=None, progress=True, force_new
         not_ok = plan.not_ok
         # SIGTERM ends the campaign as Ctrl-C does: the rows so far are kept and the table written
         if todo and client is None and (jobs is None or jobs > 1):  # once here, not in every worker at once
-            from ..assemble import compile_loop
+            from ..scenarios.assemble import compile_loop
 
             compile_loop()
         stop = _Interrupts()

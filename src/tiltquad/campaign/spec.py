@@ -5,7 +5,7 @@ from typing import Annotated, Literal, Union
 from pydantic import Discriminator, Field, Tag, model_validator
 
 from ..config.schema import MAX_SEED
-from ..numbers import Real, Whole, Strict as _Strict
+from ..core.numbers import Real, Whole, Strict as _Strict
 
 
 class GridVary(_Strict):

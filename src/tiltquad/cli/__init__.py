@@ -17,8 +17,8 @@ import os
 import sys
 from pathlib import Path
 
-from ..errors import UserError
-from ..parallel import MAX_JOBS
+from ..core.errors import UserError
+from ..core.parallel import MAX_JOBS
 from .common import require  # noqa: F401 (require: re-exported)
 from .many import cmd_benchmark, cmd_campaign, cmd_campaign_report, cmd_tune
 from .runs import cmd_animate, cmd_export_mat, cmd_export_mjcf, cmd_export_urdf, cmd_run, cmd_scenario
@@ -203,7 +203,7 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     if "--quiet" in argv:
-        from ..progress import set_quiet
+        from ..core.progress import set_quiet
 
         set_quiet()
     argv = [a for a in argv if a not in ("--debug", "--quiet")]
@@ -273,7 +273,7 @@ def exit_within(seconds, code):
 
 def _command(args, debug):
     """Run the parsed command; returns its exit code, every failure mapped to its code (see the module)."""
-    from ..outputs import OutputError
+    from ..core.folders import OutputError
 
     try:
         return args.func(args)
@@ -300,7 +300,7 @@ def _command(args, debug):
             print(f"error: could not write the command's output ({exc.strerror or exc}); the files it saved "
                   "are where it said, or under the system's temporary folder", file=sys.stderr)
             return 3
-        from ..errors import interrupted
+        from ..core.errors import interrupted
 
         if interrupted(exc):
             print("interrupted", file=sys.stderr)

@@ -3,7 +3,7 @@ holding a second interrupt while a stopped run is saved."""
 
 import os
 
-from ..errors import UserError
+from ..core.errors import UserError
 
 
 def require(module, extra, what):
@@ -22,7 +22,7 @@ class _RunProgress:
         self.label, self.bar = label, None
 
     def __call__(self, k, n):
-        from ..progress import bar
+        from ..core.progress import bar
 
         if self.bar is None:
             self.bar = bar(n, self.label, unit="sample")

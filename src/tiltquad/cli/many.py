@@ -3,7 +3,7 @@
 import sys
 from pathlib import Path
 
-from ..errors import UserError
+from ..core.errors import UserError
 from .common import _check_dask_local, _check_dask_wait, _hold_further_interrupts, require
 
 
@@ -58,7 +58,7 @@ def cmd_campaign(args):
         require("distributed", "campaign", "campaign --dask-*")
     from ..campaign import load_campaign, run_campaign
     from ..campaign.runner import runs_checked
-    from ..outputs import prepare_dir
+    from ..core.folders import prepare_dir
 
     plan = load_campaign(args.target, runs=args.runs, check=False)
     plan.check_runs(runs_checked(args.out, plan))  # all of them, or on a resume the new ones only
@@ -76,15 +76,15 @@ def cmd_campaign(args):
 
 def _campaign_one(plan, run_id, out, csv=False):
     """Re-run one run of a campaign alone, with its full time series."""
-    from ..assemble import run_scenario
+    from ..scenarios.assemble import run_scenario
     import numpy as np
 
     if not 0 <= run_id < plan.n_runs:
         raise UserError(f"--run-id: must be in 0 .. {plan.n_runs - 1}, got {run_id}")
     scenario = plan.scenario_of(run_id)
-    from ..outputs import save_files
+    from ..core.folders import save_files
 
-    from ..errors import RunInterrupted
+    from ..core.errors import RunInterrupted
 
     stopped = None  # a Ctrl-C or SIGTERM: the samples before it are saved, then exit 130 (as tiltquad run)
     try:
@@ -124,7 +124,7 @@ def cmd_benchmark(args):
     _check_dask_wait(args)
     if args.dask_scheduler or args.dask_local:
         require("distributed", "campaign", "benchmark --dask-*")
-    from ..outputs import prepare_dir
+    from ..core.folders import prepare_dir
 
     rerun = None
     if args.rerun is not None:
@@ -145,7 +145,7 @@ def cmd_benchmark(args):
         seed = int(seed)
         plan = BenchmarkPlan(args.controller, suite=args.suite, tasks=[task], tiers=[tier], seeds=1, seed_start=seed)
         prepare_dir(args.out)
-        from ..errors import RunInterrupted
+        from ..core.errors import RunInterrupted
 
         try:
             row = rerun_one(plan, 0, args.out)
@@ -195,7 +195,7 @@ def cmd_tune(args):
         raise UserError("tune: give a study file, or --controller and at least one --param (see docs/tune.md)")
     require("optuna", "tune", "tune")
     from ..tune import parse_param, read_spec, tune
-    from ..outputs import prepare_dir
+    from ..core.folders import prepare_dir
 
     overrides = {k: getattr(args, k) for k in TUNE_FIELDS if getattr(args, k) is not None}
     if args.task:
@@ -226,7 +226,7 @@ def cmd_tune(args):
 
 
 def cmd_campaign_report(args):
-    from ..outputs import prepare_dir
+    from ..core.folders import prepare_dir
     from ..report.campaign import write_campaign_report
 
     folder = Path(args.dir)

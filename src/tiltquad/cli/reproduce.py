@@ -4,8 +4,8 @@ from pathlib import Path
 
 
 def cmd_reproduce(args):
-    from ..outputs import prepare_dir
-    from ..study import Storage, reproduce
+    from ..core.folders import prepare_dir
+    from ..studies.study import Storage, reproduce
 
     prepare_dir(args.out)
     doc = reproduce(args.out, jobs=args.jobs, set_name=args.set, storage=Storage(args.precision, args.csv)).doc

@@ -5,16 +5,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import UserError
+from ..core.errors import UserError
 from .common import _hold_further_interrupts, _RunProgress, require
 
 
 def cmd_run(args):
     from .. import scenarios
-    from ..assemble import run_scenario
-    from ..errors import RunInterrupted
-    from ..interrupts import deferred_interrupts
-    from ..outputs import prepare_dir
+    from ..scenarios.assemble import run_scenario
+    from ..core.errors import RunInterrupted
+    from ..core.interrupts import deferred_interrupts
+    from ..core.folders import prepare_dir
 
     scenario = scenarios.load(args.file)
     out = prepare_dir(args.out or f"out/{scenario.name}")
@@ -37,8 +37,8 @@ def cmd_run(args):
 
 def _save_run(args, scenario, result, out, stopped):
     """Write a run's files into ``out``, print its summary; the command's exit code."""
-    from ..metrics import rms, settling_time
-    from ..outputs import drop_stale, save_files
+    from ..analysis.metrics import rms, settling_time
+    from ..core.folders import drop_stale, save_files
 
     writers = {"result.parquet": result.save_parquet}
     if args.csv:
@@ -68,8 +68,8 @@ def _save_run(args, scenario, result, out, stopped):
 
 
 def _contact_line(scenario, result):
-    """The force task's measures of a run in one line (:func:`tiltquad.metrics.contact_metrics`)."""
-    from ..metrics import contact_metrics
+    """The force task's measures of a run in one line (:func:`tiltquad.analysis.metrics.contact_metrics`)."""
+    from ..analysis.metrics import contact_metrics
 
     m = contact_metrics(scenario, result)
     if m["first_contact_s"] is None:
@@ -107,7 +107,7 @@ def cmd_scenario(args):
 
 def _robot_of(arg):
     """The robot of a scenario file or shipped scenario name (default: Table I)."""
-    from ..robot import Robot
+    from ..model.robot import Robot
 
     if arg is None:
         return Robot()
@@ -117,8 +117,8 @@ def _robot_of(arg):
 
 
 def cmd_export_urdf(args):
-    from ..export import robot_to_urdf
-    from ..outputs import prepare_file, save_files
+    from ..model.export import robot_to_urdf
+    from ..core.folders import prepare_file, save_files
 
     out = prepare_file(args.out, suffixes=(".urdf", ".xml"))
     text = robot_to_urdf(_robot_of(args.scenario))
@@ -128,12 +128,12 @@ def cmd_export_urdf(args):
 
 
 def cmd_export_mjcf(args):
-    from ..export import robot_to_mjcf
-    from ..outputs import prepare_file, save_files
+    from ..model.export import robot_to_mjcf
+    from ..core.folders import prepare_file, save_files
 
     out = prepare_file(args.out, suffixes=(".xml", ".mjcf"))
     if args.scenario is None:
-        from ..robot import Robot
+        from ..model.robot import Robot
 
         text = robot_to_mjcf(Robot())
     else:
@@ -150,8 +150,8 @@ def cmd_export_mjcf(args):
 
 
 def cmd_export_mat(args):
-    from ..export import result_names, results_to_mat
-    from ..outputs import prepare_file, save_files
+    from ..model.export import result_names, results_to_mat
+    from ..core.folders import prepare_file, save_files
     from ..sim import load_result
 
     out = prepare_file(args.out, suffixes=(".mat",))
@@ -159,7 +159,7 @@ def cmd_export_mat(args):
     for path in paths:
         if not path.is_file():
             raise UserError(f"export-mat: no such result file {path}")
-    from ..progress import bar, step
+    from ..core.progress import bar, step
 
     runs = {}
     reading = bar(len(paths), "reading results", unit="file")
@@ -181,7 +181,7 @@ def cmd_animate(args):
     from ..report.animation import animate
     from ..sim import load_result
 
-    from ..outputs import prepare_file, save_files
+    from ..core.folders import prepare_file, save_files
 
     path = Path(args.result)
     if not path.is_file():
@@ -233,7 +233,7 @@ def cmd_animate(args):
     if n > MAX_FRAMES:
         raise UserError(f"animate: {n} frames is more than {MAX_FRAMES} (--fps {args.fps:g}, --speed {args.speed:g}, "
                         f"{end - start:g} s): lower --fps, raise --speed or shorten --start/--end")
-    from ..parallel import default_jobs
+    from ..core.parallel import default_jobs
 
     got = {}
     jobs = default_jobs() if args.jobs is None else args.jobs

@@ -4,7 +4,7 @@
 import functools
 from pathlib import Path
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 from .preflight import preflight
 from .schema import Scenario, scenario_from_dict
 
@@ -152,7 +152,7 @@ def resolve_paths(data, base_dir):
 def read_scenario_file(path, checked=True):
     """Read and validate a TOML scenario file (files it names are read from its folder: :func:`resolve_paths`),
     and check it against physics and this machine (:func:`~tiltquad.config.preflight.preflight`; not with
-    ``checked=False``, for a caller that runs it itself: :func:`tiltquad.assemble.build`). What
+    ``checked=False``, for a caller that runs it itself: :func:`tiltquad.scenarios.assemble.build`). What
     :func:`tiltquad.scenarios.load`, the one way to get a scenario, does with a file."""
     from pathlib import Path
 
@@ -174,7 +174,7 @@ def check_files(scenario, source=""):
     if getattr(scenario.controller, "kind", None) == "compiled":  # a law that does not import or compile
         from ..control.userlaw import load_law
 
-        from ..kernel import CONTROLLER_INPUTS, CONTROLLER_SIGNATURE, guarded
+        from ..core.kernel import CONTROLLER_INPUTS, CONTROLLER_SIGNATURE, guarded
 
         try:  # its guard too, which checks what the law returns (compiled once a process, kept for the run)
             guarded(load_law(scenario.controller.law), CONTROLLER_SIGNATURE, boundscheck=scenario.controller.checked,

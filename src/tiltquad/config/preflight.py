@@ -7,8 +7,8 @@ reset, every run a campaign derives) and should only check what the file says.
 - the actuators' lags: a lag shorter than the plant's step diverges the integrator, not the vehicle;
 - memory: the logs of a complete run must fit in this machine's memory.
 
-:func:`preflight` raises :class:`~tiltquad.errors.ConfigError` naming the file (``source``) and the
-field. It runs where a scenario comes from a file or a name (:func:`tiltquad.scenarios.load`), where a run is assembled (:func:`tiltquad.assemble.simulation_arguments`),
+:func:`preflight` raises :class:`~tiltquad.core.errors.ConfigError` naming the file (``source``) and the
+field. It runs where a scenario comes from a file or a name (:func:`tiltquad.scenarios.load`), where a run is assembled (:func:`tiltquad.scenarios.assemble.simulation_arguments`),
 and on every run a campaign or the benchmark checks before its first run. The contact check is kept
 per robot, pose, integrator and surfaces: a randomised reset of one robot pays it once.
 """
@@ -17,12 +17,12 @@ import functools
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 
 
 def preflight(scenario, source=""):
     """Check ``scenario`` (a :class:`~tiltquad.config.Scenario`) against physics and this machine;
-    returns it, or raises :class:`~tiltquad.errors.ConfigError` (``source: field: reason``)."""
+    returns it, or raises :class:`~tiltquad.core.errors.ConfigError` (``source: field: reason``)."""
     for check in (_force_windows, _contact_step, _lag_step, _fits_in_memory):
         problem = check(scenario)
         if problem:

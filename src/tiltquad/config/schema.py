@@ -14,15 +14,15 @@ from pydantic import AfterValidator, BaseModel, Field, StrictBool, ValidationErr
 
 from ..actuation import ALLOCATIONS
 # sections whose schema lives beside their law (re-exported: they are part of the scenario schema)
-from ..contact import ContactConfig, SurfaceConfig  # noqa: F401
+from ..model.contact import ContactConfig, SurfaceConfig  # noqa: F401
 from ..control import CONTROLLERS
 from ..control.force import ForceControlConfig
-from ..errors import ConfigError
-from ..numbers import NonNegativePrincipalInertia, NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
-from ..reference import HelixConfig, IKConfig, ReferenceConfig, SetpointConfig, WaypointsConfig  # noqa: F401
-from ..robot import Robot
+from ..core.errors import ConfigError
+from ..core.numbers import NonNegativePrincipalInertia, NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
+from ..model.reference import HelixConfig, IKConfig, ReferenceConfig, SetpointConfig, WaypointsConfig  # noqa: F401
+from ..model.robot import Robot
 from ..wind import WINDS
-from ..numbers import Strict as _Strict
+from ..core.numbers import Strict as _Strict
 from .errors import _UNION_FIELDS, format_validation_error
 from .paths import _get_plain, parse_path, set_field, thaw
 
@@ -216,7 +216,7 @@ class Scenario(_Strict):
         if not self.contact.surfaces:
             raise ValueError(f"force_control.kind: a {fc.kind!r} force loop needs a surface to push on "
                              "([[contact.surfaces]]); none is given")
-        from ..numbers import unit_vector
+        from ..core.numbers import unit_vector
 
         n = unit_vector(fc.normal)
         if all(float(n @ unit_vector(s.normal)) <= 0.0 for s in self.contact.surfaces):
@@ -332,7 +332,7 @@ def contact_step_needs_of(robot, xi, method, sample_time, contact):
     """:func:`contact_step_needs` of a robot at the pose ``xi`` (8,), an integrator method and a sample time (s)."""
     if not contact.surfaces:
         return []
-    from ..contact import CHECK_FORCE_WEIGHTS, substeps_needed
+    from ..model.contact import CHECK_FORCE_WEIGHTS, substeps_needed
     from ..sim.integrators import get_tableau
 
     tableau = get_tableau(method)
@@ -345,7 +345,7 @@ def contact_step_needs_of(robot, xi, method, sample_time, contact):
 @functools.lru_cache(maxsize=64)
 def _effective_mass(robot, xi):
     # one Pinocchio model per robot (frozen, hashable) and pose: campaigns and benchmarks validate many runs of one
-    from ..contact import effective_mass
+    from ..model.contact import effective_mass
 
     return effective_mass(robot, xi)
 

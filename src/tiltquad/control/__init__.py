@@ -6,7 +6,7 @@ is one entry of ``CONTROLLERS`` (``[controller] kind = ...`` in a scenario). A u
 (both paths, ``examples/compiled_controller.py``).
 """
 
-from ..registry import Registry
+from ..core.registry import Registry
 from .adrc import ADRCController
 from .backstepping import BacksteppingController
 from .nmpc import NMPCController

@@ -53,13 +53,13 @@ from typing import Literal, Union
 
 import numpy as np
 
-from ..dynamics import inverse_dynamics_into
-from ..compile_cache import cache_folder
-from ..kernel import kernel, shipped_controller_law
-from ..layout import layout
-from ..linalg import cholesky_solve_into
-from ..numbers import Gain, NonNegativeReal, PositiveReal, UnitFraction
-from ..rotations import body_rate_inverse, euler_matrix
+from ..model.dynamics import inverse_dynamics_into
+from ..core.compile_cache import cache_folder
+from ..core.kernel import kernel, shipped_controller_law
+from ..core.layout import layout
+from ..core.linalg import cholesky_solve_into
+from ..core.numbers import Gain, NonNegativeReal, PositiveReal, UnitFraction
+from ..core.rotations import body_rate_inverse, euler_matrix
 from .base import CompiledController, LawConfig, per_coordinate
 
 #: Directions (evenly spaced in the body's x-y plane, the first along x_B) at which the rotors' lateral
@@ -281,8 +281,8 @@ def lateral_capacity(rotors, actuators, directions=CAPACITY_DIRECTIONS, yaws=CAP
 
     Parameters
     ----------
-    rotors : tiltquad.robot.Rotors
-    actuators : tiltquad.robot.Actuators
+    rotors : tiltquad.model.robot.Rotors
+    actuators : tiltquad.model.robot.Actuators
         Its tilt range (rad); None (unlimited) gives ``inf`` everywhere.
     directions, yaws : int
         The table's size; ``yaws`` odd (its middle row is no yaw torque).
@@ -310,7 +310,7 @@ def _capacity_table(azimuth, arm, alpha_min, alpha_max, directions, yaws):
     else solved and stored there (the same float64 values, read back bit for bit)."""
     import hashlib
 
-    from ..outputs import write_atomic
+    from ..core.folders import write_atomic
 
     args = (azimuth, arm, alpha_min, alpha_max, directions, yaws)
     key = hashlib.sha256(repr(("lateral_capacity 1", args)).encode()).hexdigest()[:24]
@@ -376,7 +376,7 @@ class ADRCController(CompiledController):
 
     Parameters
     ----------
-    model : tiltquad.dynamics.Dynamics
+    model : tiltquad.model.dynamics.Dynamics
     kp : float or array_like (8,) or "auto"
         Proportional gains (1/s^2), > 0; ``"auto"``: :data:`DEFAULT_KP`, or :func:`sample_limited` for
         the paper's ideal actuators (:func:`ideal_actuators`).

@@ -4,10 +4,10 @@ from typing import Literal
 
 import numpy as np
 
-from ..dynamics import inverse_dynamics_into
-from ..kernel import shipped_controller_law
-from ..layout import layout
-from ..numbers import Gain
+from ..model.dynamics import inverse_dynamics_into
+from ..core.kernel import shipped_controller_law
+from ..core.layout import layout
+from ..core.numbers import Gain
 from .base import CompiledController, LawConfig, per_coordinate
 
 #: The law's parameters: K1, K2 (1/s) per coordinate.
@@ -36,7 +36,7 @@ class BacksteppingController(CompiledController):
 
     Parameters
     ----------
-    model : tiltquad.dynamics.Dynamics
+    model : tiltquad.model.dynamics.Dynamics
     k1, k2 : float or array_like (8,)
         Diagonal gains (1/s), > 0; the paper uses 8 and 2.
     """

@@ -3,7 +3,7 @@
 Two ways to write a controller:
 
 - a :class:`Controller` subclass with a Python ``compute``: anything goes, on the Python path;
-- a compiled law of :data:`tiltquad.kernel.CONTROLLER_SIGNATURE` wrapped in a
+- a compiled law of :data:`tiltquad.core.kernel.CONTROLLER_SIGNATURE` wrapped in a
   :class:`CompiledController`: the same function runs on both paths, inside the compiled
   loop at full speed (``examples/compiled_controller.py``). The built-in controllers are
   written this way.
@@ -17,8 +17,8 @@ from typing import NamedTuple, Optional
 import numpy as np
 from pydantic import Field
 
-from ..kernel import CONTROLLER_INPUTS, CONTROLLER_SIGNATURE, contiguous, first_class, guarded
-from ..numbers import PositiveReal, Strict as _Strict
+from ..core.kernel import CONTROLLER_INPUTS, CONTROLLER_SIGNATURE, contiguous, first_class, guarded
+from ..core.numbers import PositiveReal, Strict as _Strict
 
 
 class Output(str, Enum):
@@ -77,7 +77,7 @@ class ControlInput(NamedTuple):
         The sample's time (s).
     xi, dxi : ndarray, shape (8,)
         The coordinates and rates as the controller measures them (m, rad; m/s, rad/s), its own copies.
-    ref : tiltquad.reference.ReferenceSample
+    ref : tiltquad.model.reference.ReferenceSample
         The reference at ``t`` (a force loop's shaping included).
     achieved : ndarray, shape (8,) or None
         Optional (``"achieved"``): the generalized force (N, N m) the actuators could achieve at the
@@ -96,7 +96,7 @@ class ControlInput(NamedTuple):
         ``achieved``, the loop's push included: a disturbance observer needs both to leave the force
         loop its axis (the push and what it balances are known, not disturbances to cancel; the force
         along the surface, friction, is left to the law: the ADRC, docs/adrc.md).
-    preview : tiltquad.reference.ReferenceTable or None
+    preview : tiltquad.model.reference.ReferenceTable or None
         Optional (``"preview"``): the run's whole reference on its sample grid (rows ``k = t / T_s``
         on; a force loop's shaping is not in it), for a law that plans ahead (an MPC).
     """
@@ -136,11 +136,11 @@ class Controller(ABC):
     - ``update`` may change the controller's own state (an integral, a filter); it must not keep
       references to the arrays it is given.
     - A controller reads the robot only through the model it was given
-      (usually a :class:`tiltquad.dynamics.Dynamics`), never the plant.
+      (usually a :class:`tiltquad.model.dynamics.Dynamics`), never the plant.
 
     Parameters
     ----------
-    model : tiltquad.dynamics.Dynamics
+    model : tiltquad.model.dynamics.Dynamics
         The controller's model of the robot: ``mass_and_bias(xi, dxi)``.
     """
 
@@ -206,7 +206,7 @@ class Controller(ABC):
         of every section, :class:`LawConfig`); for a class with a ``Config``. ValueError naming ``controller.<field>``."""
         from pydantic import ValidationError
 
-        from ..validation import format_validation_error
+        from ..core.validation import format_validation_error
 
         try:
             config = type(self).Config(**values)
@@ -240,7 +240,7 @@ class Controller(ABC):
         ----------
         t : float
         xi, dxi : ndarray, shape (8,)
-        ref : tiltquad.reference.ReferenceSample
+        ref : tiltquad.model.reference.ReferenceSample
 
         Returns
         -------
@@ -292,7 +292,7 @@ class ControllerPack(NamedTuple):
 class CompiledController(Controller):
     """A controller whose law is a compiled kernel; it runs inside the compiled loop.
 
-    The law (write it with :func:`tiltquad.kernel.controller_law`) is::
+    The law (write it with :func:`tiltquad.core.kernel.controller_law`) is::
 
         law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s) -> int
 
@@ -310,15 +310,15 @@ class CompiledController(Controller):
 
     Parameters
     ----------
-    model : tiltquad.dynamics.Dynamics
-    law : compiled function of :data:`~tiltquad.kernel.CONTROLLER_SIGNATURE`
+    model : tiltquad.model.dynamics.Dynamics
+    law : compiled function of :data:`~tiltquad.core.kernel.CONTROLLER_SIGNATURE`
     params : array_like (p,)
     state : array_like (m,)
         The state at the start of every run (copied at :meth:`reset`).
     checked : bool
         A law that is not tiltquad's own always runs behind a guard, so that a raise stops the run
         as ``control_failed`` (the law raised) instead of passing unseen
-        (:func:`tiltquad.kernel.guarded`); ``checked`` also compiles it with bounds checks, so that
+        (:func:`tiltquad.core.kernel.guarded`); ``checked`` also compiles it with bounds checks, so that
         an index out of bounds does the same instead of corrupting memory. ``False`` drops the
         bounds checks of a law you trust (a little faster).
     """

@@ -55,10 +55,10 @@ from typing import Annotated, Literal, NamedTuple, Union
 import numpy as np
 from pydantic import Field, StrictBool, field_validator, model_validator
 
-from ..kernel import contiguous, kernel
-from ..layout import layout
-from ..numbers import NonNegativeReal, PositiveReal, Vec3, Whole, unit_vector
-from ..numbers import Strict as _Strict
+from ..core.kernel import contiguous, kernel
+from ..core.layout import layout
+from ..core.numbers import NonNegativeReal, PositiveReal, Vec3, Whole, unit_vector
+from ..core.numbers import Strict as _Strict
 
 
 class ForceMode(IntEnum):
@@ -307,7 +307,7 @@ class ForceControlConfig(_Strict):
 
     @property
     def unit_normal(self):
-        """``normal`` normalised (3,) (:func:`tiltquad.numbers.unit_vector`: a huge one does not vanish)."""
+        """``normal`` normalised (3,) (:func:`tiltquad.core.numbers.unit_vector`: a huge one does not vanish)."""
         return unit_vector(self.normal)
 
     def resolved(self, noise_force=0.0, joint_time_constant=0.0):
@@ -398,7 +398,7 @@ class ForceControl:
 
     def shape(self, sample_time, xi_m, dxi_m, f_m, ref):
         """The reference sample ``ref`` shaped for this sample (a new one; ``f_m`` (3,) the measured force)."""
-        from ..reference import ReferenceSample
+        from ..model.reference import ReferenceSample
 
         x1d, dx1d, ddx1d = (np.array(a, dtype=float) for a in ref)
         force_reference_into(self.params, self.state, float(sample_time), contiguous(xi_m, (8,), "xi_m"),

@@ -13,7 +13,7 @@ Gauss-Newton SQP step (a real-time iteration) warm-started from the last. What d
   disturbance. Its dynamics ``M ddxi + h = F_QM`` use the controller's model's ``M`` and ``h`` at the
   measured state, frozen over the horizon (one solve's linearisation point, as the RTI linearises
   anyway); ``F_QM`` of the inputs is exact in the attitude: the body wrench ``A_c F_w(s, alpha)``
-  mapped by the same kernels as the loop's (:func:`tiltquad.dynamics.generalized_force_into`, run on
+  mapped by the same kernels as the loop's (:func:`tiltquad.model.dynamics.generalized_force_into`, run on
   CasADi's symbols).
 - **The lags are integrated exactly.** A lag ``tau`` (the tier's motor or servo time constant, the
   controller's robot's) moves its state as ``c + (x0 - c) exp(-t / tau)`` within a step, 0 lag
@@ -44,8 +44,8 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..actuation import Actuation, PseudoInverse
-from ..dynamics import body_wrench
-from ..numbers import PositiveReal
+from ..model.dynamics import body_wrench
+from ..core.numbers import PositiveReal
 from .base import ActuatorCommand, Controller, LawConfig, Output
 
 #: The index of each entry of the logged signal ``s``.
@@ -79,11 +79,11 @@ def _moved(x, v, a, t):
 def generalized_force_expr(A_c, s_unit, xi, s, alpha, tau):
     """F_QM (8,) of rotor speeds squared ``s`` (n,) (in units of ``s_unit``, rad^2/s^2), tilts ``alpha`` (n,)
     (rad) and joint torques ``tau`` (2,) (N m) at the coordinates ``xi`` (8,), as CasADi symbols: the body
-    wrench ``A_c F_w`` mapped by the loop's own kernels (:func:`tiltquad.rotations.euler_matrix`,
-    :func:`tiltquad.dynamics.generalized_force_into`) run on symbols, one law on two scalar types."""
+    wrench ``A_c F_w`` mapped by the loop's own kernels (:func:`tiltquad.core.rotations.euler_matrix`,
+    :func:`tiltquad.model.dynamics.generalized_force_into`) run on symbols, one law on two scalar types."""
     ca = _casadi()
-    from ..dynamics import generalized_force_into
-    from ..rotations import euler_matrix
+    from ..model.dynamics import generalized_force_into
+    from ..core.rotations import euler_matrix
 
     fw = []
     for i in range(A_c.shape[1] // 2):
@@ -101,7 +101,7 @@ class NMPCController(Controller):
 
     Parameters
     ----------
-    model : tiltquad.dynamics.Dynamics
+    model : tiltquad.model.dynamics.Dynamics
         The controller's model (its robot's rotors, limits and lags are the MPC's).
     **fields
         :class:`NMPCController.Config`'s fields.

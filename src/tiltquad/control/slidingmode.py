@@ -4,10 +4,10 @@ from typing import Literal
 
 import numpy as np
 
-from ..dynamics import inverse_dynamics_into
-from ..kernel import shipped_controller_law
-from ..layout import layout
-from ..numbers import Gain, NonNegativeReal
+from ..model.dynamics import inverse_dynamics_into
+from ..core.kernel import shipped_controller_law
+from ..core.layout import layout
+from ..core.numbers import Gain, NonNegativeReal
 from .base import CompiledController, LawConfig, per_coordinate
 
 #: The law's parameters: K1 (1/s) and K (m/s^2, rad/s^2) per coordinate, the boundary layer phi.
@@ -41,7 +41,7 @@ class SlidingModeController(CompiledController):
 
     Parameters
     ----------
-    model : tiltquad.dynamics.Dynamics
+    model : tiltquad.model.dynamics.Dynamics
     k1 : float or array_like (8,)
         Diagonal gain K1 (1/s), > 0.
     k : float or array_like (8,)

@@ -32,11 +32,11 @@ from typing import Literal
 
 import numpy as np
 
-from ..dynamics import inverse_dynamics_into
-from ..kernel import kernel, shipped_controller_law
-from ..layout import layout
-from ..linalg import cholesky_solve_into
-from ..numbers import Gain, PositiveReal
+from ..model.dynamics import inverse_dynamics_into
+from ..core.kernel import kernel, shipped_controller_law
+from ..core.layout import layout
+from ..core.linalg import cholesky_solve_into
+from ..core.numbers import Gain, PositiveReal
 from .base import CompiledController, LawConfig, per_coordinate
 
 #: Codes of the variants in the law's parameters.
@@ -146,7 +146,7 @@ class SuperTwistingController(CompiledController):
 
     Parameters
     ----------
-    model : tiltquad.dynamics.Dynamics
+    model : tiltquad.model.dynamics.Dynamics
     k1 : float or array_like (8,)
         Diagonal gain K1 (1/s), > 0; the paper uses 8.
     rho1, rho2 : float

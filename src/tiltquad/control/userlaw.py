@@ -3,7 +3,7 @@
 ``[controller] kind = "compiled"`` with ``law = "package.module:function"`` (an importable
 module) or ``law = "path/to/file.py:function"`` (a file, relative to the scenario file's
 folder), ``params = [...]`` and the initial ``state = [...]``: the function must be a
-:func:`tiltquad.kernel.controller_law`. It runs on the compiled path like a built-in law.
+:func:`tiltquad.core.kernel.controller_law`. It runs on the compiled path like a built-in law.
 """
 
 import importlib
@@ -13,7 +13,7 @@ from typing import Literal
 
 from pydantic import StrictBool
 
-from ..numbers import Real
+from ..core.numbers import Real
 from .base import CompiledController, LawConfig
 
 

@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 from .episodes import EpisodeMaker, reset_options
 from .step import N_REWARD_TERMS, Outcome, first_episode, start_episode, step_all, step_all_parallel
 from .spaces import N_STEP_SIGNALS, env_config
@@ -61,7 +61,7 @@ class _Batch:
     def start(self, i, rng, start_offset=None):
         """A new episode in slot ``i`` (seeds from ``rng``; its start's offset ``start_offset`` (8,) where
         given); its first observation in ``obs[i]``; its info."""
-        from ..compile_cache import compile_note
+        from ..core.compile_cache import compile_note
 
         records, info = self.maker.make(rng, start_offset)
         if self.list is None:
@@ -83,7 +83,7 @@ class _Batch:
             raise ValueError(f"{what}: must be finite real numbers, got {a!r}")
         self.actions[:] = a
         if not self._stepped:
-            from ..compile_cache import compile_note
+            from ..core.compile_cache import compile_note
 
             with compile_note(self._kernel, "the environment step"):
                 self._step()

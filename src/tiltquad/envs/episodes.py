@@ -1,7 +1,7 @@
 """From a scenario and a seed to an :class:`~tiltquad.envs.step.Episode`: the environments' Python side.
 
 An episode is the scenario's run on the compiled path, built by the same functions as
-``tiltquad run`` (:func:`tiltquad.assemble.simulation_arguments`,
+``tiltquad run`` (:func:`tiltquad.scenarios.assemble.simulation_arguments`,
 :func:`tiltquad.sim.loop.prepare_compiled`): the robot, wind, actuators, payload, sensor and
 controller are the scenario's. Each reset draws two seeds from the environment's generator: one
 for the scenario's randomised fields and the start's offset (``start_spread``), one for the run (its
@@ -10,7 +10,7 @@ wind and sensor noise, as ``run_scenario(scenario, rng=np.random.default_rng(see
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 from .step import ActionMap, StepSpec
 from .spaces import ACTION_MODES, ERROR_SCALES, REWARD, observation_bounds, observation_size
 
@@ -82,7 +82,7 @@ class EpisodeMaker:
         self.n_rotors = robot.rotors.count
         self.action_size = 8 if config.action != "actuators" else 2 * self.n_rotors + 2
         self.observation_size = observation_size(config, self.action_size)
-        from ..assemble import ReferenceCache
+        from ..scenarios.assemble import ReferenceCache
 
         self._references, self._tools = ReferenceCache(), {}
         self.action_map = ActionMap(ACTION_MODES[config.action], *self._action_range())
@@ -104,7 +104,7 @@ class EpisodeMaker:
         if config.action == "residual":
             return np.zeros(8), np.array(config.residual_scale, dtype=float)
         if config.action == "wrench":
-            from ..dynamics import Dynamics
+            from ..model.dynamics import Dynamics
 
             gravity = Dynamics(robot).bias(np.array(self.scenario.initial.xi, dtype=float), np.zeros(8))
             return np.ascontiguousarray(gravity, dtype=float), np.array(config.wrench_scale, dtype=float)
@@ -134,7 +134,7 @@ class EpisodeMaker:
         """The records of a new episode (what :func:`~tiltquad.envs.step.start_episode` takes after
         the list and slot, but the observation) and its reset info; seeds drawn from ``rng``, the start's
         offset too unless ``start_offset`` (8,) (m, rad) is given (checked by :func:`reset_options`)."""
-        from ..assemble import reference_key, simulation_arguments
+        from ..scenarios.assemble import reference_key, simulation_arguments
         from ..sim.loop import prepare_compiled
         from ..sim.result import new_log_table
         from ..sim.workspace import new_work

@@ -11,8 +11,8 @@ from typing import Literal, NamedTuple
 import numpy as np
 from pydantic import Field, StrictBool, ValidationError
 
-from ..errors import ConfigError
-from ..numbers import Strict as _Strict
+from ..core.errors import ConfigError
+from ..core.numbers import Strict as _Strict
 
 #: What an action drives, by name, and the code the compiled loop reads (:mod:`tiltquad.sim.compiled`).
 ACTION_MODES = {"residual": 1, "wrench": 2, "actuators": 3}

@@ -16,10 +16,10 @@ import numpy as np
 from numba import prange
 from numba.typed import List
 
-from ..kernel import kernel
-from ..rotations import euler_matrix
+from ..core.kernel import kernel
+from ..core.rotations import euler_matrix
 from ..sim.compiled import run_samples
-from ..status import Stop
+from ..core.status import Stop
 
 
 class Outcome(IntEnum):

@@ -18,8 +18,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..kernel import kernel
+from ..core.errors import ConfigError
+from ..core.kernel import kernel
 from .spaces import REWARD, STEP_SIGNALS
 
 

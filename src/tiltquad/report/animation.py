@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..rotations import euler_to_matrix, rot_z
+from ..core.rotations import euler_to_matrix, rot_z
 
 #: (label, colour) of each drawn element, in legend order.
 ELEMENTS = {
@@ -43,8 +43,8 @@ SIGNALS_DRAWN = ("t", "xi", "xi_e", "xi_ed", "alpha", "w", "wind")
 
 
 def robot_of(result):
-    """The :class:`~tiltquad.robot.Robot` a result was simulated with (Table I if not recorded)."""
-    from ..robot import Robot
+    """The :class:`~tiltquad.model.robot.Robot` a result was simulated with (Table I if not recorded)."""
+    from ..model.robot import Robot
 
     desc = result.meta.get("robot")
     return Robot(**desc) if desc else Robot()
@@ -334,7 +334,7 @@ def _worker_frames(indices):
 
 def _frames(result, indices, options, jobs):
     """Yield the RGB frames of samples ``indices`` in order, drawn here or on ``jobs`` processes."""
-    from ..parallel import TaskRunner
+    from ..core.parallel import TaskRunner
 
     chunks = [indices[i: i + CHUNK] for i in range(0, len(indices), CHUNK)]
     jobs = max(1, min(int(jobs), len(chunks)))
@@ -367,7 +367,7 @@ def animate(result, path, fps=15, speed=1.0, camera="follow", start=None, end=No
     """
     from pathlib import Path
 
-    from ..progress import bar
+    from ..core.progress import bar
 
     suffix = Path(path).suffix.lower()
     if suffix not in (".gif", ".mp4"):

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import UserError
-from ..variants import colour
-from ..variants import label as controller_label
+from ..core.errors import UserError
+from ..core.variants import colour
+from ..core.variants import label as controller_label
 from .figures import _plt
 
 
@@ -178,7 +178,7 @@ def write_campaign_report(out):
     ident = json.loads((out / "campaign.json").read_text()) if (out / "campaign.json").exists() else {}
     source = json.loads((out / "source.json").read_text())["campaign"] if (out / "source.json").exists() else "CAMPAIGN.toml"
     fig_dir = out / "campaign-figures"
-    from ..outputs import check_places
+    from ..core.folders import check_places
 
     check_places(out, ("campaign-report.html", "campaign-report.md"), ("campaign-figures",), "report",
                  "campaign-report")

@@ -1,8 +1,8 @@
-"""Report section: contact and force control (the paper's future work), from :func:`tiltquad.study.contact`."""
+"""Report section: contact and force control (the paper's future work), from :func:`tiltquad.studies.study.contact`."""
 
 import numpy as np
 
-from ..variants import colour, label
+from ..core.variants import colour, label
 from .tables import Section, Table, fmt
 
 #: How a force loop is named in the tables and legends.

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from ..sim.result import COORDS
-from ..variants import label
+from ..core.variants import label
 from . import figures
 from .findings import partial_claims_section, tool_error_table, tool_space_figure
 from .render import html_page, markdown
@@ -29,7 +29,7 @@ def _wind_text(doc, scenario):
 
 
 def _conditions(doc, scenario):
-    """The conditions (:func:`tiltquad.study.run_conditions`) of ``scenario``'s first run with wind, else
+    """The conditions (:func:`tiltquad.studies.study.run_conditions`) of ``scenario``'s first run with wind, else
     its first run; {} when the runs do not record them."""
     rows = [r for r in doc["runs"] if r["scenario"] == scenario]
     rows.sort(key=lambda r: not r["wind"])
@@ -59,7 +59,7 @@ def _drawn(kind, runs):
 
 
 def _stabilization_section(doc, results, fig_dir):
-    from ..paper import SETTLING_TIME_POSITION
+    from ..model.paper import SETTLING_TIME_POSITION
 
     runs = _runs_by(doc)
     sec = Section("Stabilization (paper Sec. IV-A, Figs. 2-7)")
@@ -120,7 +120,7 @@ def _missing_note(runs, window):
 
 
 def _tracking_section(doc, results, fig_dir, jobs=1):
-    from ..paper import TABLE_III
+    from ..model.paper import TABLE_III
 
     runs = _runs_by(doc)
     sec = Section("Trajectory tracking (paper Sec. IV-B, Table III, Figs. 8-14)")
@@ -441,8 +441,8 @@ def _sections(doc, results, fig_dir, jobs=1, contact_series=None):
         + ("; runs/<run>.csv holds the same, one column per component" if series.get("csv") else
            " (CSV copies with `tiltquad reproduce --csv`)") + ". results.json holds the measures, computed in float64.")
     from .. import scenarios
-    from ..progress import bar
-    from ..robot import Robot
+    from ..core.progress import bar
+    from ..model.robot import Robot
     from .contact import contact_section
     from .decoupling import decoupling_section
     from .supertwisting import implicit_section, lag_sweep_section, variants_section
@@ -486,7 +486,7 @@ def write_report(out_dir, doc, results, jobs=1, contact_series=None):
     jobs : int
         Processes drawing the animations' frames.
     contact_series : dict, optional
-        The contact runs' decimated series by id (:func:`tiltquad.study.contact`), for their figures.
+        The contact runs' decimated series by id (:func:`tiltquad.studies.study.contact`), for their figures.
     """
     out = Path(out_dir)
     fig_dir = out / "figures"

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ..variants import colour, label
+from ..core.variants import colour, label
 
 PANELS = {
     "position": (slice(0, 3), ("x [m]", "y [m]", "z [m]"), "xi"),

@@ -3,8 +3,8 @@ the paper's claims hold only in part (each finding computed from the runs, with 
 
 import numpy as np
 
-from ..metrics import tool_error
-from ..variants import colour, label
+from ..analysis.metrics import tool_error
+from ..core.variants import colour, label
 from .tables import Section, Table, fmt
 
 

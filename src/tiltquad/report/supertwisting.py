@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ..variants import label
+from ..core.variants import label
 from .tables import Section, Table
 from .tables import fmt as _fmt
 

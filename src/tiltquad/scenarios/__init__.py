@@ -5,7 +5,7 @@ the one way to get a validated :class:`~tiltquad.config.Scenario`: from a shippe
 a scenario file (also ``tiltquad.load_scenario``).
 """
 
-from ..shipped import ShippedFiles
+from ..core.shipped import ShippedFiles
 
 _FILES = ShippedFiles(__name__, "scenario")
 names, path, text = _FILES.names, _FILES.path, _FILES.text
@@ -19,7 +19,7 @@ def load(source, checked=True):
 
     Raises
     ------
-    tiltquad.errors.ConfigError
+    tiltquad.core.errors.ConfigError
         Naming ``source`` and the field, when it does not read or validate, or names nothing.
     TypeError
         For anything but a Scenario, a path or a name, naming what it got.
@@ -28,7 +28,7 @@ def load(source, checked=True):
     from pathlib import Path
 
     from ..config import Scenario, read_scenario_file, scenario_from_dict
-    from ..errors import ConfigError
+    from ..core.errors import ConfigError
 
     if isinstance(source, Scenario):
         return source

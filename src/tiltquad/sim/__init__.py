@@ -1,6 +1,6 @@
 """Closed-loop simulation: digital controller with zero-order hold, fixed-step plant integration."""
 
-from ..sensing import Sensor
+from ..model.sensing import Sensor
 from .loop import simulate
 from .plant import Plant
 from .result import SIGNALS, SimResult, load_result

@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from ..contact import surface_crossed
-from ..chain.manipulator import FR_P_W7, FR_R_WB, tool_into
-from ..kernel import kernel
-from ..status import ATTACH_TOLERANCE, DIVERGENCE_LIMIT, SINGULARITY_COS, Stop
+from ..model.contact import surface_crossed
+from ..model.chain.manipulator import FR_P_W7, FR_R_WB, tool_into
+from ..core.kernel import kernel
+from ..core.status import ATTACH_TOLERANCE, DIVERGENCE_LIMIT, SINGULARITY_COS, Stop
 
 # the codes as plain integers, which Numba freezes as constants
 _NONE, _NOT_FINITE, _TOO_LARGE, _SINGULAR = int(Stop.NONE), int(Stop.NOT_FINITE), int(Stop.TOO_LARGE), int(Stop.SINGULAR)
@@ -13,7 +13,7 @@ _NONE, _NOT_FINITE, _TOO_LARGE, _SINGULAR = int(Stop.NONE), int(Stop.NOT_FINITE)
 
 @kernel(inline=True)
 def state_stop(y):
-    """The :class:`~tiltquad.status.Stop` code of a state ``y = [xi, dxi, ...]`` (the first 16 are read).
+    """The :class:`~tiltquad.core.status.Stop` code of a state ``y = [xi, dxi, ...]`` (the first 16 are read).
 
     Not finite anywhere: NOT_FINITE; else any magnitude above the divergence limit: TOO_LARGE;
     else ``cos(theta) < SINGULARITY_COS`` (theta is entry 4 in both coordinate orders): SINGULAR.
@@ -47,7 +47,7 @@ NO_CONTACT, BODY, ELBOW, TOOL, ROTOR = 0, 1, 2, 3, 10
 @kernel(inline=True)
 def ground_stop(par, q, fr, rotors, z_ground, tool, point):
     """The first point of the vehicle at or below the ground ``z >= z_ground`` (z down) at the chain-order
-    coordinates ``q`` (frames ``fr`` of :func:`~tiltquad.chain.manipulator.terms_into` at ``q``): its code
+    coordinates ``q`` (frames ``fr`` of :func:`~tiltquad.model.chain.manipulator.terms_into` at ``q``): its code
     (0: none) and its position in ``point[:3]`` (``point`` (6,): the tool's coordinates need the room).
 
     Points: the body origin, each rotor's centre (``rotors`` (n, 3) in F_B), the elbow (the end of

@@ -1,17 +1,17 @@
 """The closed loop compiled whole (Numba): the same kernels as the Python loop, composed in one function.
 
 Per sample, in the order of :func:`tiltquad.sim.python.python_loop`: the checks
-(:mod:`tiltquad.sim.checks`), the payload switch, the measurement (:mod:`tiltquad.sensing`),
+(:mod:`tiltquad.sim.checks`), the payload switch, the measurement (:mod:`tiltquad.model.sensing`),
 the controller's law through its function pointer (:mod:`tiltquad.control`), the body wrench
-(:mod:`tiltquad.dynamics`), the allocation's law (:mod:`tiltquad.actuation.allocation`), the
+(:mod:`tiltquad.model.dynamics`), the allocation's law (:mod:`tiltquad.actuation.allocation`), the
 actuator model (:mod:`tiltquad.actuation.actuators`), the logs, then the plant over the sample
 with the commands held, one Runge-Kutta step over a Butcher tableau at a time
 (:mod:`tiltquad.sim.integrators`) with the wind's law at every stage (:mod:`tiltquad.wind`).
-The plant's dynamics are the structure-specialised kernels of :mod:`tiltquad.chain.manipulator`
+The plant's dynamics are the structure-specialised kernels of :mod:`tiltquad.model.chain.manipulator`
 (the one deliberate twin: Pinocchio, on the Python path, is their oracle).
 
 The controller, wind and allocation laws are first-class functions of fixed signatures
-(:mod:`tiltquad.kernel`), so this loop is compiled once, and cached, for every law.
+(:mod:`tiltquad.core.kernel`), so this loop is compiled once, and cached, for every law.
 Its inputs are named records nested in one (:mod:`tiltquad.sim.records`: :class:`Run` of
 :class:`PlantPack` ...), checked before they get here.
 
@@ -28,16 +28,16 @@ import numpy as np
 from ..actuation.actuators import delivered_into, delivered_torque_into, lag_derivative_into, limit_into, \
     saturation_into, start_states_into
 from ..actuation.rotors import rotor_wrench_into
-from ..contact import contact_force_into
+from ..model.contact import contact_force_into
 from ..control.force import PARAMS as FORCE_PARAMS, STATE as FORCE_STATE, balanced_into, force_action_into, \
     force_reference_into
-from ..dynamics import body_wrench_into, generalized_force_into
-from ..chain.manipulator import (body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into,
+from ..model.dynamics import body_wrench_into, generalized_force_into
+from ..model.chain.manipulator import (body_rotation, frames_into, solve_into, terms_at, terms_into, theta_axis, tool_into,
                                tool_jacobian_into, tool_point_into)
-from ..kernel import LAW_RAISED, kernel
-from ..rotations import body_rate_inverse, euler_matrix
-from ..sensing import measure_force_into, measure_into
-from ..status import STAGE_INSET, Stop
+from ..core.kernel import LAW_RAISED, kernel
+from ..core.rotations import body_rate_inverse, euler_matrix
+from ..model.sensing import measure_force_into, measure_into
+from ..core.status import STAGE_INSET, Stop
 from .checks import carrying_at, ground_stop, state_stop, surface_stop
 from .integrators import combine_into, stage_input_into, stage_time
 # the records the loop reads and carries (re-exported: they are this loop's interface)
@@ -107,7 +107,7 @@ def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
     """Samples ``k_begin .. k_end`` of ``run`` (a :class:`~tiltquad.sim.records.Run`) whose
     :class:`~tiltquad.sim.workspace.Work` is ``work``, logged into the log table ``log`` (rows, width)
     (:func:`~tiltquad.sim.result.log_columns`; row ``k`` modulo its length); returns ``(stop code,
-    samples done)`` (:class:`~tiltquad.status.Stop`; done counts from 0).
+    samples done)`` (:class:`~tiltquad.core.status.Stop`; done counts from 0).
 
     A sample ``k``: the checks, the payload switch, the plant's terms at ``y_k`` (reused by the
     ground check, the tool log and the first RK stage), the measurement; the controller on its own

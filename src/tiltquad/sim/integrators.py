@@ -7,7 +7,7 @@ one around the compiled plant). Each row of ``a`` and ``b`` is stored as integer
 over one denominator (RK4's ``b = (1, 2, 2, 1) / 6``), so a step computes
 ``y + (h / 6) (k1 + 2 k2 + 2 k3 + k4)`` exactly as the textbook writes it.
 
-The simulator keeps stage times :data:`~tiltquad.status.STAGE_INSET` of a step inside the
+The simulator keeps stage times :data:`~tiltquad.core.status.STAGE_INSET` of a step inside the
 step (:func:`stage_time`).
 """
 
@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..kernel import kernel
+from ..core.kernel import kernel
 
 
 class Tableau(NamedTuple):

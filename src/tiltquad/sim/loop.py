@@ -19,12 +19,12 @@ import numpy as np
 
 from ..actuation import Actuation, CompiledAllocation
 from ..control import CompiledController
-from ..dynamics import Dynamics
-from ..errors import RunInterrupted
-from ..interrupts import Background, deferred_interrupts, redeliver
-from ..reference import ReferenceTable
-from ..sensing import Sensor
-from ..status import Status, Stop, stop_message
+from ..model.dynamics import Dynamics
+from ..core.errors import RunInterrupted
+from ..core.interrupts import Background, deferred_interrupts, redeliver
+from ..model.reference import ReferenceTable
+from ..model.sensing import Sensor
+from ..core.status import Status, Stop, stop_message
 from ..wind import CompiledWind
 from .checks import carrying_at
 from .integrators import get_tableau
@@ -55,7 +55,7 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     ----------
     plant : Plant
     controller : tiltquad.control.Controller
-    reference : tiltquad.reference.JointReference or ReferenceTable
+    reference : tiltquad.model.reference.JointReference or ReferenceTable
         A reference, or one already tabulated on this run's sample grid.
     xi0, dxi0 : array_like, shape (8,)
         Initial coordinates (m, rad) and rates (m/s, rad/s; default 0).
@@ -80,7 +80,7 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         the actuator models, the sensor and the payload. 'python' runs the loop step by step in
         Python with Pinocchio: anything (a controller, wind or allocator of your own in Python).
         'auto' (default) takes the compiled path when it can.
-    sensor : tiltquad.sensing.Sensor, optional
+    sensor : tiltquad.model.sensing.Sensor, optional
         What the controller measures (default: the true state, at once).
     allocator : tiltquad.actuation.Allocator, optional
         The controller side's allocation (default: the pseudo-inverse of the
@@ -139,12 +139,12 @@ def _check_types(plant, controller, reference, rng):
     """A TypeError naming the argument and what it got, before any work (an AttributeError from deep
     inside said neither)."""
     from ..control import Controller
-    from ..reference import JointReference
+    from ..model.reference import JointReference
 
     for name, value, kinds, want in (
             ("plant", plant, (Plant,), "a tiltquad.sim.Plant"),
             ("controller", controller, (Controller,), "a tiltquad.control.Controller (e.g. BacksteppingController)"),
-            ("reference", reference, (JointReference, ReferenceTable), "a tiltquad.reference.JointReference or "
+            ("reference", reference, (JointReference, ReferenceTable), "a tiltquad.model.reference.JointReference or "
                                                                        "ReferenceTable"),
             ("rng", rng, (np.random.Generator, type(None)), "a numpy.random.Generator or None")):
         if not isinstance(value, kinds):
@@ -220,7 +220,7 @@ def _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integ
     if path == "stepped" and not can_step:
         raise ValueError("backend: the stepped path runs a controller in Python on the compiled plant: compiled "
                          "winds and allocations, the built-in plant and sensor, the controller's model a "
-                         "tiltquad.dynamics.Dynamics, no force loop; use backend='python'")
+                         "tiltquad.model.dynamics.Dynamics, no force loop; use backend='python'")
     return Setup(table, xi, dxi, n_steps, tableau, substeps, allocation, path)
 
 
@@ -271,7 +271,7 @@ def compiled_path_available(plant, controller, allocation=None, sensor=None):
 
 def stepped_path_available(plant, controller, allocation=None, sensor=None, force_control=None):
     """Whether this run can take the stepped path: the controller in Python (any
-    :class:`~tiltquad.control.Controller` on a :class:`~tiltquad.dynamics.Dynamics` model), every other
+    :class:`~tiltquad.control.Controller` on a :class:`~tiltquad.model.dynamics.Dynamics` model), every other
     piece as :func:`compiled_path_available` asks, and no force loop (whose reference shaping and push
     run inside the compiled law's sample: the Python loop runs a Python law inside one)."""
     if force_control is not None or type(plant) is not Plant or type(getattr(controller, "model", None)) is not Dynamics:
@@ -318,9 +318,9 @@ def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_referenc
     """Pack a run's pieces for the compiled loop (arrays checked): a :class:`~tiltquad.sim.compiled.CompiledRun`;
     ``controller_pack``: the controller's pack (default ``controller.pack()``; a stepped run's law is called outside)."""
     from ..control.force import ForceControl
-    from ..chain.manipulator import pack_params
-    from ..chain.model import pack
-    from ..robot import with_payload
+    from ..model.chain.manipulator import pack_params
+    from ..model.chain.model import pack
+    from ..model.robot import with_payload
     from . import compiled as loop
 
     table, xi, dxi, n_steps, tableau, substeps, allocation, _ = setup
@@ -369,7 +369,7 @@ ABANDONED = []
 
 def _off_main(call, came):
     """``call()`` (a slice of compiled samples) on a thread of its own while the main thread waits, so
-    that a signal reaches its handler (:func:`~tiltquad.interrupts.deferred_interrupts` notes it in
+    that a signal reaches its handler (:func:`~tiltquad.core.interrupts.deferred_interrupts` notes it in
     ``came``) even while compiled code runs; ``(True, value)``, or ``(False, None)`` when a signal
     came and ``call`` had not returned :data:`SLICE_GRACE` s later (it runs on: :data:`ABANDONED`).
 
@@ -405,7 +405,7 @@ def _compiled(plant, packed, log_table, progress=None):
     """
     from time import perf_counter
 
-    from ..compile_cache import compile_note
+    from ..core.compile_cache import compile_note
     from . import compiled as loop
     from .workspace import new_work
 
@@ -476,7 +476,7 @@ def _ending(plant, packed, work, code, done, stuck=False, refused=""):
     t_stop = done * sample_time
     detail = ""
     if code == Stop.CRASHED:
-        from ..multibody import PIN_ORDER
+        from ..model.multibody import PIN_ORDER
 
         detail = plant.contact_message(y[:8][PIN_ORDER], y[8:16][PIN_ORDER])
     elif refused:

@@ -3,9 +3,9 @@
 import numpy as np
 
 from ..actuation import Actuation, ActuatorModel
-from ..contact import NO_SURFACES, contact_force_into, pack_surfaces
-from ..dynamics import Dynamics, generalized_force
-from ..kinematics import Kinematics
+from ..model.contact import NO_SURFACES, contact_force_into, pack_surfaces
+from ..model.dynamics import Dynamics, generalized_force
+from ..model.kinematics import Kinematics
 from ..wind import NoWind
 
 
@@ -14,7 +14,7 @@ class Plant:
 
     Parameters
     ----------
-    robot : tiltquad.robot.Robot
+    robot : tiltquad.model.robot.Robot
     wind : tiltquad.wind.WindModel, optional
         External force on the translational coordinates (default: none).
     payload : object with ``mass``, ``inertia``, ``t_attach``, optional
@@ -23,8 +23,8 @@ class Plant:
         Altitude of the ground above the world origin (m; the plane ``z = -ground`` in the z-down
         world); a run whose body, a rotor, the elbow or the tool reaches it stops as ``crashed``.
         None: no ground. Default 0.
-    surfaces : sequence of tiltquad.contact.Surface, optional
-        Contact planes the tool tip touches (:mod:`tiltquad.contact`); their force enters the
+    surfaces : sequence of tiltquad.model.contact.Surface, optional
+        Contact planes the tool tip touches (:mod:`tiltquad.model.contact`); their force enters the
         dynamics as ``J_E^T f``. Any other part of the vehicle behind one is a crash.
     """
 
@@ -60,8 +60,8 @@ class Plant:
     def geometry(self):
         """The compiled kinematics' parameters of the robot (for the ground check; the payload does not move them)."""
         if self._geometry is None:
-            from ..chain.manipulator import pack_params
-            from ..chain.model import pack
+            from ..model.chain.manipulator import pack_params
+            from ..model.chain.model import pack
 
             self._geometry = pack_params(pack(self.robot))
         return self._geometry
@@ -70,8 +70,8 @@ class Plant:
         """``(code, point (3,) m, speed m/s)`` of the first point at or below the ground at ``xi`` (8,)
         (:func:`~tiltquad.sim.checks.ground_stop`; code 0: none). The speed (of that point, along
         ``dxi``) is for messages."""
-        from ..chain.manipulator import frames_into
-        from ..multibody import PIN_ORDER
+        from ..model.chain.manipulator import frames_into
+        from ..model.multibody import PIN_ORDER
         from .checks import ground_stop
 
         def at(x):
@@ -101,7 +101,7 @@ class Plant:
 
     def attach_payload(self):
         """Fix ``payload`` (mass, inertia) at the tool: the dynamics change, the tool frame does not."""
-        from ..robot import with_payload
+        from ..model.robot import with_payload
 
         self.dynamics = Dynamics(with_payload(self.robot, self.payload.mass, self.payload.inertia))
         self.carrying = True
@@ -109,8 +109,8 @@ class Plant:
     def surface_crossing(self, xi):
         """``(code, surface index, point (3,) m)`` of the first part but the tool behind a contact surface at
         ``xi`` (8,) (:func:`~tiltquad.sim.checks.surface_stop`; code 0: none)."""
-        from ..chain.manipulator import frames_into
-        from ..multibody import PIN_ORDER
+        from ..model.chain.manipulator import frames_into
+        from ..model.multibody import PIN_ORDER
         from .checks import surface_stop
 
         if not len(self.surfaces):
@@ -166,7 +166,7 @@ class Plant:
 
 def _point_of(code, par, q, fr, rotors, out):
     """Position of contact point ``code`` at ``q`` into ``out[:3]`` (``out`` (6,))."""
-    from ..chain.manipulator import FR_P_W7, FR_R_WB, tool_into
+    from ..model.chain.manipulator import FR_P_W7, FR_R_WB, tool_into
     from .checks import BODY, ELBOW, ROTOR
 
     if code == BODY:

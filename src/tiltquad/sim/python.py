@@ -8,10 +8,10 @@ two paths is only who composes the kernels and whose rigid-body dynamics (Pinocc
 import numpy as np
 
 from ..control.base import ActuatorCommand, ControlInput, ControlOutput, Output
-from ..dynamics import body_wrench, generalized_force
-from ..errors import interrupted
-from ..kernel import LAW_RAISED
-from ..status import STAGE_INSET, Status, Stop, stop_message
+from ..model.dynamics import body_wrench, generalized_force
+from ..core.errors import interrupted
+from ..core.kernel import LAW_RAISED
+from ..core.status import STAGE_INSET, Status, Stop, stop_message
 from .checks import carrying_at, state_stop
 from .integrators import rk_step
 from .result import LOG_NAMES
@@ -47,7 +47,7 @@ def output_problem(out, direct, n_rot):
 
 def call_law(controller, t, xi, dxi, ref, achieved, f_contact, table, direct, n_rot, contact=None):
     """The controller's update at one sample, vetted, for both loops that call a Python law: ``(out,
-    stop, detail)``, ``stop`` None where ``out`` is usable, else the :class:`~tiltquad.status.Stop` and
+    stop, detail)``, ``stop`` None where ``out`` is usable, else the :class:`~tiltquad.core.status.Stop` and
     the reason in words. The law is handed copies of what it declares it reads (``controller.reads``)."""
     reads = controller.reads
     try:

@@ -9,7 +9,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..multibody import PIN_ORDER
+from ..model.multibody import PIN_ORDER
 
 #: Paper index of each chain position (and, the map being its own inverse, the reverse).
 P = tuple(int(i) for i in PIN_ORDER)
@@ -21,7 +21,7 @@ class PlantPack(NamedTuple):
     Attributes
     ----------
     par, par_carrying : ndarray (78,)
-        The plant's dynamics parameters (:func:`~tiltquad.chain.manipulator.pack_params`) before and
+        The plant's dynamics parameters (:func:`~tiltquad.model.chain.manipulator.pack_params`) before and
         after the payload pick-up.
     t_attach : float
         Time of the pick-up (s; inf: none).
@@ -37,7 +37,7 @@ class PlantPack(NamedTuple):
     z_ground : float
         The ground's z in F_W (m; z down); inf: no ground.
     surfaces : ndarray (s, 10)
-        The contact surfaces (:data:`~tiltquad.contact.SURFACE_COLUMNS`; none: no contact).
+        The contact surfaces (:data:`~tiltquad.model.contact.SURFACE_COLUMNS`; none: no contact).
     """
 
     par: np.ndarray
@@ -90,7 +90,7 @@ class StepPack(NamedTuple):
 class Run(NamedTuple):
     """Every record the compiled loop reads, nested in one: what :func:`~tiltquad.sim.compiled.run_samples`
     and the environments' kernels take as their first argument (Numba passes nested named tuples as
-    they are). ``ctrl``, ``wind``, ``alloc`` are the laws' packs (:mod:`tiltquad.kernel`), ``force`` a
+    they are). ``ctrl``, ``wind``, ``alloc`` are the laws' packs (:mod:`tiltquad.core.kernel`), ``force`` a
     :class:`~tiltquad.control.force.ForcePack`."""
 
     plant: PlantPack

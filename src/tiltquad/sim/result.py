@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..status import Status
+from ..core.status import Status
 
 from .signals import COORDS, JOINTS, ROTORS, SIGNALS, TOOL, WRENCH, Signal  # noqa: F401 (re-exported)
 
@@ -52,7 +52,7 @@ def log_bytes(n, n_rotors):
 
 def check_fits(n, n_rotors, sample_time):
     """Raise ValueError (naming ``duration``) if ``n`` samples of logs cannot fit in this machine's memory."""
-    from ..system import available_memory, gib
+    from ..core.resources import available_memory, gib
 
     need, have = log_bytes(n, n_rotors), available_memory()
     if have is not None and need > 0.8 * have:
@@ -69,7 +69,7 @@ class SimResult:
 
     Attributes
     ----------
-    status : tiltquad.status.Status
+    status : tiltquad.core.status.Status
         'ok', or why the run stopped (a ``str`` enum: compare with ``Status.OK`` or ``"ok"``).
     message : str
         One human-readable line.

@@ -17,7 +17,7 @@ import numpy as np
 from numba.typed import List
 
 from ..control.base import Output
-from ..kernel import CONTROLLER_SIGNATURE, controller_law, first_class, kernel
+from ..core.kernel import CONTROLLER_SIGNATURE, controller_law, first_class, kernel
 from .compiled import ACTUATORS, WRENCH, run_samples
 from .python import call_law
 
@@ -72,7 +72,7 @@ def _fill(command, out, direct, n_rot, width):
 
 
 class Stepped(NamedTuple):
-    """How a stepped run ended: the loop's stop code (:class:`~tiltquad.status.Stop`; 0: none), the
+    """How a stepped run ended: the loop's stop code (:class:`~tiltquad.core.status.Stop`; 0: none), the
     samples logged, and the reason a law's output was refused ('' when none was)."""
 
     code: int
@@ -100,7 +100,7 @@ def stepped_samples(controller, run, log_table, work, table, progress=None):
     mode = np.int64(ACTUATORS if direct else WRENCH)
     width = 2 * n_rot + 2 if direct else 8
     command = np.zeros(width + 8)
-    from ..compile_cache import compile_note
+    from ..core.compile_cache import compile_note
 
     with compile_note(advance, "the stepped loop (a Python controller on the compiled plant)"):
         held = hold(run, log_table, work)

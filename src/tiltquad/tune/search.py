@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..core.errors import ConfigError
 from .spec import SECTIONS
 
 from .records import BEST_FILE, FILES, FOLDERS, RECORD_FILE, SCORE_DIR, STUDY_FILE, TRIALS_FILE, quiet_optuna, trial_rows
@@ -243,7 +243,7 @@ def _open_study(tuning, out, force_new):
             for name in FILES + FOLDERS:
                 if (out / name).exists():
                     (out / name).rename(out / f"{name}.old-{stamp}")
-    from ..outputs import write_atomic
+    from ..core.folders import write_atomic
 
     try:
         storage = optuna.storages.RDBStorage(f"sqlite:///{(out / STUDY_FILE).resolve()}")
@@ -251,7 +251,7 @@ def _open_study(tuning, out, force_new):
                                     pruner=optuna.pruners.NopPruner())  # the rule is hopeless(), asked by the trial
         trials = study.get_trials(deepcopy=False)
     except Exception as exc:  # a file that is not Optuna's SQLite database (SQLAlchemy's errors, Optuna's own)
-        from ..errors import interrupted
+        from ..core.errors import interrupted
 
         if interrupted(exc):
             raise
@@ -328,9 +328,9 @@ def tune(spec, out, jobs=None, progress=True, force_new=False, report=True):
     (the best trial, its values and objective, the trials done, the score's summary). See the module for the
     objective. ``report`` False leaves out ``tune.html``/``.md`` and their figures (the score's report too)."""
     from ..campaign.runner import FolderLock
-    from ..outputs import check_places, prepare_dir
-    from ..parallel import TaskRunner
-    from ..progress import bar
+    from ..core.folders import check_places, prepare_dir
+    from ..core.parallel import TaskRunner
+    from ..core.progress import bar
 
     quiet_optuna()
     tuning = spec if isinstance(spec, Tuning) else Tuning(spec)
@@ -345,7 +345,7 @@ def tune(spec, out, jobs=None, progress=True, force_new=False, report=True):
         try:
             if done < spec.trials:
                 if jobs != 1:
-                    from ..assemble import compile_loop
+                    from ..scenarios.assemble import compile_loop
 
                     compile_loop()  # once here, not in every worker at once
                 with TaskRunner(jobs=jobs) as runner:
@@ -389,7 +389,7 @@ def _write_best(tuning, best, out):
     """``best.toml``: the tuned controller as a controller file (``tiltquad benchmark --controller`` takes it)."""
     import tomli_w
 
-    from ..outputs import write_atomic
+    from ..core.folders import write_atomic
 
     entry = tuning.entry(best_values(tuning, best), tuning.name)
     values = ", ".join(f"{q.path} = {best.params[q.path]:.6g}" for q in tuning.params)
@@ -419,7 +419,7 @@ def _write_trials(study, tuning, out):
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from ..outputs import write_atomic
+    from ..core.folders import write_atomic
 
     rows = trial_rows(study, tuning)
     if rows:

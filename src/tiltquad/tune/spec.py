@@ -22,8 +22,8 @@ from typing import Optional
 from pydantic import Field, StrictBool, ValidationError, field_validator, model_validator
 
 from ..benchmark.suite import MAX_SEED_INDEX
-from ..errors import ConfigError
-from ..numbers import Real, Strict, Whole
+from ..core.errors import ConfigError
+from ..core.numbers import Real, Strict, Whole
 
 #: The sections of a controller entry a parameter may name (``force_control.kv``, ``controller.omega_c``).
 SECTIONS = ("controller", "force_control")
@@ -101,7 +101,7 @@ class TuneSpec(Strict):
 
 def load_spec(data, where):
     """A validated :class:`TuneSpec` from a mapping; :class:`ConfigError` naming ``where`` and the field."""
-    from ..validation import format_validation_error
+    from ..core.validation import format_validation_error
 
     try:
         return TuneSpec.model_validate(data)

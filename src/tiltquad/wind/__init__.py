@@ -5,7 +5,7 @@ One module per built-in wind (its kernel, its class, its config); ``WINDS`` regi
 compiled one subclasses :class:`CompiledWind` (see ``examples/custom_wind.py``).
 """
 
-from ..registry import Registry
+from ..core.registry import Registry
 from .base import CompiledWind, NoWind, WindModel, WindPack
 from .constant import ConstantWind
 from .dryden import DrydenWind

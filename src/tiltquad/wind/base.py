@@ -3,7 +3,7 @@
 A wind is the external force ``F_wind`` (N, in F_W) on the translational coordinates (Eq. 12).
 A Python wind subclasses :class:`WindModel` and implements :meth:`WindModel.force` (it runs on
 the Python path). A compiled wind subclasses :class:`CompiledWind`: its law is a kernel of
-:data:`tiltquad.kernel.WIND_SIGNATURE`, which ``force`` calls and the compiled loop calls too.
+:data:`tiltquad.core.kernel.WIND_SIGNATURE`, which ``force`` calls and the compiled loop calls too.
 """
 
 from abc import ABC, abstractmethod
@@ -11,8 +11,8 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from ..kernel import WIND_SIGNATURE, contiguous, first_class, shipped_wind_law
-from ..numbers import Strict
+from ..core.kernel import WIND_SIGNATURE, contiguous, first_class, shipped_wind_law
+from ..core.numbers import Strict
 
 
 class _Strict(Strict):

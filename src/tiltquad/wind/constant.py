@@ -4,8 +4,8 @@ from typing import Literal, Optional
 
 import numpy as np
 
-from ..kernel import shipped_wind_law
-from ..numbers import Real, Vec3
+from ..core.kernel import shipped_wind_law
+from ..core.numbers import Real, Vec3
 from .base import CompiledWind, _Strict
 
 

@@ -6,8 +6,8 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BeforeValidator, Field
 
-from ..kernel import shipped_wind_law
-from ..numbers import NonNegativeReal, PositiveReal, parse_number
+from ..core.kernel import shipped_wind_law
+from ..core.numbers import NonNegativeReal, PositiveReal, parse_number
 from .base import CompiledWind, _Strict
 from .turbulence import BLOCK
 

@@ -6,8 +6,8 @@ from typing import Literal
 import numpy as np
 from pydantic import model_validator
 
-from ..kernel import shipped_wind_law
-from ..numbers import PositiveReal, Real, Vec3
+from ..core.kernel import shipped_wind_law
+from ..core.numbers import PositiveReal, Real, Vec3
 from .base import CompiledWind, _Strict
 
 

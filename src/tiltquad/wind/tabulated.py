@@ -5,7 +5,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..kernel import shipped_wind_law
+from ..core.kernel import shipped_wind_law
 from .base import CompiledWind, _Strict
 
 

@@ -2,7 +2,7 @@
 one judge of a finished run (its kind's, then what :class:`~tiltquad.benchmark.judging.JudgeConfig` asks)."""
 
 from ...campaign.spec import Bounds
-from ...registry import Registry
+from ...core.registry import Registry
 from ..judging import Judgement, Outcome, _stop_time, arm_measures, censored, divergence
 
 

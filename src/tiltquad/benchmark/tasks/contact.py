@@ -5,7 +5,7 @@ from typing import Annotated, Literal, Optional
 import numpy as np
 from pydantic import Field, field_validator
 
-from ...numbers import NonNegativeReal, PositiveReal
+from ...core.numbers import NonNegativeReal, PositiveReal
 from ..judging import JudgeConfig, Judgement, Outcome, _stop_time
 from .base import TASKS, Range
 
@@ -49,7 +49,7 @@ class _Contact:
     @classmethod
     def _force(cls, config, scenario, result, draws):
         """Force measures from the first contact on, along the wall's normal (the surfaces touched)."""
-        from ...metrics import contact_samples
+        from ...analysis.metrics import contact_samples
 
         t = result.t
         n = np.asarray(scenario.contact.surfaces[0].normal, dtype=float)

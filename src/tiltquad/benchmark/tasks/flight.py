@@ -5,7 +5,7 @@ from typing import Literal, Optional
 
 import numpy as np
 
-from ...numbers import NonNegativeReal, PositiveReal
+from ...core.numbers import NonNegativeReal, PositiveReal
 from ..judging import JudgeConfig, Judgement, Outcome, _stop_time, _tilt_deviation_deg, _verdict, censored_settling
 from .base import TASKS, Range
 
@@ -202,7 +202,7 @@ class Helix:
 
     @staticmethod
     def judge(config, scenario, result, draws):
-        from ...metrics import tool_error
+        from ...analysis.metrics import tool_error
 
         window = result.t >= config.from_s
         m = {"stopped_at_s": _stop_time(result)}
@@ -261,7 +261,7 @@ class Payload:
 
     @staticmethod
     def judge(config, scenario, result, draws):
-        from ...metrics import tool_error
+        from ...analysis.metrics import tool_error
 
         t = result.t
         t0 = draws["t_attach_s"]

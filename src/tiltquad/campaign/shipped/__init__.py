@@ -1,6 +1,6 @@
 """The campaign files shipped with tiltquad: ``names()``, ``path(name)``, ``text(name)``."""
 
-from ...shipped import ShippedFiles
+from ...core.shipped import ShippedFiles
 
 _FILES = ShippedFiles(__name__, "campaign")
 names, path, text = _FILES.names, _FILES.path, _FILES.text

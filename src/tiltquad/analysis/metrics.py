@@ -1,7 +1,7 @@
 """Performance measures of a run: settling time, RMS error (Eq. 43), input chattering and effort.
 
 Every function takes arrays (a result's signals) or a finished result, never a simulator object;
-:func:`tiltquad.measures.measure_run` (a layer up, where a scenario is known) is the one place that turns a
+:func:`tiltquad.scenarios.measures.measure_run` (a layer up, where a scenario is known) is the one place that turns a
 run into its table of measures.
 """
 
@@ -179,9 +179,9 @@ def saturation_time(t, w, alpha, tau, actuators):
     """Seconds each command spent at or beyond its limit: ``{"w": [n], "alpha": [n], "tau": [2]}``.
 
     ``w, alpha, tau`` are the commanded signals (N, .); ``actuators`` a
-    :class:`~tiltquad.robot.Actuators`. Each sample counts for one sample period.
+    :class:`~tiltquad.model.robot.Actuators`. Each sample counts for one sample period.
     """
-    from .actuation import ActuatorModel
+    from ..actuation import ActuatorModel
 
     model = ActuatorModel(actuators, np.asarray(w).shape[1])
     dt = (t[-1] - t[0]) / max(len(t) - 1, 1)
@@ -237,7 +237,7 @@ def held_deviation(e1, coords):
 def tool_error(xi_e, xi_ed):
     """The tool's error in task space, per sample: position ``|p_e - p_ed|`` (m) and orientation,
     the angle of ``R_ed^T R_e`` (rad), from tool coordinates (n, 6) [x, y, z, phi, theta, psi]."""
-    from .rotations import euler_matrix
+    from ..core.rotations import euler_matrix
 
     xi_e, xi_ed = np.asarray(xi_e, dtype=float), np.asarray(xi_ed, dtype=float)
     position = np.linalg.norm(xi_e[:, :3] - xi_ed[:, :3], axis=1)
@@ -295,7 +295,7 @@ def contact_metrics(scenario, result):
     surface plane, m), and the body's largest tilt ``tilt_max_deg`` (roll, pitch) and yaw deviation
     ``yaw_max_deg`` (deg). ``window_s``: where those were taken.
     """
-    from .numbers import unit_vector
+    from ..core.numbers import unit_vector
 
     fc = scenario.force_control
     t = result.t
@@ -324,7 +324,7 @@ def contact_metrics(scenario, result):
     m = t >= start
     if not np.any(m):
         return out
-    from .control.force import setpoint_series
+    from ..control.force import setpoint_series
 
     err = fn[m] - setpoint_series(fc, t, getattr(result, "f_contact_meas", result.f_contact), scenario.sensing.noise_force)[m]
     pos = (result.xi_e - result.xi_ed)[m, :3]

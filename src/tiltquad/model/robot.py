@@ -16,8 +16,8 @@ import numpy as np
 from pydantic import BeforeValidator, ConfigDict, Field, field_validator, model_validator
 from pydantic.dataclasses import dataclass
 
-from .numbers import PositiveReal as Positive
-from .numbers import PrincipalInertia, Real, Vec3, parse_number
+from ..core.numbers import PositiveReal as Positive
+from ..core.numbers import PrincipalInertia, Real, Vec3, parse_number
 
 _CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False)
 

@@ -7,10 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kernel import kernel
-from .linalg import cholesky_solve_into, gram_into
+from ..core.kernel import kernel
+from ..core.linalg import cholesky_solve_into, gram_into
 from .multibody import PIN_ORDER, MultibodyModel
-from .rotations import matrix_to_euler, world_rate_matrix, world_rate_matrix_dot
+from ..core.rotations import matrix_to_euler, world_rate_matrix, world_rate_matrix_dot
 
 
 @kernel(inline=True)
@@ -94,7 +94,7 @@ class Kinematics:
 
     Parameters
     ----------
-    robot : tiltquad.robot.Robot
+    robot : tiltquad.model.robot.Robot
     """
 
     def __init__(self, robot):

@@ -14,13 +14,13 @@ from typing import Annotated, Literal, NamedTuple
 import numpy as np
 from pydantic import Field, model_validator
 
-from .kernel import contiguous
+from ..core.kernel import contiguous
 from .kinematics import min_norm_acceleration, min_norm_velocity
-from .numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
-from .status import SINGULARITY_COS, IKStop, ik_message
+from ..core.numbers import NonNegativeReal, PositiveReal, Real, Vec3, Vec8, Whole
+from ..core.status import SINGULARITY_COS, IKStop, ik_message
 from .trajectories import HoverHelix, ToolTrajectory, helix_into  # noqa: F401 (re-exported: part of this API)
-from .numbers import Strict as _Strict
-from .registry import Registry
+from ..core.numbers import Strict as _Strict
+from ..core.registry import Registry
 
 
 class ReferenceSample(NamedTuple):
@@ -184,13 +184,13 @@ class InverseKinematicsReference(JointReference):
     Parameters
     ----------
     trajectory : ToolTrajectory
-    solver : tiltquad.kinematics.LevenbergMarquardtIK
+    solver : tiltquad.model.kinematics.LevenbergMarquardtIK
     """
 
     @classmethod
     def from_config(cls, config, robot):
         """The reference a ``[reference] kind = "helix"`` section describes: Table II's tool trajectory
-        through the LM inverse kinematics of ``robot`` (a :class:`tiltquad.robot.Robot`)."""
+        through the LM inverse kinematics of ``robot`` (a :class:`tiltquad.model.robot.Robot`)."""
         from .kinematics import Kinematics, LevenbergMarquardtIK
 
         trajectory = HoverHelix(center=config.center, radius=config.radius, z0=config.z0,
@@ -269,7 +269,7 @@ class InverseKinematicsReference(JointReference):
         return ReferenceTable(t, x1d, dx1d, ddx1d, valid=n, iterations=iterations)
 
 
-# --- the scenario's [reference] section: one config per kind (tiltquad.assemble builds them) ------
+# --- the scenario's [reference] section: one config per kind (tiltquad.scenarios.assemble builds them) ------
 
 
 class SetpointConfig(_Strict):
@@ -289,7 +289,7 @@ class IKConfig(_Strict):
 
 
 class HelixConfig(_Strict):
-    """Table II's tool trajectory: hover, then a climbing helix (see tiltquad.reference.HoverHelix)."""
+    """Table II's tool trajectory: hover, then a climbing helix (see tiltquad.model.reference.HoverHelix)."""
 
     kind: Literal["helix"] = "helix"
     center: tuple[Real, Real] = (0.0, 0.0)

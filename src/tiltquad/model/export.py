@@ -8,7 +8,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .rotations import matrix_to_euler, rot_z
+from ..core.rotations import matrix_to_euler, rot_z
 
 #: Mass (kg) and inertia (kg m^2) given to each rotor link, so that simulators that refuse
 #: massless moving bodies (MuJoCo) load the file; they are not part of tiltquad's dynamics.
@@ -64,7 +64,7 @@ def _box(size):
 
 
 def robot_to_urdf(robot, name="tiltquad"):
-    """URDF text of a :class:`~tiltquad.robot.Robot`.
+    """URDF text of a :class:`~tiltquad.model.robot.Robot`.
 
     Every link has a visual shape (a hub and bars for the body, discs for the rotors, cylinders for
     the arm links, a box at the tool) that URDF viewers and Pinocchio's visualizers draw.
@@ -139,7 +139,7 @@ def _visual_geom(kind, size, rgba, **attrs):
 def mjcf_pose(xi):
     """MuJoCo's free-joint ``qpos`` (7,) of tiltquad's body pose ``xi[:6]`` (m, rad): the position and
     the quaternion (w, x, y, z) of R_MB = R_MW R_WB, MuJoCo's world being tiltquad's turned z up."""
-    from .rotations import euler_matrix
+    from ..core.rotations import euler_matrix
 
     xi = np.asarray(xi, dtype=float)
     R_WB = np.asarray(euler_matrix(xi[3], xi[4], xi[5]))
@@ -150,7 +150,7 @@ def mjcf_state(xi, dxi, alpha):
     """MuJoCo's ``(qpos, qvel)`` of the exported model (:func:`robot_to_mjcf`) for tiltquad's state ``xi``,
     ``dxi`` (8,) and the tilts ``alpha`` (n,) rad, at rest: qpos (7 + n + 2,) the free joint, the tilts,
     q1, q2; qvel (6 + n + 2,) the body's velocity in MuJoCo's world, its rates in F_B, 0, dq1, dq2."""
-    from .rotations import body_rate_matrix
+    from ..core.rotations import body_rate_matrix
 
     xi, dxi, alpha = (np.asarray(v, dtype=float) for v in (xi, dxi, alpha))
     qpos = np.concatenate([mjcf_pose(xi), alpha, xi[6:]])
@@ -170,17 +170,17 @@ def xi_of_mjcf(qpos):
 
 
 def robot_to_mjcf(robot, name="tiltquad", *, actuators=None, xi=None, surfaces=(), ground=None, timestep=0.001):
-    """MJCF text (MuJoCo's model format) of a :class:`~tiltquad.robot.Robot` that MuJoCo loads and flies.
+    """MJCF text (MuJoCo's model format) of a :class:`~tiltquad.model.robot.Robot` that MuJoCo loads and flies.
 
     Parameters
     ----------
-    robot : tiltquad.robot.Robot
+    robot : tiltquad.model.robot.Robot
     name : str
-    actuators : tiltquad.robot.Actuators, optional
+    actuators : tiltquad.model.robot.Actuators, optional
         Their limits and lags (default: the robot's own).
     xi : (8,) array, optional
         The pose the model starts in (m, rad; default: hovering at the origin, the paper's arm pose).
-    surfaces : sequence of tiltquad.contact.Surface or SurfaceConfig
+    surfaces : sequence of tiltquad.model.contact.Surface or SurfaceConfig
         Contact planes, written as planes the tool's sphere collides with (MuJoCo's own soft contact,
         not tiltquad's spring and damper: the geometry, not the contact law).
     ground : float or None
@@ -199,7 +199,7 @@ def robot_to_mjcf(robot, name="tiltquad", *, actuators=None, xi=None, surfaces=(
     Keyframe 0 (``start``) holds ``xi`` and the hover thrusts (MuJoCo's own zero pose has every hinge at 0,
     the arm straight up): ``mujoco.mj_resetDataKeyframe(model, data, 0)``. Rotor bodies carry the URDF's placeholder mass only (:data:`ROTOR_PLACEHOLDER_MASS`).
     """
-    from .rotations import rot_z
+    from ..core.rotations import rot_z
 
     act = robot.actuators if actuators is None else actuators
     arm, rotors = robot.arm, robot.rotors

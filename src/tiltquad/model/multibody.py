@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .rotations import rot_z
+from ..core.rotations import rot_z
 
 #: ``xi_pin = xi[PIN_ORDER]`` and ``xi = xi_pin[PIN_ORDER]``.
 PIN_ORDER = np.array([0, 1, 2, 5, 4, 3, 6, 7])
@@ -24,13 +24,13 @@ TOOL_FRAME = "tool"
 
 
 class MultibodyModel:
-    """Pinocchio model and data of one :class:`~tiltquad.robot.Robot`: the model built once per robot
+    """Pinocchio model and data of one :class:`~tiltquad.model.robot.Robot`: the model built once per robot
     and shared (as Pinocchio means it: a Model read by every algorithm, a Data per user), so that the
     dynamics and the kinematics of one robot run on one model.
 
     Parameters
     ----------
-    robot : tiltquad.robot.Robot
+    robot : tiltquad.model.robot.Robot
         The description the model is built from.
 
     Attributes

@@ -206,7 +206,7 @@ class TaskRunner:
 
 def run_all(fn, tasks, jobs=None, client=None, label=None):
     """``[fn(*task) for task in tasks]`` in input order, on a :class:`TaskRunner`; with ``label``, a
-    progress bar of the tasks done (:func:`tiltquad.progress.bar`)."""
+    progress bar of the tasks done (:func:`tiltquad.core.progress.bar`)."""
     from .progress import bar
 
     tasks = list(tasks)

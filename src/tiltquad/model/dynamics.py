@@ -6,9 +6,9 @@ All vectors use the paper's coordinates ``xi = [x, y, z, phi, theta, psi, q1, q2
 
 import numpy as np
 
-from .kernel import kernel
+from ..core.kernel import kernel
 from .multibody import PIN_ORDER, MultibodyModel
-from .rotations import body_rate_inverse, euler_matrix
+from ..core.rotations import body_rate_inverse, euler_matrix
 
 
 class Dynamics:
@@ -16,7 +16,7 @@ class Dynamics:
 
     Parameters
     ----------
-    robot : tiltquad.robot.Robot
+    robot : tiltquad.model.robot.Robot
     """
 
     def __init__(self, robot):
@@ -64,7 +64,7 @@ class Dynamics:
     def tool_jacobian(self, xi):
         """``(p_WE (3,) m, J (3, 8))``: the tool tip's position and translational Jacobian (``v_WE = J dxi``,
         paper order) at ``xi``, by Pinocchio (the oracle of the compiled
-        :func:`~tiltquad.chain.manipulator.tool_jacobian_into`)."""
+        :func:`~tiltquad.model.chain.manipulator.tool_jacobian_into`)."""
         pin, p = self._pin, PIN_ORDER
         q = np.ascontiguousarray(xi[p], dtype=float)
         frame = self.multibody.tool_frame
@@ -108,7 +108,7 @@ def generalized_force_into(R, a4, wrench_B, tau_link, out):
 def body_wrench_into(R, Tinv, f_qm, wrench_B, tau_link):
     """Inverse of :func:`generalized_force_into`: ``F_Q = [R_WB^T f, T^-T tau]`` (6,) and ``tau_link`` (2,).
 
-    ``R`` is R_WB and ``Tinv`` is ``T(eta)^-1`` (row tuples, see :mod:`tiltquad.rotations`); at the
+    ``R`` is R_WB and ``Tinv`` is ``T(eta)^-1`` (row tuples, see :mod:`tiltquad.core.rotations`); at the
     Euler singularity ``cos(theta) = 0`` the torques are not finite.
     """
     for i in range(3):
@@ -121,7 +121,7 @@ def body_wrench_into(R, Tinv, f_qm, wrench_B, tau_link):
 def inverse_dynamics_into(M, h, v, out):
     """``F_QM = M v + h`` (8,) into ``out`` for an acceleration ``v`` (8,); ``M`` (8, 8) and ``h`` (8,) paper order.
 
-    Each row is summed in the dynamics' own joint order (:data:`~tiltquad.multibody.PIN_ORDER`),
+    Each row is summed in the dynamics' own joint order (:data:`~tiltquad.model.multibody.PIN_ORDER`),
     so the compiled path gives the same digits whether it holds M in that order or in the paper's.
     """
     for i in range(8):

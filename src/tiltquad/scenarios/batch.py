@@ -1,14 +1,14 @@
 """Many independent runs in one call, on all cores: the base of campaigns.
 
 ``run_batch(scenarios, jobs=2)`` simulates each scenario in a worker process
-(:class:`tiltquad.parallel.TaskRunner`) and returns, in input order, one
+(:class:`tiltquad.core.parallel.TaskRunner`) and returns, in input order, one
 :class:`BatchItem` per scenario with its status and measures (and, on request, the full
 result). A run that fails is reported, not raised.
 """
 
 from dataclasses import dataclass, field
 
-from .errors import interrupted
+from ..core.errors import interrupted
 
 
 @dataclass
@@ -22,7 +22,7 @@ class BatchItem:
     status, message : str
         As in :class:`~tiltquad.sim.SimResult`; 'error' if the run raised.
     metrics : dict
-        :func:`tiltquad.measures.measure_run` of the run, with ``wall_s``.
+        :func:`tiltquad.scenarios.measures.measure_run` of the run, with ``wall_s``.
     result : SimResult or None
         The whole run, when ``keep_results`` was set.
     """
@@ -67,13 +67,13 @@ def run_batch(scenarios, jobs=None, reference=None, keep_results=False):
     keep_results : bool
         Also return each run's full signals (memory: about 15 MB per 25 s run).
     """
-    from .parallel import run_all
+    from ..core.parallel import run_all
 
     if isinstance(scenarios, (str, bytes)) or not hasattr(scenarios, "__iter__"):
         raise TypeError(f"scenarios: need a list of scenarios (or of files or names), got "
                         f"{type(scenarios).__name__} {scenarios!r:.60}; wrap one in a list")
-    from . import scenarios as shipped
-    from .config import preflight
+    from .. import scenarios as shipped
+    from ..config import preflight
 
     scenarios = [preflight(shipped.load(sc, checked=False)) for sc in scenarios]  # every one refused or read before any run
     if jobs is not None and int(jobs) < 1:

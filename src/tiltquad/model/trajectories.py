@@ -8,7 +8,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
-from .kernel import kernel
+from ..core.kernel import kernel
 
 
 class ToolTrajectory(ABC):

@@ -1,7 +1,7 @@
 """Signals and threads around code that cannot be stopped midway: holding SIGINT and SIGTERM back while
 compiled code runs (:func:`deferred_interrupts`, :func:`redeliver`), and a call on a thread of its own that
 the caller waits on with a bound (:class:`Background`). The exceptions a stop raises are in
-:mod:`tiltquad.errors`."""
+:mod:`tiltquad.core.errors`."""
 
 import signal
 import threading

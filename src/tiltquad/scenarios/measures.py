@@ -1,11 +1,11 @@
 """A run's table of measures: the one place that turns a scenario's run into them (the study, the batch API
-and the campaigns all call :func:`measure_run`). It sits above :mod:`tiltquad.metrics`, whose functions take
+and the campaigns all call :func:`measure_run`). It sits above :mod:`tiltquad.analysis.metrics`, whose functions take
 arrays, because it reads the scenario (its windows, payload, contact and actuators)."""
 
 import numpy as np
 
-from .config import Scenario
-from .metrics import (PAYLOAD_BAND_M, contact_metrics, input_metrics, rms, saturation_time, settling_after, settling_time,
+from ..config import Scenario
+from ..analysis.metrics import (PAYLOAD_BAND_M, contact_metrics, input_metrics, rms, saturation_time, settling_after, settling_time,
                       shortfall, steady_start, tool_error_summary)
 
 
@@ -36,7 +36,7 @@ def measure_run(scenario, result, full=False):
     """
     import dataclasses
 
-    from .sim.result import COORDS, SimResult
+    from ..sim.result import COORDS, SimResult
 
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario: need a tiltquad.config.Scenario, got {type(scenario).__name__}")

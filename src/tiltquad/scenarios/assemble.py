@@ -11,21 +11,21 @@ import numpy as np
 
 def make_controller(config, model, base_dir=None):
     """The controller named by ``config`` (a controller section), using ``model``: its registry entry."""
-    from .control import CONTROLLERS
+    from ..control import CONTROLLERS
 
     return CONTROLLERS.build(config, model=model, base_dir=base_dir)
 
 
 def make_wind(config, base_dir=None):
     """The wind model of a wind section: its registry entry."""
-    from .wind import WINDS
+    from ..wind import WINDS
 
     return WINDS.build(config, base_dir=base_dir)
 
 
 def make_allocation(config, robot, sample_time=1e-3):
     """The controller side's allocation of an allocation section, for ``robot``'s rotors and actuators."""
-    from .actuation import ALLOCATIONS, Actuation
+    from ..actuation import ALLOCATIONS, Actuation
 
     return ALLOCATIONS.build(config, actuation=Actuation(robot.rotors), actuators=robot.actuators,
                              sample_time=sample_time)
@@ -33,7 +33,7 @@ def make_allocation(config, robot, sample_time=1e-3):
 
 def make_reference(config, robot):
     """The joint-space reference of a reference section for ``robot``: its registry entry."""
-    from .reference import REFERENCES
+    from ..model.reference import REFERENCES
 
     return REFERENCES.build(config, robot=robot)
 
@@ -45,7 +45,7 @@ def sample_times(scenario):
 
 
 def tabulate_reference(scenario, progress=None):
-    """The scenario's reference tabulated on its sample grid (a :class:`~tiltquad.reference.ReferenceTable`)."""
+    """The scenario's reference tabulated on its sample grid (a :class:`~tiltquad.model.reference.ReferenceTable`)."""
     reference = make_reference(scenario.reference, scenario.robot)
     t = sample_times(scenario)
     if progress is not None and hasattr(reference, "solver"):
@@ -60,7 +60,7 @@ def reference_key(scenario):
     import dataclasses
     import json
 
-    from .robot import Actuators
+    from ..model.robot import Actuators
 
     robot = dataclasses.replace(scenario.robot, actuators=Actuators())
     return json.dumps([scenario.reference.model_dump(mode="json"), repr(robot), list(scenario.initial.xi),
@@ -75,7 +75,7 @@ class ReferenceCache:
         self.size, self._tables = int(size), {}
 
     def get(self, scenario):
-        """The scenario's :class:`~tiltquad.reference.ReferenceTable`."""
+        """The scenario's :class:`~tiltquad.model.reference.ReferenceTable`."""
         key = reference_key(scenario)
         if key not in self._tables:
             if len(self._tables) >= self.size:
@@ -94,11 +94,11 @@ def compile_loop():
     parent's own compiling). One compile serves every scenario: the loop takes any law of a kind
     through the same function type.
     """
-    from . import scenarios
-    from .kernel import compile_shipped_laws
+    from .. import scenarios
+    from ..core.kernel import compile_shipped_laws
 
-    from .control import ControlOutput, Controller
-    from .dynamics import Dynamics
+    from ..control import ControlOutput, Controller
+    from ..model.dynamics import Dynamics
 
     class _Hold(Controller):  # a Python law: the stepped path's kernels
         def compute(self, t, xi, dxi, ref):
@@ -137,7 +137,7 @@ class Parts:
 
     Attributes
     ----------
-    robot : tiltquad.robot.Robot
+    robot : tiltquad.model.robot.Robot
         The plant's robot (its true parameters; the controller's model is the controller's own).
     wind : tiltquad.wind.WindModel
         The wind on the plant (a Python one of your own runs the Python loop).
@@ -145,14 +145,14 @@ class Parts:
         The payload picked up during the run (mass kg, inertia kg m^2, pick-up time s).
     ground : float or None
         The ground's altitude (m, above the origin; None: no ground).
-    surfaces : tuple of tiltquad.contact.Surface
+    surfaces : tuple of tiltquad.model.contact.Surface
         The contact surfaces the tool can touch.
     controller : tiltquad.control.Controller
-    reference : tiltquad.reference.ReferenceTable
+    reference : tiltquad.model.reference.ReferenceTable
         The reference tabulated on the run's sample grid (rows (N, 8); a shorter run uses its first rows).
     allocator : tiltquad.actuation.Allocator
         The controller side's allocation.
-    sensor : tiltquad.sensing.Sensor or None
+    sensor : tiltquad.model.sensing.Sensor or None
         What the controller measures (None: the true state, at once).
     force_control : tiltquad.control.force.ForceControl or None
         A force loop around the controller.
@@ -193,22 +193,22 @@ class Parts:
 
     def __post_init__(self):
         """A TypeError naming the part and what it got (a wrong part failed deep inside the loop)."""
-        from .actuation import Allocator
-        from .control import Controller
-        from .control.force import ForceControl
-        from .reference import ReferenceTable
-        from .robot import Robot
-        from .sensing import Sensor
-        from .wind import WindModel
+        from ..actuation import Allocator
+        from ..control import Controller
+        from ..control.force import ForceControl
+        from ..model.reference import ReferenceTable
+        from ..model.robot import Robot
+        from ..model.sensing import Sensor
+        from ..wind import WindModel
 
         for name, kinds, want in (
-                ("robot", Robot, "a tiltquad.robot.Robot"), ("wind", WindModel, "a tiltquad.wind.WindModel"),
+                ("robot", Robot, "a tiltquad.model.robot.Robot"), ("wind", WindModel, "a tiltquad.wind.WindModel"),
                 ("controller", Controller, "a tiltquad.control.Controller"),
-                ("reference", ReferenceTable, "a tiltquad.reference.ReferenceTable"),
+                ("reference", ReferenceTable, "a tiltquad.model.reference.ReferenceTable"),
                 ("allocator", Allocator, "a tiltquad.actuation.Allocator"),
-                ("sensor", (Sensor, type(None)), "a tiltquad.sensing.Sensor or None"),
+                ("sensor", (Sensor, type(None)), "a tiltquad.model.sensing.Sensor or None"),
                 ("force_control", (ForceControl, type(None)), "a tiltquad.control.force.ForceControl or None"),
-                ("surfaces", tuple, "a tuple of tiltquad.contact.Surface"), ("meta", dict, "a dict"),
+                ("surfaces", tuple, "a tuple of tiltquad.model.contact.Surface"), ("meta", dict, "a dict"),
                 ("integrator", str, "'rk4', 'rk2' or 'euler'")):
             if not isinstance(getattr(self, name), kinds):
                 raise TypeError(f"parts.{name}: need {want}, got {type(getattr(self, name)).__name__}")
@@ -235,7 +235,7 @@ class Parts:
     def plant(self):
         """A fresh :class:`~tiltquad.sim.Plant` of :attr:`robot`, :attr:`wind`, the payload, ground and
         surfaces."""
-        from .sim import Plant
+        from ..sim import Plant
 
         return Plant(self.robot, self.wind, payload=self.payload, ground=self.ground, surfaces=list(self.surfaces))
 
@@ -251,7 +251,7 @@ class Parts:
 
     def simulate(self, *, rng=None, progress=None, backend="auto"):
         """Run them: :func:`tiltquad.sim.simulate` (the path chosen as ``backend`` says)."""
-        from .sim import simulate
+        from ..sim import simulate
 
         return simulate(**self.arguments(rng), progress=progress, backend=backend)
 
@@ -263,11 +263,11 @@ def build(scenario, *, reference=None, controller=None):
     tabulated for it; ``controller``: one in place of its ``[controller]`` section."""
     import dataclasses
 
-    from .config import preflight
-    from .control import Controller
-    from .dynamics import Dynamics
-    from .reference import ReferenceTable
-    from .sensing import Sensor
+    from ..config import preflight
+    from ..control import Controller
+    from ..model.dynamics import Dynamics
+    from ..model.reference import ReferenceTable
+    from ..model.sensing import Sensor
 
     for name, value, kinds, want in (("reference", reference, ReferenceTable, "a ReferenceTable"),
                                      ("controller", controller, Controller, "a tiltquad.control.Controller")):
@@ -275,7 +275,7 @@ def build(scenario, *, reference=None, controller=None):
             raise TypeError(f"{name}: need {want} or None, got {type(value).__name__}")
     import os
 
-    from . import scenarios
+    from .. import scenarios
 
     source = str(scenario) if isinstance(scenario, (str, os.PathLike)) else None
     scenario = scenarios.load(scenario, checked=False)
@@ -298,7 +298,7 @@ def build(scenario, *, reference=None, controller=None):
                         scenario.sensing.noise_force, scenario.sensing.bias_force)
     force_control = None
     if scenario.force_control.kind != "none":
-        from .control.force import ForceControl
+        from ..control.force import ForceControl
 
         force_control = ForceControl(scenario.force_control.resolved(
             scenario.sensing.noise_force, scenario.robot.actuators.joint_time_constant))

@@ -5,7 +5,7 @@ Numba takes a cached function as fresh while its own file is unchanged. Here a c
 (:func:`module_sources`), so an edit recompiles the functions that can read the edited file, and nothing
 else. The stamps of one set of texts are kept on disk (:class:`_StampMemo`). Importing this module points
 Numba's cache at ``~/.cache/tiltquad/compiled`` and installs the locator (:func:`_use_cache`);
-:mod:`tiltquad.kernel` imports it before any kernel is defined.
+:mod:`tiltquad.core.kernel` imports it before any kernel is defined.
 """
 
 import hashlib
@@ -16,6 +16,8 @@ import numba
 import numba.core.caching
 
 
+#: The package's root folder (this module lives in its core/ folder): the sources compiled code reads are under it.
+_PACKAGE = Path(__file__).resolve().parents[1]
 #: How a module holds compiled code: a kernel, a law or a plain njit.
 _COMPILES = ("@kernel", "njit(", "@njit", "@controller_law", "@wind_law", "@allocation_law")
 
@@ -105,7 +107,7 @@ def compiled_sources(root=None):
     laws, and every module of the package they import at their top level, transitively, with the
     packages above them (the constants, enums and records a kernel reads are frozen into it when it
     compiles). Sorted paths."""
-    root = Path(__file__).resolve().parent if root is None else Path(root)
+    root = _PACKAGE if root is None else Path(root)
     modules, texts = _read_package(root)
     compiling = [name for name, text in texts.items() if any(mark in text for mark in _COMPILES)]
     return sorted(modules[name] for name in _closure(compiling, modules, texts))
@@ -115,7 +117,7 @@ def module_sources(path, root=None):
     """The source files a compiled function of the module at ``path`` can read: that module and the
     modules it takes names from at its top level, transitively (:func:`_imports` without the
     packages above). An edit to any other file cannot change what it compiles to. Sorted paths."""
-    root = Path(__file__).resolve().parent if root is None else Path(root)
+    root = _PACKAGE if root is None else Path(root)
     modules, texts = _package(root)
     name = next(n for n, p in modules.items() if p.resolve() == Path(path).resolve())
     return sorted(modules[n] for n in _closure([name], modules, texts, above=False))
@@ -169,7 +171,7 @@ def module_stamp(path, root=None):
     A stamp is a function of the package's texts alone, so the stamps of one set of texts are kept
     on disk (:class:`_StampMemo`): parsing them again cost every process about a second before it
     ran anything (97 compiled functions, 32 modules parsed), a refused command's line included."""
-    root = Path(__file__).resolve().parent if root is None else Path(root)
+    root = _PACKAGE if root is None else Path(root)
     key = (str(Path(path).resolve()), str(root))
     if key not in _STAMPS:
         memo = _StampMemo.of(root)
@@ -224,7 +226,7 @@ class _StampMemo:
     def put(self, name, stamp):
         import json
 
-        from .outputs import write_atomic
+        from .folders import write_atomic
 
         self.stamps[name] = stamp
         text = json.dumps({"key": self.key, "stamps": self.stamps}, sort_keys=True)
@@ -242,7 +244,7 @@ class _ModuleSourcesLocator(numba.core.caching.UserProvidedCacheLocator):
     functions that can read the edited file, and nothing else (an edit to a report, the command
     line or the Python loop recompiles nothing)."""
 
-    _root = str(Path(__file__).resolve().parent) + os.sep
+    _root = str(_PACKAGE) + os.sep
 
     def get_source_stamp(self):
         return module_stamp(self._py_file)
@@ -258,7 +260,7 @@ def _source_stamp(root=None):
     """A hash of the sources compiled code depends on (:func:`compiled_sources`) and Numba's version:
     its cache must change with any of them, and with nothing else (an edit to a report or the
     command line recompiles nothing)."""
-    root = Path(__file__).resolve().parent if root is None else Path(root)
+    root = _PACKAGE if root is None else Path(root)
     digest = hashlib.sha256(numba.__version__.encode())
     for path in compiled_sources(root):
         digest.update(path.relative_to(root).as_posix().encode())

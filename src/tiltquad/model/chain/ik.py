@@ -1,8 +1,8 @@
 """Compiled LM inverse kinematics of the Table II tool trajectory (Numba).
 
-The same kernels as :class:`tiltquad.reference.InverseKinematicsReference`'s Python path
+The same kernels as :class:`tiltquad.model.reference.InverseKinematicsReference`'s Python path
 (the helix, the LM error and step, the minimum-norm rates), composed around the compiled
-chain kinematics of :mod:`tiltquad.chain.model` instead of Pinocchio's.
+chain kinematics of :mod:`tiltquad.model.chain.model` instead of Pinocchio's.
 """
 
 import numpy as np
@@ -11,8 +11,8 @@ from numba import njit
 from ..kinematics import lm_error_into, lm_step_into, min_norm_acceleration, min_norm_velocity
 from ..multibody import PIN_ORDER
 from ..trajectories import helix_into
-from ..rotations import euler_of, euler_rates_of_world
-from ..status import SINGULARITY_COS, IKStop
+from ...core.rotations import euler_of, euler_rates_of_world
+from ...core.status import SINGULARITY_COS, IKStop
 from .model import chain_tuple, fk_into, tool_jacobian, workspace
 
 _OUTSIDE, _NOT_CONVERGED, _SINGULAR = int(IKStop.OUTSIDE_CHART), int(IKStop.NOT_CONVERGED), int(IKStop.SINGULAR_BODY)
@@ -45,7 +45,7 @@ def _tool_jacobian_ws(plant, q, ws, xe, J):
 
 @njit(cache=True, error_model="numpy")
 def tabulate_helix(plant, prm, t, xi0, P, damping, tol, max_iter, x1d, dx1d, ddx1d, iters):
-    """Fill the reference arrays (paper order); returns ``(valid, code, residual)`` (:class:`~tiltquad.status.IKStop`)."""
+    """Fill the reference arrays (paper order); returns ``(valid, code, residual)`` (:class:`~tiltquad.core.status.IKStop`)."""
     jtype, axis, R_pl, t_pl, mass, com, inertia, gravity, R_tool, t_tool = plant
     ws = workspace()
     q = np.zeros(8)
@@ -96,7 +96,7 @@ def tabulate(robot, helix, t, xi0, damping, tol, max_iterations):
     n = len(t)
     x1d, dx1d, ddx1d = (np.full((n, 8), np.nan) for _ in range(3))
     iters = np.zeros(n, dtype=np.int64)
-    from ..compile_cache import compile_note
+    from ...core.compile_cache import compile_note
 
     with compile_note(tabulate_helix, "the inverse kinematics"):
         valid, code, residual = tabulate_helix(chain_tuple(pack(robot)), helix.params, np.asarray(t, float),

@@ -1,15 +1,15 @@
 """Compiled kinematics of the robot's kinematic chain (Numba).
 
 The robot is a chain of eight one-degree-of-freedom joints in Pinocchio's
-order ``[x, y, z, psi, theta, phi, q1, q2]`` (see :mod:`tiltquad.multibody`),
+order ``[x, y, z, psi, theta, phi, q1, q2]`` (see :mod:`tiltquad.model.multibody`),
 described by plain arrays (:class:`ChainModel`) packed from a
-:class:`~tiltquad.robot.Robot`, so any parameters read from a file run on
+:class:`~tiltquad.model.robot.Robot`, so any parameters read from a file run on
 the compiled path without code generation. Kernels here: joint frames,
 the analytical tool Jacobian and its rate (for the compiled IK). The dynamics (M, h) of the compiled loop are in
-:mod:`tiltquad.chain.manipulator`, specialised to this chain's structure.
+:mod:`tiltquad.model.chain.manipulator`, specialised to this chain's structure.
 Pinocchio stays the oracle: the tests compare every kernel with it.
 
-All kernels take and return chain order; :data:`~tiltquad.multibody.PIN_ORDER`
+All kernels take and return chain order; :data:`~tiltquad.model.multibody.PIN_ORDER`
 converts to the paper's order.
 """
 
@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..rotations import euler_of, rot_z, world_rate, world_rate_dot
+from ...core.rotations import euler_of, rot_z, world_rate, world_rate_dot
 
 
 class ChainModel(NamedTuple):
@@ -54,7 +54,7 @@ class ChainModel(NamedTuple):
 
 
 def pack(robot):
-    """The :class:`ChainModel` of a :class:`~tiltquad.robot.Robot` (same chain as :class:`~tiltquad.multibody.MultibodyModel`)."""
+    """The :class:`ChainModel` of a :class:`~tiltquad.model.robot.Robot` (same chain as :class:`~tiltquad.model.multibody.MultibodyModel`)."""
     e = np.eye(3)
     jtype = np.array([0, 0, 0, 1, 1, 1, 1, 1], dtype=np.int64)
     axis = np.array([e[0], e[1], e[2], e[2], e[1], e[0], e[2], e[2]])

@@ -1,7 +1,7 @@
 """Rigid-body dynamics of the compiled loop, specialised to the aerial manipulator's structure (Numba).
 
-:mod:`tiltquad.chain.model` treats the robot as a general chain of eight
-joints (for the IK). Every :class:`~tiltquad.robot.Robot` has the same structure, though:
+:mod:`tiltquad.model.chain.model` treats the robot as a general chain of eight
+joints (for the IK). Every :class:`~tiltquad.model.robot.Robot` has the same structure, though:
 three prismatic joints along the world axes and three Euler joints
 (``psi`` about z_W, ``theta`` about the turned y, ``phi`` about x_B), all
 through the body origin ``p``, carrying the body; then two revolute arm
@@ -11,7 +11,7 @@ wrenches for the bias, block elimination of the translational block
 ``M_tt = m I`` in the solve): about 0.3 us for M, h and the accelerations, a third
 of general world-frame spatial algebra over the eight joints (measured in this repository's history).
 Any parameters read from a file still run here: they are packed from the
-:class:`~tiltquad.chain.model.ChainModel` into one flat array
+:class:`~tiltquad.model.chain.model.ChainModel` into one flat array
 (:func:`pack_params`), which checks that the chain has this structure.
 Pinocchio is the oracle the tests compare these with.
 
@@ -23,7 +23,7 @@ keep them in registers.
 import numpy as np
 from numba import njit
 
-from ..rotations import euler_matrix, euler_of
+from ...core.rotations import euler_matrix, euler_of
 
 # offsets into the parameter array of pack_params
 _MB, _CB, _IB = 0, 1, 4            # body: mass (kg), com in F_B (m), inertia about com in F_B (kg m^2)
@@ -36,7 +36,7 @@ N_PARAMS = 78
 
 
 def pack_params(chain):
-    """The flat parameter array (78,) of a :class:`~tiltquad.chain.model.ChainModel` of a robot.
+    """The flat parameter array (78,) of a :class:`~tiltquad.model.chain.model.ChainModel` of a robot.
 
     Raises
     ------

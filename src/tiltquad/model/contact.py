@@ -25,9 +25,9 @@ from typing import Annotated, NamedTuple
 import numpy as np
 from pydantic import Field, field_validator
 
-from .kernel import contiguous, kernel
-from .numbers import NonNegativeReal, PositiveReal, Vec3, unit_vector
-from .numbers import Strict as _Strict
+from ..core.kernel import contiguous, kernel
+from ..core.numbers import NonNegativeReal, PositiveReal, Vec3, unit_vector
+from ..core.numbers import Strict as _Strict
 
 #: Columns of a surfaces array (n_surfaces, 10): one table the packing, the law and the checks read.
 SURFACE_COLUMNS = ("px", "py", "pz", "nx", "ny", "nz", "stiffness", "dissipation", "friction", "slip_speed")
@@ -189,7 +189,7 @@ MAX_STIFFNESS, MAX_DISSIPATION, MAX_FRICTION = 1e9, 1e3, 10.0
 
 
 class SurfaceConfig(_Strict):
-    """A contact plane (:mod:`tiltquad.contact`): a ``point`` on it (m, F_W), its outward ``normal`` (F_W,
+    """A contact plane (:mod:`tiltquad.model.contact`): a ``point`` on it (m, F_W), its outward ``normal`` (F_W,
     normalised; the tool is on that side), ``stiffness`` (N/m), Hunt-Crossley ``dissipation`` (s/m)
     and Coulomb ``friction`` (mu, 1)."""
 
@@ -214,10 +214,10 @@ class ContactConfig(_Strict):
     slip_speed: PositiveReal = 0.01
 
     def records(self):
-        """The surfaces as :class:`tiltquad.contact.Surface` records (what a plant takes)."""
+        """The surfaces as :class:`tiltquad.model.contact.Surface` records (what a plant takes)."""
         return [Surface(s.point, s.normal, s.stiffness, s.dissipation, s.friction, self.slip_speed)
                 for s in self.surfaces]
 
     def packed(self):
-        """The surfaces as :func:`tiltquad.contact.pack_surfaces` packs them (s, 10)."""
+        """The surfaces as :func:`tiltquad.model.contact.pack_surfaces` packs them (s, 10)."""
         return pack_surfaces(self.records())

@@ -13,8 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .sim.result import COORDS
-from .variants import label, section
+from ..sim.result import COORDS
+from ..core.variants import label, section
 
 #: The study sets: their shipped scenario files, controllers (the main tables) and variants (runs
 #: compared beside them). 'paper' is the paper's idealised study, with the implicit BSTSMC beside
@@ -62,7 +62,7 @@ class RunSpec:
 def study_specs(set_name="paper"):
     """The runs of a study set, in report order (the paper's: eight)."""
     if set_name not in SETS:
-        from .errors import UserError
+        from ..core.errors import UserError
 
         raise UserError(f"--set: unknown study set {set_name!r}; choose one of {', '.join(SETS)}")
     spec = SETS[set_name]
@@ -72,9 +72,9 @@ def study_specs(set_name="paper"):
 
 def scenario_for(spec, substeps=None):
     """The validated scenario of a run: the shipped paper file with the run's controller and wind."""
-    from . import scenarios
-    from .config import IntegratorConfig, NoWindConfig
-    from .control import CONTROLLERS as REGISTRY
+    from .. import scenarios
+    from ..config import IntegratorConfig, NoWindConfig
+    from ..control import CONTROLLERS as REGISTRY
 
     base = scenarios.load(SETS[spec.set_name]["files"][spec.scenario])
     fields = section(spec.controller)
@@ -90,7 +90,7 @@ def run_conditions(scenario):
     """What a run was flown under, as the report states it: the wind's kind and the times it is on
     (s; ``t_off`` None: to the end), the allocation's method, the sample time (s), the integrator and
     its substeps, and whether the actuators are the paper's ideal ones (no limits, no lags)."""
-    from .metrics import wind_on
+    from ..analysis.metrics import wind_on
 
     return {"wind": scenario.wind.kind, "wind_on_s": wind_on(scenario.wind),
             "allocation": scenario.allocation_config.method, "sample_time_s": scenario.sample_time,
@@ -100,9 +100,9 @@ def run_conditions(scenario):
 
 def run_metrics(spec, scenario, result):
     """The measures of one run, as a JSON-ready dict in the shape of ``results.json``
-    (:func:`tiltquad.measures.measure_run` with the run's identity; settling times for the
+    (:func:`tiltquad.scenarios.measures.measure_run` with the run's identity; settling times for the
     stabilization runs, the gain conditions for the BSTSMC)."""
-    from .measures import measure_run
+    from ..scenarios.measures import measure_run
 
     entry = {"scenario": spec.scenario, "controller": spec.controller, "wind": spec.wind, "id": spec.run_id,
              "label": label(spec.controller), "kind": scenario.controller.kind,
@@ -116,8 +116,8 @@ def run_metrics(spec, scenario, result):
     if spec.scenario != "stabilization":
         entry.pop("settling_time_s", None)
     if scenario.controller.kind == "bstsmc" and result.samples >= 2:
-        from .control import SuperTwistingController
-        from .dynamics import Dynamics
+        from ..control import SuperTwistingController
+        from ..model.dynamics import Dynamics
 
         c = scenario.controller
         ctrl = SuperTwistingController(Dynamics(scenario.robot), k1=c.k1, rho1=c.rho1, rho2=c.rho2)
@@ -126,8 +126,8 @@ def run_metrics(spec, scenario, result):
 
 
 def _tabulate(set_name):
-    from . import scenarios
-    from .assemble import tabulate_reference
+    from .. import scenarios
+    from ..scenarios.assemble import tabulate_reference
 
     start = time.perf_counter()
     table = tabulate_reference(scenarios.load(SETS[set_name]["files"]["tracking"]))
@@ -139,7 +139,7 @@ _WARM = set()
 
 def _warm_up(scenario, table):
     """Load (or compile, on a cold cache) the loop once per process, so run wall times exclude it."""
-    from .assemble import run_scenario
+    from ..scenarios.assemble import run_scenario
 
     key = (scenario.controller.kind, scenario.wind.kind)
     if key not in _WARM:
@@ -157,7 +157,7 @@ class Storage(NamedTuple):
 
 
 def _run(spec, table, runs_dir, substeps=None, storage=Storage()):
-    from .assemble import run_scenario
+    from ..scenarios.assemble import run_scenario
 
     scenario = scenario_for(spec, substeps)
     _warm_up(scenario, table)
@@ -181,8 +181,8 @@ def _save(result, runs_dir, name, storage):
 
 
 def _say(msg):
-    """The study's log lines: shown to a person at a terminal (see :mod:`tiltquad.progress`)."""
-    from .progress import shown
+    """The study's log lines: shown to a person at a terminal (see :mod:`tiltquad.core.progress`)."""
+    from ..core.progress import shown
 
     if shown():
         print(msg, file=sys.stderr, flush=True)
@@ -204,7 +204,7 @@ def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, reference_table=
     reference : dict
         The tracking reference's table and IK statistics (if a tracking run was asked for).
     """
-    from .parallel import TaskRunner
+    from ..core.parallel import TaskRunner
 
     specs = study_specs() if specs is None else specs
     start = time.perf_counter()
@@ -219,7 +219,7 @@ def run_study(specs=None, jobs=2, runs_dir=None, substeps=None, reference_table=
         elif tracking:
             reference = {"table": reference_table, "wall_s": None}
         if not runner.serial and runner.client is None:  # here, beside the IK's worker: the others load it
-            from .assemble import compile_loop
+            from ..scenarios.assemble import compile_loop
 
             compile_loop()
         for spec in specs:
@@ -249,10 +249,10 @@ def _sweep_scenario(set_name, tau, limits, discretization, anti_windup):
     or none, and a BSTSMC variant."""
     import dataclasses
 
-    from . import scenarios
-    from .actuation import ALLOCATIONS
-    from .config import BSTSMCConfig
-    from .robot import Actuators
+    from .. import scenarios
+    from ..actuation import ALLOCATIONS
+    from ..config import BSTSMCConfig
+    from ..model.robot import Actuators
 
     base = scenarios.load(SETS[set_name]["files"]["stabilization"])
     a = base.robot.actuators
@@ -270,8 +270,8 @@ def _sweep_scenario(set_name, tau, limits, discretization, anti_windup):
 
 
 def _sweep_run(set_name, tau, limits, discretization, anti_windup):
-    from .assemble import run_scenario
-    from .metrics import sample_jitter, total_variation_rate
+    from ..scenarios.assemble import run_scenario
+    from ..analysis.metrics import sample_jitter, total_variation_rate
 
     scenario = _sweep_scenario(set_name, tau, limits, discretization, anti_windup)
     result = run_scenario(scenario)
@@ -290,7 +290,7 @@ def lag_sweep(set_name="realistic", jobs=2, say=None):
     the implicit one) and with the limits (both conditioned). Each row: status, and the rotor-speed
     jitter (max over rotors of the RMS sample-to-sample change after 15 s, rad/s) and total
     variation per second where the run completed."""
-    from .parallel import run_all
+    from ..core.parallel import run_all
 
     cases = [(tau, limits, disc, "conditioned" if limits else "none") for limits in (False, True)
              for tau in LAG_SWEEP_S for disc in ("explicit", "implicit")]
@@ -303,7 +303,7 @@ def lag_sweep(set_name="realistic", jobs=2, say=None):
 def _decoupling_scenario(set_name, case, controller):
     """A decoupling scenario flown by ``controller`` (a variant name); in the realistic set with the
     realistic robot's actuators and allocation (no wind, no payload: the coupling alone)."""
-    from . import scenarios
+    from .. import scenarios
 
     base = scenarios.load(DECOUPLING[case]["file"])
     changes = {"name": f"decoupling-{case}-{controller}", "controller": section(controller)}
@@ -314,8 +314,8 @@ def _decoupling_scenario(set_name, case, controller):
 
 
 def _decoupling_run(set_name, case, controller, runs_dir=None, storage=Storage()):
-    from .assemble import run_scenario
-    from .metrics import held_deviation, settling_time
+    from ..scenarios.assemble import run_scenario
+    from ..analysis.metrics import held_deviation, settling_time
 
     scenario = _decoupling_scenario(set_name, case, controller)
     result = run_scenario(scenario)
@@ -341,7 +341,7 @@ def decoupling(set_name="paper", jobs=2, runs_dir=None, storage=Storage()):
     change at a held position). Each row: status, the held coordinates' largest and RMS deviation
     (m or rad) and the moved coordinates' settling times (s). Each run's series are saved in
     ``runs_dir`` (as ``storage`` says)."""
-    from .parallel import run_all
+    from ..core.parallel import run_all
 
     cases = [(set_name, case, c, runs_dir, storage) for case in DECOUPLING for c in SETS[set_name]["controllers"]]
     return {"rows": run_all(_decoupling_run, cases, jobs=jobs, label="decoupling")}
@@ -351,7 +351,7 @@ def contact_scenario(set_name, case, loop, controller):
     """A contact scenario (:data:`CONTACT`) flown with the force loop ``loop`` ('hybrid', 'admittance' or
     'none') around ``controller`` (a variant name); in the realistic set with the realistic robot's
     actuators and allocation."""
-    from . import scenarios
+    from .. import scenarios
 
     base = scenarios.load(CONTACT[case])
     changes = {"name": f"contact-{case}-{loop}-{controller}", "controller": section(controller),
@@ -363,8 +363,8 @@ def contact_scenario(set_name, case, loop, controller):
 
 
 def _contact_run(set_name, case, loop, controller, runs_dir=None, storage=Storage()):
-    from .assemble import run_scenario
-    from .metrics import contact_metrics
+    from ..scenarios.assemble import run_scenario
+    from ..analysis.metrics import contact_metrics
 
     scenario = contact_scenario(set_name, case, loop, controller)
     result = run_scenario(scenario)
@@ -381,13 +381,13 @@ def _contact_run(set_name, case, loop, controller, runs_dir=None, storage=Storag
 def contact(set_name="paper", jobs=2, runs_dir=None, storage=Storage()):
     """Contact and force control: :data:`CONTACT`'s two scenarios (push 5 N on a wall for 10 s; slide
     0.5 m along it at 5 N), each flown with every loop of :data:`CONTACT_LOOPS`. Returns ``(doc, series)``:
-    ``doc["rows"]`` the runs' :func:`~tiltquad.metrics.contact_metrics` with their status, ``series`` by
+    ``doc["rows"]`` the runs' :func:`~tiltquad.analysis.metrics.contact_metrics` with their status, ``series`` by
     run id the decimated time (s), normal force (N), tool position and its reference (m, F_W) for the
     figures. Each run's series are saved in ``runs_dir`` (as ``storage`` says)."""
-    from .parallel import run_all
+    from ..core.parallel import run_all
 
     cases = [(set_name, case, loop, c, runs_dir, storage) for case in CONTACT for loop, c in CONTACT_LOOPS]
-    from . import scenarios
+    from .. import scenarios
 
     out = run_all(_contact_run, cases, jobs=jobs, label="contact")
     doc = {"rows": [row for row, _ in out], "transient_s": scenarios.load(CONTACT["push"]).force_control.transient}
@@ -411,8 +411,8 @@ def reproduce(out_dir, jobs=2, say=_say, set_name="paper", storage=Storage()):
     ``storage``: the precision of the runs' series in ``out_dir/runs`` and whether CSV copies are
     written (:class:`Storage`; the measures in ``results.json`` are computed in float64 whatever it is).
     """
-    from .outputs import check_places
-    from .report import write_report
+    from ..core.folders import check_places
+    from ..report import write_report
 
     out = Path(out_dir)
     check_places(out, ("results.json", "report.html", "report.md"), ("runs", "figures"), "study")  # before any run
@@ -458,6 +458,6 @@ def _integrator_summary(set_name="paper"):
 
 
 def _paper_numbers():
-    from .paper import SETTLING_TIME_POSITION, TABLE_III
+    from ..model.paper import SETTLING_TIME_POSITION, TABLE_III
 
     return {"table_iii": TABLE_III, "settling_time_position_s": SETTLING_TIME_POSITION}

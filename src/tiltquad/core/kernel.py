@@ -45,7 +45,7 @@ _install_cache()
 # so at each compile of our loops: four lines a newcomer's first run printed, about nothing they did.
 # Only for warnings located in tiltquad's own files (a user's own code still gets its warnings).
 warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning,
-                        module=r".*tiltquad[/\\](sim|envs|control|actuation|wind|chain)[/\\]")
+                        module=r".*tiltquad[/\\](sim|envs|control|actuation|wind|model)[/\\]")
 
 _A1 = types.float64[::1]
 _A2 = types.float64[:, ::1]
@@ -167,7 +167,7 @@ def first_class(law, signature):
         kind = {CONTROLLER_SIGNATURE: "controller_law", WIND_SIGNATURE: "wind_law",
                 ALLOCATION_SIGNATURE: "allocation_law"}.get(signature, "controller_law, wind_law or allocation_law")
         raise TypeError(f"{name} is not a compiled law of this kind (with its signature): decorate it with "
-                        f"tiltquad.kernel.{kind}")
+                        f"tiltquad.core.kernel.{kind}")
     return CompileResultWAP(overloads[signature.args])
 
 

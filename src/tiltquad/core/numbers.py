@@ -62,7 +62,7 @@ def _whole(value):
 def whole_argument(value, name, low=None, high=None):
     """An API argument that is a whole number (a count, a seed index): an ``int`` or a numpy integer, never a
     boolean nor a float (``seeds=1.7`` is not 1), within ``low`` .. ``high``; else a
-    :class:`~tiltquad.errors.ConfigError` naming the argument."""
+    :class:`~tiltquad.core.errors.ConfigError` naming the argument."""
     import numbers
 
     from .errors import ConfigError

@@ -1,0 +1,1 @@
+"""What a run's signals say: errors, settling, RMS tables, contact measures."""

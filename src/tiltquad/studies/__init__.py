@@ -1,0 +1,1 @@
+"""The paper's study: every run, table and figure of the reproduction."""
