@@ -1,26 +1,57 @@
 """Compile (or load from the cache) what most of the test suite calls, in two processes at once.
 
-`tools/test.sh` runs this before the tests: on a fresh machine the simulation loop, the IK and
-the environments' step each take a minute or more to compile, and the test workers would
-otherwise compile the same ones at the same time. With two cores, loop and IK in one process and
-the environments in the other take about as long as the longest of them; the first then compiles
-every shipped law on a wall while the other still works. What one test alone calls is left to it. Each part prints its wall time.
+`tools/test.sh` runs this before the tests: on a fresh machine the simulation loop, the environments'
+step and the IK each take from 20 s to over a minute to compile, and the test workers would otherwise
+compile the same ones at the same time. The environments' step calls the simulation loop's own
+`run_samples`, so two processes that both begin with something that calls it compile it twice. Measured
+cold on the 2-core machine, one after the other in one process: the loop 71 s, the environments' step
+47 s, the vector env 17 s, the stepped kernels and the shipped laws 37 s, the IK 21 s, the chain kernels
+6 s. As two processes that each began with the loop: 313 s of CPU, 150-167 s of wall time; as below:
+210 s and 138 s.
+
+The first process compiles the loop and says so (a marker file), then what calls it on the compiled
+path: the stepped kernels and every shipped law on a wall behind lagged actuators. The second compiles
+what needs no loop (the IK, the chain's kernels), waits for the marker, and then compiles the
+environments' step on the loop from the cache. The vector env's parallel step (a parfor, compiled whole
+again: 42 s) is left to the one test that takes it, beside the other worker's tests: here it would come
+after the environments' step, on the path every test waits for. Each part prints its steps' times.
 """
 
+import os
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
+
+_WAIT = (
+    "import os, time\n"
+    "marker, began = os.environ['TILTQUAD_WARM_MARKER'], time.monotonic()\n"
+    "while not os.path.exists(marker) and time.monotonic() - began < 600:\n"  # (the other part failed: go on)
+    "    time.sleep(0.2)\n")
+
+_LAP = (
+    "import sys as _sys, time as _time\n"
+    "_began = _time.monotonic()\n"
+    "def _lap(what):\n"
+    "    print(f'warm_compile:   {what}: {_time.monotonic() - _began:.0f} s', file=_sys.stderr, flush=True)\n")
 
 PARTS = {
-    "simulation loop and IK": (
+    "simulation loop, stepped path, laws on a wall": _LAP + (
+        "import os\n"
         "from tiltquad import scenarios\n"
-        "from tiltquad.scenarios.assemble import compile_loop, tabulate_reference\n"
-        "compile_loop()\n"
-        "tabulate_reference(scenarios.load('paper-tracking').with_changes(duration=0.01, rms_windows=[]))\n"
-        # then, while the other process still compiles the environments, every shipped law on a wall behind
-        # lagged actuators (each law's kernel, the force loop's, the ADRC's capacity table), which the tests
-        # would otherwise compile one by one
         "from tiltquad.scenarios.assemble import run_scenario\n"
+        "tiny = scenarios.load('paper-stabilization').with_changes(duration=1e-3, sample_time=1e-3)\n"
+        "try:\n"
+        "    run_scenario(tiny, backend='compiled')\n"
+        "finally:  # the loop is in the cache (or failed: the other part then does not wait for it)\n"
+        "    open(os.environ['TILTQUAD_WARM_MARKER'], 'w').close()\n"
+        "_lap('the loop')\n"
+        "from tiltquad.scenarios.assemble import compile_loop\n"
+        "compile_loop()\n"
+        "_lap('the stepped path')\n"
+        # every shipped law on a wall behind lagged actuators (each law's kernel, the force loop's, the ADRC's
+        # capacity table), which the tests would otherwise compile one by one
         "push = {'w_min': 100.0, 'w_max': 900.0, 'motor_time_constant': 0.0942, 'alpha_min': -0.7, 'alpha_max': 0.7,\n"
         "        'tilt_rate_max': 10.9, 'servo_time_constant': 0.048, 'torque_max': [1.7, 1.7],\n"
         "        'joint_time_constant': 0.048}\n"
@@ -29,8 +60,14 @@ PARTS = {
         "            {'kind': 'smc'}, {'kind': 'adrc'}):\n"
         "    run_scenario(wall.with_changes(duration=0.05, controller=law, robot={'actuators': push},\n"
         "                                   force_control={'reaction_lead': 'auto', 'profile_amplitude': 1.0}))\n"
-        # and the chain's kernels called from Python (tests/test_chain.py holds them to Pinocchio: 30 s there)
+        "_lap('the laws on a wall')\n"),
+    "IK, chain kernels, environments' step": _LAP + (
         "import numpy as np\n"
+
+        "from tiltquad import scenarios\n"
+        "from tiltquad.scenarios.assemble import tabulate_reference\n"
+        "tabulate_reference(scenarios.load('paper-tracking').with_changes(duration=0.01, rms_windows=[]))\n"
+        # the chain's kernels called from Python (tests/test_chain.py holds them to Pinocchio: 30 s there)
         "from tiltquad.model.chain import manipulator as mp, model as fm\n"
         "from tiltquad.core.linalg import cholesky_solve_into\n"
         "from tiltquad.model.robot import Robot\n"
@@ -40,30 +77,37 @@ PARTS = {
         "mp.forward_dynamics(par, q, qd, np.zeros(8))\n"
         "fm.tool_jacobian(m.jtype, m.axis, m.R_pl, m.t_pl, m.R_tool, m.t_tool, q, qd, True)\n"
         "mp.tool_coordinates(par, q)\n"
-        "cholesky_solve_into(M, np.ones(8), np.zeros((8, 8)), np.zeros(8), np.zeros(8))\n"),
-    "environments' step": (
-        "import gymnasium, numpy as np\n"
+        "cholesky_solve_into(M, np.ones(8), np.zeros((8, 8)), np.zeros(8), np.zeros(8))\n"
+        "_lap('the IK and the chain kernels')\n"
+        + _WAIT +
+        "_lap('waited for the loop')\n"
+        "import gymnasium\n"
         "import tiltquad.envs\n"
         "env = gymnasium.make('tiltquad/Hover-v0', changes={'duration': 0.01})\n"
         "env.reset(seed=0)\n"
         "env.step(np.zeros(env.action_space.shape))\n"
-        # the vector env's reset; not its parallel step (from 8 copies), which one test alone calls: compiled
-        # there (46 s) beside the other worker's tests, not here on the path every test waits for
         "from tiltquad.envs import TiltquadVectorEnv\n"
         "vec = TiltquadVectorEnv(2, scenario='paper-stabilization', changes={'duration': 0.01})\n"
         "vec.reset(seed=0)\n"
-        "vec.step(np.zeros((2, 8), dtype=np.float32))\n"),
+        "vec.step(np.zeros((2, 8), dtype=np.float32))\n"
+        "_lap(\"the environments' step\")\n"),
 }
 
 
 def main():
     start = time.perf_counter()
-    procs = {name: subprocess.Popen([sys.executable, "-c", code]) for name, code in PARTS.items()}
-    failed = 0
-    for name, proc in procs.items():
-        code = proc.wait()
-        failed += code != 0
-        print(f"warm_compile: {name}: exit {code}, {time.perf_counter() - start:.0f} s", file=sys.stderr)
+    with tempfile.TemporaryDirectory() as folder:
+        env = dict(os.environ, TILTQUAD_WARM_MARKER=str(Path(folder) / "loop-compiled"))
+        procs = {name: subprocess.Popen([sys.executable, "-c", code], env=env) for name, code in PARTS.items()}
+        failed = 0
+        while procs:  # each as it ends, with its wall time
+            for name, proc in list(procs.items()):
+                code = proc.poll()
+                if code is not None:
+                    failed += code != 0
+                    print(f"warm_compile: {name}: exit {code}, {time.perf_counter() - start:.0f} s", file=sys.stderr)
+                    del procs[name]
+            time.sleep(0.1)
     return 1 if failed else 0
 
 
