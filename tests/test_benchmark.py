@@ -245,18 +245,17 @@ def test_a_users_compiled_law_is_scored_and_a_run_re_runs_alone(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["controllers"][0]["controller"]["kind"] == "compiled" and summary["cells"][0]["runs"] == 2
     assert summary["cells"][0]["pass"] == 2  # computed-torque PD at 4 rad/s: settles a 1 m step in about 2 s
-    again = subprocess.run([sys.executable, "-m", "tiltquad", "benchmark", "--controller", str(controller),
-                            "--rerun", "step:ideal:1", "--out", str(tmp_path / "one"), "--quiet"],
-                           capture_output=True, text=True)
-    assert again.returncode == 0, again.stderr
+    from tiltquad.cli import main  # (the rerun and the replay in this process: each new interpreter compiled the law's
+    # guard again, some 3 s; the benchmark itself above goes through the real entry point)
+
+    assert main(["benchmark", "--controller", str(controller), "--rerun", "step:ideal:1", "--out",
+                 str(tmp_path / "one"), "--quiet"]) == 0
     import pyarrow.parquet as pq
 
     row = json.loads((tmp_path / "one" / "row.json").read_text())
     table = {r["seed_index"]: r for r in pq.read_table(out / "runs.parquet").to_pylist()}
     assert row["score"] == table[1]["score"] and row["seed"] == table[1]["seed"]
-    replay = subprocess.run([sys.executable, "-m", "tiltquad", "run", str(tmp_path / "one" / "scenario.toml"),
-                             "--out", str(tmp_path / "replay"), "--quiet"], capture_output=True, text=True)
-    assert replay.returncode == 0, replay.stderr
+    assert main(["run", str(tmp_path / "one" / "scenario.toml"), "--out", str(tmp_path / "replay"), "--quiet"]) == 0
 
 
 @pytest.mark.parametrize("args, named", [

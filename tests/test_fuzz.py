@@ -235,7 +235,7 @@ LAW_BASE["duration"] = 0.3
 _LAWS_WRITTEN = iter(range(10**9))
 
 
-@settings(FUZZ, max_examples=30)
+@settings(FUZZ, max_examples=20)  # each example compiles a law of its own (0.5-1 s)
 @given(source=st.sampled_from(sorted(LAW_SOURCES)), case=mutated_in({"law": LAW_BASE}, ("controller",)),
        data=st.data())
 def test_fuzzed_user_laws_run_or_are_refused(tmp_path_factory, capsys, source, case, data):

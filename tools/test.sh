@@ -19,6 +19,8 @@ if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; the
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null
   fi
 fi
-tools/setup-venv.sh test
-.venv/bin/python tools/warm_compile.py
+if [ -z "${TILTQUAD_PREPARED:-}" ]; then  # (.ci/run sets it: it has just done both, beside its browser install)
+  tools/setup-venv.sh test
+  .venv/bin/python tools/warm_compile.py
+fi
 exec .venv/bin/python -m pytest -q -n 2 --dist loadgroup "${select[@]}" "$@"
