@@ -17,9 +17,13 @@ def _run(*args, cwd):
 
 
 def _pythonpath():
+    """What an example's process keeps of ours: the paths, and where the compile cache lies (without them an
+    example compiled the loop and the environments again, cold: a minute each, when the cache was chosen
+    by XDG_CACHE_HOME or NUMBA_CACHE_DIR)."""
     import os
 
-    return {k: v for k, v in os.environ.items() if k in ("PYTHONPATH", "HOME", "VIRTUAL_ENV")}
+    keep = ("PYTHONPATH", "HOME", "VIRTUAL_ENV", "XDG_CACHE_HOME", "NUMBA_CACHE_DIR")
+    return {k: v for k, v in os.environ.items() if k in keep}
 
 
 def test_quickstart(tmp_path):
