@@ -8,6 +8,7 @@ Numba's cache at ``~/.cache/tiltquad/compiled`` and installs the locator (:func:
 :mod:`tiltquad.core.kernel` imports it before any kernel is defined.
 """
 
+import functools
 import hashlib
 import os
 from pathlib import Path
@@ -40,6 +41,13 @@ def package_imports(text, package, top_level=True):
     module's package, parts below ``tiltquad``). ``top_level``: the module's own statements only (what
     runs at import, and what compiled code can read); else every import, in functions too (the layer
     test's). The one reader of imports: the compile cache's stamps and ``tests/test_layers.py``."""
+    return [(list(base), list(names)) for base, names in _parsed_imports(text, tuple(package), top_level)]
+
+
+@functools.lru_cache(maxsize=2048)
+def _parsed_imports(text, package, top_level):
+    """:func:`package_imports` as tuples, once per text: a stamp walks the modules a kernel reads, and
+    every stamp parses the same texts again (the cache test's 45 rounds of stamps spent 7 s in ``ast.parse``)."""
     import ast
 
     tree = ast.parse(text)
@@ -47,15 +55,15 @@ def package_imports(text, package, top_level=True):
     for node in (tree.body if top_level else ast.walk(tree)):
         if isinstance(node, ast.ImportFrom):
             if node.level:
-                base = package[:len(package) - (node.level - 1)] + (node.module.split(".") if node.module else [])
+                base = list(package[:len(package) - (node.level - 1)]) + (node.module.split(".") if node.module else [])
             elif (node.module or "").split(".")[0] == "tiltquad":
                 base = node.module.split(".")[1:]
             else:
                 continue
-            out.append((base, [alias.name for alias in node.names]))
+            out.append((tuple(base), tuple(alias.name for alias in node.names)))
         elif isinstance(node, ast.Import):
-            out += [(alias.name.split(".")[1:], []) for alias in node.names if alias.name.split(".")[0] == "tiltquad"]
-    return out
+            out += [(tuple(alias.name.split(".")[1:]), ()) for alias in node.names if alias.name.split(".")[0] == "tiltquad"]
+    return tuple(out)
 
 
 def _imports(name, path, text, modules, above=True):
@@ -119,7 +127,8 @@ def module_sources(path, root=None):
     packages above). An edit to any other file cannot change what it compiles to. Sorted paths."""
     root = _PACKAGE if root is None else Path(root)
     modules, texts = _package(root)
-    name = next(n for n, p in modules.items() if p.resolve() == Path(path).resolve())
+    wanted = Path(path).resolve()
+    name = next(n for n, p in modules.items() if p == wanted or p.resolve() == wanted)
     return sorted(modules[n] for n in _closure([name], modules, texts, above=False))
 
 
