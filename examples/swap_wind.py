@@ -3,7 +3,8 @@
 ``build`` gives the scenario's parts (plant robot, wind, payload, ground, contact surfaces, controller,
 reference, allocation, sensor, force loop, timing); ``dataclasses.replace`` swaps one and keeps the
 rest: here the wind, while the wall, the force loop and the force sensor stay the scenario's.
-A Python wind runs the loop in Python (the compiled one cannot call it), so the run is shortened.
+The compiled loop calls the Python wind back at every integrator stage (tiltquad.core.bridge): the run
+stays on the compiled path. Both runs are cut to 4 s, a second after the push settles.
 Run: python examples/swap_wind.py
 """
 

@@ -76,7 +76,7 @@ def test_the_joint_torque_lag_follows_its_first_order_law():
     assert instant.n_states == 0 and np.array_equal(instant.torque(np.zeros(0), tau_c), tau_c)
 
 
-@pytest.mark.parametrize("method, backend", [("constrained", "compiled"), ("exact", "python")])
+@pytest.mark.parametrize("method, backend", [("constrained", "compiled"), ("exact", "compiled")])
 def test_a_run_with_limits_and_lags_keeps_every_delivered_input_within_them(method, backend):
     lim = {"w_max": 700.0, "alpha_min": -0.6, "alpha_max": 0.6, "tilt_rate_max": 3.0, "servo_time_constant": 0.02,
            "motor_time_constant": 0.03, "torque_max": [1.0, 1.0]}

@@ -47,7 +47,7 @@ def test_a_controller_at_its_own_period_commanding_the_actuators(tmp_path):
 def test_a_scenario_with_its_wind_swapped_keeps_its_other_parts(tmp_path):
     lines = _run(str(EXAMPLES / "swap_wind.py"), cwd=tmp_path).strip().splitlines()
     assert len(lines) == 2 and "wind SinusoidalWind" in lines[0] and "wind Breeze" in lines[1]
-    assert "ok on the compiled path" in lines[0] and "ok on the python path" in lines[1]
+    assert all("ok on the compiled path" in line for line in lines)  # the Python wind called back from it
     assert all("force loop hybrid, 1 surface(s)" in line for line in lines)
 
 

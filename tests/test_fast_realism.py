@@ -132,8 +132,3 @@ def test_the_constrained_allocation_on_both_paths(controller):
     assert np.max(fast.w) <= 640.0 * (1 + 1e-9) and np.max(np.abs(fast.alpha)) <= 0.6 + 1e-9  # commands within limits
 
 
-def test_the_exact_allocation_stays_on_the_python_path():
-    sc = _scenario("bc", duration=0.2, actuators=ACTUATORS, allocation={"method": "exact"})
-    assert run_scenario(sc).meta["backend"] == "python"
-    with pytest.raises(ValueError, match="backend: the compiled path"):
-        run_scenario(sc, backend="compiled")

@@ -22,7 +22,7 @@ def test_a_swapped_wind_blows_and_every_other_part_is_the_scenarios():
                  "force_control", "duration", "sample_time", "seed"):
         assert getattr(windy, name) is getattr(parts, name), name
     res = windy.simulate()
-    assert res.ok and res.meta["backend"] == "python" and res.meta["force_control"] == "hybrid"
+    assert res.ok and res.meta["backend"] == "compiled" and res.meta["force_control"] == "hybrid"
     np.testing.assert_array_equal(res.wind[:, 0], 1.0 + 0.5 * np.sin(np.pi * res.t))
     assert res.f_contact_meas.std() > 0  # the scenario's noisy force sensor is still there
     with pytest.raises(dataclasses.FrozenInstanceError):

@@ -66,13 +66,40 @@ def test_a_python_controller_on_the_compiled_plant_flies_as_on_the_python_loop()
     np.testing.assert_array_equal(st.signals["control_updated"], 1.0)
 
 
-def test_auto_takes_the_stepped_path_for_a_python_controller_and_the_python_loop_inside_a_force_loop():
-    model = Dynamics(_scenario().robot)
-    assert run_scenario(_scenario(duration=0.05), controller=PD(model)).meta["backend"] == "stepped"
-    push = scenarios.load("contact-push").with_changes(duration=0.05)
-    assert run_scenario(push, controller=PD(Dynamics(push.robot))).meta["backend"] == "python"
-    with pytest.raises(ValueError, match="backend: the stepped path"):
-        run_scenario(push, controller=PD(Dynamics(push.robot)), backend="stepped")
+class Touchy(PD):
+    """The PD, told the contact the force loop balances (it adds it back: a law's own use of the input)."""
+
+    reads = ("achieved", "contact")
+
+    def compute(self, t, xi, dxi, ref, achieved=None, contact=None):
+        out = super().compute(t, xi, dxi, ref)
+        return ControlOutput(out.f_qm + 0.5 * contact, s=out.s)
+
+
+def test_a_python_law_inside_a_force_loop_is_called_back_from_the_compiled_loop_as_the_python_loop_calls_it():
+    # the push against the wall (the tool touches at about 3.2 s): the force loop shapes the reference and
+    # adds its push around the law in the compiled sample; noisy force sensing; the law reads the contact
+    push = scenarios.load("contact-push").with_changes(duration=3.6, sensing={"noise_force": 0.05}, seed=5)
+    assert run_scenario(_scenario(duration=0.05), controller=PD(Dynamics(_scenario().robot))).meta["backend"] == \
+        "stepped"
+    py, st = _both(push, Touchy)
+    assert st.meta["backend"] == "stepped" and py.meta["backend"] == "python" and py.ok
+    assert np.abs(py.f_contact).max() > 1.0  # it touched
+    _close(py, st, names=("xi", "dxi", "f_qm", "f_qm_push", "f_contact", "f_contact_meas", "w", "alpha", "s",
+                          "f_qm_achieved"))
+
+
+def test_a_python_law_that_fails_inside_a_force_loop_stops_as_on_the_other_paths():
+    class Fails(PD):
+        def compute(self, t, xi, dxi, ref):
+            if t >= 0.2:
+                raise RuntimeError("lost")
+            return super().compute(t, xi, dxi, ref)
+
+    push = scenarios.load("contact-push").with_changes(duration=0.5)
+    py, st = _both(push, Fails)
+    assert st.status == py.status == "control_failed" and len(st.t) == len(py.t)
+    assert "its law raised RuntimeError: lost at " in st.message and st.message == py.message
 
 
 def test_a_law_that_commands_the_actuators_flies_as_the_same_law_through_the_allocation():

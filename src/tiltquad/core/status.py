@@ -24,6 +24,8 @@ class Status(StrEnum):
     CONTROL_FAILED = "control_failed"
     CRASHED = "crashed"
     INTERRUPTED = "interrupted"
+    #: A wind or an allocation of the user's own, in Python, raised or gave an unusable output.
+    PART_FAILED = "part_failed"
 
 
 #: What a campaign's or a benchmark's row may hold as its ``status``: a run's status, or 'error' (it could not run).
@@ -42,6 +44,7 @@ class Stop(IntEnum):
     CRASHED = 6
     LAW_RAISED = 7
     INTERRUPTED = 8
+    PART_FAILED = 9
 
 
 #: Stop code -> (status, reason). Reasons with fields are filled by :func:`stop_message`.
@@ -57,6 +60,7 @@ STOPS = {
                                              "of bounds, under its bounds checks, or a raise); call the law from "
                                              "Python with this sample's inputs to see the traceback"),
     Stop.INTERRUPTED: (Status.INTERRUPTED, "interrupted (Ctrl-C or SIGTERM){detail}; the samples before are kept"),
+    Stop.PART_FAILED: (Status.PART_FAILED, "{detail}; the samples before are kept"),
 }
 
 

@@ -158,6 +158,10 @@ class EpisodeMaker:
             packed = prepare_compiled(**args, tool_reference=self._tools.get(tool_key))
         except ValueError as exc:
             raise ConfigError(f"scenario {scenario.name}: {exc}") from None
+        if packed.bridged:  # (a step may run on the vector env's threads, and an episode keeps only the records)
+            kinds = " and ".join(sorted({b.kind for b in packed.bridged}))
+            raise ConfigError(f"scenario {scenario.name}: its {kinds} runs in Python; an environment steps compiled "
+                              f"parts only")
         if tool_key not in self._tools and len(self._tools) >= self._references.size:
             self._tools.clear()  # bounded as the references are (randomised robots make new keys)
         self._tools[tool_key] = packed.run.ref.xi_ed

@@ -140,7 +140,7 @@ class Parts:
     robot : tiltquad.model.robot.Robot
         The plant's robot (its true parameters; the controller's model is the controller's own).
     wind : tiltquad.wind.WindModel
-        The wind on the plant (a Python one of your own runs the Python loop).
+        The wind on the plant (a Python one of your own is called back from the compiled loop).
     payload : tiltquad.config.PayloadConfig or None
         The payload picked up during the run (mass kg, inertia kg m^2, pick-up time s).
     ground : float or None

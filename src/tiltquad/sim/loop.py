@@ -17,7 +17,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..actuation import Actuation, CompiledAllocation
+from ..actuation import Actuation
+from ..actuation.bridge import allocation_pack
 from ..control import CompiledController
 from ..model.dynamics import Dynamics
 from ..core.errors import RunInterrupted
@@ -25,7 +26,9 @@ from ..core.interrupts import Background, deferred_interrupts, redeliver
 from ..model.reference import ReferenceTable
 from ..model.sensing import Sensor
 from ..core.status import Status, Stop, stop_message
-from ..wind import CompiledWind
+from ..core.bridge import first_problem
+from ..wind import WindModel
+from ..wind.bridge import wind_pack
 from .checks import carrying_at
 from .integrators import get_tableau
 from .plant import Plant
@@ -74,12 +77,14 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
         samples on the Python path, about every 0.2 s of wall time on the compiled one).
     meta : dict, optional
         Stored in the result.
-    backend : {'auto', 'compiled', 'python'}
+    backend : {'auto', 'compiled', 'stepped', 'python'}
         'compiled' runs the whole loop in compiled code: compiled controllers (the built-in ones
-        and any :class:`~tiltquad.control.CompiledController`), compiled winds and allocations,
-        the actuator models, the sensor and the payload. 'python' runs the loop step by step in
-        Python with Pinocchio: anything (a controller, wind or allocator of your own in Python).
-        'auto' (default) takes the compiled path when it can.
+        and any :class:`~tiltquad.control.CompiledController`), the actuator models, the sensor and
+        the payload; a wind or an allocator of your own in Python is called back from it
+        (:mod:`tiltquad.core.bridge`). 'stepped' runs a controller in Python on the same compiled
+        plant (inside a force loop, the law called back from the compiled loop). 'python' runs the loop step by step in Python with Pinocchio:
+        anything, the oracle the tests hold the compiled plant to. 'auto' (default) takes the
+        compiled path when it can, else the stepped one, else the Python one.
     sensor : tiltquad.model.sensing.Sensor, optional
         What the controller measures (default: the true state, at once).
     allocator : tiltquad.actuation.Allocator, optional
@@ -107,6 +112,16 @@ def simulate(plant, controller, reference, *, xi0, dxi0=None, duration, sample_t
     if path == "compiled":
         status, message, done, came = _compiled(plant, compiled_inputs(plant, controller, setup, sample_time, sensor,
                                                                  force_control=force_control), log_table, progress)
+        log = logs._asdict()
+    elif path == "stepped" and force_control is not None:  # the force loop's shaping and push run in the
+        # compiled sample around the law: the law is called back from there (sim.stepped.bridged_pack)
+        from .stepped import bridged_pack
+
+        pack, record = bridged_pack(controller, table, sample_time)
+        packed = compiled_inputs(plant, controller, setup, sample_time, sensor, force_control=force_control,
+                                 controller_pack=pack)
+        packed = packed._replace(bridged=packed.bridged + (record,))
+        status, message, done, came = _compiled(plant, packed, log_table, progress)
         log = logs._asdict()
     elif path == "stepped":
         from .stepped import held_pack
@@ -214,13 +229,13 @@ def _setup(plant, controller, reference, xi0, dxi0, duration, sample_time, integ
     else:
         path = backend
     if path == "compiled" and not can_compile:
-        raise ValueError("backend: the compiled path runs compiled controllers, winds and allocations "
-                         "(the built-in ones, or CompiledController, CompiledWind and CompiledAllocation "
-                         "of your own) with the built-in plant and sensor; use backend='stepped' or 'python'")
+        raise ValueError("backend: the compiled path runs compiled controllers (the built-in ones, or a "
+                         "CompiledController of your own) with the built-in plant and sensor; use backend='stepped' "
+                         "or 'python'")
     if path == "stepped" and not can_step:
-        raise ValueError("backend: the stepped path runs a controller in Python on the compiled plant: compiled "
-                         "winds and allocations, the built-in plant and sensor, the controller's model a "
-                         "tiltquad.model.dynamics.Dynamics, no force loop; use backend='python'")
+        raise ValueError("backend: the stepped path runs a controller in Python on the compiled plant: the "
+                         "built-in plant and sensor, the controller's model a tiltquad.model.dynamics.Dynamics; "
+                         "use backend='python'")
     return Setup(table, xi, dxi, n_steps, tableau, substeps, allocation, path)
 
 
@@ -271,22 +286,21 @@ def compiled_path_available(plant, controller, allocation=None, sensor=None):
 
 def stepped_path_available(plant, controller, allocation=None, sensor=None, force_control=None):
     """Whether this run can take the stepped path: the controller in Python (any
-    :class:`~tiltquad.control.Controller` on a :class:`~tiltquad.model.dynamics.Dynamics` model), every other
-    piece as :func:`compiled_path_available` asks, and no force loop (whose reference shaping and push
-    run inside the compiled law's sample: the Python loop runs a Python law inside one)."""
-    if force_control is not None or type(plant) is not Plant or type(getattr(controller, "model", None)) is not Dynamics:
+    :class:`~tiltquad.control.Controller` on a :class:`~tiltquad.model.dynamics.Dynamics` model) and every
+    other piece as :func:`compiled_path_available` asks. Inside a force loop (whose reference shaping and
+    push run in the compiled sample around the law) the law is called back from the compiled loop."""
+    if type(plant) is not Plant or type(getattr(controller, "model", None)) is not Dynamics:
         return False
     return _compiled_plant(plant, allocation, sensor)
 
 
 def _compiled_plant(plant, allocation, sensor):
-    """Whether the wind, the allocation and the sensor are compiled and used as compiled (none of the Python
-    methods the compiled loop replaces overridden)."""
-    wind = plant.wind
-    if not isinstance(wind, CompiledWind) or type(wind).force is not CompiledWind.force:
+    """Whether the plant's side can run compiled: the built-in sensor (or none). A wind or an allocation
+    in Python runs inside the compiled loop through a bridge (:mod:`tiltquad.core.bridge`), called back
+    where the loop calls a compiled one."""
+    if not isinstance(plant.wind, WindModel):
         return False
-    if allocation is not None and (not isinstance(allocation, CompiledAllocation)
-                                   or type(allocation).allocate is not CompiledAllocation.allocate):
+    if allocation is not None and not callable(getattr(allocation, "allocate", None)):
         return False
     return sensor is None or type(sensor) is Sensor
 
@@ -349,9 +363,11 @@ def compiled_inputs(plant, controller, setup, sample_time, sensor, tool_referenc
         sense = loop.SensorPack(True, int(sensor.delay), noise_xi, noise_dxi, sensor.force_noise(n))
     step = loop.StepPack(xi, dxi, int(n_steps), float(sample_time), int(substeps), tableau)
     force = (ForceControl() if force_control is None else force_control).pack()
+    wind, wind_bridged = wind_pack(plant.wind, n_steps * sample_time)
+    alloc, alloc_bridged = allocation_pack(allocation)
+    bridged = tuple(b for b in (wind_bridged, alloc_bridged) if b is not None)
     return loop.CompiledRun(loop.Run(plant_pack, controller.pack() if controller_pack is None else controller_pack,
-                                     plant.wind.pack(n_steps * sample_time),
-                                     allocation.pack(), ref, sense, step, force), table.message)
+                                     wind, alloc, ref, sense, step, force), table.message, bridged)
 
 
 #: The compiled loop runs in slices of about this much wall time (s): between slices it hands an
@@ -413,6 +429,9 @@ def _compiled(plant, packed, log_table, progress=None):
     n_steps = run.step.n_steps
     no_command = np.zeros(1)
     work = new_work(run)
+    for record in packed.bridged:  # a Python law called back reads the measured contact force there
+        if record.kind == "controller":
+            record.part.work = work
     code, done, first, size, stuck = 0, 0, 0, 64, False
     with deferred_interrupts() as came:
         while True:
@@ -471,6 +490,11 @@ def _ending(plant, packed, work, code, done, stuck=False, refused=""):
     last = done if code in (Stop.CONTROL_FAILED, Stop.LAW_RAISED) else done - 1
     if plant.payload is not None and last >= 0 and carrying_at(last * sample_time, float(plant.payload.t_attach)):
         plant.attach_payload()
+    failed = first_problem(packed.bridged)
+    if failed is not None and code != Stop.INTERRUPTED:  # a part in Python failed: its NaN stopped the run
+        if failed.kind == "controller":  # (as the other paths say it: a Python law's output refused)
+            return stop_message(failed.stop, done * sample_time, detail=failed.problem)
+        return stop_message(Stop.PART_FAILED, done * sample_time, detail=f"the {failed.kind} failed: {failed.problem}")
     if code == Stop.NONE:
         return Status.OK, f"completed {n_steps * sample_time:g} s ({done} samples)"
     t_stop = done * sample_time

@@ -104,11 +104,13 @@ class Run(NamedTuple):
 
 
 class CompiledRun(NamedTuple):
-    """A packed run: its :class:`Run` and the message of a reference that ends early (kept out of
-    compiled code: a string)."""
+    """A packed run: its :class:`Run`, the message of a reference that ends early (kept out of
+    compiled code: a string), and the records of its parts in Python that the compiled loop calls back
+    (:class:`~tiltquad.core.bridge.Bridged`: a wind, an allocation), held here while the run runs."""
 
     run: Run
     reference_message: str
+    bridged: tuple = ()
 
 
 #: What drives the actuators at a sample (:func:`run_samples`' ``mode``): the controller's law alone,

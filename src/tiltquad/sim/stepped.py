@@ -14,10 +14,11 @@ They are put once into a typed list of one (:func:`hold`), which passes as a sin
 from typing import NamedTuple
 
 import numpy as np
+from numba import objmode
 from numba.typed import List
 
 from ..control.base import Output
-from ..core.kernel import CONTROLLER_SIGNATURE, controller_law, first_class, kernel
+from ..core.kernel import CONTROLLER_SIGNATURE, controller_law, first_class, kernel, shipped_controller_law
 from .compiled import ACTUATORS, WRENCH, run_samples
 from .python import call_law
 
@@ -123,3 +124,61 @@ def stepped_samples(controller, run, log_table, work, table, progress=None):
             progress(k, n_steps + 1)
             reported = k
     return Stepped(int(code), int(done), "")
+
+
+class LawCall:
+    """What a Python law called back from the compiled loop needs besides its arguments: the controller,
+    the run's reference table (its preview), the sample time (s) and the run's
+    :class:`~tiltquad.sim.workspace.Work` (the measured contact force; set once the run's work is made)."""
+
+    __slots__ = ("controller", "table", "sample_time", "work")
+
+    def __init__(self, controller, table, sample_time):
+        self.controller, self.table, self.sample_time, self.work = controller, table, float(sample_time), None
+
+
+def _update_into(key, t, xi, dxi, x1d, dx1d, ddx1d, achieved, contact, f_qm, s):
+    """The bridged law's update at sample time ``t`` (s) on what the compiled loop measured and the
+    reference it shaped, vetted as every Python law is (:func:`~tiltquad.sim.python.call_law`): its F_QM
+    (8,) and signal into ``f_qm``, ``s``; 0, or 1 with NaN written (the problem kept for the run's end)."""
+    from ..core.bridge import active
+    from ..model.reference import ReferenceSample
+
+    record = active(key)
+    if record is None:
+        f_qm[:] = np.nan
+        return 1
+    call = record.part
+    k = int(round(t / call.sample_time))
+    ref = ReferenceSample(x1d.copy(), dx1d.copy(), ddx1d.copy())
+    f_m = call.work.f_m if call.work is not None else np.zeros(3)
+    out, stop, detail = call_law(call.controller, t, xi, dxi, ref, achieved if k > 0 else None, f_m, call.table,
+                                 False, 0, contact=contact)
+    if stop is not None:
+        record.fail(detail, t)
+        record.stop = int(stop)
+        f_qm[:] = np.nan
+        return 1
+    f_qm[:] = out.f_qm
+    s[:] = np.nan if out.s is None else out.s
+    return 0
+
+
+@shipped_controller_law
+def bridged_law(t, Ts, xi, dxi, x1d, dx1d, ddx1d, M, h, achieved, contact, params, state, f_qm, s):
+    """The law of a Python controller inside the compiled loop: its update in Python (``params[0]``: its key)."""
+    with objmode(code="int64"):
+        code = _update_into(params[0], t, xi, dxi, x1d, dx1d, ddx1d, achieved, contact, f_qm, s)
+    return code
+
+
+def bridged_pack(controller, table, sample_time):
+    """``(ControllerPack, bridged)``: a Python ``controller`` (of output F_QM) as a law the compiled loop
+    calls back at each of its updates (inside a force loop, whose shaping and push run around it there),
+    and the :class:`~tiltquad.core.bridge.Bridged` record the run's records must hold."""
+    from ..control.base import ControllerPack
+    from ..core.bridge import bridge
+
+    record = bridge(LawCall(controller, table, sample_time), "controller")
+    return ControllerPack(first_class(bridged_law, CONTROLLER_SIGNATURE), np.array([float(record.key)]),
+                          np.zeros(1), int("contact" in controller.reads), int(controller.every)), record

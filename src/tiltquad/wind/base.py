@@ -1,8 +1,8 @@
 """The wind contract and compiled winds.
 
 A wind is the external force ``F_wind`` (N, in F_W) on the translational coordinates (Eq. 12).
-A Python wind subclasses :class:`WindModel` and implements :meth:`WindModel.force` (it runs on
-the Python path). A compiled wind subclasses :class:`CompiledWind`: its law is a kernel of
+A Python wind subclasses :class:`WindModel` and implements :meth:`WindModel.force` (the compiled
+loop calls it back: :mod:`tiltquad.wind.bridge`). A compiled wind subclasses :class:`CompiledWind`: its law is a kernel of
 :data:`tiltquad.core.kernel.WIND_SIGNATURE`, which ``force`` calls and the compiled loop calls too.
 """
 
