@@ -9,6 +9,7 @@ Two ways to write a controller:
   written this way.
 """
 
+import functools
 import inspect
 from abc import ABC
 from enum import Enum
@@ -230,7 +231,10 @@ class Controller(ABC):
     def update(self, u):
         """The law at one update: ``u`` a :class:`ControlInput`; returns a :class:`ControlOutput`
         (:attr:`Output.FORCE`) or an :class:`ActuatorCommand` (:attr:`Output.ACTUATORS`)."""
-        return self.compute(u.t, u.xi, u.dxi, u.ref, **{r: getattr(u, r) for r in self.reads if r in COMPUTE_INPUTS})
+        keys = _compute_keys(tuple(self.reads))
+        if not keys:
+            return self.compute(u.t, u.xi, u.dxi, u.ref)
+        return self.compute(u.t, u.xi, u.dxi, u.ref, **{r: getattr(u, r) for r in keys})
 
     def compute(self, t, xi, dxi, ref):
         """Control at time ``t`` (s) for state ``xi, dxi`` (8,) and reference ``ref`` (what
@@ -247,6 +251,13 @@ class Controller(ABC):
         ControlOutput or ActuatorCommand
         """
         raise NotImplementedError(f"{type(self).__qualname__}: implement compute() or update()")
+
+
+@functools.lru_cache(maxsize=256)
+def _compute_keys(reads):
+    """The inputs of ``reads`` that :meth:`Controller.update` hands ``compute`` as keywords, once per tuple
+    (the stepped path calls it every sample)."""
+    return tuple(r for r in reads if r in COMPUTE_INPUTS)
 
 
 def samples_per_update(period, sample_time):

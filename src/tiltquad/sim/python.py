@@ -5,6 +5,8 @@ It calls, per sample and per stage, the same kernels as the compiled loop
 two paths is only who composes the kernels and whose rigid-body dynamics (Pinocchio here).
 """
 
+import math
+
 import numpy as np
 
 from ..control.base import ActuatorCommand, ControlInput, ControlOutput, Output
@@ -29,6 +31,8 @@ def output_problem(out, direct, n_rot):
     """Why a controller's output cannot be used, in words ('' when it can): the record of its
     :class:`~tiltquad.control.base.Output` kind, with entries of the right shapes, all finite."""
     want = ActuatorCommand if direct else ControlOutput
+    if not direct and type(out) is ControlOutput and _usable(out.f_qm, (8,)) and (out.s is None or _usable(out.s, (8,), False)):
+        return ""  # (the common case, checked in a few microseconds: the stepped path's every sample)
     if not isinstance(out, want):
         return f"it returned {type(out).__name__}, where a law of output {'actuators' if direct else 'force'} " \
                f"returns {want.__name__}"
@@ -43,6 +47,13 @@ def output_problem(out, direct, n_rot):
         if name != "s" and not np.isfinite(value).all():
             return f"its {label} is not finite ({np.array2string(value, precision=4)})"
     return ""
+
+
+def _usable(value, shape, finite=True):
+    """Whether ``value`` is a float64 ndarray of ``shape`` (all finite with ``finite``): the fast yes of
+    :func:`output_problem` (a sum is finite only when every entry is; an overflowing one goes the long way)."""
+    return (type(value) is np.ndarray and value.dtype == np.float64 and value.shape == shape
+            and (not finite or math.isfinite(value.sum())))
 
 
 def call_law(controller, t, xi, dxi, ref, achieved, f_contact, table, direct, n_rot, contact=None):

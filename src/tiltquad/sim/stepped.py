@@ -116,9 +116,10 @@ def stepped_samples(controller, run, log_table, work, table, progress=None):
         _fill(command, out, direct, n_rot, width)
         last = k + every
         if last > n_steps:  # the last update: through the last sample, which is logged and not integrated past
-            code, done = advance(held, np.int64(k), np.int64(n_steps), np.bool_(False), mode, command)
+            code, done = advance(held, k, n_steps, False, mode, command)
             break
-        code, done = advance(held, np.int64(k), np.int64(last), np.bool_(True), mode, command)
+        code, done = advance(held, k, last, True, mode, command)  # (Python ints and bools: typed as int64 and
+        # bool, the overload of the first call, without a NumPy scalar's construction)
         k = last
         if progress is not None and k - reported >= 1000:
             progress(k, n_steps + 1)
