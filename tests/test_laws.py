@@ -19,6 +19,7 @@ from tiltquad.model.robot import Actuators, Robot
 from tiltquad.core.rotations import body_rate_inverse, euler_matrix
 from tiltquad.model.sensing import Sensor, measure_into
 from tiltquad.sim import Plant, simulate
+from tiltquad.core.butcher import step_expression
 from tiltquad.sim.integrators import TABLEAUS, combine_into, rk_step, stage_input_into, stage_time
 from tiltquad.wind import WINDS, CompiledWind
 
@@ -147,6 +148,19 @@ def test_the_python_stepper_is_the_tableau_kernels(method):
     y = y0.copy()
     combine_into(tab.b, tab.b_den, y, k, h)
     assert np.array_equal(rk_step(f, t0, y0, h, tab), y)
+    # the NMPC's step on expressions (core.butcher.step_expression), on arrays: the same step, bit for bit
+    assert np.array_equal(step_expression(lambda s, v: f(t0 + s, v), y0, h, tab), y)
+
+
+def test_the_nmpc_prediction_step_is_the_simulators_rk4_on_casadi_expressions():
+    ca = pytest.importorskip("casadi")
+    A = np.array([[0.0, 1.0], [-4.0, -0.3]])
+    x = ca.SX.sym("x", 2)
+    step = ca.Function("step", [x], [step_expression(lambda s, v: ca.mtimes(A, v) + ca.vertcat(ca.sin(s), 0.0), x,
+                                                     0.01, TABLEAUS["rk4"])])
+    y0 = np.array([1.0, -0.5])
+    want = rk_step(lambda t, y: A @ y + np.array([np.sin(t), 0.0]), 0.0, y0, 0.01, TABLEAUS["rk4"])
+    np.testing.assert_allclose(np.array(step(y0)).ravel(), want, rtol=0, atol=1e-15)
 
 
 def test_registries_refuse_unknown_kinds_and_build_the_schema():

@@ -45,6 +45,7 @@ from pydantic import Field, model_validator
 
 from ..actuation import Actuation, PseudoInverse
 from ..model.dynamics import body_wrench
+from ..core.butcher import TABLEAUS, step_expression
 from ..core.numbers import PositiveReal
 from .base import ActuatorCommand, Controller, LawConfig, Output
 
@@ -176,14 +177,11 @@ class NMPCController(Controller):
             return v, accel(q, v, _lagged(s0, s_cmd, tau_m, t), _lagged(a0, a_cmd, tau_s, t),
                             _lagged(t0, tau, tau_j, t))
 
-        def step_over(h):  # RK4 over h s, the lags exact
-            k1q, k1v = f(0.0, xi0, dxi0)
-            k2q, k2v = f(h / 2, xi0 + h / 2 * k1q, dxi0 + h / 2 * k1v)
-            k3q, k3v = f(h / 2, xi0 + h / 2 * k2q, dxi0 + h / 2 * k2v)
-            k4q, k4v = f(h, xi0 + h * k3q, dxi0 + h * k3v)
-            return ca.vertcat(xi0 + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q),
-                              dxi0 + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v),
-                              _lagged(a0, a_cmd, tau_s, h), _lagged(s0, s_cmd, tau_m, h), _lagged(t0, tau, tau_j, h))
+        def step_over(h):  # one RK4 step over h s (the simulator's tableau), the lags exact inside it
+            body = step_expression(lambda t, y: ca.vertcat(*f(t, y[:8], y[8:])), ca.vertcat(xi0, dxi0), h,
+                                   TABLEAUS["rk4"])
+            return ca.vertcat(body, _lagged(a0, a_cmd, tau_s, h), _lagged(s0, s_cmd, tau_m, h),
+                              _lagged(t0, tau, tau_j, h))
 
         F = ca.Function("F", [x, u, Minv, h0], [step_over(dt)]).expand()
         hold = self.update_time

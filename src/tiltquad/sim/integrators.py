@@ -1,4 +1,4 @@
-"""Fixed-step explicit Runge-Kutta methods for ``dy/dt = f(t, y)``, as Butcher tableaus.
+"""Fixed-step explicit Runge-Kutta methods for ``dy/dt = f(t, y)``, as Butcher tableaus (:mod:`tiltquad.core.butcher`).
 
 One stepper for every method: a method is its tableau (``a``, ``b``, ``c``), and the
 arithmetic of a step is two kernels, :func:`stage_input_into` and :func:`combine_into`,
@@ -11,47 +11,10 @@ The simulator keeps stage times :data:`~tiltquad.core.status.STAGE_INSET` of a s
 step (:func:`stage_time`).
 """
 
-from typing import NamedTuple
-
 import numpy as np
 
+from ..core.butcher import ORDERS, TABLEAUS, Tableau, get_tableau  # noqa: F401 - the methods, by name, here too
 from ..core.kernel import kernel
-
-
-class Tableau(NamedTuple):
-    """An explicit Runge-Kutta method: ``a`` (s, s) strictly lower triangular numerators over
-    ``a_den`` (s,), weights ``b`` (s,) over ``b_den``, nodes ``c`` (s,); ``order`` of accuracy."""
-
-    a: np.ndarray
-    a_den: np.ndarray
-    b: np.ndarray
-    b_den: float
-    c: np.ndarray
-    order: int
-
-
-def _tableau(a, a_den, b, b_den, c, order):
-    return Tableau(np.array(a, dtype=float), np.array(a_den, dtype=float), np.array(b, dtype=float), float(b_den),
-                   np.array(c, dtype=float), int(order))
-
-
-#: The methods by name: forward Euler, Heun's RK2 (explicit trapezoid) and classical RK4.
-TABLEAUS = {
-    "euler": _tableau([[0]], [1], [1], 1, [0], 1),
-    "rk2": _tableau([[0, 0], [1, 0]], [1, 1], [1, 1], 2, [0, 1], 2),
-    "rk4": _tableau([[0, 0, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]], [1, 2, 2, 1], [1, 2, 2, 1], 6,
-                    [0, 0.5, 0.5, 1], 4),
-}
-#: Order of accuracy of each method.
-ORDERS = {name: tab.order for name, tab in TABLEAUS.items()}
-
-
-def get_tableau(method):
-    """The :class:`Tableau` of ``method`` ('euler', 'rk2' or 'rk4'); ValueError names the argument."""
-    try:
-        return TABLEAUS[method]
-    except (KeyError, TypeError):
-        raise ValueError(f"integrator.method: unknown method {method!r}; choose one of {sorted(TABLEAUS)}") from None
 
 
 @kernel(inline=True)
