@@ -157,10 +157,10 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     for name in ("report/document.py", "cli/runs.py", "campaign/runner.py", "studies/study.py", "analysis/metrics.py", "sim/loop.py",
                  "sim/python.py", "sim/result.py", "config/files.py", "model/robot.py"):
         assert changed(name) == set(), name
-    assert changed("model/chain/manipulator.py") == {"sim/compiled.py", "envs/step.py"}
+    assert changed("model/chain/manipulator.py") == {"sim/compiled.py"}  # (the environments call the loop through a pointer)
     assert changed("wind/dryden.py") == {"wind/dryden.py"}
     assert changed("core/status.py") >= {"sim/compiled.py", "envs/step.py", "model/chain/ik.py"}
-    assert changed("sim/records.py") == {"sim/compiled.py", "envs/step.py"}
+    assert changed("sim/records.py") == {"sim/compiled.py"}
     assert changed("core/kernel.py") == set(watched)
     assert changed("core/compile_cache.py") == set()  # how the cache is kept: nothing compiled reads it
     # what compiled code cannot read: a comment, a docstring (a module's or a function's), reformatting
@@ -168,8 +168,7 @@ def test_the_compile_cache_changes_with_what_compiled_code_reads_and_nothing_els
     assert changed("sim/compiled.py", lambda t: t.replace('"""', '"""An edited docstring. ', 1)) == set()
     assert changed("sim/records.py", lambda t: t.replace("Every record", "Each record", 1)) == set()
     assert changed("sim/checks.py", lambda t: t.replace("return _NONE", "return _NONE  # why", 1)) == set()
-    assert changed("sim/checks.py", lambda t: t.replace("return _NONE", "return _SINGULAR", 1)) == {"sim/compiled.py",
-                                                                                             "envs/step.py"}
+    assert changed("sim/checks.py", lambda t: t.replace("return _NONE", "return _SINGULAR", 1)) == {"sim/compiled.py"}
 
 
 def test_numba_stamps_tiltquad_s_cache_entries_with_their_module_s_sources_and_a_user_s_with_numba_s_own():

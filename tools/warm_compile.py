@@ -2,19 +2,18 @@
 
 `tools/test.sh` runs this before the tests: on a fresh machine the simulation loop, the environments'
 step and the IK each take from 20 s to over a minute to compile, and the test workers would otherwise
-compile the same ones at the same time. The environments' step calls the simulation loop's own
-`run_samples`, so two processes that both begin with something that calls it compile it twice. Measured
-cold on the 2-core machine, one after the other in one process: the loop 71 s, the environments' step
-47 s, the vector env 17 s, the stepped kernels and the shipped laws 37 s, the IK 21 s, the chain kernels
-6 s. As two processes that each began with the loop: 313 s of CPU, 150-167 s of wall time; as below:
-210 s and 138 s.
+compile the same ones at the same time. The environments' step and the stepped path call the simulation
+loop's `run_samples` through a first-class pointer (`tiltquad.sim.stepped.loop_pointer`: a kernel that
+called it by name linked the whole loop into itself, which LLVM optimised again, 30-50 s a caller), but
+they still need it compiled first, so two processes that both began with it would compile it twice.
 
 The first process compiles the loop and says so (a marker file), then what calls it on the compiled
 path: the stepped kernels and every shipped law on a wall behind lagged actuators. The second compiles
 what needs no loop (the IK, the chain's kernels), waits for the marker, and then compiles the
-environments' step on the loop from the cache. The vector env's parallel step (a parfor, compiled whole
-again: 42 s) is left to the one test that takes it, beside the other worker's tests: here it would come
-after the environments' step, on the path every test waits for. Each part prints its steps' times.
+environments' step on the loop from the cache. Cold on the 2-core machine (`XDG_CACHE_HOME=$(mktemp -d)
+python tools/warm_compile.py`): 118 s of wall time and 190 s of CPU, against 138-151 s and 210-234 s
+when the steps linked the loop. The vector env's parallel step (a parfor) is left to the one test that
+takes it, beside the other worker's tests. Each part prints its steps' times.
 """
 
 import os

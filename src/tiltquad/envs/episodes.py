@@ -137,6 +137,7 @@ class EpisodeMaker:
         from ..scenarios.assemble import reference_key, simulation_arguments
         from ..sim.loop import prepare_compiled
         from ..sim.result import new_log_table
+        from ..sim.stepped import loop_pointer
         from ..sim.workspace import new_work
 
         scenario_seed, run_seed = (int(s) for s in rng.integers(0, 2**63 - 1, size=2))
@@ -172,5 +173,6 @@ class EpisodeMaker:
 
             for i in range(8):
                 work.y[P[i]] += offset[i]
-        return (packed.run, logs, work, self.action_map, self.spec), {"episode_seed": run_seed, "randomized": drawn,
+        loop = loop_pointer(packed.run, logs, work, self.action_map.offset)
+        return (packed.run, logs, work, self.action_map, self.spec, loop), {"episode_seed": run_seed, "randomized": drawn,
                                                                       "start_offset": offset}

@@ -5,8 +5,8 @@ its :class:`~tiltquad.sim.workspace.Work`, logs of one step's samples) with what
 adds: the action's map (:class:`ActionMap`), the observation's and reward's options
 (:class:`StepSpec`), a clock and the last action. Episodes live in a Numba typed list, so one
 call steps them all (:func:`step_all`) with no Python per episode; the single environment is a
-list of one. :func:`run_samples` is the simulation's own loop: nothing of the plant, the
-controller or the actuators is written here again.
+list of one. The episode's loop is the simulation's own (:func:`~tiltquad.sim.compiled.run_samples`, held as
+a first-class function): nothing of the plant, the controller or the actuators is written here again.
 """
 
 from enum import IntEnum
@@ -18,7 +18,6 @@ from numba.typed import List
 
 from ..core.kernel import kernel
 from ..core.rotations import euler_matrix
-from ..sim.compiled import run_samples
 from ..core.status import Stop
 
 
@@ -83,7 +82,8 @@ class Episode(NamedTuple):
     """One episode as :func:`step_all` holds it: its :class:`~tiltquad.sim.records.Run`, the log table
     of a step's samples and :class:`~tiltquad.sim.workspace.Work`, the action's map and the step's
     options; ``clock`` int64 (3,): the current sample, the outcome, the loop's stop code
-    (``CLOCK_*``); ``action`` (d,): the last action (clipped)."""
+    (``CLOCK_*``); ``action`` (d,): the last action (clipped); ``loop``: the simulation's loop as a
+    first-class function (:func:`~tiltquad.sim.stepped.loop_pointer`: called through it, not linked in)."""
 
     run: tuple
     logs: np.ndarray
@@ -92,6 +92,7 @@ class Episode(NamedTuple):
     spec: StepSpec
     clock: np.ndarray
     action: np.ndarray
+    loop: object
 
 
 @kernel(inline=True)
@@ -161,13 +162,13 @@ def observe_into(ep, obs):
 
 
 @kernel(inline=True)
-def _begin(run, logs, work, actions, spec, obs):
+def _begin(run, logs, work, actions, spec, loop, obs):
     """A new :class:`Episode` of these records (``work`` fresh: :func:`~tiltquad.sim.workspace.new_work`),
     sample 0 sensed and observed into ``obs``; returns it and its :class:`Outcome` (RUNNING unless the
     initial state already stops the loop)."""
-    ep = Episode(run, logs, work, actions, spec, np.zeros(N_CLOCK, dtype=np.int64), np.zeros(actions.offset.shape[0]))
-    code, done = run_samples(run, logs, work, np.int64(0), np.int64(0), np.bool_(True), actions.mode,
-                             actions.offset)  # no literals: one compiled run_samples
+    ep = Episode(run, logs, work, actions, spec, np.zeros(N_CLOCK, dtype=np.int64), np.zeros(actions.offset.shape[0]),
+                 loop)
+    code, done = loop(run, logs, work, np.int64(0), np.int64(0), np.bool_(True), actions.mode, actions.offset)
     observe_into(ep, obs)
     if code != 0:
         ep.clock[CLOCK_OUTCOME], ep.clock[CLOCK_CODE] = _STOPPED, code
@@ -175,19 +176,19 @@ def _begin(run, logs, work, actions, spec, obs):
 
 
 @kernel
-def first_episode(run, logs, work, actions, spec, obs):
+def first_episode(run, logs, work, actions, spec, loop, obs):
     """Begin an episode (:func:`_begin`) in a new typed list: ``(list, outcome)``. The list is made in
     compiled code, so its methods are compiled once and cached."""
-    ep, outcome = _begin(run, logs, work, actions, spec, obs)
+    ep, outcome = _begin(run, logs, work, actions, spec, loop, obs)
     episodes = List()
     episodes.append(ep)
     return episodes, outcome
 
 
 @kernel
-def start_episode(episodes, i, run, logs, work, actions, spec, obs):
+def start_episode(episodes, i, run, logs, work, actions, spec, loop, obs):
     """Begin an episode in slot ``i`` of ``episodes`` (appended when ``i`` is its length): its outcome."""
-    ep, outcome = _begin(run, logs, work, actions, spec, obs)
+    ep, outcome = _begin(run, logs, work, actions, spec, loop, obs)
     if i == len(episodes):
         episodes.append(ep)
     else:
@@ -212,7 +213,7 @@ def step_episode(ep, action, obs, terms, signals):
     k0 = clock[CLOCK_SAMPLE]
     n_steps = ep.run.step.n_steps
     k1 = min(k0 + spec.repeat, n_steps)
-    code, done = run_samples(ep.run, ep.logs, work, k0, k1, np.bool_(True), amap.mode, command)
+    code, done = ep.loop(ep.run, ep.logs, work, k0, k1, np.bool_(True), amap.mode, command)
     # the fraction of actuator commands at a limit over the samples this step controlled
     logs = ep.logs
     n_rows = logs.shape[0]

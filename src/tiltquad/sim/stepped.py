@@ -39,27 +39,51 @@ def held_pack(every=1):
     return ControllerPack(first_class(held_law, CONTROLLER_SIGNATURE), np.zeros(1), np.zeros(1), 0, int(every))
 
 
+_LOOPS = {}  # the argument types -> run_samples for them, as a first-class function
+
+
+def loop_pointer(run, log, work, command):
+    """:func:`~tiltquad.sim.compiled.run_samples` for the types of these records (``command`` (c,) the
+    command array the caller passes), compiled or loaded from the cache, as a first-class function a
+    compiled caller holds and calls through. A kernel that calls ``run_samples`` by name links the
+    whole loop into its own code, which LLVM then optimises again: a three-line caller took 50 s to
+    compile, 2 s through the pointer (measured cold, this 2-core machine); the stepped path and the
+    environments' steps are such callers."""
+    from numba import typeof
+    from numba.core import types
+    from numba.core.types.function_type import CompileResultWAP
+
+    sig = (typeof(run), typeof(log), typeof(work), types.int64, types.int64, types.boolean, types.int64,
+           typeof(command))
+    if sig not in _LOOPS:
+        run_samples.compile(sig)
+        _LOOPS[sig] = CompileResultWAP(run_samples.overloads[sig])
+    return _LOOPS[sig]
+
+
 class Held(NamedTuple):
-    """A run's records, log table and work, as one item of a typed list."""
+    """A run's records, log table and work, and its loop (:func:`loop_pointer`), as one item of a typed list."""
 
     run: tuple
     log: np.ndarray
     work: tuple
+    loop: object
 
 
 @kernel
-def hold(run, log, work):
-    """A typed list holding ``Held(run, log, work)`` (made in compiled code: its methods compile once, cached)."""
+def hold(run, log, work, loop):
+    """A typed list holding ``Held(run, log, work, loop)`` (made in compiled code: its methods compile once,
+    cached)."""
     held = List()
-    held.append(Held(run, log, work))
+    held.append(Held(run, log, work, loop))
     return held
 
 
 @kernel
 def advance(held, k_begin, k_end, sense_last, mode, command):
-    """:func:`~tiltquad.sim.compiled.run_samples` on the run ``held[0]``."""
+    """:func:`~tiltquad.sim.compiled.run_samples` on the run ``held[0]``, through its loop's pointer."""
     h = held[0]
-    return run_samples(h.run, h.log, h.work, k_begin, k_end, sense_last, mode, command)
+    return h.loop(h.run, h.log, h.work, k_begin, k_end, sense_last, mode, command)
 
 
 def _fill(command, out, direct, n_rot, width):
@@ -104,7 +128,7 @@ def stepped_samples(controller, run, log_table, work, table, progress=None):
     from ..core.compile_cache import compile_note
 
     with compile_note(advance, "the stepped loop (a Python controller on the compiled plant)"):
-        held = hold(run, log_table, work)
+        held = hold(run, log_table, work, loop_pointer(run, log_table, work, command))
         code, done = advance(held, np.int64(0), np.int64(0), np.bool_(True), mode, command)
     k, reported = 0, 0
     while code == 0:
