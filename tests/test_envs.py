@@ -418,3 +418,53 @@ def test_a_flight_of_the_shipped_tasks_stays_well_inside_the_observation_bounds(
             break
     assert truncated and not terminated
     assert worst[keep].max() < 0.5, worst[keep].max()
+
+
+def test_same_step_autoreset_resets_in_the_step_that_ends_and_keeps_the_last_observation():
+    from gymnasium.vector import AutoresetMode
+
+    """Gymnasium's SAME_STEP (what Stable-Baselines3 expects) is NEXT_STEP without its extra step: the
+    observation that NEXT_STEP returns when an episode ends is SAME_STEP's ``final_obs``, and the one it
+    returns at the step after (the new episode's first) is what SAME_STEP returns at once."""
+    kw = dict(scenario="paper-stabilization", changes={"duration": 0.3})  # 30 steps of 10 ms: time up, all at once
+    nxt = TiltquadVectorEnv(3, autoreset_mode=AutoresetMode.NEXT_STEP, **kw)
+    same = TiltquadVectorEnv(3, autoreset_mode="SameStep", **kw)  # (a member or its value)
+    assert same.metadata["autoreset_mode"].value == "SameStep" and nxt.metadata["autoreset_mode"].value == "NextStep"
+    a, b = nxt.reset(seed=5)[0], same.reset(seed=5)[0]
+    np.testing.assert_array_equal(a, b)
+    rng = np.random.default_rng(1)
+    for k in range(1, 31):
+        action = 0.3 * rng.uniform(-1, 1, (3, 8))
+        a, ra, ta, ua, _ = nxt.step(action)
+        b, rb, tb, ub, info = same.step(action)
+        np.testing.assert_array_equal(ra, rb)
+        assert np.array_equal(ta, tb) and np.array_equal(ua, ub)
+        if k < 30:
+            np.testing.assert_array_equal(a, b)
+            assert not info["_final_obs"].any()
+    assert ua.all() and not ta.any()  # the 30th step: time up for every copy
+    np.testing.assert_array_equal(info["final_obs"], a)  # SAME_STEP keeps what NEXT_STEP returned
+    assert info["_final_obs"].all() and not np.array_equal(b, a)
+    a, r, _, _, _ = nxt.step(np.zeros((3, 8)))  # NEXT_STEP's restart: the new episode's first observation
+    np.testing.assert_array_equal(a, b)
+    assert not r.any()
+    action = rng.uniform(-1, 1, (3, 8))
+    np.testing.assert_array_equal(nxt.step(action)[0], same.step(action)[0])
+    with pytest.raises(ConfigError, match="autoreset_mode: one of 'NextStep', 'SameStep'"):
+        TiltquadVectorEnv(2, autoreset_mode="Disabled", **kw)
+
+
+def test_stable_baselines3_takes_the_vector_env_through_its_adapter():
+    pytest.importorskip("stable_baselines3")  # the 'rl' extra
+    from tiltquad.envs.sb3 import TiltquadSB3VecEnv
+
+    env = TiltquadSB3VecEnv(4, "paper-stabilization", changes={"duration": 0.3})
+    env.seed(5)
+    first = env.reset()
+    assert first.shape == (4, env.observation_space.shape[0]) and first.dtype == np.float32
+    for k in range(30):
+        obs, rewards, dones, infos = env.step(np.zeros((4, 8)))
+    assert dones.all() and rewards.dtype == np.float32
+    assert all(i["TimeLimit.truncated"] and i["terminal_observation"].shape == obs.shape[1:] for i in infos)
+    env.seed(5)
+    np.testing.assert_array_equal(env.reset(), first)  # SB3's seeding: the same seed, the same starts

@@ -211,8 +211,12 @@ class TiltquadEnv(gymnasium.Env):
 class TiltquadVectorEnv(VectorEnv):
     """``num_envs`` episodes of one scenario stepped in one compiled call (Gymnasium's vector API).
 
-    Autoreset is Gymnasium's ``NEXT_STEP``: the step after an episode ends resets it (that copy's
-    action is ignored, its reward is 0), drawing its start; ``reset(options={"start_offset": ...})``
+    Autoreset is Gymnasium's ``NEXT_STEP`` by default: the step after an episode ends resets it (that
+    copy's action is ignored, its reward is 0), drawing its start. With ``autoreset_mode=AutoresetMode.SAME_STEP``
+    (Gymnasium's ``SAME_STEP``, what Stable-Baselines3 expects: :mod:`tiltquad.envs.sb3`) the step that
+    ends an episode resets it at once: its observation is the new episode's first, and
+    ``infos["final_obs"]`` (N, n) holds the last observation of each ended one (``infos["_final_obs"]``
+    marks them). ``reset(options={"start_offset": ...})``
     sets the starts of that reset only ((8,) for every copy, or (N, 8)). ``reset(seed=s)`` seeds copy ``i`` with ``s + i``, as
     Gymnasium's own vector environments do, so copy ``i`` runs the episodes of a
     :class:`TiltquadEnv` reset with seed ``s + i``. Randomised fields (``randomize``) are drawn
@@ -222,9 +226,19 @@ class TiltquadVectorEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs=16, scenario="paper-tracking", render_mode=None, task=None, **options):
+    def __init__(self, num_envs=16, scenario="paper-tracking", render_mode=None, task=None,
+                 autoreset_mode=AutoresetMode.NEXT_STEP, **options):
         if render_mode is not None:
             raise ConfigError(f"render_mode: these environments do not render, got {render_mode!r}")
+        modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            mode = None
+        if mode not in modes:
+            raise ConfigError(f"autoreset_mode: one of {', '.join(repr(m.value) for m in modes)}, got {autoreset_mode!r}")
+        self.metadata = {**type(self).metadata, "autoreset_mode": mode}
+        self._same_step = mode == AutoresetMode.SAME_STEP
         if int(num_envs) != num_envs or num_envs < 1:
             raise ConfigError(f"num_envs: must be a whole number >= 1, got {num_envs!r}")
         if num_envs > MAX_ENVS:
@@ -289,4 +303,11 @@ class TiltquadVectorEnv(VectorEnv):
         self._ended[:] = terminated | truncated
         infos = {"t": batch.samples * self.maker.sample_time, "outcome": outcomes.copy(),
                  "reward_terms": {name: batch.terms[:, j].copy() for j, name in enumerate(batch.task.terms)}}
+        if self._same_step:  # the ended copies start again now; their last observations go in the infos
+            ended = np.flatnonzero(self._ended)
+            infos["final_obs"], infos["_final_obs"] = batch.obs.astype(np.float32), self._ended.copy()
+            for i in ended:
+                batch.start(i, self._rngs[i])
+            self._pending[ended] = outcomes[ended] != int(Outcome.RUNNING)  # restarted into an end: next step
+            self._ended[:] = False
         return batch.obs.astype(np.float32), batch.rewards.copy(), terminated, truncated, infos
