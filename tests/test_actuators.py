@@ -28,8 +28,8 @@ def test_wide_limits_and_no_lags_equal_the_ideal_run():
     from tiltquad.model.dynamics import Dynamics
     from tiltquad.sim import Plant, simulate
 
-    ideal = _scenario()
-    wide = _scenario({"w_max": 1e6, "alpha_min": -np.pi, "alpha_max": np.pi, "torque_max": [1e6, 1e6]})
+    ideal = _scenario(duration=0.5)  # (sample by sample the same: half a second shows it on the Python loop)
+    wide = _scenario({"w_max": 1e6, "alpha_min": -np.pi, "alpha_max": np.pi, "torque_max": [1e6, 1e6]}, duration=0.5)
     runs = []
     for sc in (ideal, wide):
         runs.append(simulate(Plant(sc.robot, make_wind(sc.wind)), make_controller(sc.controller, Dynamics(sc.robot)),

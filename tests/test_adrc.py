@@ -154,8 +154,9 @@ def test_a_law_without_a_contact_input_is_given_its_own_share_of_what_was_achiev
 
 def test_the_loop_writes_the_normal_force_and_the_contacts_moments_where_the_law_takes_them():
     # ControlInput.contact: rows x, y, z get n (n . f_m), the angles and joints (J_E^T f_m)[3:8],
-    # at the measured state by the controller's model; zeros before the first contact. On the Python path,
-    # against the logged measurements; the parity test holds the compiled path to it.
+    # at the measured state by the controller's model; zeros before the first contact. On the compiled loop
+    # (the law called back from its sample), against the logged measurements; the parity test holds the
+    # Python loop to it (the ADRC reads the contact: a wrong one would change its output).
     from tiltquad.scenarios.assemble import simulation_arguments
     from tiltquad.model.dynamics import Dynamics
     from tiltquad.sim import simulate
@@ -172,7 +173,7 @@ def test_the_loop_writes_the_normal_force_and_the_contacts_moments_where_the_law
     data["sensing"] = {"noise_xi": 0.001, "noise_dxi": 0.01, "delay": 2, "noise_force": 0.1}
     sc = scenario_from_dict(data, "test")
     model = Dynamics(sc.robot)
-    result = simulate(backend="python", **simulation_arguments(sc, controller=Recording(model)))
+    result = simulate(backend="stepped", **simulation_arguments(sc, controller=Recording(model)))
     assert result.ok, result.message
     seen = np.array(seen)
     n = np.asarray(sc.force_control.unit_normal)
