@@ -79,7 +79,7 @@ def test_each_compiled_allocation_is_its_kernel(kind):
     robot = Robot(actuators=Actuators(w_max=700.0, alpha_min=-0.6, alpha_max=0.6))
     alloc = ALLOCATIONS.build(ALLOCATIONS[kind].Config(), actuation=Actuation(robot.rotors), actuators=robot.actuators)
     if not isinstance(alloc, CompiledAllocation):
-        pytest.skip(f"{kind} is a Python-path allocation (a solver call per sample)")
+        pytest.skip(f"{kind} is an allocation in Python, not a kernel (a solver call per sample)")
     rng = np.random.default_rng(4)
     for _ in range(20):
         F = np.concatenate([rng.normal(0, 5, 3) + [0, 0, -18], rng.normal(0, 0.5, 3)])
