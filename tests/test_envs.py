@@ -83,13 +83,18 @@ def test_the_parallel_step_gives_the_serial_steps_results():
     big = TiltquadVectorEnv(9, **options)  # parallel from 8 copies
     small = TiltquadVectorEnv(2, **options)  # serial
     assert big._batch.PARALLEL_FROM <= 9 and small._batch.PARALLEL_FROM > 2
-    bo, _ = big.reset(seed=[5] * 9)
+    from tiltquad.envs.step import ParallelStep
+
+    threads = ParallelStep(9, workers=3)  # three ranges on threads, whatever the machine's cores
+    assert len(threads.ranges) == 3
+    big._batch._kernel = threads
+    bo, _ = big.reset(seed=[5] * 9)  # every copy the same episode: each range must give the serial one's
     so, _ = small.reset(seed=[5, 5])
     actions = np.random.default_rng(1).uniform(-1, 1, (50, 8)).astype(np.float32)
     for a in actions:
         bo, br, *_ = big.step(np.tile(a, (9, 1)))
         so, sr, *_ = small.step(np.tile(a, (2, 1)))
-        assert np.array_equal(bo[8], so[1]) and br[8] == sr[1]
+        assert np.array_equal(bo, np.tile(so[1], (9, 1))) and np.all(br == sr[1])
 
 
 @pytest.mark.parametrize("repeat", [1, 10])

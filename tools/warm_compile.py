@@ -12,7 +12,7 @@ path: the stepped kernels and every shipped law on a wall behind lagged actuator
 what needs no loop (the IK, the chain's kernels), waits for the marker, and then compiles the
 environments' step on the loop from the cache. Cold on the 2-core machine (`XDG_CACHE_HOME=$(mktemp -d)
 python tools/warm_compile.py`): 118 s of wall time and 190 s of CPU, against 138-151 s and 210-234 s
-when the steps linked the loop. The vector env's parallel step (a parfor) is left to the one test that
+when the steps linked the loop. The vector env's threaded range step (11 s) is left to the one test that
 takes it, beside the other worker's tests. Each part prints its steps' times.
 """
 

@@ -11,7 +11,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 from ..core.errors import ConfigError
 from .episodes import EpisodeMaker, reset_options
-from .step import N_REWARD_TERMS, Outcome, first_episode, start_episode, step_all, step_all_parallel
+from .step import N_REWARD_TERMS, Outcome, first_episode, start_episode, step_all, step_all_parallel, step_range
 from .spaces import N_STEP_SIGNALS, env_config
 from .tasks import after_task, before_task, check_task, step_data
 
@@ -37,7 +37,9 @@ class _Batch:
 
     def __init__(self, maker, n, task=None):
         self.maker, self.n = maker, n
-        self._kernel = step_all_parallel if n >= self.PARALLEL_FROM else step_all
+        parallel = n >= self.PARALLEL_FROM
+        self._kernel = step_all_parallel(n) if parallel else step_all
+        self._compiled = step_range if parallel else step_all  # (what the first step may compile)
         d, m = maker.action_size, maker.observation_size
         self.actions = np.zeros((n, d))
         self.active = np.ones(n, dtype=np.bool_)
@@ -85,7 +87,7 @@ class _Batch:
         if not self._stepped:
             from ..core.compile_cache import compile_note
 
-            with compile_note(self._kernel, "the environment step"):
+            with compile_note(self._compiled, "the environment step"):
                 self._step()
             self._stepped = True
         else:

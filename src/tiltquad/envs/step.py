@@ -13,7 +13,6 @@ from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
-from numba import prange
 from numba.typed import List
 
 from ..core.kernel import kernel
@@ -281,10 +280,37 @@ def step_all(episodes, actions, active, obs, rewards, terms, outcomes, samples, 
             _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples, signals)
 
 
-@kernel(parallel=True)
-def step_all_parallel(episodes, actions, active, obs, rewards, terms, outcomes, samples, signals):
-    """:func:`step_all` with the episodes spread over the cores (each is independent: same results)."""
-    for j in prange(len(episodes)):
-        i = np.int64(j)
+@kernel(nogil=True)
+def step_range(episodes, lo, hi, actions, active, obs, rewards, terms, outcomes, samples, signals):
+    """:func:`step_all` for the episodes ``lo .. hi - 1``, the interpreter released: threads step disjoint
+    ranges at once (:func:`step_all_parallel`; each episode is independent: the same results)."""
+    for i in range(lo, hi):
         if active[i]:
             _step_one(episodes, i, actions, obs, rewards, terms, outcomes, samples, signals)
+
+
+class ParallelStep:
+    """:func:`step_all` with the episodes spread over ``workers`` threads, each stepping a range of them
+    (:func:`step_range`). A Numba parfor did this before; it compiled the whole step again under its own
+    flags (28-42 s cold) where threads reuse the one compiled range step."""
+
+    def __init__(self, n, workers=None):
+        import os
+        from concurrent.futures import ThreadPoolExecutor
+
+        workers = max(1, min(int(workers or os.cpu_count() or 1), n))
+        edges = [n * j // workers for j in range(workers + 1)]
+        self.ranges = [(edges[j], edges[j + 1]) for j in range(workers)]
+        self._pool = ThreadPoolExecutor(workers - 1, thread_name_prefix="tiltquad-env") if workers > 1 else None
+
+    def __call__(self, episodes, *arrays):
+        futures = [self._pool.submit(step_range, episodes, lo, hi, *arrays) for lo, hi in self.ranges[1:]]
+        lo, hi = self.ranges[0]
+        step_range(episodes, lo, hi, *arrays)  # (this thread takes the first range)
+        for future in futures:
+            future.result()
+
+
+def step_all_parallel(n, workers=None):
+    """A :class:`ParallelStep` for ``n`` episodes: called as :func:`step_all` is."""
+    return ParallelStep(n, workers)
