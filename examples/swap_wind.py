@@ -4,7 +4,8 @@
 reference, allocation, sensor, force loop, timing); ``dataclasses.replace`` swaps one and keeps the
 rest: here the wind, while the wall, the force loop and the force sensor stay the scenario's.
 The compiled loop calls the Python wind back at every integrator stage (tiltquad.core.bridge): the run
-stays on the compiled path. Both runs are cut to 4 s, a second after the push settles.
+stays on the compiled path. Both runs are cut to 4 s, under a second after the tool touches the wall (at
+about 3.2 s): the shipped push is still rising to its 5 N there.
 Run: python examples/swap_wind.py
 """
 
