@@ -18,26 +18,27 @@ import weakref
 
 
 class Bridged:
-    """A Python part in a compiled run: the part, its key, what kind it is ('wind', 'allocation'), and
-    the first problem it had (its exception or its unusable output, in words; '' while none) with the
-    time (s) at which it came (NaN where unknown)."""
+    """A Python part in a compiled run: the part, its key, what kind it is ('wind', 'allocation',
+    'controller'), and the first problem it had (its exception or its unusable output, in words; '' while
+    none) with its place among every part's problems (``failed``: 1 for the first in this process)."""
 
-    __slots__ = ("part", "key", "kind", "problem", "t", "stop", "__weakref__")
+    __slots__ = ("part", "key", "kind", "problem", "failed", "stop", "__weakref__")
 
     def __init__(self, part, key, kind):
         self.part, self.key, self.kind = part, key, kind
-        self.problem, self.t = "", float("nan")
+        self.problem, self.failed = "", 0
         self.stop = 0  # a controller's: the Stop its problem ends the run with
 
-    def fail(self, problem, t=float("nan")):
+    def fail(self, problem):
         """Keep the first problem (later calls are told to stop at once: :func:`active` gives None)."""
         if not self.problem:
-            self.problem, self.t = problem, float(t)
+            self.problem, self.failed = problem, next(_FAILURES)
 
 
 #: key -> :class:`Bridged`, for as long as a run's records hold it (a weak map: nothing to release).
 _ACTIVE = weakref.WeakValueDictionary()
 _KEYS = itertools.count(1)
+_FAILURES = itertools.count(1)  # the order problems came in: a part fed the NaN of another fails after it
 
 
 def bridge(part, kind):
@@ -64,6 +65,7 @@ def raised(exc):
 
 
 def first_problem(records):
-    """The first of ``records`` (:class:`Bridged`) that had a problem, or None."""
+    """The one of ``records`` (:class:`Bridged`) whose problem came first (the cause: the others may only
+    have been handed its NaN), or None."""
     failed = [r for r in records if r.problem]
-    return min(failed, key=lambda r: (r.t != r.t, r.t)) if failed else None
+    return min(failed, key=lambda r: r.failed) if failed else None

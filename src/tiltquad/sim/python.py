@@ -11,6 +11,7 @@ import numpy as np
 
 from ..control.base import ActuatorCommand, ControlInput, ControlOutput, Output
 from ..model.dynamics import body_wrench, generalized_force
+from ..core.bridge import raised
 from ..core.errors import interrupted
 from ..core.kernel import LAW_RAISED
 from ..core.status import STAGE_INSET, Status, Stop, stop_message
@@ -77,12 +78,8 @@ def call_law(controller, t, xi, dxi, ref, achieved, f_contact, table, direct, n_
 
 
 def law_raised(exc):
-    """Why a Python law failed, in words: the exception it raised and where (its innermost frame)."""
-    import traceback
-
-    where = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ is not None else None
-    at = f" at {where.filename}:{where.lineno}" if where is not None else ""
-    return f"its law raised {type(exc).__name__}: {exc}{at}"
+    """Why a Python law failed, in words: the exception it raised and where (:func:`~tiltquad.core.bridge.raised`)."""
+    return f"its law raised {raised(exc)}"
 
 
 def _rhs(plant, w_cmd, alpha_cmd, held, tau):

@@ -180,7 +180,7 @@ def _update_into(key, t, xi, dxi, x1d, dx1d, ddx1d, achieved, contact, f_qm, s):
     out, stop, detail = call_law(call.controller, t, xi, dxi, ref, achieved if k > 0 else None, f_m, call.table,
                                  False, 0, contact=contact)
     if stop is not None:
-        record.fail(detail, t)
+        record.fail(detail)
         record.stop = int(stop)
         f_qm[:] = np.nan
         return 1

@@ -29,11 +29,11 @@ def _force_into(key, t, xi, dxi, out):
     try:
         f = np.asarray(record.part.force(float(t), xi.copy(), dxi.copy()), dtype=float)
     except Exception as exc:  # noqa: BLE001 - the run stops at the next sample, the reason named
-        record.fail(f"its force raised {raised(exc)}", t)
+        record.fail(f"its force at t = {t:.4f} s raised {raised(exc)}")
         out[:] = np.nan
         return 1
     if f.shape != (3,) or not np.isfinite(f).all():
-        record.fail(f"its force at t = {t:.4f} s is {np.array2string(f, precision=4)}, not 3 finite numbers (N)", t)
+        record.fail(f"its force at t = {t:.4f} s is {np.array2string(f, precision=4)}, not 3 finite numbers (N)")
         out[:] = np.nan
         return 1
     out[:] = f
