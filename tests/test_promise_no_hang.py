@@ -116,15 +116,15 @@ def test_promise_no_hang_a_compiled_law_that_does_not_return_is_stopped_by_a_sig
     ends with the test.)"""
     import threading
 
-    from tiltquad.sim import load_result, loop
+    from tiltquad.sim import load_result, slices
 
     (tmp_path / "stuck_law.py").write_text(_STUCK_LAW)
     law = {"kind": "compiled", "law": "stuck_law.py:law"}
     warm = _scenario(tmp_path, "warm.toml", duration=0.05, controller={**law, "params": [1.0, 0.0]})
     assert main(["run", str(warm), "--out", str(tmp_path / "warm")]) == 0  # compiled: the run below starts at once
     path = _scenario(tmp_path, "stuck.toml", duration=5.0, controller={**law, "params": [0.0495, 3e9]})
-    monkeypatch.setattr(loop, "SLICE_GRACE", 0.5)
-    monkeypatch.setattr(loop, "ABANDONED", [])
+    monkeypatch.setattr(slices, "SLICE_GRACE", 0.5)
+    monkeypatch.setattr(slices, "ABANDONED", [])
 
     def interrupt():  # once the loop's thread runs (stuck at its 51st sample within milliseconds)
         while not any(t.name == "tiltquad-compiled-slice" for t in threading.enumerate()):
@@ -140,9 +140,9 @@ def test_promise_no_hang_a_compiled_law_that_does_not_return_is_stopped_by_a_sig
     assert "(50 samples) is saved" in said.err
     result = load_result(tmp_path / "out" / "result.parquet")
     assert result.status == "interrupted" and len(result.t) == 50 and np.isfinite(result.xi).all()
-    assert len(loop.ABANDONED) == 1
-    loop.ABANDONED[0].join(300)  # the stuck sample ends, then its slice
-    assert not loop.ABANDONED[0].is_alive()
+    assert len(slices.ABANDONED) == 1
+    slices.ABANDONED[0].join(300)  # the stuck sample ends, then its slice
+    assert not slices.ABANDONED[0].is_alive()
 
 
 def test_promise_no_hang_a_campaign_stopped_does_not_wait_for_a_run_that_never_ends(tmp_path):

@@ -220,7 +220,7 @@ def test_promise_same_seed_same_result_the_compiled_loop_s_slices_do_not_change_
     """Where the compiled loop's slices fall (sized by wall time, so by the machine's load) changes
     no bit of a run: contact, lags, sensing noise and delay, a payload, a force loop and Dryden wind."""
     from tiltquad.scenarios.assemble import run_scenario
-    from tiltquad.sim import loop
+    from tiltquad.sim import slices
 
     real = scenarios.load("realistic-tracking")
     scenario = scenarios.load("contact-push").with_changes(
@@ -229,7 +229,7 @@ def test_promise_same_seed_same_result_the_compiled_loop_s_slices_do_not_change_
         sensing={"noise_xi": 1e-4, "noise_dxi": 1e-3, "delay": 3, "noise_force": 0.05})
     runs = []
     for wall in (1e-9, 1e9):  # slices of 64 samples, then one slice of all the rest
-        monkeypatch.setattr(loop, "SLICE_WALL", wall)
+        monkeypatch.setattr(slices, "SLICE_WALL", wall)
         runs.append(run_scenario(scenario, backend="compiled"))
     a, b = runs
     assert a.status == b.status and a.samples == b.samples == 1501

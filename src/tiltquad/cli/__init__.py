@@ -233,8 +233,8 @@ def main(argv=None):
             raise
     if whole_process and code == 130:  # the files are written; an exit stuck in the pool's threads is not waited on
         exit_within(EXIT_GRACE_S, code)
-    loop = sys.modules.get("tiltquad.sim.loop")
-    if whole_process and loop is not None and loop.ABANDONED:
+    slices = sys.modules.get("tiltquad.sim.slices")
+    if whole_process and slices is not None and slices.ABANDONED:
         # A slice left running (a compiled law that never returns) would run on through the
         # interpreter's shutdown, over arrays it frees; its files are written, so end here.
         end_now(code)

@@ -102,7 +102,7 @@ def _paper_jacobian_into(ctrl_par, P, xm, dxm, ahead, qm, pE, JE, out):
             out[i, j] = JE[i, P[j]]
 
 
-@kernel(nogil=True)  # run off the main thread, whose handlers then see a signal (sim.loop._off_main)
+@kernel(nogil=True)  # run off the main thread, whose handlers then see a signal (sim.slices._off_main)
 def run_samples(run, log, work, k_begin, k_end, sense_last, mode, command):
     """Samples ``k_begin .. k_end`` of ``run`` (a :class:`~tiltquad.sim.records.Run`) whose
     :class:`~tiltquad.sim.workspace.Work` is ``work``, logged into the log table ``log`` (rows, width)

@@ -35,7 +35,7 @@ WORK_ARRAYS = (
     ("held", (6,), "the body wrench of the commands held (N, N m)"),
     ("fring", ("d", 3), "the force sensor's delay line (N)"),
     ("f_range", (2,), "least and largest contact force magnitude at the steps since the last sample (N)"),
-    ("logged", (1,), "int64: the samples logged so far (what a slice left running had done: sim.loop._off_main)"),
+    ("logged", (1,), "int64: the samples logged so far (what a slice left running had done: sim.slices._off_main)"),
     ("f_law", (8,), "the law's last F_QM (N, N m), held between its updates"),
     ("s_law", (8,), "the law's last own signal, held with it"),
     ("contact_in", (8,), "the contact the force loop balances (N, N m): the law's input when it reads it (zeros else)"),
